@@ -1,0 +1,62 @@
+"""The paper's potential-field reward, eq. (8), with Table 1's weights, plus optional terminal terms.
+
+R(P, A) = w1 N(P, P_f) - w2 sum_zones N(P, O) - w3 |A|^2, evaluated at the position P reached by the step and the
+step's action A (radians). "Normalized" N is read as the bivariate Gaussian density scaled to peak 1:
+N(P, mu) = exp(-1/2 (P - mu)^T Sigma^-1 (P - mu)), so w1 is the reward at the destination itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from nogo.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of eq. (8) (paper's Table 1) and the terminal terms, which the paper does not have (0 here)."""
+
+    w1: float = 3000.0
+    """Weight of the attractive field around the destination."""
+    w2: float = 500.0
+    """Weight of the repulsive field around each zone's centre."""
+    w3: float = 1.5
+    """Weight of the squared action |A|^2, A in radians."""
+    covariance: tuple[tuple[float, float], tuple[float, float]] = ((40000.0, 100.0), (100.0, 40000.0))
+    """Covariance Sigma of both fields, length units squared (Table 1)."""
+    goal_bonus: float = 0.0
+    """Added on the step that reaches the goal's neighbourhood."""
+    failure_penalty: float = 0.0
+    """Subtracted on the step that enters a zone or leaves the bounds."""
+    scale: float = 1.0
+    """Multiplies the whole reward (a learner may want rewards near 1)."""
+
+
+def potential(points: np.ndarray, mean, covariance) -> np.ndarray:
+    """Peak-1 Gaussian field exp(-1/2 d^T Sigma^-1 d) at each point, d = P - mean; shape (N,)."""
+    d = np.atleast_2d(np.asarray(points, dtype=float)) - np.asarray(mean, dtype=float)
+    inv = np.linalg.inv(np.asarray(covariance, dtype=float))
+    return np.exp(-0.5 * np.einsum("ni,ij,nj->n", d, inv, d))
+
+
+def field_reward(config: RewardConfig, scenario: Scenario, points: np.ndarray) -> np.ndarray:
+    """The position terms of eq. (8), w1 N(P, P_f) - w2 sum N(P, O), at each point (the paper's Fig. 2)."""
+    r = config.w1 * potential(points, scenario.goal, config.covariance)
+    for z in scenario.zones:
+        r = r - config.w2 * potential(points, z.center, config.covariance)
+    return r
+
+
+def step_reward(config: RewardConfig, scenario: Scenario, points: np.ndarray, actions: np.ndarray,
+                events: np.ndarray | None = None) -> np.ndarray:
+    """Eq. (8) at the new positions ``points`` for ``actions`` (radians), plus the terminal terms for
+    ``events`` (index into :data:`nogo.plan.EVENTS`, -1 for none), times ``scale``; shape (N,)."""
+    actions = np.asarray(actions, dtype=float).reshape(-1)
+    r = field_reward(config, scenario, points) - config.w3 * actions**2
+    if events is not None:
+        events = np.asarray(events).reshape(-1)
+        failed = (events == 0) | (events == 1)
+        r = r + np.where(events == 2, config.goal_bonus, 0.0) - np.where(failed, config.failure_penalty, 0.0)
+    return config.scale * r

@@ -1,0 +1,90 @@
+"""Vectorised segment geometry: where a straight segment first enters a disc or leaves the bounds.
+
+A segment is p(t) = p0 + t (p1 - p0), t in [0, 1]. Every function takes arrays of N segments (shape (N, 2))
+and M discs and answers for all pairs at once, so one call judges a whole batch of rollouts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ZONE_TOLERANCE = 1e-6
+"""A path may come this much closer to a zone's centre than its radius (length units) and still count as
+outside: it absorbs the rounding of tangent points computed in floating point, nothing more."""
+
+
+def first_disc_entry(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                     inclusive: bool = False) -> np.ndarray:
+    """First t in [0, 1] at which each segment is inside each disc, shape (N, M); inf where never.
+
+    Solves |p0 + t d - c|^2 = r^2 for its smaller root. ``inclusive=False`` tests the open disc (touching the
+    circle is not entering it); ``inclusive=True`` the closed disc (touching counts, as for reaching the goal).
+    """
+    p0 = np.atleast_2d(np.asarray(p0, dtype=float))[:, None, :]
+    p1 = np.atleast_2d(np.asarray(p1, dtype=float))[:, None, :]
+    centers = np.atleast_2d(np.asarray(centers, dtype=float))[None, :, :]
+    radii = np.atleast_1d(np.asarray(radii, dtype=float))[None, :]
+    d = p1 - p0
+    w = p0 - centers
+    a = np.einsum("nmk,nmk->nm", d, d) * np.ones_like(radii)
+    b = np.einsum("nmk,nmk->nm", d, w)
+    c = np.einsum("nmk,nmk->nm", w, w) - radii**2
+    disc = b * b - a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = (-b - np.sqrt(np.maximum(disc, 0.0))) / a
+    if inclusive:
+        starts_inside = c <= 0
+        hits = (a > 0) & (disc >= 0) & (t1 >= 0) & (t1 <= 1)
+    else:
+        starts_inside = c < 0
+        hits = (a > 0) & (disc > 0) & (t1 >= 0) & (t1 < 1)
+    return np.where(starts_inside, 0.0, np.where(hits, t1, np.inf))
+
+
+def first_bounds_exit(p0: np.ndarray, p1: np.ndarray, bounds) -> np.ndarray:
+    """First t in [0, 1] at which each segment leaves the closed box ``bounds``, shape (N,); inf where never."""
+    p0 = np.atleast_2d(np.asarray(p0, dtype=float))
+    p1 = np.atleast_2d(np.asarray(p1, dtype=float))
+    lo = np.array([bounds[0][0], bounds[1][0]])
+    hi = np.array([bounds[0][1], bounds[1][1]])
+    d = p1 - p0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_lo = np.where(p1 < lo, (lo - p0) / d, np.inf)
+        t_hi = np.where(p1 > hi, (hi - p0) / d, np.inf)
+    t = np.minimum(t_lo, t_hi).min(axis=1)
+    outside0 = ((p0 < lo) | (p0 > hi)).any(axis=1)
+    return np.where(outside0, 0.0, np.clip(t, 0.0, np.inf))
+
+
+def segment_point_distance(p0: np.ndarray, p1: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Smallest distance from each segment to each point, shape (N, M)."""
+    p0 = np.atleast_2d(np.asarray(p0, dtype=float))[:, None, :]
+    p1 = np.atleast_2d(np.asarray(p1, dtype=float))[:, None, :]
+    q = np.atleast_2d(np.asarray(points, dtype=float))[None, :, :]
+    d = p1 - p0
+    dd = np.einsum("nmk,nmk->nm", d, d)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(dd > 0, np.einsum("nmk,nmk->nm", q - p0, d) / dd, 0.0)
+    t = np.clip(t, 0.0, 1.0)[..., None]
+    return np.linalg.norm(p0 + t * d - q, axis=-1)
+
+
+def max_penetration(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> float:
+    """Deepest entry of a polyline into any disc, radius minus closest approach (<= 0 when it stays outside)."""
+    points = np.asarray(points, dtype=float)
+    if len(points) < 2:
+        dist = np.linalg.norm(points[:, None, :] - np.asarray(centers)[None], axis=-1)
+    else:
+        dist = segment_point_distance(points[:-1], points[1:], centers)
+    return float((np.asarray(radii)[None, :] - dist).max())
+
+
+def polyline_length(points: np.ndarray) -> float:
+    """Sum of the segment lengths of a polyline."""
+    points = np.asarray(points, dtype=float)
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
+
+
+def wrap_angle(phi):
+    """Angle(s) wrapped to [-pi, pi)."""
+    return (np.asarray(phi) + np.pi) % (2 * np.pi) - np.pi

@@ -1,0 +1,173 @@
+"""The one result type every planner returns, and the one judge that checks any path against a scenario."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from nogo.geometry import ZONE_TOLERANCE, first_bounds_exit, first_disc_entry, polyline_length
+from nogo.scenario import Scenario
+
+FAILURE_REASONS = ("entered_zone", "out_of_bounds", "timeout", "not_reached", "unreachable", "solver_failed")
+"""Reasons a plan can fail; ``solver_failed`` is followed by the solver's status, e.g. ``solver_failed: ...``."""
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A planned path and how it fared; every planner returns one, re-checked by :func:`judge_plan`."""
+
+    method: str
+    """The planner that made it: ``exact``, ``ps``, ``ddpg`` ..."""
+    points: np.ndarray
+    """The path as a polyline, shape (n, 2), length units; judged segment by segment."""
+    times: np.ndarray
+    """Time at each point, seconds, shape (n,)."""
+    success: bool
+    """True when the path reaches the goal's neighbourhood without entering a zone or leaving the bounds."""
+    reason: str
+    """``reached`` or one of :data:`FAILURE_REASONS`."""
+    length: float
+    """Length of the path, length units (the exact length for the exact planner, else the polyline's)."""
+    travel_time: float
+    """Time to reach the goal (or its neighbourhood), seconds; nan where not reached."""
+    compute_seconds: float = 0.0
+    """Wall-clock time the planner took, seconds."""
+    details: dict[str, Any] = field(default_factory=dict)
+    """Method-specific details (solver iterations, mesh, penetration, ...)."""
+
+    def to_dict(self, with_points: bool = True) -> dict[str, Any]:
+        """A JSON-ready dict (nan becomes None)."""
+        out = {
+            "method": self.method, "success": bool(self.success), "reason": self.reason,
+            "length": _json_float(self.length), "travel_time": _json_float(self.travel_time),
+            "compute_seconds": _json_float(self.compute_seconds), "details": _jsonable(self.details),
+        }
+        if with_points:
+            out["points"] = _jsonable(np.asarray(self.points))
+            out["times"] = _jsonable(np.asarray(self.times))
+        return out
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What :func:`judge_path` found: the outcome and where along the path it happened."""
+
+    success: bool
+    reason: str
+    segment: int
+    """Index of the segment where the deciding event happened (-1 where none)."""
+    point: tuple[float, float] | None
+    """Where it happened."""
+
+
+def judge_path(scenario: Scenario, points: np.ndarray, stop_at_goal: bool = True) -> Verdict:
+    """Judge a polyline on its segments: entering a zone (open disc, less ``ZONE_TOLERANCE``), leaving the
+    bounds or reaching the goal's neighbourhood (closed disc of ``goal_radius``) between samples all count.
+
+    ``stop_at_goal=True`` (a rollout): the first event along the path decides; ``False`` (a complete path to
+    the goal): any zone entry or exit fails it, and it succeeds when it ends inside the neighbourhood.
+    """
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
+        raise ValueError(f"points must have shape (n, 2), got {pts.shape}")
+    if not np.isfinite(pts).all():
+        return Verdict(False, "not_reached", -1, None)
+    if len(pts) == 1:
+        pts = np.vstack([pts, pts])
+    p0, p1 = pts[:-1], pts[1:]
+    code, t = first_events(segment_events(scenario, p0, p1, with_goal=stop_at_goal))
+    hit = code >= 0
+    if hit.any():
+        i = int(np.argmax(hit))
+        where = p0[i] + t[i] * (p1[i] - p0[i])
+        reason = EVENTS[code[i]]
+        return Verdict(reason == "reached", reason, i, (float(where[0]), float(where[1])))
+    end = pts[-1]
+    if not stop_at_goal and math.dist(end, scenario.goal) <= scenario.goal_radius:
+        return Verdict(True, "reached", len(pts) - 2, (float(end[0]), float(end[1])))
+    return Verdict(False, "not_reached", -1, None)
+
+
+EVENTS = ("entered_zone", "out_of_bounds", "reached")
+"""What can happen on a segment, in the order that breaks ties (a failure before reaching)."""
+
+
+def segment_events(scenario: Scenario, p0: np.ndarray, p1: np.ndarray, with_goal: bool = True) -> np.ndarray:
+    """For N segments, the first t in [0, 1] of each event of :data:`EVENTS`, shape (3, N); inf where none.
+
+    A zone is entered when the segment comes closer than ``radius - ZONE_TOLERANCE`` to its centre; the goal
+    is reached when it comes within ``goal_radius`` (inclusive).
+    """
+    centers = np.array([z.center for z in scenario.zones])
+    radii = np.array([z.radius for z in scenario.zones]) - ZONE_TOLERANCE
+    t_zone = first_disc_entry(p0, p1, centers, radii).min(axis=1)
+    t_out = first_bounds_exit(p0, p1, scenario.bounds)
+    if with_goal:
+        t_goal = first_disc_entry(p0, p1, scenario.goal, scenario.goal_radius, inclusive=True)[:, 0]
+    else:
+        t_goal = np.full_like(t_zone, np.inf)
+    return np.stack([t_zone, t_out, t_goal])
+
+
+def first_events(events: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per segment, the index into :data:`EVENTS` of the first event (-1 where none) and its t."""
+    code = np.argmin(events, axis=0)
+    t = np.take_along_axis(events, code[None], axis=0)[0]
+    return np.where(np.isfinite(t), code, -1), t
+
+
+def judge_plan(scenario: Scenario, plan: Plan, stop_at_goal: bool = False) -> Plan:
+    """Re-check a planner's plan with :func:`judge_path`; no planner grades itself.
+
+    A plan the planner calls successful but the judge does not becomes a failure with the judge's reason;
+    a plan the planner already calls failed keeps the planner's reason. The verdict goes into ``details``.
+    """
+    verdict = judge_path(scenario, plan.points, stop_at_goal=stop_at_goal)
+    details = dict(plan.details, judge={"reason": verdict.reason, "segment": verdict.segment,
+                                        "point": verdict.point})
+    if plan.success and not verdict.success:
+        details["planner_reason"] = plan.reason
+        return dataclasses.replace(plan, success=False, reason=verdict.reason, travel_time=math.nan,
+                                   details=details)
+    return dataclasses.replace(plan, details=details)
+
+
+def failed_plan(method: str, scenario: Scenario, reason: str, compute_seconds: float = 0.0,
+                **details: Any) -> Plan:
+    """A failed plan with no path beyond the start."""
+    start = np.array([scenario.start], dtype=float)
+    return Plan(method, start, np.zeros(1), False, reason, math.nan, math.nan, compute_seconds, details)
+
+
+def path_plan(method: str, points: np.ndarray, times: np.ndarray, compute_seconds: float = 0.0,
+              length: float | None = None, **details: Any) -> Plan:
+    """A plan for a complete path, to be judged; ``length`` defaults to the polyline's."""
+    points = np.asarray(points, dtype=float)
+    times = np.asarray(times, dtype=float)
+    length = polyline_length(points) if length is None else float(length)
+    return Plan(method, points, times, True, "reached", length, float(times[-1]), compute_seconds, details)
+
+
+def _json_float(x: Any) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return _json_float(value)
+    return value

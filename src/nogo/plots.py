@@ -1,0 +1,79 @@
+"""Figures. The only module that imports matplotlib; functions return a Figure and never show or save it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Rectangle
+
+from nogo.envs.reward import RewardConfig, field_reward
+from nogo.plan import Plan
+from nogo.scenario import Scenario
+
+COLORS = {"exact": "black", "ps": "tab:blue", "ddpg": "tab:orange"}
+
+
+def draw_scenario(ax, scenario: Scenario, start: bool = True) -> None:
+    """Zones (red discs), the goal and its neighbourhood, the start and the bounds on ``ax``."""
+    (x0, x1), (y0, y1) = scenario.bounds
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ls=":", color="grey", lw=0.8))
+    for z in scenario.zones:
+        ax.add_patch(Circle(z.center, z.radius, color="tab:red", alpha=0.35, lw=0))
+        ax.add_patch(Circle(z.center, z.radius, fill=False, color="tab:red", lw=1.2))
+    ax.add_patch(Circle(scenario.goal, scenario.goal_radius, fill=False, ls="--", color="tab:green", lw=1))
+    ax.plot(*scenario.goal, marker="*", ms=14, color="tab:green", ls="", label="goal")
+    if start:
+        ax.plot(*scenario.start, marker="o", ms=7, color="tab:purple", ls="", label="start")
+    pad = 0.05 * max(x1 - x0, y1 - y0)
+    ax.set_xlim(x0 - pad, x1 + pad)
+    ax.set_ylim(y0 - pad, y1 + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+
+
+def plot_plans(scenario: Scenario, plans: Sequence[Plan], title: str | None = None) -> Figure:
+    """The scenario with one or more planned paths, each labelled with its method and travel time."""
+    fig = Figure(figsize=(6.4, 6.0), layout="constrained")
+    ax = fig.add_subplot()
+    draw_scenario(ax, scenario)
+    for p in plans:
+        pts = np.asarray(p.points)
+        outcome = f"{p.travel_time:.4f} s" if p.success else p.reason
+        ax.plot(pts[:, 0], pts[:, 1], lw=1.8, color=COLORS.get(p.method), label=f"{p.method}: {outcome}")
+        ax.plot(pts[0, 0], pts[0, 1], marker="o", ms=4, color=COLORS.get(p.method, "grey"))
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(title or f"{scenario.name}: start {tuple(scenario.start)}")
+    return fig
+
+
+def plot_reward_heatmap(scenario: Scenario, reward: RewardConfig | None = None, n: int = 241) -> Figure:
+    """The paper's Fig. 2: the reward of eq. (8) over the plane with w3 = 0."""
+    reward = reward or RewardConfig()
+    (x0, x1), (y0, y1) = scenario.bounds
+    xs, ys = np.linspace(x0, x1, n), np.linspace(y0, y1, n)
+    gx, gy = np.meshgrid(xs, ys)
+    values = field_reward(reward, scenario, np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape)
+    fig = Figure(figsize=(6.4, 5.4), layout="constrained")
+    ax = fig.add_subplot()
+    mesh = ax.pcolormesh(gx, gy, values, cmap="viridis", shading="auto")
+    fig.colorbar(mesh, ax=ax, label="reward  w1 N(P, Pf) - w2 N(P, O)")
+    for z in scenario.zones:
+        ax.add_patch(Circle(z.center, z.radius, fill=False, color="white", lw=1.2))
+    ax.plot(*scenario.goal, marker="*", ms=12, color="white", ls="")
+    ax.set_aspect("equal")
+    ax.set_title(f"Reward heat map, w1={reward.w1:g}, w2={reward.w2:g}, w3=0")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    return fig
+
+
+def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
+    """Write ``fig`` to ``path`` (format from the suffix), creating the folder."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    return path

@@ -1,0 +1,258 @@
+"""Scenarios: the vehicle, the start, the goal and the circular no-go zones (paper, section "Training and testing").
+
+A :class:`Scenario` is a frozen dataclass, validated on construction, so an invalid scenario cannot exist.
+Load one from TOML with :func:`load_scenario` or take the built-in ``paper`` case with :func:`builtin_scenario`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from nogo.errors import ScenarioError
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Zone:
+    """A circular no-go zone: entering its open disc is a mission failure."""
+
+    center: Point
+    """Centre of the disc, length units."""
+    radius: float
+    """Radius of the disc, length units (> 0)."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One path-planning problem; the defaults are the paper's case (its "Training and testing" section)."""
+
+    name: str = "paper"
+    """A label, shown in reports."""
+    start: Point = (400.0, 400.0)
+    """Start position [x, y], length units."""
+    goal: Point = (-200.0, -400.0)
+    """Destination P_f [x, y], length units."""
+    speed: float = 200.0
+    """Constant speed |V|, length units per second."""
+    dt: float = 0.25
+    """Time step T_s of the environment, seconds."""
+    goal_radius: float = 50.0
+    """Radius of the destination's neighbourhood, length units; default one step, speed * dt = 50."""
+    max_steps: int = 24
+    """Episode length in training (the paper's 24 steps)."""
+    bounds: tuple[Point, Point] = ((-600.0, 600.0), (-600.0, 600.0))
+    """((x_min, x_max), (y_min, y_max)); leaving it ends an episode as out_of_bounds."""
+    zones: tuple[Zone, ...] = (Zone((0.0, 0.0), 240.0),)
+    """The no-go zones; several are allowed and they may overlap."""
+    max_turn: float = math.radians(30.0)
+    """Largest heading change per step, radians (the action bound of the environment)."""
+    start_heading: float | None = None
+    """Initial heading, radians; None: the environment points at the goal and the optimiser leaves it free."""
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    @property
+    def step_length(self) -> float:
+        """Distance travelled in one environment step, T_s * |V|."""
+        return self.speed * self.dt
+
+    def with_start(self, x: float, y: float) -> Scenario:
+        """The same scenario from another start (validated)."""
+        return dataclasses.replace(self, start=(float(x), float(y)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain dict in the TOML layout (``zones`` as a list of tables)."""
+        data = dataclasses.asdict(self)
+        data["zones"] = [{"center": list(z.center), "radius": z.radius} for z in self.zones]
+        data["start"], data["goal"] = list(self.start), list(self.goal)
+        data["bounds"] = [list(b) for b in self.bounds]
+        if data["start_heading"] is None:
+            del data["start_heading"]
+        return data
+
+
+def builtin_scenario(name: str = "paper") -> Scenario:
+    """A built-in scenario by name."""
+    if name not in BUILTIN:
+        raise ScenarioError("name", f"no built-in scenario {name!r}; known: {', '.join(sorted(BUILTIN))}")
+    return BUILTIN[name]
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario from a TOML file; every missing key takes the paper's default."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError("file", f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("file", f"{str(path)!r} is not valid TOML: {exc}") from None
+    return scenario_from_dict(data)
+
+
+def scenario_from_dict(data: dict[str, Any]) -> Scenario:
+    """Build a scenario from a dict in the TOML layout, checking keys and types."""
+    if not isinstance(data, dict):
+        raise ScenarioError("scenario", f"expected a table, got {type(data).__name__}")
+    known = [f.name for f in dataclasses.fields(Scenario)]
+    for key in data:
+        if key not in known:
+            raise ScenarioError(key, "unknown key" + _close_match(key, known))
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        kwargs[key] = _PARSERS[key](key, value)
+    return Scenario(**kwargs)
+
+
+def _close_match(key: str, known: list[str]) -> str:
+    match = difflib.get_close_matches(key, known, n=1)
+    return f" (did you mean {match[0]!r}?)" if match else f"; known keys: {', '.join(known)}"
+
+
+def _number(key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(key, f"expected a number, got {type(value).__name__} {value!r}")
+    return float(value)
+
+
+def _integer(key: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ScenarioError(key, f"expected an integer, got {type(value).__name__} {value!r}")
+    return value
+
+
+def _text(key: str, value: Any) -> str:
+    if not isinstance(value, str):
+        raise ScenarioError(key, f"expected a string, got {type(value).__name__} {value!r}")
+    return value
+
+
+def _point(key: str, value: Any) -> Point:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ScenarioError(key, f"expected [x, y], got {value!r}")
+    return (_number(key, value[0]), _number(key, value[1]))
+
+
+def _bounds(key: str, value: Any) -> tuple[Point, Point]:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ScenarioError(key, f"expected [[x_min, x_max], [y_min, y_max]], got {value!r}")
+    return (_point(key, value[0]), _point(key, value[1]))
+
+
+def _zones(key: str, value: Any) -> tuple[Zone, ...]:
+    if not isinstance(value, (list, tuple)):
+        raise ScenarioError(key, f"expected a list of [[zones]] tables, got {value!r}")
+    zones = []
+    for i, item in enumerate(value):
+        where = f"zones[{i}]"
+        if isinstance(item, Zone):
+            zones.append(item)
+            continue
+        if not isinstance(item, dict):
+            raise ScenarioError(where, f"expected a table with center and radius, got {item!r}")
+        for sub in item:
+            if sub not in ("center", "radius"):
+                raise ScenarioError(f"{where}.{sub}", "unknown key" + _close_match(sub, ["center", "radius"]))
+        for sub in ("center", "radius"):
+            if sub not in item:
+                raise ScenarioError(f"{where}.{sub}", "missing")
+        zones.append(Zone(_point(f"{where}.center", item["center"]), _number(f"{where}.radius", item["radius"])))
+    return tuple(zones)
+
+
+def _heading(key: str, value: Any) -> float | None:
+    return None if value is None else _number(key, value)
+
+
+_PARSERS = {
+    "name": _text, "start": _point, "goal": _point, "speed": _number, "dt": _number,
+    "goal_radius": _number, "max_steps": _integer, "bounds": _bounds, "zones": _zones,
+    "max_turn": _number, "start_heading": _heading,
+}
+
+
+def _finite(key: str, value: float) -> None:
+    if not math.isfinite(value):
+        raise ScenarioError(key, f"must be a finite number, got {value!r}")
+
+
+def _positive(key: str, value: float) -> None:
+    _finite(key, value)
+    if value <= 0:
+        raise ScenarioError(key, f"must be positive, got {value!r}")
+
+
+def _check_types(s: Scenario) -> None:
+    """Parse each field once more, so a Scenario built in Python is checked like one read from TOML."""
+    for key in ("start", "goal", "bounds"):
+        object.__setattr__(s, key, _PARSERS[key](key, getattr(s, key)))
+    object.__setattr__(s, "zones", _zones("zones", s.zones))
+    for key in ("speed", "dt", "goal_radius", "max_turn"):
+        object.__setattr__(s, key, _number(key, getattr(s, key)))
+    _integer("max_steps", s.max_steps)
+    _text("name", s.name)
+    object.__setattr__(s, "start_heading", _heading("start_heading", s.start_heading))
+
+
+def _validate(s: Scenario) -> None:
+    _check_types(s)
+    for key in ("speed", "dt", "goal_radius", "max_turn"):
+        _positive(key, getattr(s, key))
+    if s.max_turn > math.pi:
+        raise ScenarioError("max_turn", f"must be at most pi radians per step, got {s.max_turn!r}")
+    if s.max_steps <= 0:
+        raise ScenarioError("max_steps", f"must be positive, got {s.max_steps}")
+    if s.start_heading is not None:
+        _finite("start_heading", s.start_heading)
+    for key in ("start", "goal"):
+        for v in getattr(s, key):
+            _finite(key, v)
+    for axis, (lo, hi) in zip("xy", s.bounds):
+        _finite("bounds", lo)
+        _finite("bounds", hi)
+        if lo >= hi:
+            raise ScenarioError("bounds", f"{axis}: min {lo} must be below max {hi}")
+    if not s.zones:
+        raise ScenarioError("zones", "at least one zone is required")
+    for i, z in enumerate(s.zones):
+        for v in z.center:
+            _finite(f"zones[{i}].center", v)
+        _positive(f"zones[{i}].radius", z.radius)
+    for key in ("start", "goal"):
+        _check_point_free(s, key, getattr(s, key))
+
+
+def _check_point_free(s: Scenario, key: str, p: Point) -> None:
+    (x0, x1), (y0, y1) = s.bounds
+    if not (x0 <= p[0] <= x1 and y0 <= p[1] <= y1):
+        raise ScenarioError(key, f"{list(p)} lies outside the bounds {[list(b) for b in s.bounds]}")
+    for i, z in enumerate(s.zones):
+        d = math.hypot(p[0] - z.center[0], p[1] - z.center[1])
+        if d <= z.radius:
+            where = "inside" if d < z.radius else "on the edge of"
+            raise ScenarioError(key, f"{list(p)} lies {where} zones[{i}] (centre {list(z.center)}, radius {z.radius})")
+
+
+def point_is_free(s: Scenario, p: Point) -> bool:
+    """True when ``p`` is inside the bounds and outside (not on) every zone."""
+    try:
+        _check_point_free(s, "point", p)
+    except ScenarioError:
+        return False
+    return True
+
+
+BUILTIN = {"paper": Scenario()}
+"""Built-in scenarios by name."""
+
+__all__ = ["Zone", "Scenario", "Point", "builtin_scenario", "load_scenario", "scenario_from_dict", "point_is_free"]
