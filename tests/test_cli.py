@@ -1,0 +1,70 @@
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from nogo.cli import main
+
+PAPER_LENGTH = 1053.497485530459
+
+
+def run_cli(*args):
+    """The real command, as a user runs it (a fresh process)."""
+    return subprocess.run([sys.executable, "-m", "nogo.cli", *args], capture_output=True, text=True,
+                          env={**os.environ, "PYTHONWARNINGS": "ignore"})
+
+
+def test_plan_json_has_the_documented_fields(capsys):
+    assert main(["plan", "--method", "exact", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("method", "success", "reason", "length", "travel_time", "compute_seconds", "points"):
+        assert key in out
+    assert out["method"] == "exact" and out["success"] and out["reason"] == "reached"
+    assert abs(out["length"] - PAPER_LENGTH) < 1e-9 and abs(out["travel_time"] - 5.26749) < 1e-5
+    assert out["points"][0] == [400.0, 400.0] and out["points"][-1] == [-200.0, -400.0]
+
+
+def test_plan_text_and_plot(tmp_path, capsys):
+    png = tmp_path / "p.png"
+    assert main(["plan", "--start", "-500", "300", "--plot", str(png)]) == 0
+    text = capsys.readouterr().out
+    assert "success       yes" in text and "gap +0.0000 %" in text
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plan_with_a_scenario_file(tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    f.write_text('name = "straight"\nstart = [500.0, -400.0]\n')
+    assert main(["plan", "--scenario", str(f), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["scenario"] == "straight" and abs(out["length"] - 700.0) < 1e-9
+
+
+def test_heatmap(tmp_path):
+    png = tmp_path / "h.png"
+    assert main(["heatmap", "--out", str(png)]) == 0
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("args, words", [
+    (["plan", "--start", "0", "0"], "scenario field 'start'"),
+    (["plan", "--start", "nan", "0"], "finite"),
+    (["plan", "--start", "1"], "--start"),
+    (["plan", "--method", "magic"], "invalid choice"),
+    (["plan", "--scenario", "missing.toml"], "cannot read"),
+    (["plan", "--scenario", "BAD"], "unknown key"),
+    (["plan", "--plot", "/proc/no/such/dir/p.png"], "nogo: error:"),
+    (["heatmap"], "--out"),
+])
+def test_bad_input_is_one_line_and_exit_code_2(args, words, tmp_path):
+    if "BAD" in args:
+        bad = tmp_path / "bad.toml"
+        bad.write_text("speeed = 3.0\n")
+        args = [str(bad) if a == "BAD" else a for a in args]
+    r = run_cli(*args)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], r.stderr
