@@ -50,7 +50,9 @@ class ExactPlanner:
         if route is None:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0)
         points, times = sample_route(route, scenario.speed, self.config.arc_step)
-        for _ in range(2):  # a polygon corner may graze a neighbouring zone: sample finer and retry
+        # With one zone the polygon's edges are tangent to it and cannot enter it; with several, a corner may
+        # graze a neighbouring zone: sample finer and retry.
+        for _ in range(2 if len(scenario.zones) > 1 else 0):
             if judge_path(scenario, points, stop_at_goal=False).success:
                 break
             points, times = sample_route(route, scenario.speed, self.config.arc_step / 16)
@@ -86,7 +88,7 @@ class Route:
 def shortest_route(scenario: Scenario) -> Route | None:
     """The exact shortest route, or None when the goal cannot be reached."""
     start, goal = scenario.start, scenario.goal
-    if _segment_clear(scenario.zones, [start], [goal])[0]:
+    if all(_chord_clear(start, goal, z.center, z.radius - ZONE_TOLERANCE) for z in scenario.zones):
         d = math.dist(start, goal)
         return Route((Leg(-1, start, start, goal, d),), d, scenario.zones)
     if len(scenario.zones) == 1:
@@ -163,6 +165,19 @@ def _tangent_angle(p, c, r: float, side: float) -> float:
     """Angle (from the centre) of the tangent point of ``p`` on the circle; side +1 / -1 picks which."""
     base = math.atan2(p[1] - c[1], p[0] - c[0])
     return base + side * math.acos(r / math.dist(p, c))
+
+
+def _chord_clear(p, q, c, r: float) -> bool:
+    """Scalar form of the open-disc test of :func:`nogo.geometry.first_disc_entry` for one segment."""
+    dx, dy, wx, wy = q[0] - p[0], q[1] - p[1], p[0] - c[0], p[1] - c[1]
+    a, b, cc = dx * dx + dy * dy, dx * wx + dy * wy, wx * wx + wy * wy - r * r
+    if cc < 0:
+        return False
+    disc = b * b - a * cc
+    if a == 0 or disc <= 0:
+        return True
+    t = (-b - math.sqrt(disc)) / a
+    return not (0 <= t < 1)
 
 
 def _segment_clear(zones, p0, p1) -> np.ndarray:
@@ -320,22 +335,21 @@ def _dijkstra_route(nodes, edges, zones) -> Route | None:
 def sample_route(route: Route, speed: float, arc_step: float) -> tuple[np.ndarray, np.ndarray]:
     """Points and times along a route; each arc becomes its circumscribed polygon (edges tangent to the
     circle, corners at the angles (k - 1/2) * step), each point timed where the true path passes it."""
-    pts, times, s = [route.legs[0].start], [0.0], 0.0
+    pts, times, s = [np.array([route.legs[0].start])], [np.zeros(1)], 0.0
     for leg in route.legs:
-        if leg.zone < 0:
-            s += leg.length
-            pts.append(leg.b)
-            times.append(s / speed)
-            continue
-        z = route.zones[leg.zone]
-        m = max(1, math.ceil(abs(leg.b) / arc_step))
-        step = leg.b / m
-        reach = z.radius / math.cos(step / 2)
-        for k in range(m):
-            a = leg.a + (k + 0.5) * step
-            pts.append((z.center[0] + reach * math.cos(a), z.center[1] + reach * math.sin(a)))
-            times.append((s + z.radius * abs(step) * (k + 0.5)) / speed)
+        if leg.zone >= 0:
+            z = route.zones[leg.zone]
+            m = max(1, math.ceil(abs(leg.b) / arc_step))
+            step = leg.b / m
+            k = np.arange(m) + 0.5
+            a = leg.a + k * step
+            reach = z.radius / math.cos(step / 2)
+            pts.append(np.column_stack([z.center[0] + reach * np.cos(a), z.center[1] + reach * np.sin(a)]))
+            times.append((s + z.radius * abs(step) * k) / speed)
+            end = _on_circle(z, leg.a + leg.b)
+        else:
+            end = leg.b
         s += leg.length
-        pts.append(_on_circle(z, leg.a + leg.b))
-        times.append(s / speed)
-    return np.array(pts), np.array(times)
+        pts.append(np.array([end]))
+        times.append(np.array([s / speed]))
+    return np.concatenate(pts), np.concatenate(times)
