@@ -19,7 +19,12 @@ class Planner(Protocol):
     def plan(self, scenario: Scenario) -> Plan: ...
 
 
-PLANNERS: dict[str, Callable[..., Planner]] = {"exact": ExactPlanner}
+def _ps_planner(**options: Any) -> Planner:
+    from nogo.planners.ps import PSPlanner  # imports CasADi only when asked for
+    return PSPlanner(**options)
+
+
+PLANNERS: dict[str, Callable[..., Planner]] = {"exact": ExactPlanner, "ps": _ps_planner}
 """Planner factories by method name; later methods register here."""
 
 

@@ -353,3 +353,30 @@ def sample_route(route: Route, speed: float, arc_step: float) -> tuple[np.ndarra
         pts.append(np.array([end]))
         times.append(np.array([s / speed]))
     return np.concatenate(pts), np.concatenate(times)
+
+
+def route_states(route: Route, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, unit tangent and curvature vector (towards the centre on arcs, 0 on straight legs) at the
+    arc lengths ``s`` along a route, each of shape (len(s), 2)."""
+    s = np.clip(np.asarray(s, dtype=float), 0.0, route.length)
+    pos, tan, curv = np.zeros((len(s), 2)), np.zeros((len(s), 2)), np.zeros((len(s), 2))
+    ends = np.cumsum([leg.length for leg in route.legs])
+    leg_of = np.minimum(np.searchsorted(ends, s, side="left"), len(route.legs) - 1)
+    begins = ends - [leg.length for leg in route.legs]
+    for k, leg in enumerate(route.legs):
+        sel = leg_of == k
+        ds = s[sel] - begins[k]
+        if leg.zone < 0:
+            a, b = np.asarray(leg.a), np.asarray(leg.b)
+            u = (b - a) / leg.length if leg.length > 0 else np.zeros(2)
+            pos[sel] = a + ds[:, None] * u
+            tan[sel] = u
+            continue
+        z = route.zones[leg.zone]
+        sign = 1.0 if leg.b >= 0 else -1.0
+        ang = leg.a + sign * ds / z.radius
+        radial = np.column_stack([np.cos(ang), np.sin(ang)])
+        pos[sel] = np.asarray(z.center) + z.radius * radial
+        tan[sel] = sign * np.column_stack([-np.sin(ang), np.cos(ang)])
+        curv[sel] = -radial / z.radius
+    return pos, tan, curv

@@ -1,0 +1,368 @@
+"""The pseudo-spectral planner (``method="ps"``): guess, solve, verify between nodes, refine, report.
+
+1. Initial guess: the exact path (default), a straight line (made into one detour on each side of the first
+   zone it crosses; both are solved and the faster kept) or any Plan (a DDPG rollout), resampled onto the
+   mesh at constant speed.
+2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with IPOPT. The zones are imposed at the
+   nodes with radius r (1 + 4 clearance).
+3. Verify: the collocating polynomial of every interval is evaluated densely; where it comes closer than
+   r (1 + clearance) to a zone's centre, that interval is split in two and the problem solved again from the
+   last solution, up to ``max_refinements`` times. The returned polyline samples the polynomial finely
+   enough that its chords stay within clearance r of it, so it clears the zone too.
+4. IPOPT's status becomes the Plan's reason (``solver_failed: <status>``); nothing raises.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Union
+
+import numpy as np
+
+from nogo.geometry import first_disc_entry
+from nogo.plan import Plan, failed_plan, path_plan
+from nogo.planners.exact import Route, route_states, shortest_route
+from nogo.planners.ps import transcription
+from nogo.planners.ps.lgl import interpolation_matrix, lgl_nodes, lgl_weights
+from nogo.scenario import Scenario
+
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+"""IPOPT statuses taken as converged."""
+
+
+@dataclass(frozen=True)
+class PSConfig:
+    """Options of the pseudo-spectral planner."""
+
+    speed: str = "fixed"
+    """Speed model: ``fixed`` (|V| = speed at every node, Fig. 9a) or ``max`` (|V| <= speed, |U| <= u_max)."""
+    n_intervals: int = 4
+    """Mesh intervals N_I (before refinement)."""
+    n_nodes: int = 8
+    """LGL nodes per interval N_i."""
+    init: Union[str, Plan] = "exact"
+    """Initial guess: ``exact``, ``straight`` or a Plan whose points are resampled onto the mesh."""
+    u_max_factor: float = 4.0
+    """``max`` model: |U| <= u_max_factor * speed^2 / (smallest radius), four times the acceleration needed to
+    follow the tightest zone at full speed, so the bound never decides the answer."""
+    clearance: float = 5e-5
+    """Relative margin: nodes keep r (1 + 4 clearance) from a centre, the verified curve r (1 + clearance),
+    and the returned polyline's chords stay within clearance r of the curve."""
+    max_refinements: int = 3
+    """Mesh refinements allowed after a solve that cuts a zone between nodes."""
+    max_iter: int = 500
+    """IPOPT iteration limit per solve."""
+    max_seconds: float = 20.0
+    """IPOPT wall-time limit per solve, seconds."""
+    tol: float = 1e-8
+    """IPOPT convergence tolerance."""
+    dense: int = 64
+    """Points per interval at which the polynomial is checked."""
+
+
+@dataclass(frozen=True)
+class Solution:
+    """One IPOPT solve on one mesh, in length units and seconds."""
+
+    fractions: np.ndarray
+    x: np.ndarray        # (n_global, 4) states
+    u: np.ndarray        # (n_intervals, n_nodes, 2) controls
+    tf: float
+    status: str
+    iterations: int
+    seconds: float
+
+    @property
+    def converged(self) -> bool:
+        return self.status in CONVERGED
+
+
+class PSPlanner:
+    """Multi-interval LGL pseudo-spectral planner; ``plan(scenario)`` returns a :class:`~nogo.plan.Plan`."""
+
+    method = "ps"
+
+    def __init__(self, config: PSConfig | None = None, **options):
+        self.config = replace(config or PSConfig(), **options)
+        if self.config.speed not in ("fixed", "max"):
+            from nogo.errors import NogoError
+            raise NogoError(f"speed must be 'fixed' or 'max', got {self.config.speed!r}")
+        if self.config.n_intervals < 1 or self.config.n_nodes < 3:
+            from nogo.errors import NogoError
+            raise NogoError("the mesh needs at least 1 interval and 3 nodes per interval")
+
+    def plan(self, scenario: Scenario) -> Plan:
+        t0 = time.perf_counter()
+        guesses, how = initial_guesses(scenario, self.config.init)
+        if not guesses:
+            return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
+        best = None
+        for guess in guesses:
+            result = self._solve_refined(scenario, guess)
+            if best is None or _better(result, best):
+                best = result
+        plan = self._to_plan(scenario, best, time.perf_counter() - t0)
+        return replace(plan, details=dict(plan.details, init=how, n_guesses=len(guesses)))
+
+    # ------------------------------------------------------------------------------------------------------
+    def _solve_refined(self, scenario: Scenario, guess: np.ndarray) -> dict:
+        cfg = self.config
+        fractions = np.linspace(0.0, 1.0, cfg.n_intervals + 1)
+        x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed)
+        iterations, seconds, refinements = 0, 0.0, 0
+        while True:
+            sol = solve(scenario, cfg, fractions, x, u, tf)
+            iterations += sol.iterations
+            seconds += sol.seconds
+            if not sol.converged:
+                break
+            depth, bad = check_between_nodes(scenario, sol, cfg)
+            if not bad or refinements >= cfg.max_refinements:
+                break
+            refinements += 1
+            fractions, x, u, tf = refine(sol, bad, cfg.n_nodes)
+        depth, _ = check_between_nodes(scenario, sol, cfg) if sol.converged else (math.nan, [])
+        return {"sol": sol, "iterations": iterations, "solve_seconds": seconds, "refinements": refinements,
+                "penetration": depth}
+
+    def _to_plan(self, scenario: Scenario, best: dict, elapsed: float) -> Plan:
+        sol, cfg = best["sol"], self.config
+        details = {"status": sol.status, "iterations": best["iterations"], "solve_seconds": best["solve_seconds"],
+                   "mesh": {"n_intervals": len(sol.fractions) - 1, "n_nodes": cfg.n_nodes,
+                            "fractions": sol.fractions.tolist()},
+                   "refinements": best["refinements"], "penetration": best["penetration"], "speed": cfg.speed}
+        if not sol.converged:
+            return failed_plan(self.method, scenario, f"solver_failed: {sol.status}", elapsed, **details)
+        points, times = sample_solution(sol, cfg.n_nodes, scenario, cfg.clearance)
+        length = quadrature_length(sol, cfg.n_nodes)
+        details["speed_range"] = [float(v) for v in _speed_range(sol)]
+        plan = path_plan(self.method, points, times, elapsed, length=length, **details)
+        if best["penetration"] > -cfg.clearance * min(z.radius for z in scenario.zones) * 0.999:
+            return replace(plan, success=False, reason="entered_zone", travel_time=math.nan)
+        return plan
+
+
+def _better(a: dict, b: dict) -> bool:
+    ok_a = a["sol"].converged and a["penetration"] <= 0
+    ok_b = b["sol"].converged and b["penetration"] <= 0
+    if ok_a != ok_b:
+        return ok_a
+    return a["sol"].tf < b["sol"].tf
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Initial guesses
+
+
+def initial_guesses(scenario: Scenario, init) -> tuple[list[np.ndarray], str]:
+    """Polylines to start from, and a note of what was done."""
+    if isinstance(init, Plan):
+        return [np.asarray(init.points, float)], f"plan ({init.method})"
+    if init == "exact":
+        route = shortest_route(scenario)
+        return ([route] if route is not None else []), "exact"
+    if init == "straight":
+        start, goal = np.asarray(scenario.start), np.asarray(scenario.goal)
+        line = np.array([start, goal])
+        centers = np.array([z.center for z in scenario.zones])
+        radii = np.array([z.radius for z in scenario.zones])
+        t = first_disc_entry(start, goal, centers, radii)[0]
+        if not np.isfinite(t).any():
+            return [line], "straight (clear)"
+        j = int(np.argmin(t))
+        d = goal - start
+        normal = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+        c = centers[j]
+        detours = [np.array([start, c + normal * side * 1.3 * radii[j], goal]) for side in (1, -1)]
+        return detours, "straight (one detour on each side of the first zone crossed, best kept)"
+    from nogo.errors import NogoError
+    raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {init!r}")
+
+
+def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float):
+    """A route or polyline traversed at constant speed, sampled at the mesh's node times: X, U, t_f."""
+    if isinstance(guess, Route):
+        tf = guess.length / speed
+        times = node_times(fractions, n_nodes, tf)
+        pos, tan, curv = route_states(guess, times * speed)
+        x = np.column_stack([pos, speed * tan])
+        acc = speed**2 * curv
+        u = np.stack([acc[i * (n_nodes - 1):i * (n_nodes - 1) + n_nodes] for i in range(len(fractions) - 1)])
+        return x, u, tf
+    points = guess
+    seg = np.diff(points, axis=0)
+    seg_len = np.linalg.norm(seg, axis=1)
+    keep = seg_len > 1e-12
+    seg, seg_len = seg[keep], seg_len[keep]
+    cum = np.concatenate([[0.0], np.cumsum(seg_len)])
+    tf = cum[-1] / speed
+    times = node_times(fractions, n_nodes, tf)
+    s = np.clip(times * speed, 0.0, cum[-1])
+    k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
+    pos = np.asarray(points)[:-1][keep][k] + ((s - cum[k]) / seg_len[k])[:, None] * seg[k]
+    vel = speed * seg[k] / seg_len[k][:, None]
+    x = np.column_stack([pos, vel])
+    acc = np.gradient(vel, times, axis=0) if len(times) > 2 else np.zeros_like(vel)
+    n_i = len(fractions) - 1
+    u = np.stack([acc[i * (n_nodes - 1):i * (n_nodes - 1) + n_nodes] for i in range(n_i)])
+    return x, np.nan_to_num(u), tf
+
+
+def node_times(fractions: np.ndarray, n_nodes: int, tf: float) -> np.ndarray:
+    """Times of the distinct (global) nodes of a mesh."""
+    tau = lgl_nodes(n_nodes)
+    out = [tf * (fractions[0])]
+    for i in range(len(fractions) - 1):
+        a, b = fractions[i], fractions[i + 1]
+        out.extend(tf * (a + (tau[1:] + 1) / 2 * (b - a)))
+    return np.array(out)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Solve, verify, refine
+
+
+def ipopt_options(cfg: PSConfig) -> tuple[tuple[str, object], ...]:
+    """IPOPT settings from the config."""
+    return (("max_iter", cfg.max_iter), ("max_wall_time", cfg.max_seconds), ("tol", cfg.tol),
+            ("acceptable_tol", 1e3 * cfg.tol), ("mu_strategy", "adaptive"))
+
+
+def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarray, u: np.ndarray,
+          tf: float, speed: str | None = None, extra_options=()) -> Solution:
+    """One IPOPT solve from the guess (x, u, tf) on the mesh ``fractions``, in scaled variables."""
+    n_i = len(fractions) - 1
+    tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed or cfg.speed,
+                             ipopt_options(cfg) + tuple(extra_options))
+    lay = tr.layout
+    R = max(z.radius for z in scenario.zones)
+    V = scenario.speed
+    T = R / V
+    scale_x = np.array([R, R, V, V])
+    scale_u = V * V / R
+    centers = np.array([z.center for z in scenario.zones]) / R
+    radii = np.array([z.radius for z in scenario.zones]) * (1 + 4 * cfg.clearance) / R
+    u_max = cfg.u_max_factor * V * V / min(z.radius for z in scenario.zones) / scale_u
+    p = transcription.parameters(centers, radii, fractions, u_max)
+    lbx, ubx = _variable_bounds(scenario, lay, R, tf / T)
+    z0 = np.clip(lay.join(x / scale_x, u / scale_u, tf / T), lbx, ubx)
+    t0 = time.perf_counter()
+    try:
+        out = tr.solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=tr.lbg, ubg=tr.ubg)
+        stats = tr.solver.stats()
+        status, iters = str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
+        zs = np.asarray(out["x"]).ravel()
+    except RuntimeError as exc:  # an evaluation error inside CasADi: a failed solve, not a crash
+        status, iters, zs = f"error: {str(exc).splitlines()[0][:120]}", 0, z0
+    seconds = time.perf_counter() - t0
+    xs, us, tfs = lay.split(zs)
+    return Solution(fractions, xs * scale_x, us * scale_u, tfs * T, status, iters, seconds)
+
+
+def _variable_bounds(scenario: Scenario, lay, R: float, tf_guess: float):
+    """Positions inside the scenario's bounds, speeds within 2 |V| per axis (loose: never active), start and
+    goal (and a fixed start heading) pinned, t_f between half the straight-line time and far above the guess."""
+    (x0, x1), (y0, y1) = scenario.bounds
+    n = lay.n_global
+    lbx, ubx = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)
+    lbx[:4 * n] = np.tile([x0 / R, y0 / R, -2.0, -2.0], n)
+    ubx[:4 * n] = np.tile([x1 / R, y1 / R, 2.0, 2.0], n)
+    lbx[0:2] = ubx[0:2] = np.asarray(scenario.start) / R
+    lbx[4 * (n - 1):4 * (n - 1) + 2] = ubx[4 * (n - 1):4 * (n - 1) + 2] = np.asarray(scenario.goal) / R
+    if scenario.start_heading is not None:
+        lbx[2] = ubx[2] = math.cos(scenario.start_heading)
+        lbx[3] = ubx[3] = math.sin(scenario.start_heading)
+    straight = math.dist(scenario.start, scenario.goal) / R
+    lbx[-1], ubx[-1] = 0.5 * straight, max(50.0 * tf_guess, 2.0 * straight)
+    return lbx, ubx
+
+
+def interval_polynomials(sol: Solution, n_nodes: int, per_interval: int):
+    """Dense samples of each interval's collocating polynomial: list of (times, positions)."""
+    tau = lgl_nodes(n_nodes)
+    at = np.linspace(-1.0, 1.0, per_interval)
+    m = interpolation_matrix(tau, at)
+    out = []
+    for i in range(len(sol.fractions) - 1):
+        rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+        a, b = sol.fractions[i], sol.fractions[i + 1]
+        out.append((sol.tf * (a + (at + 1) / 2 * (b - a)), m @ sol.x[rows, 0:2]))
+    return out
+
+
+def check_between_nodes(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tuple[float, list[int]]:
+    """Deepest entry of the continuous path into any zone (r - closest distance, length units; <= 0 when
+    clear) and the intervals whose curve comes closer than r (1 + clearance)."""
+    depth, bad = -math.inf, []
+    for i, (_, pos) in enumerate(interval_polynomials(sol, cfg.n_nodes, cfg.dense)):
+        for z in scenario.zones:
+            dist = np.linalg.norm(pos - np.asarray(z.center), axis=1).min()
+            depth = max(depth, z.radius - dist)
+            if dist < z.radius * (1 + cfg.clearance) and i not in bad:
+                bad.append(i)
+    return depth, bad
+
+
+def refine(sol: Solution, bad: list[int], n_nodes: int):
+    """Split the intervals in ``bad`` at their midpoints; the last solution, interpolated, is the guess."""
+    f = list(sol.fractions)
+    new = sorted(set(f) | {(f[i] + f[i + 1]) / 2 for i in bad})
+    fractions = np.array(new)
+    times = node_times(fractions, n_nodes, sol.tf)
+    x = evaluate_states(sol, n_nodes, times)
+    acc = np.gradient(x[:, 2:4], times, axis=0)
+    u = np.stack([acc[i * (n_nodes - 1):i * (n_nodes - 1) + n_nodes] for i in range(len(fractions) - 1)])
+    return fractions, x, u, sol.tf
+
+
+def evaluate_states(sol: Solution, n_nodes: int, times: np.ndarray) -> np.ndarray:
+    """The solution's states (polynomial interpolation in each interval) at the given times."""
+    tau = lgl_nodes(n_nodes)
+    edges = sol.fractions * sol.tf
+    out = np.empty((len(times), 4))
+    for k, t in enumerate(times):
+        i = int(np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(edges) - 2))
+        a, b = edges[i], edges[i + 1]
+        rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+        m = interpolation_matrix(tau, [2 * (t - a) / (b - a) - 1])
+        out[k] = (m @ sol.x[rows])[0]
+    return out
+
+
+def sample_solution(sol: Solution, n_nodes: int, scenario: Scenario, clearance: float):
+    """The path as a polyline: each interval sampled so that chords stay within clearance * r of the curve
+    (chord depth ds^2 / (8 r) <= clearance r, i.e. ds <= r sqrt(8 clearance))."""
+    r_min = min(z.radius for z in scenario.zones)
+    ds_max = r_min * math.sqrt(8 * clearance)
+    pts, times = [sol.x[:1, 0:2]], [np.zeros(1)]
+    for i in range(len(sol.fractions) - 1):
+        rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+        arc = np.linalg.norm(np.diff(sol.x[rows, 0:2], axis=0), axis=1).sum()
+        n = max(n_nodes, int(math.ceil(arc / ds_max)) + 1)
+        (t, pos), = interval_polynomials(_one_interval(sol, i, n_nodes), n_nodes, n)
+        pts.append(pos[1:])
+        times.append(t[1:])
+    return np.concatenate(pts), np.concatenate(times)
+
+
+def _one_interval(sol: Solution, i: int, n_nodes: int) -> Solution:
+    rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+    return replace(sol, fractions=sol.fractions[i:i + 2], x=sol.x[rows], u=sol.u[i:i + 1])
+
+
+def quadrature_length(sol: Solution, n_nodes: int) -> float:
+    """Path length by eq. (15)'s quadrature: sum_i h_i / 2 sum_k w_k |V_ik|."""
+    w = lgl_weights(n_nodes)
+    total = 0.0
+    for i in range(len(sol.fractions) - 1):
+        rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+        h = sol.tf * (sol.fractions[i + 1] - sol.fractions[i])
+        total += h / 2 * float(w @ np.linalg.norm(sol.x[rows, 2:4], axis=1))
+    return total
+
+
+def _speed_range(sol: Solution) -> tuple[float, float]:
+    v = np.linalg.norm(sol.x[:, 2:4], axis=1)
+    return float(v.min()), float(v.max())

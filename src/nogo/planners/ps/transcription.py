@@ -1,0 +1,135 @@
+"""Multi-interval LGL transcription of the minimum-time problem (the paper's eqs. 14-17) on CasADi / IPOPT.
+
+State S = [Px, Py, Vx, Vy], control U = [dVx/dt, dVy/dt]; interval i spans the fractions [f_i, f_{i+1}] of the
+free final time t_f and holds N_i LGL nodes. Within it, with h_i = t_f (f_{i+1} - f_i),
+
+    D P_i = h_i / 2 V_i,    D V_i = h_i / 2 U_i                      (dynamics, collocated)
+
+The last node of an interval *is* the first of the next (one set of variables, so eq. 16's continuity holds
+by construction and each shared node is constrained once); controls belong to their interval and may jump.
+Objective: min t_f (eq. 17), i.e. eq. 15's quadrature of L = 1. Zones: |P - c|^2 >= r^2 at every node.
+Speed models: ``fixed`` |V| = speed at every node (Fig. 9a); ``max`` |V| <= speed and |U| <= u_max (Fig. 9b).
+
+Everything is scaled: lengths by the largest zone radius R, speeds by |V|, times by R / |V|. The NLP is built
+once per (mesh size, zones, speed model) and reused: start, goal and heading enter through variable bounds,
+zones, interval fractions and u_max through parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from nogo.planners.ps.lgl import lgl_diff_matrix, lgl_weights
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where each quantity sits in the decision vector z = [X (n_global x 4), U (n_intervals x n x 2), t_f]."""
+
+    n_intervals: int
+    n_nodes: int
+    n_zones: int
+
+    @property
+    def n_global(self) -> int:
+        """Distinct state nodes: intervals share their end nodes."""
+        return self.n_intervals * (self.n_nodes - 1) + 1
+
+    @property
+    def n_controls(self) -> int:
+        return self.n_intervals * self.n_nodes
+
+    @property
+    def size(self) -> int:
+        return 4 * self.n_global + 2 * self.n_controls + 1
+
+    def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """X (n_global, 4), U (n_intervals, n_nodes, 2), t_f from a decision vector."""
+        nx = 4 * self.n_global
+        x = np.asarray(z[:nx]).reshape(self.n_global, 4)
+        u = np.asarray(z[nx:nx + 2 * self.n_controls]).reshape(self.n_intervals, self.n_nodes, 2)
+        return x, u, float(z[-1])
+
+    def join(self, x: np.ndarray, u: np.ndarray, tf: float) -> np.ndarray:
+        return np.concatenate([np.ravel(x), np.ravel(u), [tf]])
+
+    def interval_rows(self, i: int) -> slice:
+        """Global node indices of interval i."""
+        return slice(i * (self.n_nodes - 1), i * (self.n_nodes - 1) + self.n_nodes)
+
+
+@dataclass(frozen=True)
+class Transcription:
+    """A built NLP: the IPOPT solver, the constraint bounds and the layout."""
+
+    layout: Layout
+    speed_model: str
+    solver: ca.Function
+    lbg: np.ndarray
+    ubg: np.ndarray
+
+
+def parameters(centers: np.ndarray, radii: np.ndarray, fractions: np.ndarray, u_max: float) -> np.ndarray:
+    """The parameter vector: zone centres and radii (scaled), interval fractions, u_max (scaled)."""
+    return np.concatenate([np.ravel(centers), np.ravel(radii), np.ravel(fractions), [u_max]])
+
+
+@lru_cache(maxsize=32)
+def build(n_intervals: int, n_nodes: int, n_zones: int, speed_model: str,
+          ipopt_options: tuple[tuple[str, object], ...] = ()) -> Transcription:
+    """Build the transcribed NLP for one mesh size; cached, so later solves only pay for IPOPT.
+    ``ipopt_options`` are (name, value) pairs without the ``ipopt.`` prefix."""
+    lay = Layout(n_intervals, n_nodes, n_zones)
+    z = ca.SX.sym("z", lay.size)
+    p = ca.SX.sym("p", 3 * n_zones + n_intervals + 1 + 1)
+    nx = 4 * lay.n_global
+    # ---- decision variables ----------------------------------------------------------------------------
+    X = ca.reshape(z[:nx], 4, lay.n_global).T                       # rows are nodes
+    U = ca.reshape(z[nx:nx + 2 * lay.n_controls], 2, lay.n_controls).T
+    tf = z[-1]
+    centers = ca.reshape(p[:2 * n_zones], 2, n_zones).T
+    radii = p[2 * n_zones:3 * n_zones]
+    fractions = p[3 * n_zones:3 * n_zones + n_intervals + 1]
+    u_max = p[-1]
+    D = ca.DM(lgl_diff_matrix(n_nodes))
+    g, lbg, ubg = [], [], []
+
+    def add(expr, lo, hi):
+        g.append(ca.vec(expr))
+        k = expr.numel()
+        lbg.append(np.full(k, lo))
+        ubg.append(np.full(k, hi))
+
+    # ---- dynamics, collocated in each interval ----------------------------------------------------------
+    for i in range(n_intervals):
+        rows = lay.interval_rows(i)
+        Xi = X[rows.start:rows.stop, :]
+        Ui = U[i * n_nodes:(i + 1) * n_nodes, :]
+        half_h = tf * (fractions[i + 1] - fractions[i]) / 2
+        add(D @ Xi[:, 0:2] - half_h * Xi[:, 2:4], 0.0, 0.0)
+        add(D @ Xi[:, 2:4] - half_h * Ui, 0.0, 0.0)
+    # ---- path constraints: each zone at every node, once -------------------------------------------------
+    for j in range(n_zones):
+        d2 = (X[:, 0] - centers[j, 0]) ** 2 + (X[:, 1] - centers[j, 1]) ** 2
+        add(d2 - radii[j] ** 2, 0.0, np.inf)
+    # ---- speed model ------------------------------------------------------------------------------------
+    v2 = X[:, 2] ** 2 + X[:, 3] ** 2
+    if speed_model == "fixed":
+        add(v2 - 1.0, 0.0, 0.0)
+    elif speed_model == "max":
+        add(v2 - 1.0, -np.inf, 0.0)
+        add(U[:, 0] ** 2 + U[:, 1] ** 2 - u_max**2, -np.inf, 0.0)
+    else:
+        raise ValueError(f"speed model must be 'fixed' or 'max', got {speed_model!r}")
+    # ---- objective: eq. (15) with L = 1 and no Mayer term, i.e. t_f -------------------------------------
+    w = lgl_weights(n_nodes)
+    objective = sum(tf * (fractions[i + 1] - fractions[i]) / 2 * float(w.sum()) for i in range(n_intervals))
+    nlp = {"x": z, "p": p, "f": objective, "g": ca.vertcat(*g)}
+    opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"}
+    opts.update({f"ipopt.{k}": v for k, v in ipopt_options})
+    solver = ca.nlpsol("ps", "ipopt", nlp, opts)
+    return Transcription(lay, speed_model, solver, np.concatenate(lbg), np.concatenate(ubg))
