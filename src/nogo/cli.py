@@ -32,6 +32,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan one path and print (or plot) it")
     _add_scenario_args(p)
     p.add_argument("--method", default="exact", choices=sorted(PLANNERS), help="planner (default: exact)")
+    ps = p.add_argument_group("pseudo-spectral options (--method ps)")
+    ps.add_argument("--speed", choices=("fixed", "max"), help="speed model: |V| = speed, or |V| <= speed")
+    ps.add_argument("--intervals", type=_positive_int, metavar="N", help="mesh intervals (default 4)")
+    ps.add_argument("--nodes", type=_positive_int, metavar="K", help="LGL nodes per interval (default 8)")
+    ps.add_argument("--init", choices=("exact", "straight"), help="initial guess (default exact)")
     p.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     p.add_argument("--plot", metavar="PNG", help="draw the zones, start, goal and path to this file")
     p.set_defaults(run=_cmd_plan)
@@ -41,6 +46,28 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument("--out", required=True, metavar="PNG", help="output image")
     h.set_defaults(run=_cmd_heatmap)
     return parser
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+PS_OPTIONS = {"speed": "speed", "intervals": "n_intervals", "nodes": "n_nodes", "init": "init"}
+"""CLI flag -> PSConfig field."""
+
+
+def planner_options(args: argparse.Namespace) -> dict:
+    """Planner options from the flags; method-specific flags given to another method are an error."""
+    given = {flag: getattr(args, flag) for flag in PS_OPTIONS if getattr(args, flag, None) is not None}
+    if given and args.method != "ps":
+        raise NogoError(f"--{next(iter(given))} applies to --method ps only")
+    return {PS_OPTIONS[flag]: value for flag, value in given.items()}
 
 
 def _add_scenario_args(p: argparse.ArgumentParser, with_start: bool = True) -> None:
@@ -58,7 +85,7 @@ def load_cli_scenario(args: argparse.Namespace) -> Scenario:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = load_cli_scenario(args)
-    result = plan(scenario, method=args.method)
+    result = plan(scenario, method=args.method, **planner_options(args))
     optimum = exact_length(scenario)
     if args.json:
         out = result.to_dict()
@@ -76,14 +103,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def format_plan(scenario: Scenario, result: Plan, optimum: float) -> str:
-    """A few aligned lines for a person: outcome, length, time, gap to the exact optimum."""
-    gap = (result.length / optimum - 1) * 100 if math.isfinite(optimum) and result.success else math.nan
+    """A few aligned lines for a person: outcome, length, time, gap in travel time to the exact optimum."""
+    best_time = optimum / scenario.speed
+    gap = (result.travel_time / best_time - 1) * 100 if math.isfinite(optimum) and result.success else math.nan
     lines = [
         f"{result.method} plan on '{scenario.name}' from {list(scenario.start)} to {list(scenario.goal)}",
         f"  success       {'yes' if result.success else 'no'} ({result.reason})",
         f"  length        {result.length:.6f}",
         f"  travel time   {result.travel_time:.6f} s",
-        f"  exact optimum {optimum:.6f} (gap {gap:+.4f} %)" if math.isfinite(optimum)
+        f"  exact optimum {optimum:.6f} long, {best_time:.6f} s (gap {gap:+.4f} %)" if math.isfinite(optimum)
         else "  exact optimum none: the goal cannot be reached",
         f"  compute       {result.compute_seconds * 1e3:.3f} ms",
         f"  points        {len(result.points)}",

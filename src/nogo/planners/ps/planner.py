@@ -56,8 +56,8 @@ class PSConfig:
     """IPOPT iteration limit per solve."""
     max_seconds: float = 20.0
     """IPOPT wall-time limit per solve, seconds."""
-    tol: float = 1e-8
-    """IPOPT convergence tolerance."""
+    tol: float = 1e-7
+    """IPOPT convergence tolerance (scaled problem)."""
     dense: int = 64
     """Points per interval at which the polynomial is checked."""
 
@@ -99,23 +99,25 @@ class PSPlanner:
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
         best = None
+        warm = not isinstance(self.config.init, Plan) and self.config.init == "exact"
         for guess in guesses:
-            result = self._solve_refined(scenario, guess)
+            result = self._solve_refined(scenario, guess, warm)
             if best is None or _better(result, best):
                 best = result
         plan = self._to_plan(scenario, best, time.perf_counter() - t0)
         return replace(plan, details=dict(plan.details, init=how, n_guesses=len(guesses)))
 
     # ------------------------------------------------------------------------------------------------------
-    def _solve_refined(self, scenario: Scenario, guess: np.ndarray) -> dict:
+    def _solve_refined(self, scenario: Scenario, guess, warm: bool) -> dict:
         cfg = self.config
-        fractions = np.linspace(0.0, 1.0, cfg.n_intervals + 1)
+        fractions = initial_mesh(guess, cfg.n_intervals)
         x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed)
-        iterations, seconds, refinements = 0, 0.0, 0
+        iterations, seconds, refinements, phases = 0, 0.0, 0, []
         while True:
-            sol = solve(scenario, cfg, fractions, x, u, tf)
-            iterations += sol.iterations
-            seconds += sol.seconds
+            sol, steps = self._solve_mesh(scenario, fractions, x, u, tf, warm)
+            phases.extend(steps)
+            iterations += sum(st[2] for st in steps)
+            seconds += sum(st[3] for st in steps)
             if not sol.converged:
                 break
             depth, bad = check_between_nodes(scenario, sol, cfg)
@@ -123,21 +125,44 @@ class PSPlanner:
                 break
             refinements += 1
             fractions, x, u, tf = refine(sol, bad, cfg.n_nodes)
-        depth, _ = check_between_nodes(scenario, sol, cfg) if sol.converged else (math.nan, [])
+            warm = True
+        depth = check_between_nodes(scenario, sol, cfg)[0] if sol.converged else math.nan
         return {"sol": sol, "iterations": iterations, "solve_seconds": seconds, "refinements": refinements,
-                "penetration": depth}
+                "penetration": depth, "phases": phases}
+
+    def _solve_mesh(self, scenario: Scenario, fractions, x, u, tf, warm: bool):
+        """``max``: one solve. ``fixed``: the max-speed model first (fast and robust), then the fixed-speed
+        model from its answer; if that fails, the fixed-speed model from the guess itself."""
+        cfg, steps = self.config, []
+
+        def run(model, x, u, tf, warm):
+            sol = solve(scenario, cfg, fractions, x, u, tf, model, warm)
+            steps.append((model, sol.status, sol.iterations, sol.seconds))
+            return sol
+
+        relaxed = run("max", x, u, tf, warm)
+        if cfg.speed == "max":
+            return relaxed, steps
+        if relaxed.converged:
+            fixed = run("fixed", relaxed.x, relaxed.u, relaxed.tf, True)
+            if fixed.converged:
+                return fixed, steps
+        return run("fixed", x, u, tf, warm), steps
 
     def _to_plan(self, scenario: Scenario, best: dict, elapsed: float) -> Plan:
         sol, cfg = best["sol"], self.config
         details = {"status": sol.status, "iterations": best["iterations"], "solve_seconds": best["solve_seconds"],
                    "mesh": {"n_intervals": len(sol.fractions) - 1, "n_nodes": cfg.n_nodes,
                             "fractions": sol.fractions.tolist()},
-                   "refinements": best["refinements"], "penetration": best["penetration"], "speed": cfg.speed}
+                   "refinements": best["refinements"], "penetration": best["penetration"], "speed": cfg.speed,
+                   "phases": [{"model": m, "status": st, "iterations": it, "seconds": sec}
+                              for m, st, it, sec in best["phases"]]}
         if not sol.converged:
             return failed_plan(self.method, scenario, f"solver_failed: {sol.status}", elapsed, **details)
         points, times = sample_solution(sol, cfg.n_nodes, scenario, cfg.clearance)
         length = quadrature_length(sol, cfg.n_nodes)
         details["speed_range"] = [float(v) for v in _speed_range(sol)]
+        details["initial_heading"] = math.atan2(sol.x[0, 3], sol.x[0, 2])
         plan = path_plan(self.method, points, times, elapsed, length=length, **details)
         if best["penetration"] > -cfg.clearance * min(z.radius for z in scenario.zones) * 0.999:
             return replace(plan, success=False, reason="entered_zone", travel_time=math.nan)
@@ -179,6 +204,21 @@ def initial_guesses(scenario: Scenario, init) -> tuple[list[np.ndarray], str]:
         return detours, "straight (one detour on each side of the first zone crossed, best kept)"
     from nogo.errors import NogoError
     raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {init!r}")
+
+
+def initial_mesh(guess, n_intervals: int) -> np.ndarray:
+    """Interval boundaries as fractions of t_f. For an exact route they fall on its tangent points, so that
+    no interval holds a jump in curvature (polynomials then fit straight legs exactly and arcs spectrally):
+    every leg gets one interval, the rest go to the longest legs. Otherwise the mesh is uniform."""
+    if not isinstance(guess, Route) or len(guess.legs) > n_intervals or len(guess.legs) == 1:
+        return np.linspace(0.0, 1.0, n_intervals + 1)
+    lengths = np.array([leg.length for leg in guess.legs])
+    counts = np.ones(len(lengths), dtype=int)
+    for _ in range(n_intervals - len(lengths)):
+        counts[np.argmax(lengths / counts)] += 1
+    edges = np.concatenate([[0.0], np.cumsum(lengths)]) / guess.length
+    parts = [np.linspace(edges[k], edges[k + 1], counts[k] + 1)[:-1] for k in range(len(lengths))]
+    return np.concatenate(parts + [[1.0]])
 
 
 def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float):
@@ -224,18 +264,21 @@ def node_times(fractions: np.ndarray, n_nodes: int, tf: float) -> np.ndarray:
 # Solve, verify, refine
 
 
-def ipopt_options(cfg: PSConfig) -> tuple[tuple[str, object], ...]:
-    """IPOPT settings from the config."""
-    return (("max_iter", cfg.max_iter), ("max_wall_time", cfg.max_seconds), ("tol", cfg.tol),
-            ("acceptable_tol", 1e3 * cfg.tol), ("mu_strategy", "adaptive"))
+def ipopt_options(cfg: PSConfig, warm: bool) -> tuple[tuple[str, object], ...]:
+    """IPOPT settings. From a good guess (the exact path, or an earlier solution) a small, monotone barrier
+    parameter keeps the point where it is; from a poor one IPOPT's adaptive strategy does better."""
+    base = (("max_iter", cfg.max_iter), ("max_wall_time", cfg.max_seconds), ("tol", cfg.tol),
+            ("acceptable_tol", 1e3 * cfg.tol))
+    if warm:
+        return base + (("mu_strategy", "monotone"), ("mu_init", 1e-5))
+    return base + (("mu_strategy", "adaptive"),)
 
 
 def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarray, u: np.ndarray,
-          tf: float, speed: str | None = None, extra_options=()) -> Solution:
+          tf: float, speed: str, warm: bool) -> Solution:
     """One IPOPT solve from the guess (x, u, tf) on the mesh ``fractions``, in scaled variables."""
     n_i = len(fractions) - 1
-    tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed or cfg.speed,
-                             ipopt_options(cfg) + tuple(extra_options))
+    tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed, ipopt_options(cfg, warm))
     lay = tr.layout
     R = max(z.radius for z in scenario.zones)
     V = scenario.speed
@@ -321,13 +364,13 @@ def evaluate_states(sol: Solution, n_nodes: int, times: np.ndarray) -> np.ndarra
     """The solution's states (polynomial interpolation in each interval) at the given times."""
     tau = lgl_nodes(n_nodes)
     edges = sol.fractions * sol.tf
+    which = np.clip(np.searchsorted(edges, times, side="right") - 1, 0, len(edges) - 2)
     out = np.empty((len(times), 4))
-    for k, t in enumerate(times):
-        i = int(np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(edges) - 2))
+    for i in np.unique(which):
+        sel = which == i
         a, b = edges[i], edges[i + 1]
         rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
-        m = interpolation_matrix(tau, [2 * (t - a) / (b - a) - 1])
-        out[k] = (m @ sol.x[rows])[0]
+        out[sel] = interpolation_matrix(tau, 2 * (times[sel] - a) / (b - a) - 1) @ sol.x[rows]
     return out
 
 

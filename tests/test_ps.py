@@ -1,0 +1,110 @@
+import math
+
+import numpy as np
+import pytest
+
+from nogo.plan import judge_path
+from nogo.planners import exact_length, plan
+from nogo.planners.ps import PSPlanner
+from nogo.scenario import Scenario, Zone
+
+pytest.importorskip("casadi")
+
+
+def gap(p, scenario) -> float:
+    return p.travel_time / (exact_length(scenario) / scenario.speed) - 1
+
+
+@pytest.mark.parametrize("speed", ["fixed", "max"])
+def test_paper_case_within_a_tenth_of_a_percent(paper, speed):
+    p = plan(paper, "ps", speed=speed)
+    assert p.success and p.reason == "reached"
+    assert 0 <= gap(p, paper) < 1e-3
+    assert p.details["status"] == "Solve_Succeeded" and p.details["penetration"] < 0
+    assert judge_path(paper, p.points, stop_at_goal=False).success
+    assert np.allclose(p.points[0], paper.start) and np.allclose(p.points[-1], paper.goal)
+    if speed == "fixed":
+        lo, hi = p.details["speed_range"]
+        assert lo == pytest.approx(200.0, rel=1e-6) and hi == pytest.approx(200.0, rel=1e-6)
+        assert p.length == pytest.approx(p.travel_time * 200.0, rel=1e-6)
+
+
+def random_scenarios(n_zones: int, count: int, seed: int):
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        zones = tuple(Zone(tuple(rng.uniform(-250, 250, 2)), float(rng.uniform(80, 200))) for _ in range(n_zones))
+        try:
+            s = Scenario(start=tuple(rng.uniform(-550, 550, 2)), goal=tuple(rng.uniform(-550, 550, 2)), zones=zones)
+        except ValueError:
+            continue
+        if math.isfinite(exact_length(s)) and plan(s, "exact").success:
+            out.append(s)
+    return out
+
+
+@pytest.mark.parametrize("scenario", random_scenarios(1, 4, 11) + random_scenarios(2, 3, 12),
+                         ids=lambda s: f"{len(s.zones)}zones")
+def test_random_scenarios_within_half_a_percent(scenario):
+    p = plan(scenario, "ps")
+    assert p.success, p.reason
+    assert -1e-6 <= gap(p, scenario) < 5e-3
+    assert judge_path(scenario, p.points, stop_at_goal=False).success
+
+
+def test_a_path_cutting_between_nodes_is_caught_and_refined(paper):
+    coarse = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=0, speed="max")
+    assert not coarse.success and coarse.reason == "entered_zone"
+    assert coarse.details["status"] == "Solve_Succeeded"  # IPOPT is satisfied: only the check catches it
+    assert coarse.details["penetration"] > 1.0
+    refined = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=4, speed="max")
+    assert refined.success and refined.details["refinements"] >= 1
+    assert refined.details["mesh"]["n_intervals"] > 1 and refined.details["penetration"] < 0
+    assert gap(refined, paper) < 1e-3
+
+
+def test_an_impossible_problem_is_a_failed_result():
+    # a wall of two overlapping zones across the whole width of the bounds: no way through
+    s = Scenario(start=(0.0, 500.0), goal=(0.0, -500.0),
+                 zones=(Zone((-300.0, 0.0), 320.0), Zone((300.0, 0.0), 320.0)))
+    p = plan(s, "ps", init="straight")
+    assert not p.success and p.reason.startswith("solver_failed: ")
+    assert p.details["status"] in p.reason
+
+
+def test_iteration_limit_is_a_failed_result(paper):
+    p = plan(paper, "ps", max_iter=1, init="straight")
+    assert not p.success and p.reason == "solver_failed: Maximum_Iterations_Exceeded"
+
+
+def test_straight_guess_does_not_take_the_long_way():
+    for start in [(440.0, 380.0), (-300.0, 450.0), (150.0, 500.0)]:
+        s = Scenario().with_start(*start)
+        p = plan(s, "ps", init="straight")
+        assert p.success and gap(p, s) < 5e-3, start
+        assert "each side" in p.details["init"] and p.details["n_guesses"] == 2
+
+
+def test_any_plan_is_an_initial_guess(paper):
+    rough = plan(paper.with_start(400.0, 400.0), "exact")
+    p = PSPlanner(init=rough, speed="max").plan(paper)
+    assert p.success and gap(p, paper) < 1e-3 and p.details["init"] == "plan (exact)"
+
+
+def test_fixed_start_heading_is_kept(paper):
+    s = Scenario(start_heading=0.0)
+    p = plan(s, "ps")
+    assert p.success and p.details["initial_heading"] == pytest.approx(0.0, abs=1e-9)
+    assert p.travel_time > exact_length(s) / s.speed  # turning from due east costs time
+    free = plan(paper, "ps")
+    assert free.details["initial_heading"] != pytest.approx(0.0, abs=1e-2)
+
+
+def test_bad_options_are_clear_errors():
+    from nogo.errors import NogoError
+    with pytest.raises(NogoError, match="speed"):
+        PSPlanner(speed="warp")
+    with pytest.raises(NogoError, match="3 nodes"):
+        PSPlanner(n_nodes=2)
+    with pytest.raises(NogoError, match="init"):
+        PSPlanner(init="magic").plan(Scenario())
