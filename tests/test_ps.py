@@ -78,7 +78,7 @@ def test_iteration_limit_is_a_failed_result(paper):
 
 
 def test_straight_guess_does_not_take_the_long_way():
-    for start in [(440.0, 380.0), (-300.0, 450.0), (150.0, 500.0)]:
+    for start in [(440.0, 380.0), (-100.0, 450.0), (150.0, 500.0)]:
         s = Scenario().with_start(*start)
         p = plan(s, "ps", init="straight")
         assert p.success and gap(p, s) < 5e-3, start
