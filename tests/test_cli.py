@@ -68,3 +68,19 @@ def test_bad_input_is_one_line_and_exit_code_2(args, words, tmp_path):
     assert "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and words in lines[0], r.stderr
+
+
+def test_plan_ps_json_carries_the_solver_details(capsys):
+    pytest.importorskip("casadi")
+    assert main(["plan", "--method", "ps", "--speed", "max", "--intervals", "5", "--nodes", "6", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == "ps" and out["success"]
+    d = out["details"]
+    assert d["speed"] == "max" and d["mesh"]["n_nodes"] == 6 and d["mesh"]["n_intervals"] >= 5
+    assert d["iterations"] > 0 and d["status"].startswith("Solve") and d["penetration"] < 0
+    assert abs(out["travel_time"] / (PAPER_LENGTH / 200) - 1) < 1e-3
+
+
+def test_ps_flags_with_another_method_are_refused():
+    r = run_cli("plan", "--method", "exact", "--speed", "max")
+    assert r.returncode == 2 and "--speed applies to --method ps only" in r.stderr

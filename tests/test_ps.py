@@ -6,6 +6,7 @@ import pytest
 from nogo.plan import judge_path
 from nogo.planners import exact_length, plan
 from nogo.planners.ps import PSPlanner
+from nogo.planners.ps.planner import CONVERGED
 from nogo.scenario import Scenario, Zone
 
 pytest.importorskip("casadi")
@@ -20,7 +21,7 @@ def test_paper_case_within_a_tenth_of_a_percent(paper, speed):
     p = plan(paper, "ps", speed=speed)
     assert p.success and p.reason == "reached"
     assert 0 <= gap(p, paper) < 1e-3
-    assert p.details["status"] == "Solve_Succeeded" and p.details["penetration"] < 0
+    assert p.details["status"] in CONVERGED and p.details["penetration"] < 0
     assert judge_path(paper, p.points, stop_at_goal=False).success
     assert np.allclose(p.points[0], paper.start) and np.allclose(p.points[-1], paper.goal)
     if speed == "fixed":

@@ -73,6 +73,8 @@ class Solution:
     status: str
     iterations: int
     seconds: float
+    multipliers: tuple[np.ndarray, np.ndarray] | None = None
+    """IPOPT's (lam_x, lam_g) at the answer, scaled; they warm-start a follow-up solve."""
 
     @property
     def converged(self) -> bool:
@@ -131,23 +133,25 @@ class PSPlanner:
                 "penetration": depth, "phases": phases}
 
     def _solve_mesh(self, scenario: Scenario, fractions, x, u, tf, warm: bool):
-        """``max``: one solve. ``fixed``: the max-speed model first (fast and robust), then the fixed-speed
-        model from its answer; if that fails, the fixed-speed model from the guess itself."""
+        """``max``: one solve. ``fixed``: one solve; should IPOPT fail (rare: a restoration failure on the
+        |V| = speed equalities), the max-speed model from the same guess, whose answer (primal and dual)
+        starts the fixed-speed model again."""
         cfg, steps = self.config, []
 
-        def run(model, x, u, tf, warm):
-            sol = solve(scenario, cfg, fractions, x, u, tf, model, warm)
+        def run(model, x, u, tf, warm, multipliers=None):
+            sol = solve(scenario, cfg, fractions, x, u, tf, model, warm, multipliers)
             steps.append((model, sol.status, sol.iterations, sol.seconds))
             return sol
 
+        first = run(cfg.speed, x, u, tf, warm)
+        if first.converged or cfg.speed == "max":
+            return first, steps
         relaxed = run("max", x, u, tf, warm)
-        if cfg.speed == "max":
-            return relaxed, steps
         if relaxed.converged:
-            fixed = run("fixed", relaxed.x, relaxed.u, relaxed.tf, True)
-            if fixed.converged:
-                return fixed, steps
-        return run("fixed", x, u, tf, warm), steps
+            again = run("fixed", relaxed.x, relaxed.u, relaxed.tf, True, relaxed.multipliers)
+            if again.converged:
+                return again, steps
+        return first, steps
 
     def _to_plan(self, scenario: Scenario, best: dict, elapsed: float) -> Plan:
         sol, cfg = best["sol"], self.config
@@ -274,11 +278,20 @@ def ipopt_options(cfg: PSConfig, warm: bool) -> tuple[tuple[str, object], ...]:
     return base + (("mu_strategy", "adaptive"),)
 
 
+WARM_START = (("warm_start_init_point", "yes"), ("warm_start_bound_push", 1e-9),
+              ("warm_start_mult_bound_push", 1e-9), ("warm_start_slack_bound_push", 1e-9), ("mu_init", 1e-7))
+"""IPOPT options for a primal-dual warm start (the later mu_init overrides the earlier)."""
+
+
 def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarray, u: np.ndarray,
-          tf: float, speed: str, warm: bool) -> Solution:
-    """One IPOPT solve from the guess (x, u, tf) on the mesh ``fractions``, in scaled variables."""
+          tf: float, speed: str, warm: bool, multipliers=None) -> Solution:
+    """One IPOPT solve from the guess (x, u, tf) on the mesh ``fractions``, in scaled variables;
+    ``multipliers`` (from a solve of the same mesh) make it a primal-dual warm start."""
     n_i = len(fractions) - 1
-    tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed, ipopt_options(cfg, warm))
+    options = ipopt_options(cfg, warm)
+    if multipliers is not None:
+        options += WARM_START
+    tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed, options)
     lay = tr.layout
     R = max(z.radius for z in scenario.zones)
     V = scenario.speed
@@ -291,17 +304,21 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
     p = transcription.parameters(centers, radii, fractions, u_max)
     lbx, ubx = _variable_bounds(scenario, lay, R, tf / T)
     z0 = np.clip(lay.join(x / scale_x, u / scale_u, tf / T), lbx, ubx)
+    args = {"x0": z0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
+    if multipliers is not None:
+        args["lam_x0"], args["lam_g0"] = multipliers[0], multipliers[1][:len(tr.lbg)]
     t0 = time.perf_counter()
     try:
-        out = tr.solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=tr.lbg, ubg=tr.ubg)
+        out = tr.solver(**args)
         stats = tr.solver.stats()
         status, iters = str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
         zs = np.asarray(out["x"]).ravel()
+        duals = (np.asarray(out["lam_x"]).ravel(), np.asarray(out["lam_g"]).ravel())
     except RuntimeError as exc:  # an evaluation error inside CasADi: a failed solve, not a crash
-        status, iters, zs = f"error: {str(exc).splitlines()[0][:120]}", 0, z0
+        status, iters, zs, duals = f"error: {str(exc).splitlines()[0][:120]}", 0, z0, None
     seconds = time.perf_counter() - t0
     xs, us, tfs = lay.split(zs)
-    return Solution(fractions, xs * scale_x, us * scale_u, tfs * T, status, iters, seconds)
+    return Solution(fractions, xs * scale_x, us * scale_u, tfs * T, status, iters, seconds, duals)
 
 
 def _variable_bounds(scenario: Scenario, lay, R: float, tf_guess: float):

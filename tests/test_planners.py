@@ -1,0 +1,32 @@
+"""Every planner against the exact one, on the same scenarios (rockit's pattern: one problem, every method)."""
+
+import numpy as np
+import pytest
+
+from nogo.plan import judge_path
+from nogo.planners import PLANNERS, exact_length, plan
+from nogo.scenario import Scenario, Zone
+
+SCENARIOS = {
+    "paper": Scenario(),
+    "west_start": Scenario().with_start(-500.0, 300.0),
+    "two_zones": Scenario(start=(500.0, 450.0), goal=(-450.0, -400.0),
+                          zones=(Zone((0.0, 0.0), 180.0), Zone((-300.0, -150.0), 90.0))),
+}
+TOLERANCE = {"exact": 1e-12, "ps": 5e-3}
+"""Largest relative gap in travel time to the exact optimum each method may have."""
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+@pytest.mark.parametrize("method", sorted(PLANNERS))
+def test_every_planner_reaches_the_goal_near_the_exact_optimum(method, name):
+    if method == "ps":
+        pytest.importorskip("casadi")
+    s = SCENARIOS[name]
+    p = plan(s, method)
+    assert p.method == method and p.success and p.reason == "reached"
+    best = exact_length(s) / s.speed
+    assert -1e-9 <= p.travel_time / best - 1 <= TOLERANCE[method]
+    assert judge_path(s, p.points, stop_at_goal=False).success
+    assert p.compute_seconds > 0 and len(p.times) == len(p.points)
+    assert np.all(np.diff(p.times) >= 0)
