@@ -56,7 +56,7 @@ def grid_rows(spacing: float) -> None:
             p = plan(s.with_start(*start), planner=planner)
             ok.append(p.success)
             secs.append(p.compute_seconds)
-            if p.success:
+            if p.success and b > 0:  # b = 0: the start is the goal
                 gaps.append(p.travel_time / b - 1)
             else:
                 failures.append((tuple(start), p.reason))

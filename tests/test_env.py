@@ -66,7 +66,10 @@ def test_reward_at_given_points(paper):
     got = step_reward(cfg, paper, pts, [0.0, 0.2, -0.3])
     # at the goal: w1 * 1 - w2 * N(goal, O); at the centre: w1 * N(O, goal) - w2 * 1 - w3 * 0.04
     s = 1 / (40000.0**2 - 100.0**2)
-    q = lambda dx, dy: s * (40000 * dx * dx - 200 * dx * dy + 40000 * dy * dy)  # d^T Sigma^-1 d
+
+    def q(dx, dy):  # d^T Sigma^-1 d
+        return s * (40000 * dx * dx - 200 * dx * dy + 40000 * dy * dy)
+
     assert got[0] == pytest.approx(3000 - 500 * math.exp(-0.5 * q(-200, -400)))
     assert got[1] == pytest.approx(3000 * math.exp(-0.5 * q(200, 400)) - 500 - 1.5 * 0.04)
     assert got[2] == pytest.approx(3000 * math.exp(-0.5 * q(300, 350)) - 500 * math.exp(-0.5 * q(100, -50))

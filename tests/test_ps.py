@@ -109,3 +109,10 @@ def test_bad_options_are_clear_errors():
         PSPlanner(n_nodes=2)
     with pytest.raises(NogoError, match="init"):
         PSPlanner(init="magic").plan(Scenario())
+
+
+def test_start_at_the_goal_is_a_trivial_success(paper):
+    s = paper.with_start(*paper.goal)
+    p = plan(s, "ps")
+    assert p.success and p.travel_time == 0.0 and p.details["status"] == "trivial"
+    assert plan(s, "exact").length == 0.0

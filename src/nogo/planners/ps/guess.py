@@ -1,0 +1,92 @@
+"""Initial guesses for the pseudo-spectral planner, and the mesh they suggest."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nogo.errors import NogoError
+from nogo.geometry import first_disc_entry
+from nogo.plan import Plan
+from nogo.planners.exact import Route, route_states, shortest_route
+from nogo.planners.ps.lgl import lgl_nodes
+from nogo.scenario import Scenario
+
+
+
+
+def initial_guesses(scenario: Scenario, init) -> tuple[list[np.ndarray], str]:
+    """Polylines to start from, and a note of what was done."""
+    if isinstance(init, Plan):
+        return [np.asarray(init.points, float)], f"plan ({init.method})"
+    if init == "exact":
+        route = shortest_route(scenario)
+        return ([route] if route is not None else []), "exact"
+    if init == "straight":
+        start, goal = np.asarray(scenario.start), np.asarray(scenario.goal)
+        line = np.array([start, goal])
+        centers = np.array([z.center for z in scenario.zones])
+        radii = np.array([z.radius for z in scenario.zones])
+        t = first_disc_entry(start, goal, centers, radii)[0]
+        if not np.isfinite(t).any():
+            return [line], "straight (clear)"
+        j = int(np.argmin(t))
+        d = goal - start
+        normal = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+        c = centers[j]
+        detours = [np.array([start, c + normal * side * 1.3 * radii[j], goal]) for side in (1, -1)]
+        return detours, "straight (one detour on each side of the first zone crossed, best kept)"
+    raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {init!r}")
+
+
+def initial_mesh(guess, n_intervals: int) -> np.ndarray:
+    """Interval boundaries as fractions of t_f. For an exact route they fall on its tangent points, so that
+    no interval holds a jump in curvature (polynomials then fit straight legs exactly and arcs spectrally):
+    every leg gets one interval, the rest go to the longest legs. Otherwise the mesh is uniform."""
+    if not isinstance(guess, Route) or len(guess.legs) > n_intervals or len(guess.legs) == 1:
+        return np.linspace(0.0, 1.0, n_intervals + 1)
+    lengths = np.array([leg.length for leg in guess.legs])
+    counts = np.ones(len(lengths), dtype=int)
+    for _ in range(n_intervals - len(lengths)):
+        counts[np.argmax(lengths / counts)] += 1
+    edges = np.concatenate([[0.0], np.cumsum(lengths)]) / guess.length
+    parts = [np.linspace(edges[k], edges[k + 1], counts[k] + 1)[:-1] for k in range(len(lengths))]
+    return np.concatenate(parts + [[1.0]])
+
+
+def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float):
+    """A route or polyline traversed at constant speed, sampled at the mesh's node times: X, U, t_f."""
+    if isinstance(guess, Route):
+        tf = guess.length / speed
+        times = node_times(fractions, n_nodes, tf)
+        pos, tan, curv = route_states(guess, times * speed)
+        x = np.column_stack([pos, speed * tan])
+        acc = speed**2 * curv
+        u = np.stack([acc[i * (n_nodes - 1):i * (n_nodes - 1) + n_nodes] for i in range(len(fractions) - 1)])
+        return x, u, tf
+    points = guess
+    seg = np.diff(points, axis=0)
+    seg_len = np.linalg.norm(seg, axis=1)
+    keep = seg_len > 1e-12
+    seg, seg_len = seg[keep], seg_len[keep]
+    cum = np.concatenate([[0.0], np.cumsum(seg_len)])
+    tf = cum[-1] / speed
+    times = node_times(fractions, n_nodes, tf)
+    s = np.clip(times * speed, 0.0, cum[-1])
+    k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
+    pos = np.asarray(points)[:-1][keep][k] + ((s - cum[k]) / seg_len[k])[:, None] * seg[k]
+    vel = speed * seg[k] / seg_len[k][:, None]
+    x = np.column_stack([pos, vel])
+    acc = np.gradient(vel, times, axis=0) if len(times) > 2 else np.zeros_like(vel)
+    n_i = len(fractions) - 1
+    u = np.stack([acc[i * (n_nodes - 1):i * (n_nodes - 1) + n_nodes] for i in range(n_i)])
+    return x, np.nan_to_num(u), tf
+
+
+def node_times(fractions: np.ndarray, n_nodes: int, tf: float) -> np.ndarray:
+    """Times of the distinct (global) nodes of a mesh."""
+    tau = lgl_nodes(n_nodes)
+    out = [tf * (fractions[0])]
+    for i in range(len(fractions) - 1):
+        a, b = fractions[i], fractions[i + 1]
+        out.extend(tf * (a + (tau[1:] + 1) / 2 * (b - a)))
+    return np.array(out)
