@@ -56,10 +56,10 @@ def grid_rows(spacing: float) -> None:
             p = plan(s.with_start(*start), planner=planner)
             ok.append(p.success)
             secs.append(p.compute_seconds)
-            if p.success and b > 0:  # b = 0: the start is the goal
-                gaps.append(p.travel_time / b - 1)
-            else:
+            if not p.success:
                 failures.append((tuple(start), p.reason))
+            elif b > 0:  # b = 0: the start is the goal
+                gaps.append(p.travel_time / b - 1)
         total = time.perf_counter() - t0
         g, t = np.array(gaps) * 100, np.array(secs) * 1e3
         print(f"{speed:6} {np.mean(ok) * 100:9.2f} {np.median(g):12.5f} {g.max():11.5f} {np.median(t):9.1f} "
