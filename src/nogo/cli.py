@@ -37,9 +37,16 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--intervals", type=_positive_int, metavar="N", help="mesh intervals (default 4)")
     ps.add_argument("--nodes", type=_positive_int, metavar="K", help="LGL nodes per interval (default 8)")
     ps.add_argument("--init", choices=("exact", "straight"), help="initial guess (default exact)")
+    rl = p.add_argument_group("agent options (--method ddpg | td3 | sac)")
+    rl.add_argument("--agent", metavar="FILE.zip", help="a trained agent (nogo train)")
+    rl.add_argument("--steps", type=_positive_int, metavar="N", help="rollout length (default: max_steps)")
+    rl.add_argument("--force", action="store_true", help="use an agent trained on another scenario")
     p.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     p.add_argument("--plot", metavar="PNG", help="draw the zones, start, goal and path to this file")
     p.set_defaults(run=_cmd_plan)
+
+    from nogo.train_cli import add_train_commands
+    add_train_commands(sub, _add_scenario_args, _positive_int)
 
     h = sub.add_parser("heatmap", help="draw the reward over the plane (the paper's Fig. 2, w3 = 0)")
     _add_scenario_args(h, with_start=False)
@@ -58,16 +65,23 @@ def _positive_int(text: str) -> int:
     return value
 
 
-PS_OPTIONS = {"speed": "speed", "intervals": "n_intervals", "nodes": "n_nodes", "init": "init"}
-"""CLI flag -> PSConfig field."""
+METHOD_OPTIONS = {
+    ("ps",): {"speed": "speed", "intervals": "n_intervals", "nodes": "n_nodes", "init": "init"},
+    ("ddpg", "td3", "sac"): {"agent": "agent", "steps": "steps", "force": "force"},
+}
+"""Per family of methods: CLI flag -> planner option."""
 
 
 def planner_options(args: argparse.Namespace) -> dict:
-    """Planner options from the flags; method-specific flags given to another method are an error."""
-    given = {flag: getattr(args, flag) for flag in PS_OPTIONS if getattr(args, flag, None) is not None}
-    if given and args.method != "ps":
-        raise NogoError(f"--{next(iter(given))} applies to --method ps only")
-    return {PS_OPTIONS[flag]: value for flag, value in given.items()}
+    """Planner options from the flags; a method's flags given to another method are an error."""
+    options = {}
+    for methods, flags in METHOD_OPTIONS.items():
+        given = {f: getattr(args, f) for f in flags if getattr(args, f, None) not in (None, False)}
+        if given and args.method not in methods:
+            raise NogoError(f"--{next(iter(given))} applies to --method {' | '.join(methods)} only")
+        if args.method in methods:
+            options.update({flags[f]: v for f, v in given.items()})
+    return options
 
 
 def _add_scenario_args(p: argparse.ArgumentParser, with_start: bool = True) -> None:

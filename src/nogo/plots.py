@@ -77,3 +77,26 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
     return path
+
+
+def plot_episode(scenario: Scenario, plan: Plan, title: str | None = None) -> Figure:
+    """The paper's Figs. 3-4 for one rollout: (a) the path, (b) instant reward per step, (c) action per step."""
+    fig = Figure(figsize=(12.0, 4.2), layout="constrained")
+    ax_path, ax_reward, ax_action = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.2, 1, 1]})
+    draw_scenario(ax_path, scenario)
+    pts = np.asarray(plan.points)
+    ax_path.plot(pts[:, 0], pts[:, 1], "-o", ms=3, lw=1.5, color=COLORS.get(plan.method, "tab:orange"))
+    outcome = f"{plan.details.get('steps', len(pts) - 1)} steps, {plan.travel_time:.2f} s" if plan.success \
+        else plan.reason
+    ax_path.set_title(f"(a) path: {outcome}")
+    steps = np.arange(1, len(plan.details.get("rewards", [])) + 1)
+    ax_reward.bar(steps, plan.details.get("rewards", []), color="tab:green")
+    ax_reward.set_title("(b) instant reward")
+    ax_reward.set_xlabel("step")
+    ax_action.bar(steps, np.degrees(plan.details.get("actions", [])), color="tab:blue")
+    ax_action.set_title("(c) action (heading change)")
+    ax_action.set_xlabel("step")
+    ax_action.set_ylabel("degrees")
+    if title:
+        fig.suptitle(title)
+    return fig

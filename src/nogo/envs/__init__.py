@@ -2,7 +2,7 @@
 
 import gymnasium
 
-from nogo.envs.nogo_env import NoGoEnv, advance, initial_heading
+from nogo.envs.nogo_env import NoGoEnv, advance, initial_heading, initial_headings
 from nogo.envs.reward import RewardConfig, field_reward, potential, step_reward
 
 if "nogo/NoGo-v0" not in gymnasium.registry:

@@ -26,11 +26,19 @@ def advance(positions: np.ndarray, headings: np.ndarray, actions: np.ndarray, st
     return np.asarray(positions, dtype=float) + step, wrap_angle(phi)
 
 
-def initial_heading(scenario: Scenario, start) -> float:
-    """The scenario's start heading, or by default the heading that points from ``start`` at the goal."""
+def initial_headings(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
+    """Per start, the scenario's start heading, or by default the heading that points at the goal; wrapped
+    to [-pi, pi). One function for the env and for batched rollouts, so both start identically."""
+    starts = np.atleast_2d(np.asarray(starts, dtype=float))
     if scenario.start_heading is not None:
-        return float(scenario.start_heading)
-    return math.atan2(scenario.goal[1] - start[1], scenario.goal[0] - start[0])
+        return wrap_angle(np.full(len(starts), float(scenario.start_heading)))
+    d = np.asarray(scenario.goal, dtype=float) - starts
+    return wrap_angle(np.arctan2(d[:, 1], d[:, 0]))
+
+
+def initial_heading(scenario: Scenario, start) -> float:
+    """:func:`initial_headings` for one start."""
+    return float(initial_headings(scenario, start)[0])
 
 
 class NoGoEnv(gym.Env):
@@ -91,7 +99,7 @@ class NoGoEnv(gym.Env):
             start = self.scenario.start
         heading = options.get("heading")
         self.position = np.array(start, dtype=float)
-        self.heading = float(wrap_angle(initial_heading(self.scenario, start) if heading is None else heading))
+        self.heading = initial_heading(self.scenario, start) if heading is None else float(wrap_angle(heading))
         self.n_steps = 0
         return self._observation(), {"position": tuple(self.position), "event": None}
 
@@ -113,9 +121,9 @@ class NoGoEnv(gym.Env):
         code, _ = first_events(segment_events(self.scenario, p0[None], p1))
         self.position, self.heading = p1[0], float(phi[0])
         self.n_steps += 1
-        reward = float(step_reward(self.reward_config, self.scenario, p1, [a], code)[0])
         terminated = bool(code[0] >= 0)
         truncated = not terminated and self.n_steps >= self.scenario.max_steps
+        reward = float(step_reward(self.reward_config, self.scenario, p1, [a], code, [truncated])[0])
         event = EVENTS[code[0]] if terminated else ("timeout" if truncated else None)
         info = {"position": tuple(self.position), "event": event, "action": a}
         return self._observation(), reward, terminated, truncated, info

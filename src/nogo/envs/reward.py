@@ -30,6 +30,9 @@ class RewardConfig:
     """Added on the step that reaches the goal's neighbourhood."""
     failure_penalty: float = 0.0
     """Subtracted on the step that enters a zone or leaves the bounds."""
+    timeout_penalty: float = 0.0
+    """Subtracted on the last step of an episode that ran out of steps (the paper counts not reaching the
+    destination as a mission failure too)."""
     scale: float = 1.0
     """Multiplies the whole reward (a learner may want rewards near 1)."""
 
@@ -38,7 +41,9 @@ def potential(points: np.ndarray, mean, covariance) -> np.ndarray:
     """Peak-1 Gaussian field exp(-1/2 d^T Sigma^-1 d) at each point, d = P - mean; shape (N,)."""
     d = np.atleast_2d(np.asarray(points, dtype=float)) - np.asarray(mean, dtype=float)
     inv = np.linalg.inv(np.asarray(covariance, dtype=float))
-    return np.exp(-0.5 * np.einsum("ni,ij,nj->n", d, inv, d))
+    dx, dy = d[:, 0], d[:, 1]  # elementwise, so a point's value does not depend on the batch around it
+    q = inv[0, 0] * dx * dx + (inv[0, 1] + inv[1, 0]) * dx * dy + inv[1, 1] * dy * dy
+    return np.exp(-0.5 * q)
 
 
 def field_reward(config: RewardConfig, scenario: Scenario, points: np.ndarray) -> np.ndarray:
@@ -50,13 +55,15 @@ def field_reward(config: RewardConfig, scenario: Scenario, points: np.ndarray) -
 
 
 def step_reward(config: RewardConfig, scenario: Scenario, points: np.ndarray, actions: np.ndarray,
-                events: np.ndarray | None = None) -> np.ndarray:
+                events: np.ndarray | None = None, timed_out: np.ndarray | None = None) -> np.ndarray:
     """Eq. (8) at the new positions ``points`` for ``actions`` (radians), plus the terminal terms for
-    ``events`` (index into :data:`nogo.plan.EVENTS`, -1 for none), times ``scale``; shape (N,)."""
+    ``events`` (index into :data:`nogo.plan.EVENTS`, -1 for none) and ``timed_out`` (bool), times ``scale``."""
     actions = np.asarray(actions, dtype=float).reshape(-1)
     r = field_reward(config, scenario, points) - config.w3 * actions**2
     if events is not None:
         events = np.asarray(events).reshape(-1)
         failed = (events == 0) | (events == 1)
         r = r + np.where(events == 2, config.goal_bonus, 0.0) - np.where(failed, config.failure_penalty, 0.0)
+    if timed_out is not None:
+        r = r - np.where(np.asarray(timed_out).reshape(-1), config.timeout_penalty, 0.0)
     return config.scale * r

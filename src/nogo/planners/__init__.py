@@ -24,7 +24,13 @@ def _ps_planner(**options: Any) -> Planner:
     return PSPlanner(**options)
 
 
-PLANNERS: dict[str, Callable[..., Planner]] = {"exact": ExactPlanner, "ps": _ps_planner}
+def _rl_planner(**options: Any) -> Planner:
+    from nogo.planners.rl import RLPlanner  # imports torch and Stable-Baselines3 only when asked for
+    return RLPlanner(**options)
+
+
+PLANNERS: dict[str, Callable[..., Planner]] = {"exact": ExactPlanner, "ps": _ps_planner, "ddpg": _rl_planner,
+                                               "td3": _rl_planner, "sac": _rl_planner}
 """Planner factories by method name; later methods register here."""
 
 

@@ -380,3 +380,27 @@ def route_states(route: Route, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
         tan[sel] = sign * np.column_stack([-np.sin(ang), np.cos(ang)])
         curv[sel] = -radial / z.radius
     return pos, tan, curv
+
+
+def exact_length_to_neighbourhood(scenario: Scenario) -> float:
+    """Exact shortest length to the goal's neighbourhood (the disc of ``goal_radius``): the shortest path to
+    the goal cut where it first enters the disc (L - r for a final straight leg at least r long; no path
+    to the disc is shorter when the disc holds no zone, by the triangle inequality)."""
+    route = shortest_route(scenario)
+    if route is None:
+        return math.inf
+    r = scenario.goal_radius
+    if math.dist(scenario.start, scenario.goal) <= r:
+        return 0.0
+    last = route.legs[-1]
+    if last.zone < 0 and last.length >= r:
+        return route.length - r
+    s = np.linspace(0.0, route.length, 4001)
+    pos, _, _ = route_states(route, s)
+    inside = np.linalg.norm(pos - np.asarray(scenario.goal), axis=1) <= r
+    lo, hi = s[max(int(np.argmax(inside)) - 1, 0)], s[int(np.argmax(inside))]
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        p, _, _ = route_states(route, np.array([mid]))
+        lo, hi = (lo, mid) if math.dist(p[0], scenario.goal) <= r else (mid, hi)
+    return hi

@@ -59,8 +59,8 @@ class TrainConfig:
     max_steps: int | None = None
     """Episode length in training; None takes the scenario's (24; a general agent uses 2 x that)."""
     reward: RewardConfig | None = None
-    """Training reward; None: the paper's weights plus a goal bonus w1 / (1 - gamma), a failure penalty of half
-    that, all scaled by (1 - gamma) / w1."""
+    """Training reward; None: the paper's weights plus a goal bonus w1 / (1 - gamma), a penalty of half that
+    for entering a zone, leaving the bounds or running out of steps, all scaled by (1 - gamma) / w1."""
 
     def __post_init__(self) -> None:
         from nogo.errors import NogoError
@@ -84,4 +84,5 @@ class TrainConfig:
             return self.reward
         base = RewardConfig()
         bonus = base.w1 / (1 - self.gamma)
-        return replace(base, goal_bonus=bonus, failure_penalty=bonus / 2, scale=(1 - self.gamma) / base.w1)
+        return replace(base, goal_bonus=bonus, failure_penalty=bonus / 2, timeout_penalty=bonus / 2,
+                       scale=(1 - self.gamma) / base.w1)

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nogo.envs.nogo_env import advance
+from nogo.envs.nogo_env import advance, initial_headings
 from nogo.envs.reward import RewardConfig, step_reward
-from nogo.geometry import polyline_length
+from nogo.geometry import polyline_length, wrap_angle
 from nogo.plan import EVENTS, Plan, first_events, segment_events
 from nogo.planners.exact import route_states, shortest_route
-from nogo.rl.vec_env import initial_headings, scale_observation
+from nogo.rl.vec_env import scale_observation
 from nogo.scenario import Scenario
 
 ACTIVATIONS = {"ReLU": lambda h: np.maximum(h, 0.0), "Tanh": np.tanh, "Identity": lambda h: h}
@@ -89,7 +89,7 @@ def rollout(policy, scenario: Scenario, starts: np.ndarray, headings: np.ndarray
     t0 = time.perf_counter()
     reward = reward or RewardConfig()
     pos = np.array(np.atleast_2d(starts), dtype=float)
-    phi = initial_headings(scenario, pos) if headings is None else np.asarray(headings, dtype=float).copy()
+    phi = initial_headings(scenario, pos) if headings is None else wrap_angle(np.asarray(headings, dtype=float))
     n, T = len(pos), n_steps or scenario.max_steps
     out_pos = np.full((n, T + 1, 2), np.nan)
     out_pos[:, 0] = pos

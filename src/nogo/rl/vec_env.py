@@ -12,7 +12,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from nogo.envs.nogo_env import advance
+from nogo.envs.nogo_env import advance, initial_headings
 from nogo.envs.reward import RewardConfig, step_reward
 from nogo.plan import first_events, segment_events
 from nogo.scenario import Scenario
@@ -28,15 +28,6 @@ def scale_observation(scenario: Scenario, positions: np.ndarray, headings: np.nd
     half = np.array([(x1 - x0) / 2, (y1 - y0) / 2])
     xy = (np.asarray(positions, dtype=float) - mid) / half
     return np.column_stack([xy, np.asarray(headings, dtype=float) / math.pi]).astype(np.float32)
-
-
-def initial_headings(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
-    """The scenario's start heading, or the heading that points each start at the goal (as NoGoEnv)."""
-    starts = np.atleast_2d(starts)
-    if scenario.start_heading is not None:
-        return np.full(len(starts), float(scenario.start_heading))
-    d = np.asarray(scenario.goal) - starts
-    return np.arctan2(d[:, 1], d[:, 0])
 
 
 def sample_starts(scenario: Scenario, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -88,12 +79,12 @@ class NoGoVecEnv(VecEnv):
         a = self._actions
         p1, phi1 = advance(self.pos, self.phi, a, self.scenario.step_length)
         code, _ = first_events(segment_events(self.scenario, self.pos, p1))
-        reward = step_reward(self.reward, self.scenario, p1, a, code).astype(np.float32)
         self.pos, self.phi = p1, phi1
         self.steps += 1
-        self.returns += reward
         terminated = code >= 0
         truncated = ~terminated & (self.steps >= self.max_steps)
+        reward = step_reward(self.reward, self.scenario, p1, a, code, truncated).astype(np.float32)
+        self.returns += reward
         done = terminated | truncated
         obs = self._obs()
         infos = [{} for _ in range(self.num_envs)]

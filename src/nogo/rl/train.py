@@ -1,0 +1,193 @@
+"""Training with Stable-Baselines3, the paper's way: periodic deterministic evaluation, stop on a threshold,
+then resume with smaller noise (its section "Training and testing"). Ctrl-C saves a checkpoint."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch
+from stable_baselines3 import DDPG, SAC, TD3
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+from nogo.errors import NogoError
+from nogo.rl.agent import Agent, buffer_path, load_agent, make_info, read_info, save_agent
+from nogo.rl.config import TrainConfig
+from nogo.rl.rollout import NumpyPolicy, reference_return, rollout
+from nogo.rl.vec_env import NoGoVecEnv, sample_starts
+from nogo.scenario import Scenario
+
+ALGORITHMS = {"ddpg": DDPG, "td3": TD3, "sac": SAC}
+
+
+def algorithm_class(name: str):
+    if name not in ALGORITHMS:
+        raise NogoError(f"unknown algorithm {name!r}; known: {', '.join(ALGORITHMS)}")
+    return ALGORITHMS[name]
+
+
+def episode_length(scenario: Scenario, config: TrainConfig) -> int:
+    """Training episode length: the config's, else the scenario's (twice that for a general agent)."""
+    return config.max_steps or scenario.max_steps * (2 if config.agent == "general" else 1)
+
+
+def make_env(scenario: Scenario, config: TrainConfig, stage: int) -> NoGoVecEnv:
+    return NoGoVecEnv(scenario, config.training_reward, config.n_envs, config.agent == "general",
+                      episode_length(scenario, config), seed=config.seed + 1000 * stage)
+
+
+def make_noise(config: TrainConfig, max_turn: float):
+    """Exploration noise of eq. (3), in the policy's [-1, 1] action units (SB3 rescales actions)."""
+    if config.algo == "sac" or config.noise_deg == 0:
+        return None
+    sigma = np.array([math.radians(config.noise_deg) / max_turn])
+    if config.noise == "ou":
+        return OrnsteinUhlenbeckActionNoise(np.zeros(1), sigma)
+    return NormalActionNoise(np.zeros(1), sigma)
+
+
+def make_model(config: TrainConfig, env: NoGoVecEnv):
+    algo = algorithm_class(config.algo)
+    kwargs: dict[str, Any] = dict(
+        learning_rate=config.learning_rate, buffer_size=config.buffer_size,
+        learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
+        gamma=config.gamma, train_freq=(1, "step"),
+        gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)),
+        policy_kwargs={"net_arch": list(config.net_arch)}, seed=config.seed, device="cpu", verbose=0)
+    if config.algo != "sac":
+        kwargs["action_noise"] = make_noise(config, env.scenario.max_turn)
+    return algo("MlpPolicy", env, **kwargs)
+
+
+def evaluation_starts(scenario: Scenario, config: TrainConfig) -> np.ndarray:
+    if config.agent == "specialised":
+        return np.array([scenario.start], dtype=float)
+    return sample_starts(scenario, np.random.default_rng(config.seed + 7919), config.n_eval_starts)
+
+
+def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray) -> dict[str, float]:
+    """Deterministic rollouts from the evaluation starts: mean return (eq. 8, no terminal terms), success
+    rate, mean travel time of the successful ones (steps x T_s)."""
+    r = rollout(NumpyPolicy.from_sb3(model), scenario, starts, n_steps=episode_length(scenario, config))
+    ok = r.success
+    return {"return": float(r.returns.mean()), "success": float(ok.mean()),
+            "travel_time": float((r.n_steps[ok] * scenario.dt).mean()) if ok.any() else math.nan}
+
+
+def met(evaluation: dict[str, float], config: TrainConfig) -> bool:
+    """The stopping rule: return, success rate and (where set) travel time all reach their targets."""
+    if config.until_reward is None:
+        return False
+    time_ok = config.until_travel_time is None or evaluation["travel_time"] <= config.until_travel_time + 1e-9
+    return (evaluation["return"] >= config.until_reward and evaluation["success"] >= config.until_success
+            and time_ok)
+
+
+class EvalStop(BaseCallback):
+    """Every ``eval_every`` environment steps: evaluate, record, and stop training when :func:`met`."""
+
+    def __init__(self, scenario: Scenario, config: TrainConfig, on_eval: Callable[[dict], None] | None = None):
+        super().__init__()
+        self.scenario, self.config, self.on_eval = scenario, config, on_eval
+        self.starts = evaluation_starts(scenario, config)
+        self.history: list[dict[str, float]] = []
+        self.reached = False
+        self._next = 0
+
+    def _on_training_start(self) -> None:
+        self._next = self.num_timesteps + self.config.eval_every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps < self._next:
+            return True
+        self._next += self.config.eval_every
+        ev = dict(evaluate(self.model, self.scenario, self.config, self.starts), env_steps=self.num_timesteps)
+        self.history.append(ev)
+        if self.on_eval:
+            self.on_eval(ev)
+        self.reached = met(ev, self.config)
+        return not self.reached
+
+
+class Progress(BaseCallback):
+    """A tqdm bar over the step budget, showing the last evaluation."""
+
+    def __init__(self, total: int):
+        super().__init__()
+        self.total, self.bar, self._last = total, None, 0
+
+    def _on_training_start(self) -> None:
+        from tqdm import tqdm
+        self.bar = tqdm(total=self.total, unit="step", desc="training", dynamic_ncols=True)
+        self._last = self.num_timesteps
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.num_timesteps - self._last)
+        self._last = self.num_timesteps
+        return True
+
+    def show(self, ev: dict) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix(success=f"{ev['success']:.0%}", ret=f"{ev['return']:.0f}",
+                                 time=f"{ev['travel_time']:.2f}")
+
+    def _on_training_end(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bool = False) -> Agent:
+    """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C)."""
+    torch.set_num_threads(1)
+    env = make_env(scenario, config, stage=0)
+    model = make_model(config, env)
+    agent = Agent(model, make_info(scenario, config))
+    return _run(agent, scenario, config, out, progress, reset=True)
+
+
+def resume(path: str | Path, out: str | Path | None = None, progress: bool = False, **changes) -> Agent:
+    """Continue a saved agent (weights, replay buffer, step count) with changed settings, e.g. smaller noise:
+    ``resume("a.zip", noise_deg=1, until_reward=12000)``."""
+    torch.set_num_threads(1)
+    info = read_info(path)
+    scenario = info.scenario_
+    config = dataclasses.replace(info.train_config, **changes)
+    env = make_env(scenario, config, stage=len(info.stages))
+    agent = load_agent(path, env=env)
+    agent.info.config = dataclasses.asdict(config)
+    if buffer_path(Path(path)).is_file():
+        agent.model.load_replay_buffer(buffer_path(Path(path)))
+    if config.algo != "sac":
+        agent.model.action_noise = make_noise(config, scenario.max_turn)
+    agent.model.learning_rate = config.learning_rate
+    agent.model._setup_lr_schedule()  # SB3 keeps the schedule it was saved with otherwise
+    agent.model.set_random_seed(config.seed + 1000 * len(info.stages))
+    return _run(agent, scenario, config, out or path, progress, reset=False)
+
+
+def _run(agent: Agent, scenario: Scenario, config: TrainConfig, out, progress: bool, reset: bool) -> Agent:
+    bar = Progress(config.budget_steps) if progress else None
+    stop = EvalStop(scenario, config, on_eval=bar.show if bar else None)
+    callbacks = CallbackList([c for c in (stop, bar) if c is not None])
+    start_steps, t0, why = agent.model.num_timesteps, time.perf_counter(), "budget"
+    try:
+        agent.model.learn(config.budget_steps, callback=callbacks, reset_num_timesteps=reset)
+        if stop.reached:
+            why = "threshold"
+    except KeyboardInterrupt:
+        why = "interrupted"
+    agent.info.env_steps = int(agent.model.num_timesteps)
+    ref, ref_steps = reference_return(scenario)
+    agent.info.stages.append({
+        "noise_deg": config.noise_deg, "noise": config.noise, "until_reward": config.until_reward,
+        "until_success": config.until_success, "until_travel_time": config.until_travel_time,
+        "env_steps": int(agent.model.num_timesteps - start_steps), "wall_seconds": time.perf_counter() - t0,
+        "stopped": why, "evaluations": stop.history, "reference_return": ref, "reference_steps": ref_steps,
+        "until_reward_fraction": (config.until_reward / ref) if config.until_reward else None})
+    save_agent(agent, out)
+    return agent

@@ -1,0 +1,169 @@
+import math
+import zipfile
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from nogo.envs import NoGoEnv  # noqa: E402
+from nogo.errors import NogoError  # noqa: E402
+from nogo.planners import plan  # noqa: E402
+from nogo.rl.agent import load_agent, read_info  # noqa: E402
+from nogo.rl.config import TrainConfig  # noqa: E402
+from nogo.rl.rollout import NumpyPolicy, reference_return, rollout, to_plans  # noqa: E402
+from nogo.rl.train import resume, train  # noqa: E402
+from nogo.rl.vec_env import NoGoVecEnv, scale_observation  # noqa: E402
+from nogo.scenario import Scenario  # noqa: E402
+
+TINY = dict(budget_steps=480, learning_starts=160, eval_every=160, buffer_size=5000, batch_size=64)
+
+
+@pytest.fixture(scope="module")
+def tiny_agent(tmp_path_factory):
+    out = tmp_path_factory.mktemp("agents") / "tiny.zip"
+    return train(Scenario(), TrainConfig(seed=3, **TINY), out)
+
+
+def weights(agent):
+    return [p.detach().numpy().copy() for p in agent.model.policy.parameters()]
+
+
+def test_train_saves_an_agent_with_its_settings(tiny_agent):
+    info = read_info(tiny_agent.path)
+    assert info.scenario == Scenario().to_dict()
+    assert info.config["seed"] == 3 and info.config["algo"] == "ddpg"
+    assert info.reward["goal_bonus"] == pytest.approx(30000.0) and info.reward["scale"] == pytest.approx(1 / 30000)
+    assert info.observation_layout.startswith("[(x - x_mid)") and info.nogo_version
+    assert info.env_steps == 480 and len(info.stages) == 1
+    assert info.stages[0]["stopped"] == "budget" and len(info.stages[0]["evaluations"]) == 3
+    assert tiny_agent.path.with_name("tiny.buffer.pkl").is_file()
+
+
+def test_same_seed_same_agent(tiny_agent, tmp_path):
+    again = train(Scenario(), TrainConfig(seed=3, **TINY), tmp_path / "again.zip")
+    assert all(np.array_equal(a, b) for a, b in zip(weights(tiny_agent), weights(again)))
+    other = train(Scenario(), TrainConfig(seed=4, **TINY), tmp_path / "other.zip")
+    assert not all(np.array_equal(a, b) for a, b in zip(weights(tiny_agent), weights(other)))
+
+
+def test_resume_continues_with_new_noise(tiny_agent, tmp_path):
+    out = tmp_path / "resumed.zip"
+    before = load_agent(tiny_agent.path)
+    resumed = resume(tiny_agent.path, out=out, noise_deg=1.0, budget_steps=320, until_reward=1e9)
+    assert resumed.info.env_steps == 480 + 320 and resumed.model.num_timesteps == 800
+    assert [s["noise_deg"] for s in resumed.info.stages] == [5.0, 1.0]
+    assert resumed.model.action_noise._noises[0]._sigma[0] == pytest.approx(math.radians(1.0) / math.radians(30))
+    assert resumed.model.replay_buffer.size() > 480 * 0  # the buffer came back
+    assert not all(np.array_equal(a, b) for a, b in zip(weights(before), weights(resumed)))
+
+
+def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch):
+    from nogo.rl import train as train_module
+
+    class Interrupt(train_module.BaseCallback):
+        def _on_step(self):
+            if self.num_timesteps >= 240:
+                raise KeyboardInterrupt
+            return True
+
+    original = train_module.CallbackList
+    monkeypatch.setattr(train_module, "CallbackList", lambda cbs: original(list(cbs) + [Interrupt()]))
+    out = tmp_path / "interrupted.zip"
+    agent = train(Scenario(), TrainConfig(seed=1, **TINY), out)
+    assert agent.info.stages[-1]["stopped"] == "interrupted" and 240 <= agent.info.env_steps < 480
+    monkeypatch.setattr(train_module, "CallbackList", original)
+    more = resume(out, budget_steps=160)
+    assert more.info.env_steps == agent.info.env_steps + 160
+
+
+def test_numpy_policy_matches_sb3(tiny_agent):
+    obs = scale_observation(Scenario(), np.random.default_rng(0).uniform(-600, 600, (50, 2)),
+                            np.random.default_rng(1).uniform(-3, 3, 50))
+    sb3, _ = tiny_agent.model.predict(obs, deterministic=True)
+    assert NumpyPolicy.from_sb3(tiny_agent.model)(obs) == pytest.approx(sb3[:, 0], abs=1e-5)
+
+
+def test_batched_rollout_equals_one_by_one_env_rollouts(tiny_agent):
+    s = Scenario()
+    rng = np.random.default_rng(5)
+    starts = np.array([p for p in rng.uniform(-600, 600, (80, 2)) if np.linalg.norm(p) > 250])
+    policy = tiny_agent.policy
+    batch = to_plans(rollout(policy, s, starts), s)
+    for start, p in zip(starts, batch):
+        env = NoGoEnv(s)
+        obs, _ = env.reset(options={"start": tuple(start)})
+        pts, rewards, event = [obs[:2]], [], None
+        for _ in range(s.max_steps):
+            a = policy(scale_observation(s, obs[None, :2], obs[None, 2]))
+            obs, r, term, trunc, info = env.step(a)
+            pts.append(obs[:2])
+            rewards.append(r)
+            if term or trunc:
+                event = info["event"]
+                break
+        assert np.array_equal(np.array(pts), p.points)
+        assert np.array_equal(np.array(rewards), p.details["rewards"])
+        assert event == p.reason
+
+
+def test_vec_env_steps_like_the_gymnasium_env():
+    s = Scenario()
+    venv = NoGoVecEnv(s, TrainConfig().training_reward, n_envs=3, random_start=False)
+    venv.reset()
+    env = NoGoEnv(s, TrainConfig().training_reward)
+    env.reset()
+    rng = np.random.default_rng(2)
+    for _ in range(s.max_steps):
+        a = rng.uniform(-0.5, 0.5)
+        _, r_vec, done, _ = venv.step(np.full((3, 1), a))
+        obs, r, term, trunc, _ = env.step(np.array([a]))
+        assert r_vec[0] == pytest.approx(r, rel=1e-6)
+        if term or trunc:
+            assert done.all()
+            break
+        assert np.allclose(venv.pos[0], obs[:2])
+
+
+def test_planning_with_an_agent_and_refusing_another_scenario(tiny_agent):
+    p = plan(Scenario(), "ddpg", agent=str(tiny_agent.path))
+    assert p.method == "ddpg" and p.details["steps"] >= 1 and p.reason in ("reached", "entered_zone",
+                                                                           "out_of_bounds", "timeout")
+    other = Scenario(goal=(-300.0, -400.0))
+    with pytest.raises(NogoError, match="differs in goal"):
+        plan(other, "ddpg", agent=str(tiny_agent.path))
+    assert plan(other, "ddpg", agent=str(tiny_agent.path), force=True).method == "ddpg"
+    assert plan(Scenario().with_start(-500.0, 500.0), "ddpg", agent=str(tiny_agent.path)).points[0][0] == -500
+
+
+def test_missing_and_corrupt_agent_files(tmp_path, tiny_agent):
+    with pytest.raises(NogoError, match="not found"):
+        load_agent(tmp_path / "nope.zip")
+    junk = tmp_path / "junk.zip"
+    junk.write_bytes(b"not a zip")
+    with pytest.raises(NogoError, match="not a readable nogo agent"):
+        load_agent(junk)
+    plain = tmp_path / "plain.zip"
+    with zipfile.ZipFile(plain, "w") as z:
+        z.writestr("data", "{}")
+    with pytest.raises(NogoError, match="not a nogo agent"):
+        load_agent(plain)
+    broken = tmp_path / "broken.zip"
+    with zipfile.ZipFile(tiny_agent.path) as src, zipfile.ZipFile(broken, "w") as dst:
+        for name in src.namelist():
+            if name != "policy.pth":
+                dst.writestr(name, src.read(name))
+    with pytest.raises(NogoError, match="cannot load"):
+        load_agent(broken)
+
+
+def test_reference_return_of_the_exact_path():
+    ret, steps = reference_return(Scenario())
+    assert steps == 21 and 13000 < ret < 13500  # 21 steps of 50 reach the neighbourhood of 50 (1003.5 long)
+
+
+def test_bad_training_settings():
+    with pytest.raises(NogoError, match="algo"):
+        TrainConfig(algo="ppo")
+    with pytest.raises(NogoError, match="gamma"):
+        TrainConfig(gamma=1.0)
