@@ -17,8 +17,16 @@ TOLERANCE = {"exact": 1e-12, "ps": 5e-3}
 """Largest relative gap in travel time to the exact optimum each method may have."""
 
 
+OPTIMISERS = sorted(m for m in PLANNERS if m in TOLERANCE)
+"""The planners that need no trained agent; RL planners are held to the exact optimum in test_rl.py."""
+
+
+def test_every_registered_planner_is_covered():
+    assert set(PLANNERS) == set(OPTIMISERS) | {"ddpg", "td3", "sac"}
+
+
 @pytest.mark.parametrize("name", SCENARIOS)
-@pytest.mark.parametrize("method", sorted(PLANNERS))
+@pytest.mark.parametrize("method", OPTIMISERS)
 def test_every_planner_reaches_the_goal_near_the_exact_optimum(method, name):
     if method == "ps":
         pytest.importorskip("casadi")

@@ -167,3 +167,18 @@ def test_bad_training_settings():
         TrainConfig(algo="ppo")
     with pytest.raises(NogoError, match="gamma"):
         TrainConfig(gamma=1.0)
+
+
+def test_no_rollout_beats_the_exact_time_to_the_neighbourhood(tiny_agent):
+    from nogo.planners.exact import exact_length_to_neighbourhood
+    from nogo.planners.rl import RLPlanner
+    s = Scenario()
+    xs = np.arange(-500.0, 501.0, 100.0)
+    starts = np.array([(x, y) for x in xs for y in xs if np.hypot(x, y) > 240])
+    plans = RLPlanner(tiny_agent).plan_many(s, starts)
+    reached = [(st, p) for st, p in zip(starts, plans) if p.success]
+    assert len(reached) >= 3  # starts near the goal, heading at it, get there
+    for st, p in reached:
+        best = exact_length_to_neighbourhood(s.with_start(*st)) / s.speed
+        assert p.details["time_to_neighbourhood"] >= best - 1e-9
+        assert p.travel_time >= p.details["time_to_neighbourhood"]
