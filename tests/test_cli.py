@@ -84,3 +84,34 @@ def test_plan_ps_json_carries_the_solver_details(capsys):
 def test_ps_flags_with_another_method_are_refused():
     r = run_cli("plan", "--method", "exact", "--speed", "max")
     assert r.returncode == 2 and "--speed applies to --method ps only" in r.stderr
+
+
+def test_train_plan_and_plot_episode_with_a_tiny_agent(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    out = tmp_path / "a.zip"
+    assert main(["train", "--agent", "specialised", "--budget-steps", "400", "--seed", "1", "--no-progress",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "agent saved to" in text and "stage 1: stopped on budget after 400 env steps" in text
+    assert "of the exact path's" in text
+    assert main(["train", "--resume", str(out), "--budget-steps", "200", "--no-progress"]) == 0
+    assert "stage 2" in capsys.readouterr().out
+    assert main(["plan", "--method", "ddpg", "--agent", str(out), "--start", "-300", "-300", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got["method"] == "ddpg" and got["points"][0] == [-300.0, -300.0] and "steps" in got["details"]
+    png = tmp_path / "e.png"
+    assert main(["plot-episode", "--agent", str(out), "--out", str(png)]) == 0
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("args, words", [
+    (["plan", "--method", "ddpg"], "needs one: --agent"),
+    (["plan", "--method", "ddpg", "--agent", "missing.zip"], "not found"),
+    (["plan", "--method", "exact", "--agent", "x.zip"], "--agent applies to --method ddpg"),
+    (["train", "--agent", "specialised"], "--out FILE.zip is required"),
+    (["train", "--resume", "missing.zip"], "not found"),
+])
+def test_agent_commands_bad_input(args, words):
+    r = run_cli(*args)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and words in r.stderr, r.stderr

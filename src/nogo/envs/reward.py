@@ -23,7 +23,9 @@ class RewardConfig:
     w2: float = 500.0
     """Weight of the repulsive field around each zone's centre."""
     w3: float = 1.5
-    """Weight of the squared action |A|^2, A in radians."""
+    """Weight of the squared action |A|^2, A in ``action_unit``."""
+    action_unit: str = "rad"
+    """Unit of A in the penalty w3 |A|^2: ``rad`` or ``deg`` (the paper does not say)."""
     covariance: tuple[tuple[float, float], tuple[float, float]] = ((40000.0, 100.0), (100.0, 40000.0))
     """Covariance Sigma of both fields, length units squared (Table 1)."""
     goal_bonus: float = 0.0
@@ -59,6 +61,8 @@ def step_reward(config: RewardConfig, scenario: Scenario, points: np.ndarray, ac
     """Eq. (8) at the new positions ``points`` for ``actions`` (radians), plus the terminal terms for
     ``events`` (index into :data:`nogo.plan.EVENTS`, -1 for none) and ``timed_out`` (bool), times ``scale``."""
     actions = np.asarray(actions, dtype=float).reshape(-1)
+    if config.action_unit == "deg":
+        actions = np.degrees(actions)
     r = field_reward(config, scenario, points) - config.w3 * actions**2
     if events is not None:
         events = np.asarray(events).reshape(-1)

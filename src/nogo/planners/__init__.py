@@ -29,8 +29,14 @@ def _rl_planner(**options: Any) -> Planner:
     return RLPlanner(**options)
 
 
+def _pursuit_planner(**options: Any) -> Planner:
+    from nogo.planners.pursuit import PursuitPlanner
+    return PursuitPlanner(**options)
+
+
 PLANNERS: dict[str, Callable[..., Planner]] = {"exact": ExactPlanner, "ps": _ps_planner, "ddpg": _rl_planner,
-                                               "td3": _rl_planner, "sac": _rl_planner}
+                                               "td3": _rl_planner, "sac": _rl_planner,
+                                               "pursuit": _pursuit_planner}
 """Planner factories by method name; later methods register here."""
 
 

@@ -1,0 +1,108 @@
+"""RL agents: training time to the paper's two stages, grid success of a general agent, inference speed.
+
+Run: .venv/bin/python benchmarks/bench_rl.py [--seeds 0 1 2] [--general-budget 150000] [--skip-general]
+Targets (issue 4): specialised reaches the goal within 60 s, both stages under 3 min, travel time <= 5.75 s
+with the defaults; general agent >= 97 % of the grid within 5 minutes of training.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from nogo.planners import exact_length, plan
+from nogo.planners.exact import exact_length_to_neighbourhood
+from nogo.planners.pursuit import PursuitPlanner
+from nogo.planners.rl import RLPlanner
+from nogo.rl.config import TrainConfig
+from nogo.rl.train import resume, train
+from nogo.scenario import Scenario
+from nogo.train_cli import GENERAL, STAGE1, STAGE2
+
+
+def grid(spacing: float = 20.0) -> np.ndarray:
+    xs = np.arange(-500.0, 500.0 + spacing / 2, spacing)
+    pts = np.array([(x, y) for x in xs for y in xs])
+    return pts[np.linalg.norm(pts, axis=1) > 240.0]
+
+
+def specialised(seeds, folder: Path) -> None:
+    s = Scenario()
+    print(f"exact optimum from (400, 400): to the goal {exact_length(s) / s.speed:.4f} s, to its neighbourhood "
+          f"(r = {s.goal_radius:g}) {exact_length_to_neighbourhood(s) / s.speed:.4f} s; paper DDPG 5.75 s "
+          "(stage 1), 5.5 s (stage 2), counted as steps x 0.25 s")
+    print(f"{'seed':>4} {'stage':>5} {'stopped':>10} {'env steps':>9} {'wall s':>7} {'reached':>7} "
+          f"{'steps':>5} {'travel s':>8} {'to nbhd s':>9}")
+    for seed in seeds:
+        out = folder / f"spec_{seed}.zip"
+        agent = train(s, TrainConfig(seed=seed, **STAGE1), out)
+        _row(seed, 1, agent, s)
+        agent = resume(out, **STAGE2)
+        _row(seed, 2, agent, s)
+
+
+def _row(seed, stage, agent, s) -> None:
+    st = agent.info.stages[-1]
+    p = RLPlanner(agent).plan(s)
+    print(f"{seed:>4} {stage:>5} {st['stopped']:>10} {st['env_steps']:>9} {st['wall_seconds']:>7.1f} "
+          f"{str(p.success):>7} {p.details['steps']:>5} {p.travel_time:>8.2f} "
+          f"{p.details['time_to_neighbourhood']:>9.3f}")
+
+
+def general(seed: int, budget: int, folder: Path) -> None:
+    s = Scenario()
+    cfg = TrainConfig(agent="general", seed=seed, **{**GENERAL, "budget_steps": budget})
+    agent = train(s, cfg, folder / f"general_{seed}.zip")
+    st = agent.info.stages[-1]
+    starts = grid()
+    steps = 2 * s.max_steps
+    plans = RLPlanner(agent, steps=steps).plan_many(s, starts)
+    ok = np.array([p.success for p in plans])
+    ref = np.array([p.success for p in PursuitPlanner(steps=steps).plan_many(s, starts)])
+    print(f"\ngeneral agent, seed {seed}: {st['env_steps']} env steps, {st['wall_seconds']:.1f} s of training")
+    print(f"  grid starts reached ({steps} steps): {ok.mean() * 100:.1f} % of {len(starts)}; "
+          f"reference controller: {ref.mean() * 100:.1f} %")
+    print(f"  of the {int((~ok).sum())} failures, {int((~ok & ~ref).sum())} are starts where the reference "
+          "controller finds no path either (vehicle facing into the zone)")
+    p = RLPlanner(agent).plan(s)
+    print(f"  from (400, 400): {p.reason}, {p.details['steps']} steps, {p.travel_time:.2f} s")
+    return agent
+
+
+def inference(agent) -> None:
+    s = Scenario()
+    planner = RLPlanner(agent)
+    one = statistics.median(_time(lambda: planner.plan(s)) for _ in range(30))
+    starts = grid()
+    batch = statistics.median(_time(lambda: planner.plan_many(s, starts)) for _ in range(5))
+    ps = [plan(s, "ps").compute_seconds for _ in range(10)][1:]
+    print(f"\ninference: one path {one * 1e3:.2f} ms; the {len(starts)}-start grid as one batch "
+          f"{batch * 1e3:.1f} ms; PS solve on the same start {statistics.median(ps) * 1e3:.1f} ms "
+          f"(ratio PS / DDPG path: {statistics.median(ps) / one:.0f})")
+
+
+def _time(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--general-budget", type=int, default=GENERAL["budget_steps"])
+    ap.add_argument("--skip-general", action="store_true")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as d:
+        specialised(args.seeds, Path(d))
+        if not args.skip_general:
+            inference(general(args.seeds[0], args.general_budget, Path(d)))
+
+
+if __name__ == "__main__":
+    main()
