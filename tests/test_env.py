@@ -56,7 +56,8 @@ def test_reward_equals_eq8_by_hand(paper):
     x, y = -200.0 + 50 * math.cos(a), 500.0 + 50 * math.sin(a)
     inv = np.linalg.inv([[40000.0, 100.0], [100.0, 40000.0]])
     dg, do = np.array([x + 200.0, y + 400.0]), np.array([x, y])
-    expected = 3000 * math.exp(-0.5 * dg @ inv @ dg) - 500 * math.exp(-0.5 * do @ inv @ do) - 1.5 * a * a
+    expected = (3000 * math.exp(-0.5 * dg @ inv @ dg) - 500 * math.exp(-0.5 * do @ inv @ do)
+                - 1.5 * math.degrees(a) ** 2)
     assert r == pytest.approx(expected, rel=1e-12)
 
 
@@ -64,16 +65,18 @@ def test_reward_at_given_points(paper):
     cfg = RewardConfig()
     pts = np.array([[-200.0, -400.0], [0.0, 0.0], [100.0, -50.0]])
     got = step_reward(cfg, paper, pts, [0.0, 0.2, -0.3])
-    # at the goal: w1 * 1 - w2 * N(goal, O); at the centre: w1 * N(O, goal) - w2 * 1 - w3 * 0.04
+    # at the goal: w1 * 1 - w2 * N(goal, O); at the centre: w1 * N(O, goal) - w2 * 1 - w3 * (0.2 rad in deg)^2
     s = 1 / (40000.0**2 - 100.0**2)
 
     def q(dx, dy):  # d^T Sigma^-1 d
         return s * (40000 * dx * dx - 200 * dx * dy + 40000 * dy * dy)
 
     assert got[0] == pytest.approx(3000 - 500 * math.exp(-0.5 * q(-200, -400)))
-    assert got[1] == pytest.approx(3000 * math.exp(-0.5 * q(200, 400)) - 500 - 1.5 * 0.04)
+    assert got[1] == pytest.approx(3000 * math.exp(-0.5 * q(200, 400)) - 500 - 1.5 * math.degrees(0.2) ** 2)
     assert got[2] == pytest.approx(3000 * math.exp(-0.5 * q(300, 350)) - 500 * math.exp(-0.5 * q(100, -50))
-                                   - 1.5 * 0.09)
+                                   - 1.5 * math.degrees(0.3) ** 2)
+    radians = step_reward(RewardConfig(action_unit="rad"), paper, pts[1:2], [0.2])
+    assert radians[0] == pytest.approx(3000 * math.exp(-0.5 * q(200, 400)) - 500 - 1.5 * 0.04)
 
 
 def test_terminal_terms_and_scale(paper):

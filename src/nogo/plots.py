@@ -100,3 +100,40 @@ def plot_episode(scenario: Scenario, plan: Plan, title: str | None = None) -> Fi
     if title:
         fig.suptitle(title)
     return fig
+
+
+def _grid_image(ax, scenario: Scenario, xs: np.ndarray, values: np.ndarray, **kw):
+    half = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 1.0
+    extent = (xs[0] - half, xs[-1] + half, xs[0] - half, xs[-1] + half)
+    img = ax.imshow(values, origin="lower", extent=extent, interpolation="nearest", **kw)
+    for z in scenario.zones:
+        ax.add_patch(Circle(z.center, z.radius, fill=False, color="tab:red", lw=1.5))
+    ax.add_patch(Circle(scenario.goal, scenario.goal_radius, fill=False, ls="--", color="white", lw=1))
+    ax.plot(*scenario.goal, marker="*", ms=12, color="white", ls="")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    return img
+
+
+def plot_feasibility(scenario: Scenario, result, title: str | None = None) -> Figure:
+    """The paper's Figs. 5-6: starts from which the planner reaches the goal in yellow, the others dark."""
+    from matplotlib.colors import ListedColormap
+    fig = Figure(figsize=(5.8, 5.4), layout="constrained")
+    ax = fig.add_subplot()
+    ok = result.grid("success")
+    _grid_image(ax, scenario, result.xs, ok, cmap=ListedColormap(["#2c1e5e", "#f6e620"]), vmin=0, vmax=1)
+    ax.set_title(title or f"{result.spec.method}: feasible from {np.nanmean(ok) * 100:.1f} % of the starts")
+    return fig
+
+
+def plot_gap_map(scenario: Scenario, result, title: str | None = None) -> Figure:
+    """Gap in travel time to the exact optimum at every feasible start, percent."""
+    fig = Figure(figsize=(6.4, 5.4), layout="constrained")
+    ax = fig.add_subplot()
+    gap = result.grid("gap") * 100
+    gap[result.grid("success") != 1] = np.nan
+    img = _grid_image(ax, scenario, result.xs, gap, cmap="magma")
+    fig.colorbar(img, ax=ax, label="gap to the exact optimum, %")
+    ax.set_title(title or f"{result.spec.method}: median gap {np.nanmedian(gap):.3f} %")
+    return fig

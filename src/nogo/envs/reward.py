@@ -1,7 +1,7 @@
 """The paper's potential-field reward, eq. (8), with Table 1's weights, plus optional terminal terms.
 
-R(P, A) = w1 N(P, P_f) - w2 sum_zones N(P, O) - w3 |A|^2, evaluated at the position P reached by the step and the
-step's action A (radians). "Normalized" N is read as the bivariate Gaussian density scaled to peak 1:
+R(P, A) = w1 N(P, P_f) - w2 sum_zones N(P, O) - w3 |A|^2, evaluated at the position P reached by the step and
+the step's action A (in degrees by default, see ``RewardConfig.action_unit``; the env's action is radians). "Normalized" N is read as the bivariate Gaussian density scaled to peak 1:
 N(P, mu) = exp(-1/2 (P - mu)^T Sigma^-1 (P - mu)), so w1 is the reward at the destination itself.
 """
 
@@ -24,8 +24,10 @@ class RewardConfig:
     """Weight of the repulsive field around each zone's centre."""
     w3: float = 1.5
     """Weight of the squared action |A|^2, A in ``action_unit``."""
-    action_unit: str = "rad"
-    """Unit of A in the penalty w3 |A|^2: ``rad`` or ``deg`` (the paper does not say)."""
+    action_unit: str = "deg"
+    """Unit of A in the penalty w3 |A|^2: ``deg`` (default) or ``rad``. The paper does not say; in radians
+    the term is at most 1.5 * 0.52^2 = 0.4 against w1 = 3000 and could play no role, while the paper says it
+    does (it discourages large turns, so shorter paths); in degrees a 30-degree turn costs 1350."""
     covariance: tuple[tuple[float, float], tuple[float, float]] = ((40000.0, 100.0), (100.0, 40000.0))
     """Covariance Sigma of both fields, length units squared (Table 1)."""
     goal_bonus: float = 0.0
@@ -37,6 +39,11 @@ class RewardConfig:
     destination as a mission failure too)."""
     scale: float = 1.0
     """Multiplies the whole reward (a learner may want rewards near 1)."""
+
+    def __post_init__(self) -> None:
+        if self.action_unit not in ("deg", "rad"):
+            from nogo.errors import NogoError
+            raise NogoError(f"action_unit must be 'deg' or 'rad', got {self.action_unit!r}")
 
 
 def potential(points: np.ndarray, mean, covariance) -> np.ndarray:

@@ -404,3 +404,19 @@ def exact_length_to_neighbourhood(scenario: Scenario) -> float:
         p, _, _ = route_states(route, np.array([mid]))
         lo, hi = (lo, mid) if math.dist(p[0], scenario.goal) <= r else (mid, hi)
     return hi
+
+
+def exact_lengths_to_neighbourhood(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
+    """:func:`exact_length_to_neighbourhood` from many starts: L - r, vectorised, where that is exact (one
+    zone whose tangent leg into the goal is at least r long); the per-start function elsewhere."""
+    starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    lengths = exact_lengths(scenario, starts)
+    r = scenario.goal_radius
+    if len(scenario.zones) == 1:
+        z = scenario.zones[0]
+        last_leg = math.sqrt(max(math.dist(scenario.goal, z.center) ** 2 - z.radius**2, 0.0))
+        if last_leg >= r:
+            return np.where(np.isnan(lengths), np.nan, np.maximum(lengths - r, 0.0))
+    return np.array([np.nan if np.isnan(length) else
+                     exact_length_to_neighbourhood(_with_start_unchecked(scenario, s))
+                     for s, length in zip(starts, lengths)])

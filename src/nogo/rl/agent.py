@@ -17,8 +17,9 @@ from nogo.rl.vec_env import OBSERVATION_LAYOUT
 from nogo.scenario import Scenario, scenario_from_dict
 
 META_NAME = "nogo.json"
-CHECKED_FIELDS = ("goal", "goal_radius", "speed", "dt", "bounds", "zones", "max_turn", "start_heading")
-"""Scenario fields an agent must share with the scenario it plans in (the start may differ)."""
+CHECKED_FIELDS = ("goal", "goal_radius", "speed", "dt", "bounds", "zones", "max_turn")
+"""Scenario fields an agent must share with the scenario it plans in (start and heading may differ: the
+policy observes them)."""
 
 
 @dataclass

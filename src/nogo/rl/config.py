@@ -42,8 +42,8 @@ class TrainConfig:
     """Random-action warm-up, environment steps, before learning starts."""
     n_envs: int = 8
     """Environments stepped together (in numpy)."""
-    env_steps_per_update: int = 4
-    """Environment steps per gradient step."""
+    env_steps_per_update: int = 2
+    """Environment steps per gradient step (4 learned from 1 of 4 seeds here, 2 from 3 of 4)."""
     until_reward: float | None = None
     """Stop when the evaluated return (the paper's eq. (8) summed, no terminal terms) reaches this..."""
     until_success: float = 1.0
