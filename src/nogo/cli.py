@@ -45,10 +45,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="PNG", help="draw the zones, start, goal and path to this file")
     p.set_defaults(run=_cmd_plan)
 
-    from nogo.map_cli import add_map_commands
+    from nogo.map_cli import add_map_commands, add_reproduce_command
     from nogo.train_cli import add_train_commands
     add_train_commands(sub, _add_scenario_args, _positive_int)
     add_map_commands(sub, _add_scenario_args, _positive_int)
+    add_reproduce_command(sub)
 
     h = sub.add_parser("heatmap", help="draw the reward over the plane (the paper's Fig. 2, w3 = 0)")
     _add_scenario_args(h, with_start=False)

@@ -95,3 +95,26 @@ class _progress_bar:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+def add_reproduce_command(sub) -> None:
+    r = sub.add_parser("reproduce", help="the whole paper on the built-in scenario: figures, maps, report")
+    size = r.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="small budgets, about 10 minutes (default)")
+    size.add_argument("--full", action="store_true", help="the paper's budgets")
+    r.add_argument("--retrain", action="store_true", help="train the agents even if out/agents/ has them")
+    r.add_argument("--workers", type=int, help="processes for the PS map (default: all cores)")
+    r.add_argument("--out", required=True, metavar="DIR")
+    r.set_defaults(run=_cmd_reproduce)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from nogo.maps.executor import LocalExecutor
+    from nogo.report.reproduce import Budgets, reproduce
+    budgets = Budgets.full() if args.full else Budgets.quick()
+    results = reproduce(args.out, budgets, retrain=args.retrain, executor=LocalExecutor(args.workers))
+    from nogo.report.render import HEADER, table_rows
+    print(" | ".join(HEADER))
+    for row in table_rows(results):
+        print(" | ".join(row))
+    return 0

@@ -137,3 +137,54 @@ def plot_gap_map(scenario: Scenario, result, title: str | None = None) -> Figure
     fig.colorbar(img, ax=ax, label="gap to the exact optimum, %")
     ax.set_title(title or f"{result.spec.method}: median gap {np.nanmedian(gap):.3f} %")
     return fig
+
+
+def plot_examples(scenario: Scenario, plans: Sequence[Plan], title: str) -> Figure:
+    """Several starts for one planner (the paper's Figs. 7-8): each path drawn, failures dashed."""
+    fig = Figure(figsize=(6.0, 5.8), layout="constrained")
+    ax = fig.add_subplot()
+    draw_scenario(ax, scenario, start=False)
+    for p in plans:
+        pts = np.asarray(p.points)
+        ax.plot(pts[:, 0], pts[:, 1], "-" if p.success else "--", lw=1.4, marker=".", ms=3,
+                color="tab:blue" if p.success else "tab:grey")
+        ax.plot(pts[0, 0], pts[0, 1], "o", ms=6, color="tab:purple")
+    n_ok = sum(p.success for p in plans)
+    ax.set_title(f"{title}: {n_ok} of {len(plans)} reach the goal")
+    return fig
+
+
+def plot_overlay(scenario: Scenario, plans: dict[str, Plan], title: str) -> Figure:
+    """One start, every planner (label -> plan) overlaid, with travel times."""
+    fig = Figure(figsize=(6.4, 6.0), layout="constrained")
+    ax = fig.add_subplot()
+    draw_scenario(ax, scenario)
+    styles = ["-", "--", "-.", ":", "-"]
+    for k, (label, p) in enumerate(plans.items()):
+        pts = np.asarray(p.points)
+        outcome = f"{p.travel_time:.3f} s" if p.success else p.reason
+        ax.plot(pts[:, 0], pts[:, 1], styles[k % len(styles)], lw=1.8, label=f"{label}: {outcome}")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(title)
+    return fig
+
+
+def plot_ps_models(scenario: Scenario, fixed: Plan, free: Plan) -> Figure:
+    """The paper's Fig. 9: PS paths with |V| = speed (a) and |V| <= speed (b), with the speed along each."""
+    fig = Figure(figsize=(12.0, 4.6), layout="constrained")
+    ax_a, ax_b, ax_v = fig.subplots(1, 3)
+    for ax, p, name in ((ax_a, fixed, "(a) |V| = speed"), (ax_b, free, "(b) |V| <= speed")):
+        draw_scenario(ax, scenario)
+        pts = np.asarray(p.points)
+        ax.plot(pts[:, 0], pts[:, 1], lw=1.8, color="tab:blue")
+        ax.set_title(f"{name}: {p.travel_time:.4f} s, {p.compute_seconds * 1e3:.0f} ms")
+    for p, name in ((fixed, "fixed"), (free, "max")):
+        t, pts = np.asarray(p.times), np.asarray(p.points)
+        v = np.linalg.norm(np.diff(pts, axis=0), axis=1) / np.maximum(np.diff(t), 1e-12)
+        ax_v.plot(t[1:], v, label=name)
+    ax_v.set_xlabel("time, s")
+    ax_v.set_ylabel("speed along the sampled path")
+    ax_v.set_ylim(scenario.speed * 0.9, scenario.speed * 1.05)
+    ax_v.legend()
+    ax_v.set_title("speed")
+    return fig

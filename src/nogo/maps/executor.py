@@ -62,12 +62,17 @@ class RayExecutor:
             ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
 
     def run(self, fn, chunks):
-        remote = self.ray.remote(fn)
-        refs = {remote.remote(chunk): i for i, chunk in enumerate(chunks)}
+        remote = self.ray.remote(_apply)
+        fn_ref = self.ray.put(fn)
+        refs = {remote.remote(fn_ref, chunk): i for i, chunk in enumerate(chunks)}
         pending = list(refs)
         while pending:
             done, pending = self.ray.wait(pending, num_returns=1)
             yield refs[done[0]], self.ray.get(done[0])
+
+
+def _apply(fn, chunk):
+    return fn(chunk)
 
 
 def make_executor(name: str, workers: int | None = None, address: str | None = None) -> Executor:

@@ -1,0 +1,229 @@
+"""``nogo reproduce``: the whole paper on the built-in scenario, its figures, and the comparison table.
+
+Writes into ``out``: the figures (``fig*.png``), ``maps/<name>/`` (tables and maps), ``agents/`` (reused when
+present), ``results.json`` (every number), ``report.md`` and a self-contained ``report.html``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import shutil
+import statistics
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from nogo.maps.executor import Executor, LocalExecutor
+from nogo.maps.feasibility import MapResult, MapSpec, run_map
+from nogo.plan import Plan
+from nogo.planners import exact_length, plan
+from nogo.planners.exact import exact_length_to_neighbourhood
+from nogo.scenario import Scenario
+
+PAPER = {"ddpg_stage1_s": 5.75, "ddpg_stage2_s": 5.5, "ps_travel_s": 5.54, "ps_compute_s": 8.0,
+         "exact_length": 1053.497, "exact_s": 5.2675}
+"""The paper's own figures."""
+EXAMPLE_STARTS = [(400.0, 400.0), (300.0, 480.0), (480.0, 200.0), (150.0, 450.0), (-100.0, 480.0),
+                  (480.0, -150.0), (-450.0, 300.0), (100.0, -450.0)]
+"""Starts of the example-path figures (the paper's Figs. 7-8)."""
+
+
+@dataclass(frozen=True)
+class Budgets:
+    """Training budgets (environment steps) and the map grid of one reproduction."""
+
+    stage1: int
+    stage2: int
+    general: int
+    spacing: float = 20.0
+
+    @classmethod
+    def quick(cls) -> Budgets:
+        return cls(stage1=60_000, stage2=40_000, general=80_000)
+
+    @classmethod
+    def full(cls) -> Budgets:
+        return cls(stage1=200_000, stage2=100_000, general=400_000)
+
+
+def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor: Executor | None = None,
+              log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Run everything; returns (and writes) the results."""
+    t0 = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    s = Scenario()
+    figures: dict[str, str] = {}
+    from nogo.plots import plot_reward_heatmap, save_figure
+    figures["fig2_heatmap"] = _save(save_figure(plot_reward_heatmap(s), out / "fig2_heatmap.png"), out)
+    agents, training = _agents(s, out, budgets, retrain, log)
+    figures.update(_episode_figures(s, agents, out))
+    maps = _maps(s, agents, out, budgets, executor or LocalExecutor(), log)
+    figures.update(_map_figures(s, maps, out))
+    overlay, examples = _example_figures(s, agents, out)
+    figures.update(examples)
+    table = comparison_table(s, overlay, maps, training)
+    results = {"scenario": s.to_dict(), "budgets": dataclasses.asdict(budgets), "paper": PAPER,
+               "exact": {"length": exact_length(s), "travel_time": exact_length(s) / s.speed,
+                         "length_to_neighbourhood": exact_length_to_neighbourhood(s),
+                         "travel_time_to_neighbourhood": exact_length_to_neighbourhood(s) / s.speed},
+               "table": table, "training": training, "figures": figures,
+               "maps": {k: f"maps/{k}/map.csv" for k in maps}, "seconds": time.perf_counter() - t0}
+    (out / "results.json").write_text(json.dumps(_clean(results), indent=1))
+    from nogo.report.render import write_reports
+    write_reports(out, results)
+    log(f"reproduction written to {out}/ in {results['seconds']:.0f} s: report.md, report.html, results.json")
+    return results
+
+
+def _save(path: Path, out: Path) -> str:
+    return str(path.relative_to(out))
+
+
+# ---- agents ---------------------------------------------------------------------------------------------
+
+
+def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dict, dict]:
+    from nogo.rl.agent import load_agent
+    from nogo.rl.config import TrainConfig
+    from nogo.rl.train import resume, train
+    from nogo.train_cli import GENERAL, STAGE1, STAGE2
+    folder = out / "agents"
+    paths = {k: folder / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general")}
+    if retrain or not all(p.is_file() for p in paths.values()):
+        log("training the specialised agent, stage 1 ...")
+        train(s, TrainConfig(**{**STAGE1, "budget_steps": b.stage1}), paths["specialised_stage1"])
+        for suffix in (".zip", ".buffer.pkl"):
+            shutil.copy(paths["specialised_stage1"].with_suffix("").as_posix() + suffix,
+                        paths["specialised"].with_suffix("").as_posix() + suffix)
+        log("... stage 2 (smaller noise) ...")
+        resume(paths["specialised"], **{**STAGE2, "budget_steps": b.stage2})
+        log("training the general agent ...")
+        train(s, TrainConfig(agent="general", **{**GENERAL, "budget_steps": b.general}), paths["general"])
+    else:
+        log(f"reusing the agents in {folder}/ (--retrain to train them again)")
+    agents = {k: load_agent(p, s) for k, p in paths.items()}
+    training = {k: {"stages": [{x: st[x] for x in ("stopped", "env_steps", "wall_seconds", "noise_deg")}
+                               for st in a.info.stages],
+                    "wall_seconds": sum(st["wall_seconds"] for st in a.info.stages),
+                    "env_steps": a.info.env_steps} for k, a in agents.items()}
+    return agents, training
+
+
+def _episode_figures(s: Scenario, agents: dict, out: Path) -> dict[str, str]:
+    from nogo.planners.rl import RLPlanner
+    from nogo.plots import plot_episode, save_figure
+    figs = {}
+    for key, name, stage in (("fig3_stage1", "specialised_stage1", "stage 1, 5 deg noise"),
+                             ("fig4_stage2", "specialised", "stage 2, 1 deg noise")):
+        p = RLPlanner(agents[name]).plan(s)
+        figs[key] = _save(save_figure(plot_episode(s, p, f"DDPG specialised agent, {stage}"),
+                                      out / f"{key}.png"), out)
+    return figs
+
+
+# ---- maps -----------------------------------------------------------------------------------------------
+
+
+def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, log) -> dict[str, MapResult]:
+    specs = {
+        "ddpg_specialised": MapSpec("ddpg", spacing=b.spacing, options={"agent": str(agents["specialised"].path)}),
+        "ddpg_general": MapSpec("ddpg", spacing=b.spacing, options={"agent": str(agents["general"].path)}),
+        "ps_fixed": MapSpec("ps", spacing=b.spacing, options={"speed": "fixed"}),
+        "exact": MapSpec("exact", spacing=b.spacing),
+        "pursuit": MapSpec("pursuit", spacing=b.spacing),
+    }
+    maps = {}
+    for name, spec in specs.items():
+        log(f"map: {name} ...")
+        maps[name] = run_map(s, spec, out / "maps" / name, executor)
+    return maps
+
+
+def _map_figures(s: Scenario, maps: dict[str, MapResult], out: Path) -> dict[str, str]:
+    from nogo.plots import plot_feasibility, plot_gap_map, save_figure
+    names = {"ddpg_specialised": "fig5_feasible_specialised", "ddpg_general": "fig6_feasible_general",
+             "ps_fixed": "feasible_ps", "exact": "feasible_exact", "pursuit": "feasible_pursuit"}
+    figs = {}
+    for name, key in names.items():
+        r = maps[name]
+        label = f"{name}: feasible from {r.success_rate * 100:.1f} % of {len(r.rows)} starts"
+        figs[key] = _save(save_figure(plot_feasibility(s, r, label), out / f"{key}.png"), out)
+        if name != "exact":  # its gap is 0 by definition
+            figs[f"gap_{name}"] = _save(save_figure(plot_gap_map(s, r), out / f"gap_{name}.png"), out)
+    return figs
+
+
+# ---- example paths and the comparison --------------------------------------------------------------------
+
+
+def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Plan], dict[str, str]]:
+    from nogo.planners.rl import RLPlanner
+    from nogo.plots import plot_examples, plot_overlay, plot_ps_models, save_figure
+    starts = np.array(EXAMPLE_STARTS)
+    steps = 2 * s.max_steps
+    figs = {}
+    for key, name, label in (("fig7_examples_specialised", "specialised", "DDPG specialised agent"),
+                             ("fig8_examples_general", "general", "DDPG general agent")):
+        plans = RLPlanner(agents[name], steps=steps).plan_many(s, starts)
+        figs[key] = _save(save_figure(plot_examples(s, plans, label), out / f"{key}.png"), out)
+    overlay = {"DDPG specialised": plan(s, "ddpg", agent=agents["specialised"]),
+               "DDPG general": plan(s, "ddpg", agent=agents["general"]),
+               "PS fixed speed": plan(s, "ps", speed="fixed"), "PS max speed": plan(s, "ps", speed="max"),
+               "exact": plan(s, "exact")}
+    overlay["pursuit"] = plan(s, "pursuit")
+    figs["overlay"] = _save(save_figure(plot_overlay(s, overlay, f"every planner from {s.start}"),
+                                        out / "overlay.png"), out)
+    figs["fig9_ps"] = _save(save_figure(plot_ps_models(s, overlay["PS fixed speed"], overlay["PS max speed"]),
+                                        out / "fig9_ps.png"), out)
+    return overlay, figs
+
+
+MAP_OF = {"DDPG specialised": "ddpg_specialised", "DDPG general": "ddpg_general", "PS fixed speed": "ps_fixed",
+          "exact": "exact", "pursuit": "pursuit"}
+TRAINING_OF = {"DDPG specialised": "specialised", "DDPG general": "general"}
+PAPER_OF = {"DDPG specialised": "DDPG 5.5 s (22 steps)", "PS fixed speed": "PS 5.54 s, about 8 s compute",
+            "exact": "5.2675 s"}
+
+
+def comparison_table(s: Scenario, overlay: dict[str, Plan], maps: dict[str, MapResult],
+                     training: dict) -> list[dict[str, Any]]:
+    """One row per method: travel time from the paper's start, gap to the exact optimum (to the neighbourhood
+    for rollouts), median compute time per path over the grid, training time, grid success share."""
+    best = exact_length(s) / s.speed
+    best_nbhd = exact_length_to_neighbourhood(s) / s.speed
+    rows = []
+    for label, p in overlay.items():
+        rollout = p.method in ("ddpg", "td3", "sac", "pursuit")
+        ref = best_nbhd if rollout else best
+        m = maps.get(MAP_OF.get(label, ""))
+        per_path = statistics.median(r["compute_seconds"] for r in m.rows) if m else p.compute_seconds
+        rows.append({
+            "method": label, "success": p.success, "travel_time": p.travel_time if p.success else None,
+            "reference": "exact to the neighbourhood" if rollout else "exact to the goal",
+            "exact_time": ref, "gap": (p.travel_time / ref - 1) if p.success else None,
+            "gap_to_goal_optimum": (p.travel_time / best - 1) if p.success else None,
+            "compute_seconds_per_path": per_path,
+            "training_seconds": training[TRAINING_OF[label]]["wall_seconds"] if label in TRAINING_OF else 0.0,
+            "grid_success": m.success_rate if m else None, "paper": PAPER_OF.get(label, ""),
+        })
+    return rows
+
+
+def _clean(value):
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value

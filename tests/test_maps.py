@@ -1,0 +1,122 @@
+import math
+
+import numpy as np
+import pytest
+
+from nogo.errors import NogoError
+from nogo.maps.executor import LocalExecutor, SerialExecutor
+from nogo.maps.feasibility import MapSpec, grid_starts, read_table, run_map
+from nogo.planners import exact_length
+from nogo.scenario import Scenario
+
+COARSE = dict(extent=500.0, spacing=200.0)
+STABLE = ("ix", "iy", "x", "y", "success", "reason", "travel_time", "exact_time", "gap")
+"""Every column but compute_seconds: what must not depend on the executor."""
+
+
+def table(result):
+    return [tuple(r[c] for c in STABLE) for r in result.rows]
+
+
+def same_tables(a, b) -> bool:
+    return all(x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
+               for ra, rb in zip(table(a), table(b)) for x, y in zip(ra, rb)) and len(a.rows) == len(b.rows)
+
+
+@pytest.fixture(scope="module")
+def tiny_agent(tmp_path_factory):
+    pytest.importorskip("stable_baselines3")
+    from nogo.rl.config import TrainConfig
+    from nogo.rl.train import train
+    cfg = TrainConfig(seed=2, budget_steps=320, learning_starts=160, eval_every=160, buffer_size=2000,
+                      batch_size=32)
+    return train(Scenario(), cfg, tmp_path_factory.mktemp("a") / "a.zip")
+
+
+def test_grid_is_the_papers_and_skips_the_zone():
+    xs, starts, idx = grid_starts(Scenario(), 500.0, 20.0)
+    assert len(xs) == 51 and xs[0] == -500 and xs[-1] == 500
+    assert len(starts) == 2601 - int((np.hypot(*np.meshgrid(xs, xs)) <= 240).sum())
+    assert (np.linalg.norm(starts, axis=1) > 240).all()
+    assert np.allclose(xs[idx[:, 0]], starts[:, 0]) and np.allclose(xs[idx[:, 1]], starts[:, 1])
+
+
+def test_exact_map_matches_the_exact_planner(tmp_path):
+    s = Scenario()
+    result = run_map(s, MapSpec("exact", **COARSE), tmp_path / "exact")
+    assert result.success_rate == 1.0
+    for r in result.rows:
+        assert r["travel_time"] == pytest.approx(exact_length(s.with_start(r["x"], r["y"])) / s.speed, abs=1e-9)
+        assert r["gap"] == 0.0
+    for name in ("map.csv", "map.json", "map.npz"):
+        assert (tmp_path / "exact" / name).is_file()
+    assert len(read_table(tmp_path / "exact" / "map.csv")) == len(result.rows)
+
+
+@pytest.mark.parametrize("method", ["pursuit", "ddpg"])
+def test_rollout_maps(method, tmp_path, tiny_agent):
+    options = {"agent": str(tiny_agent.path)} if method == "ddpg" else {}
+    result = run_map(Scenario(), MapSpec(method, options=options, **COARSE), tmp_path / method)
+    assert len(result.rows) == 32
+    for r in result.rows:
+        assert r["reason"] in ("reached", "entered_zone", "out_of_bounds", "timeout")
+        if r["success"]:
+            assert r["gap"] >= 0 and r["travel_time"] >= r["exact_time"]
+    if method == "pursuit":
+        assert result.success_rate > 0.9
+
+
+def test_ps_map_on_a_process_pool_equals_serial(tmp_path):
+    pytest.importorskip("casadi")
+    spec = MapSpec("ps", options={"speed": "max"}, chunk=8, **COARSE)
+    local = run_map(Scenario(), spec, tmp_path / "local", LocalExecutor(2))
+    serial = run_map(Scenario(), spec, tmp_path / "serial", SerialExecutor())
+    assert local.success_rate == 1.0 and same_tables(local, serial)
+    assert max(r["gap"] for r in local.rows) < 5e-3
+
+
+def test_ray_executor_gives_the_same_table(tmp_path):
+    pytest.importorskip("casadi")
+    ray = pytest.importorskip("ray")
+    from nogo.maps.executor import RayExecutor
+    spec = MapSpec("ps", options={"speed": "max"}, chunk=8, **COARSE)
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        on_ray = run_map(Scenario(), spec, tmp_path / "ray", RayExecutor())
+    finally:
+        ray.shutdown()
+    serial = run_map(Scenario(), spec, tmp_path / "serial", SerialExecutor())
+    assert same_tables(on_ray, serial)
+
+
+def test_an_interrupted_map_resumes(tmp_path):
+    pytest.importorskip("casadi")
+    spec = MapSpec("ps", options={"speed": "max"}, chunk=6, **COARSE)
+    calls = []
+
+    def interrupt(done, total):
+        calls.append(done)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_map(Scenario(), spec, tmp_path / "m", SerialExecutor(), progress=interrupt)
+    partial = read_table(tmp_path / "m" / "map.csv")
+    assert len(partial) == 12
+    seen = []
+    resumed = run_map(Scenario(), spec, tmp_path / "m", SerialExecutor(), progress=lambda d, t: seen.append(d))
+    assert seen[0] == 18 and len(resumed.rows) == 32  # started from the 12 done, solved the other 20
+    fresh = run_map(Scenario(), spec, tmp_path / "fresh", SerialExecutor())
+    assert same_tables(resumed, fresh)
+
+
+def test_a_folder_with_another_map_is_refused(tmp_path):
+    run_map(Scenario(), MapSpec("exact", **COARSE), tmp_path / "m")
+    with pytest.raises(NogoError, match="other arguments"):
+        run_map(Scenario(), MapSpec("exact", extent=400.0, spacing=200.0), tmp_path / "m")
+
+
+def test_fixed_heading_changes_rollouts_not_the_exact_map(tmp_path):
+    east = run_map(Scenario(), MapSpec("pursuit", heading=0.0, **COARSE))
+    goal = run_map(Scenario(), MapSpec("pursuit", **COARSE))
+    assert table(east) != table(goal)

@@ -1,0 +1,56 @@
+import json
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("casadi")
+
+from nogo.maps.executor import LocalExecutor  # noqa: E402
+from nogo.maps.feasibility import read_table  # noqa: E402
+from nogo.report.reproduce import Budgets, reproduce  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def reproduction(tmp_path_factory):
+    out = tmp_path_factory.mktemp("results")
+    results = reproduce(out, Budgets(stage1=300, stage2=200, general=300, spacing=200.0),
+                        executor=LocalExecutor(2), log=lambda *_: None)
+    return out, results
+
+
+def test_every_file_the_report_names_exists(reproduction):
+    out, results = reproduction
+    for name in ("report.md", "report.html", "results.json"):
+        assert (out / name).stat().st_size > 0
+    md = (out / "report.md").read_text()
+    for key, path in results["figures"].items():
+        assert (out / path).read_bytes()[:4] == b"\x89PNG", key
+        assert f"]({path})" in md
+    for key in ("fig2_heatmap", "fig3_stage1", "fig4_stage2", "fig5_feasible_specialised",
+                "fig6_feasible_general", "fig7_examples_specialised", "fig8_examples_general", "fig9_ps",
+                "feasible_ps", "feasible_exact", "overlay"):
+        assert key in results["figures"]
+    assert "data:image/png;base64," in (out / "report.html").read_text()
+
+
+def test_results_json_numbers_match_the_tables(reproduction):
+    out, results = reproduction
+    saved = json.loads((out / "results.json").read_text())
+    assert saved["table"] == json.loads(json.dumps(results["table"]))
+    by_method = {r["method"]: r for r in saved["table"]}
+    for label, name in (("DDPG specialised", "ddpg_specialised"), ("DDPG general", "ddpg_general"),
+                        ("PS fixed speed", "ps_fixed"), ("exact", "exact"), ("pursuit", "pursuit")):
+        rows = read_table(out / saved["maps"][name])
+        share = sum(r["success"] for r in rows) / len(rows)
+        assert by_method[label]["grid_success"] == pytest.approx(share)
+    exact = by_method["exact"]
+    assert exact["travel_time"] == pytest.approx(5.267487, abs=1e-6) and exact["gap"] == pytest.approx(0.0)
+    assert by_method["PS fixed speed"]["gap"] < 1e-3
+    assert saved["exact"]["travel_time_to_neighbourhood"] == pytest.approx(1003.4974855 / 200)
+
+
+def test_agents_are_reused(reproduction):
+    out, _ = reproduction
+    messages = []
+    reproduce(out, Budgets(stage1=300, stage2=200, general=300, spacing=200.0), log=messages.append)
+    assert any("reusing the agents" in m for m in messages)
