@@ -16,15 +16,16 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: install
-	mkdir -p results
-	$(BIN)/nogo plan --method exact --plot results/paper_exact.png
-	$(BIN)/nogo heatmap --out results/reward_heatmap.png
+	$(BIN)/nogo reproduce --quick --out results
 
 test: install
 	$(BIN)/python -m pytest -q
 
 bench: install
 	$(BIN)/python benchmarks/bench_exact.py
+	$(BIN)/python benchmarks/bench_ps.py
+	$(BIN)/python benchmarks/bench_maps.py
+	$(BIN)/python benchmarks/bench_rl.py
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

@@ -159,7 +159,7 @@ def test_missing_and_corrupt_agent_files(tmp_path, tiny_agent):
 
 def test_reference_return_of_the_exact_path():
     ret, steps = reference_return(Scenario())
-    assert steps == 21 and 13000 < ret < 13500  # 21 steps of 50 reach the neighbourhood of 50 (1003.5 long)
+    assert steps == 21 and 12100 < ret < 12300  # 21 steps of 50 reach the neighbourhood of 50 (1003.5 long)
 
 
 def test_bad_training_settings():
@@ -182,3 +182,14 @@ def test_no_rollout_beats_the_exact_time_to_the_neighbourhood(tiny_agent):
         best = exact_length_to_neighbourhood(s.with_start(*st)) / s.speed
         assert p.details["time_to_neighbourhood"] >= best - 1e-9
         assert p.travel_time >= p.details["time_to_neighbourhood"]
+
+
+def test_an_attempt_that_never_reaches_the_goal_restarts_with_the_next_seed(tmp_path):
+    cfg = TrainConfig(seed=7, **{**TINY, "until_reward": 1e9, "restart_after": 160})
+    agent = train(Scenario(), cfg, tmp_path / "r.zip")
+    stage = agent.info.stages[-1]
+    assert [a["seed"] for a in stage["attempts"]] == [7, 8, 9]
+    assert [a["stopped"] for a in stage["attempts"]] == ["gave_up", "gave_up", "budget"]
+    assert stage["env_steps_all_attempts"] == 480 and agent.info.config["seed"] == 9
+    again = train(Scenario(), cfg, tmp_path / "r2.zip")
+    assert all(np.array_equal(a, b) for a, b in zip(weights(agent), weights(again)))

@@ -51,7 +51,12 @@ class TrainConfig:
     until_travel_time: float | None = None
     """... and, where set, the evaluated mean travel time is at most this, seconds."""
     budget_steps: int = 60_000
-    """Largest number of environment steps of this run."""
+    """Largest number of environment steps of this run (all attempts together)."""
+    restart_after: int | None = 30_000
+    """A new agent whose evaluations have not once reached the goal after this many steps starts again with
+    the next seed (seed + 1, + 2, ...; recorded), while the budget lasts. None: never restart. DDPG from a
+    fixed start sometimes settles early into circling at the turn limit; most runs that learn reach the goal
+    within 25,000 steps here."""
     eval_every: int = 2000
     """Evaluate every this many environment steps."""
     n_eval_starts: int = 64

@@ -91,15 +91,18 @@ def met(evaluation: dict[str, float], config: TrainConfig) -> bool:
 class EvalStop(BaseCallback):
     """Every ``eval_every`` environment steps: evaluate, record, and stop training when :func:`met`."""
 
-    def __init__(self, scenario: Scenario, config: TrainConfig, on_eval: Callable[[dict], None] | None = None):
+    def __init__(self, scenario: Scenario, config: TrainConfig, on_eval: Callable[[dict], None] | None = None,
+                 give_up_after: int | None = None):
         super().__init__()
         self.scenario, self.config, self.on_eval = scenario, config, on_eval
+        self.give_up_after = give_up_after
         self.starts = evaluation_starts(scenario, config)
         self.history: list[dict[str, float]] = []
-        self.reached = False
-        self._next = 0
+        self.reached = self.gave_up = False
+        self._next = self._first = 0
 
     def _on_training_start(self) -> None:
+        self._first = self.num_timesteps
         self._next = self.num_timesteps + self.config.eval_every
 
     def _on_step(self) -> bool:
@@ -111,7 +114,10 @@ class EvalStop(BaseCallback):
         if self.on_eval:
             self.on_eval(ev)
         self.reached = met(ev, self.config)
-        return not self.reached
+        never = not any(e["success"] > 0 for e in self.history)
+        if self.give_up_after and never and self.num_timesteps - self._first >= self.give_up_after:
+            self.gave_up = True
+        return not (self.reached or self.gave_up)
 
 
 class Progress(BaseCallback):
@@ -142,12 +148,28 @@ class Progress(BaseCallback):
 
 
 def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bool = False) -> Agent:
-    """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C)."""
+    """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C). An attempt
+    that never reaches the goal within ``restart_after`` steps is replaced by one with the next seed."""
     torch.set_num_threads(1)
-    env = make_env(scenario, config, stage=0)
-    model = make_model(config, env)
-    agent = Agent(model, make_info(scenario, config))
-    return _run(agent, scenario, config, out, progress, reset=True)
+    attempts, used, seed = [], 0, config.seed
+    while True:
+        left = config.budget_steps - used
+        last = config.restart_after is None or config.until_reward is None or left <= config.restart_after
+        cfg = dataclasses.replace(config, seed=seed)
+        env = make_env(scenario, cfg, stage=0)
+        agent = Agent(make_model(cfg, env), make_info(scenario, dataclasses.replace(config, seed=seed)))
+        agent = _run(agent, scenario, dataclasses.replace(cfg, budget_steps=left), out, progress, reset=True,
+                     give_up_after=None if last else config.restart_after, save=False)
+        stage = agent.info.stages[-1]
+        attempts.append({"seed": seed, "env_steps": stage["env_steps"], "stopped": stage["stopped"]})
+        used += stage["env_steps"]
+        if stage["stopped"] != "gave_up":
+            break
+        seed += 1
+    stage["attempts"] = attempts
+    stage["env_steps_all_attempts"] = used
+    save_agent(agent, out)
+    return agent
 
 
 def resume(path: str | Path, out: str | Path | None = None, progress: bool = False, **changes) -> Agent:
@@ -170,15 +192,18 @@ def resume(path: str | Path, out: str | Path | None = None, progress: bool = Fal
     return _run(agent, scenario, config, out or path, progress, reset=False)
 
 
-def _run(agent: Agent, scenario: Scenario, config: TrainConfig, out, progress: bool, reset: bool) -> Agent:
+def _run(agent: Agent, scenario: Scenario, config: TrainConfig, out, progress: bool, reset: bool,
+         give_up_after: int | None = None, save: bool = True) -> Agent:
     bar = Progress(config.budget_steps) if progress else None
-    stop = EvalStop(scenario, config, on_eval=bar.show if bar else None)
+    stop = EvalStop(scenario, config, on_eval=bar.show if bar else None, give_up_after=give_up_after)
     callbacks = CallbackList([c for c in (stop, bar) if c is not None])
     start_steps, t0, why = agent.model.num_timesteps, time.perf_counter(), "budget"
     try:
         agent.model.learn(config.budget_steps, callback=callbacks, reset_num_timesteps=reset)
         if stop.reached:
             why = "threshold"
+        elif stop.gave_up:
+            why = "gave_up"
     except KeyboardInterrupt:
         why = "interrupted"
     agent.info.env_steps = int(agent.model.num_timesteps)
@@ -189,5 +214,6 @@ def _run(agent: Agent, scenario: Scenario, config: TrainConfig, out, progress: b
         "env_steps": int(agent.model.num_timesteps - start_steps), "wall_seconds": time.perf_counter() - t0,
         "stopped": why, "evaluations": stop.history, "reference_return": ref, "reference_steps": ref_steps,
         "until_reward_fraction": (config.until_reward / ref) if config.until_reward else None})
-    save_agent(agent, out)
+    if save or why == "interrupted":
+        save_agent(agent, out)
     return agent
