@@ -85,7 +85,7 @@ def test_two_zones_in_a_row_known_answer():
 
 
 def test_graph_equals_closed_form_on_one_zone(paper):
-    from nogo.planners.exact import _graph_route
+    from nogo.planners.exact import graph_route as _graph_route
     assert _graph_route(paper).length == pytest.approx(exact_length(paper), abs=1e-9)
 
 

@@ -22,7 +22,17 @@ OPTIMISERS = sorted(m for m in PLANNERS if m in TOLERANCE)
 
 
 def test_every_registered_planner_is_covered():
-    assert set(PLANNERS) == set(OPTIMISERS) | {"ddpg", "td3", "sac"}
+    assert set(PLANNERS) == set(OPTIMISERS) | {"ddpg", "td3", "sac", "pursuit"}
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_the_pursuit_controller_is_held_to_the_exact_time_to_the_neighbourhood(name):
+    from nogo.planners.exact import exact_length_to_neighbourhood
+    s = SCENARIOS[name]
+    p = plan(s, "pursuit", steps=2 * s.max_steps)  # the two-zone case needs 26 steps
+    assert p.success and judge_path(s, p.points).success
+    best = exact_length_to_neighbourhood(s) / s.speed
+    assert best <= p.travel_time <= best * 1.1 + s.dt
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

@@ -8,4 +8,5 @@ from nogo.envs.reward import RewardConfig, field_reward, potential, step_reward
 if "nogo/NoGo-v0" not in gymnasium.registry:
     gymnasium.register(id="nogo/NoGo-v0", entry_point="nogo.envs.nogo_env:NoGoEnv")
 
-__all__ = ["NoGoEnv", "RewardConfig", "advance", "initial_heading", "field_reward", "potential", "step_reward"]
+__all__ = ["NoGoEnv", "RewardConfig", "advance", "initial_heading", "initial_headings", "field_reward", "potential",
+           "step_reward"]

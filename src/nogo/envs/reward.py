@@ -1,7 +1,8 @@
 """The paper's potential-field reward, eq. (8), with Table 1's weights, plus optional terminal terms.
 
 R(P, A) = w1 N(P, P_f) - w2 sum_zones N(P, O) - w3 |A|^2, evaluated at the position P reached by the step and
-the step's action A (in degrees by default, see ``RewardConfig.action_unit``; the env's action is radians). "Normalized" N is read as the bivariate Gaussian density scaled to peak 1:
+the step's action A (in degrees by default, see ``RewardConfig.action_unit``; the env's action is radians).
+"Normalized" N is read as the bivariate Gaussian density scaled to peak 1:
 N(P, mu) = exp(-1/2 (P - mu)^T Sigma^-1 (P - mu)), so w1 is the reward at the destination itself.
 """
 

@@ -1,0 +1,148 @@
+"""Several zones: Dijkstra on the tangent visibility graph (tangent points of start and goal on every circle
+and of every bitangent; clear tangent segments and clear arcs between neighbouring points on a circle).
+Tangent points and arcs inside another zone are left out, so overlapping zones are handled."""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+
+from nogo.geometry import ZONE_TOLERANCE
+from nogo.planners.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
+from nogo.scenario import Scenario
+
+
+def graph_route(scenario: Scenario) -> Route | None:
+    zones = scenario.zones
+    nodes: list[tuple[float, float, int]] = [(*scenario.start, -1), (*scenario.goal, -1)]
+    segments: list[tuple[int, int]] = []
+
+    def add(x: float, y: float, zone: int) -> int:
+        nodes.append((x, y, zone))
+        return len(nodes) - 1
+
+    for i, z in enumerate(zones):
+        for end in (0, 1):
+            for side in (1.0, -1.0):
+                a = tangent_angle(nodes[end][:2], z.center, z.radius, side)
+                segments.append((end, add(*on_circle(z, a), i)))
+    for i in range(len(zones)):
+        for j in range(i + 1, len(zones)):
+            for p, q in _bitangents(zones[i], zones[j]):
+                segments.append((add(*p, i), add(*q, j)))
+    free = _free_nodes(nodes, zones)
+    edges: list[list[tuple[int, float, int, float]]] = [[] for _ in nodes]
+    seg = [(a, b) for a, b in segments if free[a] and free[b]]
+    if seg:
+        p0 = np.array([nodes[a][:2] for a, _ in seg])
+        p1 = np.array([nodes[b][:2] for _, b in seg])
+        for (a, b), ok in zip(seg, segment_clear(zones, p0, p1)):
+            if ok:
+                d = math.dist(nodes[a][:2], nodes[b][:2])
+                edges[a].append((b, d, -1, 0.0))
+                edges[b].append((a, d, -1, 0.0))
+    _add_arcs(nodes, free, zones, edges)
+    return _dijkstra_route(nodes, edges, zones)
+
+
+def _bitangents(z1, z2):
+    """The (up to four) common tangent segments of two circles, as pairs of tangent points."""
+    (x1, y1), r1, (x2, y2), r2 = z1.center, z1.radius, z2.center, z2.radius
+    d = math.hypot(x2 - x1, y2 - y1)
+    base = math.atan2(y2 - y1, x2 - x1)
+    out = []
+    if d > abs(r1 - r2):  # outer tangents: both points on the same normal direction
+        beta = math.acos((r1 - r2) / d)
+        for s in (1.0, -1.0):
+            n = base + s * beta
+            out.append((on_circle(z1, n), on_circle(z2, n)))
+    if d > r1 + r2:  # inner tangents: opposite normals
+        beta = math.acos((r1 + r2) / d)
+        for s in (1.0, -1.0):
+            n = base + s * beta
+            out.append((on_circle(z1, n), on_circle(z2, n + math.pi)))
+    return out
+
+
+def _free_nodes(nodes, zones) -> list[bool]:
+    pts = np.array([n[:2] for n in nodes])
+    centers = np.array([z.center for z in zones])
+    radii = np.array([z.radius for z in zones]) - ZONE_TOLERANCE
+    return list(~(np.linalg.norm(pts[:, None] - centers[None], axis=-1) < radii[None]).any(axis=1))
+
+
+def _add_arcs(nodes, free, zones, edges) -> None:
+    """Connect neighbouring nodes on each circle by the arc between them, where no other zone covers it."""
+    for i, z in enumerate(zones):
+        on = [k for k, n in enumerate(nodes) if n[2] == i and free[k]]
+        if len(on) < 2:
+            continue
+        ang = {k: math.atan2(nodes[k][1] - z.center[1], nodes[k][0] - z.center[0]) % TWO_PI for k in on}
+        on.sort(key=ang.get)
+        blocked = _blocked_intervals(i, zones)
+        for k, a in enumerate(on):
+            b = on[(k + 1) % len(on)]
+            turn = (ang[b] - ang[a]) % TWO_PI
+            if _arc_blocked(ang[a], turn, blocked):
+                continue
+            edges[a].append((b, z.radius * turn, i, turn))
+            edges[b].append((a, z.radius * turn, i, -turn))
+
+
+def _blocked_intervals(i: int, zones) -> list[tuple[float, float]]:
+    """Angular intervals (start, width) of circle i that lie inside another zone."""
+    zi, out = zones[i], []
+    for j, zj in enumerate(zones):
+        if j == i:
+            continue
+        d = math.dist(zi.center, zj.center)
+        if d >= zi.radius + zj.radius or d + zj.radius <= zi.radius:
+            continue
+        if d + zi.radius <= zj.radius:
+            return [(0.0, TWO_PI)]
+        half = math.acos((d * d + zi.radius**2 - zj.radius**2) / (2 * d * zi.radius))
+        toward = math.atan2(zj.center[1] - zi.center[1], zj.center[0] - zi.center[0])
+        out.append(((toward - half) % TWO_PI, 2 * half))
+    return out
+
+
+def _arc_blocked(start: float, turn: float, blocked) -> bool:
+    for b_start, width in blocked:
+        s = (start - b_start) % TWO_PI
+        if s < width or s + turn > TWO_PI:
+            return True
+    return False
+
+
+def _dijkstra_route(nodes, edges, zones) -> Route | None:
+    dist = [math.inf] * len(nodes)
+    prev: list[tuple[int, int, float] | None] = [None] * len(nodes)
+    dist[0] = 0.0
+    heap = [(0.0, 0)]
+    while heap:
+        d, k = heapq.heappop(heap)
+        if k == 1:
+            break
+        if d > dist[k]:
+            continue
+        for b, w, zone, turn in edges[k]:
+            if d + w < dist[b]:
+                dist[b] = d + w
+                prev[b] = (k, zone, turn)
+                heapq.heappush(heap, (d + w, b))
+    if not math.isfinite(dist[1]):
+        return None
+    legs, k = [], 1
+    while prev[k] is not None:
+        a, zone, turn = prev[k]
+        pa, pb = nodes[a][:2], nodes[k][:2]
+        if zone < 0:
+            legs.append(Leg(-1, pa, pa, pb, math.dist(pa, pb)))
+        else:
+            z = zones[zone]
+            angle = math.atan2(pa[1] - z.center[1], pa[0] - z.center[0])
+            legs.append(Leg(zone, pa, angle, turn, z.radius * abs(turn)))
+        k = a
+    return Route(tuple(reversed(legs)), dist[1], zones)
