@@ -8,11 +8,12 @@ import math
 STAGE1 = {"noise_deg": 5.0, "until_reward": 12000.0, "until_travel_time": 5.75, "budget_steps": 60_000}
 """Defaults of a new specialised agent: the paper's first stage (5 degrees of noise, evaluated reward 12,000),
 and, since a return alone can be met without reaching the goal, success with its travel time of 5.75 s."""
-STAGE2 = {"noise_deg": 1.0, "until_reward": 12000.0, "until_travel_time": 5.5, "budget_steps": 60_000,
+STAGE2 = {"noise_deg": 1.0, "until_reward": 11000.0, "until_travel_time": 5.5, "budget_steps": 60_000,
           "learning_rate": 3e-4, "eval_every": 1000}
-"""Defaults of ``--resume``: the paper's second stage, smaller noise until its 5.5 s (22 steps); the paper's
-18,000 exceeds what the exact path itself earns in this environment (see BENCHMARKS.md), so the return
-threshold stays at 12,000 and the travel time decides."""
+"""Defaults of ``--resume``: the paper's second stage, smaller noise until its 5.5 s (22 steps). The paper's
+18,000 is 1.48 times what the exact optimal path itself earns in this environment (12,194, see
+``nogo.rl.rollout.reference_return``), so it cannot be the rule here; the travel time decides, with a return
+of at least 11,000 (0.90 of the exact path's) and success."""
 GENERAL = {"noise_deg": 5.0, "until_reward": None, "until_travel_time": None, "budget_steps": 150_000}
 """Defaults of a new general agent: a fixed budget (the paper gives no threshold for it)."""
 
