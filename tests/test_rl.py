@@ -193,3 +193,19 @@ def test_an_attempt_that_never_reaches_the_goal_restarts_with_the_next_seed(tmp_
     assert stage["env_steps_all_attempts"] == 480 and agent.info.config["seed"] == 9
     again = train(Scenario(), cfg, tmp_path / "r2.zip")
     assert all(np.array_equal(a, b) for a, b in zip(weights(agent), weights(again)))
+
+
+def test_the_best_evaluated_policy_is_kept_at_the_end_of_the_budget(tmp_path):
+    from nogo.rl.rollout import NumpyPolicy
+    from nogo.rl.train import _score, evaluate, evaluation_starts
+    cfg = TrainConfig(seed=5, **TINY)
+    agent = train(Scenario(), cfg, tmp_path / "b.zip")
+    stage = agent.info.stages[-1]
+    best = max(stage["evaluations"], key=_score)
+    final = evaluate(agent.model, Scenario(), cfg, evaluation_starts(Scenario(), cfg))
+    assert _score(final) == _score(best)  # the saved policy is the best one seen
+    if stage["restored_best"] is not None:
+        assert stage["restored_best"]["env_steps"] == best["env_steps"]
+    reloaded = load_agent(agent.path)
+    obs = np.zeros((4, 3), dtype=np.float32)
+    assert np.array_equal(NumpyPolicy.from_sb3(reloaded.model)(obs), agent.policy(obs))

@@ -3,6 +3,7 @@ then resume with smaller noise (its section "Training and testing"). Ctrl-C save
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
@@ -100,6 +101,9 @@ class EvalStop(BaseCallback):
         self.history: list[dict[str, float]] = []
         self.reached = self.gave_up = False
         self._next = self._first = 0
+        self.best: tuple | None = None
+        self.best_state: dict | None = None
+        self.best_eval: dict | None = None
 
     def _on_training_start(self) -> None:
         self._first = self.num_timesteps
@@ -113,11 +117,21 @@ class EvalStop(BaseCallback):
         self.history.append(ev)
         if self.on_eval:
             self.on_eval(ev)
+        score = _score(ev)
+        if self.best is None or score > self.best:
+            self.best, self.best_eval = score, ev
+            self.best_state = copy.deepcopy(self.model.policy.state_dict())
         self.reached = met(ev, self.config)
         never = not any(e["success"] > 0 for e in self.history)
         if self.give_up_after and never and self.num_timesteps - self._first >= self.give_up_after:
             self.gave_up = True
         return not (self.reached or self.gave_up)
+
+
+def _score(ev: dict) -> tuple:
+    """Order of evaluations: success rate, then shorter travel time, then return."""
+    tt = ev["travel_time"]
+    return (ev["success"], -tt if not math.isnan(tt) else -math.inf, ev["return"])
 
 
 class Progress(BaseCallback):
@@ -145,6 +159,15 @@ class Progress(BaseCallback):
     def _on_training_end(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+def _restore_best(model, stop: EvalStop) -> dict | None:
+    """At the end of the budget, go back to the best evaluated policy if the last evaluation was worse
+    (SB3's EvalCallback keeps a best model the same way); returns that evaluation."""
+    if stop.best_state is None or not stop.history or _score(stop.history[-1]) >= stop.best:
+        return None
+    model.policy.load_state_dict(stop.best_state)
+    return stop.best_eval
 
 
 def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bool = False) -> Agent:
@@ -206,6 +229,7 @@ def _run(agent: Agent, scenario: Scenario, config: TrainConfig, out, progress: b
             why = "gave_up"
     except KeyboardInterrupt:
         why = "interrupted"
+    restored = _restore_best(agent.model, stop) if why == "budget" else None
     agent.info.env_steps = int(agent.model.num_timesteps)
     ref, ref_steps = reference_return(scenario)
     agent.info.stages.append({
@@ -213,7 +237,8 @@ def _run(agent: Agent, scenario: Scenario, config: TrainConfig, out, progress: b
         "until_success": config.until_success, "until_travel_time": config.until_travel_time,
         "env_steps": int(agent.model.num_timesteps - start_steps), "wall_seconds": time.perf_counter() - t0,
         "stopped": why, "evaluations": stop.history, "reference_return": ref, "reference_steps": ref_steps,
-        "until_reward_fraction": (config.until_reward / ref) if config.until_reward else None})
+        "until_reward_fraction": (config.until_reward / ref) if config.until_reward else None,
+        "restored_best": restored})
     if save or why == "interrupted":
         save_agent(agent, out)
     return agent
