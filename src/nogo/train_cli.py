@@ -5,9 +5,11 @@ from __future__ import annotations
 import argparse
 import math
 
-STAGE1 = {"noise_deg": 5.0, "until_reward": 12000.0, "until_travel_time": 5.75, "budget_steps": 60_000}
-"""Defaults of a new specialised agent: the paper's first stage (5 degrees of noise, evaluated reward 12,000),
-and, since a return alone can be met without reaching the goal, success with its travel time of 5.75 s."""
+STAGE1 = {"noise_deg": 5.0, "until_reward": 11000.0, "until_travel_time": 5.75, "budget_steps": 60_000}
+"""Defaults of a new specialised agent: the paper's first stage, 5 degrees of noise until its result, success
+with a travel time of 5.75 s (23 steps), since a return alone can be met without reaching the goal. The
+paper's 12,000 is 0.98 of what the exact path earns here (12,194) and a shorter path earns less (fewer steps
+near the goal), so the return threshold is 11,000 (0.90 of the exact path's)."""
 STAGE2 = {"noise_deg": 1.0, "until_reward": 11000.0, "until_travel_time": 5.5, "budget_steps": 60_000,
           "learning_rate": 3e-4, "eval_every": 1000}
 """Defaults of ``--resume``: the paper's second stage, smaller noise until its 5.5 s (22 steps). The paper's
