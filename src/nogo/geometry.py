@@ -20,18 +20,17 @@ def first_disc_entry(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii:
     Solves |p0 + t d - c|^2 = r^2 for its smaller root. ``inclusive=False`` tests the open disc (touching the
     circle is not entering it); ``inclusive=True`` the closed disc (touching counts, as for reaching the goal).
     """
-    p0 = np.atleast_2d(np.asarray(p0, dtype=float))[:, None, :]
-    p1 = np.atleast_2d(np.asarray(p1, dtype=float))[:, None, :]
-    centers = np.atleast_2d(np.asarray(centers, dtype=float))[None, :, :]
+    p0 = np.atleast_2d(np.asarray(p0, dtype=float))
+    p1 = np.atleast_2d(np.asarray(p1, dtype=float))
+    centers = np.atleast_2d(np.asarray(centers, dtype=float))
     radii = np.atleast_1d(np.asarray(radii, dtype=float))[None, :]
-    d = p1 - p0
-    w = p0 - centers
-    a = np.einsum("nmk,nmk->nm", d, d) * np.ones_like(radii)
-    b = np.einsum("nmk,nmk->nm", d, w)
-    c = np.einsum("nmk,nmk->nm", w, w) - radii**2
+    dx, dy = (p1[:, 0] - p0[:, 0])[:, None], (p1[:, 1] - p0[:, 1])[:, None]
+    wx, wy = p0[:, 0, None] - centers[None, :, 0], p0[:, 1, None] - centers[None, :, 1]
+    a = (dx * dx + dy * dy) * np.ones_like(radii)
+    b = dx * wx + dy * wy
+    c = wx * wx + wy * wy - radii**2
     disc = b * b - a * c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t1 = (-b - np.sqrt(np.maximum(disc, 0.0))) / a
+    t1 = (-b - np.sqrt(np.maximum(disc, 0.0))) / np.where(a > 0, a, 1.0)
     if inclusive:
         starts_inside = c <= 0
         hits = (a > 0) & (disc >= 0) & (t1 >= 0) & (t1 <= 1)
@@ -48,9 +47,9 @@ def first_bounds_exit(p0: np.ndarray, p1: np.ndarray, bounds) -> np.ndarray:
     lo = np.array([bounds[0][0], bounds[1][0]])
     hi = np.array([bounds[0][1], bounds[1][1]])
     d = p1 - p0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_lo = np.where(p1 < lo, (lo - p0) / d, np.inf)
-        t_hi = np.where(p1 > hi, (hi - p0) / d, np.inf)
+    safe = np.where(d != 0, d, 1.0)  # where d = 0 the segment cannot cross that side: never used
+    t_lo = np.where(p1 < lo, (lo - p0) / safe, np.inf)
+    t_hi = np.where(p1 > hi, (hi - p0) / safe, np.inf)
     t = np.minimum(t_lo, t_hi).min(axis=1)
     outside0 = ((p0 < lo) | (p0 > hi)).any(axis=1)
     return np.where(outside0, 0.0, np.clip(t, 0.0, np.inf))

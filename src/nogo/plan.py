@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -102,8 +103,7 @@ def segment_events(scenario: Scenario, p0: np.ndarray, p1: np.ndarray, with_goal
     A zone is entered when the segment comes closer than ``radius - ZONE_TOLERANCE`` to its centre; the goal
     is reached when it comes within ``goal_radius`` (inclusive).
     """
-    centers = np.array([z.center for z in scenario.zones])
-    radii = np.array([z.radius for z in scenario.zones]) - ZONE_TOLERANCE
+    centers, radii = _zone_arrays(scenario)
     t_zone = first_disc_entry(p0, p1, centers, radii).min(axis=1)
     t_out = first_bounds_exit(p0, p1, scenario.bounds)
     if with_goal:
@@ -111,6 +111,16 @@ def segment_events(scenario: Scenario, p0: np.ndarray, p1: np.ndarray, with_goal
     else:
         t_goal = np.full_like(t_zone, np.inf)
     return np.stack([t_zone, t_out, t_goal])
+
+
+@lru_cache(maxsize=256)
+def _zone_arrays(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Zone centres and the radii the judge tests against (radius - ZONE_TOLERANCE); cached per scenario."""
+    centers = np.array([z.center for z in scenario.zones], dtype=float)
+    radii = np.array([z.radius for z in scenario.zones], dtype=float) - ZONE_TOLERANCE
+    centers.setflags(write=False)
+    radii.setflags(write=False)
+    return centers, radii
 
 
 def first_events(events: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -50,9 +50,10 @@ class RewardConfig:
 def potential(points: np.ndarray, mean, covariance) -> np.ndarray:
     """Peak-1 Gaussian field exp(-1/2 d^T Sigma^-1 d) at each point, d = P - mean; shape (N,)."""
     d = np.atleast_2d(np.asarray(points, dtype=float)) - np.asarray(mean, dtype=float)
-    inv = np.linalg.inv(np.asarray(covariance, dtype=float))
+    (a, b), (c, e) = covariance
+    det = a * e - b * c
     dx, dy = d[:, 0], d[:, 1]  # elementwise, so a point's value does not depend on the batch around it
-    q = inv[0, 0] * dx * dx + (inv[0, 1] + inv[1, 0]) * dx * dy + inv[1, 1] * dy * dy
+    q = (e * dx * dx - (b + c) * dx * dy + a * dy * dy) / det  # d^T Sigma^-1 d for the 2 x 2 Sigma
     return np.exp(-0.5 * q)
 
 

@@ -24,10 +24,12 @@ OBSERVATION_LAYOUT = "[(x - x_mid) / x_half, (y - y_mid) / y_half, phi / pi]"
 def scale_observation(scenario: Scenario, positions: np.ndarray, headings: np.ndarray) -> np.ndarray:
     """The network's input for states [x, y, phi]: see :data:`OBSERVATION_LAYOUT`; shape (N, 3), float32."""
     (x0, x1), (y0, y1) = scenario.bounds
-    mid = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
-    half = np.array([(x1 - x0) / 2, (y1 - y0) / 2])
-    xy = (np.asarray(positions, dtype=float) - mid) / half
-    return np.column_stack([xy, np.asarray(headings, dtype=float) / math.pi]).astype(np.float32)
+    pos = np.asarray(positions, dtype=float)
+    out = np.empty((len(pos), 3), dtype=np.float32)
+    out[:, 0] = (pos[:, 0] - (x0 + x1) / 2) / ((x1 - x0) / 2)
+    out[:, 1] = (pos[:, 1] - (y0 + y1) / 2) / ((y1 - y0) / 2)
+    out[:, 2] = np.asarray(headings, dtype=float) / math.pi
+    return out
 
 
 def sample_starts(scenario: Scenario, rng: np.random.Generator, n: int) -> np.ndarray:
