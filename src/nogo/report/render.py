@@ -29,14 +29,16 @@ def table_rows(results: dict[str, Any]) -> list[list[str]]:
     for r in results["table"]:
         rows.append([r["method"], _fmt(r["travel_time"], ".4f", " s"),
                      _fmt(None if r["gap"] is None else r["gap"] * 100, "+.3f", " %") + f" ({r['reference']})",
+                     _fmt(None if r["gap_to_goal_optimum"] is None else r["gap_to_goal_optimum"] * 100, "+.3f",
+                          " %"),
                      _fmt(None if r["grid_success"] is None else r["grid_success"] * 100, ".1f", " %"),
                      _fmt(r["compute_seconds_per_path"] * 1e3, ".3f", " ms"),
                      _fmt(r["training_seconds"], ".0f", " s"), r["paper"] or "-"])
     return rows
 
 
-HEADER = ["method", "travel time from (400, 400)", "gap to the exact optimum", "grid starts reached",
-          "compute per path (median)", "training", "paper"]
+HEADER = ["method", "travel time from (400, 400)", "gap to the fair exact optimum", "gap to 5.2675 s",
+          "grid starts reached", "compute per path (grid median; rollouts batched)", "training", "paper"]
 
 
 def markdown(results: dict[str, Any]) -> str:
