@@ -36,8 +36,8 @@ def specialised(seeds, folder: Path) -> None:
     print(f"exact optimum from (400, 400): to the goal {exact_length(s) / s.speed:.4f} s, to its neighbourhood "
           f"(r = {s.goal_radius:g}) {exact_length_to_neighbourhood(s) / s.speed:.4f} s; paper DDPG 5.75 s "
           "(stage 1), 5.5 s (stage 2), counted as steps x 0.25 s")
-    print(f"{'seed':>4} {'stage':>5} {'stopped':>10} {'env steps':>9} {'wall s':>7} {'reached':>7} "
-          f"{'steps':>5} {'travel s':>8} {'to nbhd s':>9}")
+    print(f"{'seed':>4} {'stage':>5} {'stopped':>10} {'env steps':>9} {'wall s':>7} {'attempts':>8} "
+          f"{'reached':>7} {'steps':>5} {'travel s':>8} {'to nbhd s':>9}")
     for seed in seeds:
         out = folder / f"spec_{seed}.zip"
         agent = train(s, TrainConfig(seed=seed, **STAGE1), out)
@@ -49,7 +49,9 @@ def specialised(seeds, folder: Path) -> None:
 def _row(seed, stage, agent, s) -> None:
     st = agent.info.stages[-1]
     p = RLPlanner(agent).plan(s)
-    print(f"{seed:>4} {stage:>5} {st['stopped']:>10} {st['env_steps']:>9} {st['wall_seconds']:>7.1f} "
+    steps = st.get("env_steps_all_attempts", st["env_steps"])
+    wall = st.get("wall_seconds_all_attempts", st["wall_seconds"])
+    print(f"{seed:>4} {stage:>5} {st['stopped']:>10} {steps:>9} {wall:>7.1f} {len(st.get('attempts', [1])):>8} "
           f"{str(p.success):>7} {p.details['steps']:>5} {p.travel_time:>8.2f} "
           f"{p.details['time_to_neighbourhood']:>9.3f}")
 

@@ -77,7 +77,10 @@ def format_stage(agent) -> str:
     lines = [
         f"agent saved to {agent.path}",
         f"  stage {len(agent.info.stages)}: stopped on {st['stopped']} after {st['env_steps']} env steps, "
-        f"{st['wall_seconds']:.1f} s (total {agent.info.env_steps} steps)",
+        f"{st['wall_seconds']:.1f} s (total {agent.info.env_steps} steps)"
+        + (f"; {len(st['attempts'])} attempts (seeds {', '.join(str(a['seed']) for a in st['attempts'])}), "
+           f"{st['env_steps_all_attempts']} steps, {st['wall_seconds_all_attempts']:.1f} s in all"
+           if len(st.get("attempts", [])) > 1 else ""),
         f"  noise {st['noise_deg']:g} deg; stop rule: return >= {st['until_reward']} "
         + (f"({frac:.3f} of the exact path's {st['reference_return']:.0f})" if frac else "")
         + f", success >= {st['until_success']:g}"

@@ -174,7 +174,7 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
     """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C). An attempt
     that never reaches the goal within ``restart_after`` steps is replaced by one with the next seed."""
     torch.set_num_threads(1)
-    attempts, used, seed = [], 0, config.seed
+    attempts, used, seed, t0 = [], 0, config.seed, time.perf_counter()
     while True:
         left = config.budget_steps - used
         last = config.restart_after is None or config.until_reward is None or left <= config.restart_after
@@ -191,6 +191,7 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
         seed += 1
     stage["attempts"] = attempts
     stage["env_steps_all_attempts"] = used
+    stage["wall_seconds_all_attempts"] = time.perf_counter() - t0
     save_agent(agent, out)
     return agent
 
