@@ -130,10 +130,21 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float) -> str:
         f"  travel time   {result.travel_time:.6f} s",
         f"  exact optimum {optimum:.6f} long, {best_time:.6f} s (gap {gap:+.4f} %)" if math.isfinite(optimum)
         else "  exact optimum none: the goal cannot be reached",
+        *_neighbourhood_line(scenario, result),
         f"  compute       {result.compute_seconds * 1e3:.3f} ms",
         f"  points        {len(result.points)}",
     ]
     return "\n".join(lines)
+
+
+def _neighbourhood_line(scenario: Scenario, result: Plan) -> list[str]:
+    """For a rollout (it stops at the goal's neighbourhood): the fair reference, the exact optimum to it."""
+    if "time_to_neighbourhood" not in result.details and result.method != "pursuit":
+        return []
+    from nogo.planners.exact import exact_length_to_neighbourhood
+    best = exact_length_to_neighbourhood(scenario) / scenario.speed
+    gap = (result.travel_time / best - 1) * 100 if result.success and best > 0 else math.nan
+    return [f"  to the neighbourhood (r = {scenario.goal_radius:g}): exact {best:.6f} s (gap {gap:+.4f} %)"]
 
 
 def _cmd_heatmap(args: argparse.Namespace) -> int:
@@ -151,6 +162,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return args.run(args)
     except NogoError as exc:
         print(f"nogo: error: {exc}", file=sys.stderr)
+    except BrokenPipeError:  # the reader (e.g. head) went away: nothing left to say
+        return 0
     except OSError as exc:
         print(f"nogo: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
     return EXIT_BAD_INPUT
