@@ -180,7 +180,7 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
         last = config.restart_after is None or config.until_reward is None or left <= config.restart_after
         cfg = dataclasses.replace(config, seed=seed)
         env = make_env(scenario, cfg, stage=0)
-        agent = Agent(make_model(cfg, env), make_info(scenario, dataclasses.replace(config, seed=seed)))
+        agent = Agent(make_model(cfg, env), make_info(scenario, cfg))
         agent = _run(agent, scenario, dataclasses.replace(cfg, budget_steps=left), out, progress, reset=True,
                      give_up_after=None if last else config.restart_after, save=False)
         stage = agent.info.stages[-1]
