@@ -16,8 +16,10 @@ STAGE2 = {"noise_deg": 1.0, "until_reward": 11000.0, "until_travel_time": 5.5, "
 18,000 is 1.48 times what the exact optimal path itself earns in this environment (12,194, see
 ``nogo.rl.rollout.reference_return``), so it cannot be the rule here; the travel time decides, with a return
 of at least 11,000 (0.90 of the exact path's) and success."""
-GENERAL = {"noise_deg": 5.0, "until_reward": None, "until_travel_time": None, "budget_steps": 150_000}
-"""Defaults of a new general agent: a fixed budget (the paper gives no threshold for it)."""
+GENERAL = {"noise_deg": 5.0, "until_reward": None, "until_travel_time": None, "budget_steps": 150_000,
+           "learning_rate": 5e-4}
+"""Defaults of a new general agent: a fixed budget (the paper gives no threshold for it); learning rate 5e-4
+(1e-3 reached 96.9 % of the grid in 150,000 steps, 5e-4 97.3 %)."""
 
 
 def add_train_commands(sub, add_scenario_args, positive_int) -> None:
