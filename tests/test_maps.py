@@ -120,3 +120,18 @@ def test_fixed_heading_changes_rollouts_not_the_exact_map(tmp_path):
     east = run_map(Scenario(), MapSpec("pursuit", heading=0.0, **COARSE))
     goal = run_map(Scenario(), MapSpec("pursuit", **COARSE))
     assert table(east) != table(goal)
+
+
+def test_a_retrained_agent_at_the_same_path_is_not_mistaken_for_the_old_one(tmp_path, tiny_agent):
+    import shutil
+    agent = tmp_path / "agent.zip"
+    shutil.copy(tiny_agent.path, agent)
+    spec = MapSpec("ddpg", options={"agent": str(agent)}, **COARSE)
+    run_map(Scenario(), spec, tmp_path / "m")
+    run_map(Scenario(), spec, tmp_path / "m")  # same agent: resumes (nothing to do)
+    from nogo.rl.config import TrainConfig
+    from nogo.rl.train import train
+    train(Scenario(), TrainConfig(seed=9, budget_steps=160, learning_starts=80, eval_every=80, buffer_size=500,
+                                  batch_size=16), agent)
+    with pytest.raises(NogoError, match="other arguments"):
+        run_map(Scenario(), spec, tmp_path / "m")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
 import json
 import math
 import time
@@ -188,7 +189,12 @@ def _row(ij, xy, success, reason, travel_time, exact_time, seconds) -> dict[str,
 
 
 def _meta(scenario: Scenario, spec: MapSpec) -> dict:
-    return {"scenario": scenario.to_dict(), "spec": dataclasses.asdict(spec)}
+    """What a map folder was made with; an agent counts by its content, not only its path."""
+    meta = {"scenario": scenario.to_dict(), "spec": dataclasses.asdict(spec)}
+    agent = spec.options.get("agent")
+    if isinstance(agent, (str, Path)) and Path(agent).is_file():
+        meta["agent_sha256"] = hashlib.sha256(Path(agent).read_bytes()).hexdigest()
+    return meta
 
 
 def _resume(folder: Path, scenario: Scenario, spec: MapSpec) -> dict:

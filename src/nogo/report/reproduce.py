@@ -96,6 +96,7 @@ def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dic
     folder = out / "agents"
     paths = {k: folder / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general")}
     if retrain or not all(p.is_file() for p in paths.values()):
+        shutil.rmtree(out / "maps", ignore_errors=True)  # maps of the old agents would be stale
         log("training the specialised agent, stage 1 ...")
         train(s, TrainConfig(**{**STAGE1, "budget_steps": b.stage1}), paths["specialised_stage1"])
         for suffix in (".zip", ".buffer.pkl"):
