@@ -209,3 +209,15 @@ def test_the_best_evaluated_policy_is_kept_at_the_end_of_the_budget(tmp_path):
     reloaded = load_agent(agent.path)
     obs = np.zeros((4, 3), dtype=np.float32)
     assert np.array_equal(NumpyPolicy.from_sb3(reloaded.model)(obs), agent.policy(obs))
+
+
+def test_near_zone_starts_are_free_and_as_many_as_asked():
+    from nogo.rl.vec_env import sample_starts
+    s = Scenario()
+    starts = sample_starts(s, np.random.default_rng(0), 4000, near_zones=0.3)
+    d = np.linalg.norm(starts, axis=1)
+    assert len(starts) == 4000 and (d > 240).all() and (np.abs(starts) <= 600).all()
+    assert (np.linalg.norm(starts - s.goal, axis=1) > s.goal_radius).all()
+    ring = (d <= 240 + 150).mean()
+    uniform = (np.linalg.norm(sample_starts(s, np.random.default_rng(0), 4000), axis=1) <= 390).mean()
+    assert ring > uniform + 0.2

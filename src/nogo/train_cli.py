@@ -17,9 +17,10 @@ STAGE2 = {"noise_deg": 1.0, "until_reward": 11000.0, "until_travel_time": 5.5, "
 ``nogo.rl.rollout.reference_return``), so it cannot be the rule here; the travel time decides, with a return
 of at least 11,000 (0.90 of the exact path's) and success."""
 GENERAL = {"noise_deg": 5.0, "until_reward": None, "until_travel_time": None, "budget_steps": 150_000,
-           "learning_rate": 5e-4}
+           "learning_rate": 5e-4, "near_zones": 0.3}
 """Defaults of a new general agent: a fixed budget (the paper gives no threshold for it); learning rate 5e-4
-(1e-3 reached 96.9 % of the grid in 150,000 steps, 5e-4 97.3 %)."""
+and 30 % of the training starts in a ring three steps wide around the zone (uniform starts alone: 96.9 % of
+the grid for two seeds of three; with the ring, 97.1 % and 97.5 %)."""
 
 
 def add_train_commands(sub, add_scenario_args, positive_int) -> None:

@@ -59,6 +59,9 @@ class TrainConfig:
     within 25,000 steps here."""
     eval_every: int = 2000
     """Evaluate every this many environment steps."""
+    near_zones: float = 0.0
+    """General agent: share of training starts drawn from a ring three steps wide around the zones (the rest
+    uniform in the bounds); those starts, headed into a zone, are the hardest."""
     n_eval_starts: int = 64
     """General agent: random starts used for evaluation (fixed by the seed)."""
     max_steps: int | None = None

@@ -32,14 +32,23 @@ def scale_observation(scenario: Scenario, positions: np.ndarray, headings: np.nd
     return out
 
 
-def sample_starts(scenario: Scenario, rng: np.random.Generator, n: int) -> np.ndarray:
-    """n starts uniform in the bounds, outside every zone (and its edge) and outside the goal's neighbourhood."""
+def sample_starts(scenario: Scenario, rng: np.random.Generator, n: int, near_zones: float = 0.0) -> np.ndarray:
+    """n starts uniform in the bounds, outside every zone (and its edge) and outside the goal's neighbourhood;
+    with ``near_zones`` > 0 that share of them is drawn instead from a ring three step lengths wide around a
+    random zone, where starting headed into the zone is hardest."""
     (x0, x1), (y0, y1) = scenario.bounds
     centers = np.array([z.center for z in scenario.zones])
     radii = np.array([z.radius for z in scenario.zones])
     out = np.empty((0, 2))
     for _ in range(1000):
         p = np.column_stack([rng.uniform(x0, x1, 2 * n), rng.uniform(y0, y1, 2 * n)])
+        if near_zones > 0:
+            k = rng.integers(len(radii), size=2 * n)
+            ang = rng.uniform(-np.pi, np.pi, 2 * n)
+            dist = radii[k] + rng.uniform(0.0, 3 * scenario.step_length, 2 * n)
+            ring = centers[k] + dist[:, None] * np.column_stack([np.cos(ang), np.sin(ang)])
+            p = np.where((rng.uniform(size=2 * n) < near_zones)[:, None], ring, p)
+            p = p[(p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0) & (p[:, 1] <= y1)]
         free = (np.linalg.norm(p[:, None] - centers[None], axis=-1) > radii).all(axis=1)
         free &= np.linalg.norm(p - np.asarray(scenario.goal), axis=1) > scenario.goal_radius
         out = np.vstack([out, p[free]])
@@ -53,9 +62,10 @@ class NoGoVecEnv(VecEnv):
     """``n_envs`` NoGo episodes at once; fixed start (specialised agent) or random starts (general agent)."""
 
     def __init__(self, scenario: Scenario, reward: RewardConfig, n_envs: int = 8, random_start: bool = False,
-                 max_steps: int | None = None, seed: int = 0):
+                 max_steps: int | None = None, seed: int = 0, near_zones: float = 0.0):
         self.scenario, self.reward = scenario, reward
         self.random_start = random_start
+        self.near_zones = near_zones
         self.max_steps = max_steps or scenario.max_steps
         self.rng = np.random.default_rng(seed)
         self.render_mode = None
@@ -122,7 +132,7 @@ class NoGoVecEnv(VecEnv):
     # ---- helpers ----------------------------------------------------------------------------------------
     def _restart(self, idx: np.ndarray) -> None:
         if self.random_start:
-            starts = sample_starts(self.scenario, self.rng, len(idx))
+            starts = sample_starts(self.scenario, self.rng, len(idx), self.near_zones)
         else:
             starts = np.tile(np.asarray(self.scenario.start, dtype=float), (len(idx), 1))
         self.pos[idx] = starts
