@@ -45,11 +45,11 @@ class Plan:
         out = {
             "method": self.method, "success": bool(self.success), "reason": self.reason,
             "length": _json_float(self.length), "travel_time": _json_float(self.travel_time),
-            "compute_seconds": _json_float(self.compute_seconds), "details": _jsonable(self.details),
+            "compute_seconds": _json_float(self.compute_seconds), "details": jsonable(self.details),
         }
         if with_points:
-            out["points"] = _jsonable(np.asarray(self.points))
-            out["times"] = _jsonable(np.asarray(self.times))
+            out["points"] = jsonable(np.asarray(self.points))
+            out["times"] = jsonable(np.asarray(self.times))
         return out
 
 
@@ -167,13 +167,14 @@ def _json_float(x: Any) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """``value`` with numpy types made plain and non-finite floats made None, ready for json.dumps."""
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
+        return jsonable(value.tolist())
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     if isinstance(value, (int, np.integer)):

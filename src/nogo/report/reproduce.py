@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import shutil
 import statistics
 import time
@@ -20,7 +19,7 @@ import numpy as np
 
 from nogo.maps.executor import Executor, LocalExecutor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
-from nogo.plan import Plan
+from nogo.plan import Plan, jsonable
 from nogo.planners import exact_length, plan
 from nogo.planners.exact import exact_length_to_neighbourhood
 from nogo.scenario import Scenario
@@ -74,7 +73,7 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
                          "travel_time_to_neighbourhood": exact_length_to_neighbourhood(s) / s.speed},
                "table": table, "training": training, "figures": figures,
                "maps": {k: f"maps/{k}/map.csv" for k in maps}, "seconds": time.perf_counter() - t0}
-    (out / "results.json").write_text(json.dumps(_clean(results), indent=1))
+    (out / "results.json").write_text(json.dumps(jsonable(results), indent=1))
     from nogo.report.render import write_reports
     write_reports(out, results)
     log(f"reproduction written to {out}/ in {results['seconds']:.0f} s: report.md, report.html, results.json")
@@ -215,16 +214,3 @@ def comparison_table(s: Scenario, overlay: dict[str, Plan], maps: dict[str, MapR
         })
     return rows
 
-
-def _clean(value):
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value

@@ -9,6 +9,7 @@ from nogo.geometry import first_disc_entry
 from nogo.plan import Plan
 from nogo.planners.exact import Route, route_states, shortest_route
 from nogo.planners.ps.lgl import lgl_nodes
+from nogo.planners.ps.transcription import per_interval
 from nogo.scenario import Scenario
 
 
@@ -61,7 +62,7 @@ def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float):
         pos, tan, curv = route_states(guess, times * speed)
         x = np.column_stack([pos, speed * tan])
         acc = speed**2 * curv
-        u = np.stack([acc[i * (n_nodes - 1):i * (n_nodes - 1) + n_nodes] for i in range(len(fractions) - 1)])
+        u = per_interval(acc, len(fractions) - 1, n_nodes)
         return x, u, tf
     points = guess
     seg = np.diff(points, axis=0)
@@ -78,7 +79,7 @@ def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float):
     x = np.column_stack([pos, vel])
     acc = np.gradient(vel, times, axis=0) if len(times) > 2 else np.zeros_like(vel)
     n_i = len(fractions) - 1
-    u = np.stack([acc[i * (n_nodes - 1):i * (n_nodes - 1) + n_nodes] for i in range(n_i)])
+    u = per_interval(acc, n_i, n_nodes)
     return x, np.nan_to_num(u), tf
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.plan import Plan, failed_plan, path_plan
 from nogo.planners.ps import transcription
+from nogo.planners.ps.transcription import interval_rows, per_interval
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, node_times
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_nodes, lgl_weights
 from nogo.scenario import Scenario
@@ -130,7 +131,8 @@ class PSPlanner:
             refinements += 1
             fractions, x, u, tf = refine(sol, bad, cfg.n_nodes)
             warm = True
-        depth = check_between_nodes(scenario, sol, cfg)[0] if sol.converged else math.nan
+        if not sol.converged:
+            depth = math.nan
         return {"sol": sol, "iterations": iterations, "solve_seconds": seconds, "refinements": refinements,
                 "penetration": depth, "phases": phases}
 
@@ -258,14 +260,14 @@ def _variable_bounds(scenario: Scenario, lay, R: float, tf_guess: float):
     return lbx, ubx
 
 
-def interval_polynomials(sol: Solution, n_nodes: int, per_interval: int):
+def interval_polynomials(sol: Solution, n_nodes: int, n_points: int):
     """Dense samples of each interval's collocating polynomial: list of (times, positions)."""
     tau = lgl_nodes(n_nodes)
-    at = np.linspace(-1.0, 1.0, per_interval)
+    at = np.linspace(-1.0, 1.0, n_points)
     m = interpolation_matrix(tau, at)
     out = []
     for i in range(len(sol.fractions) - 1):
-        rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+        rows = interval_rows(i, n_nodes)
         a, b = sol.fractions[i], sol.fractions[i + 1]
         out.append((sol.tf * (a + (at + 1) / 2 * (b - a)), m @ sol.x[rows, 0:2]))
     return out
@@ -292,7 +294,7 @@ def refine(sol: Solution, bad: list[int], n_nodes: int):
     times = node_times(fractions, n_nodes, sol.tf)
     x = evaluate_states(sol, n_nodes, times)
     acc = np.gradient(x[:, 2:4], times, axis=0)
-    u = np.stack([acc[i * (n_nodes - 1):i * (n_nodes - 1) + n_nodes] for i in range(len(fractions) - 1)])
+    u = per_interval(acc, len(fractions) - 1, n_nodes)
     return fractions, x, u, sol.tf
 
 
@@ -305,7 +307,7 @@ def evaluate_states(sol: Solution, n_nodes: int, times: np.ndarray) -> np.ndarra
     for i in np.unique(which):
         sel = which == i
         a, b = edges[i], edges[i + 1]
-        rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+        rows = interval_rows(i, n_nodes)
         out[sel] = interpolation_matrix(tau, 2 * (times[sel] - a) / (b - a) - 1) @ sol.x[rows]
     return out
 
@@ -317,7 +319,7 @@ def sample_solution(sol: Solution, n_nodes: int, scenario: Scenario, clearance: 
     ds_max = r_min * math.sqrt(8 * clearance)
     pts, times = [sol.x[:1, 0:2]], [np.zeros(1)]
     for i in range(len(sol.fractions) - 1):
-        rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+        rows = interval_rows(i, n_nodes)
         arc = np.linalg.norm(np.diff(sol.x[rows, 0:2], axis=0), axis=1).sum()
         n = max(n_nodes, int(math.ceil(arc / ds_max)) + 1)
         (t, pos), = interval_polynomials(_one_interval(sol, i, n_nodes), n_nodes, n)
@@ -327,7 +329,7 @@ def sample_solution(sol: Solution, n_nodes: int, scenario: Scenario, clearance: 
 
 
 def _one_interval(sol: Solution, i: int, n_nodes: int) -> Solution:
-    rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+    rows = interval_rows(i, n_nodes)
     return replace(sol, fractions=sol.fractions[i:i + 2], x=sol.x[rows], u=sol.u[i:i + 1])
 
 
@@ -336,7 +338,7 @@ def quadrature_length(sol: Solution, n_nodes: int) -> float:
     w = lgl_weights(n_nodes)
     total = 0.0
     for i in range(len(sol.fractions) - 1):
-        rows = slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+        rows = interval_rows(i, n_nodes)
         h = sol.tf * (sol.fractions[i + 1] - sol.fractions[i])
         total += h / 2 * float(w @ np.linalg.norm(sol.x[rows, 2:4], axis=1))
     return total

@@ -59,7 +59,17 @@ class Layout:
 
     def interval_rows(self, i: int) -> slice:
         """Global node indices of interval i."""
-        return slice(i * (self.n_nodes - 1), i * (self.n_nodes - 1) + self.n_nodes)
+        return interval_rows(i, self.n_nodes)
+
+
+def interval_rows(i: int, n_nodes: int) -> slice:
+    """Global node indices of interval i, whose last node is the first of interval i + 1."""
+    return slice(i * (n_nodes - 1), i * (n_nodes - 1) + n_nodes)
+
+
+def per_interval(values: np.ndarray, n_intervals: int, n_nodes: int) -> np.ndarray:
+    """Values at the global nodes, repeated per interval: shape (n_intervals, n_nodes, ...)."""
+    return np.stack([values[interval_rows(i, n_nodes)] for i in range(n_intervals)])
 
 
 @dataclass(frozen=True)
