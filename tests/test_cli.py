@@ -12,7 +12,7 @@ PAPER_LENGTH = 1053.497485530459
 
 def run_cli(*args):
     """The real command, as a user runs it (a fresh process)."""
-    return subprocess.run([sys.executable, "-m", "nogo.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "nogo", *args], capture_output=True, text=True,
                           env={**os.environ, "PYTHONWARNINGS": "ignore"})
 
 
@@ -72,7 +72,7 @@ def test_bad_input_is_one_line_and_exit_code_2(args, words, tmp_path):
 
 def test_plan_ps_json_carries_the_solver_details(capsys):
     pytest.importorskip("casadi")
-    assert main(["plan", "--method", "ps", "--speed", "max", "--intervals", "5", "--nodes", "6", "--json"]) == 0
+    assert main(["plan", "--method", "ps", "--speed", "max", "--n-intervals", "5", "--n-nodes", "6", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["method"] == "ps" and out["success"]
     d = out["details"]

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from nogo.geometry import max_penetration, polyline_length
-from nogo.plan import judge_path
+from nogo.result import judge_path
 from nogo.planners import exact_length, exact_lengths, plan
 from nogo.scenario import Scenario, Zone
 

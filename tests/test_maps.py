@@ -15,7 +15,7 @@ STABLE = ("ix", "iy", "x", "y", "success", "reason", "travel_time", "exact_time"
 
 
 def table(result):
-    return [tuple(r[c] for c in STABLE) for r in result.rows]
+    return [tuple(getattr(r, c) for c in STABLE) for r in result.rows]
 
 
 def same_tables(a, b) -> bool:
@@ -46,8 +46,8 @@ def test_exact_map_matches_the_exact_planner(tmp_path):
     result = run_map(s, MapSpec("exact", **COARSE), tmp_path / "exact")
     assert result.success_rate == 1.0
     for r in result.rows:
-        assert r["travel_time"] == pytest.approx(exact_length(s.with_start(r["x"], r["y"])) / s.speed, abs=1e-9)
-        assert r["gap"] == 0.0
+        assert r.travel_time == pytest.approx(exact_length(s.with_start(r.x, r.y)) / s.speed, abs=1e-9)
+        assert abs(r.gap) <= 1e-12  # the planner's route against the vectorised closed form of exact_lengths
     for name in ("map.csv", "map.json", "map.npz"):
         assert (tmp_path / "exact" / name).is_file()
     assert len(read_table(tmp_path / "exact" / "map.csv")) == len(result.rows)
@@ -59,9 +59,9 @@ def test_rollout_maps(method, tmp_path, tiny_agent):
     result = run_map(Scenario(), MapSpec(method, options=options, **COARSE), tmp_path / method)
     assert len(result.rows) == 32
     for r in result.rows:
-        assert r["reason"] in ("reached", "entered_zone", "out_of_bounds", "timeout")
-        if r["success"]:
-            assert r["gap"] >= 0 and r["travel_time"] >= r["exact_time"]
+        assert r.reason in ("reached", "entered_zone", "out_of_bounds", "timeout")
+        if r.success:
+            assert r.gap >= 0 and r.travel_time >= r.exact_time
     if method == "pursuit":
         assert result.success_rate > 0.9
 
@@ -72,9 +72,10 @@ def test_ps_map_on_a_process_pool_equals_serial(tmp_path):
     local = run_map(Scenario(), spec, tmp_path / "local", LocalExecutor(2))
     serial = run_map(Scenario(), spec, tmp_path / "serial", SerialExecutor())
     assert local.success_rate == 1.0 and same_tables(local, serial)
-    assert max(r["gap"] for r in local.rows) < 5e-3
+    assert max(r.gap for r in local.rows) < 5e-3
 
 
+@pytest.mark.slow
 def test_ray_executor_gives_the_same_table(tmp_path):
     pytest.importorskip("casadi")
     ray = pytest.importorskip("ray")

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from nogo.plan import Plan, judge_path, judge_plan, path_plan
+from nogo.result import Plan, judge_path, judge_plan, path_plan
 from nogo.scenario import Scenario
 
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from nogo.plan import judge_path
-from nogo.planners import PLANNERS, exact_length, plan
+from nogo.result import judge_path
+from nogo.planners import METHODS, exact_length, plan
 from nogo.scenario import Scenario, Zone
 
 SCENARIOS = {
@@ -17,12 +17,14 @@ TOLERANCE = {"exact": 1e-12, "ps": 5e-3}
 """Largest relative gap in travel time to the exact optimum each method may have."""
 
 
-OPTIMISERS = sorted(m for m in PLANNERS if m in TOLERANCE)
-"""The planners that need no trained agent; RL planners are held to the exact optimum in test_rl.py."""
+OPTIMISERS = [m for m in METHODS if METHODS[m].vehicle == "free"]
+"""Complete paths of the free vehicle, held to the exact optimum here; rollouts of the step vehicle are held to
+the exact optimum to the neighbourhood (pursuit below, agents in test_rl.py)."""
 
 
 def test_every_registered_planner_is_covered():
-    assert set(PLANNERS) == set(OPTIMISERS) | {"ddpg", "td3", "sac", "pursuit"}
+    assert set(OPTIMISERS) <= set(TOLERANCE)
+    assert {m for m in METHODS if METHODS[m].vehicle == "step"} == {"ddpg", "td3", "sac", "pursuit"}
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

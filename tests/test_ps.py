@@ -3,13 +3,13 @@ import math
 import numpy as np
 import pytest
 
-from nogo.plan import judge_path
-from nogo.planners import exact_length, plan
-from nogo.planners.ps import PSPlanner
-from nogo.planners.ps.planner import CONVERGED
-from nogo.scenario import Scenario, Zone
-
 pytest.importorskip("casadi")
+
+from nogo.planners import exact_length, plan  # noqa: E402
+from nogo.planners.ps import PSPlanner  # noqa: E402
+from nogo.planners.ps.planner import CONVERGED  # noqa: E402
+from nogo.result import judge_path  # noqa: E402
+from nogo.scenario import Scenario, Zone  # noqa: E402
 
 
 def gap(p, scenario) -> float:
@@ -68,7 +68,7 @@ def test_an_impossible_problem_is_a_failed_result():
     # a wall of two overlapping zones across the whole width of the bounds: no way through
     s = Scenario(start=(0.0, 500.0), goal=(0.0, -500.0),
                  zones=(Zone((-300.0, 0.0), 320.0), Zone((300.0, 0.0), 320.0)))
-    p = plan(s, "ps", init="straight")
+    p = plan(s, "ps", init="straight", max_seconds=1.0)  # IPOPT's clock, not the test's, ends a hopeless solve
     assert not p.success and p.reason.startswith("solver_failed: ")
     assert p.details["status"] in p.reason
 
@@ -109,6 +109,10 @@ def test_bad_options_are_clear_errors():
         PSPlanner(n_nodes=2)
     with pytest.raises(NogoError, match="init"):
         PSPlanner(init="magic").plan(Scenario())
+    with pytest.raises(NogoError, match="max_seconds"):
+        PSPlanner(max_seconds=0)
+    with pytest.raises(NogoError, match="max_iter"):
+        PSPlanner(max_iter=-1)
 
 
 def test_start_at_the_goal_is_a_trivial_success(paper):

@@ -5,6 +5,8 @@ import pytest
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("casadi")
 
+pytestmark = pytest.mark.slow  # the whole pipeline, small: about 10 s
+
 from nogo.maps.executor import LocalExecutor  # noqa: E402
 from nogo.maps.feasibility import read_table  # noqa: E402
 from nogo.report.reproduce import Budgets, reproduce  # noqa: E402
@@ -41,7 +43,7 @@ def test_results_json_numbers_match_the_tables(reproduction):
     for label, name in (("DDPG specialised", "ddpg_specialised"), ("DDPG general", "ddpg_general"),
                         ("PS fixed speed", "ps_fixed"), ("exact", "exact"), ("pursuit", "pursuit")):
         rows = read_table(out / saved["maps"][name])
-        share = sum(r["success"] for r in rows) / len(rows)
+        share = sum(r.success for r in rows) / len(rows)
         assert by_method[label]["grid_success"] == pytest.approx(share)
     exact = by_method["exact"]
     assert exact["travel_time"] == pytest.approx(5.267487, abs=1e-6) and exact["gap"] == pytest.approx(0.0)

@@ -11,10 +11,12 @@ from nogo.errors import NogoError  # noqa: E402
 from nogo.planners import plan  # noqa: E402
 from nogo.rl.agent import load_agent, read_info  # noqa: E402
 from nogo.rl.config import TrainConfig  # noqa: E402
-from nogo.rl.rollout import NumpyPolicy, reference_return, rollout, to_plans  # noqa: E402
+from nogo.rl.policy import NumpyPolicy  # noqa: E402
+from nogo.rl.rollout import reference_return, rollout, to_plans  # noqa: E402
 from nogo.rl.train import resume, train  # noqa: E402
-from nogo.rl.vec_env import NoGoVecEnv, scale_observation  # noqa: E402
+from nogo.rl.vec_env import NoGoVecEnv  # noqa: E402
 from nogo.scenario import Scenario  # noqa: E402
+from nogo.vehicle import scale_observation  # noqa: E402
 
 TINY = dict(budget_steps=480, learning_starts=160, eval_every=160, buffer_size=5000, batch_size=64)
 
@@ -36,7 +38,8 @@ def test_train_saves_an_agent_with_its_settings(tiny_agent):
     assert info.reward["goal_bonus"] == pytest.approx(30000.0) and info.reward["scale"] == pytest.approx(1 / 30000)
     assert info.observation_layout.startswith("[(x - x_mid)") and info.nogo_version
     assert info.env_steps == 480 and len(info.stages) == 1
-    assert info.stages[0]["stopped"] == "budget" and len(info.stages[0]["evaluations"]) == 3
+    assert info.stages[0].stopped == "budget" and len(info.stages[0].evaluations) == 3
+    assert info.stages[0].config == TrainConfig(seed=3, **TINY)
     assert tiny_agent.path.with_name("tiny.buffer.pkl").is_file()
 
 
@@ -52,7 +55,7 @@ def test_resume_continues_with_new_noise(tiny_agent, tmp_path):
     before = load_agent(tiny_agent.path)
     resumed = resume(tiny_agent.path, out=out, noise_deg=1.0, budget_steps=320, until_reward=1e9)
     assert resumed.info.env_steps == 480 + 320 and resumed.model.num_timesteps == 800
-    assert [s["noise_deg"] for s in resumed.info.stages] == [5.0, 1.0]
+    assert [s.config.noise_deg for s in resumed.info.stages] == [5.0, 1.0]
     assert resumed.model.action_noise._noises[0]._sigma[0] == pytest.approx(math.radians(1.0) / math.radians(30))
     assert resumed.model.replay_buffer.size() > 480 * 0  # the buffer came back
     assert not all(np.array_equal(a, b) for a, b in zip(weights(before), weights(resumed)))
@@ -71,10 +74,11 @@ def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch):
     monkeypatch.setattr(train_module, "CallbackList", lambda cbs: original(list(cbs) + [Interrupt()]))
     out = tmp_path / "interrupted.zip"
     agent = train(Scenario(), TrainConfig(seed=1, **TINY), out)
-    assert agent.info.stages[-1]["stopped"] == "interrupted" and 240 <= agent.info.env_steps < 480
+    assert agent.info.stages[-1].stopped == "interrupted" and 240 <= agent.info.env_steps < 480
     monkeypatch.setattr(train_module, "CallbackList", original)
     more = resume(out, budget_steps=160)
     assert more.info.env_steps == agent.info.env_steps + 160
+    assert more.info.stages[-1].config.noise_deg == 5.0  # the interrupted stage's own settings
 
 
 def test_numpy_policy_matches_sb3(tiny_agent):
@@ -170,12 +174,12 @@ def test_bad_training_settings():
 
 
 def test_no_rollout_beats_the_exact_time_to_the_neighbourhood(tiny_agent):
+    from nogo.planners import plan_many
     from nogo.planners.exact import exact_length_to_neighbourhood
-    from nogo.planners.rl import RLPlanner
     s = Scenario()
     xs = np.arange(-500.0, 501.0, 100.0)
     starts = np.array([(x, y) for x in xs for y in xs if np.hypot(x, y) > 240])
-    plans = RLPlanner(tiny_agent).plan_many(s, starts)
+    plans = plan_many(s, starts, "ddpg", agent=tiny_agent)
     reached = [(st, p) for st, p in zip(starts, plans) if p.success]
     assert len(reached) >= 3  # starts near the goal, heading at it, get there
     for st, p in reached:
@@ -188,31 +192,30 @@ def test_an_attempt_that_never_reaches_the_goal_restarts_with_the_next_seed(tmp_
     cfg = TrainConfig(seed=7, **{**TINY, "until_reward": 1e9, "restart_after": 160})
     agent = train(Scenario(), cfg, tmp_path / "r.zip")
     stage = agent.info.stages[-1]
-    assert [a["seed"] for a in stage["attempts"]] == [7, 8, 9]
-    assert [a["stopped"] for a in stage["attempts"]] == ["gave_up", "gave_up", "budget"]
-    assert stage["env_steps_all_attempts"] == 480 and agent.info.config["seed"] == 9
+    assert [a.seed for a in stage.attempts] == [7, 8, 9]
+    assert [a.stopped for a in stage.attempts] == ["gave_up", "gave_up", "budget"]
+    assert stage.env_steps_all_attempts == 480 and agent.info.config["seed"] == 9
     again = train(Scenario(), cfg, tmp_path / "r2.zip")
     assert all(np.array_equal(a, b) for a, b in zip(weights(agent), weights(again)))
 
 
 def test_the_best_evaluated_policy_is_kept_at_the_end_of_the_budget(tmp_path):
-    from nogo.rl.rollout import NumpyPolicy
     from nogo.rl.train import _score, evaluate, evaluation_starts
     cfg = TrainConfig(seed=5, **TINY)
     agent = train(Scenario(), cfg, tmp_path / "b.zip")
     stage = agent.info.stages[-1]
-    best = max(stage["evaluations"], key=_score)
+    best = max(stage.evaluations, key=_score)
     final = evaluate(agent.model, Scenario(), cfg, evaluation_starts(Scenario(), cfg))
     assert _score(final) == _score(best)  # the saved policy is the best one seen
-    if stage["restored_best"] is not None:
-        assert stage["restored_best"]["env_steps"] == best["env_steps"]
+    if stage.restored_best is not None:
+        assert stage.restored_best.env_steps == best.env_steps
     reloaded = load_agent(agent.path)
     obs = np.zeros((4, 3), dtype=np.float32)
     assert np.array_equal(NumpyPolicy.from_sb3(reloaded.model)(obs), agent.policy(obs))
 
 
 def test_near_zone_starts_are_free_and_as_many_as_asked():
-    from nogo.rl.vec_env import sample_starts
+    from nogo.vehicle import sample_starts
     s = Scenario()
     starts = sample_starts(s, np.random.default_rng(0), 4000, near_zones=0.3)
     d = np.linalg.norm(starts, axis=1)

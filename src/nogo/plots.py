@@ -10,7 +10,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
 from nogo.envs.reward import RewardConfig, field_reward
-from nogo.plan import Plan
+from nogo.errors import NogoError
+from nogo.result import Plan
 from nogo.scenario import Scenario
 
 COLORS = {"exact": "black", "ps": "tab:blue", "ddpg": "tab:orange"}
@@ -74,8 +75,13 @@ def plot_reward_heatmap(scenario: Scenario, reward: RewardConfig | None = None, 
 def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
     """Write ``fig`` to ``path`` (format from the suffix), creating the folder."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=dpi)
+    except OSError as exc:
+        raise NogoError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+    except ValueError as exc:  # matplotlib: an image type it cannot write
+        raise NogoError(f"cannot write {str(path)!r}: {exc}") from None
     return path
 
 

@@ -252,7 +252,19 @@ def point_is_free(s: Scenario, p: Point) -> bool:
     return True
 
 
+def with_start_unchecked(scenario: Scenario, start, heading: float | None) -> Scenario:
+    """``scenario`` from ``start`` with ``heading``, *not* validated: for planning from many starts, where a
+    start outside the bounds is planned and then judged ``out_of_bounds`` (the caller refuses starts in zones)."""
+    s = object.__new__(Scenario)
+    for name in scenario.__dataclass_fields__:
+        object.__setattr__(s, name, getattr(scenario, name))
+    object.__setattr__(s, "start", (float(start[0]), float(start[1])))
+    object.__setattr__(s, "start_heading", None if heading is None else float(heading))
+    return s
+
+
 BUILTIN = {"paper": Scenario()}
 """Built-in scenarios by name."""
 
-__all__ = ["Zone", "Scenario", "Point", "builtin_scenario", "load_scenario", "scenario_from_dict", "point_is_free"]
+__all__ = ["Zone", "Scenario", "Point", "builtin_scenario", "load_scenario", "scenario_from_dict", "point_is_free",
+           "with_start_unchecked"]

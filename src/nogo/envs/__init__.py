@@ -2,11 +2,10 @@
 
 import gymnasium
 
-from nogo.envs.nogo_env import NoGoEnv, advance, initial_heading, initial_headings
+from nogo.envs.nogo_env import NoGoEnv
 from nogo.envs.reward import RewardConfig, field_reward, potential, step_reward
 
 if "nogo/NoGo-v0" not in gymnasium.registry:
     gymnasium.register(id="nogo/NoGo-v0", entry_point="nogo.envs.nogo_env:NoGoEnv")
 
-__all__ = ["NoGoEnv", "RewardConfig", "advance", "initial_heading", "initial_headings", "field_reward", "potential",
-           "step_reward"]
+__all__ = ["NoGoEnv", "RewardConfig", "field_reward", "potential", "step_reward"]

@@ -10,35 +10,11 @@ import numpy as np
 from gymnasium import spaces
 
 from nogo.envs.reward import RewardConfig, step_reward
-from nogo.errors import ScenarioError
+from nogo.errors import NogoError, ScenarioError
 from nogo.geometry import wrap_angle
-from nogo.plan import EVENTS, first_events, segment_events
-from nogo.scenario import Scenario, point_is_free
-
-
-def advance(positions: np.ndarray, headings: np.ndarray, actions: np.ndarray, step_length: float):
-    """Eqs. (6)-(7) for a batch: phi' = phi + A, then P' = P + T_s |V| [cos phi', sin phi'].
-
-    Returns the new positions (N, 2) and headings (N,), wrapped to [-pi, pi) (cos and sin do not change).
-    """
-    phi = np.asarray(headings, dtype=float) + np.asarray(actions, dtype=float)
-    step = step_length * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
-    return np.asarray(positions, dtype=float) + step, wrap_angle(phi)
-
-
-def initial_headings(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
-    """Per start, the scenario's start heading, or by default the heading that points at the goal; wrapped
-    to [-pi, pi). One function for the env and for batched rollouts, so both start identically."""
-    starts = np.atleast_2d(np.asarray(starts, dtype=float))
-    if scenario.start_heading is not None:
-        return wrap_angle(np.full(len(starts), float(scenario.start_heading)))
-    d = np.asarray(scenario.goal, dtype=float) - starts
-    return wrap_angle(np.arctan2(d[:, 1], d[:, 0]))
-
-
-def initial_heading(scenario: Scenario, start) -> float:
-    """:func:`initial_headings` for one start."""
-    return float(initial_headings(scenario, start)[0])
+from nogo.result import EVENTS
+from nogo.scenario import Scenario, builtin_scenario, point_is_free, scenario_from_dict
+from nogo.vehicle import initial_heading, sample_starts, step_vehicle
 
 
 class NoGoEnv(gym.Env):
@@ -61,24 +37,32 @@ class NoGoEnv(gym.Env):
 
     ## Starting State
     ``scenario.start`` (the specialised agent); with ``random_start=True`` (the general agent) a position drawn
-    uniformly in the bounds, outside every zone and outside the goal's neighbourhood. ``reset(options=
-    {"start": (x, y), "heading": phi})`` chooses either. The heading defaults to pointing at the goal
-    (or ``scenario.start_heading`` where set).
+    uniformly in the bounds, outside every zone and outside the goal's neighbourhood
+    (:func:`nogo.vehicle.sample_starts`). ``reset(options={"start": (x, y), "heading": phi})`` chooses either;
+    other option keys, a start in a zone or a non-finite heading are refused. The heading defaults to pointing
+    at the goal (or ``scenario.start_heading`` where set).
 
     ## Episode End
     Terminated when the step's segment enters a zone (``info["event"] == "entered_zone"``), leaves the bounds
     (``"out_of_bounds"``) or passes within ``goal_radius`` of the goal (``"reached"``), whichever comes first
-    along the segment; truncated after ``scenario.max_steps`` steps (``"timeout"``).
+    along the segment; truncated after ``scenario.max_steps`` steps (``"timeout"``). A step after the end, or a
+    non-finite action, raises :class:`~nogo.errors.NogoError`: call ``reset()`` first.
+
+    The step itself is :meth:`nogo.vehicle.StepVehicle.step`, the one the vec env, rollouts and pursuit use.
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario: Scenario | None = None, reward: RewardConfig | None = None,
-                 random_start: bool = False, render_mode: str | None = None):
-        self.scenario = scenario or Scenario()
+    def __init__(self, scenario: Scenario | str | dict | None = None, reward: RewardConfig | None = None,
+                 random_start: bool = False):
+        self.scenario = _env_scenario(scenario)
+        if reward is not None and not isinstance(reward, RewardConfig):
+            raise NogoError(f"reward must be a RewardConfig, got {type(reward).__name__} {reward!r}")
+        if not isinstance(random_start, (bool, np.bool_)):
+            raise NogoError(f"random_start must be True or False, got {random_start!r}")
         self.reward_config = reward or RewardConfig()
-        self.random_start = random_start
-        self.render_mode = render_mode
+        self.random_start = bool(random_start)
+        self.vehicle = step_vehicle(self.scenario)
         s, pad = self.scenario, self.scenario.step_length
         (x0, x1), (y0, y1) = s.bounds
         self.observation_space = spaces.Box(np.array([x0 - pad, y0 - pad, -math.pi]),
@@ -87,10 +71,11 @@ class NoGoEnv(gym.Env):
         self.position = np.array(s.start, dtype=float)
         self.heading = initial_heading(s, s.start)
         self.n_steps = 0
+        self.ended = True
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = options or {}
+        options = _checked_options(options)
         if "start" in options:
             start = _checked_start(self.scenario, options["start"])
         elif self.random_start:
@@ -101,35 +86,67 @@ class NoGoEnv(gym.Env):
         self.position = np.array(start, dtype=float)
         self.heading = initial_heading(self.scenario, start) if heading is None else float(wrap_angle(heading))
         self.n_steps = 0
+        self.ended = False
         return self._observation(), {"position": tuple(self.position), "event": None}
 
     def sample_start(self) -> tuple[float, float]:
         """A start drawn uniformly in the bounds, outside every zone and the goal's neighbourhood."""
-        s = self.scenario
-        (x0, x1), (y0, y1) = s.bounds
-        for _ in range(100_000):
-            p = (float(self.np_random.uniform(x0, x1)), float(self.np_random.uniform(y0, y1)))
-            if point_is_free(s, p) and math.dist(p, s.goal) > s.goal_radius:
-                return p
-        raise ScenarioError("zones", "no free start found in the bounds: the zones cover them")
+        x, y = sample_starts(self.scenario, self.np_random, 1)[0]
+        return (float(x), float(y))
 
     def step(self, action):
-        a = float(np.clip(np.asarray(action, dtype=float).reshape(-1)[0], -self.scenario.max_turn,
-                          self.scenario.max_turn))
-        p0 = self.position
-        p1, phi = advance(p0[None], np.array([self.heading]), np.array([a]), self.scenario.step_length)
-        code, _ = first_events(segment_events(self.scenario, p0[None], p1))
-        self.position, self.heading = p1[0], float(phi[0])
+        if self.ended:
+            raise NogoError("the episode has ended (terminated or truncated): call reset() before step()")
+        a = np.asarray(action, dtype=float).reshape(-1)
+        if a.size != 1 or not np.isfinite(a).all():
+            raise NogoError(f"the action must be one finite number of radians, got {action!r}")
+        o = self.vehicle.step(self.position[None], np.array([self.heading]), a[:1])
+        self.position, self.heading = o.positions[0], float(o.headings[0])
         self.n_steps += 1
+        code = o.events
         terminated = bool(code[0] >= 0)
         truncated = not terminated and self.n_steps >= self.scenario.max_steps
-        reward = float(step_reward(self.reward_config, self.scenario, p1, [a], code, [truncated])[0])
+        self.ended = terminated or truncated
+        reward = float(step_reward(self.reward_config, self.scenario, o.positions, o.actions, code,
+                                   [truncated])[0])
         event = EVENTS[code[0]] if terminated else ("timeout" if truncated else None)
-        info = {"position": tuple(self.position), "event": event, "action": a}
+        info = {"position": tuple(self.position), "event": event, "action": float(o.actions[0])}
         return self._observation(), reward, terminated, truncated, info
 
     def _observation(self) -> np.ndarray:
         return np.array([self.position[0], self.position[1], self.heading], dtype=np.float64)
+
+
+def _env_scenario(scenario) -> Scenario:
+    """The env's scenario from a Scenario, a built-in scenario's name or a dict in the TOML layout."""
+    if scenario is None:
+        return Scenario()
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, str):
+        return builtin_scenario(scenario)
+    if isinstance(scenario, dict):
+        return scenario_from_dict(scenario)
+    raise NogoError(f"scenario must be a Scenario, a built-in name or a dict, got {type(scenario).__name__}")
+
+
+def _checked_options(options) -> dict[str, Any]:
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise NogoError(f"reset options must be a dict, got {type(options).__name__}")
+    unknown = sorted(set(options) - {"start", "heading"})
+    if unknown:
+        raise NogoError(f"unknown reset option {unknown[0]!r}; known: 'start', 'heading'")
+    heading = options.get("heading")
+    if heading is not None:
+        try:
+            heading = float(heading)
+        except (TypeError, ValueError):
+            raise NogoError(f'options["heading"] must be a number of radians, got {heading!r}') from None
+        if not math.isfinite(heading):
+            raise NogoError(f'options["heading"] must be finite, got {heading!r}')
+    return options
 
 
 def _checked_start(scenario: Scenario, start) -> tuple[float, float]:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nogo.errors import NogoError
 from nogo.scenario import Scenario
 
 
@@ -43,7 +44,6 @@ class RewardConfig:
 
     def __post_init__(self) -> None:
         if self.action_unit not in ("deg", "rad"):
-            from nogo.errors import NogoError
             raise NogoError(f"action_unit must be 'deg' or 'rad', got {self.action_unit!r}")
 
 
@@ -68,7 +68,7 @@ def field_reward(config: RewardConfig, scenario: Scenario, points: np.ndarray) -
 def step_reward(config: RewardConfig, scenario: Scenario, points: np.ndarray, actions: np.ndarray,
                 events: np.ndarray | None = None, timed_out: np.ndarray | None = None) -> np.ndarray:
     """Eq. (8) at the new positions ``points`` for ``actions`` (radians), plus the terminal terms for
-    ``events`` (index into :data:`nogo.plan.EVENTS`, -1 for none) and ``timed_out`` (bool), times ``scale``."""
+    ``events`` (index into :data:`nogo.result.EVENTS`, -1 for none) and ``timed_out`` (bool), times ``scale``."""
     actions = np.asarray(actions, dtype=float).reshape(-1)
     if config.action_unit == "deg":
         actions = np.degrees(actions)

@@ -1,12 +1,13 @@
 """Executors: run a function over chunks of work, locally on a process pool (default) or on Ray.
 
-Both return results in the order of the chunks, so a map is the same whichever ran it.
+Results carry their chunk's index, so a map is the same whichever ran it. Executors are context managers:
+``with make_executor("ray") as ex: ...`` shuts down what they started (a local Ray) when done.
 """
 
 from __future__ import annotations
 
 import os
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Iterable, Iterator, Protocol
 
 from nogo.errors import NogoError
@@ -18,7 +19,21 @@ class Executor(Protocol):
     def run(self, fn: Callable[[Any], Any], chunks: list[Any]) -> Iterator[tuple[int, Any]]: ...
 
 
-class SerialExecutor:
+EXECUTORS = ("local", "ray", "serial")
+
+
+class _Closing:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release what the executor started (nothing, by default)."""
+
+
+class SerialExecutor(_Closing):
     """In this process, one chunk after another (for small jobs and tests)."""
 
     def run(self, fn, chunks):
@@ -26,30 +41,32 @@ class SerialExecutor:
             yield i, fn(chunk)
 
 
-class LocalExecutor:
+class LocalExecutor(_Closing):
     """A process pool on this machine; ``workers`` defaults to all cores."""
 
     def __init__(self, workers: int | None = None):
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+            raise NogoError(f"workers must be a whole number >= 1, got {workers!r}")
         self.workers = workers or os.cpu_count() or 1
 
     def run(self, fn, chunks):
         if self.workers == 1 or len(chunks) == 1:
             yield from SerialExecutor().run(fn, chunks)
             return
-        from concurrent.futures import as_completed
-        with ProcessPoolExecutor(max_workers=self.workers) as pool:
+        pool = ProcessPoolExecutor(max_workers=self.workers)
+        try:
             futures = {pool.submit(fn, chunk): i for i, chunk in enumerate(chunks)}
-            try:
-                for fut in as_completed(futures):
-                    yield futures[fut], fut.result()
-            except BaseException:
-                for fut in futures:
-                    fut.cancel()
-                raise
+            for fut in as_completed(futures):
+                yield futures[fut], fut.result()
+        except BaseException:  # Ctrl-C, or a worker's error: stop now, do not wait for the queue
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
 
 
-class RayExecutor:
-    """Ray tasks, on a local Ray (``ray.init(num_cpus=workers)``) or a cluster at ``address``."""
+class RayExecutor(_Closing):
+    """Ray tasks, on a local Ray (``ray.init(num_cpus=workers)``) or a cluster at ``address``; ``close()``
+    shuts Ray down if this executor started it."""
 
     def __init__(self, workers: int | None = None, address: str | None = None):
         try:
@@ -57,9 +74,18 @@ class RayExecutor:
         except ImportError:
             raise NogoError("the ray executor needs Ray: pip install 'nogo[ray]'") from None
         self.ray = ray
-        if not ray.is_initialized():
+        self.started = not ray.is_initialized()
+        if self.started:
             kwargs = {"address": address} if address else {"num_cpus": workers or os.cpu_count()}
-            ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+            try:
+                ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+            except (ConnectionError, RuntimeError, ValueError) as exc:
+                raise NogoError(f"cannot start or reach Ray{' at ' + address if address else ''}: {exc}") from None
+
+    def close(self) -> None:
+        if self.started and self.ray.is_initialized():
+            self.ray.shutdown()
+        self.started = False
 
     def run(self, fn, chunks):
         remote = self.ray.remote(_apply)
@@ -83,7 +109,7 @@ def make_executor(name: str, workers: int | None = None, address: str | None = N
         return RayExecutor(workers, address)
     if name == "serial":
         return SerialExecutor()
-    raise NogoError(f"unknown executor {name!r}; known: local, ray, serial")
+    raise NogoError(f"unknown executor {name!r}; known: {', '.join(EXECUTORS)}")
 
 
 def chunked(items: Iterable[Any], size: int) -> list[list[Any]]:

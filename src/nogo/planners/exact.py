@@ -12,6 +12,7 @@ Bounds are not obstacles here: a shortest path that leaves the bounds is judged 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -19,11 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
-from nogo.plan import Plan, failed_plan, judge_path, path_plan
-from nogo.planners.routes import (TWO_PI, Leg, Route, chord_clear, route_states, sample_route,  # noqa: F401
-                                  tangent_angle)
+from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, route_states, sample_route, tangent_angle
 from nogo.planners.visibility import graph_route
-from nogo.scenario import Scenario
+from nogo.result import Plan, failed_plan, judge_path, path_plan
+from nogo.scenario import Scenario, with_start_unchecked
 
 
 @dataclass(frozen=True)
@@ -36,12 +36,17 @@ class ExactConfig:
 
 
 class ExactPlanner:
-    """Shortest path around the zones; ``plan(scenario)`` returns a :class:`~nogo.plan.Plan`."""
+    """Shortest path around the zones for the free vehicle (the start heading plays no part)."""
 
-    method = "exact"
+    stops_at_goal = False
 
-    def __init__(self, config: ExactConfig | None = None):
-        self.config = config or ExactConfig()
+    def __init__(self, config: ExactConfig | None = None, method: str = "exact", **options):
+        self.config = dataclasses.replace(config or ExactConfig(), **options)
+        self.method = method
+
+    def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
+        """One shortest path per start (each a closed form or one Dijkstra)."""
+        return [self.plan(with_start_unchecked(scenario, p, scenario.start_heading)) for p in starts]
 
     def plan(self, scenario: Scenario) -> Plan:
         """The shortest path from ``scenario.start`` to ``scenario.goal``."""
@@ -92,16 +97,8 @@ def exact_lengths(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
 
 
 def _graph_length(scenario: Scenario, start: np.ndarray) -> float:
-    route = shortest_route(_with_start_unchecked(scenario, start))
+    route = shortest_route(with_start_unchecked(scenario, start, scenario.start_heading))
     return math.inf if route is None else route.length
-
-
-def _with_start_unchecked(scenario: Scenario, start) -> Scenario:
-    s = object.__new__(Scenario)
-    for name in scenario.__dataclass_fields__:
-        object.__setattr__(s, name, getattr(scenario, name))
-    object.__setattr__(s, "start", (float(start[0]), float(start[1])))
-    return s
 
 
 def _single_zone_lengths(starts: np.ndarray, goal: np.ndarray, center: np.ndarray, r: float) -> np.ndarray:
@@ -172,5 +169,5 @@ def exact_lengths_to_neighbourhood(scenario: Scenario, starts: np.ndarray) -> np
         if last_leg >= r:
             return np.where(np.isnan(lengths), np.nan, np.maximum(lengths - r, 0.0))
     return np.array([np.nan if np.isnan(length) else
-                     exact_length_to_neighbourhood(_with_start_unchecked(scenario, s))
+                     exact_length_to_neighbourhood(with_start_unchecked(scenario, s, None))
                      for s, length in zip(starts, lengths)])

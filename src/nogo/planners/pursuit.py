@@ -10,18 +10,26 @@ says no path was found this way. Used as the reference of which starts *can* suc
 from __future__ import annotations
 
 import math
-import time
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from nogo.envs.nogo_env import advance, initial_headings
-from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, polyline_length, wrap_angle
-from nogo.plan import EVENTS, Plan, first_events, segment_events
+from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, wrap_angle
 from nogo.planners.exact import shortest_route
-from nogo.scenario import Scenario
+from nogo.result import EVENTS, Plan
+from nogo.scenario import Scenario, with_start_unchecked
+from nogo.vehicle import Trajectories, step_vehicle, trajectory_plans
 
 VARIANTS = [(0, 0.0)] + [(k, side) for k in range(1, 5) for side in (1.0, -1.0)]
 """(steps of full turn first, side): +1 left, -1 right."""
+
+
+@dataclass(frozen=True)
+class PursuitConfig:
+    """Options of the pursuit controller."""
+
+    steps: int | None = None
+    """Rollout length, steps; None: the scenario's ``max_steps``."""
 
 
 def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:
@@ -30,8 +38,7 @@ def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:
     if len(scenario.zones) > 1:
         out = []
         for p in positions:
-            s = _unchecked(scenario, p)
-            route = shortest_route(s) if s is not None else None
+            route = shortest_route(with_start_unchecked(scenario, p, None))
             target = route.legs[0].b if route is not None and route.legs[0].zone < 0 else goal
             out.append(math.atan2(target[1] - p[1], target[0] - p[0]))
         return np.array(out)
@@ -51,76 +58,46 @@ def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:
     return np.where(blocked, around, straight)
 
 
-def _unchecked(scenario: Scenario, p):
-    from nogo.planners.exact import _with_start_unchecked
-    return _with_start_unchecked(scenario, p)
-
-
-def pursue(scenario: Scenario, starts: np.ndarray, n_steps: int, variant: tuple[int, float]):
-    """Batched rollouts of one variant; returns (positions (N, T+1, 2), steps (N,), events (N,))."""
-    pos = np.array(np.atleast_2d(starts), dtype=float)
-    phi = initial_headings(scenario, pos)
-    n = len(pos)
-    out = np.full((n, n_steps + 1, 2), np.nan)
-    out[:, 0] = pos
-    steps, events = np.zeros(n, dtype=int), np.full(n, -1)
-    active = np.arange(n)
-    for k in range(n_steps):
-        if len(active) == 0:
-            break
+def pursue(scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None, n_steps: int,
+           variant: tuple[int, float]) -> Trajectories:
+    """Batched closed-loop rollouts of one variant on the step vehicle."""
+    def controller(pos, phi, k):
         if k < variant[0]:
-            a = np.full(len(active), variant[1] * scenario.max_turn)
-        else:
-            want = first_leg_headings(scenario, pos[active])
-            a = np.clip(wrap_angle(want - phi[active]), -scenario.max_turn, scenario.max_turn)
-        p1, phi1 = advance(pos[active], phi[active], a, scenario.step_length)
-        code, _ = first_events(segment_events(scenario, pos[active], p1))
-        pos[active], phi[active] = p1, phi1
-        out[active, k + 1] = p1
-        steps[active] = k + 1
-        ended = code >= 0
-        events[active[ended]] = code[ended]
-        active = active[~ended]
-    return out, steps, events
+            return np.full(len(pos), variant[1] * scenario.max_turn)
+        return np.clip(wrap_angle(first_leg_headings(scenario, pos) - phi), -scenario.max_turn, scenario.max_turn)
+
+    return step_vehicle(scenario).drive(controller, starts, headings, n_steps)
 
 
 class PursuitPlanner:
     """The reference controller as a planner; a rollout, judged as one (first event decides)."""
 
-    method = "pursuit"
     stops_at_goal = True
 
-    def __init__(self, steps: int | None = None):
-        self.steps = steps
+    def __init__(self, config: PursuitConfig | None = None, method: str = "pursuit", **options):
+        self.config = replace(config or PursuitConfig(), **options)
+        self.method = method
 
     def plan(self, scenario: Scenario) -> Plan:
         return self.plan_many(scenario, np.array([scenario.start]))[0]
 
-    def plan_many(self, scenario: Scenario, starts: np.ndarray) -> list[Plan]:
-        t0 = time.perf_counter()
+    def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         starts = np.atleast_2d(np.asarray(starts, dtype=float))
-        n_steps = self.steps or scenario.max_steps
-        best_pos, best_steps = None, None
-        best_events, used = np.full(len(starts), -1), np.full(len(starts), -1)
+        n_steps = self.config.steps or scenario.max_steps
+        reached = EVENTS.index("reached")
+        best, used, seconds = None, np.zeros(len(starts), dtype=int), 0.0
         for j, variant in enumerate(VARIANTS):
-            todo = np.flatnonzero(best_events != 2)
+            todo = np.arange(len(starts)) if best is None else np.flatnonzero(best.events != reached)
             if len(todo) == 0:
                 break
-            pos, steps, events = pursue(scenario, starts[todo], n_steps, variant)
-            if best_pos is None:
-                best_pos, best_steps, best_events, used = pos, steps, events, np.zeros(len(starts), dtype=int)
+            traj = pursue(scenario, starts[todo], None if headings is None else headings[todo], n_steps, variant)
+            seconds += traj.seconds
+            if best is None:
+                best = traj
                 continue
-            won = events == 2
-            best_pos[todo[won]], best_steps[todo[won]] = pos[won], steps[won]
-            best_events[todo[won]], used[todo[won]] = 2, j
-        per = (time.perf_counter() - t0) / len(starts)
-        plans = []
-        for i in range(len(starts)):
-            k, code = int(best_steps[i]), int(best_events[i])
-            pts = best_pos[i, :k + 1]
-            ok = code == 2
-            plans.append(Plan(self.method, pts, np.arange(k + 1) * scenario.dt, ok,
-                              EVENTS[code] if code >= 0 else "timeout", polyline_length(pts),
-                              k * scenario.dt if ok else math.nan, per,
-                              {"steps": k, "variant": list(VARIANTS[int(used[i])])}))
-        return plans
+            won = todo[traj.events == reached]
+            for name in ("positions", "actions", "n_steps", "events", "event_t"):
+                getattr(best, name)[won] = getattr(traj, name)[traj.events == reached]
+            used[won] = j
+        best = replace(best, seconds=seconds)
+        return trajectory_plans(best, scenario, self.method, [{"variant": list(VARIANTS[u])} for u in used])

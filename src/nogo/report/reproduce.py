@@ -19,9 +19,15 @@ import numpy as np
 
 from nogo.maps.executor import Executor, LocalExecutor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
-from nogo.plan import Plan, jsonable
-from nogo.planners import exact_length, plan
+from nogo.planners import exact_length, plan, plan_many
+from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
+from nogo.plots import (plot_episode, plot_examples, plot_feasibility, plot_gap_map, plot_overlay, plot_ps_models,
+                        plot_reward_heatmap, save_figure)
+from nogo.report.render import write_reports
+from nogo.result import Plan, jsonable
+from nogo.rl.agent import load_agent
+from nogo.rl.config import new_agent_config
 from nogo.scenario import Scenario
 
 PAPER = {"ddpg_stage1_s": 5.75, "ddpg_stage2_s": 5.5, "ps_travel_s": 5.54, "ps_compute_s": 8.0,
@@ -58,7 +64,6 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     out.mkdir(parents=True, exist_ok=True)
     s = Scenario()
     figures: dict[str, str] = {}
-    from nogo.plots import plot_reward_heatmap, save_figure
     figures["fig2_heatmap"] = _save(save_figure(plot_reward_heatmap(s), out / "fig2_heatmap.png"), out)
     agents, training = _agents(s, out, budgets, retrain, log)
     figures.update(_episode_figures(s, agents, out))
@@ -74,7 +79,6 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
                "table": table, "training": training, "figures": figures,
                "maps": {k: f"maps/{k}/map.csv" for k in maps}, "seconds": time.perf_counter() - t0}
     (out / "results.json").write_text(json.dumps(jsonable(results), indent=1))
-    from nogo.report.render import write_reports
     write_reports(out, results)
     log(f"reproduction written to {out}/ in {results['seconds']:.0f} s: report.md, report.html, results.json")
     return results
@@ -88,40 +92,35 @@ def _save(path: Path, out: Path) -> str:
 
 
 def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dict, dict]:
-    from nogo.rl.agent import load_agent
-    from nogo.rl.config import TrainConfig
-    from nogo.rl.train import resume, train
-    from nogo.train_cli import GENERAL, STAGE1, STAGE2
+    from nogo.rl.train import resume, train  # imports Stable-Baselines3 and torch: only when training
     folder = out / "agents"
     paths = {k: folder / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general")}
     if retrain or not all(p.is_file() for p in paths.values()):
         shutil.rmtree(out / "maps", ignore_errors=True)  # maps of the old agents would be stale
         log("training the specialised agent, stage 1 ...")
-        train(s, TrainConfig(**{**STAGE1, "budget_steps": b.stage1}), paths["specialised_stage1"])
+        train(s, new_agent_config("specialised", budget_steps=b.stage1), paths["specialised_stage1"])
         for suffix in (".zip", ".buffer.pkl"):
             shutil.copy(paths["specialised_stage1"].with_suffix("").as_posix() + suffix,
                         paths["specialised"].with_suffix("").as_posix() + suffix)
         log("... stage 2 (smaller noise) ...")
-        resume(paths["specialised"], **{**STAGE2, "budget_steps": b.stage2})
+        resume(paths["specialised"], budget_steps=b.stage2)
         log("training the general agent ...")
-        train(s, TrainConfig(agent="general", **{**GENERAL, "budget_steps": b.general}), paths["general"])
+        train(s, new_agent_config("general", budget_steps=b.general), paths["general"])
     else:
         log(f"reusing the agents in {folder}/ (--retrain to train them again)")
     agents = {k: load_agent(p, s) for k, p in paths.items()}
-    training = {k: {"stages": [{x: st[x] for x in ("stopped", "env_steps", "wall_seconds", "noise_deg")}
-                               for st in a.info.stages],
-                    "wall_seconds": sum(st["wall_seconds"] for st in a.info.stages),
+    training = {k: {"stages": [{"stopped": st.stopped, "env_steps": st.env_steps, "wall_seconds": st.wall_seconds,
+                                "noise_deg": st.config.noise_deg} for st in a.info.stages],
+                    "wall_seconds": sum(st.wall_seconds for st in a.info.stages),
                     "env_steps": a.info.env_steps} for k, a in agents.items()}
     return agents, training
 
 
 def _episode_figures(s: Scenario, agents: dict, out: Path) -> dict[str, str]:
-    from nogo.planners.rl import RLPlanner
-    from nogo.plots import plot_episode, save_figure
     figs = {}
     for key, name, stage in (("fig3_stage1", "specialised_stage1", "stage 1, 5 deg noise"),
                              ("fig4_stage2", "specialised", "stage 2, 1 deg noise")):
-        p = RLPlanner(agents[name]).plan(s)
+        p = plan(s, agents[name].info.algo, agent=agents[name])
         figs[key] = _save(save_figure(plot_episode(s, p, f"DDPG specialised agent, {stage}"),
                                       out / f"{key}.png"), out)
     return figs
@@ -146,7 +145,6 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
 
 
 def _map_figures(s: Scenario, maps: dict[str, MapResult], out: Path) -> dict[str, str]:
-    from nogo.plots import plot_feasibility, plot_gap_map, save_figure
     names = {"ddpg_specialised": "fig5_feasible_specialised", "ddpg_general": "fig6_feasible_general",
              "ps_fixed": "feasible_ps", "exact": "feasible_exact", "pursuit": "feasible_pursuit"}
     figs = {}
@@ -163,14 +161,12 @@ def _map_figures(s: Scenario, maps: dict[str, MapResult], out: Path) -> dict[str
 
 
 def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Plan], dict[str, str]]:
-    from nogo.planners.rl import RLPlanner
-    from nogo.plots import plot_examples, plot_overlay, plot_ps_models, save_figure
     starts = np.array(EXAMPLE_STARTS)
     steps = 2 * s.max_steps
     figs = {}
     for key, name, label in (("fig7_examples_specialised", "specialised", "DDPG specialised agent"),
                              ("fig8_examples_general", "general", "DDPG general agent")):
-        plans = RLPlanner(agents[name], steps=steps).plan_many(s, starts)
+        plans = plan_many(s, starts, agents[name].info.algo, agent=agents[name], steps=steps)
         figs[key] = _save(save_figure(plot_examples(s, plans, label), out / f"{key}.png"), out)
     overlay = {"DDPG specialised": plan(s, "ddpg", agent=agents["specialised"]),
                "DDPG general": plan(s, "ddpg", agent=agents["general"]),
@@ -199,10 +195,10 @@ def comparison_table(s: Scenario, overlay: dict[str, Plan], maps: dict[str, MapR
     best_nbhd = exact_length_to_neighbourhood(s) / s.speed
     rows = []
     for label, p in overlay.items():
-        rollout = p.method in ("ddpg", "td3", "sac", "pursuit")
+        rollout = method(p.method).stops_at_goal
         ref = best_nbhd if rollout else best
         m = maps.get(MAP_OF.get(label, ""))
-        per_path = statistics.median(r["compute_seconds"] for r in m.rows) if m else p.compute_seconds
+        per_path = statistics.median(r.compute_seconds for r in m.rows) if m else p.compute_seconds
         rows.append({
             "method": label, "success": p.success, "travel_time": p.travel_time if p.success else None,
             "reference": "exact to the neighbourhood" if rollout else "exact to the goal",

@@ -10,11 +10,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
-from nogo.rl.config import TrainConfig
-from nogo.rl.vec_env import OBSERVATION_LAYOUT
+from nogo.result import jsonable
+from nogo.rl.config import Stage, TrainConfig, algorithm_class, config_from_dict
+from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario, scenario_from_dict
+from nogo.vehicle import OBSERVATION_LAYOUT
+from nogo.version import __version__
 
 META_NAME = "nogo.json"
 CHECKED_FIELDS = ("goal", "goal_radius", "speed", "dt", "bounds", "zones", "max_turn")
@@ -32,8 +34,8 @@ class AgentInfo:
     observation_layout: str = OBSERVATION_LAYOUT
     nogo_version: str = ""
     env_steps: int = 0
-    stages: list[dict[str, Any]] = field(default_factory=list)
-    """One entry per training run: noise, stopping rule, steps, seconds, why it stopped, last evaluation."""
+    stages: list[Stage] = field(default_factory=list)
+    """One record per training run: its settings, steps, seconds, why it stopped, its evaluations."""
 
     @property
     def scenario_(self) -> Scenario:
@@ -41,20 +43,46 @@ class AgentInfo:
 
     @property
     def train_config(self) -> TrainConfig:
-        cfg = dict(self.config)
-        cfg["net_arch"] = tuple(cfg["net_arch"])
-        cfg["reward"] = RewardConfig(**_reward_fields(cfg["reward"])) if cfg.get("reward") else None
-        return TrainConfig(**cfg)
+        return config_from_dict(self.config)
+
+    @property
+    def algo(self) -> str:
+        return str(self.config["algo"])
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["stages"] = [st.to_dict() for st in self.stages]
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> AgentInfo:
+        d = dict(data)
+        d["stages"] = [Stage.from_dict(st if "config" in st else _legacy_stage(st, d["config"]))
+                       for st in d.get("stages", [])]
+        info = cls(**d)
+        info.train_config  # checks the config (an unknown algo, a missing field) now, not at first use
+        info.scenario_
+        return info
 
 
-def _reward_fields(d: dict) -> dict:
-    d = dict(d)
-    d["covariance"] = tuple(tuple(row) for row in d["covariance"])
-    return d
+def _legacy_stage(stage: dict[str, Any], config: dict[str, Any]) -> dict[str, Any]:
+    """A stage record of a nogo 0.1 agent file (settings spread over the record) in today's layout."""
+    settings = ("noise_deg", "noise", "until_reward", "until_success", "until_travel_time")
+    keep = ("stopped", "env_steps", "wall_seconds", "reference_return", "reference_steps",
+            "env_steps_all_attempts", "wall_seconds_all_attempts")
+    out = {k: stage[k] for k in keep if k in stage}
+    out["config"] = dict(config, **{k: stage[k] for k in settings if k in stage})
+
+    def evaluation(e):
+        return None if e is None else {"mean_return": e["return"], "success": e["success"],
+                                       "travel_time": e["travel_time"], "env_steps": e.get("env_steps", 0)}
+    out["evaluations"] = [evaluation(e) for e in stage.get("evaluations", [])]
+    out["restored_best"] = evaluation(stage.get("restored_best"))
+    out["attempts"] = stage.get("attempts", [])
+    return out
 
 
 def make_info(scenario: Scenario, config: TrainConfig) -> AgentInfo:
-    from nogo import __version__
     cfg = dataclasses.asdict(config)
     return AgentInfo(scenario.to_dict(), cfg, dataclasses.asdict(config.training_reward),
                      nogo_version=__version__)
@@ -69,8 +97,7 @@ class Agent:
     path: Path | None = None
 
     @property
-    def policy(self):
-        from nogo.rl.rollout import NumpyPolicy
+    def policy(self) -> NumpyPolicy:
         return NumpyPolicy.from_sb3(self.model)
 
     @property
@@ -90,7 +117,7 @@ def save_agent(agent: Agent, path: str | Path, with_buffer: bool = True) -> Path
     path.parent.mkdir(parents=True, exist_ok=True)
     agent.model.save(path)
     with zipfile.ZipFile(path, "a") as z:
-        z.writestr(META_NAME, json.dumps(dataclasses.asdict(agent.info), indent=1))
+        z.writestr(META_NAME, json.dumps(jsonable(agent.info.to_dict()), indent=1))
     if with_buffer and getattr(agent.model, "replay_buffer", None) is not None:
         agent.model.save_replay_buffer(buffer_path(path))
     agent.path = path
@@ -106,8 +133,11 @@ def read_info(path: str | Path) -> AgentInfo:
         with zipfile.ZipFile(path) as z:
             if META_NAME not in z.namelist():
                 raise NogoError(f"{str(path)!r} is not a nogo agent (no {META_NAME} inside)")
-            return AgentInfo(**json.loads(z.read(META_NAME)))
-    except (zipfile.BadZipFile, json.JSONDecodeError, TypeError, OSError) as exc:
+            return AgentInfo.from_dict(json.loads(z.read(META_NAME).decode("utf-8")))
+    except NogoError as exc:
+        raise NogoError(f"{str(path)!r} is not a readable nogo agent ({exc})") from None
+    except (zipfile.BadZipFile, json.JSONDecodeError, UnicodeDecodeError, TypeError, KeyError, ValueError,
+            AttributeError, OSError) as exc:
         raise NogoError(f"{str(path)!r} is not a readable nogo agent ({type(exc).__name__}: {exc})") from None
 
 
@@ -125,8 +155,7 @@ def load_agent(path: str | Path, scenario: Scenario | None = None, force: bool =
     info = read_info(path)
     if scenario is not None and not force:
         check_scenario(info, scenario)
-    from nogo.rl.train import algorithm_class
-    algo = algorithm_class(info.config["algo"])
+    algo = algorithm_class(info.algo)
     try:
         model = algo.load(str(path), env=env, device="cpu")
     except Exception as exc:  # SB3 raises many kinds on a damaged zip

@@ -1,14 +1,26 @@
-"""Training configuration of the RL agents: one frozen dataclass, every field documented (CleanRL's Args)."""
+"""Training configuration of the RL agents: one frozen dataclass, every field documented (CleanRL's Args),
+the stage presets as values of it, and the typed records of a training run (evaluations, attempts, stages).
+
+Presets: :data:`SPECIALISED_STAGE1` (a new specialised agent), :func:`specialised_stage2` (its second stage),
+:data:`GENERAL` (a new general agent); :func:`new_agent_config` and :func:`next_stage_config` pick among them.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, replace
+from typing import Any, Literal
 
 from nogo.envs.reward import RewardConfig
+from nogo.errors import NogoError
 
 ALGOS = ("ddpg", "td3", "sac")
+"""Stable-Baselines3 algorithms an agent can be trained with (the paper's is DDPG)."""
 AGENT_KINDS = ("specialised", "general")
+STOP_REASONS = ("threshold", "budget", "gave_up", "interrupted")
+"""Why a training run stopped: its rule was met, its step budget ran out, it never reached the goal and made
+way for the next seed, or Ctrl-C / SIGTERM."""
 
 
 @dataclass(frozen=True)
@@ -16,13 +28,13 @@ class TrainConfig:
     """How an agent is trained. Defaults: the paper's DDPG (Gaussian noise of 5 degrees, small MLPs), with the
     settings that made it learn here: gamma 0.9, terminal terms, rewards scaled to about 1."""
 
-    agent: str = "specialised"
+    agent: Literal["specialised", "general"] = "specialised"
     """``specialised`` (always starts at the scenario's start) or ``general`` (random starts)."""
-    algo: str = "ddpg"
+    algo: Literal["ddpg", "td3", "sac"] = "ddpg"
     """``ddpg`` (the paper's), ``td3`` or ``sac`` from Stable-Baselines3."""
     seed: int = 0
     """Seeds the networks, the exploration noise and the random starts: same seed, same agent (on CPU)."""
-    noise: str = "gaussian"
+    noise: Literal["gaussian", "ou"] = "gaussian"
     """Exploration noise: ``gaussian`` or ``ou`` (Ornstein-Uhlenbeck); the paper's eq. (3). Not used by SAC."""
     noise_deg: float = 5.0
     """Standard deviation of the exploration noise, degrees of heading change."""
@@ -71,7 +83,6 @@ class TrainConfig:
     for entering a zone, leaving the bounds or running out of steps, all scaled by (1 - gamma) / w1."""
 
     def __post_init__(self) -> None:
-        from nogo.errors import NogoError
         if self.agent not in AGENT_KINDS:
             raise NogoError(f"agent must be one of {AGENT_KINDS}, got {self.agent!r}")
         if self.algo not in ALGOS:
@@ -94,3 +105,136 @@ class TrainConfig:
         bonus = base.w1 / (1 - self.gamma)
         return replace(base, goal_bonus=bonus, failure_penalty=bonus / 2, timeout_penalty=bonus / 2,
                        scale=(1 - self.gamma) / base.w1)
+
+
+SPECIALISED_STAGE1 = TrainConfig(agent="specialised", noise_deg=5.0, until_reward=11000.0, until_travel_time=5.75,
+                                 budget_steps=60_000)
+"""A new specialised agent: the paper's first stage, 5 degrees of noise until its result, success with a travel
+time of 5.75 s (23 steps), since a return alone can be met without reaching the goal. The paper's 12,000 is
+0.98 of what the exact path earns here (12,194) and a shorter path earns less (fewer steps near the goal), so
+the return threshold is 11,000 (0.90 of the exact path's)."""
+
+GENERAL = TrainConfig(agent="general", noise_deg=5.0, until_reward=None, until_travel_time=None,
+                      budget_steps=150_000, learning_rate=5e-4, near_zones=0.3)
+"""A new general agent: a fixed budget (the paper gives no threshold for it); learning rate 5e-4 and 30 % of
+the training starts in a ring three steps wide around the zone (uniform starts alone: 96.9 % of the grid for
+two seeds of three; with the ring, 97.1 % and 97.5 %)."""
+
+
+def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
+    """The paper's second stage of a specialised agent, from the first stage's config: smaller noise until its
+    5.5 s (22 steps). The paper's 18,000 is 1.48 times what the exact optimal path itself earns in this
+    environment (12,194, see ``nogo.rl.rollout.reference_return``), so it cannot be the rule here; the travel
+    time decides, with a return of at least 11,000 (0.90 of the exact path's) and success."""
+    return replace(stage1, noise_deg=1.0, until_reward=11000.0, until_travel_time=5.5, budget_steps=60_000,
+                   learning_rate=3e-4, eval_every=1000)
+
+
+def new_agent_config(agent: str = "specialised", **changes: Any) -> TrainConfig:
+    """The preset of a new agent of kind ``agent`` with ``changes`` applied."""
+    if agent not in AGENT_KINDS:
+        raise NogoError(f"agent must be one of {AGENT_KINDS}, got {agent!r}")
+    return replace(SPECIALISED_STAGE1 if agent == "specialised" else GENERAL, **changes)
+
+
+def next_stage_config(stages: list[Stage], **changes: Any) -> TrainConfig:
+    """The config a resumed agent continues with. After an interruption: the interrupted stage's own settings,
+    with the steps it had left. After a specialised agent's first stage: :func:`specialised_stage2`. Else
+    (a general agent, or later stages): the last stage's settings, a new budget of the same size."""
+    if not stages:
+        raise NogoError("the agent has no training stage to continue")
+    last = stages[-1]
+    if last.stopped == "interrupted":
+        done = last.env_steps_all_attempts or last.env_steps
+        left = max(last.config.budget_steps - done, 1)
+        config = replace(last.config, budget_steps=left)
+    elif last.config.agent == "specialised" and len(stages) == 1:
+        config = specialised_stage2(last.config)
+    else:
+        config = last.config
+    return replace(config, **changes)
+
+
+def algorithm_class(name: str):
+    """The Stable-Baselines3 class of algorithm ``name`` (imports SB3)."""
+    if name not in ALGOS:
+        raise NogoError(f"unknown algorithm {name!r}; known: {', '.join(ALGOS)}")
+    import stable_baselines3  # heavy and optional: only when an agent is trained or loaded
+    return getattr(stable_baselines3, name.upper())
+
+
+# ---- records of a training run -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One deterministic evaluation during training."""
+
+    mean_return: float
+    """Mean return of eq. (8) over the evaluation starts (no terminal terms)."""
+    success: float
+    """Share of the evaluation starts from which the goal's neighbourhood was reached."""
+    travel_time: float
+    """Mean travel time of the successful rollouts, steps x T_s, seconds (nan when none)."""
+    env_steps: int = 0
+    """Environment steps trained when it was taken."""
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One attempt of a training run (a new agent restarts with the next seed when it never reaches the goal)."""
+
+    seed: int
+    env_steps: int
+    stopped: str
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One training run of an agent (the paper's stages): its settings, how it went, why it stopped."""
+
+    config: TrainConfig
+    stopped: str
+    """One of :data:`STOP_REASONS`."""
+    env_steps: int
+    """Environment steps of this run (of its last attempt)."""
+    wall_seconds: float
+    evaluations: tuple[Evaluation, ...]
+    reference_return: float
+    """Return of eq. (8) along the exact optimal path (the yardstick of ``until_reward``)."""
+    reference_steps: int
+    restored_best: Evaluation | None = None
+    """Where the budget ended on a worse policy, the best evaluation, whose policy was restored."""
+    attempts: tuple[Attempt, ...] = ()
+    """A new agent's attempts (one per seed tried); empty for a resumed stage."""
+    env_steps_all_attempts: int = 0
+    wall_seconds_all_attempts: float = 0.0
+
+    @property
+    def until_reward_fraction(self) -> float | None:
+        """The return threshold as a share of the exact path's return."""
+        r = self.config.until_reward
+        return r / self.reference_return if r and self.reference_return else None
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Stage:
+        d = dict(data)
+        d["config"] = config_from_dict(d["config"])
+        d["evaluations"] = tuple(Evaluation(**e) for e in d["evaluations"])
+        d["restored_best"] = Evaluation(**d["restored_best"]) if d.get("restored_best") else None
+        d["attempts"] = tuple(Attempt(**a) for a in d.get("attempts", ()))
+        return cls(**d)
+
+
+def config_from_dict(data: dict[str, Any]) -> TrainConfig:
+    """A TrainConfig from :func:`dataclasses.asdict` output (as saved in an agent file)."""
+    cfg = dict(data)
+    cfg["net_arch"] = tuple(cfg["net_arch"])
+    if cfg.get("reward"):
+        reward = dict(cfg["reward"])
+        reward["covariance"] = tuple(tuple(row) for row in reward["covariance"])
+        cfg["reward"] = RewardConfig(**reward)
+    return TrainConfig(**cfg)

@@ -1,5 +1,9 @@
 """Training with Stable-Baselines3, the paper's way: periodic deterministic evaluation, stop on a threshold,
-then resume with smaller noise (its section "Training and testing"). Ctrl-C saves a checkpoint."""
+then resume with smaller noise (its section "Training and testing"). Ctrl-C (``KeyboardInterrupt``) saves a
+checkpoint whose stage is recorded as ``interrupted``; :func:`resume` continues it with its own settings.
+
+Library functions leave process state alone: the thread count of torch and signal handlers are the caller's
+(the CLI sets both)."""
 
 from __future__ import annotations
 
@@ -11,25 +15,20 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-import torch
-from stable_baselines3 import DDPG, SAC, TD3
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
 from nogo.errors import NogoError
 from nogo.rl.agent import Agent, buffer_path, load_agent, make_info, read_info, save_agent
-from nogo.rl.config import TrainConfig
-from nogo.rl.rollout import NumpyPolicy, reference_return, rollout
-from nogo.rl.vec_env import NoGoVecEnv, sample_starts
+from nogo.rl.config import (Attempt, Evaluation, Stage, TrainConfig, algorithm_class, next_stage_config)
+from nogo.rl.policy import NumpyPolicy
+from nogo.rl.rollout import reference_return, rollout
+from nogo.rl.vec_env import NoGoVecEnv
 from nogo.scenario import Scenario
+from nogo.vehicle import sample_starts
 
-ALGORITHMS = {"ddpg": DDPG, "td3": TD3, "sac": SAC}
-
-
-def algorithm_class(name: str):
-    if name not in ALGORITHMS:
-        raise NogoError(f"unknown algorithm {name!r}; known: {', '.join(ALGORITHMS)}")
-    return ALGORITHMS[name]
+FIXED_ON_RESUME = ("agent", "algo")
+"""Settings a resumed agent cannot change: its kind and its algorithm are in its networks."""
 
 
 def episode_length(scenario: Scenario, config: TrainConfig) -> int:
@@ -72,39 +71,39 @@ def evaluation_starts(scenario: Scenario, config: TrainConfig) -> np.ndarray:
     return sample_starts(scenario, np.random.default_rng(config.seed + 7919), config.n_eval_starts)
 
 
-def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray) -> dict[str, float]:
+def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray, env_steps: int = 0) -> Evaluation:
     """Deterministic rollouts from the evaluation starts: mean return (eq. 8, no terminal terms), success
     rate, mean travel time of the successful ones (steps x T_s)."""
     r = rollout(NumpyPolicy.from_sb3(model), scenario, starts, n_steps=episode_length(scenario, config))
     ok = r.success
-    return {"return": float(r.returns.mean()), "success": float(ok.mean()),
-            "travel_time": float((r.n_steps[ok] * scenario.dt).mean()) if ok.any() else math.nan}
+    return Evaluation(float(r.returns.mean()), float(ok.mean()),
+                      float((r.n_steps[ok] * scenario.dt).mean()) if ok.any() else math.nan, int(env_steps))
 
 
-def met(evaluation: dict[str, float], config: TrainConfig) -> bool:
+def met(evaluation: Evaluation, config: TrainConfig) -> bool:
     """The stopping rule: return, success rate and (where set) travel time all reach their targets."""
     if config.until_reward is None:
         return False
-    time_ok = config.until_travel_time is None or evaluation["travel_time"] <= config.until_travel_time + 1e-9
-    return (evaluation["return"] >= config.until_reward and evaluation["success"] >= config.until_success
+    time_ok = config.until_travel_time is None or evaluation.travel_time <= config.until_travel_time + 1e-9
+    return (evaluation.mean_return >= config.until_reward and evaluation.success >= config.until_success
             and time_ok)
 
 
 class EvalStop(BaseCallback):
     """Every ``eval_every`` environment steps: evaluate, record, and stop training when :func:`met`."""
 
-    def __init__(self, scenario: Scenario, config: TrainConfig, on_eval: Callable[[dict], None] | None = None,
+    def __init__(self, scenario: Scenario, config: TrainConfig, on_eval: Callable[[Evaluation], None] | None = None,
                  give_up_after: int | None = None):
         super().__init__()
         self.scenario, self.config, self.on_eval = scenario, config, on_eval
         self.give_up_after = give_up_after
         self.starts = evaluation_starts(scenario, config)
-        self.history: list[dict[str, float]] = []
+        self.history: list[Evaluation] = []
         self.reached = self.gave_up = False
         self._next = self._first = 0
         self.best: tuple | None = None
         self.best_state: dict | None = None
-        self.best_eval: dict | None = None
+        self.best_eval: Evaluation | None = None
 
     def _on_training_start(self) -> None:
         self._first = self.num_timesteps
@@ -114,7 +113,7 @@ class EvalStop(BaseCallback):
         if self.num_timesteps < self._next:
             return True
         self._next += self.config.eval_every
-        ev = dict(evaluate(self.model, self.scenario, self.config, self.starts), env_steps=self.num_timesteps)
+        ev = evaluate(self.model, self.scenario, self.config, self.starts, self.num_timesteps)
         self.history.append(ev)
         if self.on_eval:
             self.on_eval(ev)
@@ -123,16 +122,16 @@ class EvalStop(BaseCallback):
             self.best, self.best_eval = score, ev
             self.best_state = copy.deepcopy(self.model.policy.state_dict())
         self.reached = met(ev, self.config)
-        never = not any(e["success"] > 0 for e in self.history)
+        never = not any(e.success > 0 for e in self.history)
         if self.give_up_after and never and self.num_timesteps - self._first >= self.give_up_after:
             self.gave_up = True
         return not (self.reached or self.gave_up)
 
 
-def _score(ev: dict) -> tuple:
+def _score(ev: Evaluation) -> tuple:
     """Order of evaluations: success rate, then shorter travel time, then return."""
-    tt = ev["travel_time"]
-    return (ev["success"], -tt if not math.isnan(tt) else -math.inf, ev["return"])
+    tt = ev.travel_time
+    return (ev.success, -tt if not math.isnan(tt) else -math.inf, ev.mean_return)
 
 
 class Progress(BaseCallback):
@@ -152,17 +151,17 @@ class Progress(BaseCallback):
         self._last = self.num_timesteps
         return True
 
-    def show(self, ev: dict) -> None:
+    def show(self, ev: Evaluation) -> None:
         if self.bar is not None:
-            self.bar.set_postfix(success=f"{ev['success']:.0%}", ret=f"{ev['return']:.0f}",
-                                 time=f"{ev['travel_time']:.2f}")
+            self.bar.set_postfix(success=f"{ev.success:.0%}", ret=f"{ev.mean_return:.0f}",
+                                 time=f"{ev.travel_time:.2f}")
 
     def _on_training_end(self) -> None:
         if self.bar is not None:
             self.bar.close()
 
 
-def _restore_best(model, stop: EvalStop) -> dict | None:
+def _restore_best(model, stop: EvalStop) -> Evaluation | None:
     """At the end of the budget, go back to the best evaluated policy if the last evaluation was worse
     (SB3's EvalCallback keeps a best model the same way); returns that evaluation."""
     if stop.best_state is None or not stop.history or _score(stop.history[-1]) >= stop.best:
@@ -174,7 +173,7 @@ def _restore_best(model, stop: EvalStop) -> dict | None:
 def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bool = False) -> Agent:
     """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C). An attempt
     that never reaches the goal within ``restart_after`` steps is replaced by one with the next seed."""
-    torch.set_num_threads(1)
+    out = check_destination(out)
     attempts, used, seed, t0 = [], 0, config.seed, time.perf_counter()
     while True:
         left = config.budget_steps - used
@@ -182,28 +181,34 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
         cfg = dataclasses.replace(config, seed=seed)
         env = make_env(scenario, cfg, stage=0)
         agent = Agent(make_model(cfg, env), make_info(scenario, cfg))
-        agent = _run(agent, scenario, dataclasses.replace(cfg, budget_steps=left), out, progress, reset=True,
-                     give_up_after=None if last else config.restart_after, save=False)
-        stage = agent.info.stages[-1]
-        attempts.append({"seed": seed, "env_steps": stage["env_steps"], "stopped": stage["stopped"]})
-        used += stage["env_steps"]
-        if stage["stopped"] != "gave_up":
+        stage = _run(agent, scenario, dataclasses.replace(cfg, budget_steps=left), reset=True, progress=progress,
+                     give_up_after=None if last else config.restart_after)
+        attempts.append(Attempt(seed, stage.env_steps, stage.stopped))
+        used += stage.env_steps
+        if stage.stopped != "gave_up":
             break
         seed += 1
-    stage["attempts"] = attempts
-    stage["env_steps_all_attempts"] = used
-    stage["wall_seconds_all_attempts"] = time.perf_counter() - t0
+    agent.info.stages.append(dataclasses.replace(
+        stage, config=dataclasses.replace(config, seed=seed), attempts=tuple(attempts),
+        env_steps_all_attempts=used, wall_seconds_all_attempts=time.perf_counter() - t0))
     save_agent(agent, out)
     return agent
 
 
 def resume(path: str | Path, out: str | Path | None = None, progress: bool = False, **changes) -> Agent:
-    """Continue a saved agent (weights, replay buffer, step count) with changed settings, e.g. smaller noise:
-    ``resume("a.zip", noise_deg=1, until_reward=12000)``."""
-    torch.set_num_threads(1)
+    """Continue a saved agent (weights, replay buffer, step count). An interrupted stage continues with its
+    own settings and the steps it had left; a finished one goes on to the next stage
+    (:func:`nogo.rl.config.next_stage_config`); ``changes`` override either, e.g.
+    ``resume("a.zip", noise_deg=1, until_reward=12000)``. The agent kind and algorithm cannot change."""
     info = read_info(path)
+    previous = info.train_config
+    for name in FIXED_ON_RESUME:
+        if name in changes and changes[name] != getattr(previous, name):
+            raise NogoError(f"a resumed agent keeps its {name} ({getattr(previous, name)!r}); "
+                            f"train a new agent for {name} {changes[name]!r}")
+    out = check_destination(out or path)
     scenario = info.scenario_
-    config = dataclasses.replace(info.train_config, **changes)
+    config = next_stage_config(info.stages, **changes)
     env = make_env(scenario, config, stage=len(info.stages))
     agent = load_agent(path, env=env)
     agent.info.config = dataclasses.asdict(config)
@@ -214,11 +219,32 @@ def resume(path: str | Path, out: str | Path | None = None, progress: bool = Fal
     agent.model.learning_rate = config.learning_rate
     agent.model._setup_lr_schedule()  # SB3 keeps the schedule it was saved with otherwise
     agent.model.set_random_seed(config.seed + 1000 * len(info.stages))
-    return _run(agent, scenario, config, out or path, progress, reset=False)
+    agent.info.stages.append(_run(agent, scenario, config, reset=False, progress=progress))
+    save_agent(agent, out)
+    return agent
 
 
-def _run(agent: Agent, scenario: Scenario, config: TrainConfig, out, progress: bool, reset: bool,
-         give_up_after: int | None = None, save: bool = True) -> Agent:
+def check_destination(out: str | Path) -> Path:
+    """The ``.zip`` path an agent will be saved to, checked writable before any training is spent on it."""
+    path = Path(out)
+    if path.suffix != ".zip":
+        path = path.with_suffix(".zip")
+    probe = path.with_name(f".{path.name}.probe")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(probe, "wb"):
+            pass
+        probe.unlink()
+    except OSError as exc:
+        raise NogoError(f"cannot write the agent to {str(path)!r}: {exc.strerror or exc}") from None
+    if path.is_dir():
+        raise NogoError(f"cannot write the agent to {str(path)!r}: it is a folder")
+    return path
+
+
+def _run(agent: Agent, scenario: Scenario, config: TrainConfig, reset: bool, progress: bool,
+         give_up_after: int | None = None) -> Stage:
+    """One training run of ``agent`` with ``config``; returns its record (not yet appended)."""
     bar = Progress(config.budget_steps) if progress else None
     stop = EvalStop(scenario, config, on_eval=bar.show if bar else None, give_up_after=give_up_after)
     callbacks = CallbackList([c for c in (stop, bar) if c is not None])
@@ -234,13 +260,5 @@ def _run(agent: Agent, scenario: Scenario, config: TrainConfig, out, progress: b
     restored = _restore_best(agent.model, stop) if why == "budget" else None
     agent.info.env_steps = int(agent.model.num_timesteps)
     ref, ref_steps = reference_return(scenario)
-    agent.info.stages.append({
-        "noise_deg": config.noise_deg, "noise": config.noise, "until_reward": config.until_reward,
-        "until_success": config.until_success, "until_travel_time": config.until_travel_time,
-        "env_steps": int(agent.model.num_timesteps - start_steps), "wall_seconds": time.perf_counter() - t0,
-        "stopped": why, "evaluations": stop.history, "reference_return": ref, "reference_steps": ref_steps,
-        "until_reward_fraction": (config.until_reward / ref) if config.until_reward else None,
-        "restored_best": restored})
-    if save or why == "interrupted":
-        save_agent(agent, out)
-    return agent
+    return Stage(config, why, int(agent.model.num_timesteps - start_steps), time.perf_counter() - t0,
+                 tuple(stop.history), ref, ref_steps, restored)

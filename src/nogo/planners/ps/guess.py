@@ -6,8 +6,9 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.geometry import first_disc_entry
-from nogo.plan import Plan
-from nogo.planners.exact import Route, route_states, shortest_route
+from nogo.result import Plan
+from nogo.planners.exact import shortest_route
+from nogo.planners.routes import Route, route_states
 from nogo.planners.ps.lgl import lgl_nodes
 from nogo.planners.ps.transcription import per_interval
 from nogo.scenario import Scenario

@@ -17,13 +17,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Union
 
 import numpy as np
 
-from nogo.errors import NogoError
-from nogo.plan import Plan, failed_plan, path_plan
+from nogo.planners.base import plan_each
 from nogo.planners.ps import transcription
+from nogo.planners.ps.config import PSConfig
+from nogo.result import Plan, failed_plan, path_plan
 from nogo.planners.ps.transcription import interval_rows, per_interval
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, node_times
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_nodes, lgl_weights
@@ -31,36 +31,6 @@ from nogo.scenario import Scenario
 
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT statuses taken as converged."""
-
-
-@dataclass(frozen=True)
-class PSConfig:
-    """Options of the pseudo-spectral planner."""
-
-    speed: str = "fixed"
-    """Speed model: ``fixed`` (|V| = speed at every node, Fig. 9a) or ``max`` (|V| <= speed, |U| <= u_max)."""
-    n_intervals: int = 4
-    """Mesh intervals N_I (before refinement)."""
-    n_nodes: int = 8
-    """LGL nodes per interval N_i."""
-    init: Union[str, Plan] = "exact"
-    """Initial guess: ``exact``, ``straight`` or a Plan whose points are resampled onto the mesh."""
-    u_max_factor: float = 4.0
-    """``max`` model: |U| <= u_max_factor * speed^2 / (smallest radius), four times the acceleration needed to
-    follow the tightest zone at full speed, so the bound never decides the answer."""
-    clearance: float = 5e-5
-    """Relative margin: nodes keep r (1 + 4 clearance) from a centre, the verified curve r (1 + clearance),
-    and the returned polyline's chords stay within clearance r of the curve."""
-    max_refinements: int = 3
-    """Mesh refinements allowed after a solve that cuts a zone between nodes."""
-    max_iter: int = 500
-    """IPOPT iteration limit per solve."""
-    max_seconds: float = 20.0
-    """IPOPT wall-time limit per solve, seconds."""
-    tol: float = 1e-7
-    """IPOPT convergence tolerance (scaled problem)."""
-    dense: int = 64
-    """Points per interval at which the polynomial is checked."""
 
 
 @dataclass(frozen=True)
@@ -83,16 +53,18 @@ class Solution:
 
 
 class PSPlanner:
-    """Multi-interval LGL pseudo-spectral planner; ``plan(scenario)`` returns a :class:`~nogo.plan.Plan`."""
+    """Multi-interval LGL pseudo-spectral planner for the free vehicle (a fixed ``start_heading`` pins the
+    initial velocity's direction)."""
 
-    method = "ps"
+    stops_at_goal = False
 
-    def __init__(self, config: PSConfig | None = None, **options):
+    def __init__(self, config: PSConfig | None = None, method: str = "ps", **options):
         self.config = replace(config or PSConfig(), **options)
-        if self.config.speed not in ("fixed", "max"):
-            raise NogoError(f"speed must be 'fixed' or 'max', got {self.config.speed!r}")
-        if self.config.n_intervals < 1 or self.config.n_nodes < 3:
-            raise NogoError("the mesh needs at least 1 interval and 3 nodes per interval")
+        self.method = method
+
+    def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
+        """One solve per start (the NLP is built once and reused)."""
+        return plan_each(self, scenario, starts, headings)
 
     def plan(self, scenario: Scenario) -> Plan:
         t0 = time.perf_counter()

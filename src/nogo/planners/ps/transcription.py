@@ -77,7 +77,6 @@ class Transcription:
     """A built NLP: the IPOPT solver, the constraint bounds and the layout."""
 
     layout: Layout
-    speed_model: str
     solver: ca.Function
     lbg: np.ndarray
     ubg: np.ndarray
@@ -142,4 +141,4 @@ def build(n_intervals: int, n_nodes: int, n_zones: int, speed_model: str,
     opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"}
     opts.update({f"ipopt.{k}": v for k, v in ipopt_options})
     solver = ca.nlpsol("ps", "ipopt", nlp, opts)
-    return Transcription(lay, speed_model, solver, np.concatenate(lbg), np.concatenate(ubg))
+    return Transcription(lay, solver, np.concatenate(lbg), np.concatenate(ubg))

@@ -1,4 +1,5 @@
-"""The one result type every planner returns, and the one judge that checks any path against a scenario."""
+"""The one result type every planner returns (:class:`Plan`), and the one judge that checks any path against a
+scenario on its segments (:func:`judge_path`, batched in :func:`judge_plans`)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -17,9 +18,13 @@ FAILURE_REASONS = ("entered_zone", "out_of_bounds", "timeout", "not_reached", "u
 """Reasons a plan can fail; ``solver_failed`` is followed by the solver's status, e.g. ``solver_failed: ...``."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Plan:
-    """A planned path and how it fared; every planner returns one, re-checked by :func:`judge_plan`."""
+    """A planned path and how it fared; every planner returns one, re-checked by :func:`judge_plan`.
+
+    Two plans are equal when every field is (arrays element by element, nan equal to nan); a plan hashes by
+    its scalar fields, so equal plans hash alike.
+    """
 
     method: str
     """The planner that made it: ``exact``, ``ps``, ``ddpg`` ..."""
@@ -40,6 +45,21 @@ class Plan:
     details: dict[str, Any] = field(default_factory=dict)
     """Method-specific details (solver iterations, mesh, penetration, ...)."""
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Plan):
+            return NotImplemented
+        return (self._scalars() == other._scalars()
+                and _same_array(self.points, other.points) and _same_array(self.times, other.times)
+                and jsonable(self.details) == jsonable(other.details))
+
+    def __hash__(self) -> int:
+        return hash(self._scalars())
+
+    def _scalars(self) -> tuple:
+        nan_free = tuple(None if isinstance(v, float) and math.isnan(v) else v
+                         for v in (self.length, self.travel_time, self.compute_seconds))
+        return (self.method, bool(self.success), self.reason, *nan_free, np.shape(self.points))
+
     def to_dict(self, with_points: bool = True) -> dict[str, Any]:
         """A JSON-ready dict (nan becomes None)."""
         out = {
@@ -51,6 +71,11 @@ class Plan:
             out["points"] = jsonable(np.asarray(self.points))
             out["times"] = jsonable(np.asarray(self.times))
         return out
+
+
+def _same_array(a, b) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=True))
 
 
 @dataclass(frozen=True)
@@ -72,21 +97,38 @@ def judge_path(scenario: Scenario, points: np.ndarray, stop_at_goal: bool = True
     ``stop_at_goal=True`` (a rollout): the first event along the path decides; ``False`` (a complete path to
     the goal): any zone entry or exit fails it, and it succeeds when it ends inside the neighbourhood.
     """
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
-        raise ValueError(f"points must have shape (n, 2), got {pts.shape}")
-    if not np.isfinite(pts).all():
-        return Verdict(False, "not_reached", -1, None)
-    if len(pts) == 1:
-        pts = np.vstack([pts, pts])
-    p0, p1 = pts[:-1], pts[1:]
-    code, t = first_events(segment_events(scenario, p0, p1, with_goal=stop_at_goal))
-    hit = code >= 0
-    if hit.any():
-        i = int(np.argmax(hit))
-        where = p0[i] + t[i] * (p1[i] - p0[i])
-        reason = EVENTS[code[i]]
-        return Verdict(reason == "reached", reason, i, (float(where[0]), float(where[1])))
+    return judge_paths(scenario, [points], stop_at_goal)[0]
+
+
+def judge_paths(scenario: Scenario, paths: Sequence[np.ndarray], stop_at_goal: bool = True) -> list[Verdict]:
+    """:func:`judge_path` for many polylines at once: all their segments in one vectorised test."""
+    polylines = []
+    for points in paths:
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
+            raise ValueError(f"points must have shape (n, 2), got {pts.shape}")
+        polylines.append(np.vstack([pts, pts]) if len(pts) == 1 else pts)
+    finite = [bool(np.isfinite(p).all()) for p in polylines]
+    judged = [p for p, ok in zip(polylines, finite) if ok]
+    verdicts: list[Verdict] = []
+    if judged:
+        p0 = np.concatenate([p[:-1] for p in judged])
+        p1 = np.concatenate([p[1:] for p in judged])
+        code, t = first_events(segment_events(scenario, p0, p1, with_goal=stop_at_goal))
+        offsets = np.cumsum([0] + [len(p) - 1 for p in judged])
+        order = np.where(code >= 0, np.arange(len(code)), len(code))
+        firsts = np.minimum.reduceat(order, offsets[:-1])
+        for pts, off, first in zip(judged, offsets, firsts):
+            verdicts.append(_verdict(scenario, pts, stop_at_goal, p0, p1, code, t, int(off), int(first)))
+    out = iter(verdicts)
+    return [next(out) if ok else Verdict(False, "not_reached", -1, None) for ok in finite]
+
+
+def _verdict(scenario, pts, stop_at_goal, p0, p1, code, t, offset: int, first: int) -> Verdict:
+    if first < offset + len(pts) - 1:
+        where = p0[first] + t[first] * (p1[first] - p0[first])
+        reason = EVENTS[code[first]]
+        return Verdict(reason == "reached", reason, first - offset, (float(where[0]), float(where[1])))
     end = pts[-1]
     if not stop_at_goal and math.dist(end, scenario.goal) <= scenario.goal_radius:
         return Verdict(True, "reached", len(pts) - 2, (float(end[0]), float(end[1])))
@@ -136,7 +178,16 @@ def judge_plan(scenario: Scenario, plan: Plan, stop_at_goal: bool = False) -> Pl
     A plan the planner calls successful but the judge does not becomes a failure with the judge's reason;
     a plan the planner already calls failed keeps the planner's reason. The verdict goes into ``details``.
     """
-    verdict = judge_path(scenario, plan.points, stop_at_goal=stop_at_goal)
+    return judge_plans(scenario, [plan], stop_at_goal)[0]
+
+
+def judge_plans(scenario: Scenario, plans: Sequence[Plan], stop_at_goal: bool = False) -> list[Plan]:
+    """:func:`judge_plan` for many plans (of one scenario but any starts), judged in one batch."""
+    verdicts = judge_paths(scenario, [p.points for p in plans], stop_at_goal)
+    return [_apply_verdict(p, v) for p, v in zip(plans, verdicts)]
+
+
+def _apply_verdict(plan: Plan, verdict: Verdict) -> Plan:
     details = dict(plan.details, judge={"reason": verdict.reason, "segment": verdict.segment,
                                         "point": verdict.point})
     if plan.success and not verdict.success:

@@ -1,0 +1,65 @@
+"""The ``nogo`` command line: a thin layer over the library (``python -m nogo`` is the same).
+
+Each subcommand module (plan, train, map, reproduce) adds its parsers and imports only downward, from
+:mod:`nogo.cli.common` and the library. Bad input: one line on stderr, exit code 2; Ctrl-C or SIGTERM:
+what was done is kept, exit code 130; any other failure: one line, exit code 1.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+from typing import Sequence
+
+from nogo.cli import map as map_cli
+from nogo.cli import plan as plan_cli
+from nogo.cli import reproduce as reproduce_cli
+from nogo.cli import train as train_cli
+from nogo.cli.common import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED, Parser
+from nogo.errors import NogoError
+from nogo.version import __version__
+
+
+def build_parser() -> Parser:
+    parser = Parser(prog="nogo", description="Plan paths around circular no-go zones; compare RL and optimal "
+                                             "control.")
+    parser.add_argument("--version", action="version", version=f"nogo {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
+    for module in (plan_cli, train_cli, map_cli, reproduce_cli):
+        module.add_commands(sub)
+    return parser
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM stops like Ctrl-C: the work done so far is kept
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``nogo`` command."""
+    args = build_parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
+    try:
+        return args.run(args)
+    except NogoError as exc:
+        print(f"nogo: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("nogo: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader (e.g. head) went away: nothing left to say
+        return 0
+    except (OSError, MemoryError, RuntimeError) as exc:
+        print(f"nogo: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,91 @@
+"""``nogo map``: a feasibility and optimality map of any registered planner over a grid of starts."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from nogo.cli.common import (EXIT_INTERRUPTED, add_method_options, add_scenario_args, load_cli_scenario,
+                             method_options, positive_int)
+from nogo.errors import NogoError
+from nogo.maps.executor import EXECUTORS, make_executor
+from nogo.maps.feasibility import MapResult, MapSpec, run_map
+from nogo.scenario import Scenario
+
+
+def add_commands(sub) -> None:
+    m = sub.add_parser("map", help="feasibility and optimality maps over a grid of starts (Figs. 5-6)")
+    add_scenario_args(m, with_start=False)
+    add_method_options(m)
+    m.add_argument("--extent", type=float, default=500.0, help="grid over [-E, E]^2 (default 500)")
+    m.add_argument("--spacing", type=float, default=20.0, help="grid spacing (default 20: 51 x 51)")
+    m.add_argument("--heading", default="goal", help="start heading: 'goal' or radians (default goal)")
+    m.add_argument("--executor", choices=EXECUTORS, default="local")
+    m.add_argument("--workers", type=positive_int, help="processes (default: all cores)")
+    m.add_argument("--address", help="Ray cluster address (with --executor ray)")
+    m.add_argument("--out", required=True, metavar="DIR")
+    m.set_defaults(run=_cmd_map)
+
+
+def spec_from_args(args: argparse.Namespace) -> MapSpec:
+    heading = None
+    if args.heading != "goal":
+        try:
+            heading = float(args.heading)
+        except ValueError:
+            raise NogoError(f"--heading must be 'goal' or a number of radians, got {args.heading!r}") from None
+    options = method_options(args)
+    steps = options.pop("steps", None)
+    return MapSpec(args.method, args.extent, args.spacing, heading, steps, options)
+
+
+def write_map_figures(scenario: Scenario, result: MapResult, folder: Path) -> list[Path]:
+    from nogo.plots import plot_feasibility, plot_gap_map, save_figure
+    return [save_figure(plot_feasibility(scenario, result), folder / "feasibility.png"),
+            save_figure(plot_gap_map(scenario, result), folder / "gap.png")]
+
+
+def _cmd_map(args: argparse.Namespace) -> int:
+    scenario = load_cli_scenario(args)
+    spec = spec_from_args(args)
+    folder = Path(args.out)
+    bar = ProgressBar("map", "start")
+    try:
+        with make_executor(args.executor, args.workers, args.address) as executor:
+            result = run_map(scenario, spec, folder, executor, progress=bar)
+    except KeyboardInterrupt:
+        bar.close()
+        print(f"\ninterrupted; what was done is in {folder / 'map.csv'}: run the same command to resume",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    bar.close()
+    write_map_figures(scenario, result, folder)
+    print(summary(result) + f"; written to {folder}/ (map.csv, map.npz, feasibility.png, gap.png)")
+    return 0
+
+
+def summary(result: MapResult) -> str:
+    gaps = sorted(r.gap for r in result.rows if r.success and math.isfinite(r.gap))
+    return (f"{result.spec.method} map of {len(result.rows)} starts: success {result.success_rate * 100:.1f} %, "
+            + (f"median gap {gaps[len(gaps) // 2] * 100:.3f} %, worst {gaps[-1] * 100:.3f} %, " if gaps else "")
+            + f"{result.seconds:.2f} s")
+
+
+class ProgressBar:
+    """A tqdm bar on stderr, made on the first report."""
+
+    def __init__(self, desc: str, unit: str):
+        self.desc, self.unit, self.bar = desc, unit, None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, unit=self.unit, desc=self.desc, dynamic_ncols=True, file=sys.stderr)
+        self.bar.n = done
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()

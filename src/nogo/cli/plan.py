@@ -1,0 +1,83 @@
+"""``nogo plan`` (one path, printed, as JSON or plotted) and ``nogo heatmap`` (the paper's Fig. 2)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from nogo.cli.common import add_method_options, add_scenario_args, image_path, load_cli_scenario, method_options
+from nogo.planners import exact_length, plan
+from nogo.planners.base import method
+from nogo.planners.exact import exact_length_to_neighbourhood
+from nogo.result import Plan
+from nogo.scenario import Scenario
+
+
+def add_commands(sub) -> None:
+    p = sub.add_parser("plan", help="plan one path and print (or plot) it")
+    add_scenario_args(p)
+    add_method_options(p)
+    p.add_argument("--json", action="store_true", help="print the plan as one JSON object")
+    p.add_argument("--plot", metavar="IMAGE", type=image_path, help="draw the zones, start, goal and path to this file")
+    p.set_defaults(run=_cmd_plan)
+
+    h = sub.add_parser("heatmap", help="draw the reward over the plane (the paper's Fig. 2, w3 = 0)")
+    add_scenario_args(h, with_start=False)
+    h.add_argument("--out", required=True, metavar="IMAGE", type=image_path, help="output image")
+    h.set_defaults(run=_cmd_heatmap)
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    scenario = load_cli_scenario(args)
+    options = method_options(args)
+    result = plan(scenario, method=args.method, **options)
+    optimum = exact_length(scenario)
+    if args.json:
+        out = result.to_dict()
+        out["scenario"] = scenario.name
+        out["exact_length"] = optimum if math.isfinite(optimum) else None
+        print(json.dumps(out))
+    else:
+        print(format_plan(scenario, result, optimum))
+    if args.plot:
+        from nogo.plots import plot_plans, save_figure
+        written = save_figure(plot_plans(scenario, [result]), args.plot)
+        if not args.json:
+            print(f"plot written to {written}")
+    return 0
+
+
+def format_plan(scenario: Scenario, result: Plan, optimum: float) -> str:
+    """A few aligned lines for a person: outcome, length, time, gap in travel time to the exact optimum."""
+    best_time = optimum / scenario.speed
+    gap = (result.travel_time / best_time - 1) * 100 if math.isfinite(optimum) and result.success else math.nan
+    lines = [
+        f"{result.method} plan on '{scenario.name}' from {list(scenario.start)} to {list(scenario.goal)}",
+        f"  success       {'yes' if result.success else 'no'} ({result.reason})",
+        f"  length        {result.length:.6f}",
+        f"  travel time   {result.travel_time:.6f} s",
+        f"  exact optimum {optimum:.6f} long, {best_time:.6f} s (gap {gap:+.4f} %)" if math.isfinite(optimum)
+        else "  exact optimum none: the goal cannot be reached",
+        *_neighbourhood_line(scenario, result),
+        f"  compute       {result.compute_seconds * 1e3:.3f} ms",
+        f"  points        {len(result.points)}",
+    ]
+    return "\n".join(lines)
+
+
+def _neighbourhood_line(scenario: Scenario, result: Plan) -> list[str]:
+    """For a rollout (it stops at the goal's neighbourhood): the fair reference, the exact optimum to it."""
+    if not method(result.method).stops_at_goal:
+        return []
+    best = exact_length_to_neighbourhood(scenario) / scenario.speed
+    gap = (result.travel_time / best - 1) * 100 if result.success and best > 0 else math.nan
+    return [f"  to the neighbourhood (r = {scenario.goal_radius:g}): exact {best:.6f} s (gap {gap:+.4f} %)"]
+
+
+def _cmd_heatmap(args: argparse.Namespace) -> int:
+    from nogo.plots import plot_reward_heatmap, save_figure
+    scenario = load_cli_scenario(args)
+    written = save_figure(plot_reward_heatmap(scenario), args.out)
+    print(f"heat map written to {written}")
+    return 0

@@ -1,0 +1,95 @@
+"""``nogo train`` (a new agent, or ``--resume`` one) and ``nogo plot-episode`` (the paper's Figs. 3-4).
+
+Every field of :class:`nogo.rl.config.TrainConfig` is a flag; a new agent starts from its kind's preset
+(:func:`nogo.rl.config.new_agent_config`), a resumed one from its next stage
+(:func:`nogo.rl.config.next_stage_config`), and the flags given change either.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from nogo.cli.common import (EXIT_INTERRUPTED, add_flags, add_scenario_args, config_flags, field_docs, given,
+                             image_path, load_cli_scenario, single_threaded_torch)
+from nogo.errors import NogoError
+from nogo.planners import plan
+from nogo.planners.rl import AgentConfig
+from nogo.rl.agent import read_info
+from nogo.rl.config import TrainConfig, new_agent_config
+
+TRAIN_FLAGS = config_flags(TrainConfig)
+AGENT_FLAGS = config_flags(AgentConfig)
+
+
+def add_commands(sub) -> None:
+    t = sub.add_parser("train", help="train an RL agent (DDPG as in the paper; TD3, SAC)")
+    add_scenario_args(t, with_start=False)
+    t.add_argument("--resume", metavar="FILE.zip", help="continue a saved agent (its next stage, or the "
+                                                        "interrupted one) with the flags given changed")
+    t.add_argument("--out", metavar="FILE.zip", help="where to save (default: the --resume file)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_flags(t.add_argument_group("training settings (nogo.rl.config.TrainConfig)"), TRAIN_FLAGS,
+              field_docs(TrainConfig))
+    t.set_defaults(run=_cmd_train)
+
+    e = sub.add_parser("plot-episode", help="the paper's Figs. 3-4: path, reward and action per step")
+    add_scenario_args(e)
+    add_flags(e, AGENT_FLAGS, field_docs(AgentConfig))
+    e.add_argument("--out", required=True, metavar="IMAGE", type=image_path)
+    e.set_defaults(run=_cmd_plot_episode)
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from nogo.rl.train import resume, train
+    changes = given(args, TRAIN_FLAGS)
+    single_threaded_torch()
+    if args.resume:
+        if args.scenario:
+            raise NogoError("--scenario cannot change with --resume: the agent carries its scenario")
+        agent = resume(args.resume, out=args.out, progress=not args.no_progress, **changes)
+    else:
+        if not args.out:
+            raise NogoError("--out FILE.zip is required for a new agent")
+        config = new_agent_config(changes.pop("agent", "specialised"), **changes)
+        agent = train(load_cli_scenario(args), config, args.out, progress=not args.no_progress)
+    print(format_stage(agent))
+    return EXIT_INTERRUPTED if agent.info.stages[-1].stopped == "interrupted" else 0
+
+
+def format_stage(agent) -> str:
+    st = agent.info.stages[-1]
+    cfg = st.config
+    ev = st.evaluations[-1] if st.evaluations else None
+    frac = st.until_reward_fraction
+    lines = [
+        f"agent saved to {agent.path}",
+        f"  stage {len(agent.info.stages)}: stopped on {st.stopped} after {st.env_steps} env steps, "
+        f"{st.wall_seconds:.1f} s (total {agent.info.env_steps} steps)"
+        + (f"; {len(st.attempts)} attempts (seeds {', '.join(str(a.seed) for a in st.attempts)}), "
+           f"{st.env_steps_all_attempts} steps, {st.wall_seconds_all_attempts:.1f} s in all"
+           if len(st.attempts) > 1 else ""),
+        f"  noise {cfg.noise_deg:g} deg; stop rule: return >= {cfg.until_reward} "
+        + (f"({frac:.3f} of the exact path's {st.reference_return:.0f})" if frac else "")
+        + f", success >= {cfg.until_success:g}"
+        + (f", travel time <= {cfg.until_travel_time:g} s" if cfg.until_travel_time else ""),
+    ]
+    if st.stopped == "interrupted":
+        lines.append("  interrupted: run the same --resume to continue this stage with its own settings")
+    if ev is not None:
+        tt = ev.travel_time
+        lines.append(f"  last evaluation: success {ev.success:.0%}, return {ev.mean_return:.0f}, travel time "
+                     + (f"{tt:.2f} s ({round(tt / agent.scenario.dt)} steps)" if not math.isnan(tt) else "-"))
+    return "\n".join(lines)
+
+
+def _cmd_plot_episode(args: argparse.Namespace) -> int:
+    from nogo.plots import plot_episode, save_figure
+    scenario = load_cli_scenario(args)
+    options = given(args, AGENT_FLAGS)
+    if not options.get("agent"):
+        raise NogoError("plot-episode needs --agent FILE.zip")
+    result = plan(scenario, read_info(options["agent"]).algo, **options)
+    written = save_figure(plot_episode(scenario, result, title=f"{result.method} agent {options['agent']}"), args.out)
+    print(f"episode figure written to {written} ({result.reason}, {result.details['steps']} steps)")
+    return 0

@@ -1,0 +1,179 @@
+"""The planner protocol, the one registry of methods, and the calls that run a planner and judge its result.
+
+Adding a planner is one module and one :func:`register` line below: the CLI's ``--method`` choices and option
+flags, maps, the reproduction and the parametrised tests all read :data:`METHODS`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import importlib.util
+import time
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from nogo.errors import NogoError
+from nogo.result import Plan, judge_plans
+from nogo.scenario import Scenario, with_start_unchecked
+
+VEHICLES = ("free", "step")
+"""The vehicle a planner drives: ``free`` (any initial heading, instant turns: the exact and PS planners) or
+``step`` (the paper's discrete vehicle, :mod:`nogo.vehicle`: agents and pursuit)."""
+
+
+@runtime_checkable
+class Planner(Protocol):
+    """What every planner offers; results are judged by :func:`plan` / :func:`plan_many`, never by the planner."""
+
+    method: str
+    """The registry name it was made under."""
+    stops_at_goal: bool
+    """True for rollouts: the first event along the path decides, and the path ends in the goal's
+    neighbourhood; False for complete paths to the goal, which must stay clear to their end."""
+
+    def plan(self, scenario: Scenario) -> Plan:
+        """A path from ``scenario.start`` (with its ``start_heading``, where the vehicle has one)."""
+        ...
+
+    def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
+        """Paths from many starts (N, 2); ``headings`` (N,) radians, None: the scenario's rule."""
+        ...
+
+
+@dataclass(frozen=True)
+class Method:
+    """One registered planner: where its class and its options live (imported only when used)."""
+
+    name: str
+    planner: str
+    """``module:Class``; the class takes ``(config=None, **options)`` and ``method=name``."""
+    config: str
+    """``module:Class`` of its options dataclass (light to import: the CLI builds flags from it)."""
+    vehicle: str
+    """One of :data:`VEHICLES`."""
+    summary: str
+    vectorised: bool
+    """True: ``plan_many`` runs all starts at once in this process; False: a loop worth spreading over
+    processes (maps send chunks of starts to an executor)."""
+    requires: str | None = None
+    """Optional dependency it needs (a pip extra), named in the error when absent."""
+
+    @property
+    def stops_at_goal(self) -> bool:
+        return self.vehicle == "step"
+
+    def config_class(self) -> type:
+        return _load(self.config)
+
+    def make(self, **options: Any) -> Planner:
+        if self.requires is not None and importlib.util.find_spec(self.requires) is None:
+            raise NogoError(f"--method {self.name} needs {self.requires}: pip install 'nogo[{_EXTRA[self.requires]}]'")
+        cls = _load(self.planner)
+        known = {f.name for f in dataclasses.fields(self.config_class())}
+        unknown = sorted(set(options) - known - {"config"})
+        if unknown:
+            raise NogoError(f"unknown option {unknown[0]!r} for method {self.name!r}; known: {', '.join(sorted(known))}")
+        return cls(method=self.name, **options)
+
+
+_EXTRA = {"casadi": "ps", "stable_baselines3": "rl"}
+METHODS: dict[str, Method] = {}
+"""Every planner by name, in the order registered."""
+
+
+def register(method: Method) -> None:
+    METHODS[method.name] = method
+
+
+def _load(target: str):
+    module, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+register(Method("exact", "nogo.planners.exact:ExactPlanner", "nogo.planners.exact:ExactConfig", "free",
+                "the true shortest path (tangents and arcs; a visibility graph for several zones)", True))
+register(Method("ps", "nogo.planners.ps.planner:PSPlanner", "nogo.planners.ps.config:PSConfig", "free",
+                "multi-interval LGL pseudo-spectral optimal control (CasADi / IPOPT)", False, "casadi"))
+register(Method("pursuit", "nogo.planners.pursuit:PursuitPlanner", "nogo.planners.pursuit:PursuitConfig", "step",
+                "reference controller: heads along the exact path's first leg within the turn limit", True))
+for _algo in ("ddpg", "td3", "sac"):
+    register(Method(_algo, "nogo.planners.rl:RLPlanner", "nogo.planners.rl:AgentConfig", "step",
+                    f"a trained {_algo.upper()} agent (nogo train --algo {_algo}) rolled out", True,
+                    "stable_baselines3"))
+
+
+def method(name: str) -> Method:
+    """The registered method ``name``."""
+    if name not in METHODS:
+        raise NogoError(f"unknown method {name!r}; known: {', '.join(METHODS)}")
+    return METHODS[name]
+
+
+def make_planner(name: str, **options: Any) -> Planner:
+    """The planner for method ``name``, built with ``options`` (fields of its config dataclass)."""
+    return method(name).make(**options)
+
+
+def plan(scenario: Scenario, method: str = "exact", planner: Planner | None = None, **options: Any) -> Plan:
+    """Plan a path with ``method`` (or a given ``planner``) and re-check it with the one judge."""
+    return plan_many(scenario, [scenario.start], method, planner, **options)[0]
+
+
+def plan_many(scenario: Scenario, starts, method: str = "exact", planner: Planner | None = None,
+              headings=None, **options: Any) -> list[Plan]:
+    """Plan from every start (N, 2) with ``method`` (or ``planner``) and judge every result. ``headings``
+    (N,) radians fix the start headings; None: the scenario's rule. Starts outside the bounds are planned
+    and judged like any other (they fail ``out_of_bounds``); a start inside a zone is an error."""
+    if not isinstance(scenario, Scenario):
+        raise NogoError(f"scenario must be a nogo.Scenario, got {type(scenario).__name__}")
+    planner = planner if planner is not None else make_planner(method, **options)
+    pts = _checked_starts(scenario, starts)
+    heads = None if headings is None else _checked_headings(headings, len(pts))
+    t0 = time.perf_counter()
+    plans = planner.plan_many(scenario, pts, heads)
+    per = (time.perf_counter() - t0) / max(len(pts), 1)
+    plans = [p if p.compute_seconds else dataclasses.replace(p, compute_seconds=per) for p in plans]
+    return judge_plans(scenario, plans, stop_at_goal=planner.stops_at_goal)
+
+
+def plan_each(planner, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None) -> list[Plan]:
+    """``plan_many`` as a loop of ``plan`` (for planners that solve one start at a time)."""
+    out = []
+    for i, start in enumerate(starts):
+        heading = scenario.start_heading if headings is None else float(headings[i])
+        out.append(planner.plan(with_start_unchecked(scenario, start, heading)))
+    return out
+
+
+def _checked_starts(scenario: Scenario, starts) -> np.ndarray:
+    try:
+        pts = np.asarray(starts, dtype=float)
+    except (TypeError, ValueError):
+        raise NogoError(f"starts must be numbers of shape (N, 2), got {starts!r:.80}") from None
+    if pts.ndim == 1 and pts.shape == (2,):
+        pts = pts[None]
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise NogoError(f"starts must have shape (N, 2), got {pts.shape}")
+    if not np.isfinite(pts).all():
+        raise NogoError("starts must be finite numbers")
+    centers = np.array([z.center for z in scenario.zones])
+    radii = np.array([z.radius for z in scenario.zones])
+    inside = np.hypot(*(pts[:, None, :] - centers[None]).transpose(2, 0, 1)) <= radii
+    if inside.any():
+        i, j = np.argwhere(inside)[0]
+        raise NogoError(f"start {pts[i].tolist()} lies inside or on zones[{j}]")
+    return pts
+
+
+def _checked_headings(headings, n: int) -> np.ndarray:
+    try:
+        h = np.asarray(headings, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise NogoError(f"headings must be numbers of radians, got {headings!r:.80}") from None
+    if h.shape != (n,) or not np.isfinite(h).all():
+        raise NogoError(f"headings must be {n} finite numbers of radians, got shape {h.shape}")
+    return h
+

@@ -1,0 +1,58 @@
+"""Options of the pseudo-spectral planner (no CasADi needed to read them: the CLI builds its flags here)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, Union
+
+from nogo.errors import NogoError
+from nogo.result import Plan
+
+SPEED_MODELS = ("fixed", "max")
+INITS = ("exact", "straight")
+
+
+@dataclass(frozen=True)
+class PSConfig:
+    """Options of the pseudo-spectral planner."""
+
+    speed: Literal["fixed", "max"] = "fixed"
+    """Speed model: ``fixed`` (|V| = speed at every node, Fig. 9a) or ``max`` (|V| <= speed, |U| <= u_max)."""
+    n_intervals: int = 4
+    """Mesh intervals N_I (before refinement)."""
+    n_nodes: int = 8
+    """LGL nodes per interval N_i."""
+    init: Union[Literal["exact", "straight"], Plan] = "exact"
+    """Initial guess: ``exact``, ``straight`` or a Plan whose points are resampled onto the mesh."""
+    u_max_factor: float = 4.0
+    """``max`` model: |U| <= u_max_factor * speed^2 / (smallest radius), four times the acceleration needed to
+    follow the tightest zone at full speed, so the bound never decides the answer."""
+    clearance: float = 5e-5
+    """Relative margin: nodes keep r (1 + 4 clearance) from a centre, the verified curve r (1 + clearance),
+    and the returned polyline's chords stay within clearance r of the curve."""
+    max_refinements: int = 3
+    """Mesh refinements allowed after a solve that cuts a zone between nodes."""
+    max_iter: int = 500
+    """IPOPT iteration limit per solve."""
+    max_seconds: float = 20.0
+    """IPOPT wall-time limit per solve, seconds."""
+    tol: float = 1e-7
+    """IPOPT convergence tolerance (scaled problem)."""
+    dense: int = 64
+    """Points per interval at which the polynomial is checked."""
+
+    def __post_init__(self) -> None:
+        if self.speed not in SPEED_MODELS:
+            raise NogoError(f"speed must be 'fixed' or 'max', got {self.speed!r}")
+        if not isinstance(self.init, Plan) and self.init not in INITS:
+            raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {self.init!r}")
+        if self.n_intervals < 1 or self.n_nodes < 3:
+            raise NogoError("the mesh needs at least 1 interval and 3 nodes per interval")
+        for name in ("u_max_factor", "clearance", "max_seconds", "tol"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or value == float("inf"):
+                raise NogoError(f"{name} must be a positive finite number, got {value!r}")
+        for name in ("max_refinements", "max_iter", "dense"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "max_refinements" else 1):
+                raise NogoError(f"{name} must be a whole number >= {0 if name == 'max_refinements' else 1}, got {value!r}")

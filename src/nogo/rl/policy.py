@@ -1,0 +1,62 @@
+"""The deterministic actor of a trained agent in float64 numpy, for planning.
+
+The actor is evaluated with a batch-independent contraction (``einsum`` without BLAS), so a start gives
+bit-for-bit the same path alone or in a batch of thousands.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from nogo.errors import NogoError
+
+ACTIVATIONS = {"ReLU": lambda h: np.maximum(h, 0.0), "Tanh": np.tanh, "Identity": lambda h: h}
+N_OBSERVATIONS = 3
+"""The actor's input: the scaled state [x, y, phi] (:data:`nogo.vehicle.OBSERVATION_LAYOUT`)."""
+
+
+@dataclass(frozen=True)
+class NumpyPolicy:
+    """An SB3 actor's deterministic action, a = low + (tanh(mlp(obs)) + 1) / 2 (high - low), in float64."""
+
+    layers: tuple[tuple[np.ndarray, np.ndarray, str], ...]
+    """(weight, bias, activation after it) per linear layer."""
+    low: float
+    high: float
+
+    @classmethod
+    def from_sb3(cls, model) -> NumpyPolicy:
+        """Read the actor of a DDPG / TD3 (``actor.mu``) or SAC (``actor.latent_pi`` + ``actor.mu``) model; an
+        actor of another form is a :class:`~nogo.errors.NogoError`."""
+        import torch.nn as nn  # heavy and optional: only with a trained agent
+
+        actor = getattr(model, "actor", None)
+        if actor is None or not hasattr(actor, "mu"):
+            raise NogoError("the agent has no actor network this version can read")
+        if hasattr(actor, "latent_pi"):  # SAC: mean of the squashed Gaussian
+            modules = list(actor.latent_pi) + [actor.mu, nn.Tanh()]
+        else:
+            modules = list(actor.mu) if isinstance(actor.mu, nn.Sequential) else [actor.mu]
+        layers = []
+        for m in modules:
+            if isinstance(m, nn.Linear):
+                layers.append([m.weight.detach().double().numpy(), m.bias.detach().double().numpy(), "Identity"])
+            elif type(m).__name__ in ACTIVATIONS and layers:
+                layers[-1][2] = type(m).__name__
+            else:
+                raise NogoError(f"cannot read the agent's actor: layer {type(m).__name__} is not supported")
+        if not layers or layers[-1][2] != "Tanh":
+            raise NogoError("cannot read the agent's actor: it must end in tanh")
+        if layers[0][0].shape[1] != N_OBSERVATIONS or layers[-1][0].shape[0] != 1:
+            raise NogoError(f"the agent's actor maps {layers[0][0].shape[1]} inputs to {layers[-1][0].shape[0]} "
+                            f"outputs; a nogo agent maps {N_OBSERVATIONS} to 1")
+        space = model.action_space
+        return cls(tuple((w, b, a) for w, b, a in layers), float(space.low[0]), float(space.high[0]))
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        h = np.asarray(obs, dtype=np.float64)
+        for w, b, act in self.layers:
+            h = ACTIVATIONS[act](np.einsum("ni,oi->no", h, w, optimize=False) + b)
+        return self.low + (h[:, 0] + 1.0) / 2.0 * (self.high - self.low)

@@ -1,0 +1,138 @@
+"""The import graph of nogo: no cycle, every import of nogo's own modules at the top of the module except
+for modules that pull in a heavy optional dependency, and every module importable alone."""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import nogo
+
+SRC = Path(nogo.__file__).parent
+HEAVY = {"torch", "stable_baselines3", "casadi", "matplotlib", "ray"}
+"""Optional or slow-to-import dependencies: imported only where and when they are needed."""
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(SRC.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {module_name(p): p for p in sorted(SRC.rglob("*.py"))}
+
+
+def _targets(node, importer: str) -> list[str]:
+    """The modules an import statement loads (``from a import b`` loads a.b where that is a module)."""
+    if isinstance(node, ast.Import):
+        return [a.name for a in node.names]
+    base = node.module or ""
+    if node.level:
+        package = importer if MODULES[importer].name == "__init__.py" else importer.rpartition(".")[0]
+        for _ in range(node.level - 1):
+            package = package.rpartition(".")[0]
+        base = f"{package}.{base}" if base else package
+    return [f"{base}.{a.name}" if f"{base}.{a.name}" in MODULES else base for a in node.names]
+
+
+def imports(name: str) -> tuple[set[str], set[str]]:
+    """(top-level imports, imports inside functions) of module ``name``, as module names."""
+    tree = ast.parse(MODULES[name].read_text())
+    top, local = set(), set()
+
+    def visit(node, in_function: bool):
+        for child in ast.iter_child_nodes(node):
+            inside = in_function or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
+            if isinstance(child, (ast.Import, ast.ImportFrom)):
+                (local if inside else top).update(_targets(child, name))
+            visit(child, inside)
+
+    visit(tree, False)
+    return top, local
+
+
+def graph() -> dict[str, set[str]]:
+    """Edges between nogo's modules by top-level imports (with the packages an import initialises, for an
+    importer outside them)."""
+    edges = {}
+    for name in MODULES:
+        top, _ = imports(name)
+        out = set()
+        for target in top:
+            if not target.startswith("nogo"):
+                continue
+            parts = target.split(".")
+            for i in range(1, len(parts) + 1):
+                pkg = ".".join(parts[:i])
+                if pkg in MODULES and (pkg == target or not name.startswith(pkg + ".")) and pkg != name:
+                    out.add(pkg)
+        edges[name] = out
+    return edges
+
+
+def heavy_modules(edges) -> set[str]:
+    """nogo modules that import a heavy dependency at their top level, directly or through others."""
+    heavy = {n for n in MODULES if any(t.split(".")[0] in HEAVY for t in imports(n)[0])}
+    changed = True
+    while changed:
+        changed = False
+        for n, out in edges.items():
+            if n not in heavy and out & heavy:
+                heavy.add(n)
+                changed = True
+    return heavy
+
+
+def test_no_import_cycle():
+    edges = graph()
+    state: dict[str, int] = {}
+
+    def visit(n, path):
+        state[n] = 1
+        for m in edges[n]:
+            if state.get(m) == 1:
+                raise AssertionError("import cycle: " + " -> ".join(path[path.index(m):] + [m]))
+            if m not in state:
+                visit(m, path + [m])
+        state[n] = 2
+
+    for n in edges:
+        if n not in state:
+            visit(n, [n])
+
+
+def test_a_known_cycle_is_caught(monkeypatch):
+    """The cycle check itself can fail: a graph with a cycle is refused."""
+    edges = graph()
+    edges["nogo.scenario"] = edges["nogo.scenario"] | {"nogo.result"}
+    monkeypatch.setattr(sys.modules[__name__], "graph", lambda: edges)
+    with pytest.raises(AssertionError, match="import cycle"):
+        test_no_import_cycle()
+
+
+def test_local_imports_of_nogo_modules_only_where_they_pull_in_a_heavy_dependency():
+    edges = graph()
+    heavy = heavy_modules(edges)
+    for name in MODULES:
+        _, local = imports(name)
+        light = sorted(t for t in local if t.startswith("nogo") and t not in heavy)
+        assert not light, f"{name} imports {light} inside a function: import them at the top"
+
+
+def test_the_core_imports_no_heavy_dependency():
+    heavy = heavy_modules(graph())
+    for name in ("nogo", "nogo.scenario", "nogo.result", "nogo.vehicle", "nogo.planners", "nogo.planners.base",
+                 "nogo.planners.rl", "nogo.rl.agent", "nogo.rl.rollout", "nogo.rl.config", "nogo.maps.feasibility",
+                 "nogo.cli", "nogo.envs"):
+        assert name not in heavy, name
+
+
+@pytest.mark.slow
+def test_every_module_imports_alone():
+    code = "import importlib, sys\nfor m in sys.argv[1:]:\n    importlib.import_module(m)\n"
+    for name in MODULES:
+        if name.endswith("__main__"):
+            continue
+        r = subprocess.run([sys.executable, "-c", code, name], capture_output=True, text=True)
+        assert r.returncode == 0, f"{name}: {r.stderr[-500:]}"
