@@ -115,3 +115,69 @@ def test_agent_commands_bad_input(args, words):
     r = run_cli(*args)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and words in r.stderr, r.stderr
+
+
+def test_python_dash_m_nogo_and_the_version():
+    from nogo.version import __version__
+    r = run_cli("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"nogo {__version__}"
+
+
+def test_methods_and_every_config_field_reach_the_command_line(capsys):
+    import dataclasses
+
+    from nogo.planners import METHODS
+    from nogo.planners.ps.config import PSConfig
+    from nogo.rl.config import TrainConfig
+    for command, configs in (("plan", [PSConfig] + [m.config_class() for m in METHODS.values()]),
+                             ("train", [TrainConfig])):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = capsys.readouterr().out
+        for cls in configs:
+            for f in dataclasses.fields(cls):
+                if f.name != "reward":  # a RewardConfig: set in Python
+                    assert "--" + f.name.replace("_", "-") in text, (command, f.name)
+    with pytest.raises(SystemExit):
+        main(["map", "--help"])
+    text = capsys.readouterr().out
+    assert all(name in text for name in METHODS)
+
+
+def test_an_internal_failure_is_one_line_and_exit_code_1(monkeypatch, capsys):
+    import nogo.cli.plan as plan_cli
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(plan_cli, "plan", broken)
+    assert main(["plan"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("nogo: failed: OSError") and "No space left" in err[0]
+
+
+def test_interrupted_training_exits_130_and_resumes_its_own_stage(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("stable_baselines3")
+    from nogo.rl import train as train_module
+    from nogo.rl.agent import read_info
+
+    class Interrupt(train_module.BaseCallback):
+        def _on_step(self):
+            if self.num_timesteps >= 240:
+                raise KeyboardInterrupt
+            return True
+
+    original = train_module.CallbackList
+    monkeypatch.setattr(train_module, "CallbackList", lambda cbs: original(list(cbs) + [Interrupt()]))
+    out = tmp_path / "a.zip"
+    assert main(["train", "--budget-steps", "480", "--learning-starts", "160", "--eval-every", "160",
+                 "--no-progress", "--out", str(out)]) == 130
+    assert "interrupted" in capsys.readouterr().out
+    monkeypatch.setattr(train_module, "CallbackList", original)
+    assert main(["train", "--resume", str(out), "--no-progress"]) == 0
+    first, second = read_info(out).stages
+    assert first.stopped == "interrupted" and second.config.noise_deg == first.config.noise_deg == 5.0
+    assert second.config.budget_steps == 480 - first.env_steps  # what the stage had left
+    for args, words in ((["--agent", "general"], "keeps its agent"), (["--scenario", "x.toml"], "--scenario")):
+        r = run_cli("train", "--resume", str(out), *args)
+        assert r.returncode == 2 and words in r.stderr and len(r.stderr.strip().splitlines()) == 1

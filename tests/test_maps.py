@@ -136,3 +136,80 @@ def test_a_retrained_agent_at_the_same_path_is_not_mistaken_for_the_old_one(tmp_
                                   batch_size=16), agent)
     with pytest.raises(NogoError, match="other arguments"):
         run_map(Scenario(), spec, tmp_path / "m")
+
+
+@pytest.mark.parametrize("method", ["exact", "pursuit", "ps"])
+def test_starts_outside_the_bounds_fail_out_of_bounds_for_every_planner(method):
+    if method == "ps":
+        pytest.importorskip("casadi")
+    result = run_map(Scenario(), MapSpec(method, extent=700.0, spacing=350.0))
+    outside = [r for r in result.rows if max(abs(r.x), abs(r.y)) > 600]
+    assert len(outside) == 16
+    assert all(not r.success and r.reason == "out_of_bounds" for r in outside)
+    assert all(r.success for r in result.rows if max(abs(r.x), abs(r.y)) <= 600) or method != "exact"
+
+
+def test_a_torn_last_row_is_dropped_and_a_malformed_row_refused(tmp_path):
+    spec = MapSpec("exact", **COARSE)
+    whole = run_map(Scenario(), spec, tmp_path / "m")
+    csv_file = tmp_path / "m" / "map.csv"
+    lines = csv_file.read_text().splitlines(keepends=True)
+    csv_file.write_text("".join(lines[:-3]) + lines[-3][:17])  # killed in the middle of a row
+    assert len(read_table(csv_file, drop_torn_end=True)) == len(whole.rows) - 3
+    resumed = run_map(Scenario(), spec, tmp_path / "m")
+    assert same_tables(resumed, whole) and len(read_table(csv_file)) == len(whole.rows)
+    lines = csv_file.read_text().splitlines(keepends=True)
+    lines[5] = lines[5].replace(",reached,", ",reached,9.0,")
+    csv_file.write_text("".join(lines))
+    with pytest.raises(NogoError, match="line 6 is malformed"):
+        run_map(Scenario(), spec, tmp_path / "m")
+    csv_file.write_bytes(b"\xff\xfe" + csv_file.read_bytes())
+    with pytest.raises(NogoError, match="not UTF-8"):
+        read_table(csv_file)
+
+
+def test_a_second_run_into_a_locked_folder_is_refused(tmp_path):
+    from nogo.maps.folder import MapFolder
+    from nogo.maps.feasibility import map_settings
+    spec = MapSpec("exact", **COARSE)
+    with MapFolder(tmp_path / "m", map_settings(Scenario(), spec)):
+        with pytest.raises(NogoError, match=r"being written by process \d+"):
+            run_map(Scenario(), spec, tmp_path / "m")
+    assert len(run_map(Scenario(), spec, tmp_path / "m").rows) == 32  # the lock went with its holder
+
+
+def test_folders_that_are_not_this_maps_are_refused(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "map.csv").write_text("ix,iy\n1,2\n")
+    with pytest.raises(NogoError, match="no map.json"):
+        run_map(Scenario(), MapSpec("exact", **COARSE), tmp_path / "a")
+    run_map(Scenario(), MapSpec("exact", **COARSE), tmp_path / "b")
+    (tmp_path / "b" / "map.json").write_text("{not json")
+    with pytest.raises(NogoError, match="corrupt"):
+        run_map(Scenario(), MapSpec("exact", **COARSE), tmp_path / "b")
+
+
+def test_the_same_computation_spelled_differently_resumes(tmp_path, tiny_agent):
+    import shutil
+    run_map(Scenario(), MapSpec("pursuit", **COARSE), tmp_path / "p")
+    run_map(Scenario(), MapSpec("pursuit", steps=48, **COARSE), tmp_path / "p")  # 48 is the default
+    copy = tmp_path / "copy.zip"
+    shutil.copy(tiny_agent.path, copy)
+    run_map(Scenario(), MapSpec("ddpg", options={"agent": str(tiny_agent.path)}, **COARSE), tmp_path / "d")
+    again = run_map(Scenario(), MapSpec("ddpg", options={"agent": str(copy)}, **COARSE), tmp_path / "d")
+    assert len(again.rows) == 32
+    with pytest.raises(NogoError, match="other arguments"):
+        run_map(Scenario(), MapSpec("pursuit", steps=30, **COARSE), tmp_path / "p")
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(extent=math.nan), "extent"), (dict(extent=math.inf), "extent"), (dict(spacing=math.nan), "spacing"),
+    (dict(spacing=math.inf), "spacing"), (dict(spacing=2000.0), "fewer than 2"),
+    (dict(extent=1e6, spacing=1.0), "larger than"),
+    (dict(heading=math.nan), "heading"), (dict(chunk=0), "chunk"),
+])
+def test_bad_map_specs_are_refused(kwargs, words):
+    with pytest.raises(NogoError, match=words):
+        MapSpec("exact", **kwargs)
+    with pytest.raises(NogoError, match="unknown method"):
+        MapSpec("magic")

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 import zipfile
 
@@ -224,3 +225,72 @@ def test_near_zone_starts_are_free_and_as_many_as_asked():
     ring = (d <= 240 + 150).mean()
     uniform = (np.linalg.norm(sample_starts(s, np.random.default_rng(0), 4000), axis=1) <= 390).mean()
     assert ring > uniform + 0.2
+
+
+def test_resume_continues_the_agents_own_kind(tmp_path):
+    from nogo.rl.config import GENERAL, SPECIALISED_STAGE1, next_stage_config, specialised_stage2
+    cfg = dataclasses.replace(GENERAL, **TINY)
+    agent = train(Scenario(), cfg, tmp_path / "g.zip")
+    more = resume(agent.path, budget_steps=160)
+    second = more.info.stages[-1].config
+    assert second == dataclasses.replace(cfg, budget_steps=160)  # not the specialised stage-2 rules
+    assert second.until_reward is None and second.learning_rate == 5e-4 and second.agent == "general"
+    first = more.info.stages[0]
+    assert next_stage_config([first]) == cfg
+    spec = dataclasses.replace(first, config=SPECIALISED_STAGE1)
+    assert next_stage_config([spec]) == specialised_stage2(SPECIALISED_STAGE1)
+    interrupted = dataclasses.replace(spec, stopped="interrupted", env_steps=100, env_steps_all_attempts=100)
+    assert next_stage_config([interrupted]) == dataclasses.replace(SPECIALISED_STAGE1, budget_steps=59_900)
+
+
+def test_resume_refuses_a_new_kind_or_algorithm_and_honours_the_rest(tiny_agent, tmp_path):
+    with pytest.raises(NogoError, match="keeps its agent"):
+        resume(tiny_agent.path, out=tmp_path / "x.zip", agent="general")
+    with pytest.raises(NogoError, match="keeps its algo"):
+        resume(tiny_agent.path, out=tmp_path / "x.zip", algo="sac")
+    again = resume(tiny_agent.path, out=tmp_path / "y.zip", budget_steps=160, seed=11, noise="ou")
+    assert again.info.stages[-1].config.seed == 11 and again.info.stages[-1].config.noise == "ou"
+
+
+def test_training_leaves_the_torch_thread_count_alone(tmp_path):
+    import torch
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        train(Scenario(), TrainConfig(seed=3, **{**TINY, "budget_steps": 160}), tmp_path / "t.zip")
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
+
+
+def test_the_destination_is_checked_before_training(tmp_path):
+    import time
+    t0 = time.perf_counter()
+    with pytest.raises(NogoError, match="cannot write the agent"):
+        train(Scenario(), TrainConfig(seed=3, **TINY), "/etc/passwd/x.zip")
+    (tmp_path / "folder.zip").mkdir()
+    with pytest.raises(NogoError, match="cannot write the agent"):
+        train(Scenario(), TrainConfig(seed=3, **TINY), tmp_path / "folder.zip")
+    assert time.perf_counter() - t0 < 2.0  # refused before any training
+
+
+def test_an_actor_of_another_form_is_a_clear_error(tiny_agent):
+    import torch.nn as nn
+
+    class Fake:
+        action_space = tiny_agent.model.action_space
+
+        class actor:
+            mu = nn.Sequential(nn.Linear(3, 4), nn.Softplus(), nn.Linear(4, 1), nn.Tanh())
+
+    with pytest.raises(NogoError, match="Softplus"):
+        NumpyPolicy.from_sb3(Fake)
+    Fake.actor.mu = nn.Sequential(nn.Linear(5, 4), nn.ReLU(), nn.Linear(4, 1), nn.Tanh())
+    with pytest.raises(NogoError, match="maps 5 inputs"):
+        NumpyPolicy.from_sb3(Fake)
+
+
+def test_the_agent_file_decides_the_algorithm(tiny_agent):
+    with pytest.raises(NogoError, match="trained with ddpg, not sac"):
+        plan(Scenario(), "sac", agent=str(tiny_agent.path))
+    assert plan(Scenario(), "ddpg", agent=str(tiny_agent.path)).method == "ddpg"

@@ -69,7 +69,7 @@ class Method:
         return _load(self.config)
 
     def make(self, **options: Any) -> Planner:
-        if self.requires is not None and importlib.util.find_spec(self.requires) is None:
+        if self.requires is not None and not available(self.requires):
             raise NogoError(f"--method {self.name} needs {self.requires}: pip install 'nogo[{_EXTRA[self.requires]}]'")
         cls = _load(self.planner)
         known = {f.name for f in dataclasses.fields(self.config_class())}
@@ -80,6 +80,14 @@ class Method:
 
 
 _EXTRA = {"casadi": "ps", "stable_baselines3": "rl"}
+
+
+def available(module: str) -> bool:
+    """Whether an optional dependency can be imported (without importing it)."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):  # ValueError: blocked (sys.modules[name] = None)
+        return False
 METHODS: dict[str, Method] = {}
 """Every planner by name, in the order registered."""
 

@@ -1,9 +1,11 @@
+import dataclasses
 import json
 import math
 
 import numpy as np
+import pytest
 
-from nogo.result import Plan, judge_path, judge_plan, path_plan
+from nogo.result import Plan, judge_path, judge_paths, judge_plan, path_plan
 from nogo.scenario import Scenario
 
 
@@ -60,3 +62,35 @@ def test_plan_to_dict_is_json(paper):
     p = Plan("x", np.zeros((2, 2)), np.zeros(2), False, "timeout", math.nan, math.nan, 0.1, {"a": np.int64(3)})
     d = json.loads(json.dumps(p.to_dict()))
     assert d["length"] is None and d["details"]["a"] == 3 and d["points"] == [[0.0, 0.0], [0.0, 0.0]]
+
+
+def test_plans_compare_by_value_and_hash_alike(paper):
+    from nogo.planners import plan
+    a, b = plan(paper, "exact"), plan(paper, "exact")
+    a = dataclasses.replace(a, compute_seconds=1.0)
+    b = dataclasses.replace(b, compute_seconds=1.0)
+    assert a == b and hash(a) == hash(b) and len({a, b}) == 1
+    moved = dataclasses.replace(b, points=b.points + 1e-9)
+    assert a != moved
+    failed = dataclasses.replace(a, travel_time=math.nan)
+    assert failed == dataclasses.replace(a, travel_time=math.nan)  # nan fields compare equal
+    assert a != "a plan"
+
+
+def test_the_result_module_is_not_shadowed():
+    import importlib
+
+    import nogo
+    assert importlib.import_module("nogo.result").Plan is nogo.Plan
+    assert callable(nogo.plan) and not hasattr(nogo.plan, "__path__")
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("nogo.plan")
+
+
+def test_a_batch_is_judged_as_each_path_alone(paper):
+    rng = np.random.default_rng(4)
+    paths = [rng.uniform(-700, 700, (rng.integers(1, 6), 2)) for _ in range(200)] + [np.array([[np.nan, 0.0]])]
+    for stop in (True, False):
+        batch = judge_paths(paper, paths, stop)
+        assert batch == [judge_paths(paper, [p], stop)[0] for p in paths]
+    assert {v.reason for v in judge_paths(paper, paths)} >= {"entered_zone", "out_of_bounds"}
