@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from nogo.planners import exact_lengths, plan
-from nogo.planners.ps import PSPlanner
+from nogo.planners.ps.planner import PSPlanner
 from nogo.scenario import Scenario
 
 

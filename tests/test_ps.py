@@ -6,7 +6,7 @@ import pytest
 pytest.importorskip("casadi")
 
 from nogo.planners import exact_length, plan  # noqa: E402
-from nogo.planners.ps import PSPlanner  # noqa: E402
+from nogo.planners.ps.planner import PSPlanner  # noqa: E402
 from nogo.planners.ps.planner import CONVERGED  # noqa: E402
 from nogo.result import judge_path  # noqa: E402
 from nogo.scenario import Scenario, Zone  # noqa: E402

@@ -17,8 +17,10 @@ def first_disc_entry(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii:
                      inclusive: bool = False) -> np.ndarray:
     """First t in [0, 1] at which each segment is inside each disc, shape (N, M); inf where never.
 
-    Solves |p0 + t d - c|^2 = r^2 for its smaller root. ``inclusive=False`` tests the open disc (touching the
-    circle is not entering it); ``inclusive=True`` the closed disc (touching counts, as for reaching the goal).
+    ``inclusive=False`` tests the open disc (touching the circle is not entering it); ``inclusive=True`` the
+    closed disc (touching counts, as for reaching the goal). Whether a segment enters is decided on its closest
+    approach to the centre, computed as a vector and measured with ``hypot`` (error about 1e-16 times the
+    coordinates, not their squares, and no overflow); the entry point then follows from the half chord.
     """
     p0 = np.atleast_2d(np.asarray(p0, dtype=float))
     p1 = np.atleast_2d(np.asarray(p1, dtype=float))
@@ -26,18 +28,21 @@ def first_disc_entry(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii:
     radii = np.atleast_1d(np.asarray(radii, dtype=float))[None, :]
     dx, dy = (p1[:, 0] - p0[:, 0])[:, None], (p1[:, 1] - p0[:, 1])[:, None]
     wx, wy = p0[:, 0, None] - centers[None, :, 0], p0[:, 1, None] - centers[None, :, 1]
-    a = (dx * dx + dy * dy) * np.ones_like(radii)
-    b = dx * wx + dy * wy
-    c = wx * wx + wy * wy - radii**2
-    disc = b * b - a * c
-    t1 = (-b - np.sqrt(np.maximum(disc, 0.0))) / np.where(a > 0, a, 1.0)
+    a = dx * dx + dy * dy
+    moving = a > 0
+    with np.errstate(invalid="ignore", over="ignore"):
+        t_line = np.where(moving, -(dx * wx + dy * wy) / np.where(moving, a, 1.0), 0.0)  # closest point of the line
+        t_seg = np.clip(t_line, 0.0, 1.0)
+        closest = np.hypot(wx + t_seg * dx, wy + t_seg * dy)
+        off_line = np.hypot(wx + t_line * dx, wy + t_line * dy)
+        half = np.sqrt(np.maximum((radii - off_line) * (radii + off_line), 0.0) / np.where(moving, a, 1.0))
+    start = np.hypot(wx, wy)
     if inclusive:
-        starts_inside = c <= 0
-        hits = (a > 0) & (disc >= 0) & (t1 >= 0) & (t1 <= 1)
+        starts_inside, near = start <= radii, closest <= radii
     else:
-        starts_inside = c < 0
-        hits = (a > 0) & (disc > 0) & (t1 >= 0) & (t1 < 1)
-    return np.where(starts_inside, 0.0, np.where(hits, t1, np.inf))
+        starts_inside, near = start < radii, closest < radii
+    t1 = np.clip(t_line - half, 0.0, 1.0)
+    return np.where(starts_inside, 0.0, np.where(near & moving, t1, np.inf))
 
 
 def first_bounds_exit(p0: np.ndarray, p1: np.ndarray, bounds) -> np.ndarray:

@@ -44,16 +44,12 @@ def on_circle(z, angle: float) -> tuple[float, float]:
 
 
 def chord_clear(p, q, c, r: float) -> bool:
-    """Scalar form of the open-disc test of :func:`nogo.geometry.first_disc_entry` for one segment."""
+    """Scalar form of the open-disc test of :func:`nogo.geometry.first_disc_entry` for one segment: clear
+    when its closest approach to the centre is at least ``r``."""
     dx, dy, wx, wy = q[0] - p[0], q[1] - p[1], p[0] - c[0], p[1] - c[1]
-    a, b, cc = dx * dx + dy * dy, dx * wx + dy * wy, wx * wx + wy * wy - r * r
-    if cc < 0:
-        return False
-    disc = b * b - a * cc
-    if a == 0 or disc <= 0:
-        return True
-    t = (-b - math.sqrt(disc)) / a
-    return not (0 <= t < 1)
+    a = dx * dx + dy * dy
+    t = 0.0 if a == 0 else min(max(-(dx * wx + dy * wy) / a, 0.0), 1.0)
+    return math.hypot(wx + t * dx, wy + t * dy) >= r
 
 
 def segment_clear(zones, p0, p1) -> np.ndarray:

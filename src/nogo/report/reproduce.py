@@ -43,9 +43,13 @@ class Budgets:
     """Training budgets (environment steps) and the map grid of one reproduction."""
 
     stage1: int
+    """Environment steps of the specialised agent's first stage (5 degrees of noise)."""
     stage2: int
+    """... of its second stage (1 degree)."""
     general: int
+    """... of the general agent."""
     spacing: float = 20.0
+    """Spacing of the map grid over [-500, 500]^2 (the paper's 20: 51 x 51 starts)."""
 
     @classmethod
     def quick(cls) -> Budgets:
