@@ -15,8 +15,22 @@ from pathlib import Path
 from typing import Any
 
 from nogo.errors import ScenarioError
+from nogo.geometry import ZONE_TOLERANCE
 
 Point = tuple[float, float]
+
+MAX_MAGNITUDE = 1e8
+"""Largest coordinate, radius, bound or step length accepted, length units. The judge decides entries to an
+absolute tolerance of ``ZONE_TOLERANCE`` (1e-6) in float64, whose rounding is about 2e-16 times the
+coordinates: at 1e8 that is 2e-8, still well inside the tolerance. Rescale a larger scenario (kilometres)."""
+MIN_RADIUS = 1000 * ZONE_TOLERANCE
+"""Smallest zone radius accepted (1e-3): a zone must be much larger than the judge's tolerance to be seen."""
+MIN_STEP_LENGTH = 1000 * ZONE_TOLERANCE
+"""Smallest step length speed * dt accepted (1e-3)."""
+MAX_STEPS = 10_000
+"""Largest ``max_steps`` accepted (rollout maps run twice that)."""
+MAX_FILE_BYTES = 1 << 20
+"""Largest scenario file read (1 MiB; a real one is a few hundred bytes)."""
 
 
 @dataclass(frozen=True)
@@ -90,9 +104,16 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario from a TOML file; every missing key takes the paper's default."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise ScenarioError("file", f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError("file", f"{str(path)!r} is larger than {MAX_FILE_BYTES // 1024} KiB: not a scenario")
+    try:
+        text = raw.decode("utf-8-sig")  # a byte-order mark is accepted
+    except UnicodeDecodeError as exc:
+        raise ScenarioError("file", f"{str(path)!r} is not UTF-8 text (byte {exc.start})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -204,22 +225,35 @@ def _check_types(s: Scenario) -> None:
     object.__setattr__(s, "start_heading", _heading("start_heading", s.start_heading))
 
 
+def _within(key: str, value: float, low: float = -MAX_MAGNITUDE, high: float = MAX_MAGNITUDE) -> None:
+    if not low <= value <= high:
+        raise ScenarioError(key, f"{value!r} is outside [{low:g}, {high:g}], what nogo can judge exactly "
+                                 "(see nogo.scenario.MAX_MAGNITUDE); rescale the scenario")
+
+
 def _validate(s: Scenario) -> None:
     _check_types(s)
     for key in ("speed", "dt", "goal_radius", "max_turn"):
         _positive(key, getattr(s, key))
+    _within("goal_radius", s.goal_radius, 0.0)
+    if not MIN_STEP_LENGTH <= s.step_length <= MAX_MAGNITUDE:
+        raise ScenarioError("speed", f"speed * dt = {s.step_length!r} per step must lie in [{MIN_STEP_LENGTH:g}, "
+                                     f"{MAX_MAGNITUDE:g}] length units")
     if s.max_turn > math.pi:
         raise ScenarioError("max_turn", f"must be at most pi radians per step, got {s.max_turn!r}")
-    if s.max_steps <= 0:
-        raise ScenarioError("max_steps", f"must be positive, got {s.max_steps}")
+    if not 1 <= s.max_steps <= MAX_STEPS:
+        raise ScenarioError("max_steps", f"must lie in [1, {MAX_STEPS}], got {s.max_steps}")
     if s.start_heading is not None:
         _finite("start_heading", s.start_heading)
     for key in ("start", "goal"):
         for v in getattr(s, key):
             _finite(key, v)
+            _within(key, v)
     for axis, (lo, hi) in zip("xy", s.bounds):
         _finite("bounds", lo)
         _finite("bounds", hi)
+        _within("bounds", lo)
+        _within("bounds", hi)
         if lo >= hi:
             raise ScenarioError("bounds", f"{axis}: min {lo} must be below max {hi}")
     if not s.zones:
@@ -227,7 +261,9 @@ def _validate(s: Scenario) -> None:
     for i, z in enumerate(s.zones):
         for v in z.center:
             _finite(f"zones[{i}].center", v)
+            _within(f"zones[{i}].center", v)
         _positive(f"zones[{i}].radius", z.radius)
+        _within(f"zones[{i}].radius", z.radius, MIN_RADIUS)
     for key in ("start", "goal"):
         _check_point_free(s, key, getattr(s, key))
 
@@ -266,5 +302,5 @@ def with_start_unchecked(scenario: Scenario, start, heading: float | None) -> Sc
 BUILTIN = {"paper": Scenario()}
 """Built-in scenarios by name."""
 
-__all__ = ["Zone", "Scenario", "Point", "builtin_scenario", "load_scenario", "scenario_from_dict", "point_is_free",
+__all__ = ["Zone", "Scenario", "Point", "MAX_MAGNITUDE", "MIN_RADIUS", "MAX_STEPS", "builtin_scenario", "load_scenario", "scenario_from_dict", "point_is_free",
            "with_start_unchecked"]

@@ -26,11 +26,14 @@ from nogo.planners.ps.config import PSConfig
 from nogo.result import Plan, failed_plan, path_plan
 from nogo.planners.ps.transcription import interval_rows, per_interval
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, node_times
-from nogo.planners.ps.lgl import interpolation_matrix, lgl_nodes, lgl_weights
+from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
 from nogo.scenario import Scenario
 
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT statuses taken as converged."""
+INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
+"""IPOPT statuses of a solve stopped by Ctrl-C (CasADi catches the KeyboardInterrupt inside IPOPT and reports
+it so; the pure-SX transcription throws no other exception)."""
 
 
 @dataclass(frozen=True)
@@ -209,6 +212,8 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
         duals = (np.asarray(out["lam_x"]).ravel(), np.asarray(out["lam_g"]).ravel())
     except RuntimeError as exc:  # an evaluation error inside CasADi: a failed solve, not a crash
         status, iters, zs, duals = f"error: {str(exc).splitlines()[0][:120]}", 0, z0, None
+    if status in INTERRUPTED:
+        raise KeyboardInterrupt  # IPOPT stopped on Ctrl-C (CasADi turns it into a status): stop, do not retry
     seconds = time.perf_counter() - t0
     xs, us, tfs = lay.split(zs)
     return Solution(fractions, xs * scale_x, us * scale_u, tfs * T, status, iters, seconds, duals)
@@ -284,18 +289,36 @@ def evaluate_states(sol: Solution, n_nodes: int, times: np.ndarray) -> np.ndarra
     return out
 
 
+MAX_POLYLINE_POINTS = 100_000
+"""Most points a returned PS path has (the judge checks whatever is returned)."""
+
+
 def sample_solution(sol: Solution, n_nodes: int, scenario: Scenario, clearance: float):
-    """The path as a polyline: each interval sampled so that chords stay within clearance * r of the curve
-    (chord depth ds^2 / (8 r) <= clearance r, i.e. ds <= r sqrt(8 clearance))."""
-    r_min = min(z.radius for z in scenario.zones)
-    ds_max = r_min * math.sqrt(8 * clearance)
+    """The path as a polyline, each interval sampled by what it passes near: a chord of an arc of length ds
+    whose curvature is at most kappa strays at most ds^2 kappa / 8 from it, so chords of ds = sqrt(4 g / kappa)
+    keep within half the interval's clearance g from the nearest zone (g >= clearance r once verified).
+    Straight stretches and stretches far from every zone get few points; a small zone elsewhere adds none."""
+    tau, dense = lgl_nodes(n_nodes), np.linspace(-1.0, 1.0, 64)
+    m, diff = interpolation_matrix(tau, dense), lgl_diff_matrix(n_nodes)
+    centers = np.array([z.center for z in scenario.zones])
+    radii = np.array([z.radius for z in scenario.zones])
+    n_intervals = len(sol.fractions) - 1
+    cap = max(n_nodes, MAX_POLYLINE_POINTS // n_intervals)
     pts, times = [sol.x[:1, 0:2]], [np.zeros(1)]
-    for i in range(len(sol.fractions) - 1):
-        rows = interval_rows(i, n_nodes)
-        arc = np.linalg.norm(np.diff(sol.x[rows, 0:2], axis=0), axis=1).sum()
-        n = max(n_nodes, int(math.ceil(arc / ds_max)) + 1)
-        (t, pos), = interval_polynomials(_one_interval(sol, i, n_nodes), n_nodes, n)
-        pts.append(pos[1:])
+    for i in range(n_intervals):
+        nodes = sol.x[interval_rows(i, n_nodes), 0:2]
+        pos, d1, d2 = m @ nodes, m @ (diff @ nodes), m @ (diff @ diff @ nodes)
+        speed = np.linalg.norm(d1, axis=1)
+        kappa = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.maximum(speed, 1e-300) ** 3
+        dist = np.linalg.norm(pos[:, None] - centers[None], axis=-1) - radii
+        nearest = int(np.argmin(dist.min(axis=0)))
+        gap = max(float(dist.min()), clearance * radii[nearest])
+        arc = float(np.linalg.norm(np.diff(pos, axis=0), axis=1).sum())
+        k_max = 2.0 * float(kappa.max())  # curvature may peak between the dense samples
+        ds = math.sqrt(4.0 * gap / k_max) if k_max > 0 else arc
+        n = min(max(n_nodes, int(math.ceil(arc / max(ds, 1e-300))) + 1), cap)
+        (t, p), = interval_polynomials(_one_interval(sol, i, n_nodes), n_nodes, n)
+        pts.append(p[1:])
         times.append(t[1:])
     return np.concatenate(pts), np.concatenate(times)
 

@@ -1,0 +1,69 @@
+"""Interruptions: Ctrl-C (SIGINT) and SIGTERM stop the work, keep what is done, and exit 130."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from nogo.maps.feasibility import read_table
+
+pytestmark = pytest.mark.slow
+
+
+def start(*args):
+    return subprocess.Popen([sys.executable, "-m", "nogo", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+
+
+def wait_for(predicate, seconds: float) -> None:
+    t0 = time.monotonic()
+    while not predicate():
+        assert time.monotonic() - t0 < seconds, "timed out waiting"
+        time.sleep(0.05)
+
+
+def rows(folder) -> int:
+    f = folder / "map.csv"
+    return len(read_table(f, drop_torn_end=True)) if f.is_file() else 0
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_ctrl_c_stops_a_ps_map_keeps_its_rows_and_it_resumes(tmp_path, workers):
+    pytest.importorskip("casadi")
+    args = ["map", "--method", "ps", "--spacing", "50", "--workers", workers, "--out", str(tmp_path / "m")]
+    proc = start(*args)
+    wait_for(lambda: rows(tmp_path / "m") >= 40, 60)
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert time.monotonic() - t0 < 10  # it stopped, it did not run on to the end
+    kept = rows(tmp_path / "m")
+    assert 40 <= kept < 372
+    done = subprocess.run([sys.executable, "-m", "nogo", *args], capture_output=True, text=True)
+    assert done.returncode == 0 and rows(tmp_path / "m") == 372
+
+
+def test_ctrl_c_stops_one_ps_plan():
+    pytest.importorskip("casadi")
+    proc = start("plan", "--method", "ps", "--n-intervals", "60", "--n-nodes", "16", "--init", "straight")
+    time.sleep(4.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+
+
+def test_sigterm_saves_training_like_ctrl_c(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    out = tmp_path / "a.zip"
+    proc = start("train", "--budget-steps", "200000", "--no-progress", "--out", str(out))
+    time.sleep(12.0)
+    proc.send_signal(signal.SIGTERM)
+    text, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    from nogo.rl.agent import read_info
+    stage = read_info(out).stages[-1]
+    assert stage.stopped == "interrupted" and 0 < stage.env_steps < 200000
