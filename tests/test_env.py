@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env
 
 import nogo.envs  # noqa: F401  (registers nogo/NoGo-v0)
 from nogo.envs import NoGoEnv, RewardConfig, step_reward
-from nogo.errors import ScenarioError
+from nogo.errors import NogoError, ScenarioError
 from nogo.scenario import Scenario
 
 
@@ -154,3 +154,36 @@ def test_bad_reset_start_is_a_clear_error():
         env.reset(options={"start": (0.0, 0.0)})
     with pytest.raises(ScenarioError, match="start"):
         env.reset(options={"start": "here"})
+
+
+def test_the_env_takes_a_scenario_by_name_or_table_and_refuses_the_rest():
+    assert gym.make("nogo/NoGo-v0", scenario="paper").unwrapped.scenario == Scenario()
+    table = {"start": [100.0, 500.0]}
+    assert gym.make("nogo/NoGo-v0", scenario=table).unwrapped.scenario.start == (100.0, 500.0)
+    for kwargs, words in ((dict(scenario=3), "scenario must be"), (dict(random_start="yes"), "random_start"),
+                          (dict(reward="x"), "reward must be"), (dict(scenario="moon"), "no built-in")):
+        with pytest.raises(NogoError, match=words):
+            NoGoEnv(**kwargs)
+
+
+def test_the_env_follows_gymnasiums_conventions():
+    env = NoGoEnv()
+    with pytest.raises(NogoError, match="reset"):
+        env.step(np.array([0.0]))  # no reset yet
+    env.reset()
+    for bad in (np.array([math.nan]), np.array([math.inf]), np.array([0.1, 0.2])):
+        with pytest.raises(NogoError, match="finite number"):
+            env.step(bad)
+    with pytest.raises(NogoError, match="heading"):
+        env.reset(options={"heading": math.nan})
+    with pytest.raises(NogoError, match="unknown reset option"):
+        env.reset(options={"strat": (1, 2)})
+    env.reset(options={"start": (300.0, 0.0), "heading": math.pi})  # straight into the zone
+    done = False
+    while not done:
+        _, _, term, trunc, _ = env.step(np.array([0.0]))
+        done = term or trunc
+    with pytest.raises(NogoError, match="call reset"):
+        env.step(np.array([0.0]))
+    env.reset()
+    env.step(np.array([0.0]))

@@ -213,3 +213,29 @@ def test_bad_map_specs_are_refused(kwargs, words):
         MapSpec("exact", **kwargs)
     with pytest.raises(NogoError, match="unknown method"):
         MapSpec("magic")
+
+
+@pytest.mark.slow
+def test_a_ray_executor_shuts_down_the_ray_it_started(tmp_path):
+    ray = pytest.importorskip("ray")
+    from nogo.maps.executor import RayExecutor
+    with RayExecutor(workers=1) as executor:
+        assert ray.is_initialized()
+        rows = run_map(Scenario(), MapSpec("exact", chunk=8, **COARSE), None, executor).rows
+    assert not ray.is_initialized() and len(rows) == 32
+
+
+def test_a_ray_cluster_that_does_not_answer_times_out(monkeypatch):
+    ray = pytest.importorskip("ray")
+    import time
+
+    from nogo.maps.executor import RayExecutor
+    monkeypatch.setattr(ray, "is_initialized", lambda: False)
+    monkeypatch.setattr(ray, "init", lambda **kwargs: time.sleep(30))
+    t0 = time.perf_counter()
+    with pytest.raises(NogoError, match="no Ray cluster answered at ray-head.invalid:6379 within 0.5 s"):
+        RayExecutor(address="ray-head.invalid:6379", connect_timeout_s=0.5)
+    assert time.perf_counter() - t0 < 5
+    monkeypatch.setattr(ray, "init", lambda **kwargs: (_ for _ in ()).throw(ConnectionError("refused")))
+    with pytest.raises(NogoError, match="cannot start or reach Ray.*refused"):
+        RayExecutor(address="ray-head.invalid:6379", connect_timeout_s=5)

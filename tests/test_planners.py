@@ -50,3 +50,41 @@ def test_every_planner_reaches_the_goal_near_the_exact_optimum(method, name):
     assert judge_path(s, p.points, stop_at_goal=False).success
     assert p.compute_seconds > 0 and len(p.times) == len(p.points)
     assert np.all(np.diff(p.times) >= 0)
+
+
+@pytest.mark.parametrize("bad, words", [
+    ({"start": [1, 2]}, "nogo.Scenario"), ("paper", "nogo.Scenario"), (None, "nogo.Scenario"),
+])
+def test_plan_refuses_what_is_not_a_scenario(bad, words):
+    from nogo.errors import NogoError
+    with pytest.raises(NogoError, match=words):
+        plan(bad, "exact")
+
+
+@pytest.mark.parametrize("starts", [[], [[1.0, 2.0, 3.0]], [["400", "400"]], [[np.nan, 0.0]], "here"])
+def test_bad_starts_are_refused(starts):
+    from nogo.errors import NogoError
+    from nogo.planners import exact_lengths, plan_many
+    with pytest.raises(NogoError, match="starts"):
+        exact_lengths(Scenario(), starts)
+    with pytest.raises(NogoError, match="starts"):
+        plan_many(Scenario(), starts, "exact")
+
+
+@pytest.mark.parametrize("method, options", [("pursuit", {"steps": -3}), ("pursuit", {"steps": 10**9}),
+                                             ("ddpg", {"steps": -1, "agent": "x.zip"}),
+                                             ("exact", {"arc_stepp": 0.1})])
+def test_bad_planner_options_are_refused(method, options):
+    from nogo.errors import NogoError
+    if method == "ddpg":
+        pytest.importorskip("stable_baselines3")
+    with pytest.raises(NogoError, match="steps|arc_stepp"):
+        plan(Scenario(), method, **options)
+
+
+def test_a_far_small_zone_does_not_blow_up_the_ps_path():
+    pytest.importorskip("casadi")
+    s = Scenario(zones=(Zone((0.0, 0.0), 240.0), Zone((550.0, -550.0), 1e-3)))
+    p = plan(s, "ps")
+    assert p.success and len(p.points) < 500
+    assert p.travel_time == pytest.approx(exact_length(s) / s.speed, rel=1e-3)

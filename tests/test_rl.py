@@ -294,3 +294,25 @@ def test_the_agent_file_decides_the_algorithm(tiny_agent):
     with pytest.raises(NogoError, match="trained with ddpg, not sac"):
         plan(Scenario(), "sac", agent=str(tiny_agent.path))
     assert plan(Scenario(), "ddpg", agent=str(tiny_agent.path)).method == "ddpg"
+
+
+def _rewrite(src, dst, replace):
+    with zipfile.ZipFile(src) as a, zipfile.ZipFile(dst, "w") as b:
+        for name in a.namelist():
+            b.writestr(name, replace.get(name, a.read(name)))
+
+
+def test_crafted_agent_files_are_refused_with_one_clear_error(tiny_agent, tmp_path):
+    import json
+    meta = json.loads(zipfile.ZipFile(tiny_agent.path).read("nogo.json"))
+    del meta["config"]["algo"]
+    _rewrite(tiny_agent.path, tmp_path / "noalgo.zip", {"nogo.json": json.dumps(meta)})
+    with pytest.raises(NogoError, match="lacks algo"):
+        load_agent(tmp_path / "noalgo.zip")
+    _rewrite(tiny_agent.path, tmp_path / "latin1.zip", {"nogo.json": b'{"scenario": "caf\xe9"}'})
+    with pytest.raises(NogoError, match="not a readable nogo agent"):
+        load_agent(tmp_path / "latin1.zip")
+    wide = train(Scenario(), TrainConfig(seed=3, net_arch=(16,), **{**TINY, "budget_steps": 160}), tmp_path / "w.zip")
+    _rewrite(tiny_agent.path, tmp_path / "shape.zip", {"policy.pth": zipfile.ZipFile(wide.path).read("policy.pth")})
+    with pytest.raises(NogoError, match="cannot load the networks"):
+        load_agent(tmp_path / "shape.zip")

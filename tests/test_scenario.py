@@ -75,6 +75,15 @@ def test_round_trip_through_dict():
     ({"speed": True}, "speed", "expected a number"),
     ({"name": 3}, "name", "expected a string"),
     ({"max_turn": 4.0}, "max_turn", "at most pi"),
+    ({"start": [1e155, 1e155], "goal": [-1e155, -1e155], "bounds": [[-1e156, 1e156], [-1e156, 1e156]]}, "start",
+     "rescale"),
+    ({"bounds": [[-1e9, 1e9], [-600, 600]]}, "bounds", "rescale"),
+    ({"zones": [{"center": [0, 0], "radius": 1e-6}]}, "zones[0].radius", "outside [0.001"),
+    ({"zones": [{"center": [1e9, 0], "radius": 5}]}, "zones[0].center", "rescale"),
+    ({"speed": 1e308, "dt": 10.0}, "speed", "speed * dt"),
+    ({"speed": 1e-300}, "speed", "speed * dt"),
+    ({"max_steps": 10**12}, "max_steps", "at most 10000"),
+    ({"max_steps": 1e20}, "max_steps", "integer"),
 ])
 def test_bad_input_names_the_field(data, field, words):
     with pytest.raises(ScenarioError) as err:
@@ -98,6 +107,31 @@ def test_missing_and_invalid_files(tmp_path):
     bad.write_text("start = [1, ")
     with pytest.raises(ScenarioError, match="not valid TOML"):
         load_scenario(bad)
+
+
+def test_scenario_files_that_are_not_text(tmp_path):
+    raw = tmp_path / "latin1.toml"
+    raw.write_bytes(b'name = "caf\xe9"\n')
+    with pytest.raises(ScenarioError, match="not UTF-8"):
+        load_scenario(raw)
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbfname = 'with a byte-order mark'\n")
+    assert load_scenario(bom).name == "with a byte-order mark"
+    with pytest.raises(ScenarioError, match="larger than"):
+        load_scenario("/dev/zero")
+
+
+def test_a_large_scenario_is_judged_exactly():
+    """At 1e7 length units the judge still tells a path 1e-5 outside a zone from one through it."""
+    from nogo.result import judge_path
+    k = 1e7 / 600
+    s = Scenario(start=(400.0 * k, 400.0 * k), goal=(-200.0 * k, -400.0 * k), goal_radius=50.0 * k, speed=200.0 * k,
+                 bounds=((-600.0 * k, 600.0 * k), (-600.0 * k, 600.0 * k)), zones=(Zone((0.0, 0.0), 240.0 * k),))
+    assert not judge_path(s, [s.start, s.goal], stop_at_goal=False).success
+    r = 240.0 * k
+    graze = [(-1e7 + 1, r + 1e-5), (1e7 - 1, r + 1e-5)]
+    cut = [(-1e7 + 1, r - 1e-5), (1e7 - 1, r - 1e-5)]
+    assert judge_path(s, graze).reason == "not_reached" and judge_path(s, cut).reason == "entered_zone"
 
 
 def test_unknown_builtin():

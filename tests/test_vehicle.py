@@ -31,11 +31,12 @@ def env_episode(s, start, heading, actions):
     return np.array(pts), event
 
 
-def traj_heading(traj) -> np.ndarray:
-    """The heading after the last step of a one-episode drive."""
-    k = int(traj.n_steps[0])
-    d = traj.positions[0, k] - traj.positions[0, k - 1]
-    return np.array([math.atan2(d[1], d[0])])
+def traj_heading(heading, traj) -> np.ndarray:
+    """The heading after the last step of a one-episode drive (eq. 6, wrapped each step as the vehicle does)."""
+    phi = wrap_angle(np.array([heading]))
+    for a in traj.actions[0, :int(traj.n_steps[0])]:
+        phi = wrap_angle(phi + a)
+    return phi
 
 
 def scripted(actions):
@@ -70,7 +71,7 @@ def test_env_vec_env_and_drive_give_the_same_trajectory_and_first_event(state):
         _, _, done, infos = venv.step(np.array([[a]]))
         if done[0]:
             assert i + 1 == k and bool(infos[0]["is_success"]) == (event == "reached")
-            expected = scale_observation(s, pts[-1:], traj_heading(traj))
+            expected = scale_observation(s, pts[-1:], traj_heading(heading, traj))
             assert np.array_equal(infos[0]["terminal_observation"], expected[0])
             break
         assert np.array_equal(venv.pos[0], pts[i + 1]), (before, i)

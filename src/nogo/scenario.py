@@ -14,7 +14,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from nogo.errors import ScenarioError
+import numpy as np
+
+from nogo.errors import NogoError, ScenarioError
 from nogo.geometry import ZONE_TOLERANCE
 
 Point = tuple[float, float]
@@ -242,7 +244,7 @@ def _validate(s: Scenario) -> None:
     if s.max_turn > math.pi:
         raise ScenarioError("max_turn", f"must be at most pi radians per step, got {s.max_turn!r}")
     if not 1 <= s.max_steps <= MAX_STEPS:
-        raise ScenarioError("max_steps", f"must lie in [1, {MAX_STEPS}], got {s.max_steps}")
+        raise ScenarioError("max_steps", f"must be positive and at most {MAX_STEPS}, got {s.max_steps}")
     if s.start_heading is not None:
         _finite("start_heading", s.start_heading)
     for key in ("start", "goal"):
@@ -288,6 +290,35 @@ def point_is_free(s: Scenario, p: Point) -> bool:
     return True
 
 
+def check_starts(starts, name: str = "starts") -> np.ndarray:
+    """Starts as a float array of shape (N, 2) (one [x, y] is one start); a clear error for anything else."""
+    arr = np.asarray(starts) if not isinstance(starts, np.ndarray) else starts
+    if arr.dtype.kind not in "iuf" or arr.size == 0:
+        raise NogoError(f"{name} must be numbers of shape (N, 2) with N >= 1, got {_short(starts)}")
+    arr = arr.astype(float)
+    if arr.shape == (2,):
+        arr = arr[None]
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise NogoError(f"{name} must have shape (N, 2), got {arr.shape}")
+    if not np.isfinite(arr).all() or np.abs(arr).max() > MAX_MAGNITUDE:
+        raise NogoError(f"{name} must be finite and within +-{MAX_MAGNITUDE:g}")
+    return arr
+
+
+def check_steps(steps, name: str = "steps") -> int | None:
+    """A rollout length: None (the scenario's) or a whole number in [1, 2 * MAX_STEPS]."""
+    if steps is None:
+        return None
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= 2 * MAX_STEPS:
+        raise NogoError(f"{name} must be a whole number in [1, {2 * MAX_STEPS}], got {steps!r}")
+    return int(steps)
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def with_start_unchecked(scenario: Scenario, start, heading: float | None) -> Scenario:
     """``scenario`` from ``start`` with ``heading``, *not* validated: for planning from many starts, where a
     start outside the bounds is planned and then judged ``out_of_bounds`` (the caller refuses starts in zones)."""
@@ -303,4 +334,4 @@ BUILTIN = {"paper": Scenario()}
 """Built-in scenarios by name."""
 
 __all__ = ["Zone", "Scenario", "Point", "MAX_MAGNITUDE", "MIN_RADIUS", "MAX_STEPS", "builtin_scenario", "load_scenario", "scenario_from_dict", "point_is_free",
-           "with_start_unchecked"]
+           "with_start_unchecked", "check_starts", "check_steps"]

@@ -7,6 +7,7 @@ Results carry their chunk's index, so a map is the same whichever ran it. Execut
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Iterable, Iterator, Protocol
 
@@ -68,19 +69,35 @@ class RayExecutor(_Closing):
     """Ray tasks, on a local Ray (``ray.init(num_cpus=workers)``) or a cluster at ``address``; ``close()``
     shuts Ray down if this executor started it."""
 
-    def __init__(self, workers: int | None = None, address: str | None = None):
+    def __init__(self, workers: int | None = None, address: str | None = None, connect_timeout_s: float = 60.0):
         try:
-            import ray
+            import ray  # heavy and optional: only with --executor ray
         except ImportError:
             raise NogoError("the ray executor needs Ray: pip install 'nogo[ray]'") from None
         self.ray = ray
         self.started = not ray.is_initialized()
         if self.started:
             kwargs = {"address": address} if address else {"num_cpus": workers or os.cpu_count()}
+            self._init(kwargs, address, connect_timeout_s)
+
+    def _init(self, kwargs: dict, address: str | None, timeout_s: float) -> None:
+        """ray.init, given at most ``timeout_s`` (Ray itself waits long for a cluster that does not answer)."""
+        failure: list[BaseException] = []
+
+        def connect():
             try:
-                ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
-            except (ConnectionError, RuntimeError, ValueError) as exc:
-                raise NogoError(f"cannot start or reach Ray{' at ' + address if address else ''}: {exc}") from None
+                self.ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+            except BaseException as exc:  # reported below, in the caller's thread
+                failure.append(exc)
+
+        worker = threading.Thread(target=connect, daemon=True)
+        worker.start()
+        worker.join(timeout_s)
+        where = f" at {address}" if address else ""
+        if worker.is_alive():
+            raise NogoError(f"no Ray cluster answered{where} within {timeout_s:g} s")
+        if failure:
+            raise NogoError(f"cannot start or reach Ray{where}: {type(failure[0]).__name__}: {failure[0]}")
 
     def close(self) -> None:
         if self.started and self.ray.is_initialized():

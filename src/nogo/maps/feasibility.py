@@ -26,7 +26,7 @@ from nogo.planners.base import method as registered
 from nogo.planners.base import plan_many
 from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
 from nogo.result import Plan
-from nogo.scenario import Scenario, scenario_from_dict
+from nogo.scenario import Scenario, check_steps, scenario_from_dict
 
 MAX_GRID_POINTS = 1_000_001
 """Largest grid (starts) a map may have: 1001 x 1001."""
@@ -68,8 +68,7 @@ class MapSpec:
                             "lower extent")
         if self.heading is not None and not math.isfinite(self.heading):
             raise NogoError(f"heading must be finite radians, got {self.heading!r}")
-        if self.steps is not None and (not isinstance(self.steps, int) or self.steps < 1):
-            raise NogoError(f"steps must be a whole number >= 1, got {self.steps!r}")
+        check_steps(self.steps)
         if not isinstance(self.chunk, int) or self.chunk < 1:
             raise NogoError(f"chunk must be a whole number >= 1, got {self.chunk!r}")
 

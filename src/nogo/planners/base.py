@@ -17,7 +17,7 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.result import Plan, judge_plans
-from nogo.scenario import Scenario, with_start_unchecked
+from nogo.scenario import Scenario, check_starts, with_start_unchecked
 
 VEHICLES = ("free", "step")
 """The vehicle a planner drives: ``free`` (any initial heading, instant turns: the exact and PS planners) or
@@ -127,6 +127,7 @@ def make_planner(name: str, **options: Any) -> Planner:
 
 def plan(scenario: Scenario, method: str = "exact", planner: Planner | None = None, **options: Any) -> Plan:
     """Plan a path with ``method`` (or a given ``planner``) and re-check it with the one judge."""
+    _check_scenario(scenario)
     return plan_many(scenario, [scenario.start], method, planner, **options)[0]
 
 
@@ -135,8 +136,7 @@ def plan_many(scenario: Scenario, starts, method: str = "exact", planner: Planne
     """Plan from every start (N, 2) with ``method`` (or ``planner``) and judge every result. ``headings``
     (N,) radians fix the start headings; None: the scenario's rule. Starts outside the bounds are planned
     and judged like any other (they fail ``out_of_bounds``); a start inside a zone is an error."""
-    if not isinstance(scenario, Scenario):
-        raise NogoError(f"scenario must be a nogo.Scenario, got {type(scenario).__name__}")
+    _check_scenario(scenario)
     planner = planner if planner is not None else make_planner(method, **options)
     pts = _checked_starts(scenario, starts)
     heads = None if headings is None else _checked_headings(headings, len(pts))
@@ -145,6 +145,12 @@ def plan_many(scenario: Scenario, starts, method: str = "exact", planner: Planne
     per = (time.perf_counter() - t0) / max(len(pts), 1)
     plans = [p if p.compute_seconds else dataclasses.replace(p, compute_seconds=per) for p in plans]
     return judge_plans(scenario, plans, stop_at_goal=planner.stops_at_goal)
+
+
+def _check_scenario(scenario) -> None:
+    if not isinstance(scenario, Scenario):
+        raise NogoError(f"scenario must be a nogo.Scenario (nogo.builtin_scenario, nogo.load_scenario), got "
+                        f"{type(scenario).__name__}")
 
 
 def plan_each(planner, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None) -> list[Plan]:
@@ -157,16 +163,7 @@ def plan_each(planner, scenario: Scenario, starts: np.ndarray, headings: np.ndar
 
 
 def _checked_starts(scenario: Scenario, starts) -> np.ndarray:
-    try:
-        pts = np.asarray(starts, dtype=float)
-    except (TypeError, ValueError):
-        raise NogoError(f"starts must be numbers of shape (N, 2), got {starts!r:.80}") from None
-    if pts.ndim == 1 and pts.shape == (2,):
-        pts = pts[None]
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise NogoError(f"starts must have shape (N, 2), got {pts.shape}")
-    if not np.isfinite(pts).all():
-        raise NogoError("starts must be finite numbers")
+    pts = check_starts(starts)
     centers = np.array([z.center for z in scenario.zones])
     radii = np.array([z.radius for z in scenario.zones])
     inside = np.hypot(*(pts[:, None, :] - centers[None]).transpose(2, 0, 1)) <= radii

@@ -23,7 +23,7 @@ from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
 from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, route_states, sample_route, tangent_angle
 from nogo.planners.visibility import graph_route
 from nogo.result import Plan, failed_plan, judge_path, path_plan
-from nogo.scenario import Scenario, with_start_unchecked
+from nogo.scenario import Scenario, check_starts, with_start_unchecked
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ def exact_length(scenario: Scenario) -> float:
 def exact_lengths(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
     """Exact shortest lengths to the goal from many starts at once, shape (N,); nan for a start inside a zone,
     inf where unreachable. One zone: closed form, vectorised; several: the graph per start."""
-    starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    starts = check_starts(starts)
     centers = np.array([z.center for z in scenario.zones])
     radii = np.array([z.radius for z in scenario.zones])
     inside = (np.linalg.norm(starts[:, None, :] - centers[None], axis=-1) <= radii[None]).any(axis=1)
@@ -160,7 +160,7 @@ def exact_length_to_neighbourhood(scenario: Scenario) -> float:
 def exact_lengths_to_neighbourhood(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
     """:func:`exact_length_to_neighbourhood` from many starts: L - r, vectorised, where that is exact (one
     zone whose tangent leg into the goal is at least r long); the per-start function elsewhere."""
-    starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    starts = check_starts(starts)
     lengths = exact_lengths(scenario, starts)
     r = scenario.goal_radius
     if len(scenario.zones) == 1:

@@ -17,7 +17,7 @@ import numpy as np
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, wrap_angle
 from nogo.planners.exact import shortest_route
 from nogo.result import EVENTS, Plan
-from nogo.scenario import Scenario, with_start_unchecked
+from nogo.scenario import Scenario, check_steps, with_start_unchecked
 from nogo.vehicle import Trajectories, step_vehicle, trajectory_plans
 
 VARIANTS = [(0, 0.0)] + [(k, side) for k in range(1, 5) for side in (1.0, -1.0)]
@@ -30,6 +30,9 @@ class PursuitConfig:
 
     steps: int | None = None
     """Rollout length, steps; None: the scenario's ``max_steps``."""
+
+    def __post_init__(self) -> None:
+        check_steps(self.steps)
 
 
 def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:

@@ -13,7 +13,7 @@ from nogo.errors import NogoError
 from nogo.result import Plan
 from nogo.rl.agent import Agent, check_scenario, load_agent
 from nogo.rl.rollout import rollout, to_plans
-from nogo.scenario import Scenario
+from nogo.scenario import Scenario, check_steps
 
 
 @dataclass(frozen=True)
@@ -26,6 +26,9 @@ class AgentConfig:
     """Rollout length, steps; None: the scenario's ``max_steps``."""
     force: bool = False
     """Use an agent trained on a scenario that differs in goal, zones, speed, dt, bounds or turn limit."""
+
+    def __post_init__(self) -> None:
+        check_steps(self.steps)
 
 
 class RLPlanner:

@@ -230,7 +230,13 @@ class Stage:
 
 
 def config_from_dict(data: dict[str, Any]) -> TrainConfig:
-    """A TrainConfig from :func:`dataclasses.asdict` output (as saved in an agent file)."""
+    """A TrainConfig from :func:`dataclasses.asdict` output (as saved in an agent file); every field must be
+    there (a missing one would silently take today's default)."""
+    if not isinstance(data, dict):
+        raise NogoError(f"the training config must be a table, got {type(data).__name__}")
+    missing = [f.name for f in dataclasses.fields(TrainConfig) if f.name not in data]
+    if missing:
+        raise NogoError(f"the training config lacks {', '.join(missing)}")
     cfg = dict(data)
     cfg["net_arch"] = tuple(cfg["net_arch"])
     if cfg.get("reward"):
