@@ -57,12 +57,27 @@ def test_heatmap(tmp_path):
     (["plan", "--scenario", "BAD"], "unknown key"),
     (["plan", "--plot", "/proc/no/such/dir/p.png"], "nogo: error:"),
     (["heatmap"], "--out"),
+    (["heatmap", "--out", "h.xyz"], "image type"),
+    (["plan", "--plot", "DIR/"], "is a folder"),
+    (["plan", "--plot", "p"], "image type"),
+    (["plan", "--scenario", "/dev/zero"], "larger than"),
+    (["map", "--method", "exact", "--extent", "nan", "--out", "OUT"], "extent"),
+    (["map", "--method", "exact", "--extent", "inf", "--out", "OUT"], "extent"),
+    (["map", "--method", "exact", "--spacing", "inf", "--out", "OUT"], "spacing"),
+    (["map", "--method", "exact", "--extent", "1e6", "--spacing", "1", "--out", "OUT"], "larger than"),
+    (["map", "--method", "pursuit", "--steps", "100000", "--out", "OUT"], "steps"),
+    (["map", "--method", "exact", "--steps", "10", "--out", "OUT"], "--steps applies to"),
+    (["reproduce", "--workers", "-1", "--out", "OUT"], "--workers"),
+    (["plan", "--method", "pursuit", "--steps", "-3"], "steps must be"),
+    (["plan", "--arc-step", "0"], "arc_step"),
+    (["train", "--out", "/etc/passwd/x.zip"], "cannot write the agent"),
 ])
 def test_bad_input_is_one_line_and_exit_code_2(args, words, tmp_path):
     if "BAD" in args:
         bad = tmp_path / "bad.toml"
         bad.write_text("speeed = 3.0\n")
         args = [str(bad) if a == "BAD" else a for a in args]
+    args = [str(tmp_path / "out") if a == "OUT" else str(tmp_path) + "/" if a == "DIR/" else a for a in args]
     r = run_cli(*args)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nogo.errors import NogoError
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
 from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, route_states, sample_route, tangent_angle
 from nogo.planners.visibility import graph_route
@@ -31,8 +32,13 @@ class ExactConfig:
     """Options of the exact planner."""
 
     arc_step: float = math.radians(2.0)
-    """Largest angle between the samples of an arc, radians. Arcs are drawn as the circumscribed polygon,
-    whose edges are tangent to the circle, so no segment of the polyline cuts the zone."""
+    """Largest angle between the samples of an arc, radians, in [1e-4, 0.5]. Arcs are drawn as the
+    circumscribed polygon, whose edges are tangent to the circle, so no segment of the polyline cuts the zone."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.arc_step, bool) or not isinstance(self.arc_step, (int, float)) \
+                or not 1e-4 <= self.arc_step <= 0.5:
+            raise NogoError(f"arc_step must be radians in [1e-4, 0.5], got {self.arc_step!r}")
 
 
 class ExactPlanner:
