@@ -16,10 +16,9 @@ from pathlib import Path
 from nogo.maps.executor import LocalExecutor
 from nogo.maps.feasibility import MapSpec, run_map
 from nogo.planners.rl import RLPlanner
-from nogo.rl.config import TrainConfig
+from nogo.rl.config import new_agent_config
 from nogo.rl.train import train
 from nogo.scenario import Scenario
-from nogo.train_cli import STAGE1
 
 
 def main() -> None:
@@ -29,8 +28,8 @@ def main() -> None:
     args = ap.parse_args()
     s = Scenario()
     with tempfile.TemporaryDirectory() as d:
-        agent = args.agent or str(train(s, TrainConfig(**STAGE1), Path(d) / "spec.zip").path)
-        planner = RLPlanner(agent, steps=2 * s.max_steps)  # loaded once: the map time is the rollouts'
+        agent = args.agent or str(train(s, new_agent_config("specialised"), Path(d) / "spec.zip").path)
+        planner = RLPlanner(agent=agent, steps=2 * s.max_steps)  # loaded once: the map time is the rollouts'
         rows = []
         for name, spec, executor in (
                 ("exact", MapSpec("exact"), None),
@@ -46,7 +45,7 @@ def main() -> None:
             print(f"{name:40} {n:6d} {ok * 100:9.1f} {sec:8.3f}")
         if not args.skip_reproduce:
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "nogo.cli", "reproduce", "--quick", "--out", str(Path(d) / "r")],
+            subprocess.run([sys.executable, "-m", "nogo", "reproduce", "--quick", "--out", str(Path(d) / "r")],
                            check=True, stdout=subprocess.DEVNULL)
             print(f"\nnogo reproduce --quick (training included): {time.perf_counter() - t0:.0f} s")
 

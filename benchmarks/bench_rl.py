@@ -15,14 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from nogo.planners import exact_length, plan
+import torch
+
+from nogo.planners import exact_length, plan, plan_many
 from nogo.planners.exact import exact_length_to_neighbourhood
-from nogo.planners.pursuit import PursuitPlanner
 from nogo.planners.rl import RLPlanner
-from nogo.rl.config import TrainConfig
+from nogo.rl.config import GENERAL, new_agent_config
 from nogo.rl.train import resume, train
 from nogo.scenario import Scenario
-from nogo.train_cli import GENERAL, STAGE1, STAGE2
 
 
 def grid(spacing: float = 20.0) -> np.ndarray:
@@ -40,45 +40,45 @@ def specialised(seeds, folder: Path) -> None:
           f"{'reached':>7} {'steps':>5} {'travel s':>8} {'to nbhd s':>9}")
     for seed in seeds:
         out = folder / f"spec_{seed}.zip"
-        agent = train(s, TrainConfig(seed=seed, **STAGE1), out)
+        agent = train(s, new_agent_config("specialised", seed=seed), out)
         _row(seed, 1, agent, s)
-        agent = resume(out, **STAGE2)
+        agent = resume(out)  # the second stage's preset
         _row(seed, 2, agent, s)
 
 
 def _row(seed, stage, agent, s) -> None:
     st = agent.info.stages[-1]
-    p = RLPlanner(agent).plan(s)
-    steps = st.get("env_steps_all_attempts", st["env_steps"])
-    wall = st.get("wall_seconds_all_attempts", st["wall_seconds"])
-    print(f"{seed:>4} {stage:>5} {st['stopped']:>10} {steps:>9} {wall:>7.1f} {len(st.get('attempts', [1])):>8} "
+    p = plan(s, agent.info.algo, agent=agent)
+    steps = st.env_steps_all_attempts or st.env_steps
+    wall = st.wall_seconds_all_attempts or st.wall_seconds
+    print(f"{seed:>4} {stage:>5} {st.stopped:>10} {steps:>9} {wall:>7.1f} {max(len(st.attempts), 1):>8} "
           f"{str(p.success):>7} {p.details['steps']:>5} {p.travel_time:>8.2f} "
           f"{p.details['time_to_neighbourhood']:>9.3f}")
 
 
 def general(seed: int, budget: int, folder: Path) -> None:
     s = Scenario()
-    cfg = TrainConfig(agent="general", seed=seed, **{**GENERAL, "budget_steps": budget})
+    cfg = new_agent_config("general", seed=seed, budget_steps=budget)
     agent = train(s, cfg, folder / f"general_{seed}.zip")
     st = agent.info.stages[-1]
     starts = grid()
     steps = 2 * s.max_steps
-    plans = RLPlanner(agent, steps=steps).plan_many(s, starts)
+    plans = plan_many(s, starts, agent.info.algo, agent=agent, steps=steps)
     ok = np.array([p.success for p in plans])
-    ref = np.array([p.success for p in PursuitPlanner(steps=steps).plan_many(s, starts)])
-    print(f"\ngeneral agent, seed {seed}: {st['env_steps']} env steps, {st['wall_seconds']:.1f} s of training")
+    ref = np.array([p.success for p in plan_many(s, starts, "pursuit", steps=steps)])
+    print(f"\ngeneral agent, seed {seed}: {st.env_steps} env steps, {st.wall_seconds:.1f} s of training")
     print(f"  grid starts reached ({steps} steps): {ok.mean() * 100:.1f} % of {len(starts)}; "
           f"reference controller: {ref.mean() * 100:.1f} %")
     print(f"  of the {int((~ok).sum())} failures, {int((~ok & ~ref).sum())} are starts where the reference "
           "controller finds no path either (vehicle facing into the zone)")
-    p = RLPlanner(agent).plan(s)
+    p = plan(s, agent.info.algo, agent=agent)
     print(f"  from (400, 400): {p.reason}, {p.details['steps']} steps, {p.travel_time:.2f} s")
     return agent
 
 
 def inference(agent) -> None:
     s = Scenario()
-    planner = RLPlanner(agent)
+    planner = RLPlanner(agent=agent)
     one = statistics.median(_time(lambda: planner.plan(s)) for _ in range(30))
     starts = grid()
     batch = statistics.median(_time(lambda: planner.plan_many(s, starts)) for _ in range(5))
@@ -97,9 +97,10 @@ def _time(fn) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    ap.add_argument("--general-budget", type=int, default=GENERAL["budget_steps"])
+    ap.add_argument("--general-budget", type=int, default=GENERAL.budget_steps)
     ap.add_argument("--skip-general", action="store_true")
     args = ap.parse_args()
+    torch.set_num_threads(1)  # as nogo train does
     with tempfile.TemporaryDirectory() as d:
         specialised(args.seeds, Path(d))
         if not args.skip_general:

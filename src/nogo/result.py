@@ -192,9 +192,16 @@ def _apply_verdict(plan: Plan, verdict: Verdict) -> Plan:
                                         "point": verdict.point})
     if plan.success and not verdict.success:
         details["planner_reason"] = plan.reason
-        return dataclasses.replace(plan, success=False, reason=verdict.reason, travel_time=math.nan,
-                                   details=details)
-    return dataclasses.replace(plan, details=details)
+        return _changed(plan, success=False, reason=verdict.reason, travel_time=math.nan, details=details)
+    return _changed(plan, details=details)
+
+
+def _changed(plan: Plan, **changes: Any) -> Plan:
+    """``dataclasses.replace`` for a Plan whose fields are already checked, without its cost (a map judges
+    thousands)."""
+    out = object.__new__(Plan)
+    out.__dict__.update(plan.__dict__, **changes)
+    return out
 
 
 def failed_plan(method: str, scenario: Scenario, reason: str, compute_seconds: float = 0.0,

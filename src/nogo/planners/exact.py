@@ -51,19 +51,76 @@ class ExactPlanner:
         self.method = method
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
-        """One shortest path per start (each a closed form or one Dijkstra)."""
-        return [self.plan(with_start_unchecked(scenario, p, scenario.start_heading)) for p in starts]
+        """One shortest path per start: one zone, the closed form and its polygon for all starts at once;
+        several, the visibility graph per start."""
+        if len(scenario.zones) == 1:
+            return self._single_zone_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
+        return [self._graph_plan(with_start_unchecked(scenario, p, scenario.start_heading)) for p in starts]
 
     def plan(self, scenario: Scenario) -> Plan:
         """The shortest path from ``scenario.start`` to ``scenario.goal``."""
+        return self.plan_many(scenario, np.array([scenario.start]))[0]
+
+    def _single_zone_plans(self, scenario: Scenario, starts: np.ndarray) -> list[Plan]:
+        """Straight where clear, else tangent - arc - tangent on the shorter side, the arc drawn as its
+        circumscribed polygon (corners at (k + 1/2) step, at r / cos(step / 2)), as :func:`sample_route` draws
+        a route; vectorised over the starts."""
+        t0 = time.perf_counter()
+        (cx, cy), r = scenario.zones[0].center, scenario.zones[0].radius
+        c, goal, v = np.array([cx, cy]), np.asarray(scenario.goal, dtype=float), scenario.speed
+        blocked = np.isfinite(first_disc_entry(starts, np.broadcast_to(goal, starts.shape), c,
+                                               r - ZONE_TOLERANCE)[:, 0])
+        u, g = starts - c, goal - c
+        d_s, d_g = np.hypot(u[:, 0], u[:, 1]), math.hypot(g[0], g[1])
+        base_s, base_g = np.arctan2(u[:, 1], u[:, 0]), math.atan2(g[1], g[0])
+        best = None
+        for side in (1.0, -1.0):  # counter-clockwise, clockwise around the zone
+            a_s = base_s + side * np.arccos(np.minimum(r / np.maximum(d_s, r), 1.0))
+            a_g = base_g - side * math.acos(min(r / d_g, 1.0))
+            turn = side * np.mod(side * (a_g - a_s), 2 * math.pi)
+            t_s = c + r * np.column_stack([np.cos(a_s), np.sin(a_s)])
+            t_g = c + r * np.column_stack([np.cos(a_s + turn), np.sin(a_s + turn)])
+            l_s, l_g = np.linalg.norm(starts - t_s, axis=1), np.linalg.norm(goal - t_g, axis=1)
+            length = l_s + r * np.abs(turn) + l_g
+            if best is None:
+                best = [a_s, turn, t_s, t_g, l_s, length]
+            else:
+                shorter = length < best[5]
+                best = [np.where(shorter[:, None] if x.ndim == 2 else shorter, y, x)
+                        for x, y in zip(best, [a_s, turn, t_s, t_g, l_s, length])]
+        a_s, turn, t_s, t_g, l_s, around = best
+        straight = np.linalg.norm(starts - goal, axis=1)
+        lengths = np.where(blocked, around, straight)
+        step_n = np.maximum(1, np.ceil(np.abs(turn) / self.config.arc_step)).astype(int)
+        per = (time.perf_counter() - t0) / len(starts)
+        plans = []
+        for i in range(len(starts)):
+            if not blocked[i]:
+                points, times = np.array([starts[i], goal]), np.array([0.0, lengths[i] / v])
+                n_arcs = 0
+            else:
+                m, step = step_n[i], turn[i] / step_n[i]
+                k = np.arange(m) + 0.5
+                ang = a_s[i] + k * step
+                reach = r / math.cos(step / 2)
+                points, times = np.empty((m + 4, 2)), np.empty(m + 4)
+                points[0], points[1], points[-2], points[-1] = starts[i], t_s[i], t_g[i], goal
+                points[2:-2, 0], points[2:-2, 1] = cx + reach * np.cos(ang), cy + reach * np.sin(ang)
+                times[0], times[1], times[-2], times[-1] = 0.0, l_s[i], l_s[i] + r * abs(turn[i]), lengths[i]
+                times[2:-2] = l_s[i] + r * abs(step) * k
+                times /= v
+                n_arcs = 1
+            plans.append(path_plan(self.method, points, times, per, length=float(lengths[i]), n_arcs=n_arcs))
+        return plans
+
+    def _graph_plan(self, scenario: Scenario) -> Plan:
         t0 = time.perf_counter()
         route = shortest_route(scenario)
         if route is None:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0)
         points, times = sample_route(route, scenario.speed, self.config.arc_step)
-        # With one zone the polygon's edges are tangent to it and cannot enter it; with several, a corner may
-        # graze a neighbouring zone: sample finer and retry.
-        for _ in range(2 if len(scenario.zones) > 1 else 0):
+        # A corner of one zone's polygon may graze a neighbouring zone: sample finer and retry.
+        for _ in range(2):
             if judge_path(scenario, points, stop_at_goal=False).success:
                 break
             points, times = sample_route(route, scenario.speed, self.config.arc_step / 16)
