@@ -13,3 +13,17 @@ def two_zone_row() -> Scenario:
     return Scenario(name="row", start=(-1000.0, 0.0), goal=(1000.0, 0.0),
                     bounds=((-1200.0, 1200.0), (-1200.0, 1200.0)),
                     zones=(Zone((-300.0, 0.0), 100.0), Zone((300.0, 0.0), 100.0)))
+
+
+def interrupt_training_at(monkeypatch, env_steps: int) -> None:
+    """Make every training run raise KeyboardInterrupt (as Ctrl-C does) once it has taken ``env_steps``."""
+    from nogo.rl import train as train_module
+
+    class Interrupt(train_module.BaseCallback):
+        def _on_step(self):
+            if self.num_timesteps >= env_steps:
+                raise KeyboardInterrupt
+            return True
+
+    original = train_module.CallbackList
+    monkeypatch.setattr(train_module, "CallbackList", lambda cbs: original(list(cbs) + [Interrupt()]))

@@ -173,22 +173,14 @@ def test_an_internal_failure_is_one_line_and_exit_code_1(monkeypatch, capsys):
 
 def test_interrupted_training_exits_130_and_resumes_its_own_stage(tmp_path, monkeypatch, capsys):
     pytest.importorskip("stable_baselines3")
-    from nogo.rl import train as train_module
+    from conftest import interrupt_training_at
     from nogo.rl.agent import read_info
-
-    class Interrupt(train_module.BaseCallback):
-        def _on_step(self):
-            if self.num_timesteps >= 240:
-                raise KeyboardInterrupt
-            return True
-
-    original = train_module.CallbackList
-    monkeypatch.setattr(train_module, "CallbackList", lambda cbs: original(list(cbs) + [Interrupt()]))
+    interrupt_training_at(monkeypatch, 240)
     out = tmp_path / "a.zip"
     assert main(["train", "--budget-steps", "480", "--learning-starts", "160", "--eval-every", "160",
                  "--no-progress", "--out", str(out)]) == 130
     assert "interrupted" in capsys.readouterr().out
-    monkeypatch.setattr(train_module, "CallbackList", original)
+    monkeypatch.undo()
     assert main(["train", "--resume", str(out), "--no-progress"]) == 0
     first, second = read_info(out).stages
     assert first.stopped == "interrupted" and second.config.noise_deg == first.config.noise_deg == 5.0

@@ -47,7 +47,7 @@ def test_exact_map_matches_the_exact_planner(tmp_path):
     assert result.success_rate == 1.0
     for r in result.rows:
         assert r.travel_time == pytest.approx(exact_length(s.with_start(r.x, r.y)) / s.speed, abs=1e-9)
-        assert abs(r.gap) <= 1e-12  # the planner's route against the vectorised closed form of exact_lengths
+        assert r.gap == 0.0
     for name in ("map.csv", "map.json", "map.npz"):
         assert (tmp_path / "exact" / name).is_file()
     assert len(read_table(tmp_path / "exact" / "map.csv")) == len(result.rows)

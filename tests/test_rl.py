@@ -63,20 +63,12 @@ def test_resume_continues_with_new_noise(tiny_agent, tmp_path):
 
 
 def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch):
-    from nogo.rl import train as train_module
-
-    class Interrupt(train_module.BaseCallback):
-        def _on_step(self):
-            if self.num_timesteps >= 240:
-                raise KeyboardInterrupt
-            return True
-
-    original = train_module.CallbackList
-    monkeypatch.setattr(train_module, "CallbackList", lambda cbs: original(list(cbs) + [Interrupt()]))
+    from conftest import interrupt_training_at
+    interrupt_training_at(monkeypatch, 240)
     out = tmp_path / "interrupted.zip"
     agent = train(Scenario(), TrainConfig(seed=1, **TINY), out)
     assert agent.info.stages[-1].stopped == "interrupted" and 240 <= agent.info.env_steps < 480
-    monkeypatch.setattr(train_module, "CallbackList", original)
+    monkeypatch.undo()
     more = resume(out, budget_steps=160)
     assert more.info.env_steps == agent.info.env_steps + 160
     assert more.info.stages[-1].config.noise_deg == 5.0  # the interrupted stage's own settings

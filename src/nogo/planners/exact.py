@@ -88,9 +88,8 @@ class ExactPlanner:
                 shorter = length < best[5]
                 best = [np.where(shorter[:, None] if x.ndim == 2 else shorter, y, x)
                         for x, y in zip(best, [a_s, turn, t_s, t_g, l_s, length])]
-        a_s, turn, t_s, t_g, l_s, around = best
-        straight = np.linalg.norm(starts - goal, axis=1)
-        lengths = np.where(blocked, around, straight)
+        a_s, turn, t_s, t_g, l_s, _ = best
+        lengths = _single_zone_lengths(starts, goal, c, r)  # the closed form exact_lengths gives, to the bit
         step_n = np.maximum(1, np.ceil(np.abs(turn) / self.config.arc_step)).astype(int)
         per = (time.perf_counter() - t0) / len(starts)
         plans = []

@@ -42,18 +42,18 @@ EXAMPLE_STARTS = [(400.0, 400.0), (300.0, 480.0), (480.0, 200.0), (150.0, 450.0)
 class Budgets:
     """Training budgets (environment steps) and the map grid of one reproduction."""
 
-    stage1: int
-    """Environment steps of the specialised agent's first stage (5 degrees of noise)."""
-    stage2: int
-    """... of its second stage (1 degree)."""
-    general: int
-    """... of the general agent."""
+    stage1: int = 60_000
+    """Environment steps of the specialised agent's first stage (5 degrees of noise); quick: 60,000."""
+    stage2: int = 40_000
+    """... of its second stage (1 degree); quick: 40,000."""
+    general: int = 80_000
+    """... of the general agent; quick: 80,000."""
     spacing: float = 20.0
     """Spacing of the map grid over [-500, 500]^2 (the paper's 20: 51 x 51 starts)."""
 
     @classmethod
     def quick(cls) -> Budgets:
-        return cls(stage1=60_000, stage2=40_000, general=80_000)
+        return cls()
 
     @classmethod
     def full(cls) -> Budgets:
