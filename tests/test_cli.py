@@ -188,3 +188,17 @@ def test_interrupted_training_exits_130_and_resumes_its_own_stage(tmp_path, monk
     for args, words in ((["--agent", "general"], "keeps its agent"), (["--scenario", "x.toml"], "--scenario")):
         r = run_cli("train", "--resume", str(out), *args)
         assert r.returncode == 2 and words in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_plan_and_map_with_the_vehicle_reference(tmp_path, capsys):
+    assert main(["plan", "--method", "vehicle", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] and out["details"]["class"] == "feasible"
+    assert out["details"]["steps"] == out["details"]["steps_lower_bound"] == 21 and len(out["points"]) == 22
+    assert main(["plan", "--method", "vehicle", "--start", "240", "100", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert not out["success"] and out["reason"] == "infeasible" and out["details"]["steps"] is None
+    assert main(["map", "--method", "vehicle", "--spacing", "100", "--out", str(tmp_path / "v")]) == 0
+    assert "infeasible (proven)" in capsys.readouterr().out
+    header = (tmp_path / "v" / "map.csv").read_text().splitlines()[0]
+    assert header.endswith("steps,steps_lower_bound,class") and (tmp_path / "v" / "classes.png").is_file()

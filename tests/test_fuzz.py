@@ -34,7 +34,7 @@ plausible = st.fixed_dictionaries(
               "start_heading": st.floats(-10, 10), "max_steps": st.integers(1, 200)})
 documents = st.one_of(documents, plausible, plausible, plausible)
 flags = st.lists(st.one_of(
-    st.tuples(st.just("--method"), st.sampled_from(["exact", "pursuit", "ps", "ddpg", "magic"])),
+    st.tuples(st.just("--method"), st.sampled_from(["exact", "pursuit", "ps", "vehicle", "ddpg", "magic"])),
     st.tuples(st.just("--start"), st.text(max_size=5), st.text(max_size=5)),
     st.tuples(st.just("--start"), numbers.map(str), numbers.map(str)),
     st.tuples(st.just("--start"), coordinate.map(str), coordinate.map(str)),

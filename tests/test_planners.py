@@ -24,7 +24,7 @@ the exact optimum to the neighbourhood (pursuit below, agents in test_rl.py)."""
 
 def test_every_registered_planner_is_covered():
     assert set(OPTIMISERS) <= set(TOLERANCE)
-    assert {m for m in METHODS if METHODS[m].vehicle == "step"} == {"ddpg", "td3", "sac", "pursuit"}
+    assert {m for m in METHODS if METHODS[m].vehicle == "step"} == {"ddpg", "td3", "sac", "pursuit", "vehicle"}
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

@@ -133,6 +133,25 @@ def plot_feasibility(scenario: Scenario, result, title: str | None = None) -> Fi
     return fig
 
 
+def plot_classes(scenario: Scenario, result, title: str | None = None) -> Figure:
+    """The vehicle reference's map: feasible (a path) in yellow, infeasible (proven) dark, unknown in grey."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+    code = {"infeasible": 0.0, "unknown": 1.0, "feasible": 2.0}
+    grid = np.full((len(result.xs), len(result.xs)), np.nan)
+    for r in result.rows:
+        grid[r.iy, r.ix] = code.get(r.class_, np.nan)
+    fig = Figure(figsize=(5.8, 5.4), layout="constrained")
+    ax = fig.add_subplot()
+    colours = ["#2c1e5e", "#9a9a9a", "#f6e620"]
+    _grid_image(ax, scenario, result.xs, grid, cmap=ListedColormap(colours), vmin=0, vmax=2)
+    counts = {k: sum(r.class_ == k for r in result.rows) for k in code}
+    ax.legend(handles=[Patch(color=colours[int(v)], label=f"{k} ({counts[k]})") for k, v in code.items()],
+              loc="lower left", fontsize=8)
+    ax.set_title(title or "the step vehicle: feasible, infeasible (proven), unknown")
+    return fig
+
+
 def plot_gap_map(scenario: Scenario, result, title: str | None = None) -> Figure:
     """Gap in travel time to the exact optimum at every feasible start, percent."""
     fig = Figure(figsize=(6.4, 5.4), layout="constrained")

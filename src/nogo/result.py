@@ -14,8 +14,11 @@ import numpy as np
 from nogo.geometry import ZONE_TOLERANCE, first_bounds_exit, first_disc_entry, polyline_length
 from nogo.scenario import Scenario
 
-FAILURE_REASONS = ("entered_zone", "out_of_bounds", "timeout", "not_reached", "unreachable", "solver_failed")
-"""Reasons a plan can fail; ``solver_failed`` is followed by the solver's status, e.g. ``solver_failed: ...``."""
+FAILURE_REASONS = ("entered_zone", "out_of_bounds", "timeout", "not_reached", "unreachable", "solver_failed",
+                   "infeasible", "unknown")
+"""Reasons a plan can fail; ``solver_failed`` is followed by the solver's status, e.g. ``solver_failed: ...``.
+``infeasible`` comes with a proof that no path exists (the vehicle reference); ``unknown``: none was found and
+none was proven impossible."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -42,9 +42,12 @@ def spec_from_args(args: argparse.Namespace) -> MapSpec:
 
 
 def write_map_figures(scenario: Scenario, result: MapResult, folder: Path) -> list[Path]:
-    from nogo.plots import plot_feasibility, plot_gap_map, save_figure
-    return [save_figure(plot_feasibility(scenario, result), folder / "feasibility.png"),
-            save_figure(plot_gap_map(scenario, result), folder / "gap.png")]
+    from nogo.plots import plot_classes, plot_feasibility, plot_gap_map, save_figure
+    written = [save_figure(plot_feasibility(scenario, result), folder / "feasibility.png"),
+               save_figure(plot_gap_map(scenario, result), folder / "gap.png")]
+    if any(r.class_ for r in result.rows):
+        written.append(save_figure(plot_classes(scenario, result), folder / "classes.png"))
+    return written
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
@@ -61,14 +64,18 @@ def _cmd_map(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return EXIT_INTERRUPTED
     bar.close()
-    write_map_figures(scenario, result, folder)
-    print(summary(result) + f"; written to {folder}/ (map.csv, map.npz, feasibility.png, gap.png)")
+    figures = write_map_figures(scenario, result, folder)
+    print(summary(result) + f"; written to {folder}/ (map.csv, map.npz, {', '.join(f.name for f in figures)})")
     return 0
 
 
 def summary(result: MapResult) -> str:
     gaps = sorted(r.gap for r in result.rows if r.success and math.isfinite(r.gap))
-    return (f"{result.spec.method} map of {len(result.rows)} starts: success {result.success_rate * 100:.1f} %, "
+    classes = {k: sum(r.class_ == k for r in result.rows) for k in ("feasible", "infeasible", "unknown")}
+    optimal = sum(r.success and r.steps == r.steps_lower_bound for r in result.rows)
+    proof = (f"feasible {classes['feasible']}, infeasible (proven) {classes['infeasible']}, unknown "
+             f"{classes['unknown']}; fewest steps proven for {optimal}, ") if any(r.class_ for r in result.rows) else ""
+    return (f"{result.spec.method} map of {len(result.rows)} starts: {proof}success {result.success_rate * 100:.1f} %, "
             + (f"median gap {gaps[len(gaps) // 2] * 100:.3f} %, worst {gaps[-1] * 100:.3f} %, " if gaps else "")
             + f"{result.seconds:.2f} s")
 

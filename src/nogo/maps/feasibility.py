@@ -208,8 +208,11 @@ class _PlanJob:
 def _row(ij, xy, p: Plan, exact_time: float) -> MapRow:
     ok = bool(p.success)
     gap = p.travel_time / exact_time - 1 if ok and exact_time > 0 else (0.0 if ok else math.nan)
+    steps, bound = p.details.get("steps"), p.details.get("steps_lower_bound")
     return MapRow(int(ij[0]), int(ij[1]), float(xy[0]), float(xy[1]), ok, p.reason,
-                  float(p.travel_time) if ok else math.nan, float(exact_time), float(gap), float(p.compute_seconds))
+                  float(p.travel_time) if ok else math.nan, float(exact_time), float(gap), float(p.compute_seconds),
+                  math.nan if steps is None else float(steps), math.nan if bound is None else float(bound),
+                  str(p.details.get("class", "")))
 
 
 def _save_arrays(folder: Path, result: MapResult) -> None:

@@ -43,16 +43,24 @@ class MapRow:
     gap: float
     """travel_time / exact_time - 1; nan where it failed."""
     compute_seconds: float
+    steps: float = float("nan")
+    """Steps of a rollout (agents, pursuit, the vehicle reference's path); nan for other planners."""
+    steps_lower_bound: float = float("nan")
+    """The vehicle reference: proven fewest steps to the neighbourhood (a bound where not closed)."""
+    class_: str = ""
+    """The vehicle reference: ``feasible``, ``infeasible`` (proven) or ``unknown``; column ``class``."""
 
 
-COLUMNS = tuple(f.name for f in fields(MapRow))
+FIELDS = tuple(f.name for f in fields(MapRow))
+COLUMNS = tuple(name.rstrip("_") for name in FIELDS)
+"""The header of map.csv (a field's trailing underscore, which dodges a Python keyword, left out)."""
 _TYPES = {f.name: f.type for f in fields(MapRow)}
 
 
 def _parse(record: dict[str, str]) -> MapRow:
     values: dict[str, Any] = {}
-    for name in COLUMNS:
-        text = record[name]
+    for name, column in zip(FIELDS, COLUMNS):
+        text = record[column]
         kind = _TYPES[name]
         if kind == "int":
             values[name] = int(text)

@@ -107,6 +107,9 @@ register(Method("ps", "nogo.planners.ps.planner:PSPlanner", "nogo.planners.ps.co
                 "multi-interval LGL pseudo-spectral optimal control (CasADi / IPOPT)", False, "casadi"))
 register(Method("pursuit", "nogo.planners.pursuit:PursuitPlanner", "nogo.planners.pursuit:PursuitConfig", "step",
                 "reference controller: heads along the exact path's first leg within the turn limit", True))
+register(Method("vehicle", "nogo.planners.discrete:VehiclePlanner", "nogo.planners.discrete:VehicleConfig", "step",
+                "the step vehicle's reference: feasible (a path) / infeasible (a proof) / unknown, fewest steps "
+                "with a proven lower bound", False))
 for _algo in ("ddpg", "td3", "sac"):
     register(Method(_algo, "nogo.planners.rl:RLPlanner", "nogo.planners.rl:AgentConfig", "step",
                     f"a trained {_algo.upper()} agent (nogo train --algo {_algo}) rolled out", True,

@@ -1,0 +1,312 @@
+"""The step vehicle's own reference (``method="vehicle"``): from each start and heading, is the goal's
+neighbourhood reachable at all, and in how few steps, each answer with a certificate.
+
+- **Feasible** needs a path: a judged rollout of the vehicle (the pursuit controller's, or one found by the
+  search below), one point a step.
+- **Infeasible** needs a proof. The turn sequences of the next k steps are covered by boxes (each step's turn
+  range [-max_turn, max_turn] split into pieces); for a box, every trajectory in it stays within rho_j of the
+  trajectory of the box's mid turns at step j, where rho_j = L sum_{i <= j} min(h_i, 2) and h_i is the half
+  width of the heading interval after step i (|e^{i phi} - e^{i phi_mid}| <= |phi - phi_mid|). A box is dead at
+  step j when its whole disc lies inside a zone (its trajectories entered it) or outside the bounds, and no
+  trajectory in it can have reached the neighbourhood before (|p_i - goal| > goal_radius + L + rho_i for all
+  i <= j). When every box of some depth is dead, no turn sequence succeeds: the start is infeasible.
+- **Unknown** where neither was found within the search's budget; never "infeasible".
+- **Fewest steps**: the lower bound ceil((d - slack) / L), d the exact free-vehicle length to the
+  neighbourhood (no path of k steps of length L is shorter than d), and where a path of that many steps
+  exists the count is proven optimal. Otherwise a search over boxes, pruned where j + ceil((d(p_j) - rho_j -
+  slack) / L) exceeds the target (d is 1-Lipschitz along clear segments, so the exact d is used only where
+  the box's disc is clear of the zones, the straight distance elsewhere), proves that no shorter path exists
+  or finds one, within its budget; the bound reported is what was proven. A box one of whose trajectories may
+  have reached the neighbourhood is never refuted.
+
+The relaxations are sound because the exact planner ignores bounds and headings (it can only be shorter)
+and ``slack`` covers the judge's tolerance of 1e-6 per zone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from nogo.errors import NogoError
+from nogo.geometry import ZONE_TOLERANCE
+from nogo.planners.exact import exact_lengths_to_neighbourhood
+from nogo.planners.pursuit import PursuitPlanner
+from nogo.result import EVENTS, Plan, judge_path
+from nogo.scenario import Scenario, check_steps, with_start_unchecked
+from nogo.vehicle import initial_headings, step_vehicle
+
+CLASSES = ("feasible", "infeasible", "unknown")
+ROUNDING = 1e-9
+"""Added to rho each step, relative to the coordinates: covers the float rounding of the trajectories."""
+REACHED = EVENTS.index("reached")
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Options of the step vehicle's reference."""
+
+    steps: int | None = None
+    """Longest path looked for, steps; None: the scenario's ``max_steps``."""
+    splits: tuple[int, ...] = (4, 8, 16)
+    """Pieces each step's turn range is split into, tried coarse to fine until a proof closes."""
+    max_depth: int = 12
+    """Steps the infeasibility proof looks ahead."""
+    max_nodes: int = 300_000
+    """Largest number of boxes kept at one depth; past it the search stops (the answer stays unknown)."""
+
+    def __post_init__(self) -> None:
+        check_steps(self.steps)
+        if not self.splits or any(isinstance(k, bool) or not isinstance(k, int) or k < 1 for k in self.splits):
+            raise NogoError(f"splits must be whole numbers >= 1, got {self.splits!r}")
+        for name in ("max_depth", "max_nodes"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise NogoError(f"{name} must be a whole number >= 1, got {value!r}")
+
+
+class VehiclePlanner:
+    """Feasibility class, fewest steps and its proven lower bound, with the certificate path."""
+
+    stops_at_goal = True
+
+    def __init__(self, config: VehicleConfig | None = None, method: str = "vehicle", **options):
+        self.config = replace(config or VehicleConfig(), **options)
+        self.method = method
+
+    def plan(self, scenario: Scenario) -> Plan:
+        return self.plan_many(scenario, np.array([scenario.start]))[0]
+
+    def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
+        starts = np.atleast_2d(np.asarray(starts, dtype=float))
+        headings = initial_headings(scenario, starts) if headings is None else np.asarray(headings, dtype=float)
+        n_steps = self.config.steps or scenario.max_steps
+        paths = PursuitPlanner(steps=n_steps).plan_many(scenario, starts, headings)
+        lower = steps_lower_bound(scenario, starts)
+        plans = []
+        for i, (start, heading, path) in enumerate(zip(starts, headings, paths)):
+            s = with_start_unchecked(scenario, start, heading)
+            if path.success:
+                if path.details["steps"] > lower[i]:
+                    path, lower_i = self._fewest(s, path, int(lower[i]))
+                else:
+                    lower_i = int(lower[i])
+                plans.append(_certificate(self.method, path, "feasible", lower_i))
+                continue
+            verdict, found = prove_infeasible(s, self.config, n_steps)
+            if found is not None:
+                found, lower_i = self._fewest(s, found, int(lower[i]))
+                plans.append(_certificate(self.method, found, "feasible", lower_i))
+            else:
+                plans.append(_no_path(self.method, path, verdict, int(lower[i])))
+        return plans
+
+    def _fewest(self, scenario: Scenario, path: Plan, lower: int) -> tuple[Plan, int]:
+        """Lower the step count of ``path`` or prove it optimal, within the budget."""
+        steps = path.details["steps"]
+        while steps > lower:
+            better, proven = search_shorter(scenario, self.config, steps - 1, lower)
+            if better is None:
+                return path, max(lower, proven)
+            path, steps = better, better.details["steps"]
+        return path, lower
+
+
+def steps_lower_bound(scenario: Scenario, points: np.ndarray) -> np.ndarray:
+    """ceil((d - slack) / L) per point: no path of the step vehicle reaches the neighbourhood in fewer steps."""
+    d = _length_bound(scenario, points)
+    return np.maximum(np.ceil((d - _slack(scenario)) / scenario.step_length - 1e-9), 0.0)
+
+
+def _slack(scenario: Scenario) -> float:
+    return 10 * ZONE_TOLERANCE * len(scenario.zones)
+
+
+def _length_bound(scenario: Scenario, points: np.ndarray) -> np.ndarray:
+    """A lower bound of the length of any clear path from each point to the neighbourhood: the exact one where
+    it is vectorised (one zone), the straight distance otherwise; 0 inside a zone."""
+    points = np.atleast_2d(points)
+    goal = np.asarray(scenario.goal, dtype=float)
+    straight = np.maximum(np.linalg.norm(points - goal, axis=1) - scenario.goal_radius, 0.0)
+    if len(scenario.zones) != 1:
+        return straight
+    z = scenario.zones[0]
+    if math.dist(scenario.goal, z.center) ** 2 - z.radius**2 < scenario.goal_radius**2:
+        return straight  # the closed form to the neighbourhood needs a straight last leg of goal_radius
+    with np.errstate(invalid="ignore"):
+        exact = exact_lengths_to_neighbourhood(scenario, np.clip(points, -1e8, 1e8))
+    return np.where(np.isfinite(exact), np.maximum(exact, straight), straight)
+
+
+# ---- boxes of turn sequences ------------------------------------------------------------------------------
+
+
+@dataclass
+class _Boxes:
+    """One depth of the search: per box, the trajectory of its mid turns and how far any other can be."""
+
+    pos: np.ndarray       # (n, 2) mid position
+    phi: np.ndarray       # (n,) mid heading
+    half: np.ndarray      # (n,) half width of the heading interval
+    rho: np.ndarray       # (n,) radius around pos holding every trajectory of the box
+    clean: np.ndarray     # (n,) the mid trajectory itself has had no event yet
+    reachable: np.ndarray  # (n,) some trajectory of the box may already have reached the neighbourhood
+    actions: np.ndarray   # (n, depth) the mid turns
+
+    def take(self, keep: np.ndarray) -> _Boxes:
+        return _Boxes(*(getattr(self, f)[keep] for f in
+                        ("pos", "phi", "half", "rho", "clean", "reachable", "actions")))
+
+
+def _root(scenario: Scenario) -> _Boxes:
+    return _Boxes(np.array([scenario.start], dtype=float), np.array([float(scenario.start_heading)]),
+                  np.zeros(1), np.zeros(1), np.ones(1, dtype=bool), np.zeros(1, dtype=bool), np.zeros((1, 0)))
+
+
+def _expand(scenario: Scenario, boxes: _Boxes, k: int) -> tuple[_Boxes, np.ndarray]:
+    """Each box split into k children by the next turn; returns them and where each mid trajectory reached."""
+    a_max = scenario.max_turn
+    width = 2 * a_max / k
+    mids = -a_max + (np.arange(k) + 0.5) * width
+    n = len(boxes.pos)
+    pos, phi = np.repeat(boxes.pos, k, axis=0), np.repeat(boxes.phi, k)
+    turns = np.tile(mids, n)
+    o = step_vehicle(scenario).step(pos, phi, turns)
+    half = np.repeat(boxes.half, k) + width / 2
+    rho = np.repeat(boxes.rho, k) + scenario.step_length * np.minimum(half, 2.0) + ROUNDING * (
+        1.0 + np.abs(o.positions).max(axis=1))
+    clean = np.repeat(boxes.clean, k) & (o.events < 0)
+    reached_now = np.repeat(boxes.clean, k) & (o.events == REACHED)
+    goal = np.asarray(scenario.goal, dtype=float)
+    may = np.linalg.norm(o.positions - goal, axis=1) <= scenario.goal_radius + scenario.step_length + rho
+    reachable = np.repeat(boxes.reachable, k) | may
+    actions = np.hstack([np.repeat(boxes.actions, k, axis=0), o.actions[:, None]])
+    return _Boxes(o.positions, o.headings, half, rho, clean, reachable, actions), reached_now
+
+
+def _dead(scenario: Scenario, boxes: _Boxes) -> np.ndarray:
+    """Boxes all of whose trajectories have failed by now (and none can have reached the goal first)."""
+    inside = np.zeros(len(boxes.pos), dtype=bool)
+    for z in scenario.zones:
+        d = np.linalg.norm(boxes.pos - np.asarray(z.center), axis=1)
+        inside |= d + boxes.rho < z.radius - ZONE_TOLERANCE
+    (x0, x1), (y0, y1) = scenario.bounds
+    x, y, r = boxes.pos[:, 0], boxes.pos[:, 1], boxes.rho
+    outside = (x + r < x0) | (x - r > x1) | (y + r < y0) | (y - r > y1)
+    return (inside | outside) & ~boxes.reachable
+
+
+def _replay(scenario: Scenario, boxes: _Boxes, i: int, n_steps: int) -> Plan | None:
+    """The judged path of box i's mid turns followed by the pursuit controller; None where it fails."""
+    head = _mid_path(scenario, boxes.actions[i])
+    if len(head[0]) - 1 < boxes.actions.shape[1]:  # the mid trajectory ended early: reached or failed
+        return _path(scenario, *head)
+    rest = PursuitPlanner(steps=max(n_steps - len(head[1]), 1)).plan_many(
+        scenario, boxes.pos[i:i + 1], boxes.phi[i:i + 1])[0]
+    if not rest.success:
+        return None
+    return _path(scenario, np.vstack([head[0], rest.points[1:]]), np.concatenate([head[1], rest.details["actions"]]))
+
+
+def _path(scenario: Scenario, pts: np.ndarray, actions: np.ndarray) -> Plan | None:
+    verdict = judge_path(scenario, pts, stop_at_goal=True)
+    if not verdict.success:
+        return None
+    k = len(pts) - 1
+    return Plan("vehicle", pts, np.arange(k + 1) * scenario.dt, True, "reached", float(np.linalg.norm(
+        np.diff(pts, axis=0), axis=1).sum()), k * scenario.dt, 0.0, {"steps": k, "actions": np.asarray(actions)})
+
+
+def prove_infeasible(scenario: Scenario, config: VehicleConfig, n_steps: int) -> tuple[str, Plan | None]:
+    """('infeasible', None) with a proof, ('feasible', path) where a path turned up, else ('unknown', None)."""
+    for k in config.splits:
+        boxes = _root(scenario)
+        for depth in range(1, config.max_depth + 1):
+            boxes, reached = _expand(scenario, boxes, k)
+            if reached.any():
+                found = _path(scenario, *_mid_path(scenario, boxes.actions[int(np.argmax(reached))]))
+                if found is not None:
+                    return "feasible", found
+            boxes = boxes.take(~_dead(scenario, boxes))
+            if len(boxes.pos) == 0:
+                return "infeasible", None
+            if len(boxes.pos) * k > config.max_nodes:
+                break
+        for i in _spread(boxes, 64):
+            found = _replay(scenario, boxes, int(i), n_steps)
+            if found is not None:
+                return "feasible", found
+    return "unknown", None
+
+
+def _spread(boxes: _Boxes, n: int) -> np.ndarray:
+    """Up to n of the live boxes whose mid trajectory is still clean, spread over them."""
+    live = np.flatnonzero(boxes.clean)
+    return live[np.linspace(0, len(live) - 1, min(n, len(live))).astype(int)] if len(live) else live
+
+
+def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower: int) -> tuple[Plan | None, int]:
+    """A path of at most ``target`` steps, or the best lower bound proven when there is none (``target + 1``
+    when every box was refuted). A box is refuted when all its trajectories have failed, or when every one
+    still running needs more than ``target`` steps in all; a box one of whose trajectories may have reached the
+    neighbourhood is never refuted (it stays open, and bounds the answer by the step it may have reached at)."""
+    proven = lower
+    for k in config.splits:
+        boxes, bound = _root(scenario), target + 1
+        for depth in range(1, target + 1):
+            boxes, reached = _expand(scenario, boxes, k)
+            if reached.any():
+                found = _path(scenario, *_mid_path(scenario, boxes.actions[int(np.argmax(reached))]))
+                if found is not None:
+                    return found, lower
+            if boxes.reachable.any():
+                bound = min(bound, depth)  # some trajectory may have reached here: nothing proven beyond
+                boxes = boxes.take(~boxes.reachable)
+            need = _steps_needed(scenario, boxes)
+            keep = ~_dead(scenario, boxes) & (depth + need <= target)
+            boxes = boxes.take(keep)
+            if len(boxes.pos) == 0:
+                break
+            if len(boxes.pos) * k > config.max_nodes:
+                bound = min(bound, depth + int(need[keep].min()))
+                break
+        proven = max(proven, bound)
+        if bound > target:
+            return None, target + 1
+    return None, proven
+
+
+def _steps_needed(scenario: Scenario, boxes: _Boxes) -> np.ndarray:
+    """Steps every trajectory of each box still needs: the length bound at the mid point less rho (the exact
+    one only where the box's disc is clear of every zone, since it is 1-Lipschitz only along clear segments;
+    the straight distance to the neighbourhood elsewhere)."""
+    clear = np.ones(len(boxes.pos), dtype=bool)
+    for z in scenario.zones:
+        clear &= np.linalg.norm(boxes.pos - np.asarray(z.center), axis=1) - boxes.rho > z.radius
+    goal = np.asarray(scenario.goal, dtype=float)
+    straight = np.maximum(np.linalg.norm(boxes.pos - goal, axis=1) - scenario.goal_radius, 0.0)
+    d = np.where(clear, _length_bound(scenario, boxes.pos), straight) - boxes.rho - _slack(scenario)
+    return np.maximum(np.ceil(d / scenario.step_length - 1e-9), 0.0).astype(int)
+
+
+def _mid_path(scenario: Scenario, actions: np.ndarray):
+    traj = step_vehicle(scenario).drive(lambda pos, phi, k: np.full(len(pos), actions[k]), [scenario.start],
+                                        [scenario.start_heading], len(actions))
+    k = int(traj.n_steps[0])
+    return traj.positions[0, :k + 1], traj.actions[0, :k]
+
+
+def _certificate(method: str, path: Plan, cls: str, lower: int) -> Plan:
+    steps = int(path.details["steps"])
+    details = dict(path.details, **{"class": cls, "steps": steps, "steps_lower_bound": lower,
+                                    "optimal": steps == lower})
+    return replace(path, method=method, details=details)
+
+
+def _no_path(method: str, path: Plan, cls: str, lower: int) -> Plan:
+    start = np.asarray(path.points[:1], dtype=float)
+    reason = "infeasible" if cls == "infeasible" else "unknown"
+    return Plan(method, start, np.zeros(1), False, reason, math.nan, math.nan, 0.0,
+                {"class": cls, "steps": None, "steps_lower_bound": lower, "pursuit_reason": path.reason})

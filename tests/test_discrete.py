@@ -1,0 +1,120 @@
+"""The step vehicle's reference: classes with proofs, fewest steps with bounds, against hand-made cases and
+a brute force over turn sequences written here from the paper's equations."""
+
+import math
+
+import numpy as np
+import pytest
+
+from nogo.planners import plan, plan_many
+from nogo.planners.discrete import VehicleConfig, steps_lower_bound
+from nogo.scenario import Scenario, Zone
+
+
+def test_heading_straight_into_a_zone_with_a_small_turn_limit_is_infeasible():
+    # from (0, 260) heading due south at a radius-240 zone, turning at most 0.05 rad a step: after one step of
+    # 50 the vehicle is at y <= 260 - 50 cos(0.05) < 240, inside the zone, whatever it does
+    s = Scenario(start=(0.0, 260.0), start_heading=-math.pi / 2, max_turn=0.05)
+    p = plan(s, "vehicle")
+    assert not p.success and p.reason == "infeasible" and p.details["class"] == "infeasible"
+    wide = ((-3000.0, 3000.0), (-3000.0, 3000.0))  # its turn radius is about 1000: it needs room
+    east = plan(Scenario(start=(0.0, 260.0), start_heading=0.0, max_turn=0.05, max_steps=400, bounds=wide),
+                "vehicle")
+    assert east.details["class"] == "feasible" and east.success  # tangent to the zone: it gets round
+
+
+def test_a_clear_straight_start_is_proven_optimal():
+    s = Scenario(start=(-500.0, -400.0))  # 300 from the goal, straight: 250 to the neighbourhood, 5 steps
+    p = plan(s, "vehicle")
+    assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 5 and p.details["optimal"]
+    assert len(p.points) == 6 and p.travel_time == 5 * s.dt
+
+
+def test_the_papers_start_takes_21_steps_proven():
+    p = plan(Scenario(), "vehicle")
+    assert p.details["steps"] == p.details["steps_lower_bound"] == 21  # 1003.497 / 50 = 20.07
+
+
+def test_lower_bound_is_the_exact_length_in_steps():
+    s = Scenario()
+    lb = steps_lower_bound(s, np.array([[400.0, 400.0], [-500.0, -400.0], [-200.0, -400.0]]))
+    assert lb.tolist() == [21.0, 5.0, 0.0]
+
+
+def _brute_force(s: Scenario, start, heading, turns, depth: int, n_steps: int):
+    """Fewest steps to the neighbourhood over every sequence of ``depth`` turns from ``turns`` followed by
+    straight flight or full turns, by the paper's eqs. (6)-(7) and a segment test written here; None: none."""
+    c, r = np.asarray(s.zones[0].center), s.zones[0].radius
+    goal = np.asarray(s.goal)
+    grids = np.meshgrid(*([turns] * depth), indexing="ij")
+    prefix = np.stack([g.ravel() for g in grids], axis=1)
+    tails = [np.zeros(n_steps), np.full(n_steps, s.max_turn), np.full(n_steps, -s.max_turn)]
+    best = None
+    for tail in tails:
+        seq = np.hstack([prefix, np.tile(tail, (len(prefix), 1))])[:, :n_steps]
+        pos = np.tile(np.asarray(start, float), (len(seq), 1))
+        phi = np.full(len(seq), heading)
+        alive = np.ones(len(seq), dtype=bool)
+        for k in range(n_steps):
+            phi = phi + seq[:, k]
+            new = pos + s.step_length * np.column_stack([np.cos(phi), np.sin(phi)])
+            d = new - pos
+            for centre, radius, is_goal in ((c, r - 1e-6, False), (goal, s.goal_radius, True)):
+                w = pos - centre
+                t = np.clip(-(d * w).sum(1) / (d * d).sum(1), 0, 1)
+                dist = np.hypot(*(w + t[:, None] * d).T)
+                if is_goal:
+                    hit = alive & (dist <= radius)
+                    if hit.any():
+                        best = k + 1 if best is None else min(best, k + 1)
+                    alive &= ~hit
+                else:
+                    alive &= dist >= radius
+            (x0, x1), (y0, y1) = s.bounds
+            alive &= (new[:, 0] >= x0) & (new[:, 0] <= x1) & (new[:, 1] >= y0) & (new[:, 1] <= y1)
+            pos = new
+    return best
+
+
+def test_classes_and_bounds_agree_with_a_brute_force():
+    s = Scenario()
+    angles = np.linspace(-0.3, 1.9, 12)
+    starts = np.column_stack([255.0 * np.cos(angles), 255.0 * np.sin(angles)])
+    plans = plan_many(s, starts, "vehicle", steps=48)
+    heads = np.arctan2(s.goal[1] - starts[:, 1], s.goal[0] - starts[:, 0])
+    turns = np.linspace(-s.max_turn, s.max_turn, 7)
+    classes = set()
+    for start, heading, p in zip(starts, heads, plans):
+        brute = _brute_force(s, start, heading, turns, 4, 48)
+        classes.add(p.details["class"])
+        if p.details["class"] == "infeasible":
+            assert brute is None, start
+        if brute is not None:
+            assert p.details["steps_lower_bound"] <= brute, start
+            assert p.success and p.details["steps"] <= brute or p.details["steps"] - brute <= 2
+        if p.success:
+            assert p.details["steps_lower_bound"] <= p.details["steps"]
+    assert classes == {"feasible", "infeasible"}
+
+
+def test_a_search_too_small_says_unknown_never_infeasible():
+    s = Scenario(start=(240.0, 100.0))  # beside the zone heading into it: it takes a few steps to prove
+    proven = plan(s, "vehicle")
+    assert proven.details["class"] == "infeasible"
+    tiny = plan(s, "vehicle", splits=(1,), max_depth=1)
+    assert tiny.details["class"] == "unknown" and tiny.reason == "unknown"
+
+
+def test_bad_options_are_refused():
+    from nogo.errors import NogoError
+    for kwargs in ({"splits": ()}, {"splits": (0,)}, {"max_depth": 0}, {"max_nodes": -1}, {"steps": 0}):
+        with pytest.raises(NogoError):
+            VehicleConfig(**kwargs)
+
+
+def test_several_zones():
+    s = Scenario(start=(500.0, 450.0), goal=(-450.0, -400.0),
+                 zones=(Zone((0.0, 0.0), 180.0), Zone((-300.0, -150.0), 90.0)))
+    p = plan(s, "vehicle", steps=48)
+    assert p.success and p.details["steps_lower_bound"] <= p.details["steps"]
+    assert p.details["steps_lower_bound"] >= math.ceil((math.dist(s.start, s.goal) - s.goal_radius) / 50 - 1e-9)
