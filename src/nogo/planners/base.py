@@ -156,6 +156,29 @@ def _check_scenario(scenario) -> None:
                         f"{type(scenario).__name__}")
 
 
+class ConfiguredPlanner:
+    """What planners share: a frozen config of options (``config_class``), made from a config and/or keyword
+    options, and the registry name they were made under."""
+
+    config_class: type
+    stops_at_goal: bool
+
+    default_method = ""
+
+    def __init__(self, config=None, method: str | None = None, **options):
+        self.config = dataclasses.replace(config or self.config_class(), **options)
+        self.method = method or self.default_method
+
+    def plan(self, scenario: Scenario) -> Plan:
+        """The path from the scenario's start: ``plan_many`` of that one start."""
+        return plan_start(self, scenario)
+
+
+def plan_start(planner, scenario: Scenario) -> Plan:
+    """``plan`` of a vectorised planner: its ``plan_many`` from the scenario's start."""
+    return planner.plan_many(scenario, np.array([scenario.start], dtype=float))[0]
+
+
 def plan_each(planner, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None) -> list[Plan]:
     """``plan_many`` as a loop of ``plan`` (for planners that solve one start at a time)."""
     out = []

@@ -34,6 +34,7 @@ from nogo.errors import NogoError
 from nogo.geometry import ZONE_TOLERANCE
 from nogo.planners.exact import exact_lengths_to_neighbourhood
 from nogo.planners.pursuit import PursuitPlanner
+from nogo.planners.base import ConfiguredPlanner
 from nogo.result import EVENTS, Plan, judge_path
 from nogo.scenario import Scenario, check_steps, with_start_unchecked
 from nogo.vehicle import initial_headings, step_vehicle
@@ -67,17 +68,12 @@ class VehicleConfig:
                 raise NogoError(f"{name} must be a whole number >= 1, got {value!r}")
 
 
-class VehiclePlanner:
+class VehiclePlanner(ConfiguredPlanner):
     """Feasibility class, fewest steps and its proven lower bound, with the certificate path."""
 
+    config_class = VehicleConfig
+    default_method = "vehicle"
     stops_at_goal = True
-
-    def __init__(self, config: VehicleConfig | None = None, method: str = "vehicle", **options):
-        self.config = replace(config or VehicleConfig(), **options)
-        self.method = method
-
-    def plan(self, scenario: Scenario) -> Plan:
-        return self.plan_many(scenario, np.array([scenario.start]))[0]
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         starts = np.atleast_2d(np.asarray(starts, dtype=float))

@@ -21,6 +21,7 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
+from nogo.planners.base import ConfiguredPlanner
 from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, route_states, sample_route, tangent_angle
 from nogo.planners.visibility import graph_route
 from nogo.result import Plan, failed_plan, judge_path, path_plan
@@ -41,14 +42,12 @@ class ExactConfig:
             raise NogoError(f"arc_step must be radians in [1e-4, 0.5], got {self.arc_step!r}")
 
 
-class ExactPlanner:
+class ExactPlanner(ConfiguredPlanner):
     """Shortest path around the zones for the free vehicle (the start heading plays no part)."""
 
+    config_class = ExactConfig
+    default_method = "exact"
     stops_at_goal = False
-
-    def __init__(self, config: ExactConfig | None = None, method: str = "exact", **options):
-        self.config = dataclasses.replace(config or ExactConfig(), **options)
-        self.method = method
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         """One shortest path per start: one zone, the closed form and its polygon for all starts at once;
@@ -56,10 +55,6 @@ class ExactPlanner:
         if len(scenario.zones) == 1:
             return self._single_zone_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
         return [self._graph_plan(with_start_unchecked(scenario, p, scenario.start_heading)) for p in starts]
-
-    def plan(self, scenario: Scenario) -> Plan:
-        """The shortest path from ``scenario.start`` to ``scenario.goal``."""
-        return self.plan_many(scenario, np.array([scenario.start]))[0]
 
     def _single_zone_plans(self, scenario: Scenario, starts: np.ndarray) -> list[Plan]:
         """Straight where clear, else tangent - arc - tangent on the shorter side, the arc drawn as its

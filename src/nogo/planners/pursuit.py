@@ -16,6 +16,7 @@ import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, wrap_angle
 from nogo.planners.exact import shortest_route
+from nogo.planners.base import ConfiguredPlanner
 from nogo.result import EVENTS, Plan
 from nogo.scenario import Scenario, check_steps, with_start_unchecked
 from nogo.vehicle import Trajectories, step_vehicle, trajectory_plans
@@ -72,17 +73,12 @@ def pursue(scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None, 
     return step_vehicle(scenario).drive(controller, starts, headings, n_steps)
 
 
-class PursuitPlanner:
+class PursuitPlanner(ConfiguredPlanner):
     """The reference controller as a planner; a rollout, judged as one (first event decides)."""
 
+    config_class = PursuitConfig
+    default_method = "pursuit"
     stops_at_goal = True
-
-    def __init__(self, config: PursuitConfig | None = None, method: str = "pursuit", **options):
-        self.config = replace(config or PursuitConfig(), **options)
-        self.method = method
-
-    def plan(self, scenario: Scenario) -> Plan:
-        return self.plan_many(scenario, np.array([scenario.start]))[0]
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         starts = np.atleast_2d(np.asarray(starts, dtype=float))

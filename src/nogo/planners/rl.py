@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from nogo.errors import NogoError
+from nogo.planners.base import plan_start
 from nogo.result import Plan
 from nogo.rl.agent import Agent, check_scenario, load_agent
 from nogo.rl.rollout import rollout, to_plans
@@ -49,7 +50,7 @@ class RLPlanner:
         self.policy = self.agent.policy
 
     def plan(self, scenario: Scenario) -> Plan:
-        return self.plan_many(scenario, np.array([scenario.start]))[0]
+        return plan_start(self, scenario)
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         """One batched rollout from every start (one policy forward per step for all of them)."""

@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from nogo.planners.base import plan_each
+from nogo.planners.base import ConfiguredPlanner, plan_each
 from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
 from nogo.result import Plan, failed_plan, path_plan
@@ -55,15 +55,13 @@ class Solution:
         return self.status in CONVERGED
 
 
-class PSPlanner:
+class PSPlanner(ConfiguredPlanner):
     """Multi-interval LGL pseudo-spectral planner for the free vehicle (a fixed ``start_heading`` pins the
     initial velocity's direction)."""
 
+    config_class = PSConfig
+    default_method = "ps"
     stops_at_goal = False
-
-    def __init__(self, config: PSConfig | None = None, method: str = "ps", **options):
-        self.config = replace(config or PSConfig(), **options)
-        self.method = method
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         """One solve per start (the NLP is built once and reused)."""
