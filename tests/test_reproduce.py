@@ -30,7 +30,7 @@ def test_every_file_the_report_names_exists(reproduction):
         assert f"]({path})" in md
     for key in ("fig2_heatmap", "fig3_stage1", "fig4_stage2", "fig5_feasible_specialised",
                 "fig6_feasible_general", "fig7_examples_specialised", "fig8_examples_general", "fig9_ps",
-                "feasible_ps", "feasible_exact", "overlay"):
+                "feasible_ps", "feasible_exact", "overlay", "vehicle_classes"):
         assert key in results["figures"]
     assert "data:image/png;base64," in (out / "report.html").read_text()
 
@@ -49,6 +49,16 @@ def test_results_json_numbers_match_the_tables(reproduction):
     assert exact["travel_time"] == pytest.approx(5.267487, abs=1e-6) and exact["gap"] == pytest.approx(0.0)
     assert by_method["PS fixed speed"]["gap"] < 1e-3
     assert saved["exact"]["travel_time_to_neighbourhood"] == pytest.approx(1003.4974855 / 200)
+    vehicle = by_method["vehicle optimum"]
+    assert vehicle["steps"] == vehicle["own_optimum_steps"] == 21 and vehicle["optimal_proven"]
+    for label in ("DDPG specialised", "DDPG general", "pursuit"):
+        row = by_method[label]
+        assert row["own_vehicle"] == "step" and 0 <= row["vehicle_feasible_share"] <= 1
+        if row["steps"] is not None:
+            assert row["steps"] >= 21 and row["optimal_proven"] == (row["steps"] == 21)
+    assert by_method["PS fixed speed"]["own_vehicle"] == "free"
+    md = (out / "report.md").read_text()
+    assert "Why these figures differ" in md and "optimal (proven): 21 steps" in md
 
 
 def test_agents_are_reused(reproduction):

@@ -33,13 +33,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     options = method_options(args)
     result = plan(scenario, method=args.method, **options)
     optimum = exact_length(scenario)
+    reference = own_reference(scenario, result)
     if args.json:
         out = result.to_dict()
         out["scenario"] = scenario.name
         out["exact_length"] = optimum if math.isfinite(optimum) else None
+        if reference is not None:
+            out["vehicle_reference"] = {k: reference.details[k] for k in ("class", "steps", "steps_lower_bound")}
         print(json.dumps(out))
     else:
-        print(format_plan(scenario, result, optimum))
+        print(format_plan(scenario, result, optimum, reference))
     if args.plot:
         from nogo.plots import plot_plans, save_figure
         written = save_figure(plot_plans(scenario, [result]), args.plot)
@@ -48,7 +51,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def format_plan(scenario: Scenario, result: Plan, optimum: float) -> str:
+def own_reference(scenario: Scenario, result: Plan) -> Plan | None:
+    """For a rollout of the step vehicle (not the reference itself): the step vehicle's proven optimum."""
+    if not method(result.method).stops_at_goal or result.method == "vehicle":
+        return None
+    steps = result.details.get("steps", 0)
+    return plan(scenario, "vehicle", steps=max(scenario.max_steps, steps))
+
+
+def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Plan | None = None) -> str:
     """A few aligned lines for a person: outcome, length, time, gap in travel time to the exact optimum."""
     best_time = optimum / scenario.speed
     gap = (result.travel_time / best_time - 1) * 100 if math.isfinite(optimum) and result.success else math.nan
@@ -60,6 +71,7 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float) -> str:
         f"  exact optimum {optimum:.6f} long, {best_time:.6f} s (gap {gap:+.4f} %)" if math.isfinite(optimum)
         else "  exact optimum none: the goal cannot be reached",
         *_neighbourhood_line(scenario, result),
+        *_vehicle_lines(result, reference),
         f"  compute       {result.compute_seconds * 1e3:.3f} ms",
         f"  points        {len(result.points)}",
     ]
@@ -73,6 +85,32 @@ def _neighbourhood_line(scenario: Scenario, result: Plan) -> list[str]:
     best = exact_length_to_neighbourhood(scenario) / scenario.speed
     gap = (result.travel_time / best - 1) * 100 if result.success and best > 0 else math.nan
     return [f"  to the neighbourhood (r = {scenario.goal_radius:g}): exact {best:.6f} s (gap {gap:+.4f} %)"]
+
+
+def _vehicle_lines(result: Plan, reference: Plan | None) -> list[str]:
+    """The rollout against its own vehicle's optimum (the step vehicle's fewest steps, proven where closed)."""
+    d = result.details
+    if result.method == "vehicle":
+        bound = d["steps_lower_bound"]
+        if d["class"] != "feasible":
+            return [f"  step vehicle  {d['class']}" + (" (proven: every turn sequence fails)"
+                                                        if d["class"] == "infeasible" else "")]
+        proof = "optimal (proven)" if d["steps"] == bound else f"at least {bound} proven"
+        return [f"  step vehicle  {d['steps']} steps, {proof}"]
+    if reference is None:
+        return []
+    r = reference.details
+    if r["class"] != "feasible":
+        return [f"  step vehicle  {r['class']} from this start"]
+    closed = r["steps"] == r["steps_lower_bound"]
+    best = f"{r['steps']} steps" + (" (proven)" if closed else f" (at least {r['steps_lower_bound']} proven)")
+    if not result.success:
+        return [f"  step vehicle  optimum {best}"]
+    if d["steps"] <= r["steps_lower_bound"]:
+        verdict = "optimal (proven)"
+    else:
+        verdict = f"+{d['steps'] - r['steps']} steps" if closed else f"at most +{d['steps'] - r['steps_lower_bound']} steps"
+    return [f"  step vehicle  this path {d['steps']} steps, optimum {best}: {verdict}"]
 
 
 def _cmd_heatmap(args: argparse.Namespace) -> int:

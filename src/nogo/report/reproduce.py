@@ -22,7 +22,7 @@ from nogo.maps.feasibility import MapResult, MapSpec, run_map
 from nogo.planners import exact_length, plan, plan_many
 from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
-from nogo.plots import (plot_episode, plot_examples, plot_feasibility, plot_gap_map, plot_overlay, plot_ps_models,
+from nogo.plots import (plot_classes, plot_episode, plot_examples, plot_feasibility, plot_gap_map, plot_overlay, plot_ps_models,
                         plot_reward_heatmap, save_figure)
 from nogo.report.render import write_reports
 from nogo.result import Plan, jsonable
@@ -88,6 +88,19 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     return results
 
 
+def _own_vehicle(p: Plan, ref: Plan, rollout: bool) -> dict[str, Any]:
+    """How a plan compares with the optimum of the vehicle it drives."""
+    if not rollout:
+        return {"own_vehicle": "free", "own_optimum_steps": None, "steps": None, "steps_gap": None,
+                "optimal_proven": None}
+    optimum = ref.details["steps"] if ref.details["steps"] == ref.details["steps_lower_bound"] else None
+    steps = p.details["steps"] if p.success else None
+    return {"own_vehicle": "step", "own_optimum_steps": optimum, "steps": steps,
+            "own_lower_bound": ref.details["steps_lower_bound"],
+            "steps_gap": None if steps is None or optimum is None else steps - optimum,
+            "optimal_proven": steps is not None and steps == ref.details["steps_lower_bound"]}
+
+
 def _save(path: Path, out: Path) -> str:
     return str(path.relative_to(out))
 
@@ -140,6 +153,7 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
         "ps_fixed": MapSpec("ps", spacing=b.spacing, options={"speed": "fixed"}),
         "exact": MapSpec("exact", spacing=b.spacing),
         "pursuit": MapSpec("pursuit", spacing=b.spacing),
+        "vehicle": MapSpec("vehicle", spacing=b.spacing, steps=2 * s.max_steps),
     }
     maps = {}
     for name, spec in specs.items():
@@ -151,7 +165,8 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
 def _map_figures(s: Scenario, maps: dict[str, MapResult], out: Path) -> dict[str, str]:
     names = {"ddpg_specialised": "fig5_feasible_specialised", "ddpg_general": "fig6_feasible_general",
              "ps_fixed": "feasible_ps", "exact": "feasible_exact", "pursuit": "feasible_pursuit"}
-    figs = {}
+    figs = {"vehicle_classes": _save(save_figure(plot_classes(s, maps["vehicle"]), out / "vehicle_classes.png"),
+                                     out)}
     for name, key in names.items():
         r = maps[name]
         label = f"{name}: feasible from {r.success_rate * 100:.1f} % of {len(r.rows)} starts"
@@ -177,6 +192,7 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
                "PS fixed speed": plan(s, "ps", speed="fixed"), "PS max speed": plan(s, "ps", speed="max"),
                "exact": plan(s, "exact")}
     overlay["pursuit"] = plan(s, "pursuit")
+    overlay["vehicle optimum"] = plan(s, "vehicle")
     figs["overlay"] = _save(save_figure(plot_overlay(s, overlay, f"every planner from {s.start}"),
                                         out / "overlay.png"), out)
     figs["fig9_ps"] = _save(save_figure(plot_ps_models(s, overlay["PS fixed speed"], overlay["PS max speed"]),
@@ -185,7 +201,7 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
 
 
 MAP_OF = {"DDPG specialised": "ddpg_specialised", "DDPG general": "ddpg_general", "PS fixed speed": "ps_fixed",
-          "exact": "exact", "pursuit": "pursuit"}
+          "exact": "exact", "pursuit": "pursuit", "vehicle optimum": "vehicle"}
 TRAINING_OF = {"DDPG specialised": "specialised", "DDPG general": "general"}
 PAPER_OF = {"DDPG specialised": "DDPG 5.5 s (22 steps)", "PS fixed speed": "PS 5.54 s, about 8 s compute",
             "exact": "5.2675 s"}
@@ -193,17 +209,24 @@ PAPER_OF = {"DDPG specialised": "DDPG 5.5 s (22 steps)", "PS fixed speed": "PS 5
 
 def comparison_table(s: Scenario, overlay: dict[str, Plan], maps: dict[str, MapResult],
                      training: dict) -> list[dict[str, Any]]:
-    """One row per method: travel time from the paper's start, gap to the exact optimum (to the neighbourhood
-    for rollouts), median compute time per path over the grid, training time, grid success share."""
+    """One row per method: travel time from the paper's start; the gap to the optimum of its own vehicle (the
+    free vehicle's exact optimum for exact and PS; the step vehicle's proven fewest steps for rollouts) and to
+    the free exact optimum (to the neighbourhood for rollouts); median compute time per path over the grid;
+    training time; grid success share, and for rollouts the share of the step vehicle's feasible starts."""
     best = exact_length(s) / s.speed
     best_nbhd = exact_length_to_neighbourhood(s) / s.speed
+    ref_plan = overlay["vehicle optimum"]
+    feasible = {(r.ix, r.iy) for r in maps["vehicle"].rows if r.class_ == "feasible"}
     rows = []
     for label, p in overlay.items():
         rollout = method(p.method).stops_at_goal
         ref = best_nbhd if rollout else best
         m = maps.get(MAP_OF.get(label, ""))
         per_path = statistics.median(r.compute_seconds for r in m.rows) if m else p.compute_seconds
+        own = _own_vehicle(p, ref_plan, rollout)
+        reached = {(r.ix, r.iy) for r in m.rows if r.success} if m else set()
         rows.append({
+            **own, "vehicle_feasible_share": len(reached & feasible) / len(feasible) if rollout and m else None,
             "method": label, "success": p.success, "travel_time": p.travel_time if p.success else None,
             "reference": "exact to the neighbourhood" if rollout else "exact to the goal",
             "exact_time": ref, "gap": (p.travel_time / ref - 1) if p.success else None,
