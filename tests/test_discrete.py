@@ -118,3 +118,15 @@ def test_several_zones():
     p = plan(s, "vehicle", steps=48)
     assert p.success and p.details["steps_lower_bound"] <= p.details["steps"]
     assert p.details["steps_lower_bound"] >= math.ceil((math.dist(s.start, s.goal) - s.goal_radius) / 50 - 1e-9)
+
+
+@pytest.mark.parametrize("heading", [0.0, math.pi / 2, math.pi, -math.pi / 2])
+def test_fixed_headings_on_a_coarse_grid(heading):
+    s = Scenario()
+    xs = np.arange(-500.0, 501.0, 125.0)
+    starts = np.array([(x, y) for x in xs for y in xs if math.hypot(x, y) > 245 and math.dist((x, y), s.goal) > 50])
+    plans = plan_many(s, starts, "vehicle", headings=np.full(len(starts), heading), steps=48)
+    for p in plans:
+        assert p.details["class"] in ("feasible", "infeasible", "unknown")
+        if p.success:
+            assert p.details["steps_lower_bound"] <= p.details["steps"] == len(p.points) - 1

@@ -57,12 +57,15 @@ class VehicleConfig:
     """Steps the infeasibility proof looks ahead."""
     max_nodes: int = 300_000
     """Largest number of boxes kept at one depth; past it the search stops (the answer stays unknown)."""
+    max_work: int = 300_000
+    """Most boxes the search for fewer steps may examine from one start (depths and splits together); the
+    infeasibility proof is bounded by ``max_depth`` and ``max_nodes`` alone."""
 
     def __post_init__(self) -> None:
         check_steps(self.steps)
         if not self.splits or any(isinstance(k, bool) or not isinstance(k, int) or k < 1 for k in self.splits):
             raise NogoError(f"splits must be whole numbers >= 1, got {self.splits!r}")
-        for name in ("max_depth", "max_nodes"):
+        for name in ("max_depth", "max_nodes", "max_work"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise NogoError(f"{name} must be a whole number >= 1, got {value!r}")
@@ -123,7 +126,9 @@ def _slack(scenario: Scenario) -> float:
 def _length_bound(scenario: Scenario, points: np.ndarray) -> np.ndarray:
     """A lower bound of the length of any clear path from each point to the neighbourhood: the exact one where
     it is vectorised (one zone), the straight distance otherwise; 0 inside a zone."""
-    points = np.atleast_2d(points)
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(points) == 0:
+        return np.zeros(0)
     goal = np.asarray(scenario.goal, dtype=float)
     straight = np.maximum(np.linalg.norm(points - goal, axis=1) - scenario.goal_radius, 0.0)
     if len(scenario.zones) != 1:
@@ -248,11 +253,12 @@ def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower
     when every box was refuted). A box is refuted when all its trajectories have failed, or when every one
     still running needs more than ``target`` steps in all; a box one of whose trajectories may have reached the
     neighbourhood is never refuted (it stays open, and bounds the answer by the step it may have reached at)."""
-    proven = lower
+    proven, work = lower, 0
     for k in config.splits:
         boxes, bound = _root(scenario), target + 1
         for depth in range(1, target + 1):
             boxes, reached = _expand(scenario, boxes, k)
+            work += len(boxes.pos)
             if reached.any():
                 found = _path(scenario, *_mid_path(scenario, boxes.actions[int(np.argmax(reached))]))
                 if found is not None:
@@ -265,12 +271,14 @@ def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower
             boxes = boxes.take(keep)
             if len(boxes.pos) == 0:
                 break
-            if len(boxes.pos) * k > config.max_nodes:
+            if len(boxes.pos) * k > config.max_nodes or work > config.max_work:
                 bound = min(bound, depth + int(need[keep].min()))
                 break
         proven = max(proven, bound)
         if bound > target:
             return None, target + 1
+        if work > config.max_work:
+            break
     return None, proven
 
 
