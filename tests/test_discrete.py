@@ -120,6 +120,7 @@ def test_several_zones():
     assert p.details["steps_lower_bound"] >= math.ceil((math.dist(s.start, s.goal) - s.goal_radius) / 50 - 1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("heading", [0.0, math.pi / 2, math.pi, -math.pi / 2])
 def test_fixed_headings_on_a_coarse_grid(heading):
     s = Scenario()
