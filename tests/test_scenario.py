@@ -144,3 +144,17 @@ def test_point_is_free(paper):
     assert not point_is_free(paper, (0.0, 239.9))
     assert not point_is_free(paper, (0.0, 240.0))
     assert not point_is_free(paper, (700.0, 0.0))
+
+
+def test_builtin_scenarios_load_and_are_listed(capsys):
+    from nogo.cli import main
+    from nogo.scenario import builtin_names
+    names = builtin_names()
+    assert names[0] == "paper" and {"three_zones", "separate", "narrow_gap", "goal_behind"} <= set(names)
+    assert builtin_scenario("paper") == Scenario()
+    assert all(len(builtin_scenario(n).zones) >= 2 for n in names if n != "paper")
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert all(n in out for n in names)
+    assert main(["plan", "--scenario", "narrow_gap", "--json"]) == 0
+    assert '"scenario": "narrow_gap"' in capsys.readouterr().out

@@ -11,6 +11,7 @@ import difflib
 import math
 import tomllib
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -95,11 +96,26 @@ class Scenario:
         return data
 
 
+BUILTIN_FOLDER = Path(__file__).parent / "scenarios"
+"""The built-in scenarios, one TOML file each (``scenarios/`` in the repository points here)."""
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios, the paper's first."""
+    names = sorted(p.stem for p in BUILTIN_FOLDER.glob("*.toml"))
+    return sorted(names, key=lambda n: n != "paper")
+
+
 def builtin_scenario(name: str = "paper") -> Scenario:
-    """A built-in scenario by name."""
-    if name not in BUILTIN:
-        raise ScenarioError("name", f"no built-in scenario {name!r}; known: {', '.join(sorted(BUILTIN))}")
-    return BUILTIN[name]
+    """A built-in scenario by name (:func:`builtin_names`)."""
+    if name not in builtin_names():
+        raise ScenarioError("name", f"no built-in scenario {name!r}; known: {', '.join(builtin_names())}")
+    return _builtin(name)
+
+
+@lru_cache(maxsize=None)
+def _builtin(name: str) -> Scenario:
+    return load_scenario(BUILTIN_FOLDER / f"{name}.toml")
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -330,8 +346,5 @@ def with_start_unchecked(scenario: Scenario, start, heading: float | None) -> Sc
     return s
 
 
-BUILTIN = {"paper": Scenario()}
-"""Built-in scenarios by name."""
-
-__all__ = ["Zone", "Scenario", "Point", "MAX_MAGNITUDE", "MIN_RADIUS", "MAX_STEPS", "builtin_scenario", "load_scenario", "scenario_from_dict", "point_is_free",
+__all__ = ["Zone", "Scenario", "Point", "MAX_MAGNITUDE", "MIN_RADIUS", "MAX_STEPS", "builtin_scenario", "builtin_names", "load_scenario", "scenario_from_dict", "point_is_free",
            "with_start_unchecked", "check_starts", "check_steps"]

@@ -19,7 +19,7 @@ from typing import Any, Iterable, Literal, Union
 
 from nogo.errors import NogoError
 from nogo.planners.base import METHODS
-from nogo.scenario import Scenario, builtin_scenario, load_scenario
+from nogo.scenario import Scenario, builtin_names, builtin_scenario, load_scenario
 
 EXIT_FAILURE = 1
 EXIT_BAD_INPUT = 2
@@ -56,14 +56,17 @@ def image_path(text: str) -> Path:
 
 
 def add_scenario_args(p: argparse.ArgumentParser, with_start: bool = True) -> None:
-    p.add_argument("--scenario", metavar="FILE.toml", help="scenario file (default: the built-in 'paper')")
+    p.add_argument("--scenario", metavar="FILE.toml|NAME", help="scenario file, or a built-in's name "
+                                                                   "(nogo scenarios; default: 'paper')")
     if with_start:
         p.add_argument("--start", nargs=2, type=float, metavar=("X", "Y"), help="override the start")
 
 
 def load_cli_scenario(args: argparse.Namespace) -> Scenario:
     """The scenario named on the command line, with ``--start`` applied."""
-    scenario = load_scenario(args.scenario) if args.scenario else builtin_scenario("paper")
+    name = args.scenario or "paper"
+    builtin = name in builtin_names() and not Path(name).exists()
+    scenario = builtin_scenario(name) if builtin else load_scenario(name)
     start = getattr(args, "start", None)
     return scenario.with_start(*start) if start else scenario
 

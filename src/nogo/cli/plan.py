@@ -11,7 +11,7 @@ from nogo.planners import exact_length, plan
 from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
 from nogo.result import Plan
-from nogo.scenario import Scenario
+from nogo.scenario import BUILTIN_FOLDER, Scenario, builtin_names, builtin_scenario
 
 
 def add_commands(sub) -> None:
@@ -21,6 +21,9 @@ def add_commands(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     p.add_argument("--plot", metavar="IMAGE", type=image_path, help="draw the zones, start, goal and path to this file")
     p.set_defaults(run=_cmd_plan)
+
+    c = sub.add_parser("scenarios", help="list the built-in scenarios (use one with --scenario NAME)")
+    c.set_defaults(run=_cmd_scenarios)
 
     h = sub.add_parser("heatmap", help="draw the reward over the plane (the paper's Fig. 2, w3 = 0)")
     add_scenario_args(h, with_start=False)
@@ -111,6 +114,14 @@ def _vehicle_lines(result: Plan, reference: Plan | None) -> list[str]:
     else:
         verdict = f"+{d['steps'] - r['steps']} steps" if closed else f"at most +{d['steps'] - r['steps_lower_bound']} steps"
     return [f"  step vehicle  this path {d['steps']} steps, optimum {best}: {verdict}"]
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    for name in builtin_names():
+        s = builtin_scenario(name)
+        print(f"{name:12} {len(s.zones)} zone{'s' if len(s.zones) > 1 else ' '}  start {list(s.start)}  "
+              f"goal {list(s.goal)}  exact {exact_length(s):.3f}  {BUILTIN_FOLDER / (name + '.toml')}")
+    return 0
 
 
 def _cmd_heatmap(args: argparse.Namespace) -> int:
