@@ -9,6 +9,7 @@ from scipy.spatial import ConvexHull
 from nogo.geometry import max_penetration, polyline_length
 from nogo.result import judge_path
 from nogo.planners import exact_length, exact_lengths, plan
+from nogo.planners.routes import chord_clear
 from nogo.scenario import Scenario, Zone
 
 from conftest import two_zone_row
@@ -85,8 +86,41 @@ def test_two_zones_in_a_row_known_answer():
 
 
 def test_graph_equals_closed_form_on_one_zone(paper):
-    from nogo.planners.exact import graph_route as _graph_route
-    assert _graph_route(paper).length == pytest.approx(exact_length(paper), abs=1e-9)
+    from nogo.planners.goal_graph import GoalGraph
+    from nogo.planners.visibility import graph_route
+    assert graph_route(paper).length == pytest.approx(exact_length(paper), abs=1e-9)
+    assert GoalGraph(paper.goal, paper.zones).lengths([paper.start])[0] == pytest.approx(exact_length(paper), abs=1e-9)
+
+
+def test_the_goal_graph_equals_the_graph_with_the_start_in_it():
+    """Several zones, overlapping ones too: joining the start-free graph from each start gives the per-start
+    graph's length (the independent construction of visibility.graph_route), and a route of that length."""
+    from nogo.planners.goal_graph import GoalGraph
+    from nogo.planners.routes import route_states
+    from nogo.planners.visibility import graph_route
+    rng = np.random.default_rng(0)
+    checked = 0
+    for _ in range(25):
+        zones = tuple(Zone((float(x), float(y)), float(r)) for x, y, r in
+                      zip(rng.uniform(-400, 400, 4), rng.uniform(-400, 400, 4), rng.uniform(40, 200, 4)))
+        goal = tuple(float(v) for v in rng.uniform(-550, 550, 2))
+        if any(math.dist(goal, z.center) <= z.radius for z in zones):
+            continue
+        graph = GoalGraph(goal, zones)
+        pts = np.array([p for p in rng.uniform(-600, 600, (20, 2)) if all(math.dist(p, z.center) > z.radius for z in zones)])
+        for p, length in zip(pts, graph.lengths(pts)):
+            s = Scenario(start=tuple(p), goal=goal, zones=zones, bounds=((-700.0, 700.0), (-700.0, 700.0)))
+            ref = graph_route(s)
+            straight = all(chord_clear(p, goal, z.center, z.radius - 1e-6) for z in zones)
+            expected = math.dist(p, goal) if straight else (math.inf if ref is None else ref.length)
+            assert length == pytest.approx(expected, rel=1e-9, abs=1e-9), (p, goal)
+            if math.isfinite(length):
+                route = graph.route(p)
+                ends, _, _ = route_states(route, np.array([0.0, route.length]))
+                assert np.allclose(ends, [p, goal], atol=1e-6)
+                assert sum(leg.length for leg in route.legs) == pytest.approx(length, rel=1e-12)
+                checked += 1
+    assert checked > 200
 
 
 def test_a_far_zone_changes_nothing(paper):

@@ -1,11 +1,12 @@
 """The exact planner: the true shortest path around circular zones for a vehicle with free heading.
 
 One zone: the straight line when it is clear, else tangent - arc - tangent on the shorter side (length
-sqrt(d_S^2 - r^2) + sqrt(d_G^2 - r^2) + r (theta - acos(r/d_S) - acos(r/d_G))). Several zones: Dijkstra on the
-tangent visibility graph, whose nodes are the tangent points of start and goal on every circle and of every
+sqrt(d_S^2 - r^2) + sqrt(d_G^2 - r^2) + r (theta - acos(r/d_S) - acos(r/d_G))). Several zones: the tangent
+visibility graph, whose nodes are the tangent points of start and goal on every circle and of every
 bitangent, and whose edges are the clear tangent segments and the clear arcs between neighbouring nodes on a
-circle. Tangent points and arcs inside another zone are left out, so overlapping zones are handled; a start or
-goal walled in gives ``reason="unreachable"``.
+circle; its start-free part is solved once per goal and zones (:mod:`nogo.planners.goal_graph`) and each
+start joins it by its own tangents. Tangent points and arcs inside another zone are left out, so
+overlapping zones are handled; a start or goal walled in gives ``reason="unreachable"``.
 
 Bounds are not obstacles here: a shortest path that leaves the bounds is judged ``out_of_bounds``.
 """
@@ -23,8 +24,8 @@ from nogo.errors import NogoError
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
 from nogo.planners.base import ConfiguredPlanner
 from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, route_states, sample_route, tangent_angle
-from nogo.planners.visibility import graph_route
-from nogo.result import Plan, failed_plan, judge_path, path_plan
+from nogo.planners.goal_graph import goal_graph
+from nogo.result import Plan, failed_plan, judge_paths, path_plan
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
 
 
@@ -54,7 +55,7 @@ class ExactPlanner(ConfiguredPlanner):
         several, the visibility graph per start."""
         if len(scenario.zones) == 1:
             return self._single_zone_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
-        return [self._graph_plan(with_start_unchecked(scenario, p, scenario.start_heading)) for p in starts]
+        return self._graph_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
 
     def _single_zone_plans(self, scenario: Scenario, starts: np.ndarray) -> list[Plan]:
         """Straight where clear, else tangent - arc - tangent on the shorter side, the arc drawn as its
@@ -107,19 +108,33 @@ class ExactPlanner(ConfiguredPlanner):
             plans.append(path_plan(self.method, points, times, per, length=float(lengths[i]), n_arcs=n_arcs))
         return plans
 
-    def _graph_plan(self, scenario: Scenario) -> Plan:
+    def _graph_plans(self, scenario: Scenario, starts: np.ndarray) -> list[Plan]:
+        """Several zones: every start's route from one join of the goal's graph, sampled, judged as a batch;
+        a corner of one zone's polygon may graze a neighbouring zone, so those are sampled finer and again."""
         t0 = time.perf_counter()
-        route = shortest_route(scenario)
-        if route is None:
-            return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0)
-        points, times = sample_route(route, scenario.speed, self.config.arc_step)
-        # A corner of one zone's polygon may graze a neighbouring zone: sample finer and retry.
-        for _ in range(2):
-            if judge_path(scenario, points, stop_at_goal=False).success:
+        routes = goal_graph(scenario.goal, scenario.zones).routes(starts)
+        per = (time.perf_counter() - t0) / max(len(starts), 1)
+        plans: list[Plan | None] = [None] * len(starts)
+        todo = [k for k, r in enumerate(routes) if r is not None]
+        for k, r in enumerate(routes):
+            if r is None:
+                plans[k] = failed_plan(self.method, with_start_unchecked(scenario, starts[k], None), "unreachable", per)
+        step = self.config.arc_step
+        for attempt in range(3):
+            sampled = {k: sample_route(routes[k], scenario.speed, step) for k in todo}
+            verdicts = judge_paths(scenario, [sampled[k][0] for k in todo], stop_at_goal=False)
+            left = []
+            for k, v in zip(todo, verdicts):
+                if v.success or attempt == 2:
+                    points, times = sampled[k]
+                    plans[k] = path_plan(self.method, points, times, per, length=routes[k].length,
+                                         n_arcs=sum(1 for leg in routes[k].legs if leg.zone >= 0))
+                else:
+                    left.append(k)
+            todo, step = left, step / 16
+            if not todo:
                 break
-            points, times = sample_route(route, scenario.speed, self.config.arc_step / 16)
-        return path_plan(self.method, points, times, time.perf_counter() - t0, length=route.length,
-                         n_arcs=sum(1 for leg in route.legs if leg.zone >= 0))
+        return plans
 
 
 def shortest_route(scenario: Scenario) -> Route | None:
@@ -130,7 +145,7 @@ def shortest_route(scenario: Scenario) -> Route | None:
         return Route((Leg(-1, start, start, goal, d),), d, scenario.zones)
     if len(scenario.zones) == 1:
         return _single_zone_route(scenario)
-    return graph_route(scenario)
+    return goal_graph(scenario.goal, scenario.zones).route(start)
 
 
 def exact_length(scenario: Scenario) -> float:
@@ -149,13 +164,9 @@ def exact_lengths(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
     if len(scenario.zones) == 1:
         lengths = _single_zone_lengths(starts, np.asarray(scenario.goal, float), centers[0], radii[0])
     else:
-        lengths = np.array([np.nan if bad else _graph_length(scenario, s) for s, bad in zip(starts, inside)])
+        lengths = np.full(len(starts), np.nan)
+        lengths[~inside] = goal_graph(scenario.goal, scenario.zones).lengths(starts[~inside])
     return np.where(inside, np.nan, lengths)
-
-
-def _graph_length(scenario: Scenario, start: np.ndarray) -> float:
-    route = shortest_route(with_start_unchecked(scenario, start, scenario.start_heading))
-    return math.inf if route is None else route.length
 
 
 def _single_zone_lengths(starts: np.ndarray, goal: np.ndarray, center: np.ndarray, r: float) -> np.ndarray:

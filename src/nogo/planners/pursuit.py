@@ -9,16 +9,16 @@ says no path was found this way. Used as the reference of which starts *can* suc
 
 from __future__ import annotations
 
-import math
+
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, wrap_angle
-from nogo.planners.exact import shortest_route
+from nogo.planners.goal_graph import goal_graph
 from nogo.planners.base import ConfiguredPlanner
 from nogo.result import EVENTS, Plan
-from nogo.scenario import Scenario, check_steps, with_start_unchecked
+from nogo.scenario import Scenario, check_steps
 from nogo.vehicle import Trajectories, step_vehicle, trajectory_plans
 
 VARIANTS = [(0, 0.0)] + [(k, side) for k in range(1, 5) for side in (1.0, -1.0)]
@@ -40,12 +40,8 @@ def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:
     """Heading of the first leg of the exact shortest path from each position to the goal."""
     goal = np.asarray(scenario.goal, dtype=float)
     if len(scenario.zones) > 1:
-        out = []
-        for p in positions:
-            route = shortest_route(with_start_unchecked(scenario, p, None))
-            target = route.legs[0].b if route is not None and route.legs[0].zone < 0 else goal
-            out.append(math.atan2(target[1] - p[1], target[0] - p[0]))
-        return np.array(out)
+        target = goal_graph(scenario.goal, scenario.zones).first_targets(positions)
+        return np.arctan2(target[:, 1] - positions[:, 1], target[:, 0] - positions[:, 0])
     z = scenario.zones[0]
     c, r = np.asarray(z.center, dtype=float), z.radius
     straight = np.arctan2(goal[1] - positions[:, 1], goal[0] - positions[:, 0])

@@ -30,9 +30,9 @@ def graph_route(scenario: Scenario) -> Route | None:
                 segments.append((end, add(*on_circle(z, a), i)))
     for i in range(len(zones)):
         for j in range(i + 1, len(zones)):
-            for p, q in _bitangents(zones[i], zones[j]):
+            for p, q in bitangents(zones[i], zones[j]):
                 segments.append((add(*p, i), add(*q, j)))
-    free = _free_nodes(nodes, zones)
+    free = free_nodes(nodes, zones)
     edges: list[list[tuple[int, float, int, float]]] = [[] for _ in nodes]
     seg = [(a, b) for a, b in segments if free[a] and free[b]]
     if seg:
@@ -47,7 +47,7 @@ def graph_route(scenario: Scenario) -> Route | None:
     return _dijkstra_route(nodes, edges, zones)
 
 
-def _bitangents(z1, z2):
+def bitangents(z1, z2):
     """The (up to four) common tangent segments of two circles, as pairs of tangent points."""
     (x1, y1), r1, (x2, y2), r2 = z1.center, z1.radius, z2.center, z2.radius
     d = math.hypot(x2 - x1, y2 - y1)
@@ -66,7 +66,7 @@ def _bitangents(z1, z2):
     return out
 
 
-def _free_nodes(nodes, zones) -> list[bool]:
+def free_nodes(nodes, zones) -> list[bool]:
     pts = np.array([n[:2] for n in nodes])
     centers = np.array([z.center for z in zones])
     radii = np.array([z.radius for z in zones]) - ZONE_TOLERANCE
@@ -81,17 +81,17 @@ def _add_arcs(nodes, free, zones, edges) -> None:
             continue
         ang = {k: math.atan2(nodes[k][1] - z.center[1], nodes[k][0] - z.center[0]) % TWO_PI for k in on}
         on.sort(key=ang.get)
-        blocked = _blocked_intervals(i, zones)
+        blocked = blocked_intervals(i, zones)
         for k, a in enumerate(on):
             b = on[(k + 1) % len(on)]
             turn = (ang[b] - ang[a]) % TWO_PI
-            if _arc_blocked(ang[a], turn, blocked):
+            if arc_blocked(ang[a], turn, blocked):
                 continue
             edges[a].append((b, z.radius * turn, i, turn))
             edges[b].append((a, z.radius * turn, i, -turn))
 
 
-def _blocked_intervals(i: int, zones) -> list[tuple[float, float]]:
+def blocked_intervals(i: int, zones) -> list[tuple[float, float]]:
     """Angular intervals (start, width) of circle i that lie inside another zone."""
     zi, out = zones[i], []
     for j, zj in enumerate(zones):
@@ -108,7 +108,7 @@ def _blocked_intervals(i: int, zones) -> list[tuple[float, float]]:
     return out
 
 
-def _arc_blocked(start: float, turn: float, blocked) -> bool:
+def arc_blocked(start: float, turn: float, blocked) -> bool:
     for b_start, width in blocked:
         s = (start - b_start) % TWO_PI
         if s < width or s + turn > TWO_PI:

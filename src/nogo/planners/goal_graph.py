@@ -1,0 +1,212 @@
+"""Exact shortest paths to the goal from many starts among several zones, with the graph built once.
+
+The tangent visibility graph without the start (the goal's tangent points on every circle, every bitangent,
+the clear arcs between neighbouring points of a circle) does not depend on the start: it is solved once,
+backwards from the goal, for the distance D(N) of every node N. A start p then joins it by itself: straight to
+the goal where that is clear, or along a clear tangent to a circle, touching it at T on side s, round the
+circle in the direction s to the first node N met (an arc that meets a covered stretch of the circle first is
+no way), and on from N: |p - T| + r * arc(T, N) + D(N), the least over circles and sides. A shortest path
+never turns back along a circle, so this is the graph's answer with the start in it
+(:func:`nogo.planners.visibility.graph_route`, which the tests hold it to), vectorised over the starts.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
+from nogo.planners.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
+from nogo.planners.visibility import arc_blocked, bitangents, blocked_intervals, free_nodes
+
+
+@dataclass(frozen=True)
+class _Join:
+    """How each start joins the graph: the target of its first leg, and the rest of the way."""
+
+    length: np.ndarray      # (N,) exact shortest length, inf where unreachable
+    straight: np.ndarray    # (N,) True: straight to the goal
+    zone: np.ndarray        # (N,) circle first touched (-1: straight or none)
+    side: np.ndarray        # (N,) +1 counter-clockwise, -1 clockwise
+    tangent: np.ndarray     # (N, 2) where it touches the circle
+    turn: np.ndarray        # (N,) signed arc to the first node
+    node: np.ndarray        # (N,) that node (-1: none)
+
+
+class GoalGraph:
+    """The start-free visibility graph of a goal and its zones, solved backwards from the goal."""
+
+    def __init__(self, goal, zones):
+        self.goal, self.zones = (float(goal[0]), float(goal[1])), tuple(zones)
+        nodes: list[tuple[float, float, int]] = [(*self.goal, -1)]
+        segments: list[tuple[int, int]] = []
+
+        def add(x: float, y: float, zone: int) -> int:
+            nodes.append((x, y, zone))
+            return len(nodes) - 1
+
+        for i, z in enumerate(self.zones):
+            for side in (1.0, -1.0):
+                segments.append((0, add(*on_circle(z, tangent_angle(self.goal, z.center, z.radius, side)), i)))
+        for i in range(len(self.zones)):
+            for j in range(i + 1, len(self.zones)):
+                for p, q in bitangents(self.zones[i], self.zones[j]):
+                    segments.append((add(*p, i), add(*q, j)))
+        free = free_nodes(nodes, self.zones)
+        edges: list[list[tuple[int, float, int, float]]] = [[] for _ in nodes]
+        seg = [(a, b) for a, b in segments if free[a] and free[b]]
+        if seg:
+            p0 = np.array([nodes[a][:2] for a, _ in seg])
+            p1 = np.array([nodes[b][:2] for _, b in seg])
+            for (a, b), ok in zip(seg, segment_clear(self.zones, p0, p1)):
+                if ok:
+                    d = math.dist(nodes[a][:2], nodes[b][:2])
+                    edges[a].append((b, d, -1, 0.0))
+                    edges[b].append((a, d, -1, 0.0))
+        self._circles = [self._circle(i, nodes, free, edges) for i in range(len(self.zones))]
+        self.nodes, self.free = nodes, free
+        self.dist, self.toward = _solve(edges)
+
+    def _circle(self, i: int, nodes, free, edges):
+        """Circle i: its free nodes and the ends of its covered stretches (walls, node -1), by angle; and the
+        arcs between neighbouring nodes, added to ``edges``."""
+        z = self.zones[i]
+        on = [k for k, n in enumerate(nodes) if n[2] == i and free[k]]
+        ang = {k: math.atan2(nodes[k][1] - z.center[1], nodes[k][0] - z.center[0]) % TWO_PI for k in on}
+        on.sort(key=ang.get)
+        blocked = blocked_intervals(i, self.zones)
+        for k, a in enumerate(on if len(on) > 1 else []):
+            b = on[(k + 1) % len(on)]
+            turn = (ang[b] - ang[a]) % TWO_PI
+            if not arc_blocked(ang[a], turn, blocked):
+                edges[a].append((b, z.radius * turn, i, turn))
+                edges[b].append((a, z.radius * turn, i, -turn))
+        marks = [(ang[k], k) for k in on]
+        for start, width in blocked:
+            marks += [(start % TWO_PI, -1), ((start + width) % TWO_PI, -1)]
+        marks.sort()
+        return np.array([m[0] for m in marks]), np.array([m[1] for m in marks], dtype=int)
+
+    def join(self, starts: np.ndarray) -> _Join:
+        """The shortest way from each start (outside every zone) into the graph."""
+        starts = np.atleast_2d(np.asarray(starts, dtype=float))
+        n = len(starts)
+        goal = np.asarray(self.goal)
+        centers = np.array([z.center for z in self.zones])
+        radii = np.array([z.radius for z in self.zones]) - ZONE_TOLERANCE
+        best = np.where(_clear(starts, np.broadcast_to(goal, starts.shape), centers, radii),
+                        np.linalg.norm(starts - goal, axis=1), np.inf)
+        out = _Join(best, np.isfinite(best), np.full(n, -1), np.zeros(n), np.zeros((n, 2)), np.zeros(n),
+                    np.full(n, -1))
+        for i, z in enumerate(self.zones):
+            marks, kinds = self._circles[i]
+            if not len(marks):
+                continue
+            c, r = np.asarray(z.center), z.radius
+            u = starts - c
+            d = np.maximum(np.hypot(u[:, 0], u[:, 1]), r)
+            for side in (1.0, -1.0):
+                a = np.arctan2(u[:, 1], u[:, 0]) + side * np.arccos(r / d)
+                t = c + r * np.column_stack([np.cos(a), np.sin(a)])
+                ok = _clear(starts, t, centers, radii) & _free(t, centers, radii)
+                theta = np.mod(a, TWO_PI)
+                if side > 0:
+                    k = np.searchsorted(marks, theta, side="right") % len(marks)
+                    arc = np.mod(marks[k] - theta, TWO_PI)
+                else:
+                    k = (np.searchsorted(marks, theta, side="left") - 1) % len(marks)
+                    arc = np.mod(theta - marks[k], TWO_PI)
+                node = kinds[k]
+                ok &= node >= 0
+                length = np.where(ok, np.linalg.norm(starts - t, axis=1) + r * arc
+                                  + self.dist[np.maximum(node, 0)], np.inf)
+                better = length < out.length
+                out.length[better], out.straight[better] = length[better], False
+                out.zone[better], out.side[better], out.tangent[better] = i, side, t[better]
+                out.turn[better], out.node[better] = side * arc[better], node[better]
+        return out
+
+    def lengths(self, starts: np.ndarray) -> np.ndarray:
+        return self.join(starts).length
+
+    def first_targets(self, starts: np.ndarray) -> np.ndarray:
+        """A point in the direction each start's shortest path first heads: the goal, its tangent point, or,
+        from a start on the circle itself, a point ahead along the circle (the goal where none)."""
+        starts = np.atleast_2d(np.asarray(starts, dtype=float))
+        j = self.join(starts)
+        target = np.where((j.straight | (j.zone < 0))[:, None], np.asarray(self.goal), j.tangent)
+        on = ~j.straight & (j.zone >= 0) & (np.linalg.norm(target - starts, axis=1) < 1e-9)
+        for k in np.flatnonzero(on):
+            c = np.asarray(self.zones[j.zone[k]].center)
+            radial = (starts[k] - c) / np.linalg.norm(starts[k] - c)
+            target[k] = starts[k] + j.side[k] * np.array([-radial[1], radial[0]])
+        return target
+
+    def route(self, start) -> Route | None:
+        """The exact shortest route from one start, legs and all."""
+        return self.routes(np.array([start], dtype=float))[0]
+
+    def routes(self, starts: np.ndarray) -> list[Route | None]:
+        """The exact shortest routes from many starts (None where the goal cannot be reached)."""
+        starts = np.atleast_2d(np.asarray(starts, dtype=float))
+        j = self.join(starts)
+        return [self._route(starts[k], j, k) for k in range(len(starts))]
+
+    def _route(self, start, j: _Join, k: int) -> Route | None:
+        if not np.isfinite(j.length[k]):
+            return None
+        start = (float(start[0]), float(start[1]))
+        if j.straight[k]:
+            return Route((Leg(-1, start, start, self.goal, float(j.length[k])),), float(j.length[k]), self.zones)
+        i, t = int(j.zone[k]), (float(j.tangent[k, 0]), float(j.tangent[k, 1]))
+        z = self.zones[i]
+        a = math.atan2(t[1] - z.center[1], t[0] - z.center[0])
+        legs = [Leg(-1, start, start, t, math.dist(start, t)), Leg(i, t, a, float(j.turn[k]), z.radius * abs(j.turn[k]))]
+        node = int(j.node[k])
+        while node != 0:
+            b, zone, turn = self.toward[node]
+            pa, pb = self.nodes[node][:2], self.nodes[b][:2]
+            if zone < 0:
+                legs.append(Leg(-1, pa, pa, pb, math.dist(pa, pb)))
+            else:
+                zz = self.zones[zone]
+                legs.append(Leg(zone, pa, math.atan2(pa[1] - zz.center[1], pa[0] - zz.center[0]), turn,
+                                zz.radius * abs(turn)))
+            node = b
+        return Route(tuple(leg for leg in legs if leg.length > 0 or leg.zone < 0), float(j.length[k]), self.zones)
+
+
+def _clear(p0, p1, centers, radii) -> np.ndarray:
+    return ~np.isfinite(first_disc_entry(p0, p1, centers, radii)).any(axis=1)
+
+
+def _free(points, centers, radii) -> np.ndarray:
+    return ~(np.linalg.norm(points[:, None] - centers[None], axis=-1) < radii[None]).any(axis=1)
+
+
+def _solve(edges):
+    """Dijkstra from the goal (node 0): distance to the goal of every node and its next step there."""
+    dist = [math.inf] * len(edges)
+    toward: list[tuple[int, int, float] | None] = [None] * len(edges)
+    dist[0] = 0.0
+    heap = [(0.0, 0)]
+    while heap:
+        d, k = heapq.heappop(heap)
+        if d > dist[k]:
+            continue
+        for b, w, zone, turn in edges[k]:
+            if d + w < dist[b]:
+                dist[b] = d + w
+                toward[b] = (k, zone, -turn)  # walked backwards: from b the arc to k turns the other way
+                heapq.heappush(heap, (d + w, b))
+    return np.array(dist), toward
+
+
+@lru_cache(maxsize=64)
+def goal_graph(goal, zones) -> GoalGraph:
+    """The graph of a goal and its zones, built once (scenarios that differ only in start share it)."""
+    return GoalGraph(goal, zones)
