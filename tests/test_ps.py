@@ -64,6 +64,7 @@ def test_a_path_cutting_between_nodes_is_caught_and_refined(paper):
     assert gap(refined, paper) < 1e-3
 
 
+@pytest.mark.slow
 def test_an_impossible_problem_is_a_failed_result():
     # a wall of two overlapping zones across the whole width of the bounds: no way through
     s = Scenario(start=(0.0, 500.0), goal=(0.0, -500.0),

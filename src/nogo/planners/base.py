@@ -131,7 +131,12 @@ def make_planner(name: str, **options: Any) -> Planner:
 def plan(scenario: Scenario, method: str = "exact", planner: Planner | None = None, **options: Any) -> Plan:
     """Plan a path with ``method`` (or a given ``planner``) and re-check it with the one judge."""
     _check_scenario(scenario)
-    return plan_many(scenario, [scenario.start], method, planner, **options)[0]
+    planner = planner if planner is not None else make_planner(method, **options)
+    t0 = time.perf_counter()
+    result = planner.plan(scenario)
+    if not result.compute_seconds:
+        result = dataclasses.replace(result, compute_seconds=time.perf_counter() - t0)
+    return judge_plans(scenario, [result], stop_at_goal=planner.stops_at_goal)[0]
 
 
 def plan_many(scenario: Scenario, starts, method: str = "exact", planner: Planner | None = None,

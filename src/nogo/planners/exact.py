@@ -57,6 +57,19 @@ class ExactPlanner(ConfiguredPlanner):
             return self._single_zone_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
         return self._graph_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
 
+    def plan(self, scenario: Scenario) -> Plan:
+        """One start: the route in scalar arithmetic (about 30 us with one zone); it can differ from the
+        vectorised ``plan_many`` in the last bits of its length."""
+        t0 = time.perf_counter()
+        route = shortest_route(scenario)
+        if route is None:
+            return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0)
+        points, times = sample_route(route, scenario.speed, self.config.arc_step)
+        if len(scenario.zones) > 1 and not judge_paths(scenario, [points], stop_at_goal=False)[0].success:
+            return self._graph_plans(scenario, np.array([scenario.start], dtype=float))[0]
+        return path_plan(self.method, points, times, time.perf_counter() - t0, length=route.length,
+                         n_arcs=sum(1 for leg in route.legs if leg.zone >= 0))
+
     def _single_zone_plans(self, scenario: Scenario, starts: np.ndarray) -> list[Plan]:
         """Straight where clear, else tangent - arc - tangent on the shorter side, the arc drawn as its
         circumscribed polygon (corners at (k + 1/2) step, at r / cos(step / 2)), as :func:`sample_route` draws
