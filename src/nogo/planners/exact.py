@@ -100,8 +100,7 @@ class ExactPlanner(ConfiguredPlanner):
         a_s, turn, t_s, t_g, l_s, _ = best
         lengths = _single_zone_lengths(starts, goal, c, r)  # the closed form exact_lengths gives, to the bit
         step_n = np.maximum(1, np.ceil(np.abs(turn) / self.config.arc_step)).astype(int)
-        per = (time.perf_counter() - t0) / len(starts)
-        plans = []
+        paths = []
         for i in range(len(starts)):
             if not blocked[i]:
                 points, times = np.array([starts[i], goal]), np.array([0.0, lengths[i] / v])
@@ -118,8 +117,9 @@ class ExactPlanner(ConfiguredPlanner):
                 times[2:-2] = l_s[i] + r * abs(step) * k
                 times /= v
                 n_arcs = 1
-            plans.append(path_plan(self.method, points, times, per, length=float(lengths[i]), n_arcs=n_arcs))
-        return plans
+            paths.append((points, times, float(lengths[i]), n_arcs))
+        per = (time.perf_counter() - t0) / len(starts)
+        return [path_plan(self.method, pts, tms, per, length=length, n_arcs=arcs) for pts, tms, length, arcs in paths]
 
     def _graph_plans(self, scenario: Scenario, starts: np.ndarray) -> list[Plan]:
         """Several zones: every start's route from one join of the goal's graph, sampled, judged as a batch;
