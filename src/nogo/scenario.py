@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from nogo.checks import check_whole
 from nogo.errors import NogoError, ScenarioError
 from nogo.geometry import ZONE_TOLERANCE
 
@@ -325,9 +326,7 @@ def check_steps(steps, name: str = "steps") -> int | None:
     """A rollout length: None (the scenario's) or a whole number in [1, 2 * MAX_STEPS]."""
     if steps is None:
         return None
-    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= 2 * MAX_STEPS:
-        raise NogoError(f"{name} must be a whole number in [1, {2 * MAX_STEPS}], got {steps!r}")
-    return int(steps)
+    return check_whole(name, int(steps) if isinstance(steps, np.integer) else steps, 1, 2 * MAX_STEPS)
 
 
 def _short(value) -> str:

@@ -11,6 +11,7 @@ import threading
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Iterable, Iterator, Protocol
 
+from nogo.checks import check_whole
 from nogo.errors import NogoError
 
 
@@ -46,8 +47,8 @@ class LocalExecutor(_Closing):
     """A process pool on this machine; ``workers`` defaults to all cores."""
 
     def __init__(self, workers: int | None = None):
-        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-            raise NogoError(f"workers must be a whole number >= 1, got {workers!r}")
+        if workers is not None:
+            check_whole("workers", workers)
         self.workers = workers or os.cpu_count() or 1
 
     def run(self, fn, chunks):

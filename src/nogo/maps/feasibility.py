@@ -19,6 +19,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from nogo.checks import check_number, check_whole
 from nogo.errors import NogoError
 from nogo.maps.executor import Executor, SerialExecutor, chunked
 from nogo.maps.folder import COLUMNS, MapFolder, MapRow, read_table
@@ -55,10 +56,7 @@ class MapSpec:
     def __post_init__(self) -> None:
         registered(self.method)
         for name in ("extent", "spacing"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or value <= 0:
-                raise NogoError(f"{name} must be a positive finite number, got {value!r}")
+            check_number(name, getattr(self, name))
         if self.spacing > 2 * self.extent:
             raise NogoError(f"spacing {self.spacing:g} leaves fewer than 2 grid points across [-{self.extent:g}, "
                             f"{self.extent:g}]")
@@ -69,8 +67,7 @@ class MapSpec:
         if self.heading is not None and not math.isfinite(self.heading):
             raise NogoError(f"heading must be finite radians, got {self.heading!r}")
         check_steps(self.steps)
-        if not isinstance(self.chunk, int) or self.chunk < 1:
-            raise NogoError(f"chunk must be a whole number >= 1, got {self.chunk!r}")
+        check_whole("chunk", self.chunk)
 
 
 @dataclass

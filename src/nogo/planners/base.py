@@ -162,13 +162,17 @@ def _check_scenario(scenario) -> None:
 
 
 class ConfiguredPlanner:
-    """What planners share: a frozen config of options (``config_class``), made from a config and/or keyword
-    options, and the registry name they were made under."""
+    """What planners share: a frozen config of options, made from a config and/or keyword options, and the
+    registry name they were made under. A planner declares them in its class line:
+    ``class PursuitPlanner(ConfiguredPlanner, config=PursuitConfig, method="pursuit", rollout=True)``."""
 
     config_class: type
     stops_at_goal: bool
+    default_method: str
 
-    default_method = ""
+    def __init_subclass__(cls, config: type | None = None, method: str = "", rollout: bool = False, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.config_class, cls.default_method, cls.stops_at_goal = config, method, rollout
 
     def __init__(self, config=None, method: str | None = None, **options):
         self.config = dataclasses.replace(config or self.config_class(), **options)

@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from nogo.checks import check_whole
 from nogo.errors import NogoError
 from nogo.geometry import ZONE_TOLERANCE
 from nogo.planners.exact import exact_lengths_to_neighbourhood
@@ -63,20 +64,16 @@ class VehicleConfig:
 
     def __post_init__(self) -> None:
         check_steps(self.steps)
-        if not self.splits or any(isinstance(k, bool) or not isinstance(k, int) or k < 1 for k in self.splits):
-            raise NogoError(f"splits must be whole numbers >= 1, got {self.splits!r}")
+        if not self.splits:
+            raise NogoError("splits must name at least one number of pieces")
+        for k in self.splits:
+            check_whole("splits", k)
         for name in ("max_depth", "max_nodes", "max_work"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise NogoError(f"{name} must be a whole number >= 1, got {value!r}")
+            check_whole(name, getattr(self, name))
 
 
-class VehiclePlanner(ConfiguredPlanner):
+class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", rollout=True):
     """Feasibility class, fewest steps and its proven lower bound, with the certificate path."""
-
-    config_class = VehicleConfig
-    default_method = "vehicle"
-    stops_at_goal = True
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         starts = np.atleast_2d(np.asarray(starts, dtype=float))

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nogo.errors import NogoError
+from nogo.checks import check_number
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
 from nogo.planners.base import ConfiguredPlanner
 from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, route_states, sample_route, tangent_angle
@@ -38,17 +38,11 @@ class ExactConfig:
     circumscribed polygon, whose edges are tangent to the circle, so no segment of the polyline cuts the zone."""
 
     def __post_init__(self) -> None:
-        if isinstance(self.arc_step, bool) or not isinstance(self.arc_step, (int, float)) \
-                or not 1e-4 <= self.arc_step <= 0.5:
-            raise NogoError(f"arc_step must be radians in [1e-4, 0.5], got {self.arc_step!r}")
+        check_number("arc_step", self.arc_step, 1e-4, 0.5, low_open=False)
 
 
-class ExactPlanner(ConfiguredPlanner):
+class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
     """Shortest path around the zones for the free vehicle (the start heading plays no part)."""
-
-    config_class = ExactConfig
-    default_method = "exact"
-    stops_at_goal = False
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         """One shortest path per start: one zone, the closed form and its polygon for all starts at once;

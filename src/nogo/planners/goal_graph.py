@@ -12,7 +12,6 @@ never turns back along a circle, so this is the graph's answer with the start in
 
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -21,7 +20,7 @@ import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
 from nogo.planners.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
-from nogo.planners.visibility import arc_blocked, bitangents, blocked_intervals, free_nodes
+from nogo.planners.visibility import arc_blocked, bitangents, blocked_intervals, dijkstra, free_nodes
 
 
 @dataclass(frozen=True)
@@ -189,20 +188,10 @@ def _free(points, centers, radii) -> np.ndarray:
 
 
 def _solve(edges):
-    """Dijkstra from the goal (node 0): distance to the goal of every node and its next step there."""
-    dist = [math.inf] * len(edges)
-    toward: list[tuple[int, int, float] | None] = [None] * len(edges)
-    dist[0] = 0.0
-    heap = [(0.0, 0)]
-    while heap:
-        d, k = heapq.heappop(heap)
-        if d > dist[k]:
-            continue
-        for b, w, zone, turn in edges[k]:
-            if d + w < dist[b]:
-                dist[b] = d + w
-                toward[b] = (k, zone, -turn)  # walked backwards: from b the arc to k turns the other way
-                heapq.heappush(heap, (d + w, b))
+    """Dijkstra from the goal (node 0): distance to the goal of every node and its next step there (walked
+    backwards, so from b the arc to k turns the other way)."""
+    dist, prev = dijkstra(edges, 0)
+    toward = [None if p is None else (p[0], p[1], -p[2]) for p in prev]
     return np.array(dist), toward
 
 

@@ -69,12 +69,8 @@ def pursue(scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None, 
     return step_vehicle(scenario).drive(controller, starts, headings, n_steps)
 
 
-class PursuitPlanner(ConfiguredPlanner):
+class PursuitPlanner(ConfiguredPlanner, config=PursuitConfig, method="pursuit", rollout=True):
     """The reference controller as a planner; a rollout, judged as one (first event decides)."""
-
-    config_class = PursuitConfig
-    default_method = "pursuit"
-    stops_at_goal = True
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         starts = np.atleast_2d(np.asarray(starts, dtype=float))

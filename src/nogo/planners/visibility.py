@@ -116,14 +116,16 @@ def arc_blocked(start: float, turn: float, blocked) -> bool:
     return False
 
 
-def _dijkstra_route(nodes, edges, zones) -> Route | None:
-    dist = [math.inf] * len(nodes)
-    prev: list[tuple[int, int, float] | None] = [None] * len(nodes)
-    dist[0] = 0.0
-    heap = [(0.0, 0)]
+def dijkstra(edges, source: int, target: int | None = None):
+    """Shortest distances from ``source`` over ``edges`` (per node: (to, length, zone, turn)) and, per node,
+    the edge it was reached by, (from, zone, turn); stops early once ``target`` is settled."""
+    dist = [math.inf] * len(edges)
+    prev: list[tuple[int, int, float] | None] = [None] * len(edges)
+    dist[source] = 0.0
+    heap = [(0.0, source)]
     while heap:
         d, k = heapq.heappop(heap)
-        if k == 1:
+        if k == target:
             break
         if d > dist[k]:
             continue
@@ -132,6 +134,11 @@ def _dijkstra_route(nodes, edges, zones) -> Route | None:
                 dist[b] = d + w
                 prev[b] = (k, zone, turn)
                 heapq.heappush(heap, (d + w, b))
+    return dist, prev
+
+
+def _dijkstra_route(nodes, edges, zones) -> Route | None:
+    dist, prev = dijkstra(edges, 0, 1)
     if not math.isfinite(dist[1]):
         return None
     legs, k = [], 1

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, Union
 
+from nogo.checks import check_number, check_whole
 from nogo.errors import NogoError
 from nogo.result import Plan
 
@@ -46,13 +47,11 @@ class PSConfig:
             raise NogoError(f"speed must be 'fixed' or 'max', got {self.speed!r}")
         if not isinstance(self.init, Plan) and self.init not in INITS:
             raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {self.init!r}")
-        if self.n_intervals < 1 or self.n_nodes < 3:
+        if not isinstance(self.n_intervals, int) or not isinstance(self.n_nodes, int) or self.n_intervals < 1 \
+                or self.n_nodes < 3:
             raise NogoError("the mesh needs at least 1 interval and 3 nodes per interval")
         for name in ("u_max_factor", "clearance", "max_seconds", "tol"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or value == float("inf"):
-                raise NogoError(f"{name} must be a positive finite number, got {value!r}")
-        for name in ("max_refinements", "max_iter", "dense"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "max_refinements" else 1):
-                raise NogoError(f"{name} must be a whole number >= {0 if name == 'max_refinements' else 1}, got {value!r}")
+            check_number(name, getattr(self, name))
+        check_whole("max_refinements", self.max_refinements, low=0)
+        check_whole("max_iter", self.max_iter)
+        check_whole("dense", self.dense, low=2)

@@ -55,13 +55,9 @@ class Solution:
         return self.status in CONVERGED
 
 
-class PSPlanner(ConfiguredPlanner):
+class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     """Multi-interval LGL pseudo-spectral planner for the free vehicle (a fixed ``start_heading`` pins the
     initial velocity's direction)."""
-
-    config_class = PSConfig
-    default_method = "ps"
-    stops_at_goal = False
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         """One solve per start (the NLP is built once and reused)."""
