@@ -126,6 +126,7 @@ def test_train_plan_and_plot_episode_with_a_tiny_agent(tmp_path, capsys):
     (["train", "--agent", "specialised"], "--out FILE.zip is required"),
     (["train", "--resume", "missing.zip"], "not found"),
 ])
+@pytest.mark.slow  # each run imports torch: about 2 s
 def test_agent_commands_bad_input(args, words):
     r = run_cli(*args)
     assert r.returncode == 2 and "Traceback" not in r.stderr
@@ -171,6 +172,7 @@ def test_an_internal_failure_is_one_line_and_exit_code_1(monkeypatch, capsys):
     assert len(err) == 1 and err[0].startswith("nogo: failed: OSError") and "No space left" in err[0]
 
 
+@pytest.mark.slow
 def test_interrupted_training_exits_130_and_resumes_its_own_stage(tmp_path, monkeypatch, capsys):
     pytest.importorskip("stable_baselines3")
     from conftest import interrupt_training_at

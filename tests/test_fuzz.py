@@ -12,6 +12,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from nogo.cli import main
+from nogo.planners import METHODS
 from nogo.scenario import load_scenario
 
 KEYS = ["name", "start", "goal", "speed", "dt", "goal_radius", "max_steps", "bounds", "max_turn", "start_heading",
@@ -79,8 +80,29 @@ def segment_distance(p, q, c) -> float:
     return math.hypot(wx + t * dx, wy + t * dy)
 
 
-def check_path(scenario, out: dict) -> None:
+def first_touch(p, q, c, radius) -> float | None:
+    """The first t in [0, 1] at which p + t (q - p) is within ``radius`` of c; None where never."""
+    dx, dy, wx, wy = q[0] - p[0], q[1] - p[1], p[0] - c[0], p[1] - c[1]
+    if math.hypot(wx, wy) <= radius:
+        return 0.0
+    a, b, cc = dx * dx + dy * dy, 2 * (dx * wx + dy * wy), wx * wx + wy * wy - radius * radius
+    disc = b * b - 4 * a * cc
+    if a == 0 or disc < 0:
+        return None
+    t = (-b - math.sqrt(disc)) / (2 * a)
+    return t if 0 <= t <= 1 else None
+
+
+def check_path(scenario, out: dict, rollout: bool) -> None:
+    """Clear of every zone and inside the bounds up to where it reaches the neighbourhood (a rollout stops
+    there: the first event decides), and it does reach it."""
     pts = out["points"]
+    if rollout:
+        for k, (p, q) in enumerate(zip(pts, pts[1:])):
+            t = first_touch(p, q, scenario.goal, scenario.goal_radius)
+            if t is not None:
+                pts = pts[:k + 1] + [[p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]]
+                break
     (x0, x1), (y0, y1) = scenario.bounds
     slack = 1e-6 + 1e-12 * max(abs(v) for p in pts for v in p)
     for p, q in zip(pts, pts[1:]):
@@ -116,4 +138,4 @@ def test_nogo_plan_never_lies_and_never_crashes(doc, method, flag_groups):
             if "--start" in argv:
                 i = len(argv) - 1 - argv[::-1].index("--start")
                 scenario = scenario.with_start(float(argv[i + 1]), float(argv[i + 2]))
-            check_path(scenario, result)
+            check_path(scenario, result, rollout=METHODS[result["method"]].stops_at_goal)
