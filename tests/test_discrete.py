@@ -44,7 +44,6 @@ def test_lower_bound_is_the_exact_length_in_steps():
 def _brute_force(s: Scenario, start, heading, turns, depth: int, n_steps: int):
     """Fewest steps to the neighbourhood over every sequence of ``depth`` turns from ``turns`` followed by
     straight flight or full turns, by the paper's eqs. (6)-(7) and a segment test written here; None: none."""
-    c, r = np.asarray(s.zones[0].center), s.zones[0].radius
     goal = np.asarray(s.goal)
     grids = np.meshgrid(*([turns] * depth), indexing="ij")
     prefix = np.stack([g.ravel() for g in grids], axis=1)
@@ -59,7 +58,8 @@ def _brute_force(s: Scenario, start, heading, turns, depth: int, n_steps: int):
             phi = phi + seq[:, k]
             new = pos + s.step_length * np.column_stack([np.cos(phi), np.sin(phi)])
             d = new - pos
-            for centre, radius, is_goal in ((c, r - 1e-6, False), (goal, s.goal_radius, True)):
+            discs = [(np.asarray(z.center), z.radius - 1e-6, False) for z in s.zones]
+            for centre, radius, is_goal in discs + [(goal, s.goal_radius, True)]:
                 w = pos - centre
                 t = np.clip(-(d * w).sum(1) / (d * d).sum(1), 0, 1)
                 dist = np.hypot(*(w + t[:, None] * d).T)
@@ -95,6 +95,33 @@ def test_classes_and_bounds_agree_with_a_brute_force():
         if p.success:
             assert p.details["steps_lower_bound"] <= p.details["steps"]
     assert classes == {"feasible", "infeasible"}
+
+
+def test_several_zones_agree_with_the_brute_force():
+    from nogo.scenario import builtin_scenario
+    s = builtin_scenario("three_zones")
+    rng = np.random.default_rng(3)
+    starts = []
+    while len(starts) < 10:
+        z = s.zones[rng.integers(len(s.zones))]
+        a = rng.uniform(-math.pi, math.pi)
+        p = np.asarray(z.center) + (z.radius + rng.uniform(2, 60)) * np.array([math.cos(a), math.sin(a)])
+        if all(math.dist(p, w.center) > w.radius + 1 for w in s.zones) and math.dist(p, s.goal) > 60:
+            starts.append(p)
+    starts = np.array(starts)
+    plans = plan_many(s, starts, "vehicle", steps=48)
+    heads = np.arctan2(s.goal[1] - starts[:, 1], s.goal[0] - starts[:, 0])
+    turns = np.linspace(-s.max_turn, s.max_turn, 5)
+    found = 0
+    for start, heading, p in zip(starts, heads, plans):
+        brute = _brute_force(s, start, heading, turns, 4, 48)
+        if p.details["class"] == "infeasible":
+            assert brute is None, start
+        if brute is not None:
+            found += 1
+            assert p.details["steps_lower_bound"] <= brute, start
+            assert p.success and p.details["steps"] <= brute + 3
+    assert found >= 3  # the brute force got somewhere: the comparison is not empty
 
 
 def test_a_search_too_small_says_unknown_never_infeasible():

@@ -33,7 +33,7 @@ import numpy as np
 from nogo.checks import check_whole
 from nogo.errors import NogoError
 from nogo.geometry import ZONE_TOLERANCE
-from nogo.planners.exact import exact_lengths_to_neighbourhood
+from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
 from nogo.planners.pursuit import PursuitPlanner
 from nogo.planners.base import ConfiguredPlanner
 from nogo.result import EVENTS, Plan, judge_path
@@ -121,15 +121,21 @@ def _slack(scenario: Scenario) -> float:
 
 
 def _length_bound(scenario: Scenario, points: np.ndarray) -> np.ndarray:
-    """A lower bound of the length of any clear path from each point to the neighbourhood: the exact one where
-    it is vectorised (one zone), the straight distance otherwise; 0 inside a zone."""
+    """A lower bound of the length of any clear path from each point to the neighbourhood: one zone, the exact
+    length to it; several, the exact length to the goal less goal_radius (where no zone reaches into the
+    neighbourhood); else the straight distance; inf where the goal cannot be reached."""
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     if len(points) == 0:
         return np.zeros(0)
     goal = np.asarray(scenario.goal, dtype=float)
     straight = np.maximum(np.linalg.norm(points - goal, axis=1) - scenario.goal_radius, 0.0)
     if len(scenario.zones) != 1:
-        return straight
+        if any(math.dist(scenario.goal, z.center) <= z.radius + scenario.goal_radius for z in scenario.zones):
+            return straight  # a zone reaches into the neighbourhood: the step below would not be clear
+        # a clear path to the neighbourhood, then straight on inside it to the goal, is a path to the goal
+        with np.errstate(invalid="ignore"):
+            to_goal = exact_lengths(scenario, np.clip(points, -1e8, 1e8)) - scenario.goal_radius
+        return np.where(np.isnan(to_goal), straight, np.maximum(to_goal, straight))
     z = scenario.zones[0]
     if math.dist(scenario.goal, z.center) ** 2 - z.radius**2 < scenario.goal_radius**2:
         return straight  # the closed form to the neighbourhood needs a straight last leg of goal_radius
