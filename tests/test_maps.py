@@ -239,3 +239,15 @@ def test_a_ray_cluster_that_does_not_answer_times_out(monkeypatch):
     monkeypatch.setattr(ray, "init", lambda **kwargs: (_ for _ in ()).throw(ConnectionError("refused")))
     with pytest.raises(NogoError, match="cannot start or reach Ray.*refused"):
         RayExecutor(address="ray-head.invalid:6379", connect_timeout_s=5)
+
+
+def test_a_smart_heading_makes_every_start_feasible():
+    """--heading auto: along the first leg of the exact path; from there pursuit gets round from everywhere."""
+    s = Scenario()
+    result = run_map(s, MapSpec("pursuit", heading="auto", extent=500.0, spacing=50.0))
+    assert result.success_rate == 1.0
+    at_goal = run_map(s, MapSpec("pursuit", extent=500.0, spacing=50.0))
+    assert at_goal.success_rate < 1.0  # starts beside the zone facing into it
+    for bad in ("north", math.nan):
+        with pytest.raises(NogoError, match="heading"):
+            MapSpec("pursuit", heading=bad)

@@ -21,7 +21,8 @@ def add_commands(sub) -> None:
     add_method_options(m)
     m.add_argument("--extent", type=float, default=500.0, help="grid over [-E, E]^2 (default 500)")
     m.add_argument("--spacing", type=float, default=20.0, help="grid spacing (default 20: 51 x 51)")
-    m.add_argument("--heading", default="goal", help="start heading: 'goal' or radians (default goal)")
+    m.add_argument("--heading", default="goal", help="start heading: 'goal', 'auto' (along the first leg of the "
+                                                     "exact shortest path) or radians (default goal)")
     m.add_argument("--executor", choices=EXECUTORS, default="local")
     m.add_argument("--workers", type=positive_int, help="processes (default: all cores)")
     m.add_argument("--address", help="Ray cluster address (with --executor ray)")
@@ -30,12 +31,12 @@ def add_commands(sub) -> None:
 
 
 def spec_from_args(args: argparse.Namespace) -> MapSpec:
-    heading = None
-    if args.heading != "goal":
+    heading = None if args.heading == "goal" else "auto" if args.heading == "auto" else None
+    if args.heading not in ("goal", "auto"):
         try:
             heading = float(args.heading)
         except ValueError:
-            raise NogoError(f"--heading must be 'goal' or a number of radians, got {args.heading!r}") from None
+            raise NogoError(f"--heading must be 'goal', 'auto' or a number of radians, got {args.heading!r}") from None
     options = method_options(args)
     steps = options.pop("steps", None)
     return MapSpec(args.method, args.extent, args.spacing, heading, steps, options)

@@ -25,7 +25,7 @@ from nogo.maps.executor import Executor, SerialExecutor, chunked
 from nogo.maps.folder import COLUMNS, MapFolder, MapRow, read_table
 from nogo.planners.base import method as registered
 from nogo.planners.base import plan_many
-from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
+from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood, first_leg_headings
 from nogo.result import Plan
 from nogo.scenario import Scenario, check_steps, scenario_from_dict
 
@@ -44,8 +44,9 @@ class MapSpec:
     """The grid covers [-extent, extent]^2 around the origin (the paper: 1000 x 1000)."""
     spacing: float = 20.0
     """Grid spacing (the paper: 20, so 51 x 51 points)."""
-    heading: float | None = None
-    """Start heading, radians; None: the scenario's rule (pointing at the goal unless it sets one)."""
+    heading: float | str | None = None
+    """Start heading, radians; None: the scenario's rule (pointing at the goal unless it sets one); ``"auto"``:
+    along the first leg of the free vehicle's exact shortest path from each start (a smart initial heading)."""
     steps: int | None = None
     """Rollout length for agents and the pursuit controller; None: twice the scenario's max_steps."""
     options: dict[str, Any] = field(default_factory=dict)
@@ -64,8 +65,8 @@ class MapSpec:
         if n * n > MAX_GRID_POINTS:
             raise NogoError(f"a grid of {n} x {n} starts is larger than {MAX_GRID_POINTS:,}: raise spacing or "
                             "lower extent")
-        if self.heading is not None and not math.isfinite(self.heading):
-            raise NogoError(f"heading must be finite radians, got {self.heading!r}")
+        if self.heading is not None and self.heading != "auto":
+            check_number("heading", self.heading, -math.inf, math.inf)
         check_steps(self.steps)
         check_whole("chunk", self.chunk)
 
@@ -188,14 +189,17 @@ class _PlanJob:
 
     scenario: dict
     method: str
-    heading: float | None
+    heading: float | str | None
     options: dict
     chunk: int = 40
 
     def __call__(self, chunk) -> list[MapRow]:
         s = scenario_from_dict(self.scenario)
         starts = np.array([start for start, _ in chunk], dtype=float)
-        headings = None if self.heading is None else np.full(len(starts), float(self.heading))
+        if self.heading == "auto":
+            headings = first_leg_headings(s, starts)
+        else:
+            headings = None if self.heading is None else np.full(len(starts), float(self.heading))
         plans = plan_many(s, starts, self.method, headings=headings, **self.options)
         rollout = registered(self.method).stops_at_goal
         best = (exact_lengths_to_neighbourhood(s, starts) if rollout else exact_lengths(s, starts)) / s.speed

@@ -246,3 +246,25 @@ def exact_lengths_to_neighbourhood(scenario: Scenario, starts: np.ndarray) -> np
     return np.array([np.nan if np.isnan(length) else
                      exact_length_to_neighbourhood(with_start_unchecked(scenario, s, None))
                      for s, length in zip(starts, lengths)])
+
+
+def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:
+    """Heading of the first leg of the exact shortest path from each position to the goal."""
+    goal = np.asarray(scenario.goal, dtype=float)
+    if len(scenario.zones) > 1:
+        target = goal_graph(scenario.goal, scenario.zones).first_targets(positions)
+        return np.arctan2(target[:, 1] - positions[:, 1], target[:, 0] - positions[:, 0])
+    z = scenario.zones[0]
+    c, r = np.asarray(z.center, dtype=float), z.radius
+    straight = np.arctan2(goal[1] - positions[:, 1], goal[0] - positions[:, 0])
+    blocked = np.isfinite(first_disc_entry(positions, np.broadcast_to(goal, positions.shape), c,
+                                           r - ZONE_TOLERANCE)[:, 0])
+    u, v = positions - c, goal - c
+    d = np.maximum(np.linalg.norm(u, axis=1), r * (1 + 1e-12))
+    # go round on the side of the smaller angle between centre->position and centre->goal
+    side = np.sign(u[:, 0] * v[1] - u[:, 1] * v[0])
+    side = np.where(side == 0, 1.0, side)
+    base = np.arctan2(u[:, 1], u[:, 0]) + side * np.arccos(r / d)  # tangent point on the way round
+    tangent = c + r * np.column_stack([np.cos(base), np.sin(base)])
+    around = np.arctan2(tangent[:, 1] - positions[:, 1], tangent[:, 0] - positions[:, 0])
+    return np.where(blocked, around, straight)
