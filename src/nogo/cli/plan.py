@@ -112,7 +112,8 @@ def _vehicle_lines(result: Plan, reference: Plan | None) -> list[str]:
     if d["steps"] <= r["steps_lower_bound"]:
         verdict = "optimal (proven)"
     else:
-        verdict = f"+{d['steps'] - r['steps']} steps" if closed else f"at most +{d['steps'] - r['steps_lower_bound']} steps"
+        extra = d["steps"] - (r["steps"] if closed else r["steps_lower_bound"])
+        verdict = ("" if closed else "at most ") + f"+{extra} step{'' if extra == 1 else 's'}"
     return [f"  step vehicle  this path {d['steps']} steps, optimum {best}: {verdict}"]
 
 

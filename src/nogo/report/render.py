@@ -34,7 +34,8 @@ def _own(r: dict[str, Any]) -> str:
     if r["optimal_proven"]:
         return f"optimal (proven): {r['steps']} steps"
     if r["steps_gap"] is not None:
-        return f"+{r['steps_gap']} steps ({r['steps']} against {r['own_optimum_steps']}, proven)"
+        gap = r["steps_gap"]
+        return f"+{gap} step{'' if gap == 1 else 's'} ({r['steps']} against {r['own_optimum_steps']}, proven)"
     return f"{r['steps']} steps (at least {r['own_lower_bound']} proven)"
 
 
