@@ -35,7 +35,7 @@ plausible = st.fixed_dictionaries(
               "start_heading": st.floats(-10, 10), "max_steps": st.integers(1, 200)})
 documents = st.one_of(documents, plausible, plausible, plausible)
 flags = st.lists(st.one_of(
-    st.tuples(st.just("--method"), st.sampled_from(["exact", "pursuit", "ps", "vehicle", "ddpg", "magic"])),
+    st.tuples(st.just("--method"), st.sampled_from(["exact", "pursuit", "ddpg", "magic"])),  # ps, vehicle: budgeted below
     st.tuples(st.just("--start"), st.text(max_size=5), st.text(max_size=5)),
     st.tuples(st.just("--start"), numbers.map(str), numbers.map(str)),
     st.tuples(st.just("--start"), coordinate.map(str), coordinate.map(str)),
@@ -114,10 +114,11 @@ def check_path(scenario, out: dict, rollout: bool) -> None:
     assert near <= scenario.goal_radius + slack
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(documents, st.sampled_from(["exact", "pursuit", "ps"]), flags)
+@settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(documents, st.sampled_from(["exact", "pursuit", "ps", "vehicle"]), flags)
 def test_nogo_plan_never_lies_and_never_crashes(doc, method, flag_groups):
-    argv = ["plan", "--method", method] + (["--max-seconds", "1", "--max-iter", "300"] if method == "ps" else [])
+    budget = {"ps": ["--max-seconds", "1", "--max-iter", "300"], "vehicle": ["--max-work", "20000", "--max-nodes", "20000"]}
+    argv = ["plan", "--method", method] + budget.get(method, [])  # bounded, so the test's time is
     for group in flag_groups:
         argv.extend(group)
     with tempfile.TemporaryDirectory() as tmp:

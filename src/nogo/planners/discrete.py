@@ -59,7 +59,7 @@ class VehicleConfig:
     max_nodes: int = 300_000
     """Largest number of boxes kept at one depth; past it the search stops (the answer stays unknown)."""
     max_work: int = 300_000
-    """Most boxes the search for fewer steps may examine from one start (depths and splits together); the
+    """Most boxes the search for fewer steps may examine from one start, all its rounds together; the
     infeasibility proof is bounded by ``max_depth`` and ``max_nodes`` alone."""
 
     def __post_init__(self) -> None:
@@ -101,9 +101,10 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
 
     def _fewest(self, scenario: Scenario, path: Plan, lower: int) -> tuple[Plan, int]:
         """Lower the step count of ``path`` or prove it optimal, within the budget."""
-        steps = path.details["steps"]
-        while steps > lower:
-            better, proven = search_shorter(scenario, self.config, steps - 1, lower)
+        steps, budget = path.details["steps"], self.config.max_work
+        while steps > lower and budget > 0:
+            better, proven, used = search_shorter(scenario, self.config, steps - 1, lower, budget)
+            budget -= used
             if better is None:
                 return path, max(lower, proven)
             path, steps = better, better.details["steps"]
@@ -251,12 +252,15 @@ def _spread(boxes: _Boxes, n: int) -> np.ndarray:
     return live[np.linspace(0, len(live) - 1, min(n, len(live))).astype(int)] if len(live) else live
 
 
-def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower: int) -> tuple[Plan | None, int]:
+def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower: int,
+                   budget: int | None = None) -> tuple[Plan | None, int, int]:
     """A path of at most ``target`` steps, or the best lower bound proven when there is none (``target + 1``
     when every box was refuted). A box is refuted when all its trajectories have failed, or when every one
     still running needs more than ``target`` steps in all; a box one of whose trajectories may have reached the
-    neighbourhood is never refuted (it stays open, and bounds the answer by the step it may have reached at)."""
+    neighbourhood is never refuted (it stays open, and bounds the answer by the step it may have reached at).
+    At most ``budget`` boxes (default ``config.max_work``) are examined; the third value is how many were."""
     proven, work = lower, 0
+    limit = config.max_work if budget is None else budget
     for k in config.splits:
         boxes, bound = _root(scenario), target + 1
         for depth in range(1, target + 1):
@@ -265,7 +269,7 @@ def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower
             if reached.any():
                 found = _path(scenario, *_mid_path(scenario, boxes.actions[int(np.argmax(reached))]))
                 if found is not None:
-                    return found, lower
+                    return found, lower, work
             if boxes.reachable.any():
                 bound = min(bound, depth)  # some trajectory may have reached here: nothing proven beyond
                 boxes = boxes.take(~boxes.reachable)
@@ -274,15 +278,15 @@ def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower
             boxes = boxes.take(keep)
             if len(boxes.pos) == 0:
                 break
-            if len(boxes.pos) * k > config.max_nodes or work > config.max_work:
+            if len(boxes.pos) * k > config.max_nodes or work > limit:
                 bound = min(bound, depth + int(need[keep].min()))
                 break
         proven = max(proven, bound)
         if bound > target:
-            return None, target + 1
-        if work > config.max_work:
+            return None, target + 1, work
+        if work > limit:
             break
-    return None, proven
+    return None, proven, work
 
 
 def _steps_needed(scenario: Scenario, boxes: _Boxes) -> np.ndarray:
