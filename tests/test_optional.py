@@ -12,7 +12,7 @@ import sys
 for name in sys.argv[1].split(","):
     sys.modules[name] = None  # import name now raises ImportError, as if it were not installed
 import pytest
-sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", "-m", "not slow", "-x", "--ignore=tests/test_fuzz.py", *sys.argv[2:]]))
+sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", "-m", "not slow", "-x", *sys.argv[2:]]))
 """
 
 

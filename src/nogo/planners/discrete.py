@@ -203,16 +203,21 @@ def _dead(scenario: Scenario, boxes: _Boxes) -> np.ndarray:
     return (inside | outside) & ~boxes.reachable
 
 
-def _replay(scenario: Scenario, boxes: _Boxes, i: int, n_steps: int) -> Plan | None:
-    """The judged path of box i's mid turns followed by the pursuit controller; None where it fails."""
-    head = _mid_path(scenario, boxes.actions[i])
-    if len(head[0]) - 1 < boxes.actions.shape[1]:  # the mid trajectory ended early: reached or failed
-        return _path(scenario, *head)
-    rest = PursuitPlanner(steps=max(n_steps - len(head[1]), 1)).plan_many(
-        scenario, boxes.pos[i:i + 1], boxes.phi[i:i + 1])[0]
-    if not rest.success:
+def _replay(scenario: Scenario, boxes: _Boxes, chosen: np.ndarray, n_steps: int) -> Plan | None:
+    """The first judged path among the chosen boxes' mid turns, each followed by the pursuit controller (one
+    batched pursuit from all their end states); None where none gets there."""
+    if len(chosen) == 0:
         return None
-    return _path(scenario, np.vstack([head[0], rest.points[1:]]), np.concatenate([head[1], rest.details["actions"]]))
+    depth = boxes.actions.shape[1]
+    rest = PursuitPlanner(steps=max(n_steps - depth, 1)).plan_many(scenario, boxes.pos[chosen], boxes.phi[chosen])
+    for i, tail in zip(chosen, rest):
+        if tail.success:
+            head = _mid_path(scenario, boxes.actions[i])
+            found = _path(scenario, np.vstack([head[0], tail.points[1:]]),
+                          np.concatenate([head[1], tail.details["actions"]]))
+            if found is not None:
+                return found
+    return None
 
 
 def _path(scenario: Scenario, pts: np.ndarray, actions: np.ndarray) -> Plan | None:
@@ -239,15 +244,15 @@ def prove_infeasible(scenario: Scenario, config: VehicleConfig, n_steps: int) ->
                 return "infeasible", None
             if len(boxes.pos) * k > config.max_nodes:
                 break
-        for i in _spread(boxes, 64):
-            found = _replay(scenario, boxes, int(i), n_steps)
-            if found is not None:
-                return "feasible", found
+        found = _replay(scenario, boxes, _spread(boxes, 64), n_steps)
+        if found is not None:
+            return "feasible", found
     return "unknown", None
 
 
 def _spread(boxes: _Boxes, n: int) -> np.ndarray:
-    """Up to n of the live boxes whose mid trajectory is still clean, spread over them."""
+    """Up to n of the live boxes whose mid trajectory is still clean (ran the whole depth without an event),
+    spread over them."""
     live = np.flatnonzero(boxes.clean)
     return live[np.linspace(0, len(live) - 1, min(n, len(live))).astype(int)] if len(live) else live
 
