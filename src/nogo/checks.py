@@ -24,3 +24,10 @@ def check_number(name: str, value, low: float = 0.0, high: float = math.inf, low
         left = "(" if low_open else "["
         raise NogoError(f"{name} must be a finite number in {left}{low:g}, {high:g}], got {value!r}")
     return float(value)
+
+
+def check_choice(name: str, value, choices) -> str:
+    """``value`` as one of ``choices``, or an error naming ``name`` and the choices."""
+    if not isinstance(value, str) or value not in choices:
+        raise NogoError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+    return value

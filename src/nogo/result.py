@@ -15,8 +15,9 @@ from nogo.geometry import ZONE_TOLERANCE, first_bounds_exit, first_disc_entry, p
 from nogo.scenario import Scenario
 
 FAILURE_REASONS = ("entered_zone", "out_of_bounds", "timeout", "not_reached", "unreachable", "solver_failed",
-                   "infeasible", "unknown")
+                   "infeasible", "unknown", "turn_exceeded")
 """Reasons a plan can fail; ``solver_failed`` is followed by the solver's status, e.g. ``solver_failed: ...``.
+``turn_exceeded``: a turn-limited optimiser's curve turns tighter than the turn radius between its nodes.
 ``infeasible`` comes with a proof that no path exists (the vehicle reference); ``unknown``: none was found and
 none was proven impossible."""
 

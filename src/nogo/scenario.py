@@ -73,9 +73,19 @@ class Scenario:
     """Largest heading change per step, radians (the action bound of the environment)."""
     start_heading: float | None = None
     """Initial heading, radians; None: the environment points at the goal and the optimiser leaves it free."""
+    turn_radius: float | None = None
+    """Smallest turn radius of the turn-limited vehicle, length units; None: speed * dt / (2 sin(max_turn / 2)),
+    the circle through the corners of the step vehicle turning its most every step."""
 
     def __post_init__(self) -> None:
         _validate(self)
+
+    @property
+    def turning_radius(self) -> float:
+        """The turn-limited vehicle's turn radius: ``turn_radius``, or its default from the step vehicle."""
+        if self.turn_radius is not None:
+            return self.turn_radius
+        return self.step_length / (2 * math.sin(self.max_turn / 2))
 
     @property
     def step_length(self) -> float:
@@ -92,8 +102,9 @@ class Scenario:
         data["zones"] = [{"center": list(z.center), "radius": z.radius} for z in self.zones]
         data["start"], data["goal"] = list(self.start), list(self.goal)
         data["bounds"] = [list(b) for b in self.bounds]
-        if data["start_heading"] is None:
-            del data["start_heading"]
+        for key in ("start_heading", "turn_radius"):
+            if data[key] is None:
+                del data[key]
         return data
 
 
@@ -210,14 +221,14 @@ def _zones(key: str, value: Any) -> tuple[Zone, ...]:
     return tuple(zones)
 
 
-def _heading(key: str, value: Any) -> float | None:
+def _optional_number(key: str, value: Any) -> float | None:
     return None if value is None else _number(key, value)
 
 
 _PARSERS = {
     "name": _text, "start": _point, "goal": _point, "speed": _number, "dt": _number,
     "goal_radius": _number, "max_steps": _integer, "bounds": _bounds, "zones": _zones,
-    "max_turn": _number, "start_heading": _heading,
+    "max_turn": _number, "start_heading": _optional_number, "turn_radius": _optional_number,
 }
 
 
@@ -241,7 +252,8 @@ def _check_types(s: Scenario) -> None:
         object.__setattr__(s, key, _number(key, getattr(s, key)))
     _integer("max_steps", s.max_steps)
     _text("name", s.name)
-    object.__setattr__(s, "start_heading", _heading("start_heading", s.start_heading))
+    object.__setattr__(s, "start_heading", _optional_number("start_heading", s.start_heading))
+    object.__setattr__(s, "turn_radius", _optional_number("turn_radius", s.turn_radius))
 
 
 def _within(key: str, value: float, low: float = -MAX_MAGNITUDE, high: float = MAX_MAGNITUDE) -> None:
@@ -264,6 +276,9 @@ def _validate(s: Scenario) -> None:
         raise ScenarioError("max_steps", f"must be positive and at most {MAX_STEPS}, got {s.max_steps}")
     if s.start_heading is not None:
         _finite("start_heading", s.start_heading)
+    if s.turn_radius is not None:
+        _positive("turn_radius", s.turn_radius)
+        _within("turn_radius", s.turn_radius, MIN_STEP_LENGTH)
     for key in ("start", "goal"):
         for v in getattr(s, key):
             _finite(key, v)

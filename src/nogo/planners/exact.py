@@ -23,14 +23,17 @@ import numpy as np
 from nogo.checks import check_number
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
 from nogo.planners.base import ConfiguredPlanner
-from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, route_states, sample_route, tangent_angle
+from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, cut_route, sample_route, tangent_angle
+from nogo.planners.dubins import turn_limited_route
 from nogo.planners.goal_graph import goal_graph
+from nogo.planners.target import PathTarget
 from nogo.result import Plan, failed_plan, judge_paths, path_plan
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
+from nogo.vehicle import initial_heading, initial_headings
 
 
 @dataclass(frozen=True)
-class ExactConfig:
+class ExactConfig(PathTarget):
     """Options of the exact planner."""
 
     arc_step: float = math.radians(2.0)
@@ -38,20 +41,24 @@ class ExactConfig:
     circumscribed polygon, whose edges are tangent to the circle, so no segment of the polyline cuts the zone."""
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         check_number("arc_step", self.arc_step, 1e-4, 0.5, low_open=False)
 
 
 class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
-    """Shortest path around the zones for the free vehicle (the start heading plays no part)."""
+    """Shortest path around the zones for the free vehicle (the start heading plays no part), or for the
+    turn-limited one; to the goal or to its neighbourhood."""
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         """One shortest path per start: one zone, the closed form and its polygon for all starts at once;
-        several, the visibility graph per start."""
+        several, the visibility graph per start; the turn-limited vehicle or the neighbourhood, per start."""
+        if not self.config.is_default:
+            return self._reference_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)), headings)
         if len(scenario.zones) == 1:
             return self._single_zone_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
         return self._graph_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
 
-    def plan(self, scenario: Scenario) -> Plan:
+    def _free_plan(self, scenario: Scenario) -> Plan:
         """One start: the route in scalar arithmetic (about 30 us with one zone); it can differ from the
         vectorised ``plan_many`` in the last bits of its length."""
         t0 = time.perf_counter()
@@ -63,6 +70,33 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
             return self._graph_plans(scenario, np.array([scenario.start], dtype=float))[0]
         return path_plan(self.method, points, times, time.perf_counter() - t0, length=route.length,
                          n_arcs=sum(1 for leg in route.legs if leg.zone >= 0))
+
+    def plan(self, scenario: Scenario) -> Plan:
+        if not self.config.is_default:
+            return self._reference_plans(scenario, np.array([scenario.start], dtype=float), None)[0]
+        return self._free_plan(scenario)
+
+    def _reference_plans(self, scenario: Scenario, starts: np.ndarray, headings) -> list[Plan]:
+        """:func:`reference_route` per start, sampled; a path to the neighbourhood ends a hair inside it."""
+        cfg, plans = self.config, []
+        turn_limited = cfg.vehicle == "turn-limited"
+        heads = initial_headings(scenario, starts) if headings is None else np.asarray(headings, dtype=float)
+        for start, heading in zip(starts, heads):
+            t0 = time.perf_counter()
+            s = with_start_unchecked(scenario, start, float(heading) if turn_limited else None)
+            route, exact = reference_route(s, float(heading), cfg.vehicle, cfg.to)
+            details = {"vehicle": cfg.vehicle, "to": cfg.to, "exact": exact}
+            if turn_limited:
+                details.update(initial_heading=float(heading), turn_radius=scenario.turning_radius)
+            if route is None:
+                plans.append(failed_plan(self.method, s, "unreachable", time.perf_counter() - t0, **details))
+                continue
+            points, times = sample_route(route, scenario.speed, cfg.arc_step)
+            if cfg.to == "neighbourhood" and len(points) > 1:
+                points[-1] = _inside(points[-1], scenario.goal, scenario.goal_radius)
+            plans.append(path_plan(self.method, points, times, time.perf_counter() - t0, length=route.length,
+                                   n_arcs=sum(1 for leg in route.legs if leg.zone >= 0), **details))
+        return plans
 
     def _single_zone_plans(self, scenario: Scenario, starts: np.ndarray) -> list[Plan]:
         """Straight where clear, else tangent - arc - tangent on the shorter side, the arc drawn as its
@@ -144,6 +178,14 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
         return plans
 
 
+def _inside(point, goal, r: float) -> np.ndarray:
+    """``point`` (on the disc's edge, up to rounding) moved a hair towards ``goal``, into the closed disc."""
+    p, g = np.asarray(point, dtype=float), np.asarray(goal, dtype=float)
+    d = float(np.linalg.norm(p - g))
+    target = r * (1 - 1e-12)
+    return p if d <= target else g + (p - g) * (target / d)
+
+
 def shortest_route(scenario: Scenario) -> Route | None:
     """The exact shortest route, or None when the goal cannot be reached."""
     start, goal = scenario.start, scenario.goal
@@ -210,26 +252,25 @@ def _single_zone_route(scenario: Scenario) -> Route:
 
 def exact_length_to_neighbourhood(scenario: Scenario) -> float:
     """Exact shortest length to the goal's neighbourhood (the disc of ``goal_radius``): the shortest path to
-    the goal cut where it first enters the disc (L - r for a final straight leg at least r long; no path
-    to the disc is shorter when the disc holds no zone, by the triangle inequality)."""
+    the goal cut where it first enters the disc (no path to the disc is shorter when the disc holds no zone:
+    a shortest path to the disc is one to its end point, and on to the goal is at most r more)."""
+    route, _ = reference_route(scenario, to="neighbourhood")
+    return math.inf if route is None else route.length
+
+
+def reference_route(scenario: Scenario, heading: float | None = None, vehicle: str = "free",
+                    to: str = "goal") -> tuple[Route | None, bool]:
+    """The shortest route of ``vehicle`` (``free`` or ``turn-limited``, which starts with ``heading``) to the
+    goal or to its neighbourhood, and whether it is provably the shortest (False only for a neighbourhood
+    that a zone reaches into); (None, True) where none exists."""
+    if vehicle == "turn-limited":
+        return turn_limited_route(scenario, initial_heading(scenario, scenario.start) if heading is None
+                                  else heading, to)
     route = shortest_route(scenario)
-    if route is None:
-        return math.inf
-    r = scenario.goal_radius
-    if math.dist(scenario.start, scenario.goal) <= r:
-        return 0.0
-    last = route.legs[-1]
-    if last.zone < 0 and last.length >= r:
-        return route.length - r
-    s = np.linspace(0.0, route.length, 4001)
-    pos, _, _ = route_states(route, s)
-    inside = np.linalg.norm(pos - np.asarray(scenario.goal), axis=1) <= r
-    lo, hi = s[max(int(np.argmax(inside)) - 1, 0)], s[int(np.argmax(inside))]
-    for _ in range(60):
-        mid = (lo + hi) / 2
-        p, _, _ = route_states(route, np.array([mid]))
-        lo, hi = (lo, mid) if math.dist(p[0], scenario.goal) <= r else (mid, hi)
-    return hi
+    if to == "goal" or route is None:
+        return route, True
+    exact = all(math.dist(scenario.goal, z.center) - z.radius >= scenario.goal_radius for z in scenario.zones)
+    return cut_route(route, scenario.goal, scenario.goal_radius), exact
 
 
 def exact_lengths_to_neighbourhood(scenario: Scenario, starts: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -67,7 +67,7 @@ class GoalGraph:
                     edges[a].append((b, d, -1, 0.0))
                     edges[b].append((a, d, -1, 0.0))
         self._circles = [self._circle(i, nodes, free, edges) for i in range(len(self.zones))]
-        self.nodes, self.free = nodes, free
+        self.nodes, self.free, self.edges = nodes, free, edges
         self.dist, self.toward = _solve(edges)
 
     def _circle(self, i: int, nodes, free, edges):
@@ -89,6 +89,37 @@ class GoalGraph:
             marks += [(start % TWO_PI, -1), ((start + width) % TWO_PI, -1)]
         marks.sort()
         return np.array([m[0] for m in marks]), np.array([m[1] for m in marks], dtype=int)
+
+    @cached_property
+    def directed(self) -> tuple[np.ndarray, list]:
+        """Distances to the goal of each node *moving on in a given direction round its circle*, shape
+        (n_nodes, 2) (column 0 counter-clockwise, 1 clockwise), and the next state of each, (node, column,
+        zone, turn) or None: the graph of a vehicle that cannot turn back. A tangent segment from a to b leaves a
+        in the direction sign((a - c_a) x (b - a)) and arrives at b in sign((b - c_b) x (b - a)); an arc keeps
+        its direction. Used by the turn-limited planner, which arrives on a circle in a given direction."""
+        n = len(self.nodes)
+        rev: list[list[tuple[int, float, int, float]]] = [[] for _ in range(2 * n)]
+
+        def state(k: int, sense: float) -> int:
+            return 0 if k == 0 else 2 * k + (0 if sense > 0 else 1)
+
+        def sense(k: int, direction) -> float:
+            c = self.zones[self.nodes[k][2]].center
+            return math.copysign(1.0, (self.nodes[k][0] - c[0]) * direction[1] - (self.nodes[k][1] - c[1]) * direction[0])
+
+        for a, out in enumerate(self.edges):
+            if a == 0:
+                continue  # a path ends at the goal
+            for b, length, zone, turn in out:
+                if zone >= 0:
+                    s = 1.0 if turn > 0 else -1.0
+                    rev[state(b, s)].append((state(a, s), length, zone, turn))
+                    continue
+                d = (self.nodes[b][0] - self.nodes[a][0], self.nodes[b][1] - self.nodes[a][1])
+                arrive = 0 if b == 0 else state(b, sense(b, d))
+                rev[arrive].append((state(a, sense(a, d)), length, -1, 0.0))
+        dist, prev = dijkstra(rev, 0)
+        return np.array(dist).reshape(n, 2), prev
 
     def join(self, starts: np.ndarray) -> _Join:
         """The shortest way from each start (outside every zone) into the graph."""

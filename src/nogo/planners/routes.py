@@ -106,3 +106,69 @@ def sample_route(route: Route, speed: float, arc_step: float) -> tuple[np.ndarra
         pts.append(np.array([end]))
         times.append(np.array([s / speed]))
     return np.concatenate(pts), np.concatenate(times)
+
+
+def angle_of(p, c) -> float:
+    """Angle of the point p seen from the centre c."""
+    return math.atan2(p[1] - c[1], p[0] - c[0])
+
+
+def sweep_angle(a_from: float, a_to: float, sense: float) -> float:
+    """Angle in [0, 2 pi) turned from a_from to a_to in direction ``sense`` (+1 counter-clockwise)."""
+    s = (sense * (a_to - a_from)) % TWO_PI
+    return 0.0 if s > TWO_PI - 1e-12 else s
+
+
+def cut_route(route: Route, goal, r: float) -> Route | None:
+    """The route up to where it first enters the closed disc of radius r round ``goal`` (None if never): a
+    route to the goal's neighbourhood."""
+    legs, total = [], 0.0
+    for leg in route.legs:
+        if leg.zone < 0:
+            s = segment_entry(leg.a, leg.b, goal, r)
+            if s is not None:
+                f = s / leg.length if leg.length else 0.0
+                end = (leg.a[0] + (leg.b[0] - leg.a[0]) * f, leg.a[1] + (leg.b[1] - leg.a[1]) * f)
+                return Route((*legs, Leg(-1, leg.a, leg.a, end, s)), total + s, route.zones)
+        else:
+            c = route.zones[leg.zone]
+            sense = 1.0 if leg.b >= 0 else -1.0
+            s = first_arc_entry(c.center, c.radius, leg.a, sense, goal, r)
+            if s is not None and s <= abs(leg.b):
+                return Route((*legs, Leg(leg.zone, leg.start, leg.a, sense * s, c.radius * s)),
+                             total + c.radius * s, route.zones)
+        legs.append(leg)
+        total += leg.length
+    return None
+
+
+def segment_entry(a, b, goal, r: float) -> float | None:
+    """Distance along the segment a -> b at which it first comes within r of the goal."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    length = math.hypot(dx, dy)
+    if math.dist(a, goal) <= r:
+        return 0.0
+    if length == 0:
+        return None
+    ux, uy = dx / length, dy / length
+    wx, wy = goal[0] - a[0], goal[1] - a[1]
+    along = wx * ux + wy * uy
+    off2 = (wx * wx + wy * wy) - along * along
+    if off2 > r * r:
+        return None
+    s = along - math.sqrt(max(r * r - off2, 0.0))
+    return s if 0.0 <= s <= length else None
+
+
+def first_arc_entry(c, rho: float, a0: float, sense: float, goal, r: float) -> float | None:
+    """Angle turned from a0 (in direction ``sense``) until the circle first comes within r of the goal."""
+    if math.dist((c[0] + rho * math.cos(a0), c[1] + rho * math.sin(a0)), goal) <= r:
+        return 0.0
+    d = math.dist(c, goal)
+    if d > rho + r or d + r < rho or d == 0:
+        return None  # the circle never meets the disc (or the disc lies inside it)
+    half = math.acos(max(-1.0, min(1.0, (d * d + rho * rho - r * r) / (2 * d * rho))))
+    toward = angle_of(goal, c)
+    return min(sweep_angle(a0, toward - half, sense), sweep_angle(a0, toward + half, sense))
+
+

@@ -7,6 +7,7 @@ from typing import Literal, Union
 
 from nogo.checks import check_number, check_whole
 from nogo.errors import NogoError
+from nogo.planners.target import PathTarget
 from nogo.result import Plan
 
 SPEED_MODELS = ("fixed", "max")
@@ -14,7 +15,7 @@ INITS = ("exact", "straight")
 
 
 @dataclass(frozen=True)
-class PSConfig:
+class PSConfig(PathTarget):
     """Options of the pseudo-spectral planner."""
 
     speed: Literal["fixed", "max"] = "fixed"
@@ -43,6 +44,7 @@ class PSConfig:
     """Points per interval at which the polynomial is checked."""
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         if self.speed not in SPEED_MODELS:
             raise NogoError(f"speed must be 'fixed' or 'max', got {self.speed!r}")
         if not isinstance(self.init, Plan) and self.init not in INITS:
@@ -55,3 +57,5 @@ class PSConfig:
         check_whole("max_refinements", self.max_refinements, low=0)
         check_whole("max_iter", self.max_iter)
         check_whole("dense", self.dense, low=2)
+        if self.vehicle == "turn-limited" and self.speed != "fixed":
+            raise NogoError("the turn-limited vehicle keeps its speed: use speed='fixed' with vehicle='turn-limited'")

@@ -7,21 +7,21 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.geometry import first_disc_entry
 from nogo.result import Plan
-from nogo.planners.exact import shortest_route
+from nogo.planners.exact import reference_route
+from nogo.planners.target import PathTarget
 from nogo.planners.routes import Route, route_states
 from nogo.planners.ps.lgl import lgl_nodes
 from nogo.planners.ps.transcription import per_interval
 from nogo.scenario import Scenario
 
 
-
-
-def initial_guesses(scenario: Scenario, init) -> tuple[list[np.ndarray], str]:
-    """Polylines to start from, and a note of what was done."""
+def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget()) -> tuple[list[np.ndarray], str]:
+    """Polylines to start from, and a note of what was done. ``exact`` is the exact route of the same
+    vehicle to the same end."""
     if isinstance(init, Plan):
         return [np.asarray(init.points, float)], f"plan ({init.method})"
     if init == "exact":
-        route = shortest_route(scenario)
+        route, _ = reference_route(scenario, scenario.start_heading, target.vehicle, target.to)
         return ([route] if route is not None else []), "exact"
     if init == "straight":
         start, goal = np.asarray(scenario.start), np.asarray(scenario.goal)

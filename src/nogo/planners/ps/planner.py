@@ -27,7 +27,10 @@ from nogo.result import Plan, failed_plan, path_plan
 from nogo.planners.ps.transcription import interval_rows, per_interval
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, node_times
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
-from nogo.scenario import Scenario
+from nogo.planners.dubins import check_turn_radius
+from nogo.planners.routes import Route
+from nogo.scenario import Scenario, with_start_unchecked
+from nogo.vehicle import initial_heading
 
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT statuses taken as converged."""
@@ -65,11 +68,19 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
 
     def plan(self, scenario: Scenario) -> Plan:
         t0 = time.perf_counter()
+        if self.config.vehicle == "turn-limited":
+            check_turn_radius(scenario)
+            if scenario.start_heading is None:  # the turn-limited vehicle starts heading at the goal
+                scenario = with_start_unchecked(scenario, scenario.start, initial_heading(scenario, scenario.start))
+        if self.config.to == "neighbourhood" and math.dist(scenario.start, scenario.goal) <= scenario.goal_radius:
+            points = np.array([scenario.start, scenario.start], dtype=float)  # there already
+            return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",
+                             iterations=0)
         if math.dist(scenario.start, scenario.goal) <= 1e-9 * max(z.radius for z in scenario.zones):
             points = np.array([scenario.start, scenario.goal], dtype=float)  # no path to optimise
             return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",
                              iterations=0)
-        guesses, how = initial_guesses(scenario, self.config.init)
+        guesses, how = initial_guesses(scenario, self.config.init, self.config)
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
         best = None
@@ -84,7 +95,10 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     # ------------------------------------------------------------------------------------------------------
     def _solve_refined(self, scenario: Scenario, guess, warm: bool) -> dict:
         cfg = self.config
-        fractions = initial_mesh(guess, cfg.n_intervals)
+        n_intervals = cfg.n_intervals
+        if cfg.vehicle == "turn-limited" and isinstance(guess, Route):
+            n_intervals = max(n_intervals, len(guess.legs))  # an interval per leg: no curvature jump inside one
+        fractions = initial_mesh(guess, n_intervals)
         x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
         while True:
@@ -95,6 +109,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             if not sol.converged:
                 break
             depth, bad = check_between_nodes(scenario, sol, cfg)
+            if cfg.vehicle == "turn-limited":
+                bad = sorted(set(bad) | set(turn_excess(scenario, sol, cfg)[1]))
             if not bad or refinements >= cfg.max_refinements:
                 break
             refinements += 1
@@ -117,7 +133,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             return sol
 
         first = run(cfg.speed, x, u, tf, warm)
-        if first.converged or cfg.speed == "max":
+        if first.converged or cfg.speed == "max" or cfg.vehicle == "turn-limited":
             return first, steps
         relaxed = run("max", x, u, tf, warm)
         if relaxed.converged:
@@ -132,6 +148,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                    "mesh": {"n_intervals": len(sol.fractions) - 1, "n_nodes": cfg.n_nodes,
                             "fractions": sol.fractions.tolist()},
                    "refinements": best["refinements"], "penetration": best["penetration"], "speed": cfg.speed,
+                   "vehicle": cfg.vehicle, "to": cfg.to,
                    "phases": [{"model": m, "status": st, "iterations": it, "seconds": sec}
                               for m, st, it, sec in best["phases"]]}
         if not sol.converged:
@@ -140,9 +157,14 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         length = quadrature_length(sol, cfg.n_nodes)
         details["speed_range"] = [float(v) for v in _speed_range(sol)]
         details["initial_heading"] = math.atan2(sol.x[0, 3], sol.x[0, 2])
+        if cfg.vehicle == "turn-limited":
+            details["turn_radius"] = scenario.turning_radius
+            details["curvature_ratio"] = turn_excess(scenario, sol, cfg)[0]
         plan = path_plan(self.method, points, times, elapsed, length=length, **details)
         if best["penetration"] > 0:  # the continuous path enters a zone between nodes
             return replace(plan, success=False, reason="entered_zone", travel_time=math.nan)
+        if cfg.vehicle == "turn-limited" and details["curvature_ratio"] > 1 + TURN_TOLERANCE:
+            return replace(plan, success=False, reason="turn_exceeded", travel_time=math.nan)
         return plan  # closer than the margin but outside: the judge's segment test on the polyline decides
 
 
@@ -181,7 +203,8 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
     options = ipopt_options(cfg, warm)
     if multipliers is not None:
         options += WARM_START
-    tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed, options)
+    tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed, options,
+                             cfg.vehicle == "turn-limited", cfg.to == "neighbourhood")
     lay = tr.layout
     R = max(z.radius for z in scenario.zones)
     V = scenario.speed
@@ -191,8 +214,10 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
     centers = np.array([z.center for z in scenario.zones]) / R
     radii = np.array([z.radius for z in scenario.zones]) * (1 + 4 * cfg.clearance) / R
     u_max = cfg.u_max_factor * V * V / min(z.radius for z in scenario.zones) / scale_u
-    p = transcription.parameters(centers, radii, fractions, u_max)
-    lbx, ubx = _variable_bounds(scenario, lay, R, tf / T)
+    curvature = R / scenario.turning_radius if cfg.vehicle == "turn-limited" else 0.0
+    p = transcription.parameters(centers, radii, fractions, u_max, curvature, np.asarray(scenario.goal) / R,
+                                 scenario.goal_radius * (1 - cfg.clearance) / R)
+    lbx, ubx = _variable_bounds(scenario, lay, R, tf / T, cfg.to == "goal")
     z0 = np.clip(lay.join(x / scale_x, u / scale_u, tf / T), lbx, ubx)
     args = {"x0": z0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
     if multipliers is not None:
@@ -213,21 +238,23 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
     return Solution(fractions, xs * scale_x, us * scale_u, tfs * T, status, iters, seconds, duals)
 
 
-def _variable_bounds(scenario: Scenario, lay, R: float, tf_guess: float):
+def _variable_bounds(scenario: Scenario, lay, R: float, tf_guess: float, pin_goal: bool = True):
     """Positions inside the scenario's bounds, speeds within 2 |V| per axis (loose: never active), start and
-    goal (and a fixed start heading) pinned, t_f between half the straight-line time and far above the guess."""
+    goal (and a fixed start heading) pinned, t_f between half the straight-line time (to the goal, or to its
+    neighbourhood) and far above the guess."""
     (x0, x1), (y0, y1) = scenario.bounds
     n = lay.n_global
     lbx, ubx = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)
     lbx[:4 * n] = np.tile([x0 / R, y0 / R, -2.0, -2.0], n)
     ubx[:4 * n] = np.tile([x1 / R, y1 / R, 2.0, 2.0], n)
     lbx[0:2] = ubx[0:2] = np.asarray(scenario.start) / R
-    lbx[4 * (n - 1):4 * (n - 1) + 2] = ubx[4 * (n - 1):4 * (n - 1) + 2] = np.asarray(scenario.goal) / R
+    if pin_goal:
+        lbx[4 * (n - 1):4 * (n - 1) + 2] = ubx[4 * (n - 1):4 * (n - 1) + 2] = np.asarray(scenario.goal) / R
     if scenario.start_heading is not None:
         lbx[2] = ubx[2] = math.cos(scenario.start_heading)
         lbx[3] = ubx[3] = math.sin(scenario.start_heading)
-    straight = math.dist(scenario.start, scenario.goal) / R
-    lbx[-1], ubx[-1] = 0.5 * straight, max(50.0 * tf_guess, 2.0 * straight)
+    straight = max(math.dist(scenario.start, scenario.goal) - (0.0 if pin_goal else scenario.goal_radius), 0.0) / R
+    lbx[-1], ubx[-1] = 0.5 * straight, max(50.0 * tf_guess, 2.0 * straight, 1e-6)
     return lbx, ubx
 
 
@@ -255,6 +282,28 @@ def check_between_nodes(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tup
             if dist < z.radius * (1 + cfg.clearance) and i not in bad:
                 bad.append(i)
     return depth, bad
+
+
+TURN_TOLERANCE = 1e-3
+"""Relative excess of curvature over 1 / turn radius that a turn-limited PS curve may show between its nodes
+(the bound is imposed at the nodes); beyond it the interval is refined, and the plan fails if it stays."""
+
+
+def turn_excess(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tuple[float, list[int]]:
+    """Largest curvature times the turn radius of the collocating polynomials (sampled densely in every
+    interval), and the intervals where it exceeds 1 + TURN_TOLERANCE."""
+    tau, dense = lgl_nodes(cfg.n_nodes), np.linspace(-1.0, 1.0, cfg.dense)
+    m, diff = interpolation_matrix(tau, dense), lgl_diff_matrix(cfg.n_nodes)
+    worst, bad = 0.0, []
+    for i in range(len(sol.fractions) - 1):
+        nodes = sol.x[interval_rows(i, cfg.n_nodes), 0:2]
+        d1, d2 = m @ (diff @ nodes), m @ (diff @ diff @ nodes)
+        cross = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+        ratio = float((cross / np.maximum(np.linalg.norm(d1, axis=1), 1e-300) ** 3).max()) * scenario.turning_radius
+        worst = max(worst, ratio)
+        if ratio > 1 + TURN_TOLERANCE:
+            bad.append(i)
+    return worst, bad
 
 
 def refine(sol: Solution, bad: list[int], n_nodes: int):

@@ -9,6 +9,9 @@ The last node of an interval *is* the first of the next (one set of variables, s
 by construction and each shared node is constrained once); controls belong to their interval and may jump.
 Objective: min t_f (eq. 17), i.e. eq. 15's quadrature of L = 1. Zones: |P - c|^2 >= r^2 at every node.
 Speed models: ``fixed`` |V| = speed at every node (Fig. 9a); ``max`` |V| <= speed and |U| <= u_max (Fig. 9b).
+The turn-limited vehicle (fixed speed) adds |Vx Uy - Vy Ux| <= |V|^3 / rho at every control node (curvature
+at most 1 / rho; the start heading is pinned through the bounds of the first velocity). The end condition is
+P = goal at the last node, or |P - goal|^2 <= r^2 for the goal's neighbourhood.
 
 Everything is scaled: lengths by the largest zone radius R, speeds by |V|, times by R / |V|. The NLP is built
 once per (mesh size, zones, speed model) and reused: start, goal and heading enter through variable bounds,
@@ -82,19 +85,23 @@ class Transcription:
     ubg: np.ndarray
 
 
-def parameters(centers: np.ndarray, radii: np.ndarray, fractions: np.ndarray, u_max: float) -> np.ndarray:
-    """The parameter vector: zone centres and radii (scaled), interval fractions, u_max (scaled)."""
-    return np.concatenate([np.ravel(centers), np.ravel(radii), np.ravel(fractions), [u_max]])
+def parameters(centers: np.ndarray, radii: np.ndarray, fractions: np.ndarray, u_max: float,
+               curvature: float = 0.0, goal=(0.0, 0.0), goal_radius: float = 0.0) -> np.ndarray:
+    """The parameter vector: zone centres and radii (scaled), interval fractions, u_max, the largest
+    curvature, the goal and its radius (scaled; the last three used only by the models that need them)."""
+    return np.concatenate([np.ravel(centers), np.ravel(radii), np.ravel(fractions),
+                           [u_max, curvature, goal[0], goal[1], goal_radius]])
 
 
 @lru_cache(maxsize=32)
 def build(n_intervals: int, n_nodes: int, n_zones: int, speed_model: str,
-          ipopt_options: tuple[tuple[str, object], ...] = ()) -> Transcription:
+          ipopt_options: tuple[tuple[str, object], ...] = (), turn_limited: bool = False,
+          to_neighbourhood: bool = False) -> Transcription:
     """Build the transcribed NLP for one mesh size; cached, so later solves only pay for IPOPT.
     ``ipopt_options`` are (name, value) pairs without the ``ipopt.`` prefix."""
     lay = Layout(n_intervals, n_nodes, n_zones)
     z = ca.SX.sym("z", lay.size)
-    p = ca.SX.sym("p", 3 * n_zones + n_intervals + 1 + 1)
+    p = ca.SX.sym("p", 3 * n_zones + n_intervals + 1 + 5)
     nx = 4 * lay.n_global
     # ---- decision variables ----------------------------------------------------------------------------
     X = ca.reshape(z[:nx], 4, lay.n_global).T                       # rows are nodes
@@ -103,7 +110,7 @@ def build(n_intervals: int, n_nodes: int, n_zones: int, speed_model: str,
     centers = ca.reshape(p[:2 * n_zones], 2, n_zones).T
     radii = p[2 * n_zones:3 * n_zones]
     fractions = p[3 * n_zones:3 * n_zones + n_intervals + 1]
-    u_max = p[-1]
+    u_max, curvature, goal, goal_radius = p[-5], p[-4], p[-3:-1], p[-1]
     D = ca.DM(lgl_diff_matrix(n_nodes))
     g, lbg, ubg = [], [], []
 
@@ -134,6 +141,19 @@ def build(n_intervals: int, n_nodes: int, n_zones: int, speed_model: str,
         add(U[:, 0] ** 2 + U[:, 1] ** 2 - u_max**2, -np.inf, 0.0)
     else:
         raise ValueError(f"speed model must be 'fixed' or 'max', got {speed_model!r}")
+    # ---- turn limit: |V x U| <= |V|^3 curvature, at every control node (fixed speed: |V| = 1) ---------------
+    if turn_limited:
+        if speed_model != "fixed":
+            raise ValueError("the turn-limited vehicle has a fixed speed")
+        for i in range(n_intervals):
+            rows = lay.interval_rows(i)
+            Vi = X[rows.start:rows.stop, 2:4]
+            Ui = U[i * n_nodes:(i + 1) * n_nodes, :]
+            add(Vi[:, 0] * Ui[:, 1] - Vi[:, 1] * Ui[:, 0] - curvature, -np.inf, 0.0)
+            add(Vi[:, 0] * Ui[:, 1] - Vi[:, 1] * Ui[:, 0] + curvature, 0.0, np.inf)
+    # ---- the goal's neighbourhood (the goal itself is pinned through the bounds) -------------------------
+    if to_neighbourhood:
+        add((X[-1, 0] - goal[0]) ** 2 + (X[-1, 1] - goal[1]) ** 2 - goal_radius**2, -np.inf, 0.0)
     # ---- objective: eq. (15) with L = 1 and no Mayer term, i.e. t_f -------------------------------------
     w = lgl_weights(n_nodes)
     objective = sum(tf * (fractions[i + 1] - fractions[i]) / 2 * float(w.sum()) for i in range(n_intervals))

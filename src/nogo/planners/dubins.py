@@ -1,0 +1,258 @@
+"""The exact shortest path of the turn-limited vehicle (a Dubins car: given start heading, curvature at most
+1 / rho, free final heading) to the goal or to its neighbourhood, around circular zones of radius >= rho.
+
+A vehicle at p heading phi has two turning circles, centres c = p + o rho n(phi), o = +1 (left,
+counter-clockwise) or -1 (right), n the left normal. A directed line leaving circle (c1, r1, o1) tangentially
+and arriving tangentially on circle (c2, r2, o2) has direction theta = atan2(w) - asin(k / |w|), w = c2 - c1,
+k = o2 r2 - o1 r1 (none when |k| > |w|), length sqrt(|w|^2 - k^2), tangent points c_i - o_i r_i n(theta)
+(a point is a circle of radius 0).
+
+Without zones the shortest path to a point with free final heading is CS or CC (Bui, Boissonnat, Soueres &
+Laumond, 1994). Among zones whose radius is at least rho the vehicle can follow their edges, so after its first
+turn and the straight that leaves it, the rest of a shortest path is the free vehicle's: tangents and zone arcs
+(the goal's visibility graph, :mod:`nogo.planners.goal_graph`, in its directed form, since the vehicle arrives
+on a zone's circle in one direction and cannot turn back). The candidates, the shortest clear one of which is
+returned, are therefore, for each turning circle:
+
+- CS: arc, then the tangent straight to the goal;
+- CSZ...: arc, the tangent straight to a zone's circle in either direction, round it to the graph's first
+  node there, and on by the graph (Jha, Chen & Shima, Automatica 2020, for one circle);
+- CC: arc, then an arc of the opposite circle through the goal, whose centre lies at 2 rho from the first
+  centre and rho from the goal (the goal within the turning circles).
+
+To the neighbourhood (the disc of ``goal_radius``), each candidate is cut where it first enters the disc,
+and two more families join: a single arc of a turning circle into the disc, and CC into the disc (switch angle
+minimised over a sampled and refined range). A shortest path to the disc ends straight towards the goal or on
+an arc of this kind, so this is exact when no zone reaches into the disc; otherwise ``exact`` is False in the
+plan's details (the answer is a judged path, but may not be the shortest). Arcs and straights are tested for
+clearance with the judge's tolerance; a zone whose radius is below rho is refused (the path could no longer
+follow its edge), naming both fields.
+"""
+
+from __future__ import annotations
+
+import math
+import numpy as np
+
+from nogo.errors import ScenarioError
+from nogo.geometry import ZONE_TOLERANCE
+from nogo.planners.goal_graph import goal_graph
+from nogo.planners.routes import TWO_PI, Leg, Route, angle_of, chord_clear, cut_route, first_arc_entry, sweep_angle
+from nogo.scenario import Scenario, Zone
+
+
+
+def check_turn_radius(scenario: Scenario) -> float:
+    """The scenario's turn radius, refused where a zone is tighter than it."""
+    rho = scenario.turning_radius
+    for i, z in enumerate(scenario.zones):
+        if z.radius < rho:
+            raise ScenarioError("turn_radius", f"{rho:g} is larger than zones[{i}].radius = {z.radius:g}: the "
+                                               "turn-limited planners need every zone at least as wide as the turn")
+    return rho
+
+
+def turn_limited_route(scenario: Scenario, heading: float, to: str = "goal") -> tuple[Route | None, bool]:
+    """The shortest turn-limited route from the scenario's start with ``heading`` (radians), to the goal or to
+    its neighbourhood, and whether it is exact (see the module's note); (None, True) where none is clear."""
+    rho = check_turn_radius(scenario)
+    start, goal = scenario.start, scenario.goal
+    zones = scenario.zones
+    n = len(zones)
+    pieces: list[Route] = []
+    graph = goal_graph(goal, zones)
+    dist, toward = graph.directed
+    for o1 in (1.0, -1.0):
+        c1 = _turning_centre(start, heading, rho, o1)
+        circle = Zone(c1, rho)
+        a0 = angle_of(start, c1)
+        # CS to the goal
+        t = _tangent(c1, rho, o1, goal, 0.0, 0.0)
+        if t is not None:
+            p1, _, length = t
+            sweep = sweep_angle(a0, angle_of(p1, c1), o1)
+            if _arc_clear(c1, rho, a0, o1 * sweep, zones) and _segment_clear(p1, goal, zones):
+                pieces.append(Route((Leg(n, start, a0, o1 * sweep, rho * sweep), Leg(-1, p1, p1, goal, length)),
+                                    rho * sweep + length, zones + (circle,)))
+        # CS onto a zone, then the graph
+        for i, z in enumerate(zones):
+            marks, kinds = graph._circles[i]
+            if not len(marks):
+                continue
+            for o2 in (1.0, -1.0):
+                t = _tangent(c1, rho, o1, z.center, z.radius, o2)
+                if t is None:
+                    continue
+                p1, p2, length = t
+                sweep = sweep_angle(a0, angle_of(p1, c1), o1)
+                if not (_arc_clear(c1, rho, a0, o1 * sweep, zones) and _segment_clear(p1, p2, zones)
+                        and _point_free(p2, zones, i)):
+                    continue
+                theta = angle_of(p2, z.center) % TWO_PI
+                if o2 > 0:
+                    k = int(np.searchsorted(marks, theta, side="right")) % len(marks)
+                    arc = (marks[k] - theta) % TWO_PI
+                else:
+                    k = (int(np.searchsorted(marks, theta, side="left")) - 1) % len(marks)
+                    arc = (theta - marks[k]) % TWO_PI
+                node = int(kinds[k])
+                if node < 0:
+                    continue
+                rest = dist[node, 0 if o2 > 0 else 1]
+                if not math.isfinite(rest):
+                    continue
+                legs = [Leg(n, start, a0, o1 * sweep, rho * sweep), Leg(-1, p1, p1, p2, length),
+                        Leg(i, p2, theta, o2 * arc, z.radius * arc)]
+                legs += _graph_legs(graph, toward, 2 * node + (0 if o2 > 0 else 1))
+                pieces.append(Route(tuple(legs), rho * sweep + length + z.radius * arc + rest, zones + (circle,)))
+        # CC through the goal
+        for c2 in _circle_intersections(c1, 2 * rho, goal, rho):
+            q = ((c1[0] + c2[0]) / 2, (c1[1] + c2[1]) / 2)
+            s1 = sweep_angle(a0, angle_of(q, c1), o1)
+            a2 = angle_of(q, c2)
+            s2 = sweep_angle(a2, angle_of(goal, c2), -o1)
+            if _arc_clear(c1, rho, a0, o1 * s1, zones) and _arc_clear(c2, rho, a2, -o1 * s2, zones):
+                pieces.append(Route((Leg(n, start, a0, o1 * s1, rho * s1), Leg(n + 1, q, a2, -o1 * s2, rho * s2)),
+                                    rho * (s1 + s2), zones + (circle, Zone(c2, rho))))
+    if to == "goal":
+        if not pieces:
+            return None, True
+        return min(pieces, key=lambda p: p.length), True
+    return _to_neighbourhood(scenario, rho, heading, pieces)
+
+
+def _to_neighbourhood(scenario: Scenario, rho: float, heading: float,
+                      pieces: list[Route]) -> tuple[Route | None, bool]:
+    goal, r, zones, start = scenario.goal, scenario.goal_radius, scenario.zones, scenario.start
+    exact = all(math.dist(goal, z.center) - z.radius >= r for z in scenario.zones)
+    n = len(zones)
+    candidates = []
+    for p in pieces:
+        cut = cut_route(p, goal, r)
+        if cut is not None:
+            candidates.append(cut)
+    for o1 in (1.0, -1.0):
+        c1 = _turning_centre(start, heading, rho, o1)
+        a0 = angle_of(start, c1)
+        whole = Route((Leg(n, start, a0, o1 * TWO_PI, TWO_PI * rho),), TWO_PI * rho, zones + (Zone(c1, rho),))
+        cut = cut_route(whole, goal, r)
+        if cut is not None and _arc_clear(c1, rho, a0, cut.legs[0].b, zones):
+            candidates.append(cut)
+        if min(math.dist(_turning_centre(start, heading, rho, o), goal) for o in (1.0, -1.0)) >= rho + r:
+            continue  # a shortest path to the disc is one to its end point, CC only inside a turning circle
+        cc = _cc_into_disc(scenario, rho, o1, c1, a0)
+        if cc is not None:
+            candidates.append(cc)
+    if not candidates:
+        return None, exact
+    return min(candidates, key=lambda p: p.length), exact
+
+
+def _turning_centre(p, heading: float, rho: float, o: float) -> tuple[float, float]:
+    """Centre of the turning circle at p: to the left (o = +1) or right (o = -1) of the heading."""
+    return (p[0] - o * rho * math.sin(heading), p[1] + o * rho * math.cos(heading))
+
+
+def _cc_into_disc(scenario: Scenario, rho: float, o1: float, c1, a0) -> Route | None:
+    """Arc on the first circle for s1, then the opposite circle until it enters the disc; s1 minimised over a
+    sampled range, refined by golden section around the best sample."""
+    goal, r, zones, n = scenario.goal, scenario.goal_radius, scenario.zones, len(scenario.zones)
+
+    def build(s1: float) -> Route | None:
+        q = (c1[0] + rho * math.cos(a0 + o1 * s1), c1[1] + rho * math.sin(a0 + o1 * s1))
+        c2 = (2 * q[0] - c1[0], 2 * q[1] - c1[1])
+        a2 = angle_of(q, c2)
+        if math.dist(q, goal) <= r:
+            return None  # entered on the first arc: the single-arc family has it
+        s2 = first_arc_entry(c2, rho, a2, -o1, goal, r)
+        if s2 is None or not (_arc_clear(c1, rho, a0, o1 * s1, zones) and _arc_clear(c2, rho, a2, -o1 * s2, zones)):
+            return None
+        return Route((Leg(n, scenario.start, a0, o1 * s1, rho * s1), Leg(n + 1, q, a2, -o1 * s2, rho * s2)),
+                     rho * (s1 + s2), zones + (Zone(c1, rho), Zone(c2, rho)))
+
+    def length(s1: float) -> float:
+        p = build(s1)
+        return math.inf if p is None else p.length
+
+    grid = np.linspace(0.0, TWO_PI, 181)
+    values = [length(s) for s in grid]
+    k = int(np.argmin(values))
+    if not math.isfinite(values[k]):
+        return None
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    g = (math.sqrt(5) - 1) / 2
+    for _ in range(60):
+        m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
+        if length(m1) <= length(m2):
+            hi = m2
+        else:
+            lo = m1
+    best = min((build(s) for s in (lo, hi, grid[k])), key=lambda p: math.inf if p is None else p.length)
+    return best
+
+
+def _graph_legs(graph, toward, state: int) -> list[Leg]:
+    legs = []
+    while state != 0:
+        nxt, zone, turn = toward[state]
+        a, b = graph.nodes[state // 2][:2], graph.nodes[nxt // 2][:2]
+        if zone < 0:
+            legs.append(Leg(-1, a, a, b, math.dist(a, b)))
+        else:
+            z = graph.zones[zone]
+            legs.append(Leg(zone, a, angle_of(a, z.center), turn, z.radius * abs(turn)))
+        state = nxt
+    return legs
+
+
+def _tangent(c1, r1: float, o1: float, c2, r2: float, o2: float):
+    """The directed tangent leaving circle (c1, r1) in direction o1 and arriving on (c2, r2) in direction o2:
+    (leave point, arrive point, length), or None."""
+    wx, wy = c2[0] - c1[0], c2[1] - c1[1]
+    d = math.hypot(wx, wy)
+    k = o2 * r2 - o1 * r1
+    if d == 0 or abs(k) > d:
+        return None
+    theta = math.atan2(wy, wx) - math.asin(k / d)
+    nx, ny = -math.sin(theta), math.cos(theta)
+    p1 = (c1[0] - o1 * r1 * nx, c1[1] - o1 * r1 * ny)
+    p2 = (c2[0] - o2 * r2 * nx, c2[1] - o2 * r2 * ny)
+    return p1, p2, math.sqrt(max(d * d - k * k, 0.0))
+
+
+def _circle_intersections(c1, r1: float, c2, r2: float):
+    d = math.dist(c1, c2)
+    if d == 0 or d > r1 + r2 or d < abs(r1 - r2):
+        return []
+    a = (d * d + r1 * r1 - r2 * r2) / (2 * d)
+    h = math.sqrt(max(r1 * r1 - a * a, 0.0))
+    ux, uy = (c2[0] - c1[0]) / d, (c2[1] - c1[1]) / d
+    mx, my = c1[0] + a * ux, c1[1] + a * uy
+    return [(mx - h * uy, my + h * ux), (mx + h * uy, my - h * ux)]
+
+
+
+
+def _arc_clear(c, rho: float, a0: float, turn: float, zones) -> bool:
+    """No point of the arc (centre c, from angle a0 turning ``turn``) inside a zone, less the tolerance."""
+    sense = 1.0 if turn >= 0 else -1.0
+    for z in zones:
+        limit = z.radius - ZONE_TOLERANCE
+        d = math.dist(c, z.center)
+        if d - rho >= limit or d == 0 and rho >= limit:
+            continue  # the whole circle keeps out
+        ends = [(c[0] + rho * math.cos(a0), c[1] + rho * math.sin(a0)),
+                (c[0] + rho * math.cos(a0 + turn), c[1] + rho * math.sin(a0 + turn))]
+        if any(math.dist(p, z.center) < limit for p in ends):
+            return False
+        if d > 0 and sweep_angle(a0, angle_of(z.center, c), sense) <= abs(turn) and abs(d - rho) < limit:
+            return False  # the circle's nearest point to the zone lies on the arc and inside it
+    return True
+
+
+def _segment_clear(p, q, zones) -> bool:
+    return all(chord_clear(p, q, z.center, z.radius - ZONE_TOLERANCE) for z in zones)
+
+
+def _point_free(p, zones, own: int) -> bool:
+    return all(j == own or math.dist(p, z.center) >= z.radius - ZONE_TOLERANCE for j, z in enumerate(zones))
