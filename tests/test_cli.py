@@ -26,6 +26,29 @@ def test_plan_json_has_the_documented_fields(capsys):
     assert out["points"][0] == [400.0, 400.0] and out["points"][-1] == [-200.0, -400.0]
 
 
+def test_plan_turn_limited_json_names_vehicle_end_and_own_optimum(capsys):
+    assert main(["plan", "--vehicle", "turn-limited", "--to", "neighbourhood", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["vehicle"] == "turn-limited" and out["to"] == "neighbourhood" and out["success"]
+    assert out["own_exact_length"] == pytest.approx(1003.9325562849, abs=1e-6) == pytest.approx(out["length"])
+    assert main(["plan", "--method", "pursuit", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["vehicle"] == "step" and out["to"] == "neighbourhood"
+
+
+@pytest.mark.parametrize("args, text", [
+    (["--heading", "0"], "--heading: the free vehicle"),
+    (["--heading", "nan", "--vehicle", "turn-limited"], "start_heading"),
+    (["--scenario", "three_zones", "--vehicle", "turn-limited"], "turn_radius"),
+    (["--vehicle", "bike"], "--vehicle"),
+    (["--method", "ps", "--vehicle", "turn-limited", "--speed", "max"], "speed"),
+])
+def test_plan_turn_limited_bad_input_is_one_line_and_exit_2(args, text):
+    r = run_cli("plan", *args)
+    assert r.returncode == 2 and text in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
 def test_plan_text_and_plot(tmp_path, capsys):
     png = tmp_path / "p.png"
     assert main(["plan", "--start", "-500", "300", "--plot", str(png)]) == 0

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -9,7 +10,8 @@ from nogo.planners import exact_length, plan  # noqa: E402
 from nogo.planners.ps.planner import PSPlanner  # noqa: E402
 from nogo.planners.ps.planner import CONVERGED  # noqa: E402
 from nogo.result import judge_path  # noqa: E402
-from nogo.scenario import Scenario, Zone  # noqa: E402
+from nogo.errors import NogoError, ScenarioError  # noqa: E402
+from nogo.scenario import Scenario, Zone, builtin_scenario, point_is_free, with_start_unchecked  # noqa: E402
 
 
 def gap(p, scenario) -> float:
@@ -121,3 +123,49 @@ def test_start_at_the_goal_is_a_trivial_success(paper):
     p = plan(s, "ps")
     assert p.success and p.travel_time == 0.0 and p.details["status"] == "trivial"
     assert plan(s, "exact").length == 0.0
+
+
+# ---- the turn-limited vehicle ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("to", ["goal", "neighbourhood"])
+def test_turn_limited_ps_agrees_with_the_turn_limited_exact_path(paper, to):
+    e = plan(paper, "exact", vehicle="turn-limited", to=to)
+    p = plan(paper, "ps", vehicle="turn-limited", to=to)
+    assert p.success and e.success
+    assert 0 <= p.length / e.length - 1 < 5e-4  # the issue's 0.05 %; measured 3e-5
+    assert p.details["curvature_ratio"] <= 1 + 1e-3
+    heading = math.atan2(-800, -600)
+    assert p.details["initial_heading"] == pytest.approx(heading, abs=1e-9)
+    if to == "neighbourhood":
+        assert math.dist(p.points[-1], paper.goal) <= paper.goal_radius
+    else:
+        assert np.allclose(p.points[-1], paper.goal)
+
+
+def test_turn_limited_ps_never_beats_the_exact_path_on_random_poses():
+    """PS is an independent numerical answer: it may be longer than the exact path by its discretisation,
+    never shorter (beyond its tolerance), and where exact finds no clear path PS finds none either."""
+    s = dataclasses.replace(builtin_scenario("three_zones"), turn_radius=80.0)
+    rng = np.random.default_rng(4)
+    done = 0
+    while done < 6:
+        p0 = rng.uniform(-550, 550, 2)
+        if not point_is_free(s, tuple(p0)):
+            continue
+        sc = with_start_unchecked(s, p0, float(rng.uniform(-math.pi, math.pi)))
+        e = plan(sc, "exact", vehicle="turn-limited")
+        p = plan(sc, "ps", vehicle="turn-limited")
+        if e.reason == "unreachable":
+            assert not p.success
+        elif e.success and p.success:
+            assert p.length >= e.length * (1 - 1e-6)
+            assert p.length <= e.length * (1 + 5e-4)
+        done += 1
+
+
+def test_turn_limited_ps_needs_a_fixed_speed_and_a_wide_enough_zone():
+    with pytest.raises(NogoError, match="speed='fixed'"):
+        plan(Scenario(), "ps", vehicle="turn-limited", speed="max")
+    with pytest.raises(ScenarioError, match="turn_radius"):
+        plan(Scenario(zones=(Zone((0.0, 0.0), 90.0),)), "ps", vehicle="turn-limited")

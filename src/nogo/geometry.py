@@ -92,3 +92,12 @@ def polyline_length(points: np.ndarray) -> float:
 def wrap_angle(phi):
     """Angle(s) wrapped to [-pi, pi)."""
     return (np.asarray(phi) + np.pi) % (2 * np.pi) - np.pi
+
+
+def onto_disc(point, center, r: float, slack: float = 1e-6) -> np.ndarray:
+    """A path's last point, on the edge of the closed disc up to rounding (or a solver's tolerance), moved a
+    hair inside it: by at most ``slack`` r; a point farther out is returned as it is, for the judge to fail."""
+    p, c = np.asarray(point, dtype=float), np.asarray(center, dtype=float)
+    d = float(np.hypot(*(p - c)))
+    target = r * (1 - 1e-12)
+    return p if d <= target or d > r * (1 + slack) else c + (p - c) * (target / d)

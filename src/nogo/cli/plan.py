@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 
-from nogo.cli.common import add_method_options, add_scenario_args, image_path, load_cli_scenario, method_options
+from nogo.cli.common import add_method_options, add_scenario_args, image_path, load_cli_scenario, method_options, typed
+from nogo.errors import NogoError
 from nogo.planners import exact_length, plan
 from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
+from nogo.planners.target import PathTarget
 from nogo.result import Plan
 from nogo.scenario import BUILTIN_FOLDER, Scenario, builtin_names, builtin_scenario
 
@@ -17,6 +20,8 @@ from nogo.scenario import BUILTIN_FOLDER, Scenario, builtin_names, builtin_scena
 def add_commands(sub) -> None:
     p = sub.add_parser("plan", help="plan one path and print (or plot) it")
     add_scenario_args(p)
+    p.add_argument("--heading", type=typed(float), metavar="RAD",
+                   help="start heading, radians (overrides the scenario's; default: at the goal)")
     add_method_options(p)
     p.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     p.add_argument("--plot", metavar="IMAGE", type=image_path, help="draw the zones, start, goal and path to this file")
@@ -34,18 +39,30 @@ def add_commands(sub) -> None:
 def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = load_cli_scenario(args)
     options = method_options(args)
+    target = PathTarget(**{k: options[k] for k in ("vehicle", "to") if k in options})
+    if args.heading is not None:
+        if args.method == "exact" and target.vehicle == "free":
+            raise NogoError("--heading: the free vehicle's exact path does not depend on the start heading; "
+                            "add --vehicle turn-limited, or leave --heading out")
+        scenario = dataclasses.replace(scenario, start_heading=args.heading)
     result = plan(scenario, method=args.method, **options)
     optimum = exact_length(scenario)
+    stepped = method(args.method).stops_at_goal
+    own = None if stepped else own_optimum(scenario, target)
     reference = own_reference(scenario, result)
     if args.json:
         out = result.to_dict()
         out["scenario"] = scenario.name
+        out["vehicle"] = "step" if stepped else target.vehicle
+        out["to"] = "neighbourhood" if stepped else target.to
         out["exact_length"] = optimum if math.isfinite(optimum) else None
+        if own is not None:
+            out["own_exact_length"] = own if math.isfinite(own) else None
         if reference is not None:
             out["vehicle_reference"] = {k: reference.details[k] for k in ("class", "steps", "steps_lower_bound")}
         print(json.dumps(out))
     else:
-        print(format_plan(scenario, result, optimum, reference))
+        print(format_plan(scenario, result, optimum, reference, target, own))
     if args.plot:
         from nogo.plots import plot_plans, save_figure
         written = save_figure(plot_plans(scenario, [result]), args.plot)
@@ -62,8 +79,18 @@ def own_reference(scenario: Scenario, result: Plan) -> Plan | None:
     return plan(scenario, "vehicle", steps=max(scenario.max_steps, steps))
 
 
-def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Plan | None = None) -> str:
-    """A few aligned lines for a person: outcome, length, time, gap in travel time to the exact optimum."""
+def own_optimum(scenario: Scenario, target: PathTarget) -> float | None:
+    """The exact shortest length of the target's vehicle to its end; None for the paper's default (the
+    exact optimum line covers it)."""
+    if target.is_default:
+        return None
+    return plan(scenario, "exact", vehicle=target.vehicle, to=target.to).length
+
+
+def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Plan | None = None,
+                target: PathTarget = PathTarget(), own: float | None = None) -> str:
+    """A few aligned lines for a person: outcome, length, time, gap in travel time to the exact optimum (of
+    the plan's own vehicle and end, where those are not the paper's)."""
     best_time = optimum / scenario.speed
     gap = (result.travel_time / best_time - 1) * 100 if math.isfinite(optimum) and result.success else math.nan
     lines = [
@@ -73,12 +100,24 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
         f"  travel time   {result.travel_time:.6f} s",
         f"  exact optimum {optimum:.6f} long, {best_time:.6f} s (gap {gap:+.4f} %)" if math.isfinite(optimum)
         else "  exact optimum none: the goal cannot be reached",
+        *_own_line(scenario, result, target, own),
         *_neighbourhood_line(scenario, result),
         *_vehicle_lines(result, reference),
         f"  compute       {result.compute_seconds * 1e3:.3f} ms",
         f"  points        {len(result.points)}",
     ]
     return "\n".join(lines)
+
+
+def _own_line(scenario: Scenario, result: Plan, target: PathTarget, own: float | None) -> list[str]:
+    """The exact optimum of the plan's own vehicle and end (turn-limited, or to the neighbourhood)."""
+    if own is None:
+        return []
+    what = f"{target.vehicle} vehicle to the {target.to}"
+    if not math.isfinite(own):
+        return [f"  {what}: exact none (no clear path)"]
+    gap = (result.length / own - 1) * 100 if result.success else math.nan
+    return [f"  {what}: exact {own:.6f} long, {own / scenario.speed:.6f} s (gap {gap:+.4f} %)"]
 
 
 def _neighbourhood_line(scenario: Scenario, result: Plan) -> list[str]:

@@ -37,7 +37,7 @@ import numpy as np
 from nogo.errors import ScenarioError
 from nogo.geometry import ZONE_TOLERANCE
 from nogo.planners.goal_graph import goal_graph
-from nogo.planners.routes import TWO_PI, Leg, Route, angle_of, chord_clear, cut_route, first_arc_entry, sweep_angle
+from nogo.planners.routes import TWO_PI, Leg, Route, angle_of, chord_clear, compact, cut_route, first_arc_entry, sweep_angle
 from nogo.scenario import Scenario, Zone
 
 
@@ -117,7 +117,7 @@ def turn_limited_route(scenario: Scenario, heading: float, to: str = "goal") -> 
     if to == "goal":
         if not pieces:
             return None, True
-        return min(pieces, key=lambda p: p.length), True
+        return compact(min(pieces, key=lambda p: p.length)), True
     return _to_neighbourhood(scenario, rho, heading, pieces)
 
 
@@ -145,7 +145,7 @@ def _to_neighbourhood(scenario: Scenario, rho: float, heading: float,
             candidates.append(cc)
     if not candidates:
         return None, exact
-    return min(candidates, key=lambda p: p.length), exact
+    return compact(min(candidates, key=lambda p: p.length)), exact
 
 
 def _turning_centre(p, heading: float, rho: float, o: float) -> tuple[float, float]:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nogo.checks import check_number
-from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
+from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, onto_disc
 from nogo.planners.base import ConfiguredPlanner
 from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, cut_route, sample_route, tangent_angle
 from nogo.planners.dubins import turn_limited_route
@@ -93,7 +93,7 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
                 continue
             points, times = sample_route(route, scenario.speed, cfg.arc_step)
             if cfg.to == "neighbourhood" and len(points) > 1:
-                points[-1] = _inside(points[-1], scenario.goal, scenario.goal_radius)
+                points[-1] = onto_disc(points[-1], scenario.goal, scenario.goal_radius)
             plans.append(path_plan(self.method, points, times, time.perf_counter() - t0, length=route.length,
                                    n_arcs=sum(1 for leg in route.legs if leg.zone >= 0), **details))
         return plans
@@ -176,14 +176,6 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
             if not todo:
                 break
         return plans
-
-
-def _inside(point, goal, r: float) -> np.ndarray:
-    """``point`` (on the disc's edge, up to rounding) moved a hair towards ``goal``, into the closed disc."""
-    p, g = np.asarray(point, dtype=float), np.asarray(goal, dtype=float)
-    d = float(np.linalg.norm(p - g))
-    target = r * (1 - 1e-12)
-    return p if d <= target else g + (p - g) * (target / d)
 
 
 def shortest_route(scenario: Scenario) -> Route | None:

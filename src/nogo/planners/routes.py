@@ -129,17 +129,24 @@ def cut_route(route: Route, goal, r: float) -> Route | None:
             if s is not None:
                 f = s / leg.length if leg.length else 0.0
                 end = (leg.a[0] + (leg.b[0] - leg.a[0]) * f, leg.a[1] + (leg.b[1] - leg.a[1]) * f)
-                return Route((*legs, Leg(-1, leg.a, leg.a, end, s)), total + s, route.zones)
+                return compact(Route((*legs, Leg(-1, leg.a, leg.a, end, s)), total + s, route.zones))
         else:
             c = route.zones[leg.zone]
             sense = 1.0 if leg.b >= 0 else -1.0
             s = first_arc_entry(c.center, c.radius, leg.a, sense, goal, r)
             if s is not None and s <= abs(leg.b):
-                return Route((*legs, Leg(leg.zone, leg.start, leg.a, sense * s, c.radius * s)),
-                             total + c.radius * s, route.zones)
+                return compact(Route((*legs, Leg(leg.zone, leg.start, leg.a, sense * s, c.radius * s)),
+                                     total + c.radius * s, route.zones))
         legs.append(leg)
         total += leg.length
     return None
+
+
+def compact(route: Route) -> Route:
+    """The route without its legs of no length (a cut or a tangency can leave one), its first leg kept if
+    all are."""
+    legs = tuple(leg for leg in route.legs if leg.length > 0)
+    return Route(legs or route.legs[:1], route.length, route.zones)
 
 
 def segment_entry(a, b, goal, r: float) -> float | None:

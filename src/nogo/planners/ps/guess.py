@@ -43,16 +43,36 @@ def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget())
 def initial_mesh(guess, n_intervals: int) -> np.ndarray:
     """Interval boundaries as fractions of t_f. For an exact route they fall on its tangent points, so that
     no interval holds a jump in curvature (polynomials then fit straight legs exactly and arcs spectrally):
-    every leg gets one interval, the rest go to the longest legs. Otherwise the mesh is uniform."""
-    if not isinstance(guess, Route) or len(guess.legs) > n_intervals or len(guess.legs) == 1:
+    every leg gets one interval, the rest go to the longest legs. Otherwise the mesh is uniform. Legs shorter
+    than 1e-6 of the route (a tangency's rounding) join their neighbour rather than get an interval."""
+    lengths = mesh_legs(guess)
+    if lengths is None or len(lengths) > n_intervals or len(lengths) == 1:
         return np.linspace(0.0, 1.0, n_intervals + 1)
-    lengths = np.array([leg.length for leg in guess.legs])
     counts = np.ones(len(lengths), dtype=int)
     for _ in range(n_intervals - len(lengths)):
         counts[np.argmax(lengths / counts)] += 1
-    edges = np.concatenate([[0.0], np.cumsum(lengths)]) / guess.length
+    edges = np.concatenate([[0.0], np.cumsum(lengths)]) / lengths.sum()
     parts = [np.linspace(edges[k], edges[k + 1], counts[k] + 1)[:-1] for k in range(len(lengths))]
     return np.concatenate(parts + [[1.0]])
+
+
+def mesh_legs(guess) -> np.ndarray | None:
+    """The lengths of a route's legs, a leg shorter than 1e-6 of the whole added to the one before it (to the
+    next, for the first); None for a polyline."""
+    if not isinstance(guess, Route):
+        return None
+    out: list[float] = []
+    carry = 0.0
+    for leg in guess.legs:
+        if leg.length < 1e-6 * guess.length:
+            if out:
+                out[-1] += leg.length
+            else:
+                carry += leg.length
+            continue
+        out.append(leg.length + carry)
+        carry = 0.0
+    return np.array(out if out else [guess.length])
 
 
 def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float):

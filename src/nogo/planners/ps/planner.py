@@ -25,8 +25,9 @@ from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
 from nogo.result import Plan, failed_plan, path_plan
 from nogo.planners.ps.transcription import interval_rows, per_interval
-from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, node_times
+from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_times
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
+from nogo.geometry import onto_disc
 from nogo.planners.dubins import check_turn_radius
 from nogo.planners.routes import Route
 from nogo.scenario import Scenario, with_start_unchecked
@@ -97,7 +98,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         cfg = self.config
         n_intervals = cfg.n_intervals
         if cfg.vehicle == "turn-limited" and isinstance(guess, Route):
-            n_intervals = max(n_intervals, len(guess.legs))  # an interval per leg: no curvature jump inside one
+            n_intervals = max(n_intervals, len(mesh_legs(guess)))  # an interval per leg: no curvature jump inside
         fractions = initial_mesh(guess, n_intervals)
         x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
@@ -154,6 +155,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         if not sol.converged:
             return failed_plan(self.method, scenario, f"solver_failed: {sol.status}", elapsed, **details)
         points, times = sample_solution(sol, cfg.n_nodes, scenario, cfg.clearance)
+        if cfg.to == "neighbourhood":
+            points[-1] = onto_disc(points[-1], scenario.goal, scenario.goal_radius)
         length = quadrature_length(sol, cfg.n_nodes)
         details["speed_range"] = [float(v) for v in _speed_range(sol)]
         details["initial_heading"] = math.atan2(sol.x[0, 3], sol.x[0, 2])
@@ -216,7 +219,7 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
     u_max = cfg.u_max_factor * V * V / min(z.radius for z in scenario.zones) / scale_u
     curvature = R / scenario.turning_radius if cfg.vehicle == "turn-limited" else 0.0
     p = transcription.parameters(centers, radii, fractions, u_max, curvature, np.asarray(scenario.goal) / R,
-                                 scenario.goal_radius * (1 - cfg.clearance) / R)
+                                 scenario.goal_radius / R)
     lbx, ubx = _variable_bounds(scenario, lay, R, tf / T, cfg.to == "goal")
     z0 = np.clip(lay.join(x / scale_x, u / scale_u, tf / T), lbx, ubx)
     args = {"x0": z0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
