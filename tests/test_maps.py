@@ -3,6 +3,8 @@ import math
 import numpy as np
 import pytest
 
+import nogo
+
 from nogo.errors import NogoError
 from nogo.maps.executor import LocalExecutor, SerialExecutor
 from nogo.maps.feasibility import MapSpec, grid_starts, read_table, run_map
@@ -251,3 +253,21 @@ def test_a_smart_heading_makes_every_start_feasible():
     for bad in ("north", math.nan):
         with pytest.raises(NogoError, match="heading"):
             MapSpec("pursuit", heading=bad)
+
+
+@pytest.mark.parametrize("to", ["goal", "neighbourhood"])
+def test_turn_limited_map_compares_with_the_turn_limited_optimum(tmp_path, to):
+    """A map of the turn-limited exact planner: its reference is itself (gap 0), and the free vehicle's
+    optimum is never longer (the turn limit only costs)."""
+    s = Scenario()
+    result = run_map(s, MapSpec("exact", options={"vehicle": "turn-limited", "to": to}, **COARSE), tmp_path / to)
+    ok = [r for r in result.rows if r.success]
+    assert len(ok) > 0.8 * len(result.rows)
+    free = {(r.ix, r.iy): r for r in run_map(s, MapSpec("exact", **COARSE), tmp_path / "free").rows}
+    for r in ok:
+        assert r.gap == pytest.approx(0.0, abs=1e-12)
+        slack = (s.goal_radius / s.speed if to != "goal" else 0) + 1e-12
+        assert r.exact_time >= free[(r.ix, r.iy)].exact_time - slack
+    one = next(r for r in ok)
+    p = nogo.plan(s.with_start(one.x, one.y), "exact", vehicle="turn-limited", to=to)
+    assert one.travel_time == pytest.approx(p.travel_time, rel=1e-12)

@@ -30,7 +30,8 @@ def test_every_file_the_report_names_exists(reproduction):
         assert f"]({path})" in md
     for key in ("fig2_heatmap", "fig3_stage1", "fig4_stage2", "fig5_feasible_specialised",
                 "fig6_feasible_general", "fig7_examples_specialised", "fig8_examples_general", "fig9_ps",
-                "feasible_ps", "feasible_exact", "overlay", "vehicle_classes"):
+                "feasible_ps", "feasible_exact", "overlay", "vehicle_classes", "feasible_ps_turn_limited",
+                "feasible_exact_turn_limited", "gap_ps_turn_limited"):
         assert key in results["figures"]
     assert "data:image/png;base64," in (out / "report.html").read_text()
 
@@ -41,7 +42,8 @@ def test_results_json_numbers_match_the_tables(reproduction):
     assert saved["table"] == json.loads(json.dumps(results["table"]))
     by_method = {r["method"]: r for r in saved["table"]}
     for label, name in (("DDPG specialised", "ddpg_specialised"), ("DDPG general", "ddpg_general"),
-                        ("PS fixed speed", "ps_fixed"), ("exact", "exact"), ("pursuit", "pursuit")):
+                        ("PS fixed speed", "ps_fixed"), ("exact", "exact"), ("pursuit", "pursuit"),
+                        ("PS turn-limited", "ps_turn_limited"), ("exact turn-limited", "exact_turn_limited")):
         rows = read_table(out / saved["maps"][name])
         share = sum(r.success for r in rows) / len(rows)
         assert by_method[label]["grid_success"] == pytest.approx(share)
@@ -57,6 +59,10 @@ def test_results_json_numbers_match_the_tables(reproduction):
         if row["steps"] is not None:
             assert row["steps"] >= 21 and row["optimal_proven"] == (row["steps"] == 21)
     assert by_method["PS fixed speed"]["own_vehicle"] == "free"
+    turn = by_method["PS turn-limited"]
+    assert turn["own_vehicle"] == "turn-limited" and 0 <= turn["own_gap"] < 5e-4
+    assert by_method["exact turn-limited"]["travel_time"] == pytest.approx(1053.9325562849 / 200, abs=1e-9)
+    assert by_method["exact turn-limited"]["own_gap"] == pytest.approx(0.0)
     md = (out / "report.md").read_text()
     assert "Why these figures differ" in md and "optimal (proven): 21 steps" in md
 

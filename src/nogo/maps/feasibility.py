@@ -26,6 +26,7 @@ from nogo.maps.folder import COLUMNS, MapFolder, MapRow, read_table
 from nogo.planners.base import method as registered
 from nogo.planners.base import plan_many
 from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood, first_leg_headings
+from nogo.planners.target import PathTarget
 from nogo.result import Plan
 from nogo.scenario import Scenario, check_steps, scenario_from_dict
 
@@ -201,9 +202,21 @@ class _PlanJob:
         else:
             headings = None if self.heading is None else np.full(len(starts), float(self.heading))
         plans = plan_many(s, starts, self.method, headings=headings, **self.options)
-        rollout = registered(self.method).stops_at_goal
-        best = (exact_lengths_to_neighbourhood(s, starts) if rollout else exact_lengths(s, starts)) / s.speed
+        best = self._optimum(s, starts, headings, plans) / s.speed
         return [_row(ij, start, p, b) for (start, ij), p, b in zip(chunk, plans, best)]
+
+    def _optimum(self, s: Scenario, starts: np.ndarray, headings, plans: list[Plan]) -> np.ndarray:
+        """The exact shortest length of each start's own vehicle: to the neighbourhood for a rollout; for the
+        exact and PS planners, of the vehicle and end their options name (the exact plans themselves, for the
+        exact planner)."""
+        if registered(self.method).stops_at_goal:
+            return exact_lengths_to_neighbourhood(s, starts)
+        target = PathTarget(**{k: self.options[k] for k in ("vehicle", "to") if k in self.options})
+        if target.is_default:
+            return exact_lengths(s, starts)
+        exact = plans if self.method == "exact" else plan_many(s, starts, "exact", headings=headings,
+                                                                vehicle=target.vehicle, to=target.to)
+        return np.array([p.length if p.reason != "unreachable" else math.inf for p in exact])
 
 
 def _row(ij, xy, p: Plan, exact_time: float) -> MapRow:

@@ -13,8 +13,10 @@ SECTIONS = [
     ("Feasibility maps (Figs. 5-6, the other planners, and the step vehicle's own feasible set, proven)",
      ["fig5_feasible_specialised", "fig6_feasible_general", "feasible_ps", "feasible_exact", "feasible_pursuit",
       "vehicle_classes"]),
-    ("Gap to the exact optimum over the grid",
-     ["gap_ddpg_specialised", "gap_ddpg_general", "gap_ps_fixed", "gap_pursuit"]),
+    ("The turn-limited vehicle (curvature at most 1 / 96.6, starting towards the goal): exact and PS",
+     ["feasible_exact_turn_limited", "feasible_ps_turn_limited"]),
+    ("Gap to the exact optimum of each method's own vehicle over the grid",
+     ["gap_ddpg_specialised", "gap_ddpg_general", "gap_ps_fixed", "gap_ps_turn_limited", "gap_pursuit"]),
     ("Example paths (Figs. 7-8) and every planner from (400, 400)",
      ["fig7_examples_specialised", "fig8_examples_general", "overlay"]),
     ("Pseudo-spectral paths, both speed models (Fig. 9)", ["fig9_ps"]),
@@ -27,8 +29,9 @@ def _fmt(v, spec: str, unit: str = "") -> str:
 
 def _own(r: dict[str, Any]) -> str:
     """The gap to the optimum of the method's own vehicle, in words."""
-    if r["own_vehicle"] == "free":
-        return _fmt(None if r["gap"] is None else r["gap"] * 100, "+.3f", " % (free vehicle, exact)")
+    if r["own_vehicle"] != "step":
+        return _fmt(None if r["own_gap"] is None else r["own_gap"] * 100, "+.3f",
+                    f" % ({r['own_vehicle']} vehicle, exact)")
     if r["steps"] is None:
         return "-"
     if r["optimal_proven"]:
@@ -65,7 +68,9 @@ WHY = ("Why these figures differ from the paper's: the paper compares every meth
        "direction and turn at once. Each method is compared here with the optimum of its own vehicle: a rollout "
        "with the fewest steps that the step vehicle can take (proven by `--method vehicle`) is optimal, whatever "
        "its gap to the free vehicle; and its feasible starts are counted against the starts from which the step "
-       "vehicle can reach the goal at all (the others are proven infeasible).")
+       "vehicle can reach the goal at all (the others are proven infeasible). A third vehicle sits between the "
+       "two: the turn-limited one (a Dubins car with the step vehicle's turning circle, radius 96.6, starting "
+       "towards the goal), with its own exact optimum and its own PS.")
 
 
 def markdown(results: dict[str, Any]) -> str:

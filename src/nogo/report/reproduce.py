@@ -88,11 +88,14 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     return results
 
 
-def _own_vehicle(p: Plan, ref: Plan, rollout: bool) -> dict[str, Any]:
-    """How a plan compares with the optimum of the vehicle it drives."""
+def _own_vehicle(p: Plan, ref: Plan, rollout: bool, own_best: dict[str, float]) -> dict[str, Any]:
+    """How a plan compares with the optimum of the vehicle it drives: a continuous path with the exact time
+    of its own vehicle (``own_best``, by vehicle), a rollout with the step vehicle's fewest steps."""
     if not rollout:
-        return {"own_vehicle": "free", "own_optimum_steps": None, "steps": None, "steps_gap": None,
-                "optimal_proven": None}
+        vehicle = p.details.get("vehicle", "free")
+        return {"own_vehicle": vehicle, "own_optimum_steps": None, "steps": None, "steps_gap": None,
+                "optimal_proven": None, "own_exact_time": own_best[vehicle],
+                "own_gap": p.travel_time / own_best[vehicle] - 1 if p.success else None}
     optimum = ref.details["steps"] if ref.details["steps"] == ref.details["steps_lower_bound"] else None
     steps = p.details["steps"] if p.success else None
     return {"own_vehicle": "step", "own_optimum_steps": optimum, "steps": steps,
@@ -151,7 +154,9 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
         "ddpg_specialised": MapSpec("ddpg", spacing=b.spacing, options={"agent": str(agents["specialised"].path)}),
         "ddpg_general": MapSpec("ddpg", spacing=b.spacing, options={"agent": str(agents["general"].path)}),
         "ps_fixed": MapSpec("ps", spacing=b.spacing, options={"speed": "fixed"}),
+        "ps_turn_limited": MapSpec("ps", spacing=b.spacing, options={"vehicle": "turn-limited"}),
         "exact": MapSpec("exact", spacing=b.spacing),
+        "exact_turn_limited": MapSpec("exact", spacing=b.spacing, options={"vehicle": "turn-limited"}),
         "pursuit": MapSpec("pursuit", spacing=b.spacing),
         "vehicle": MapSpec("vehicle", spacing=b.spacing, steps=2 * s.max_steps),
     }
@@ -164,14 +169,15 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
 
 def _map_figures(s: Scenario, maps: dict[str, MapResult], out: Path) -> dict[str, str]:
     names = {"ddpg_specialised": "fig5_feasible_specialised", "ddpg_general": "fig6_feasible_general",
-             "ps_fixed": "feasible_ps", "exact": "feasible_exact", "pursuit": "feasible_pursuit"}
+             "ps_fixed": "feasible_ps", "ps_turn_limited": "feasible_ps_turn_limited", "exact": "feasible_exact",
+             "exact_turn_limited": "feasible_exact_turn_limited", "pursuit": "feasible_pursuit"}
     figs = {"vehicle_classes": _save(save_figure(plot_classes(s, maps["vehicle"]), out / "vehicle_classes.png"),
                                      out)}
     for name, key in names.items():
         r = maps[name]
         label = f"{name}: feasible from {r.success_rate * 100:.1f} % of {len(r.rows)} starts"
         figs[key] = _save(save_figure(plot_feasibility(s, r, label), out / f"{key}.png"), out)
-        if name != "exact":  # its gap is 0 by definition
+        if not name.startswith("exact"):  # its gap is 0 by definition
             figs[f"gap_{name}"] = _save(save_figure(plot_gap_map(s, r), out / f"gap_{name}.png"), out)
     return figs
 
@@ -190,7 +196,8 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
     overlay = {"DDPG specialised": plan(s, "ddpg", agent=agents["specialised"]),
                "DDPG general": plan(s, "ddpg", agent=agents["general"]),
                "PS fixed speed": plan(s, "ps", speed="fixed"), "PS max speed": plan(s, "ps", speed="max"),
-               "exact": plan(s, "exact")}
+               "PS turn-limited": plan(s, "ps", vehicle="turn-limited"), "exact": plan(s, "exact"),
+               "exact turn-limited": plan(s, "exact", vehicle="turn-limited")}
     overlay["pursuit"] = plan(s, "pursuit")
     overlay["vehicle optimum"] = plan(s, "vehicle")
     figs["overlay"] = _save(save_figure(plot_overlay(s, overlay, f"every planner from {s.start}"),
@@ -201,7 +208,8 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
 
 
 MAP_OF = {"DDPG specialised": "ddpg_specialised", "DDPG general": "ddpg_general", "PS fixed speed": "ps_fixed",
-          "exact": "exact", "pursuit": "pursuit", "vehicle optimum": "vehicle"}
+          "PS turn-limited": "ps_turn_limited", "exact": "exact", "exact turn-limited": "exact_turn_limited",
+          "pursuit": "pursuit", "vehicle optimum": "vehicle"}
 TRAINING_OF = {"DDPG specialised": "specialised", "DDPG general": "general"}
 PAPER_OF = {"DDPG specialised": "DDPG 5.5 s (22 steps)", "PS fixed speed": "PS 5.54 s, about 8 s compute",
             "exact": "5.2675 s"}
@@ -210,12 +218,14 @@ PAPER_OF = {"DDPG specialised": "DDPG 5.5 s (22 steps)", "PS fixed speed": "PS 5
 def comparison_table(s: Scenario, overlay: dict[str, Plan], maps: dict[str, MapResult],
                      training: dict) -> list[dict[str, Any]]:
     """One row per method: travel time from the paper's start; the gap to the optimum of its own vehicle (the
-    free vehicle's exact optimum for exact and PS; the step vehicle's proven fewest steps for rollouts) and to
+    free or turn-limited vehicle's exact optimum for exact and PS; the step vehicle's proven fewest steps for
+    rollouts) and to
     the free exact optimum (to the neighbourhood for rollouts); median compute time per path over the grid;
     training time; grid success share, and for rollouts the share of the step vehicle's feasible starts."""
     best = exact_length(s) / s.speed
     best_nbhd = exact_length_to_neighbourhood(s) / s.speed
     ref_plan = overlay["vehicle optimum"]
+    own_best = {"free": best, "turn-limited": overlay["exact turn-limited"].travel_time}
     feasible = {(r.ix, r.iy) for r in maps["vehicle"].rows if r.class_ == "feasible"}
     rows = []
     for label, p in overlay.items():
@@ -223,7 +233,7 @@ def comparison_table(s: Scenario, overlay: dict[str, Plan], maps: dict[str, MapR
         ref = best_nbhd if rollout else best
         m = maps.get(MAP_OF.get(label, ""))
         per_path = statistics.median(r.compute_seconds for r in m.rows) if m else p.compute_seconds
-        own = _own_vehicle(p, ref_plan, rollout)
+        own = _own_vehicle(p, ref_plan, rollout, own_best)
         reached = {(r.ix, r.iy) for r in m.rows if r.success} if m else set()
         rows.append({
             **own, "vehicle_feasible_share": len(reached & feasible) / len(feasible) if rollout and m else None,
