@@ -8,6 +8,7 @@ import pytest
 
 from nogo.planners import plan, plan_many
 from nogo.planners.discrete import VehicleConfig, steps_lower_bound
+from nogo.result import judge_path
 from nogo.scenario import Scenario, Zone
 
 
@@ -158,3 +159,14 @@ def test_fixed_headings_on_a_coarse_grid(heading):
         assert p.details["class"] in ("feasible", "infeasible", "unknown")
         if p.success:
             assert p.details["steps_lower_bound"] <= p.details["steps"] == len(p.points) - 1
+
+
+def test_optimised_turns_close_a_bound_that_pursuit_misses():
+    """From (260, 20) facing the goal (beside the zone) pursuit needs 13 steps; the bound is 12, and the
+    optimised turns find a judged 12-step path, so the optimum is proven without the box search."""
+    s = Scenario(start=(260.0, 20.0))
+    assert plan(s, "pursuit").details["steps"] == 13
+    p = plan(s, "vehicle", max_work=1)  # no budget for the box search: the optimisation must do it
+    assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 12
+    assert judge_path(s, p.points, stop_at_goal=True).success and len(p.points) == 13
+    assert plan(s, "vehicle", max_work=1, tries=0).details["steps"] == 13  # without it: pursuit's path

@@ -61,6 +61,9 @@ class VehicleConfig:
     max_work: int = 300_000
     """Most boxes the search for fewer steps may examine from one start, all its rounds together; the
     infeasibility proof is bounded by ``max_depth`` and ``max_nodes`` alone."""
+    tries: int = 6
+    """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for each
+    step fewer, before the search over boxes; 0: none."""
 
     def __post_init__(self) -> None:
         check_steps(self.steps)
@@ -70,6 +73,7 @@ class VehicleConfig:
             check_whole("splits", k)
         for name in ("max_depth", "max_nodes", "max_work"):
             check_whole(name, getattr(self, name))
+        check_whole("tries", self.tries, low=0)
 
 
 class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", rollout=True):
@@ -100,9 +104,15 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
         return plans
 
     def _fewest(self, scenario: Scenario, path: Plan, lower: int) -> tuple[Plan, int]:
-        """Lower the step count of ``path`` or prove it optimal, within the budget."""
+        """Lower the step count of ``path`` or prove it optimal, within the budget: first by optimising the
+        turns for one step fewer (a local search that can only find paths, each judged), then by the search
+        over boxes of turn sequences, which can also prove that none exists."""
         steps, budget = path.details["steps"], self.config.max_work
         while steps > lower and budget > 0:
+            better = optimise_turns(scenario, path.details["actions"], steps - 1, self.config.tries)
+            if better is not None:
+                path, steps = better, better.details["steps"]
+                continue
             better, proven, used = search_shorter(scenario, self.config, steps - 1, lower, budget)
             budget -= used
             if better is None:
@@ -292,6 +302,56 @@ def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower
         if work > limit:
             break
     return None, proven, work
+
+
+def optimise_turns(scenario: Scenario, actions: np.ndarray, target: int, tries: int) -> Plan | None:
+    """A judged path of at most ``target`` steps, found by SLSQP over the turns (in [-max_turn, max_turn]):
+    minimise the last segment's closest approach to the goal, every segment kept clear of every zone (its
+    closest approach to the centre at least the radius) and every point inside the bounds. Starts from the
+    first ``target`` turns of ``actions``, then from seeded perturbations of them. Only finds; proves nothing."""
+    from scipy.optimize import minimize  # heavy (0.5 s): only when a path is one step from its bound
+
+    if target < 1 or tries < 1:
+        return None
+    a_max, length = scenario.max_turn, scenario.step_length
+    start, phi0 = np.asarray(scenario.start, dtype=float), float(scenario.start_heading)
+    goal = np.asarray(scenario.goal, dtype=float)
+    centers = np.array([z.center for z in scenario.zones])
+    radii = np.array([z.radius for z in scenario.zones]) + 10 * ZONE_TOLERANCE
+    (x0, x1), (y0, y1) = scenario.bounds
+
+    def points(d):
+        phi = phi0 + np.cumsum(d)
+        steps = length * np.column_stack([np.cos(phi), np.sin(phi)])
+        return start + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
+
+    def closest(a, b, c):  # closest approach of segments a -> b to points c: (n_seg, n_c)
+        ab = b - a
+        t = np.clip(((c[None] - a[:, None]) * ab[:, None]).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300)[:, None],
+                    0.0, 1.0)
+        return np.linalg.norm(a[:, None] + t[..., None] * ab[:, None] - c[None], axis=-1)
+
+    def miss(d):
+        p = points(d)
+        return float(closest(p[-2:-1], p[-1:], goal[None])[0, 0])
+
+    def clear(d):
+        p = points(d)
+        zone = (closest(p[:-1], p[1:], centers) - radii).ravel()
+        return np.concatenate([zone, p[1:, 0] - x0, x1 - p[1:, 0], p[1:, 1] - y0, y1 - p[1:, 1]])
+
+    first = np.zeros(target)
+    first[:min(target, len(actions))] = np.asarray(actions, dtype=float)[:target]
+    rng = np.random.default_rng(0)
+    for k in range(tries):
+        guess = first if k == 0 else np.clip(first + rng.normal(0.0, 0.1 * a_max * k, target), -a_max, a_max)
+        res = minimize(miss, guess, method="SLSQP", bounds=[(-a_max, a_max)] * target,
+                       constraints=[{"type": "ineq", "fun": clear}], options={"maxiter": 200, "ftol": 1e-10})
+        turns = np.clip(res.x, -a_max, a_max)
+        found = _path(scenario, *_mid_path(scenario, turns))
+        if found is not None:
+            return found
+    return None
 
 
 def _steps_needed(scenario: Scenario, boxes: _Boxes) -> np.ndarray:
