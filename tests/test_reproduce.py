@@ -7,9 +7,14 @@ pytest.importorskip("casadi")
 
 pytestmark = pytest.mark.slow  # the whole pipeline, small: about 10 s
 
+import math  # noqa: E402
+
+import nogo  # noqa: E402
+from nogo.errors import NogoError  # noqa: E402
 from nogo.maps.executor import LocalExecutor  # noqa: E402
 from nogo.maps.feasibility import read_table  # noqa: E402
 from nogo.report.reproduce import Budgets, reproduce  # noqa: E402
+from nogo.scenario import Scenario, Zone, builtin_scenario  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -72,3 +77,31 @@ def test_agents_are_reused(reproduction):
     messages = []
     reproduce(out, Budgets(stage1=300, stage2=200, general=300, spacing=200.0), log=messages.append)
     assert any("reusing the agents" in m for m in messages)
+
+
+def test_reproduce_on_another_scenario_has_no_paper_parts(tmp_path):
+    s = builtin_scenario("separate")
+    results = reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0),
+                        executor=LocalExecutor(2), log=lambda *_: None, scenario=s)
+    assert not results["is_paper"] and results["paper"] is None
+    assert results["scenario"]["name"] == "separate" and results["exact"]["length"] == pytest.approx(
+        nogo.plan(s, "exact").length)
+    md = (tmp_path / "report.md").read_text()
+    assert "(separate)" in md and "5.2675" not in md and "| paper |" not in md
+    assert "travel time from (500, 450)" in md
+    assert all(r["paper"] == "" for r in results["table"])
+    rows = read_table(tmp_path / results["maps"]["exact"])
+    assert rows and all(r.success == (r.reason == "reached") for r in rows)
+    with pytest.raises(NogoError, match="trained on scenario 'separate'"):
+        reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0), log=lambda *_: None)
+
+
+def test_reproduce_refuses_what_cannot_be_compared_before_training(tmp_path):
+    ring = tuple(Zone((-200 + 100 * math.cos(k * math.pi / 4), -400 + 100 * math.sin(k * math.pi / 4)), 60.0)
+                 for k in range(8))
+    walled = Scenario(name="walled", zones=ring)
+    with pytest.raises(NogoError, match="cannot be reached"):
+        reproduce(tmp_path / "w", Budgets(spacing=200.0), log=lambda *_: None, scenario=walled)
+    with pytest.raises(NogoError, match="spacing"):
+        reproduce(tmp_path / "s", Budgets(spacing=5000.0), log=lambda *_: None)
+    assert not (tmp_path / "w" / "agents").exists()

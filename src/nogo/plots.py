@@ -108,9 +108,10 @@ def plot_episode(scenario: Scenario, plan: Plan, title: str | None = None) -> Fi
     return fig
 
 
-def _grid_image(ax, scenario: Scenario, xs: np.ndarray, values: np.ndarray, **kw):
+def _grid_image(ax, scenario: Scenario, result, values: np.ndarray, **kw):
+    xs, ys = result.xs, result.ys
     half = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 1.0
-    extent = (xs[0] - half, xs[-1] + half, xs[0] - half, xs[-1] + half)
+    extent = (xs[0] - half, xs[-1] + half, ys[0] - half, ys[-1] + half)
     img = ax.imshow(values, origin="lower", extent=extent, interpolation="nearest", **kw)
     for z in scenario.zones:
         ax.add_patch(Circle(z.center, z.radius, fill=False, color="tab:red", lw=1.5))
@@ -128,7 +129,7 @@ def plot_feasibility(scenario: Scenario, result, title: str | None = None) -> Fi
     fig = Figure(figsize=(5.8, 5.4), layout="constrained")
     ax = fig.add_subplot()
     ok = result.grid("success")
-    _grid_image(ax, scenario, result.xs, ok, cmap=ListedColormap(["#2c1e5e", "#f6e620"]), vmin=0, vmax=1)
+    _grid_image(ax, scenario, result, ok, cmap=ListedColormap(["#2c1e5e", "#f6e620"]), vmin=0, vmax=1)
     ax.set_title(title or f"{result.spec.method}: feasible from {np.nanmean(ok) * 100:.1f} % of the starts")
     return fig
 
@@ -144,7 +145,7 @@ def plot_classes(scenario: Scenario, result, title: str | None = None) -> Figure
     fig = Figure(figsize=(5.8, 5.4), layout="constrained")
     ax = fig.add_subplot()
     colours = ["#2c1e5e", "#9a9a9a", "#f6e620"]
-    _grid_image(ax, scenario, result.xs, grid, cmap=ListedColormap(colours), vmin=0, vmax=2)
+    _grid_image(ax, scenario, result, grid, cmap=ListedColormap(colours), vmin=0, vmax=2)
     counts = {k: sum(r.class_ == k for r in result.rows) for k in code}
     ax.legend(handles=[Patch(color=colours[int(v)], label=f"{k} ({counts[k]})") for k, v in code.items()],
               loc="lower left", fontsize=8)
@@ -158,7 +159,7 @@ def plot_gap_map(scenario: Scenario, result, title: str | None = None) -> Figure
     ax = fig.add_subplot()
     gap = result.grid("gap") * 100
     gap[result.grid("success") != 1] = np.nan
-    img = _grid_image(ax, scenario, result.xs, gap, cmap="magma")
+    img = _grid_image(ax, scenario, result, gap, cmap="magma")
     fig.colorbar(img, ax=ax, label="gap to the exact optimum, %")
     ax.set_title(title or f"{result.spec.method}: median gap {np.nanmedian(gap):.3f} %")
     return fig

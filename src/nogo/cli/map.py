@@ -21,6 +21,8 @@ def add_commands(sub) -> None:
     add_method_options(m)
     m.add_argument("--extent", type=float, default=500.0, help="grid over [-E, E]^2 (default 500)")
     m.add_argument("--spacing", type=float, default=20.0, help="grid spacing (default 20: 51 x 51)")
+    m.add_argument("--center", nargs=2, type=float, default=(0.0, 0.0), metavar=("X", "Y"),
+                   help="centre of the grid (default 0 0)")
     m.add_argument("--heading", default="goal", help="start heading: 'goal', 'auto' (along the first leg of the "
                                                      "exact shortest path) or radians (default goal)")
     m.add_argument("--executor", choices=EXECUTORS, default="local")
@@ -39,7 +41,8 @@ def spec_from_args(args: argparse.Namespace) -> MapSpec:
             raise NogoError(f"--heading must be 'goal', 'auto' or a number of radians, got {args.heading!r}") from None
     options = method_options(args)
     steps = options.pop("steps", None)
-    return MapSpec(args.method, args.extent, args.spacing, heading, steps, options)
+    return MapSpec(args.method, args.extent, args.spacing, heading, steps, options,
+                   center=(float(args.center[0]), float(args.center[1])))
 
 
 def write_map_figures(scenario: Scenario, result: MapResult, folder: Path) -> list[Path]:

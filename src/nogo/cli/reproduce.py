@@ -1,36 +1,41 @@
-"""``nogo reproduce``: the whole paper on the built-in scenario, its figures, maps and report."""
+"""``nogo reproduce``: the whole comparison on a scenario (the paper's by default): figures, maps, report."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
-from nogo.cli.common import EXIT_INTERRUPTED, positive_int, single_threaded_torch
+from nogo.cli.common import EXIT_INTERRUPTED, add_scenario_args, load_cli_scenario, positive_int, single_threaded_torch
 from nogo.maps.executor import LocalExecutor
-from nogo.report.render import HEADER, table_rows
+from nogo.report.render import header, table_rows
 
 
 def add_commands(sub) -> None:
-    r = sub.add_parser("reproduce", help="the whole paper on the built-in scenario: figures, maps, report")
+    r = sub.add_parser("reproduce", help="the whole comparison (the paper's, or on --scenario): agents, maps, report")
     size = r.add_mutually_exclusive_group()
     size.add_argument("--quick", action="store_true", help="small budgets, a few minutes (default)")
     size.add_argument("--full", action="store_true", help="the paper's budgets")
     r.add_argument("--retrain", action="store_true", help="train the agents even if out/agents/ has them")
     r.add_argument("--workers", type=positive_int, help="processes for the PS map (default: all cores)")
+    add_scenario_args(r, with_start=False)
+    r.add_argument("--spacing", type=float, default=20.0, help="spacing of the map grids (default 20: 51 x 51 "
+                                                               "over the paper's [-500, 500]^2)")
     r.add_argument("--out", required=True, metavar="DIR")
     r.set_defaults(run=_cmd_reproduce)
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from nogo.report.reproduce import Budgets, reproduce  # imports matplotlib, and torch, SB3, CasADi as it runs
-    budgets = Budgets.full() if args.full else Budgets.quick()
+    budgets = dataclasses.replace(Budgets.full() if args.full else Budgets.quick(), spacing=args.spacing)
+    scenario = load_cli_scenario(args)
     single_threaded_torch()
     try:
         with LocalExecutor(args.workers) as executor:
-            results = reproduce(args.out, budgets, retrain=args.retrain, executor=executor)
+            results = reproduce(args.out, budgets, retrain=args.retrain, executor=executor, scenario=scenario)
     except KeyboardInterrupt:
         print(f"\ninterrupted; run the same command to go on from what is in {args.out}/")
         return EXIT_INTERRUPTED
-    print(" | ".join(HEADER))
+    print(" | ".join(header(results)))
     for row in table_rows(results):
         print(" | ".join(row))
     return 0

@@ -69,18 +69,33 @@ def format_stage(agent) -> str:
         + (f"; {len(st.attempts)} attempts (seeds {', '.join(str(a.seed) for a in st.attempts)}), "
            f"{st.env_steps_all_attempts} steps, {st.wall_seconds_all_attempts:.1f} s in all"
            if len(st.attempts) > 1 else ""),
-        f"  noise {cfg.noise_deg:g} deg; stop rule: return >= {cfg.until_reward} "
-        + (f"({frac:.3f} of the exact path's {st.reference_return:.0f})" if frac else "")
-        + f", success >= {cfg.until_success:g}"
-        + (f", travel time <= {cfg.until_travel_time:g} s" if cfg.until_travel_time else ""),
+        f"  noise {cfg.noise_deg:g} deg; stop rule: {stop_rule(cfg, st, frac)}",
     ]
     if st.stopped == "interrupted":
         lines.append("  interrupted: run the same --resume to continue this stage with its own settings")
     if ev is not None:
         tt = ev.travel_time
         lines.append(f"  last evaluation: success {ev.success:.0%}, return {ev.mean_return:.0f}, travel time "
-                     + (f"{tt:.2f} s ({round(tt / agent.scenario.dt)} steps)" if not math.isnan(tt) else "-"))
+                     + (f"{tt:.2f} s ({round(tt / agent.scenario.dt)} steps)" if not math.isnan(tt) else "-")
+                     + ("" if math.isnan(ev.steps_over_optimum) else
+                        f", {ev.steps_over_optimum:+.2f} steps over the step vehicle's fewest"))
     return "\n".join(lines)
+
+
+def stop_rule(cfg, st, frac) -> str:
+    """The stopping rule in words."""
+    if not cfg.has_rule:
+        return f"none: the whole budget of {cfg.budget_steps} steps"
+    parts = [f"success >= {cfg.until_success:g}"]
+    if cfg.until_reward is not None:
+        parts.append(f"return >= {cfg.until_reward}"
+                     + (f" ({frac:.3f} of the exact path's {st.reference_return:.0f})" if frac else ""))
+    if cfg.until_travel_time is not None:
+        parts.append(f"travel time <= {cfg.until_travel_time:g} s")
+    if cfg.until_steps_over_optimum is not None:
+        k = cfg.until_steps_over_optimum
+        parts.append("the step vehicle's fewest steps" if k == 0 else f"at most {k} steps over the fewest")
+    return ", ".join(parts)
 
 
 def _cmd_plot_episode(args: argparse.Namespace) -> int:

@@ -42,7 +42,7 @@ class MapSpec:
 
     method: str
     extent: float = 500.0
-    """The grid covers [-extent, extent]^2 around the origin (the paper: 1000 x 1000)."""
+    """The grid covers a square of half-width ``extent`` round ``center`` (the paper: [-500, 500]^2)."""
     spacing: float = 20.0
     """Grid spacing (the paper: 20, so 51 x 51 points)."""
     heading: float | str | None = None
@@ -54,9 +54,15 @@ class MapSpec:
     """Planner options: fields of the method's config (``speed``, ``agent`` ...)."""
     chunk: int = 40
     """Starts per unit of work sent to an executor (planners that solve one start at a time)."""
+    center: tuple[float, float] = (0.0, 0.0)
+    """Centre of the grid."""
 
     def __post_init__(self) -> None:
         registered(self.method)
+        if len(self.center) != 2:
+            raise NogoError(f"center must be [x, y], got {self.center!r}")
+        for v in self.center:
+            check_number("center", v, -math.inf, math.inf)
         for name in ("extent", "spacing"):
             check_number(name, getattr(self, name))
         if self.spacing > 2 * self.extent:
@@ -79,6 +85,11 @@ class MapResult:
     rows: list[MapRow]
     seconds: float
 
+    @property
+    def ys(self) -> np.ndarray:
+        """The grid's y values (the grid is square: the x values moved to the centre's y)."""
+        return self.xs - self.spec.center[0] + self.spec.center[1]
+
     def grid(self, column: str) -> np.ndarray:
         """A column as a (ny, nx) array, nan where no start (inside a zone)."""
         out = np.full((len(self.xs), len(self.xs)), np.nan)
@@ -91,11 +102,11 @@ class MapResult:
         return float(np.mean([r.success for r in self.rows])) if self.rows else math.nan
 
 
-def grid_starts(scenario: Scenario, extent: float, spacing: float):
-    """Axis values and the grid starts outside every zone (and its edge), with their indices."""
+def grid_starts(scenario: Scenario, extent: float, spacing: float, center=(0.0, 0.0)):
+    """The x values of the grid and its starts outside every zone (and its edge), with their indices."""
     n = int(round(2 * extent / spacing)) + 1
-    xs = np.linspace(-extent, extent, n)
-    gx, gy = np.meshgrid(xs, xs)
+    xs = center[0] + np.linspace(-extent, extent, n)
+    gx, gy = np.meshgrid(xs, center[1] + np.linspace(-extent, extent, n))
     pts = np.column_stack([gx.ravel(), gy.ravel()])
     idx = np.column_stack([np.tile(np.arange(n), n), np.repeat(np.arange(n), n)])
     centers = np.array([z.center for z in scenario.zones])
@@ -124,6 +135,8 @@ def map_settings(scenario: Scenario, spec: MapSpec) -> dict[str, Any]:
     config = registered(spec.method).config_class()(**options)
     settings = {"scenario": scenario.to_dict(), "method": spec.method, "extent": float(spec.extent),
                 "spacing": float(spec.spacing), "heading": spec.heading, "config": _plain(dataclasses.asdict(config))}
+    if tuple(spec.center) != (0.0, 0.0):
+        settings["center"] = [float(v) for v in spec.center]
     if agent is not None:
         settings["agent_sha256"] = _agent_digest(agent)
     return settings
@@ -150,7 +163,10 @@ def run_map(scenario: Scenario, spec: MapSpec, out: str | Path | None = None, ex
             progress: Callable[[int, int], None] | None = None) -> MapResult:
     """Run (or resume) a map; with ``out``, write map.json, map.csv (locked while running) and map.npz."""
     t0 = time.perf_counter()
-    xs, starts, idx = grid_starts(scenario, spec.extent, spec.spacing)
+    xs, starts, idx = grid_starts(scenario, spec.extent, spec.spacing, spec.center)
+    if len(starts) == 0:
+        raise NogoError(f"no start of the grid ({len(xs)} x {len(xs)} round {list(spec.center)}, spacing "
+                        f"{spec.spacing:g}) lies outside the zones: nothing to map")
     job = _PlanJob(scenario.to_dict(), spec.method, spec.heading, planner_options(scenario, spec), spec.chunk)
     if out is None:
         rows = _compute(job, starts, idx, range(len(starts)), executor, progress, sink=None, done=[])

@@ -62,8 +62,8 @@ class VehicleConfig:
     """Most boxes the search for fewer steps may examine from one start, all its rounds together; the
     infeasibility proof is bounded by ``max_depth`` and ``max_nodes`` alone."""
     tries: int = 6
-    """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for each
-    step fewer, before the search over boxes; 0: none."""
+    """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for a path
+    one step above its lower bound, before the search over boxes; 0: none."""
 
     def __post_init__(self) -> None:
         check_steps(self.steps)
@@ -106,10 +106,13 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
     def _fewest(self, scenario: Scenario, path: Plan, lower: int) -> tuple[Plan, int]:
         """Lower the step count of ``path`` or prove it optimal, within the budget: first by optimising the
         turns for one step fewer (a local search that can only find paths, each judged), then by the search
-        over boxes of turn sequences, which can also prove that none exists."""
+        over boxes of turn sequences, which can also prove that none exists. The optimisation runs where one
+        step fewer is the bound itself (a path found then closes the proof); with a loose bound (a heading
+        far from the exact path's) it would rarely pay for itself."""
         steps, budget = path.details["steps"], self.config.max_work
         while steps > lower and budget > 0:
-            better = optimise_turns(scenario, path.details["actions"], steps - 1, self.config.tries)
+            better = optimise_turns(scenario, path.details["actions"], steps - 1,
+                                    self.config.tries if steps - 1 == lower else 0)
             if better is not None:
                 path, steps = better, better.details["steps"]
                 continue

@@ -7,14 +7,21 @@ import html
 from pathlib import Path
 from typing import Any
 
+def sections(results: dict[str, Any]) -> list[tuple[str, list[str]]]:
+    """The report's sections: (title, figure keys); the turn-limited one names the scenario's turn radius."""
+    rho = results.get("turn_radius")
+    out = list(SECTIONS)
+    out.insert(3, (f"The turn-limited vehicle (turn radius {rho:.1f}, starting towards the goal): exact and PS"
+                   if rho else "The turn-limited vehicle", ["feasible_exact_turn_limited", "feasible_ps_turn_limited"]))
+    return out
+
+
 SECTIONS = [
     ("Reward heat map (Fig. 2)", ["fig2_heatmap"]),
     ("Specialised DDPG agent, stage 1 and stage 2 (Figs. 3-4)", ["fig3_stage1", "fig4_stage2"]),
     ("Feasibility maps (Figs. 5-6, the other planners, and the step vehicle's own feasible set, proven)",
      ["fig5_feasible_specialised", "fig6_feasible_general", "feasible_ps", "feasible_exact", "feasible_pursuit",
       "vehicle_classes"]),
-    ("The turn-limited vehicle (curvature at most 1 / 96.6, starting towards the goal): exact and PS",
-     ["feasible_exact_turn_limited", "feasible_ps_turn_limited"]),
     ("Gap to the exact optimum of each method's own vehicle over the grid",
      ["gap_ddpg_specialised", "gap_ddpg_general", "gap_ps_fixed", "gap_ps_turn_limited", "gap_pursuit"]),
     ("Example paths (Figs. 7-8) and every planner from (400, 400)",
@@ -43,6 +50,7 @@ def _own(r: dict[str, Any]) -> str:
 
 
 def table_rows(results: dict[str, Any]) -> list[list[str]]:
+    paper = results.get("is_paper", True)
     rows = []
     for r in results["table"]:
         share = r.get("vehicle_feasible_share")
@@ -53,13 +61,34 @@ def table_rows(results: dict[str, Any]) -> list[list[str]]:
                      _fmt(None if r["grid_success"] is None else r["grid_success"] * 100, ".1f", " %")
                      + ("" if share is None else f" ({share * 100:.1f} % of the vehicle's feasible)"),
                      _fmt(r["compute_seconds_per_path"] * 1e3, ".3f", " ms"),
-                     _fmt(r["training_seconds"], ".0f", " s"), r["paper"] or "-"])
+                     _fmt(r["training_seconds"], ".0f", " s")] + ([r["paper"] or "-"] if paper else []))
     return rows
 
 
-HEADER = ["method", "travel time from (400, 400)", "against its own vehicle's optimum",
-          "gap to the free vehicle's exact optimum", "gap to 5.2675 s",
+HEADER = ["method", "travel time from the start", "against its own vehicle's optimum",
+          "gap to the free vehicle's exact optimum", "gap to the exact time to the goal",
           "grid starts reached", "compute per path (grid median; rollouts batched)", "training", "paper"]
+
+
+def header(results: dict[str, Any]) -> list[str]:
+    """The table's header, with the scenario's start and exact time (and the paper's column on its case)."""
+    sc, ex = results["scenario"], results["exact"]
+    out = list(HEADER)
+    out[1] = f"travel time from ({sc['start'][0]:g}, {sc['start'][1]:g})"
+    out[4] = f"gap to {ex['travel_time']:.4f} s"
+    return out if results.get("is_paper", True) else out[:-1]
+
+
+def describe(results: dict[str, Any]) -> str:
+    """One sentence on the scenario."""
+    sc, ex = results["scenario"], results["exact"]
+    zones = ", ".join(f"radius {z['radius']:g} at ({z['center'][0]:g}, {z['center'][1]:g})" for z in sc["zones"])
+    who = "the paper's" if results.get("is_paper", True) else f"'{sc['name']}'"
+    return (f"Scenario: {who} (start ({sc['start'][0]:g}, {sc['start'][1]:g}), goal ({sc['goal'][0]:g}, "
+            f"{sc['goal'][1]:g}), {len(sc['zones'])} zone{'s' if len(sc['zones']) > 1 else ''}: {zones}; "
+            f"|V| = {sc['speed']:g}, Ts = {sc['dt']:g}). Exact optimum: {ex['length']:.3f} long, "
+            f"{ex['travel_time']:.4f} s to the goal; {ex['travel_time_to_neighbourhood']:.4f} s to its "
+            f"neighbourhood (radius {sc['goal_radius']:g}). Rollout times are steps x {sc['dt']:g} s, as in the paper.")
 
 
 WHY = ("Why these figures differ from the paper's: the paper compares every method with one optimum, but the "
@@ -74,17 +103,13 @@ WHY = ("Why these figures differ from the paper's: the paper compares every meth
 
 
 def markdown(results: dict[str, Any]) -> str:
-    ex = results["exact"]
-    lines = ["# nogo reproduction: RL vs optimal control around a no-go zone", "",
-             "Scenario: the paper's (start (400, 400), goal (-200, -400), zone radius 240 at the origin, "
-             "|V| = 200, Ts = 0.25). Exact optimum: "
-             f"{ex['length']:.3f} long, {ex['travel_time']:.4f} s to the goal; "
-             f"{ex['travel_time_to_neighbourhood']:.4f} s to its neighbourhood (radius 50). Rollout times are "
-             "steps x 0.25 s, as in the paper.", "", WHY, "",
-             "| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    head = header(results)
+    lines = [f"# nogo reproduction: RL vs optimal control around no-go zones ({results['scenario']['name']})", "",
+             describe(results), "", WHY, "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(row) + " |" for row in table_rows(results)]
     lines += ["", f"Budgets: {results['budgets']}. Total time {results['seconds']:.0f} s.", ""]
-    for title, keys in SECTIONS:
+    for title, keys in sections(results):
         lines += [f"## {title}", ""]
         lines += [f"![{k}]({results['figures'][k]})" for k in keys if k in results["figures"]]
         lines.append("")
@@ -92,18 +117,17 @@ def markdown(results: dict[str, Any]) -> str:
 
 
 def html_page(results: dict[str, Any], folder: Path) -> str:
-    ex = results["exact"]
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in HEADER)
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header(results))
     body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
                    for row in table_rows(results))
     parts = ["<!doctype html><html><head><meta charset='utf-8'><title>nogo reproduction</title>",
              "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:collapse}"
              "td,th{border:1px solid #ccc;padding:4px 8px}img{max-width:100%;margin:6px 0}</style></head><body>",
-             "<h1>nogo reproduction: RL vs optimal control around a no-go zone</h1>",
-             f"<p>Exact optimum {ex['length']:.3f} long, {ex['travel_time']:.4f} s to the goal, "
-             f"{ex['travel_time_to_neighbourhood']:.4f} s to its neighbourhood.</p>", f"<p>{html.escape(WHY)}</p>",
+             f"<h1>nogo reproduction: RL vs optimal control around no-go zones "
+             f"({html.escape(results['scenario']['name'])})</h1>",
+             f"<p>{html.escape(describe(results))}</p>", f"<p>{html.escape(WHY)}</p>",
              f"<table><tr>{head}</tr>{body}</table>"]
-    for title, keys in SECTIONS:
+    for title, keys in sections(results):
         parts.append(f"<h2>{html.escape(title)}</h2>")
         for k in keys:
             if k in results["figures"]:

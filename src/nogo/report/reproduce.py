@@ -1,4 +1,8 @@
-"""``nogo reproduce``: the whole paper on the built-in scenario, its figures, and the comparison table.
+"""``nogo reproduce``: the whole comparison on a scenario (the paper's by default), its figures, and the table.
+
+The same pipeline runs on any scenario: agents trained for it (their stopping rules count steps against the
+step vehicle's own optimum, so they hold on any layout), maps of every planner over a grid that fits its
+bounds, the vehicle references, the report. The paper's own numbers appear only for the paper's scenario.
 
 Writes into ``out``: the figures (``fig*.png``), ``maps/<name>/`` (tables and maps), ``agents/`` (reused when
 present), ``results.json`` (every number), ``report.md`` and a self-contained ``report.html``.
@@ -8,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import shutil
 import statistics
 import time
@@ -17,8 +22,9 @@ from typing import Any, Callable
 
 import numpy as np
 
+from nogo.errors import NogoError
 from nogo.maps.executor import Executor, LocalExecutor
-from nogo.maps.feasibility import MapResult, MapSpec, run_map
+from nogo.maps.feasibility import MapResult, MapSpec, grid_starts, run_map
 from nogo.planners import exact_length, plan, plan_many
 from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
@@ -26,9 +32,10 @@ from nogo.plots import (plot_classes, plot_episode, plot_examples, plot_feasibil
                         plot_reward_heatmap, save_figure)
 from nogo.report.render import write_reports
 from nogo.result import Plan, jsonable
-from nogo.rl.agent import load_agent
+from nogo.rl.agent import load_agent, read_info
 from nogo.rl.config import new_agent_config
 from nogo.scenario import Scenario
+from nogo.vehicle import sample_starts
 
 PAPER = {"ddpg_stage1_s": 5.75, "ddpg_stage2_s": 5.5, "ps_travel_s": 5.54, "ps_compute_s": 8.0,
          "exact_length": 1053.497, "exact_s": 5.2675}
@@ -49,7 +56,7 @@ class Budgets:
     general: int = 80_000
     """... of the general agent; quick: 80,000."""
     spacing: float = 20.0
-    """Spacing of the map grid over [-500, 500]^2 (the paper's 20: 51 x 51 starts)."""
+    """Spacing of the map grid (the paper's 20: 51 x 51 starts over [-500, 500]^2)."""
 
     @classmethod
     def quick(cls) -> Budgets:
@@ -61,12 +68,13 @@ class Budgets:
 
 
 def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor: Executor | None = None,
-              log: Callable[[str], None] = print) -> dict[str, Any]:
-    """Run everything; returns (and writes) the results."""
+              log: Callable[[str], None] = print, scenario: Scenario | None = None) -> dict[str, Any]:
+    """Run everything on ``scenario`` (default: the paper's); returns (and writes) the results."""
     t0 = time.perf_counter()
+    s = scenario or Scenario()
+    check_comparable(s, budgets.spacing)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    s = Scenario()
     figures: dict[str, str] = {}
     figures["fig2_heatmap"] = _save(save_figure(plot_reward_heatmap(s), out / "fig2_heatmap.png"), out)
     agents, training = _agents(s, out, budgets, retrain, log)
@@ -76,7 +84,9 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     overlay, examples = _example_figures(s, agents, out)
     figures.update(examples)
     table = comparison_table(s, overlay, maps, training)
-    results = {"scenario": s.to_dict(), "budgets": dataclasses.asdict(budgets), "paper": PAPER,
+    results = {"scenario": s.to_dict(), "is_paper": is_paper(s), "budgets": dataclasses.asdict(budgets),
+               "paper": PAPER if is_paper(s) else None, "grid": grid_of(s, budgets.spacing),
+               "turn_radius": s.turning_radius if turn_limited_possible(s) else None,
                "exact": {"length": exact_length(s), "travel_time": exact_length(s) / s.speed,
                          "length_to_neighbourhood": exact_length_to_neighbourhood(s),
                          "travel_time_to_neighbourhood": exact_length_to_neighbourhood(s) / s.speed},
@@ -86,6 +96,39 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     write_reports(out, results)
     log(f"reproduction written to {out}/ in {results['seconds']:.0f} s: report.md, report.html, results.json")
     return results
+
+
+def is_paper(s: Scenario) -> bool:
+    """Whether ``s`` is the paper's scenario (whatever its name)."""
+    return dataclasses.replace(s, name="paper") == Scenario()
+
+
+def grid_of(s: Scenario, spacing: float) -> dict[str, Any]:
+    """The map grid: the paper's [-500, 500]^2 for bounds of [-600, 600]^2, in general the square of 5/6 of the
+    bounds' smaller half-width round their centre."""
+    (x0, x1), (y0, y1) = s.bounds
+    return {"center": ((x0 + x1) / 2, (y0 + y1) / 2), "extent": min(x1 - x0, y1 - y0) / 2 * 5 / 6,
+            "spacing": spacing}
+
+
+def check_comparable(s: Scenario, spacing: float) -> None:
+    """Refuse, before anything is trained, a scenario with nothing to compare: a goal no path reaches from
+    the start (walled in), a grid spacing the maps cannot use, or a grid wholly inside the zones."""
+    g = grid_of(s, spacing)
+    spec = MapSpec("exact", extent=g["extent"], spacing=spacing, center=g["center"])  # checks the spacing
+    if len(grid_starts(s, spec.extent, spec.spacing, spec.center)[1]) == 0:
+        raise NogoError(f"scenario {s.name!r}: every start of the map grid lies inside a zone: nothing to map")
+    if plan(s, "exact").reason == "unreachable":
+        raise NogoError(f"scenario {s.name!r}: the goal cannot be reached from the start {list(s.start)} (walled "
+                        "in by the zones): there is nothing to compare")
+
+
+def _example_starts(s: Scenario) -> np.ndarray:
+    """The paper's example starts (its Figs. 7-8) on its scenario; elsewhere eight random starts outside the
+    zones and the goal's neighbourhood (seeded), the scenario's own start first."""
+    if is_paper(s):
+        return np.array(EXAMPLE_STARTS)
+    return np.vstack([[s.start], sample_starts(s, np.random.default_rng(0), 7)])
 
 
 def _own_vehicle(p: Plan, ref: Plan, rollout: bool, own_best: dict[str, float]) -> dict[str, Any]:
@@ -127,6 +170,11 @@ def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dic
         log("training the general agent ...")
         train(s, new_agent_config("general", budget_steps=b.general), paths["general"])
     else:
+        for p in paths.values():
+            trained = read_info(p).scenario_
+            if trained.to_dict() != s.to_dict():
+                raise NogoError(f"{folder}/ holds agents trained on scenario {trained.name!r}, not on {s.name!r}: "
+                                "use another --out, or --retrain to replace them (and the maps)")
         log(f"reusing the agents in {folder}/ (--retrain to train them again)")
     agents = {k: load_agent(p, s) for k, p in paths.items()}
     training = {k: {"stages": [{"stopped": st.stopped, "env_steps": st.env_steps, "wall_seconds": st.wall_seconds,
@@ -150,15 +198,18 @@ def _episode_figures(s: Scenario, agents: dict, out: Path) -> dict[str, str]:
 
 
 def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, log) -> dict[str, MapResult]:
+    g = grid_of(s, b.spacing)
+    grid = {"extent": g["extent"], "spacing": g["spacing"], "center": g["center"]}
+    turn = turn_limited_possible(s)
     specs = {
-        "ddpg_specialised": MapSpec("ddpg", spacing=b.spacing, options={"agent": str(agents["specialised"].path)}),
-        "ddpg_general": MapSpec("ddpg", spacing=b.spacing, options={"agent": str(agents["general"].path)}),
-        "ps_fixed": MapSpec("ps", spacing=b.spacing, options={"speed": "fixed"}),
-        "ps_turn_limited": MapSpec("ps", spacing=b.spacing, options={"vehicle": "turn-limited"}),
-        "exact": MapSpec("exact", spacing=b.spacing),
-        "exact_turn_limited": MapSpec("exact", spacing=b.spacing, options={"vehicle": "turn-limited"}),
-        "pursuit": MapSpec("pursuit", spacing=b.spacing),
-        "vehicle": MapSpec("vehicle", spacing=b.spacing, steps=2 * s.max_steps),
+        "ddpg_specialised": MapSpec("ddpg", **grid, options={"agent": str(agents["specialised"].path)}),
+        "ddpg_general": MapSpec("ddpg", **grid, options={"agent": str(agents["general"].path)}),
+        "ps_fixed": MapSpec("ps", **grid, options={"speed": "fixed"}),
+        **({"ps_turn_limited": MapSpec("ps", **grid, options={"vehicle": "turn-limited"})} if turn else {}),
+        "exact": MapSpec("exact", **grid),
+        **({"exact_turn_limited": MapSpec("exact", **grid, options={"vehicle": "turn-limited"})} if turn else {}),
+        "pursuit": MapSpec("pursuit", **grid),
+        "vehicle": MapSpec("vehicle", **grid, steps=2 * s.max_steps),
     }
     maps = {}
     for name, spec in specs.items():
@@ -174,6 +225,8 @@ def _map_figures(s: Scenario, maps: dict[str, MapResult], out: Path) -> dict[str
     figs = {"vehicle_classes": _save(save_figure(plot_classes(s, maps["vehicle"]), out / "vehicle_classes.png"),
                                      out)}
     for name, key in names.items():
+        if name not in maps:
+            continue
         r = maps[name]
         label = f"{name}: feasible from {r.success_rate * 100:.1f} % of {len(r.rows)} starts"
         figs[key] = _save(save_figure(plot_feasibility(s, r, label), out / f"{key}.png"), out)
@@ -185,8 +238,13 @@ def _map_figures(s: Scenario, maps: dict[str, MapResult], out: Path) -> dict[str
 # ---- example paths and the comparison --------------------------------------------------------------------
 
 
+def turn_limited_possible(s: Scenario) -> bool:
+    """Whether the turn-limited planners apply: every zone at least as wide as the turn radius."""
+    return all(z.radius >= s.turning_radius for z in s.zones)
+
+
 def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Plan], dict[str, str]]:
-    starts = np.array(EXAMPLE_STARTS)
+    starts = _example_starts(s)
     steps = 2 * s.max_steps
     figs = {}
     for key, name, label in (("fig7_examples_specialised", "specialised", "DDPG specialised agent"),
@@ -196,8 +254,10 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
     overlay = {"DDPG specialised": plan(s, "ddpg", agent=agents["specialised"]),
                "DDPG general": plan(s, "ddpg", agent=agents["general"]),
                "PS fixed speed": plan(s, "ps", speed="fixed"), "PS max speed": plan(s, "ps", speed="max"),
-               "PS turn-limited": plan(s, "ps", vehicle="turn-limited"), "exact": plan(s, "exact"),
-               "exact turn-limited": plan(s, "exact", vehicle="turn-limited")}
+               "exact": plan(s, "exact")}
+    if turn_limited_possible(s):
+        overlay["PS turn-limited"] = plan(s, "ps", vehicle="turn-limited")
+        overlay["exact turn-limited"] = plan(s, "exact", vehicle="turn-limited")
     overlay["pursuit"] = plan(s, "pursuit")
     overlay["vehicle optimum"] = plan(s, "vehicle")
     figs["overlay"] = _save(save_figure(plot_overlay(s, overlay, f"every planner from {s.start}"),
@@ -225,7 +285,8 @@ def comparison_table(s: Scenario, overlay: dict[str, Plan], maps: dict[str, MapR
     best = exact_length(s) / s.speed
     best_nbhd = exact_length_to_neighbourhood(s) / s.speed
     ref_plan = overlay["vehicle optimum"]
-    own_best = {"free": best, "turn-limited": overlay["exact turn-limited"].travel_time}
+    own_best = {"free": best, "turn-limited": overlay["exact turn-limited"].travel_time
+                if "exact turn-limited" in overlay else math.nan}
     feasible = {(r.ix, r.iy) for r in maps["vehicle"].rows if r.class_ == "feasible"}
     rows = []
     for label, p in overlay.items():
@@ -243,7 +304,8 @@ def comparison_table(s: Scenario, overlay: dict[str, Plan], maps: dict[str, MapR
             "gap_to_goal_optimum": (p.travel_time / best - 1) if p.success else None,
             "compute_seconds_per_path": per_path,
             "training_seconds": training[TRAINING_OF[label]]["wall_seconds"] if label in TRAINING_OF else 0.0,
-            "grid_success": m.success_rate if m else None, "paper": PAPER_OF.get(label, ""),
+            "grid_success": m.success_rate if m else None,
+            "paper": PAPER_OF.get(label, "") if is_paper(s) else "",
         })
     return rows
 

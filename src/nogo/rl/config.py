@@ -62,6 +62,10 @@ class TrainConfig:
     """... and the evaluated success rate reaches this (a return alone can be met without reaching the goal)."""
     until_travel_time: float | None = None
     """... and, where set, the evaluated mean travel time is at most this, seconds."""
+    until_steps_over_optimum: int | None = None
+    """Stop when the evaluated success rate reaches ``until_success`` and the successful rollouts take on
+    average at most this many steps more than the step vehicle's fewest from their starts (0: the optimum;
+    ``--method vehicle``); with ``until_reward`` and ``until_travel_time``, all must hold."""
     budget_steps: int = 60_000
     """Largest number of environment steps of this run (all attempts together)."""
     restart_after: int | None = 30_000
@@ -97,6 +101,11 @@ class TrainConfig:
             raise NogoError(f"gamma must lie in (0, 1), got {self.gamma}")
 
     @property
+    def has_rule(self) -> bool:
+        """Whether a stopping rule is set (else training runs its budget)."""
+        return any(v is not None for v in (self.until_reward, self.until_travel_time, self.until_steps_over_optimum))
+
+    @property
     def training_reward(self) -> RewardConfig:
         """The reward the learner sees."""
         if self.reward is not None:
@@ -107,12 +116,12 @@ class TrainConfig:
                        scale=(1 - self.gamma) / base.w1)
 
 
-SPECIALISED_STAGE1 = TrainConfig(agent="specialised", noise_deg=5.0, until_reward=11000.0, until_travel_time=5.75,
-                                 budget_steps=60_000)
-"""A new specialised agent: the paper's first stage, 5 degrees of noise until its result, success with a travel
-time of 5.75 s (23 steps), since a return alone can be met without reaching the goal. The paper's 12,000 is
-0.98 of what the exact path earns here (12,194) and a shorter path earns less (fewer steps near the goal), so
-the return threshold is 11,000 (0.90 of the exact path's)."""
+SPECIALISED_STAGE1 = TrainConfig(agent="specialised", noise_deg=5.0, until_steps_over_optimum=2, budget_steps=60_000)
+"""A new specialised agent: the paper's first stage, 5 degrees of noise until success within two steps of the
+step vehicle's optimum (the paper's 5.75 s: 23 steps, the optimum 21 + 2). The paper's rule is a return of
+12,000; but a shorter path earns *less* return here (fewer steps in the attractive field near the goal: 12,194
+along the exact path, about 10,000 along a 22-step rollout), so a return threshold fights the travel time
+and is not used: the steps decide, on any scenario."""
 
 GENERAL = TrainConfig(agent="general", noise_deg=5.0, until_reward=None, until_travel_time=None,
                       budget_steps=150_000, learning_rate=5e-4, near_zones=0.3)
@@ -122,12 +131,12 @@ two seeds of three; with the ring, 97.1 % and 97.5 %)."""
 
 
 def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
-    """The paper's second stage of a specialised agent, from the first stage's config: smaller noise until its
-    5.5 s (22 steps). The paper's 18,000 is 1.48 times what the exact optimal path itself earns in this
-    environment (12,194, see ``nogo.rl.rollout.reference_return``), so it cannot be the rule here; the travel
-    time decides, with a return of at least 11,000 (0.90 of the exact path's) and success."""
-    return replace(stage1, noise_deg=1.0, until_reward=11000.0, until_travel_time=5.5, budget_steps=60_000,
-                   learning_rate=3e-4, eval_every=1000)
+    """The paper's second stage of a specialised agent, from the first stage's config: smaller noise until
+    success in the step vehicle's fewest steps (the paper stops at 5.5 s, 22 steps, but 21 is the proven
+    optimum from its start). The paper's 18,000 is 1.48 times what the exact optimal path itself earns in this
+    environment (12,194, see ``nogo.rl.rollout.reference_return``), so it cannot be the rule here."""
+    return replace(stage1, noise_deg=1.0, until_reward=None, until_travel_time=None, until_steps_over_optimum=0,
+                   budget_steps=60_000, learning_rate=3e-4, eval_every=1000)
 
 
 def new_agent_config(agent: str = "specialised", **changes: Any) -> TrainConfig:
@@ -178,6 +187,9 @@ class Evaluation:
     """Mean travel time of the successful rollouts, steps x T_s, seconds (nan when none)."""
     env_steps: int = 0
     """Environment steps trained when it was taken."""
+    steps_over_optimum: float = math.nan
+    """Mean over the successful rollouts of their steps less the step vehicle's fewest from the same start
+    (nan when none succeeded, or in a record older than this field)."""
 
 
 @dataclass(frozen=True)
@@ -234,6 +246,7 @@ def config_from_dict(data: dict[str, Any]) -> TrainConfig:
     there (a missing one would silently take today's default)."""
     if not isinstance(data, dict):
         raise NogoError(f"the training config must be a table, got {type(data).__name__}")
+    data = {"until_steps_over_optimum": None, **data}  # an agent file older than this field had no such rule
     missing = [f.name for f in dataclasses.fields(TrainConfig) if f.name not in data]
     if missing:
         raise NogoError(f"the training config lacks {', '.join(missing)}")

@@ -19,6 +19,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
 from nogo.errors import NogoError
+from nogo.planners.base import plan_many
 from nogo.rl.agent import Agent, buffer_path, load_agent, make_info, read_info, save_agent
 from nogo.rl.config import (Attempt, Evaluation, Stage, TrainConfig, algorithm_class, next_stage_config)
 from nogo.rl.policy import NumpyPolicy
@@ -71,22 +72,43 @@ def evaluation_starts(scenario: Scenario, config: TrainConfig) -> np.ndarray:
     return sample_starts(scenario, np.random.default_rng(config.seed + 7919), config.n_eval_starts)
 
 
-def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray, env_steps: int = 0) -> Evaluation:
+def fewest_steps(scenario: Scenario, starts: np.ndarray, config: TrainConfig) -> np.ndarray:
+    """The step vehicle's fewest steps from each start (``--method vehicle``: proven where its bound closes,
+    else the fewest found); nan where it found no path. Only where a rule on steps needs it."""
+    if config.until_steps_over_optimum is None:
+        return np.full(len(starts), np.nan)
+    plans = plan_many(scenario, starts, "vehicle", steps=episode_length(scenario, config))
+    return np.array([p.details["steps"] if p.success else np.nan for p in plans], dtype=float)
+
+
+def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray, env_steps: int = 0,
+             optimum: np.ndarray | None = None) -> Evaluation:
     """Deterministic rollouts from the evaluation starts: mean return (eq. 8, no terminal terms), success
-    rate, mean travel time of the successful ones (steps x T_s)."""
+    rate, mean travel time of the successful ones (steps x T_s), and their mean steps over ``optimum`` (the
+    fewest steps from each start)."""
     r = rollout(NumpyPolicy.from_sb3(model), scenario, starts, n_steps=episode_length(scenario, config))
     ok = r.success
+    over = math.nan
+    if optimum is not None and ok.any():
+        known = ok & np.isfinite(optimum)
+        over = float((r.n_steps[known] - optimum[known]).mean()) if known.any() else math.nan
     return Evaluation(float(r.returns.mean()), float(ok.mean()),
-                      float((r.n_steps[ok] * scenario.dt).mean()) if ok.any() else math.nan, int(env_steps))
+                      float((r.n_steps[ok] * scenario.dt).mean()) if ok.any() else math.nan, int(env_steps), over)
 
 
 def met(evaluation: Evaluation, config: TrainConfig) -> bool:
-    """The stopping rule: return, success rate and (where set) travel time all reach their targets."""
-    if config.until_reward is None:
+    """The stopping rule: the success rate, and every target that is set (return, travel time, steps over the
+    optimum), reached; never without a target."""
+    if not config.has_rule:
         return False
-    time_ok = config.until_travel_time is None or evaluation.travel_time <= config.until_travel_time + 1e-9
-    return (evaluation.mean_return >= config.until_reward and evaluation.success >= config.until_success
-            and time_ok)
+    checks = [evaluation.success >= config.until_success]
+    if config.until_reward is not None:
+        checks.append(evaluation.mean_return >= config.until_reward)
+    if config.until_travel_time is not None:
+        checks.append(evaluation.travel_time <= config.until_travel_time + 1e-9)
+    if config.until_steps_over_optimum is not None:
+        checks.append(evaluation.steps_over_optimum <= config.until_steps_over_optimum + 1e-9)
+    return all(checks)
 
 
 class EvalStop(BaseCallback):
@@ -98,6 +120,7 @@ class EvalStop(BaseCallback):
         self.scenario, self.config, self.on_eval = scenario, config, on_eval
         self.give_up_after = give_up_after
         self.starts = evaluation_starts(scenario, config)
+        self.optimum = fewest_steps(scenario, self.starts, config)
         self.history: list[Evaluation] = []
         self.reached = self.gave_up = False
         self._next = self._first = 0
@@ -113,7 +136,7 @@ class EvalStop(BaseCallback):
         if self.num_timesteps < self._next:
             return True
         self._next += self.config.eval_every
-        ev = evaluate(self.model, self.scenario, self.config, self.starts, self.num_timesteps)
+        ev = evaluate(self.model, self.scenario, self.config, self.starts, self.num_timesteps, self.optimum)
         self.history.append(ev)
         if self.on_eval:
             self.on_eval(ev)
@@ -177,7 +200,7 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
     attempts, used, seed, t0 = [], 0, config.seed, time.perf_counter()
     while True:
         left = config.budget_steps - used
-        last = config.restart_after is None or config.until_reward is None or left <= config.restart_after
+        last = config.restart_after is None or not config.has_rule or left <= config.restart_after
         cfg = dataclasses.replace(config, seed=seed)
         env = make_env(scenario, cfg, stage=0)
         agent = Agent(make_model(cfg, env), make_info(scenario, cfg))
