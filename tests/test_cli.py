@@ -131,9 +131,10 @@ def test_train_plan_and_plot_episode_with_a_tiny_agent(tmp_path, capsys):
                  "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "agent saved to" in text and "stage 1: stopped on budget after 400 env steps" in text
-    assert "of the exact path's" in text
+    assert "stop rule: success >= 1, at most 2 steps over the fewest" in text
     assert main(["train", "--resume", str(out), "--budget-steps", "200", "--no-progress"]) == 0
-    assert "stage 2" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "stage 2" in text and "stop rule: success >= 1, the step vehicle's fewest steps" in text
     assert main(["plan", "--method", "ddpg", "--agent", str(out), "--start", "-300", "-300", "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
     assert got["method"] == "ddpg" and got["points"][0] == [-300.0, -300.0] and "steps" in got["details"]
