@@ -11,10 +11,11 @@ from nogo.envs import NoGoEnv  # noqa: E402
 from nogo.errors import NogoError  # noqa: E402
 from nogo.planners import plan  # noqa: E402
 from nogo.rl.agent import load_agent, read_info  # noqa: E402
-from nogo.rl.config import TrainConfig  # noqa: E402
+from nogo.rl.config import (SPECIALISED_STAGE1, Evaluation, TrainConfig, config_from_dict,  # noqa: E402
+                             specialised_stage2)
 from nogo.rl.policy import NumpyPolicy  # noqa: E402
 from nogo.rl.rollout import reference_return, rollout, to_plans  # noqa: E402
-from nogo.rl.train import resume, train  # noqa: E402
+from nogo.rl.train import fewest_steps, met, resume, train  # noqa: E402
 from nogo.rl.vec_env import NoGoVecEnv  # noqa: E402
 from nogo.scenario import Scenario  # noqa: E402
 from nogo.vehicle import scale_observation  # noqa: E402
@@ -308,3 +309,22 @@ def test_crafted_agent_files_are_refused_with_one_clear_error(tiny_agent, tmp_pa
     _rewrite(tiny_agent.path, tmp_path / "shape.zip", {"policy.pth": zipfile.ZipFile(wide.path).read("policy.pth")})
     with pytest.raises(NogoError, match="cannot load the networks"):
         load_agent(tmp_path / "shape.zip")
+
+
+def test_stopping_rules_count_steps_over_the_proven_optimum():
+    stage2 = specialised_stage2(SPECIALISED_STAGE1)
+    assert SPECIALISED_STAGE1.until_reward is None and SPECIALISED_STAGE1.until_steps_over_optimum == 2
+    assert stage2.until_reward is None and stage2.until_travel_time is None and stage2.until_steps_over_optimum == 0
+    assert fewest_steps(Scenario(), np.array([[400.0, 400.0]]), stage2).tolist() == [21.0]  # proven optimum
+
+    def ev(success, over, ret=0.0):
+        return Evaluation(ret, success, 5.5, 0, over)
+    assert met(ev(1.0, 0.0), stage2) and not met(ev(1.0, 1.0), stage2) and not met(ev(0.9, 0.0), stage2)
+    assert not met(ev(1.0, math.nan), stage2)  # no path known: never met
+    assert met(ev(1.0, 2.0), SPECIALISED_STAGE1) and not met(ev(1.0, 3.0), SPECIALISED_STAGE1)
+    both = dataclasses.replace(stage2, until_reward=9000.0)
+    assert met(ev(1.0, 0.0, 9500.0), both) and not met(ev(1.0, 0.0, 8000.0), both)
+    fixed = TrainConfig(agent="general")
+    assert not fixed.has_rule and not met(ev(1.0, 0.0, 1e9), fixed)
+    old = {k: v for k, v in dataclasses.asdict(SPECIALISED_STAGE1).items() if k != "until_steps_over_optimum"}
+    assert config_from_dict(old).until_steps_over_optimum is None  # an agent file from before the field
