@@ -328,3 +328,22 @@ def test_stopping_rules_count_steps_over_the_proven_optimum():
     assert not fixed.has_rule and not met(ev(1.0, 0.0, 1e9), fixed)
     old = {k: v for k, v in dataclasses.asdict(SPECIALISED_STAGE1).items() if k != "until_steps_over_optimum"}
     assert config_from_dict(old).until_steps_over_optimum is None  # an agent file from before the field
+
+
+@pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
+def test_an_agents_rollout_refined_by_ps(tiny_agent, vehicle):
+    """ddpg+ps: the tiny agent's rollout (it fails: barely trained) is PS's initial guess; PS still finds the
+    optimum of its vehicle, and the plan keeps the agent's own path, bit for bit the rollout's."""
+    pytest.importorskip("casadi")
+    s = Scenario()
+    p = plan(s, "ddpg+ps", agent=tiny_agent, vehicle=vehicle)
+    roll = plan(s, "ddpg", agent=tiny_agent)
+    best = plan(s, "exact", vehicle=vehicle)
+    assert p.method == "ddpg+ps" and p.success and p.details["init"] == "plan (ddpg)"
+    assert 0 <= p.length / best.length - 1 < 1e-3
+    assert np.array_equal(p.details["agent_points"], roll.points) and p.details["agent_success"] == roll.success
+    assert p.details["vehicle"] == vehicle
+    with pytest.raises(NogoError, match="use --method ddpg\\+ps"):
+        plan(s, "td3+ps", agent=tiny_agent)
+    with pytest.raises(NogoError, match="init"):
+        plan(s, "ddpg+ps", agent=tiny_agent, init="straight")

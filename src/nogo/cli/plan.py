@@ -101,6 +101,7 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
         f"  exact optimum {optimum:.6f} long, {best_time:.6f} s (gap {gap:+.4f} %)" if math.isfinite(optimum)
         else "  exact optimum none: the goal cannot be reached",
         *_own_line(scenario, result, target, own),
+        *_agent_line(result),
         *_neighbourhood_line(scenario, result),
         *_vehicle_lines(result, reference),
         f"  compute       {result.compute_seconds * 1e3:.3f} ms",
@@ -118,6 +119,15 @@ def _own_line(scenario: Scenario, result: Plan, target: PathTarget, own: float |
         return [f"  {what}: exact none (no clear path)"]
     gap = (result.length / own - 1) * 100 if result.success else math.nan
     return [f"  {what}: exact {own:.6f} long, {own / scenario.speed:.6f} s (gap {gap:+.4f} %)"]
+
+
+def _agent_line(result: Plan) -> list[str]:
+    """For an agent's rollout refined by PS: the rollout itself, its outcome and time."""
+    d = result.details
+    if "agent_points" not in d:
+        return []
+    outcome = f"{d['agent_steps']} steps, {d['agent_travel_time']:.6f} s" if d["agent_success"] else d["agent_reason"]
+    return [f"  agent rollout {outcome} (the initial guess; {d['agent_compute_seconds'] * 1e3:.3f} ms)"]
 
 
 def _neighbourhood_line(scenario: Scenario, result: Plan) -> list[str]:

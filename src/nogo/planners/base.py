@@ -58,8 +58,8 @@ class Method:
     vectorised: bool
     """True: ``plan_many`` runs all starts at once in this process; False: a loop worth spreading over
     processes (maps send chunks of starts to an executor)."""
-    requires: str | None = None
-    """Optional dependency it needs (a pip extra), named in the error when absent."""
+    requires: str | tuple[str, ...] | None = None
+    """Optional dependencies it needs (pip extras), named in the error when absent."""
 
     @property
     def stops_at_goal(self) -> bool:
@@ -68,9 +68,14 @@ class Method:
     def config_class(self) -> type:
         return _load(self.config)
 
+    @property
+    def requirements(self) -> tuple[str, ...]:
+        return () if self.requires is None else (self.requires,) if isinstance(self.requires, str) else self.requires
+
     def make(self, **options: Any) -> Planner:
-        if self.requires is not None and not available(self.requires):
-            raise NogoError(f"--method {self.name} needs {self.requires}: pip install 'nogo[{_EXTRA[self.requires]}]'")
+        for need in self.requirements:
+            if not available(need):
+                raise NogoError(f"--method {self.name} needs {need}: pip install 'nogo[{_EXTRA[need]}]'")
         cls = _load(self.planner)
         known = {f.name for f in dataclasses.fields(self.config_class())}
         unknown = sorted(set(options) - known - {"config"})
@@ -114,6 +119,10 @@ for _algo in ("ddpg", "td3", "sac"):
     register(Method(_algo, "nogo.planners.rl:RLPlanner", "nogo.planners.rl:AgentConfig", "step",
                     f"a trained {_algo.upper()} agent (nogo train --algo {_algo}) rolled out", True,
                     "stable_baselines3"))
+for _algo in ("ddpg", "td3", "sac"):
+    register(Method(f"{_algo}+ps", "nogo.planners.agent_ps:AgentPSPlanner", "nogo.planners.agent_ps:AgentPSConfig",
+                    "free", f"a trained {_algo.upper()} agent's rollout as the PS planner's initial guess", False,
+                    ("stable_baselines3", "casadi")))
 
 
 def method(name: str) -> Method:
