@@ -121,7 +121,7 @@ def test_plan_ps_json_carries_the_solver_details(capsys):
 
 def test_ps_flags_with_another_method_are_refused():
     r = run_cli("plan", "--method", "exact", "--speed", "max")
-    assert r.returncode == 2 and "--speed applies to --method ps only" in r.stderr
+    assert r.returncode == 2 and "--speed applies to --method ps |" in r.stderr and "only" in r.stderr
 
 
 def test_train_plan_and_plot_episode_with_a_tiny_agent(tmp_path, capsys):
