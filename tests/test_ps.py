@@ -169,3 +169,12 @@ def test_turn_limited_ps_needs_a_fixed_speed_and_a_wide_enough_zone():
         plan(Scenario(), "ps", vehicle="turn-limited", speed="max")
     with pytest.raises(ScenarioError, match="turn_radius"):
         plan(Scenario(zones=(Zone((0.0, 0.0), 90.0),)), "ps", vehicle="turn-limited")
+
+
+def test_an_exact_guess_with_more_legs_than_intervals_gets_one_interval_each():
+    """From (340, 260) in three_zones the exact path has 5 legs; on a uniform 4-interval mesh the solution
+    cut a zone between nodes even after 3 refinements (entered_zone). With an interval per leg it is clear."""
+    s = builtin_scenario("three_zones").with_start(340.0, 260.0)
+    p = plan(s, "ps")
+    assert p.success and p.details["mesh"]["n_intervals"] >= 5 and p.details["refinements"] == 0
+    assert 0 <= gap(p, s) < 1e-4

@@ -97,8 +97,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     def _solve_refined(self, scenario: Scenario, guess, warm: bool) -> dict:
         cfg = self.config
         n_intervals = cfg.n_intervals
-        if cfg.vehicle == "turn-limited" and isinstance(guess, Route):
-            n_intervals = max(n_intervals, len(mesh_legs(guess)))  # an interval per leg: no curvature jump inside
+        if isinstance(guess, Route):  # an interval per leg of an exact guess: no jump in curvature inside one
+            n_intervals = max(n_intervals, len(mesh_legs(guess)))
         fractions = initial_mesh(guess, n_intervals)
         x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
