@@ -70,6 +70,7 @@ def test_results_json_numbers_match_the_tables(reproduction):
     assert by_method["exact turn-limited"]["own_gap"] == pytest.approx(0.0)
     md = (out / "report.md").read_text()
     assert "Why these figures differ" in md and "optimal (proven): 21 steps" in md
+    assert "PS / agent = " in md and saved["one_path"]["ps_over_agent"] > 0
 
 
 def test_agents_are_reused(reproduction):

@@ -102,13 +102,25 @@ WHY = ("Why these figures differ from the paper's: the paper compares every meth
        "towards the goal), with its own exact optimum and its own PS.")
 
 
+def speed_sentence(results: dict[str, Any]) -> str:
+    """The paper's speed claim, checked one path at a time in this run."""
+    sp = results.get("one_path")
+    if not sp:
+        return ""
+    return (f"One path at a time (the start above, `nogo.plan`, median of 15 in this run): the specialised agent "
+            f"{sp['agent_seconds'] * 1e3:.2f} ms, PS {sp['ps_seconds'] * 1e3:.1f} ms: PS / agent = "
+            f"{sp['ps_over_agent']:.1f}x (the paper: 'hundreds of times faster'; batched over the grid the "
+            f"agent's per-path time in the table is far smaller, but a vehicle plans one path).")
+
+
 def markdown(results: dict[str, Any]) -> str:
     head = header(results)
     lines = [f"# nogo reproduction: RL vs optimal control around no-go zones ({results['scenario']['name']})", "",
              describe(results), "", WHY, "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(row) + " |" for row in table_rows(results)]
-    lines += ["", f"Budgets: {results['budgets']}. Total time {results['seconds']:.0f} s.", ""]
+    lines += ["", speed_sentence(results), "",
+              f"Budgets: {results['budgets']}. Total time {results['seconds']:.0f} s.", ""]
     for title, keys in sections(results):
         lines += [f"## {title}", ""]
         lines += [f"![{k}]({results['figures'][k]})" for k in keys if k in results["figures"]]
@@ -126,7 +138,7 @@ def html_page(results: dict[str, Any], folder: Path) -> str:
              f"<h1>nogo reproduction: RL vs optimal control around no-go zones "
              f"({html.escape(results['scenario']['name'])})</h1>",
              f"<p>{html.escape(describe(results))}</p>", f"<p>{html.escape(WHY)}</p>",
-             f"<table><tr>{head}</tr>{body}</table>"]
+             f"<table><tr>{head}</tr>{body}</table>", f"<p>{html.escape(speed_sentence(results))}</p>"]
     for title, keys in sections(results):
         parts.append(f"<h2>{html.escape(title)}</h2>")
         for k in keys:

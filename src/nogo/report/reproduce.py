@@ -84,7 +84,8 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     overlay, examples = _example_figures(s, agents, out)
     figures.update(examples)
     table = comparison_table(s, overlay, maps, training)
-    results = {"scenario": s.to_dict(), "is_paper": is_paper(s), "budgets": dataclasses.asdict(budgets),
+    speed = one_path_speed(s, agents["specialised"])
+    results = {"one_path": speed, "scenario": s.to_dict(), "is_paper": is_paper(s), "budgets": dataclasses.asdict(budgets),
                "paper": PAPER if is_paper(s) else None, "grid": grid_of(s, budgets.spacing),
                "turn_radius": s.turning_radius if turn_limited_possible(s) else None,
                "exact": {"length": exact_length(s), "travel_time": exact_length(s) / s.speed,
@@ -96,6 +97,23 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     write_reports(out, results)
     log(f"reproduction written to {out}/ in {results['seconds']:.0f} s: report.md, report.html, results.json")
     return results
+
+
+def one_path_speed(s: Scenario, agent, repeats: int = 15) -> dict[str, float]:
+    """The paper's claim that a trained agent is hundreds of times faster than PS, checked for one path at a
+    time (a vehicle plans one path, not a grid): median seconds of ``nogo.plan`` from the scenario's start for
+    the agent and for PS (its NLP already built), and their ratio."""
+    def median(fn) -> float:
+        fn()
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times)
+    agent_s = median(lambda: plan(s, agent.info.algo, agent=agent))
+    ps_s = median(lambda: plan(s, "ps"))
+    return {"agent_seconds": agent_s, "ps_seconds": ps_s, "ps_over_agent": ps_s / agent_s}
 
 
 def is_paper(s: Scenario) -> bool:
