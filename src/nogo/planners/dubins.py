@@ -76,9 +76,6 @@ def turn_limited_route(scenario: Scenario, heading: float, to: str = "goal") -> 
                                     rho * sweep + length, zones + (circle,)))
         # CS onto a zone, then the graph
         for i, z in enumerate(zones):
-            marks, kinds = graph._circles[i]
-            if not len(marks):
-                continue
             for o2 in (1.0, -1.0):
                 t = _tangent(c1, rho, o1, z.center, z.radius, o2)
                 if t is None:
@@ -89,13 +86,8 @@ def turn_limited_route(scenario: Scenario, heading: float, to: str = "goal") -> 
                         and _point_free(p2, zones, i)):
                     continue
                 theta = angle_of(p2, z.center) % TWO_PI
-                if o2 > 0:
-                    k = int(np.searchsorted(marks, theta, side="right")) % len(marks)
-                    arc = (marks[k] - theta) % TWO_PI
-                else:
-                    k = (int(np.searchsorted(marks, theta, side="left")) - 1) % len(marks)
-                    arc = (theta - marks[k]) % TWO_PI
-                node = int(kinds[k])
+                nodes, arcs = graph.first_nodes(i, theta, o2)
+                node, arc = int(nodes), float(arcs)
                 if node < 0:
                     continue
                 rest = dist[node, 0 if o2 > 0 else 1]

@@ -90,6 +90,21 @@ class GoalGraph:
         marks.sort()
         return np.array([m[0] for m in marks]), np.array([m[1] for m in marks], dtype=int)
 
+    def first_nodes(self, i: int, angles, side: float) -> tuple[np.ndarray, np.ndarray]:
+        """Going round circle i from the given angles in direction ``side`` (+1 counter-clockwise): the first
+        mark met, a node (-1 where it is a covered stretch, or where the circle has no node), and the arc to it."""
+        marks, kinds = self._circles[i]
+        theta = np.mod(np.asarray(angles, dtype=float), TWO_PI)
+        if not len(marks):
+            return np.full(theta.shape, -1), np.zeros(theta.shape)
+        if side > 0:
+            k = np.searchsorted(marks, theta, side="right") % len(marks)
+            arc = np.mod(marks[k] - theta, TWO_PI)
+        else:
+            k = (np.searchsorted(marks, theta, side="left") - 1) % len(marks)
+            arc = np.mod(theta - marks[k], TWO_PI)
+        return kinds[k], arc
+
     @cached_property
     def directed(self) -> tuple[np.ndarray, list]:
         """Distances to the goal of each node *moving on in a given direction round its circle*, shape
@@ -133,8 +148,7 @@ class GoalGraph:
         out = _Join(best, np.isfinite(best), np.full(n, -1), np.zeros(n), np.zeros((n, 2)), np.zeros(n),
                     np.full(n, -1))
         for i, z in enumerate(self.zones):
-            marks, kinds = self._circles[i]
-            if not len(marks):
+            if not len(self._circles[i][0]):
                 continue
             c, r = np.asarray(z.center), z.radius
             u = starts - c
@@ -143,14 +157,7 @@ class GoalGraph:
                 a = np.arctan2(u[:, 1], u[:, 0]) + side * np.arccos(r / d)
                 t = c + r * np.column_stack([np.cos(a), np.sin(a)])
                 ok = _clear(starts, t, centers, radii) & _free(t, centers, radii)
-                theta = np.mod(a, TWO_PI)
-                if side > 0:
-                    k = np.searchsorted(marks, theta, side="right") % len(marks)
-                    arc = np.mod(marks[k] - theta, TWO_PI)
-                else:
-                    k = (np.searchsorted(marks, theta, side="left") - 1) % len(marks)
-                    arc = np.mod(theta - marks[k], TWO_PI)
-                node = kinds[k]
+                node, arc = self.first_nodes(i, a, side)
                 ok &= node >= 0
                 length = np.where(ok, np.linalg.norm(starts - t, axis=1) + r * arc
                                   + self.dist[np.maximum(node, 0)], np.inf)
