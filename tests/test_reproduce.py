@@ -48,7 +48,8 @@ def test_results_json_numbers_match_the_tables(reproduction):
     by_method = {r["method"]: r for r in saved["table"]}
     for label, name in (("DDPG specialised", "ddpg_specialised"), ("DDPG general", "ddpg_general"),
                         ("PS fixed speed", "ps_fixed"), ("exact", "exact"), ("pursuit", "pursuit"),
-                        ("PS turn-limited", "ps_turn_limited"), ("exact turn-limited", "exact_turn_limited")):
+                        ("PS turn-limited", "ps_turn_limited"), ("exact turn-limited", "exact_turn_limited"),
+                        ("DDPG general + PS", "ddpg_ps")):
         rows = read_table(out / saved["maps"][name])
         share = sum(r.success for r in rows) / len(rows)
         assert by_method[label]["grid_success"] == pytest.approx(share)
@@ -64,6 +65,8 @@ def test_results_json_numbers_match_the_tables(reproduction):
         if row["steps"] is not None:
             assert row["steps"] >= 21 and row["optimal_proven"] == (row["steps"] == 21)
     assert by_method["PS fixed speed"]["own_vehicle"] == "free"
+    combined = by_method["DDPG general + PS"]
+    assert combined["own_vehicle"] == "free" and combined["success"] and 0 <= combined["own_gap"] < 1e-3
     turn = by_method["PS turn-limited"]
     assert turn["own_vehicle"] == "turn-limited" and 0 <= turn["own_gap"] < 5e-4
     assert by_method["exact turn-limited"]["travel_time"] == pytest.approx(1053.9325562849 / 200, abs=1e-9)

@@ -223,6 +223,7 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
         "ddpg_specialised": MapSpec("ddpg", **grid, options={"agent": str(agents["specialised"].path)}),
         "ddpg_general": MapSpec("ddpg", **grid, options={"agent": str(agents["general"].path)}),
         "ps_fixed": MapSpec("ps", **grid, options={"speed": "fixed"}),
+        "ddpg_ps": MapSpec("ddpg+ps", **grid, options={"agent": str(agents["general"].path)}),
         **({"ps_turn_limited": MapSpec("ps", **grid, options={"vehicle": "turn-limited"})} if turn else {}),
         "exact": MapSpec("exact", **grid),
         **({"exact_turn_limited": MapSpec("exact", **grid, options={"vehicle": "turn-limited"})} if turn else {}),
@@ -238,7 +239,8 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
 
 def _map_figures(s: Scenario, maps: dict[str, MapResult], out: Path) -> dict[str, str]:
     names = {"ddpg_specialised": "fig5_feasible_specialised", "ddpg_general": "fig6_feasible_general",
-             "ps_fixed": "feasible_ps", "ps_turn_limited": "feasible_ps_turn_limited", "exact": "feasible_exact",
+             "ps_fixed": "feasible_ps", "ddpg_ps": "feasible_ddpg_ps", "ps_turn_limited": "feasible_ps_turn_limited",
+             "exact": "feasible_exact",
              "exact_turn_limited": "feasible_exact_turn_limited", "pursuit": "feasible_pursuit"}
     figs = {"vehicle_classes": _save(save_figure(plot_classes(s, maps["vehicle"]), out / "vehicle_classes.png"),
                                      out)}
@@ -272,7 +274,7 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
     overlay = {"DDPG specialised": plan(s, "ddpg", agent=agents["specialised"]),
                "DDPG general": plan(s, "ddpg", agent=agents["general"]),
                "PS fixed speed": plan(s, "ps", speed="fixed"), "PS max speed": plan(s, "ps", speed="max"),
-               "exact": plan(s, "exact")}
+               "DDPG general + PS": plan(s, "ddpg+ps", agent=agents["general"]), "exact": plan(s, "exact")}
     if turn_limited_possible(s):
         overlay["PS turn-limited"] = plan(s, "ps", vehicle="turn-limited")
         overlay["exact turn-limited"] = plan(s, "exact", vehicle="turn-limited")
@@ -286,6 +288,7 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
 
 
 MAP_OF = {"DDPG specialised": "ddpg_specialised", "DDPG general": "ddpg_general", "PS fixed speed": "ps_fixed",
+          "DDPG general + PS": "ddpg_ps",
           "PS turn-limited": "ps_turn_limited", "exact": "exact", "exact turn-limited": "exact_turn_limited",
           "pursuit": "pursuit", "vehicle optimum": "vehicle"}
 TRAINING_OF = {"DDPG specialised": "specialised", "DDPG general": "general"}
