@@ -11,7 +11,7 @@ import pytest
 import nogo
 
 SRC = Path(nogo.__file__).parent
-HEAVY = {"torch", "stable_baselines3", "casadi", "matplotlib", "ray", "scipy"}
+HEAVY = {"torch", "stable_baselines3", "casadi", "matplotlib", "ray", "scipy", "numba"}
 """Optional or slow-to-import dependencies: imported only where and when they are needed."""
 
 

@@ -14,11 +14,11 @@ from nogo.rl.agent import load_agent, read_info  # noqa: E402
 from nogo.rl.config import (SPECIALISED_STAGE1, Evaluation, TrainConfig, config_from_dict,  # noqa: E402
                              specialised_stage2)
 from nogo.rl.policy import NumpyPolicy  # noqa: E402
-from nogo.rl.rollout import reference_return, rollout, to_plans  # noqa: E402
+from nogo.rl.rollout import compiled_rollout, reference_return, rollout, to_plans  # noqa: E402
 from nogo.rl.train import fewest_steps, met, resume, train  # noqa: E402
 from nogo.rl.vec_env import NoGoVecEnv  # noqa: E402
-from nogo.scenario import Scenario  # noqa: E402
-from nogo.vehicle import scale_observation  # noqa: E402
+from nogo.scenario import Scenario, builtin_scenario  # noqa: E402
+from nogo.vehicle import sample_starts, scale_observation, step_vehicle  # noqa: E402
 
 TINY = dict(budget_steps=480, learning_starts=160, eval_every=160, buffer_size=5000, batch_size=64)
 
@@ -347,3 +347,23 @@ def test_an_agents_rollout_refined_by_ps(tiny_agent, vehicle):
         plan(s, "td3+ps", agent=tiny_agent)
     with pytest.raises(NogoError, match="init"):
         plan(s, "ddpg+ps", agent=tiny_agent, init="straight")
+
+
+@pytest.mark.parametrize("name", ["paper", "three_zones"])
+def test_the_compiled_rollout_is_the_vehicle_driving_the_policy_bit_for_bit(tiny_agent, name):
+    """The compiled closed loop (nogo.rl.kernels) against StepVehicle.drive stepping the same policy: the same
+    positions, actions, steps, events and event points, to the bit; one start alone as in the batch."""
+    s = builtin_scenario(name)
+    pol = tiny_agent.policy
+    rng = np.random.default_rng(5)
+    starts = sample_starts(s, rng, 300)
+    headings = rng.uniform(-np.pi, np.pi, 300)
+    a = compiled_rollout(pol, s, starts, headings, 48)
+    b = step_vehicle(s).drive(lambda p, ph, k: pol(scale_observation(s, p, ph)), starts, headings, 48)
+    assert np.array_equal(a.positions, b.positions, equal_nan=True) and np.array_equal(a.actions, b.actions)
+    assert np.array_equal(a.n_steps, b.n_steps) and np.array_equal(a.events, b.events)
+    assert np.array_equal(a.event_t, b.event_t)
+    assert len(set(a.events.tolist())) >= 2  # the tiny agent fails in several ways: the comparison has teeth
+    for i in range(0, 300, 37):
+        one = compiled_rollout(pol, s, starts[i:i + 1], headings[i:i + 1], 48)
+        assert np.array_equal(one.positions[0], a.positions[i], equal_nan=True) and one.events[0] == a.events[i]

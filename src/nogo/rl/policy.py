@@ -1,18 +1,21 @@
-"""The deterministic actor of a trained agent in float64 numpy, for planning.
+"""The deterministic actor of a trained agent in float64, for planning.
 
-The actor is evaluated with a batch-independent contraction (``einsum`` without BLAS), so a start gives
-bit-for-bit the same path alone or in a batch of thousands.
+The actor is evaluated by a compiled loop (:mod:`nogo.rl.kernels`) that sums each output over its inputs in
+order, one observation at a time, so a start gives bit-for-bit the same path alone or in a batch of thousands,
+and a closed-loop rollout compiled around the same loop gives the same actions.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from nogo.errors import NogoError
 
-ACTIVATIONS = {"ReLU": lambda h: np.maximum(h, 0.0), "Tanh": np.tanh, "Identity": lambda h: h}
+ACTIVATIONS = ("ReLU", "Tanh", "Identity")
+"""Activations an actor may use (their codes in :data:`nogo.rl.kernels.ACTIVATION_CODES`, same order)."""
 N_OBSERVATIONS = 3
 """The actor's input: the scaled state [x, y, phi] (:data:`nogo.vehicle.OBSERVATION_LAYOUT`)."""
 
@@ -55,8 +58,17 @@ class NumpyPolicy:
         space = model.action_space
         return cls(tuple((w, b, a) for w, b, a in layers), float(space.low[0]), float(space.high[0]))
 
+    @cached_property
+    def packed(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...], np.ndarray]:
+        """The layers as the compiled loops take them: weights transposed to (inputs, outputs), contiguous;
+        biases; activation codes."""
+        weights = tuple(np.ascontiguousarray(w.T, dtype=np.float64) for w, _, _ in self.layers)
+        biases = tuple(np.ascontiguousarray(b, dtype=np.float64) for _, b, _ in self.layers)
+        return weights, biases, np.array([ACTIVATIONS.index(a) for _, _, a in self.layers], dtype=np.int64)
+
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        h = np.asarray(obs, dtype=np.float64)
-        for w, b, act in self.layers:
-            h = ACTIVATIONS[act](np.einsum("ni,oi->no", h, w, optimize=False) + b)
-        return self.low + (h[:, 0] + 1.0) / 2.0 * (self.high - self.low)
+        from nogo.rl.kernels import forward_batch  # numba: compiled on first use (cached on disc)
+
+        weights, biases, acts = self.packed
+        obs = np.ascontiguousarray(np.atleast_2d(obs), dtype=np.float64)
+        return forward_batch(weights, biases, acts, obs, self.low, self.high)

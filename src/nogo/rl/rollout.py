@@ -5,6 +5,7 @@ thresholds)."""
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,7 +13,9 @@ import numpy as np
 from nogo.envs.reward import RewardConfig, step_reward
 from nogo.planners.exact import shortest_route
 from nogo.planners.routes import route_states
+from nogo.geometry import ZONE_TOLERANCE, wrap_angle
 from nogo.result import Plan, first_events, segment_events
+from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario
 from nogo.vehicle import Trajectories, initial_headings, scale_observation, step_vehicle, trajectory_plans
 
@@ -39,12 +42,52 @@ class Rollouts:
 
 def rollout(policy, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None,
             n_steps: int | None = None, reward: RewardConfig | None = None) -> Rollouts:
-    """Run the policy from every start together until each episode ends (or ``n_steps``)."""
-    def controller(pos, phi, _k):
-        return policy(scale_observation(scenario, pos, phi))
+    """Run the policy from every start until each episode ends (or ``n_steps``): a :class:`NumpyPolicy` by
+    the compiled closed loop (one start or thousands, the same path), any other policy (a callable of scaled
+    observations) by :meth:`nogo.vehicle.StepVehicle.drive`, stepping all starts together."""
+    steps = n_steps or scenario.max_steps
+    if isinstance(policy, NumpyPolicy):
+        traj = compiled_rollout(policy, scenario, starts, headings, steps)
+    else:
+        def controller(pos, phi, _k):
+            return policy(scale_observation(scenario, pos, phi))
 
-    traj = step_vehicle(scenario).drive(controller, starts, headings, n_steps or scenario.max_steps)
+        traj = step_vehicle(scenario).drive(controller, starts, headings, steps)
     return Rollouts(traj, episode_rewards(traj, scenario, reward or RewardConfig()))
+
+
+def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None,
+                     n_steps: int) -> Trajectories:
+    """The closed loop of :func:`nogo.rl.kernels.closed_loop`, then the one segment judge on every computed
+    segment at once: each episode ends at its first event, as :meth:`~nogo.vehicle.StepVehicle.drive` ends it."""
+    from nogo.rl.kernels import closed_loop  # numba: compiled on first use (cached on disc)
+
+    t0 = time.perf_counter()
+    pos0 = np.ascontiguousarray(np.atleast_2d(np.asarray(starts, dtype=float)))
+    phi0 = (initial_headings(scenario, pos0) if headings is None
+            else wrap_angle(np.asarray(headings, dtype=float)))
+    (x0, x1), (y0, y1) = scenario.bounds
+    centers = np.array([z.center for z in scenario.zones], dtype=float)
+    margin = 10 * ZONE_TOLERANCE
+    inner = np.array([z.radius for z in scenario.zones], dtype=float) - margin
+    weights, biases, acts = policy.packed
+    positions, actions, computed = closed_loop(
+        weights, biases, acts, policy.low, policy.high, pos0, np.ascontiguousarray(phi0, dtype=float), int(n_steps),
+        (x0 + x1) / 2, (x1 - x0) / 2, (y0 + y1) / 2, (y1 - y0) / 2, float(scenario.max_turn), scenario.step_length,
+        centers, inner, np.asarray(scenario.goal, dtype=float), scenario.goal_radius * (1 - 1e-9),
+        x0 - margin, x1 + margin, y0 - margin, y1 + margin)
+    n = len(pos0)
+    owner = np.repeat(np.arange(n), computed)  # the computed segments, start by start
+    offset = np.arange(len(owner)) - np.repeat(np.cumsum(computed) - computed, computed)
+    code, t = first_events(segment_events(scenario, positions[owner, offset], positions[owner, offset + 1]))
+    hit = np.flatnonzero(code >= 0)
+    starts_hit, first = np.unique(owner[hit], return_index=True)  # segments are in order: the first event
+    steps, events, event_t = computed.copy(), np.full(n, -1), np.zeros(n)
+    steps[starts_hit] = offset[hit[first]] + 1
+    events[starts_hit], event_t[starts_hit] = code[hit[first]], t[hit[first]]
+    positions[np.arange(n_steps + 1)[None, :] > steps[:, None]] = np.nan
+    actions[np.arange(n_steps)[None, :] >= steps[:, None]] = 0.0
+    return Trajectories(positions, actions, steps, events, event_t, time.perf_counter() - t0)
 
 
 def episode_rewards(traj: Trajectories, scenario: Scenario, reward: RewardConfig) -> np.ndarray:

@@ -1,0 +1,91 @@
+"""Compiled inner loops of a trained agent (numba): the actor's forward pass, and a whole closed-loop rollout.
+
+Both are written once and used for one start and for thousands alike, so a start's path is bit for bit the
+same alone or in a batch (each output is summed over its inputs in order, no reassociation, no fused
+multiply-add). The rollout repeats, in compiled form, what one step of :mod:`nogo.vehicle` does (the
+observation of :func:`nogo.vehicle.scale_observation`, the clipping, eqs. (6)-(7), the wrap of the heading);
+the events along the path are then decided by the one segment judge, in numpy, on all segments at once. A
+test holds the rollout to :meth:`nogo.vehicle.StepVehicle.drive` stepping the same policy bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+RELU, TANH, IDENTITY = 0, 1, 2
+ACTIVATION_CODES = {"ReLU": RELU, "Tanh": TANH, "Identity": IDENTITY}
+
+
+@numba.njit(cache=True)
+def _forward(weights, biases, acts, x, low, high):
+    """The actor at one observation x: layer by layer acc[o] = sum_i x[i] w[i, o] (in order of i) + b[o],
+    then the activation; the action low + (tanh output + 1) / 2 (high - low)."""
+    h = x
+    for layer in range(len(weights)):
+        w, b = weights[layer], biases[layer]
+        n_in, n_out = w.shape
+        acc = np.zeros(n_out)
+        for i in range(n_in):
+            hi = h[i]
+            for o in range(n_out):
+                acc[o] += hi * w[i, o]
+        code = acts[layer]
+        for o in range(n_out):
+            v = acc[o] + b[o]
+            if code == 0:
+                v = v if v > 0.0 else 0.0
+            elif code == 1:
+                v = math.tanh(v)
+            acc[o] = v
+        h = acc
+    return low + (h[0] + 1.0) / 2.0 * (high - low)
+
+
+@numba.njit(cache=True)
+def forward_batch(weights, biases, acts, obs, low, high):
+    """The actor at every row of obs (N, 3), float64."""
+    out = np.empty(obs.shape[0])
+    for n in range(obs.shape[0]):
+        out[n] = _forward(weights, biases, acts, obs[n].astype(np.float64), low, high)
+    return out
+
+
+@numba.njit(cache=True)
+def closed_loop(weights, biases, acts, low, high, pos0, phi0, n_steps, mid_x, half_x, mid_y, half_y,
+                max_turn, step_length, centers, inner_radii, goal, goal_inner, x0, x1, y0, y1):
+    """Roll the actor out from every start for up to n_steps: positions (N, n_steps + 1, 2), actions
+    (N, n_steps) and the steps computed per start. A start stops early only where its last point lies
+    surely inside a zone or the goal's neighbourhood, or outside the bounds (``inner_radii``, ``goal_inner``
+    and the bounds leave a margin over the judge's tolerance), so the judge finds its event on a computed
+    segment."""
+    n = pos0.shape[0]
+    positions = np.full((n, n_steps + 1, 2), np.nan)
+    actions = np.zeros((n, n_steps))
+    computed = np.zeros(n, dtype=np.int64)
+    obs = np.empty(3)
+    for s in range(n):
+        x, y, phi = pos0[s, 0], pos0[s, 1], phi0[s]
+        positions[s, 0, 0], positions[s, 0, 1] = x, y
+        for k in range(n_steps):
+            obs[0] = np.float64(np.float32((x - mid_x) / half_x))
+            obs[1] = np.float64(np.float32((y - mid_y) / half_y))
+            obs[2] = np.float64(np.float32(phi / math.pi))
+            a = _forward(weights, biases, acts, obs, low, high)
+            a = min(max(a, -max_turn), max_turn)
+            p = phi + a
+            x = x + step_length * math.cos(p)
+            y = y + step_length * math.sin(p)
+            phi = (p + math.pi) % (2.0 * math.pi) - math.pi
+            positions[s, k + 1, 0], positions[s, k + 1, 1] = x, y
+            actions[s, k] = a
+            computed[s] = k + 1
+            done = math.hypot(x - goal[0], y - goal[1]) < goal_inner or x < x0 or x > x1 or y < y0 or y > y1
+            for j in range(centers.shape[0]):
+                if math.hypot(x - centers[j, 0], y - centers[j, 1]) < inner_radii[j]:
+                    done = True
+            if done:
+                break
+    return positions, actions, computed
