@@ -1,0 +1,58 @@
+"""One path at a time, the paper's case (a vehicle plans one path, not a grid): a trained agent's rollout
+against PS and the exact planner, in the same run, and their ratios (the paper claims the agent is "hundreds
+of times faster" than PS).
+
+Per agent file (e.g. the five seeds of the specialised agent): median over repeats of the compiled rollout
+alone (the path and its judged events: `nogo.rl.rollout.compiled_rollout`), of `nogo.plan` with the agent
+(rollout, rewards, Plan, judge), of `nogo.plan` with PS (its NLP built before timing) and with the exact
+planner. Usage: .venv/bin/python benchmarks/bench_one_path.py AGENT.zip [AGENT.zip ...] [--repeats 200]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+import nogo
+from nogo.rl.agent import load_agent
+from nogo.rl.rollout import compiled_rollout
+
+
+def median_ms(fn, repeats: int) -> float:
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times) * 1e3
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("agents", nargs="+")
+    ap.add_argument("--repeats", type=int, default=200)
+    args = ap.parse_args()
+    s = nogo.builtin_scenario("paper")
+    start = np.array([s.start])
+    ps_ms = median_ms(lambda: nogo.plan(s, "ps"), max(args.repeats // 10, 5))
+    exact_ms = median_ms(lambda: nogo.plan(s, "exact"), args.repeats)
+    print(f"PS {ps_ms:.2f} ms, exact {exact_ms:.3f} ms (nogo.plan, median)")
+    print(f"{'agent':28} {'steps':>5} {'rollout ms':>10} {'plan ms':>8} {'PS/rollout':>10} {'PS/plan':>8}")
+    ratios = []
+    for path in args.agents:
+        agent = load_agent(path, s)
+        steps = nogo.plan(s, agent.info.algo, agent=agent).details["steps"]
+        roll = median_ms(lambda: compiled_rollout(agent.policy, s, start, None, s.max_steps), args.repeats)
+        full = median_ms(lambda: nogo.plan(s, agent.info.algo, agent=agent), args.repeats)
+        ratios.append(ps_ms / full)
+        print(f"{path[-28:]:28} {steps:5d} {roll:10.3f} {full:8.3f} {ps_ms / roll:10.0f} {ps_ms / full:8.0f}")
+    print(f"PS / agent (nogo.plan) over {len(ratios)} agents: median {statistics.median(ratios):.0f}, "
+          f"range {min(ratios):.0f}-{max(ratios):.0f}")
+
+
+if __name__ == "__main__":
+    main()
