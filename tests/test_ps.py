@@ -56,11 +56,12 @@ def test_random_scenarios_within_half_a_percent(scenario):
 
 
 def test_a_path_cutting_between_nodes_is_caught_and_refined(paper):
-    coarse = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=0, speed="max")
+    # a straight guess keeps the one interval asked for (an exact guess gets one interval per leg)
+    coarse = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=0, speed="max", init="straight")
     assert not coarse.success and coarse.reason == "entered_zone"
     assert coarse.details["status"] == "Solve_Succeeded"  # IPOPT is satisfied: only the check catches it
     assert coarse.details["penetration"] > 1.0
-    refined = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=4, speed="max")
+    refined = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=4, speed="max", init="straight")
     assert refined.success and refined.details["refinements"] >= 1
     assert refined.details["mesh"]["n_intervals"] > 1 and refined.details["penetration"] < 0
     assert gap(refined, paper) < 1e-3

@@ -20,8 +20,10 @@ from nogo.result import Plan, judge_plans
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
 
 VEHICLES = ("free", "step")
-"""The vehicle a planner drives: ``free`` (any initial heading, instant turns: the exact and PS planners) or
-``step`` (the paper's discrete vehicle, :mod:`nogo.vehicle`: agents and pursuit)."""
+"""The kind of path a planner makes: ``free``, a continuous path to the goal (the exact and PS planners, and
+an agent's rollout refined by PS; their ``vehicle`` option picks the free vehicle, any initial heading and
+instant turns, or the turn-limited one), or ``step``, a rollout of the paper's discrete vehicle
+(:mod:`nogo.vehicle`: agents, pursuit and the vehicle's reference), which stops at the goal's neighbourhood."""
 
 
 @runtime_checkable
