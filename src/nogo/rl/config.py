@@ -124,10 +124,12 @@ along the exact path, about 10,000 along a 22-step rollout), so a return thresho
 and is not used: the steps decide, on any scenario."""
 
 GENERAL = TrainConfig(agent="general", noise_deg=5.0, until_reward=None, until_travel_time=None,
-                      budget_steps=150_000, learning_rate=5e-4, near_zones=0.3)
-"""A new general agent: a fixed budget (the paper gives no threshold for it); learning rate 5e-4 and 30 % of
-the training starts in a ring three steps wide around the zone (uniform starts alone: 96.9 % of the grid for
-two seeds of three; with the ring, 97.1 % and 97.5 %)."""
+                      budget_steps=150_000, learning_rate=5e-4, near_zones=0.8)
+"""A new general agent: a fixed budget (the paper gives no threshold for it); learning rate 5e-4 and 80 % of
+the training starts in a ring three steps wide around a random zone, where starting headed into a zone is
+hardest. Share of the step vehicle's feasible starts reached (80,000 steps, seed 0): 30 % in the ring gave
+99.6 % on the paper's grid but 96.8-99.0 % on the built-ins with several zones; 80 % gives 99.8 % on the paper's
+and 98.6-99.8 % on those (BENCHMARKS.md)."""
 
 
 def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
