@@ -98,7 +98,14 @@ class Agent:
 
     @property
     def policy(self) -> NumpyPolicy:
-        return NumpyPolicy.from_sb3(self.model)
+        """The actor in float64, read from the model once per training step count (planning with the same
+        agent again does not convert it again; training on reads it afresh)."""
+        key = getattr(self.model, "num_timesteps", None)
+        cached = self.__dict__.get("_policy")
+        if cached is None or cached[0] != key:
+            cached = (key, NumpyPolicy.from_sb3(self.model))
+            self.__dict__["_policy"] = cached
+        return cached[1]
 
     @property
     def scenario(self) -> Scenario:
