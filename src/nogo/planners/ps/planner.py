@@ -29,6 +29,7 @@ from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh,
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
 from nogo.geometry import onto_disc
 from nogo.planners.dubins import check_turn_radius
+from nogo.planners.exact import reference_route
 from nogo.planners.routes import Route
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.vehicle import initial_heading
@@ -99,6 +100,10 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         n_intervals = cfg.n_intervals
         if isinstance(guess, Route):  # an interval per leg of an exact guess: no jump in curvature inside one
             n_intervals = max(n_intervals, len(mesh_legs(guess)))
+        else:  # a polyline (an agent's rollout): as many intervals as the exact route of this vehicle has legs
+            route, _ = reference_route(scenario, scenario.start_heading, cfg.vehicle, cfg.to)
+            if route is not None:
+                n_intervals = max(n_intervals, len(mesh_legs(route)))
         fractions = initial_mesh(guess, n_intervals)
         x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
