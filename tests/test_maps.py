@@ -9,7 +9,7 @@ from nogo.errors import NogoError
 from nogo.maps.executor import LocalExecutor, SerialExecutor
 from nogo.maps.feasibility import MapSpec, grid_starts, read_table, run_map
 from nogo.planners import exact_length
-from nogo.scenario import Scenario
+from nogo.scenario import Scenario, Zone
 
 COARSE = dict(extent=500.0, spacing=200.0)
 STABLE = ("ix", "iy", "x", "y", "success", "reason", "travel_time", "exact_time", "gap")
@@ -271,3 +271,20 @@ def test_turn_limited_map_compares_with_the_turn_limited_optimum(tmp_path, to):
     one = next(r for r in ok)
     p = nogo.plan(s.with_start(one.x, one.y), "exact", vehicle="turn-limited", to=to)
     assert one.travel_time == pytest.approx(p.travel_time, rel=1e-12)
+
+
+def test_a_grid_round_another_centre(tmp_path):
+    """A grid moved to a centre: its starts are the paper's grid shifted, and a centre nogo cannot judge, or a
+    grid wholly inside the zones, is refused with the field named."""
+    s = Scenario(bounds=((0.0, 2000.0), (-600.0, 600.0)), start=(1400.0, 400.0), goal=(800.0, -400.0),
+                 zones=(Zone((1000.0, 0.0), 240.0),))
+    moved = run_map(s, MapSpec("exact", extent=500.0, spacing=100.0, center=(1000.0, 0.0)), tmp_path / "m")
+    paper = run_map(Scenario(), MapSpec("exact", extent=500.0, spacing=100.0))
+    assert [(r.x - 1000.0, r.y) for r in moved.rows] == [(r.x, r.y) for r in paper.rows]
+    assert [r.exact_time for r in moved.rows] == pytest.approx([r.exact_time for r in paper.rows], rel=1e-12)
+    assert moved.ys[0] == -500.0 and moved.xs[0] == 500.0
+    with pytest.raises(NogoError, match="center"):
+        MapSpec("exact", center=(1e9, 0.0))
+    with pytest.raises(NogoError, match="lies outside the zones: nothing to map"):
+        covered = Scenario(start=(590.0, 590.0), goal=(-590.0, 590.0), zones=(Zone((0.0, -200.0), 760.0),))
+        run_map(covered, MapSpec("exact", extent=100.0, spacing=50.0, center=(0.0, -200.0)))

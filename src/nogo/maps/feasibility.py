@@ -28,7 +28,7 @@ from nogo.planners.base import plan_many
 from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood, first_leg_headings
 from nogo.planners.target import PathTarget
 from nogo.result import Plan
-from nogo.scenario import Scenario, check_steps, scenario_from_dict
+from nogo.scenario import MAX_MAGNITUDE, Scenario, check_steps, scenario_from_dict
 
 MAX_GRID_POINTS = 1_000_001
 """Largest grid (starts) a map may have: 1001 x 1001."""
@@ -62,7 +62,7 @@ class MapSpec:
         if len(self.center) != 2:
             raise NogoError(f"center must be [x, y], got {self.center!r}")
         for v in self.center:
-            check_number("center", v, -math.inf, math.inf)
+            check_number("center", v, -MAX_MAGNITUDE, MAX_MAGNITUDE)
         for name in ("extent", "spacing"):
             check_number(name, getattr(self, name))
         if self.spacing > 2 * self.extent:
