@@ -9,7 +9,7 @@ pytest.importorskip("casadi")
 from nogo.planners import exact_length, plan  # noqa: E402
 from nogo.planners.ps.planner import PSPlanner  # noqa: E402
 from nogo.planners.ps.planner import CONVERGED  # noqa: E402
-from nogo.result import judge_path  # noqa: E402
+from nogo.result import judge_path, path_plan  # noqa: E402
 from nogo.errors import NogoError, ScenarioError  # noqa: E402
 from nogo.scenario import Scenario, Zone, builtin_scenario, point_is_free, with_start_unchecked  # noqa: E402
 
@@ -56,7 +56,8 @@ def test_random_scenarios_within_half_a_percent(scenario):
 
 
 def test_a_path_cutting_between_nodes_is_caught_and_refined(paper):
-    # a straight guess keeps the one interval asked for (an exact guess gets one interval per leg)
+    # a straight guess keeps the one interval asked for (an exact guess gets one per leg, a Plan guess as many
+    # as the exact route has legs)
     coarse = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=0, speed="max", init="straight")
     assert not coarse.success and coarse.reason == "entered_zone"
     assert coarse.details["status"] == "Solve_Succeeded"  # IPOPT is satisfied: only the check catches it
@@ -179,3 +180,15 @@ def test_an_exact_guess_with_more_legs_than_intervals_gets_one_interval_each():
     p = plan(s, "ps")
     assert p.success and p.details["mesh"]["n_intervals"] >= 5 and p.details["refinements"] == 0
     assert 0 <= gap(p, s) < 1e-4
+
+
+def test_a_plan_as_the_guess_is_solved_again_on_a_finer_mesh_when_its_curve_cuts_a_zone(paper):
+    """A Plan guess (an agent's rollout; here the straight line through the zone) on a coarse mesh with no
+    refinement: the first curve cuts the zone, so PS solves once more on twice the intervals, and succeeds.
+    The same guess given as init="straight" (not a Plan) is not retried, and fails."""
+    line = path_plan("line", np.array([paper.start, paper.goal]), np.array([0.0, 5.0]))
+    p = plan(paper, "ps", init=line, n_nodes=4, max_refinements=0)
+    assert p.success and p.details["retried_with_intervals"] == 8 and p.details["mesh"]["n_intervals"] == 8
+    assert 0 <= gap(p, paper) < 1e-3
+    q = plan(paper, "ps", init="straight", n_nodes=4, max_refinements=0)
+    assert not q.success and q.reason == "entered_zone" and "retried_with_intervals" not in q.details

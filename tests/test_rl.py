@@ -367,17 +367,3 @@ def test_the_compiled_rollout_is_the_vehicle_driving_the_policy_bit_for_bit(tiny
     for i in range(0, 300, 37):
         one = compiled_rollout(pol, s, starts[i:i + 1], headings[i:i + 1], 48)
         assert np.array_equal(one.positions[0], a.positions[i], equal_nan=True) and one.events[0] == a.events[i]
-
-
-def test_agent_ps_solves_again_on_a_finer_mesh_when_the_curve_cuts_a_zone(tiny_agent, monkeypatch):
-    pytest.importorskip("casadi")
-    from nogo.planners.ps.planner import PSPlanner
-    real, seen = PSPlanner.plan, []
-
-    def first_cuts(self, scenario):
-        seen.append(self.config.n_intervals)
-        p = real(self, scenario)
-        return dataclasses.replace(p, success=False, reason="entered_zone") if len(seen) == 1 else p
-    monkeypatch.setattr(PSPlanner, "plan", first_cuts)
-    p = plan(Scenario(), "ddpg+ps", agent=tiny_agent)
-    assert seen == [4, 8] and p.success and p.details["retried_with_intervals"] == 8

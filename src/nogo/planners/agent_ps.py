@@ -4,9 +4,9 @@ initial paths and optimize the paths using a numerical optimization method").
 
 The agent's deterministic rollout (a failed or unfinished one too) is resampled onto the PS mesh and the PS
 planner solves from it, for the free or the turn-limited vehicle, verified between nodes like every PS path.
-The plan is PS's; ``details`` keep the agent's own path (``agent_points``), its outcome and its time. A PS
-curve that still cuts a zone after its refinements (a rollout is a rougher guess than the exact path) is solved
-once more on twice the intervals (``details["retried_with_intervals"]``). The
+The plan is PS's; ``details`` keep the agent's own path (``agent_points``), its outcome and its time (PS sizes
+its mesh for a rollout and solves once more on a finer one if its curve still cuts a zone:
+``details["retried_with_intervals"]``). The
 optimiser is the PS planner with its own options, so a different solver of the same transcription slots in.
 """
 
@@ -72,11 +72,6 @@ class AgentPSPlanner(ConfiguredPlanner, config=AgentPSConfig, method="ddpg+ps"):
             fixed = heading if self.config.vehicle == "turn-limited" or scenario.start_heading is not None else None
             s = with_start_unchecked(scenario, start, fixed)
             result = PSPlanner(PSConfig(init=guess, **ps_options), method=self.method).plan(s)
-            if result.reason == "entered_zone":  # the curve still cut a zone after its refinements: once more
-                finer = dict(ps_options, n_intervals=2 * self.config.n_intervals)  # on twice the intervals
-                retry = PSPlanner(PSConfig(init=guess, **finer), method=self.method).plan(s)
-                result = dataclasses.replace(retry, compute_seconds=retry.compute_seconds + result.compute_seconds,
-                                             details=dict(retry.details, retried_with_intervals=finer["n_intervals"]))
             details = dict(result.details, agent_success=guess.success, agent_reason=guess.reason,
                            agent_steps=guess.details.get("steps"), agent_travel_time=guess.travel_time,
                            agent_compute_seconds=guess.compute_seconds, agent_points=guess.points)

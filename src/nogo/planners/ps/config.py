@@ -21,7 +21,8 @@ class PSConfig(PathTarget):
     speed: Literal["fixed", "max"] = "fixed"
     """Speed model: ``fixed`` (|V| = speed at every node, Fig. 9a) or ``max`` (|V| <= speed, |U| <= u_max)."""
     n_intervals: int = 4
-    """Mesh intervals N_I (before refinement); an exact guess with more legs gets one interval per leg."""
+    """Mesh intervals N_I (before refinement); an exact guess with more legs gets one interval per leg, a Plan
+    as the guess as many as the exact route has legs."""
     n_nodes: int = 8
     """LGL nodes per interval N_i."""
     init: Union[Literal["exact", "straight"], Plan] = "exact"

@@ -88,22 +88,37 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         best = None
         warm = not isinstance(self.config.init, Plan) and self.config.init == "exact"
         for guess in guesses:
-            result = self._solve_refined(scenario, guess, warm)
+            result = self._solve_refined(scenario, guess, warm, self._intervals(scenario, guess))
             if best is None or _better(result, best):
                 best = result
+        extra = {}
+        if isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0:
+            # a rollout is a rougher guess than an exact route: a curve that still cuts a zone after its
+            # refinements is solved once more from it on twice the intervals
+            finer = 2 * self._intervals(scenario, guesses[0])
+            again = self._solve_refined(scenario, guesses[0], warm, finer)
+            again["iterations"] += best["iterations"]
+            again["solve_seconds"] += best["solve_seconds"]
+            best, extra = again, {"retried_with_intervals": finer}
         plan = self._to_plan(scenario, best, time.perf_counter() - t0)
-        return replace(plan, details=dict(plan.details, init=how, n_guesses=len(guesses)))
+        return replace(plan, details=dict(plan.details, init=how, n_guesses=len(guesses), **extra))
 
-    # ------------------------------------------------------------------------------------------------------
-    def _solve_refined(self, scenario: Scenario, guess, warm: bool) -> dict:
+    def _intervals(self, scenario: Scenario, guess) -> int:
+        """Intervals of the first mesh: ``n_intervals``, raised to one per leg of an exact guess (no jump in
+        curvature inside an interval) and, for a Plan given as the guess (an agent's rollout), to as many as
+        the exact route of the same vehicle has legs."""
         cfg = self.config
-        n_intervals = cfg.n_intervals
-        if isinstance(guess, Route):  # an interval per leg of an exact guess: no jump in curvature inside one
-            n_intervals = max(n_intervals, len(mesh_legs(guess)))
-        else:  # a polyline (an agent's rollout): as many intervals as the exact route of this vehicle has legs
+        if isinstance(guess, Route):
+            return max(cfg.n_intervals, len(mesh_legs(guess)))
+        if isinstance(cfg.init, Plan):
             route, _ = reference_route(scenario, scenario.start_heading, cfg.vehicle, cfg.to)
             if route is not None:
-                n_intervals = max(n_intervals, len(mesh_legs(route)))
+                return max(cfg.n_intervals, len(mesh_legs(route)))
+        return cfg.n_intervals
+
+    # ------------------------------------------------------------------------------------------------------
+    def _solve_refined(self, scenario: Scenario, guess, warm: bool, n_intervals: int) -> dict:
+        cfg = self.config
         fractions = initial_mesh(guess, n_intervals)
         x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
