@@ -99,20 +99,23 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     return results
 
 
+def median_seconds(fn: Callable[[], Any], repeats: int) -> float:
+    """Median wall time of ``fn()`` over ``repeats`` calls, after one call that is not timed (builds, JITs)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
 def one_path_speed(s: Scenario, agent, repeats: int = 15) -> dict[str, float]:
     """The paper's claim that a trained agent is hundreds of times faster than PS, checked for one path at a
     time (a vehicle plans one path, not a grid): median seconds of ``nogo.plan`` from the scenario's start for
     the agent and for PS (its NLP already built), and their ratio."""
-    def median(fn) -> float:
-        fn()
-        times = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - t0)
-        return statistics.median(times)
-    agent_s = median(lambda: plan(s, agent.info.algo, agent=agent))
-    ps_s = median(lambda: plan(s, "ps"))
+    agent_s = median_seconds(lambda: plan(s, agent.info.algo, agent=agent), repeats)
+    ps_s = median_seconds(lambda: plan(s, "ps"), repeats)
     return {"agent_seconds": agent_s, "ps_seconds": ps_s, "ps_over_agent": ps_s / agent_s}
 
 
