@@ -11,8 +11,9 @@ import pytest
 import nogo
 from nogo.errors import ScenarioError
 from nogo.planners.dubins import turn_limited_route
-from nogo.planners.exact import first_leg_headings, reference_route
-from nogo.planners.routes import chord_clear, route_states
+from nogo.planners.exact import reference_route
+from nogo.shortest.goal_graph import first_leg_headings
+from nogo.shortest.routes import chord_clear, route_states
 from nogo.scenario import Scenario, Zone, builtin_scenario, point_is_free, with_start_unchecked
 from conftest import random_free_poses
 

@@ -9,7 +9,7 @@ from scipy.spatial import ConvexHull
 from nogo.geometry import max_penetration, polyline_length
 from nogo.result import judge_path
 from nogo.planners import exact_length, exact_lengths, plan
-from nogo.planners.routes import chord_clear
+from nogo.shortest.routes import chord_clear
 from nogo.scenario import Scenario, Zone
 
 from conftest import two_zone_row
@@ -86,8 +86,8 @@ def test_two_zones_in_a_row_known_answer():
 
 
 def test_graph_equals_closed_form_on_one_zone(paper):
-    from nogo.planners.goal_graph import GoalGraph
-    from nogo.planners.visibility import graph_route
+    from nogo.shortest.goal_graph import GoalGraph
+    from nogo.shortest.visibility import graph_route
     assert graph_route(paper).length == pytest.approx(exact_length(paper), abs=1e-9)
     assert GoalGraph(paper.goal, paper.zones).lengths([paper.start])[0] == pytest.approx(exact_length(paper), abs=1e-9)
 
@@ -95,9 +95,9 @@ def test_graph_equals_closed_form_on_one_zone(paper):
 def test_the_goal_graph_equals_the_graph_with_the_start_in_it():
     """Several zones, overlapping ones too: joining the start-free graph from each start gives the per-start
     graph's length (the independent construction of visibility.graph_route), and a route of that length."""
-    from nogo.planners.goal_graph import GoalGraph
-    from nogo.planners.routes import route_states
-    from nogo.planners.visibility import graph_route
+    from nogo.shortest.goal_graph import GoalGraph
+    from nogo.shortest.routes import route_states
+    from nogo.shortest.visibility import graph_route
     rng = np.random.default_rng(0)
     checked = 0
     for _ in range(25):

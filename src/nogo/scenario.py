@@ -33,6 +33,9 @@ MIN_STEP_LENGTH = 1000 * ZONE_TOLERANCE
 """Smallest step length speed * dt accepted (1e-3)."""
 MAX_STEPS = 10_000
 """Largest ``max_steps`` accepted (rollout maps run twice that)."""
+AUTO_HEADING = "auto"
+"""``start_heading`` that starts along the first leg of the free vehicle's exact shortest path
+(:func:`nogo.vehicle.initial_headings` resolves it per start)."""
 MAX_FILE_BYTES = 1 << 20
 """Largest scenario file read (1 MiB; a real one is a few hundred bytes)."""
 
@@ -71,8 +74,10 @@ class Scenario:
     """The no-go zones; several are allowed and they may overlap."""
     max_turn: float = math.radians(30.0)
     """Largest heading change per step, radians (the action bound of the environment)."""
-    start_heading: float | None = None
-    """Initial heading, radians; None: the environment points at the goal and the optimiser leaves it free."""
+    start_heading: float | str | None = None
+    """Initial heading, radians; None: the environment points at the goal and the optimiser leaves it free;
+    ``"auto"`` (:data:`AUTO_HEADING`): along the first leg of the free vehicle's exact shortest path from the
+    start (the paper's "smart initial heading"; every planner then starts along it)."""
     turn_radius: float | None = None
     """Smallest turn radius of the turn-limited vehicle, length units; None: speed * dt / (2 sin(max_turn / 2)),
     the circle through the corners of the step vehicle turning its most every step."""
@@ -225,10 +230,18 @@ def _optional_number(key: str, value: Any) -> float | None:
     return None if value is None else _number(key, value)
 
 
+def _heading(key: str, value: Any) -> float | str | None:
+    if isinstance(value, str):
+        if value != AUTO_HEADING:
+            raise ScenarioError(key, f"must be a number of radians or {AUTO_HEADING!r}, got {_short(value)}")
+        return value
+    return _optional_number(key, value)
+
+
 _PARSERS = {
     "name": _text, "start": _point, "goal": _point, "speed": _number, "dt": _number,
     "goal_radius": _number, "max_steps": _integer, "bounds": _bounds, "zones": _zones,
-    "max_turn": _number, "start_heading": _optional_number, "turn_radius": _optional_number,
+    "max_turn": _number, "start_heading": _heading, "turn_radius": _optional_number,
 }
 
 
@@ -252,7 +265,7 @@ def _check_types(s: Scenario) -> None:
         object.__setattr__(s, key, _number(key, getattr(s, key)))
     _integer("max_steps", s.max_steps)
     _text("name", s.name)
-    object.__setattr__(s, "start_heading", _optional_number("start_heading", s.start_heading))
+    object.__setattr__(s, "start_heading", _heading("start_heading", s.start_heading))
     object.__setattr__(s, "turn_radius", _optional_number("turn_radius", s.turn_radius))
 
 
@@ -274,7 +287,7 @@ def _validate(s: Scenario) -> None:
         raise ScenarioError("max_turn", f"must be at most pi radians per step, got {s.max_turn!r}")
     if not 1 <= s.max_steps <= MAX_STEPS:
         raise ScenarioError("max_steps", f"must be positive and at most {MAX_STEPS}, got {s.max_steps}")
-    if s.start_heading is not None:
+    if s.start_heading is not None and s.start_heading != AUTO_HEADING:
         _finite("start_heading", s.start_heading)
     if s.turn_radius is not None:
         _positive("turn_radius", s.turn_radius)
@@ -349,16 +362,18 @@ def _short(value) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def with_start_unchecked(scenario: Scenario, start, heading: float | None) -> Scenario:
-    """``scenario`` from ``start`` with ``heading``, *not* validated: for planning from many starts, where a
-    start outside the bounds is planned and then judged ``out_of_bounds`` (the caller refuses starts in zones)."""
+def with_start_unchecked(scenario: Scenario, start, heading: float | str | None) -> Scenario:
+    """``scenario`` from ``start`` with ``heading`` (radians, :data:`AUTO_HEADING` or None), *not* validated:
+    for planning from many starts, where a start outside the bounds is planned and then judged
+    ``out_of_bounds`` (the caller refuses starts in zones)."""
     s = object.__new__(Scenario)
     for name in scenario.__dataclass_fields__:
         object.__setattr__(s, name, getattr(scenario, name))
     object.__setattr__(s, "start", (float(start[0]), float(start[1])))
-    object.__setattr__(s, "start_heading", None if heading is None else float(heading))
+    object.__setattr__(s, "start_heading", None if heading is None else heading if heading == AUTO_HEADING
+                       else float(heading))
     return s
 
 
-__all__ = ["Zone", "Scenario", "Point", "MAX_MAGNITUDE", "MIN_RADIUS", "MAX_STEPS", "builtin_scenario", "builtin_names", "load_scenario", "scenario_from_dict", "point_is_free",
+__all__ = ["Zone", "Scenario", "Point", "AUTO_HEADING", "MAX_MAGNITUDE", "MIN_RADIUS", "MAX_STEPS", "builtin_scenario", "builtin_names", "load_scenario", "scenario_from_dict", "point_is_free",
            "with_start_unchecked", "check_starts", "check_steps"]

@@ -22,7 +22,8 @@ import numpy as np
 from nogo.errors import ScenarioError
 from nogo.geometry import polyline_length, wrap_angle
 from nogo.result import EVENTS, Plan, first_events, segment_events
-from nogo.scenario import Scenario
+from nogo.scenario import AUTO_HEADING, Scenario
+from nogo.shortest.goal_graph import first_leg_headings
 
 OBSERVATION_LAYOUT = "[(x - x_mid) / x_half, (y - y_mid) / y_half, phi / pi]"
 """What the network sees: the paper's state [x, y, phi], scaled by the bounds' centre and half-widths."""
@@ -42,9 +43,12 @@ def advance(positions: np.ndarray, headings: np.ndarray, actions: np.ndarray, st
 
 
 def initial_headings(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
-    """Per start, the scenario's start heading, or by default the heading that points at the goal; wrapped
-    to [-pi, pi). One function for every caller, so all start identically."""
+    """Per start, the scenario's start heading: a number as it is, ``"auto"`` along the first leg of the
+    free vehicle's exact shortest path from that start, or by default the heading that points at the goal;
+    wrapped to [-pi, pi). One function for every caller, so all start identically."""
     starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    if scenario.start_heading == AUTO_HEADING:
+        return wrap_angle(first_leg_headings(scenario, starts))
     if scenario.start_heading is not None:
         return wrap_angle(np.full(len(starts), float(scenario.start_heading)))
     d = np.asarray(scenario.goal, dtype=float) - starts
@@ -54,6 +58,12 @@ def initial_headings(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
 def initial_heading(scenario: Scenario, start) -> float:
     """:func:`initial_headings` for one start."""
     return float(initial_headings(scenario, start)[0])
+
+
+def fixed_start_heading(scenario: Scenario) -> float | None:
+    """The start heading a planner with a free heading must keep: None where the scenario leaves it free
+    (``start_heading`` absent), else the number, ``"auto"`` resolved from the scenario's start."""
+    return None if scenario.start_heading is None else initial_heading(scenario, scenario.start)
 
 
 def scale_observation(scenario: Scenario, positions: np.ndarray, headings: np.ndarray) -> np.ndarray:

@@ -18,8 +18,9 @@ from pathlib import Path
 from typing import Any, Iterable, Literal, Union
 
 from nogo.errors import NogoError
+from nogo.maps.feasibility import GOAL_HEADING
 from nogo.planners.base import METHODS
-from nogo.scenario import Scenario, builtin_names, builtin_scenario, load_scenario
+from nogo.scenario import AUTO_HEADING, Scenario, builtin_names, builtin_scenario, load_scenario
 
 EXIT_FAILURE = 1
 EXIT_BAD_INPUT = 2
@@ -152,6 +153,18 @@ def _argparse_kwargs(kind, default) -> dict[str, Any] | None:
     if kind in (int, float, str):
         return {"type": typed(kind)}
     return None
+
+
+def heading_arg(text: str) -> float | str:
+    """argparse type of ``--heading``: ``goal`` (the default rule: at the goal), ``auto`` (along the first leg
+    of the free vehicle's exact shortest path) or a number of radians."""
+    if text in (GOAL_HEADING, AUTO_HEADING):
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {GOAL_HEADING!r}, {AUTO_HEADING!r} or a number of radians, "
+                                         f"got {text!r}") from None
 
 
 def typed(kind):

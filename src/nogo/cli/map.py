@@ -7,9 +7,8 @@ import math
 import sys
 from pathlib import Path
 
-from nogo.cli.common import (EXIT_INTERRUPTED, add_method_options, add_scenario_args, load_cli_scenario,
-                             method_options, positive_int)
-from nogo.errors import NogoError
+from nogo.cli.common import (EXIT_INTERRUPTED, add_method_options, add_scenario_args, heading_arg,
+                             load_cli_scenario, method_options, positive_int)
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
 from nogo.scenario import Scenario
@@ -23,8 +22,9 @@ def add_commands(sub) -> None:
     m.add_argument("--spacing", type=float, default=20.0, help="grid spacing (default 20: 51 x 51)")
     m.add_argument("--center", nargs=2, type=float, default=(0.0, 0.0), metavar=("X", "Y"),
                    help="centre of the grid (default 0 0)")
-    m.add_argument("--heading", default="goal", help="start heading: 'goal', 'auto' (along the first leg of the "
-                                                     "exact shortest path) or radians (default goal)")
+    m.add_argument("--heading", type=heading_arg, metavar="goal|auto|RAD",
+                   help="start heading: 'goal' (at the goal), 'auto' (along the first leg of the exact shortest "
+                        "path) or radians (default: the scenario's start_heading, else goal)")
     m.add_argument("--executor", choices=EXECUTORS, default="local")
     m.add_argument("--workers", type=positive_int, help="processes (default: all cores)")
     m.add_argument("--address", help="Ray cluster address (with --executor ray)")
@@ -33,15 +33,9 @@ def add_commands(sub) -> None:
 
 
 def spec_from_args(args: argparse.Namespace) -> MapSpec:
-    heading = None if args.heading == "goal" else "auto" if args.heading == "auto" else None
-    if args.heading not in ("goal", "auto"):
-        try:
-            heading = float(args.heading)
-        except ValueError:
-            raise NogoError(f"--heading must be 'goal', 'auto' or a number of radians, got {args.heading!r}") from None
     options = method_options(args)
     steps = options.pop("steps", None)
-    return MapSpec(args.method, args.extent, args.spacing, heading, steps, options,
+    return MapSpec(args.method, args.extent, args.spacing, args.heading, steps, options,
                    center=(float(args.center[0]), float(args.center[1])))
 
 

@@ -7,8 +7,10 @@ import dataclasses
 import json
 import math
 
-from nogo.cli.common import add_method_options, add_scenario_args, image_path, load_cli_scenario, method_options, typed
+from nogo.cli.common import (add_method_options, add_scenario_args, heading_arg, image_path, load_cli_scenario,
+                             method_options)
 from nogo.errors import NogoError
+from nogo.maps.feasibility import GOAL_HEADING
 from nogo.planners import exact_length, plan
 from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
@@ -20,8 +22,9 @@ from nogo.scenario import BUILTIN_FOLDER, Scenario, builtin_names, builtin_scena
 def add_commands(sub) -> None:
     p = sub.add_parser("plan", help="plan one path and print (or plot) it")
     add_scenario_args(p)
-    p.add_argument("--heading", type=typed(float), metavar="RAD",
-                   help="start heading, radians (overrides the scenario's; default: at the goal)")
+    p.add_argument("--heading", type=heading_arg, metavar="goal|auto|RAD",
+                   help="start heading: 'goal' (at the goal), 'auto' (along the first leg of the exact shortest "
+                        "path) or radians; overrides the scenario's (default: the scenario's, else goal)")
     add_method_options(p)
     p.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     p.add_argument("--plot", metavar="IMAGE", type=image_path, help="draw the zones, start, goal and path to this file")
@@ -44,7 +47,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if args.method == "exact" and target.vehicle == "free":
             raise NogoError("--heading: the free vehicle's exact path does not depend on the start heading; "
                             "add --vehicle turn-limited, or leave --heading out")
-        scenario = dataclasses.replace(scenario, start_heading=args.heading)
+        scenario = dataclasses.replace(scenario, start_heading=None if args.heading == GOAL_HEADING
+                                       else args.heading)
     result = plan(scenario, method=args.method, **options)
     optimum = exact_length(scenario)
     stepped = method(args.method).stops_at_goal

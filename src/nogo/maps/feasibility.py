@@ -25,15 +25,19 @@ from nogo.maps.executor import Executor, SerialExecutor, chunked
 from nogo.maps.folder import COLUMNS, MapFolder, MapRow, read_table
 from nogo.planners.base import method as registered
 from nogo.planners.base import plan_many
-from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood, first_leg_headings
+from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
 from nogo.planners.target import PathTarget
 from nogo.result import Plan
-from nogo.scenario import MAX_MAGNITUDE, Scenario, check_steps, scenario_from_dict
+from nogo.scenario import AUTO_HEADING, MAX_MAGNITUDE, Scenario, check_steps, scenario_from_dict
 
 MAX_GRID_POINTS = 1_000_001
 """Largest grid (starts) a map may have: 1001 x 1001."""
 
-__all__ = ["MapSpec", "MapResult", "MapRow", "COLUMNS", "grid_starts", "run_map", "read_table", "map_settings"]
+__all__ = ["GOAL_HEADING", "MapSpec", "MapResult", "MapRow", "COLUMNS", "grid_starts", "run_map", "read_table", "map_settings"]
+
+
+GOAL_HEADING = "goal"
+"""A map's heading rule that ignores the scenario's ``start_heading`` (the default rule: at the goal)."""
 
 
 @dataclass(frozen=True)
@@ -46,8 +50,10 @@ class MapSpec:
     spacing: float = 20.0
     """Grid spacing (the paper: 20, so 51 x 51 points)."""
     heading: float | str | None = None
-    """Start heading, radians; None: the scenario's rule (pointing at the goal unless it sets one); ``"auto"``:
-    along the first leg of the free vehicle's exact shortest path from each start (a smart initial heading)."""
+    """Start heading, radians; None: the scenario's ``start_heading``; ``"goal"`` (:data:`GOAL_HEADING`): the
+    default rule whatever the scenario says (step vehicles point at the goal, the free vehicle is free);
+    ``"auto"``: along the first leg of the free vehicle's exact shortest path from each start (a smart initial
+    heading)."""
     steps: int | None = None
     """Rollout length for agents and the pursuit controller; None: twice the scenario's max_steps."""
     options: dict[str, Any] = field(default_factory=dict)
@@ -72,7 +78,10 @@ class MapSpec:
         if n * n > MAX_GRID_POINTS:
             raise NogoError(f"a grid of {n} x {n} starts is larger than {MAX_GRID_POINTS:,}: raise spacing or "
                             "lower extent")
-        if self.heading is not None and self.heading != "auto":
+        if isinstance(self.heading, str) and self.heading not in (AUTO_HEADING, GOAL_HEADING):
+            raise NogoError(f"heading must be {GOAL_HEADING!r}, {AUTO_HEADING!r} or a number of radians, got "
+                            f"{self.heading!r}")
+        if self.heading is not None and not isinstance(self.heading, str):
             check_number("heading", self.heading, -math.inf, math.inf)
         check_steps(self.steps)
         check_whole("chunk", self.chunk)
@@ -212,11 +221,10 @@ class _PlanJob:
 
     def __call__(self, chunk) -> list[MapRow]:
         s = scenario_from_dict(self.scenario)
+        if self.heading is not None:  # the map's heading rule replaces the scenario's
+            s = dataclasses.replace(s, start_heading=None if self.heading == GOAL_HEADING else self.heading)
         starts = np.array([start for start, _ in chunk], dtype=float)
-        if self.heading == "auto":
-            headings = first_leg_headings(s, starts)
-        else:
-            headings = None if self.heading is None else np.full(len(starts), float(self.heading))
+        headings = None  # each planner starts as the scenario says (nogo.vehicle.initial_headings)
         plans = plan_many(s, starts, self.method, headings=headings, **self.options)
         best = self._optimum(s, starts, headings, plans) / s.speed
         return [_row(ij, start, p, b) for (start, ij), p, b in zip(chunk, plans, best)]

@@ -38,7 +38,7 @@ from nogo.planners.pursuit import PursuitPlanner
 from nogo.planners.base import ConfiguredPlanner
 from nogo.result import EVENTS, Plan, judge_path
 from nogo.scenario import Scenario, check_steps, with_start_unchecked
-from nogo.vehicle import initial_headings, step_vehicle
+from nogo.vehicle import initial_heading, initial_headings, step_vehicle
 
 CLASSES = ("feasible", "infeasible", "unknown")
 ROUNDING = 1e-9
@@ -179,7 +179,7 @@ class _Boxes:
 
 
 def _root(scenario: Scenario) -> _Boxes:
-    return _Boxes(np.array([scenario.start], dtype=float), np.array([float(scenario.start_heading)]),
+    return _Boxes(np.array([scenario.start], dtype=float), np.array([initial_heading(scenario, scenario.start)]),
                   np.zeros(1), np.zeros(1), np.ones(1, dtype=bool), np.zeros(1, dtype=bool), np.zeros((1, 0)))
 
 
@@ -317,7 +317,7 @@ def optimise_turns(scenario: Scenario, actions: np.ndarray, target: int, tries: 
     if target < 1 or tries < 1:
         return None
     a_max, length = scenario.max_turn, scenario.step_length
-    start, phi0 = np.asarray(scenario.start, dtype=float), float(scenario.start_heading)
+    start, phi0 = np.asarray(scenario.start, dtype=float), initial_heading(scenario, scenario.start)
     goal = np.asarray(scenario.goal, dtype=float)
     centers = np.array([z.center for z in scenario.zones])
     radii = np.array([z.radius for z in scenario.zones]) + 10 * ZONE_TOLERANCE
@@ -372,7 +372,7 @@ def _steps_needed(scenario: Scenario, boxes: _Boxes) -> np.ndarray:
 
 def _mid_path(scenario: Scenario, actions: np.ndarray):
     traj = step_vehicle(scenario).drive(lambda pos, phi, k: np.full(len(pos), actions[k]), [scenario.start],
-                                        [scenario.start_heading], len(actions))
+                                        [initial_heading(scenario, scenario.start)], len(actions))
     k = int(traj.n_steps[0])
     return traj.positions[0, :k + 1], traj.actions[0, :k]
 

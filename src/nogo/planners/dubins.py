@@ -10,7 +10,7 @@ k = o2 r2 - o1 r1 (none when |k| > |w|), length sqrt(|w|^2 - k^2), tangent point
 Without zones the shortest path to a point with free final heading is CS or CC (Bui, Boissonnat, Soueres &
 Laumond, 1994). Among zones whose radius is at least rho the vehicle can follow their edges, so after its first
 turn and the straight that leaves it, the rest of a shortest path is the free vehicle's: tangents and zone arcs
-(the goal's visibility graph, :mod:`nogo.planners.goal_graph`, in its directed form, since the vehicle arrives
+(the goal's visibility graph, :mod:`nogo.shortest.goal_graph`, in its directed form, since the vehicle arrives
 on a zone's circle in one direction and cannot turn back). The candidates, the shortest clear one of which is
 returned, are therefore, for each turning circle:
 
@@ -36,8 +36,8 @@ import numpy as np
 
 from nogo.errors import ScenarioError
 from nogo.geometry import ZONE_TOLERANCE
-from nogo.planners.goal_graph import goal_graph
-from nogo.planners.routes import TWO_PI, Leg, Route, angle_of, chord_clear, compact, cut_route, first_arc_entry, sweep_angle
+from nogo.shortest.goal_graph import goal_graph
+from nogo.shortest.routes import TWO_PI, Leg, Route, angle_of, chord_clear, compact, cut_route, first_arc_entry, sweep_angle
 from nogo.scenario import Scenario, Zone
 
 

@@ -4,7 +4,7 @@ One zone: the straight line when it is clear, else tangent - arc - tangent on th
 sqrt(d_S^2 - r^2) + sqrt(d_G^2 - r^2) + r (theta - acos(r/d_S) - acos(r/d_G))). Several zones: the tangent
 visibility graph, whose nodes are the tangent points of start and goal on every circle and of every
 bitangent, and whose edges are the clear tangent segments and the clear arcs between neighbouring nodes on a
-circle; its start-free part is solved once per goal and zones (:mod:`nogo.planners.goal_graph`) and each
+circle; its start-free part is solved once per goal and zones (:mod:`nogo.shortest.goal_graph`) and each
 start joins it by its own tangents. Tangent points and arcs inside another zone are left out, so
 overlapping zones are handled; a start or goal walled in gives ``reason="unreachable"``.
 
@@ -23,9 +23,9 @@ import numpy as np
 from nogo.checks import check_number
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, onto_disc
 from nogo.planners.base import ConfiguredPlanner
-from nogo.planners.routes import TWO_PI, Leg, Route, chord_clear, cut_route, sample_route, tangent_angle
+from nogo.shortest.routes import TWO_PI, Leg, Route, chord_clear, cut_route, sample_route, tangent_angle
 from nogo.planners.dubins import turn_limited_route
-from nogo.planners.goal_graph import goal_graph
+from nogo.shortest.goal_graph import goal_graph
 from nogo.planners.target import PathTarget
 from nogo.result import Plan, failed_plan, judge_paths, path_plan
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
@@ -279,25 +279,3 @@ def exact_lengths_to_neighbourhood(scenario: Scenario, starts: np.ndarray) -> np
     return np.array([np.nan if np.isnan(length) else
                      exact_length_to_neighbourhood(with_start_unchecked(scenario, s, None))
                      for s, length in zip(starts, lengths)])
-
-
-def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:
-    """Heading of the first leg of the exact shortest path from each position to the goal."""
-    goal = np.asarray(scenario.goal, dtype=float)
-    if len(scenario.zones) > 1:
-        target = goal_graph(scenario.goal, scenario.zones).first_targets(positions)
-        return np.arctan2(target[:, 1] - positions[:, 1], target[:, 0] - positions[:, 0])
-    z = scenario.zones[0]
-    c, r = np.asarray(z.center, dtype=float), z.radius
-    straight = np.arctan2(goal[1] - positions[:, 1], goal[0] - positions[:, 0])
-    blocked = np.isfinite(first_disc_entry(positions, np.broadcast_to(goal, positions.shape), c,
-                                           r - ZONE_TOLERANCE)[:, 0])
-    u, v = positions - c, goal - c
-    d = np.maximum(np.linalg.norm(u, axis=1), r * (1 + 1e-12))
-    # go round on the side of the smaller angle between centre->position and centre->goal
-    side = np.sign(u[:, 0] * v[1] - u[:, 1] * v[0])
-    side = np.where(side == 0, 1.0, side)
-    base = np.arctan2(u[:, 1], u[:, 0]) + side * np.arccos(r / d)  # tangent point on the way round
-    tangent = c + r * np.column_stack([np.cos(base), np.sin(base)])
-    around = np.arctan2(tangent[:, 1] - positions[:, 1], tangent[:, 0] - positions[:, 0])
-    return np.where(blocked, around, straight)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from nogo.geometry import wrap_angle
-from nogo.planners.exact import first_leg_headings
+from nogo.shortest.goal_graph import first_leg_headings
 from nogo.planners.base import ConfiguredPlanner
 from nogo.result import EVENTS, Plan
 from nogo.scenario import Scenario, check_steps

@@ -12,7 +12,7 @@ import numpy as np
 
 from nogo.envs.reward import RewardConfig, step_reward
 from nogo.planners.exact import shortest_route
-from nogo.planners.routes import route_states
+from nogo.shortest.routes import route_states
 from nogo.geometry import ZONE_TOLERANCE, wrap_angle
 from nogo.result import Plan, first_events, segment_events
 from nogo.rl.policy import NumpyPolicy

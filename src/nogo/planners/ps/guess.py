@@ -9,10 +9,11 @@ from nogo.geometry import first_disc_entry
 from nogo.result import Plan
 from nogo.planners.exact import reference_route
 from nogo.planners.target import PathTarget
-from nogo.planners.routes import Route, route_states
+from nogo.shortest.routes import Route, route_states
 from nogo.planners.ps.lgl import lgl_nodes
 from nogo.planners.ps.transcription import per_interval
 from nogo.scenario import Scenario
+from nogo.vehicle import fixed_start_heading
 
 
 def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget()) -> tuple[list[np.ndarray], str]:
@@ -21,7 +22,7 @@ def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget())
     if isinstance(init, Plan):
         return [np.asarray(init.points, float)], f"plan ({init.method})"
     if init == "exact":
-        route, _ = reference_route(scenario, scenario.start_heading, target.vehicle, target.to)
+        route, _ = reference_route(scenario, fixed_start_heading(scenario), target.vehicle, target.to)
         return ([route] if route is not None else []), "exact"
     if init == "straight":
         start, goal = np.asarray(scenario.start), np.asarray(scenario.goal)

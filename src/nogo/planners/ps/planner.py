@@ -32,10 +32,10 @@ from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_node
 from nogo.geometry import onto_disc
 from nogo.planners.dubins import check_turn_radius
 from nogo.planners.exact import reference_route
-from nogo.planners.routes import Route
+from nogo.shortest.routes import Route
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.solvers.base import NLPSolver, SolverOptions, make_solver
-from nogo.vehicle import initial_heading
+from nogo.vehicle import fixed_start_heading, initial_heading
 
 
 @dataclass(frozen=True)
@@ -64,10 +64,11 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
 
     def plan(self, scenario: Scenario) -> Plan:
         t0 = time.perf_counter()
+        heading = fixed_start_heading(scenario)  # "auto" resolved: the transcription pins a number
         if self.config.vehicle == "turn-limited":
             check_turn_radius(scenario)
-            if scenario.start_heading is None:  # the turn-limited vehicle starts heading at the goal
-                scenario = with_start_unchecked(scenario, scenario.start, initial_heading(scenario, scenario.start))
+            heading = initial_heading(scenario, scenario.start)  # by default heading at the goal
+        scenario = with_start_unchecked(scenario, scenario.start, heading)
         if self.config.to == "neighbourhood" and math.dist(scenario.start, scenario.goal) <= scenario.goal_radius:
             points = np.array([scenario.start, scenario.start], dtype=float)  # there already
             return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",

@@ -7,7 +7,7 @@ the goal where that is clear, or along a clear tangent to a circle, touching it 
 circle in the direction s to the first node N met (an arc that meets a covered stretch of the circle first is
 no way), and on from N: |p - T| + r * arc(T, N) + D(N), the least over circles and sides. A shortest path
 never turns back along a circle, so this is the graph's answer with the start in it
-(:func:`nogo.planners.visibility.graph_route`, which the tests hold it to), vectorised over the starts.
+(:func:`nogo.shortest.visibility.graph_route`, which the tests hold it to), vectorised over the starts.
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
-from nogo.planners.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
-from nogo.planners.visibility import arc_blocked, bitangents, blocked_intervals, dijkstra, free_nodes
+from nogo.scenario import Scenario
+from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
+from nogo.shortest.visibility import arc_blocked, bitangents, blocked_intervals, dijkstra, free_nodes
 
 
 @dataclass(frozen=True)
@@ -237,3 +238,28 @@ def _solve(edges):
 def goal_graph(goal, zones) -> GoalGraph:
     """The graph of a goal and its zones, built once (scenarios that differ only in start share it)."""
     return GoalGraph(goal, zones)
+
+
+def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:
+    """Heading of the first leg of the free vehicle's exact shortest path from each position to the goal: the
+    start heading of the turn-limited vehicle's shortest path when its start heading is free (every zone at
+    least as wide as the turn), and what ``start_heading = "auto"`` means. Straight at the goal where the goal
+    cannot be reached."""
+    goal = np.asarray(scenario.goal, dtype=float)
+    if len(scenario.zones) > 1:
+        target = goal_graph(scenario.goal, scenario.zones).first_targets(positions)
+        return np.arctan2(target[:, 1] - positions[:, 1], target[:, 0] - positions[:, 0])
+    z = scenario.zones[0]
+    c, r = np.asarray(z.center, dtype=float), z.radius
+    straight = np.arctan2(goal[1] - positions[:, 1], goal[0] - positions[:, 0])
+    blocked = np.isfinite(first_disc_entry(positions, np.broadcast_to(goal, positions.shape), c,
+                                           r - ZONE_TOLERANCE)[:, 0])
+    u, v = positions - c, goal - c
+    d = np.maximum(np.linalg.norm(u, axis=1), r * (1 + 1e-12))
+    # go round on the side of the smaller angle between centre->position and centre->goal
+    side = np.sign(u[:, 0] * v[1] - u[:, 1] * v[0])
+    side = np.where(side == 0, 1.0, side)
+    base = np.arctan2(u[:, 1], u[:, 0]) + side * np.arccos(r / d)  # tangent point on the way round
+    tangent = c + r * np.column_stack([np.cos(base), np.sin(base)])
+    around = np.arctan2(tangent[:, 1] - positions[:, 1], tangent[:, 0] - positions[:, 0])
+    return np.where(blocked, around, straight)

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE
-from nogo.planners.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
+from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
 from nogo.scenario import Scenario
 
 
