@@ -199,7 +199,8 @@ def test_the_best_evaluated_policy_is_kept_at_the_end_of_the_budget(tmp_path):
     agent = train(Scenario(), cfg, tmp_path / "b.zip")
     stage = agent.info.stages[-1]
     best = max(stage.evaluations, key=_score)
-    final = evaluate(agent.model, Scenario(), cfg, evaluation_starts(Scenario(), cfg))
+    starts, headings = evaluation_starts(Scenario(), cfg)
+    final = evaluate(agent.model, Scenario(), cfg, starts, headings=headings)
     assert _score(final) == _score(best)  # the saved policy is the best one seen
     if stage.restored_best is not None:
         assert stage.restored_best.env_steps == best.env_steps
@@ -218,6 +219,36 @@ def test_near_zone_starts_are_free_and_as_many_as_asked():
     ring = (d <= 240 + 150).mean()
     uniform = (np.linalg.norm(sample_starts(s, np.random.default_rng(0), 4000), axis=1) <= 390).mean()
     assert ring > uniform + 0.2
+
+
+def test_random_headings_share_of_training_and_evaluation_starts():
+    from nogo.rl.train import evaluation_starts
+    from nogo.vehicle import initial_headings, sample_headings
+    s = Scenario()
+    starts = np.random.default_rng(1).uniform(-600, -300, (4000, 2))
+    rng = np.random.default_rng(0)
+    at_goal = initial_headings(s, starts)
+    assert np.array_equal(sample_headings(s, rng, starts, 0.0), at_goal)
+    assert rng.uniform() == np.random.default_rng(0).uniform()  # share 0 draws nothing: old agents unchanged
+    half = sample_headings(s, np.random.default_rng(0), starts, 0.5)
+    assert 0.45 < (half != at_goal).mean() < 0.55
+    every = sample_headings(s, np.random.default_rng(0), starts, 1.0)
+    assert (every >= -np.pi).all() and (every < np.pi).all()
+    assert np.histogram(every, bins=8, range=(-np.pi, np.pi))[0].min() > 400  # uniform: 500 a bin
+    env = NoGoVecEnv(s, TrainConfig().training_reward, 64, random_start=True, random_headings=1.0)
+    env.reset()
+    assert (env.phi != initial_headings(s, env.pos)).all()
+    cfg = TrainConfig(agent="general", random_headings=0.5)
+    eval_starts, eval_headings = evaluation_starts(s, cfg)
+    assert 0 < (eval_headings != initial_headings(s, eval_starts)).sum() < len(eval_starts)
+    plain_starts, plain_headings = evaluation_starts(s, TrainConfig(agent="general"))
+    assert np.array_equal(plain_starts, eval_starts) and np.array_equal(plain_headings,
+                                                                          initial_headings(s, plain_starts))
+    for bad in (-0.1, 1.5, math.nan, "half"):
+        with pytest.raises(NogoError, match="random_headings must be a share in"):
+            TrainConfig(agent="general", random_headings=bad)
+    with pytest.raises(NogoError, match="random_headings applies to a general agent"):
+        TrainConfig(random_headings=0.5)
 
 
 def test_resume_continues_the_agents_own_kind(tmp_path):

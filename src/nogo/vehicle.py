@@ -102,6 +102,17 @@ def sample_starts(scenario: Scenario, rng: np.random.Generator, n: int, near_zon
     raise ScenarioError("zones", "no free start found in the bounds: the zones cover them")
 
 
+def sample_headings(scenario: Scenario, rng: np.random.Generator, starts: np.ndarray,
+                    random_share: float = 0.0) -> np.ndarray:
+    """Start headings for training starts: :func:`initial_headings`, with ``random_share`` of them drawn
+    uniformly in [-pi, pi) instead (the rng is not drawn from when the share is 0)."""
+    phi = initial_headings(scenario, starts)
+    if random_share > 0:
+        pick = rng.uniform(size=len(phi)) < random_share
+        phi = np.where(pick, wrap_angle(rng.uniform(-np.pi, np.pi, len(phi))), phi)
+    return phi
+
+
 @dataclass(frozen=True)
 class StepOutcome:
     """One step of N vehicles: where they are now and what happened on the step's segment."""

@@ -26,7 +26,7 @@ from nogo.rl.policy import NumpyPolicy
 from nogo.rl.rollout import reference_return, rollout
 from nogo.rl.vec_env import NoGoVecEnv
 from nogo.scenario import Scenario
-from nogo.vehicle import sample_starts
+from nogo.vehicle import initial_headings, sample_headings, sample_starts
 
 FIXED_ON_RESUME = ("agent", "algo")
 """Settings a resumed agent cannot change: its kind and its algorithm are in its networks."""
@@ -40,7 +40,7 @@ def episode_length(scenario: Scenario, config: TrainConfig) -> int:
 def make_env(scenario: Scenario, config: TrainConfig, stage: int) -> NoGoVecEnv:
     return NoGoVecEnv(scenario, config.training_reward, config.n_envs, config.agent == "general",
                       episode_length(scenario, config), seed=config.seed + 1000 * stage,
-                      near_zones=config.near_zones)
+                      near_zones=config.near_zones, random_headings=config.random_headings)
 
 
 def make_noise(config: TrainConfig, max_turn: float):
@@ -66,27 +66,32 @@ def make_model(config: TrainConfig, env: NoGoVecEnv):
     return algo("MlpPolicy", env, **kwargs)
 
 
-def evaluation_starts(scenario: Scenario, config: TrainConfig) -> np.ndarray:
+def evaluation_starts(scenario: Scenario, config: TrainConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The starts and start headings evaluations roll out from (fixed by the seed)."""
     if config.agent == "specialised":
-        return np.array([scenario.start], dtype=float)
-    return sample_starts(scenario, np.random.default_rng(config.seed + 7919), config.n_eval_starts)
+        starts = np.array([scenario.start], dtype=float)
+        return starts, initial_headings(scenario, starts)
+    rng = np.random.default_rng(config.seed + 7919)
+    starts = sample_starts(scenario, rng, config.n_eval_starts)
+    return starts, sample_headings(scenario, rng, starts, config.random_headings)
 
 
-def fewest_steps(scenario: Scenario, starts: np.ndarray, config: TrainConfig) -> np.ndarray:
+def fewest_steps(scenario: Scenario, starts: np.ndarray, config: TrainConfig,
+                 headings: np.ndarray | None = None) -> np.ndarray:
     """The step vehicle's fewest steps from each start (``--method vehicle``: proven where its bound closes,
     else the fewest found); nan where it found no path. Only where a rule on steps needs it."""
     if config.until_steps_over_optimum is None:
         return np.full(len(starts), np.nan)
-    plans = plan_many(scenario, starts, "vehicle", steps=episode_length(scenario, config))
+    plans = plan_many(scenario, starts, "vehicle", headings=headings, steps=episode_length(scenario, config))
     return np.array([p.details["steps"] if p.success else np.nan for p in plans], dtype=float)
 
 
 def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray, env_steps: int = 0,
-             optimum: np.ndarray | None = None) -> Evaluation:
+             optimum: np.ndarray | None = None, headings: np.ndarray | None = None) -> Evaluation:
     """Deterministic rollouts from the evaluation starts: mean return (eq. 8, no terminal terms), success
     rate, mean travel time of the successful ones (steps x T_s), and their mean steps over ``optimum`` (the
     fewest steps from each start)."""
-    r = rollout(NumpyPolicy.from_sb3(model), scenario, starts, n_steps=episode_length(scenario, config))
+    r = rollout(NumpyPolicy.from_sb3(model), scenario, starts, headings, n_steps=episode_length(scenario, config))
     ok = r.success
     over = math.nan
     if optimum is not None and ok.any():
@@ -119,8 +124,8 @@ class EvalStop(BaseCallback):
         super().__init__()
         self.scenario, self.config, self.on_eval = scenario, config, on_eval
         self.give_up_after = give_up_after
-        self.starts = evaluation_starts(scenario, config)
-        self.optimum = fewest_steps(scenario, self.starts, config)
+        self.starts, self.headings = evaluation_starts(scenario, config)
+        self.optimum = fewest_steps(scenario, self.starts, config, self.headings)
         self.history: list[Evaluation] = []
         self.reached = self.gave_up = False
         self._next = self._first = 0
@@ -136,7 +141,8 @@ class EvalStop(BaseCallback):
         if self.num_timesteps < self._next:
             return True
         self._next += self.config.eval_every
-        ev = evaluate(self.model, self.scenario, self.config, self.starts, self.num_timesteps, self.optimum)
+        ev = evaluate(self.model, self.scenario, self.config, self.starts, self.num_timesteps, self.optimum,
+                      self.headings)
         self.history.append(ev)
         if self.on_eval:
             self.on_eval(ev)

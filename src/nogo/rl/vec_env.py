@@ -13,16 +13,19 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from nogo.envs.reward import RewardConfig, step_reward
 from nogo.scenario import Scenario
-from nogo.vehicle import initial_headings, sample_starts, scale_observation, step_vehicle
+from nogo.vehicle import sample_headings, sample_starts, scale_observation, step_vehicle
 
 class NoGoVecEnv(VecEnv):
-    """``n_envs`` NoGo episodes at once; fixed start (specialised agent) or random starts (general agent)."""
+    """``n_envs`` NoGo episodes at once; fixed start (specialised agent) or random starts (general agent, with
+    ``near_zones`` of them in a ring round the zones and ``random_headings`` of them headed anywhere)."""
 
     def __init__(self, scenario: Scenario, reward: RewardConfig, n_envs: int = 8, random_start: bool = False,
-                 max_steps: int | None = None, seed: int = 0, near_zones: float = 0.0):
+                 max_steps: int | None = None, seed: int = 0, near_zones: float = 0.0,
+                 random_headings: float = 0.0):
         self.scenario, self.reward = scenario, reward
         self.random_start = random_start
         self.near_zones = near_zones
+        self.random_headings = random_headings
         self.max_steps = max_steps or scenario.max_steps
         self.rng = np.random.default_rng(seed)
         self.vehicle = step_vehicle(scenario)
@@ -92,7 +95,7 @@ class NoGoVecEnv(VecEnv):
         else:
             starts = np.tile(np.asarray(self.scenario.start, dtype=float), (len(idx), 1))
         self.pos[idx] = starts
-        self.phi[idx] = initial_headings(self.scenario, starts)
+        self.phi[idx] = sample_headings(self.scenario, self.rng, starts, self.random_headings)
         self.steps[idx] = 0
         self.returns[idx] = 0.0
 
