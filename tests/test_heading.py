@@ -12,6 +12,7 @@ import nogo
 from nogo.cli import main
 from nogo.errors import NogoError, ScenarioError
 from nogo.maps.feasibility import MapSpec, run_map
+from nogo.maps.headings import MAX_HEADINGS, grid_headings, run_heading_maps, write_summary
 from nogo.scenario import (AUTO_HEADING, Scenario, builtin_scenario, load_scenario, point_is_free,
                            scenario_from_dict)
 from nogo.shortest.visibility import graph_route
@@ -151,3 +152,71 @@ def test_cli_heading_auto(tmp_path, capsys):
             main([*command, "--heading", "north"])
         assert stop.value.code == 2
         assert "--heading: expected 'goal', 'auto' or a number of radians" in capsys.readouterr().err
+
+
+# ---- maps over headings ---------------------------------------------------------------------------------
+
+
+def test_grid_headings_go_round_the_circle_from_zero():
+    h = grid_headings(16)
+    assert len(h) == 16 and h[0] == 0.0 and ((h >= -math.pi) & (h < math.pi)).all()
+    assert np.allclose(np.sort(np.mod(h, 2 * math.pi)), 2 * math.pi * np.arange(16) / 16, atol=1e-12)
+    for bad in (0, -3, 2.5, MAX_HEADINGS + 1):
+        with pytest.raises(NogoError, match="headings"):
+            grid_headings(bad)
+
+
+def test_classes_only_decides_the_same_classes_faster():
+    """The vehicle reference without the search for fewer steps: same class and a judged path where
+    feasible, its steps never below the proven fewest; starts headed into and away from the zone."""
+    s = Scenario()
+    starts = np.array(BESIDE_THE_ZONE + [(100.0, 230.0), (-300.0, 300.0), (300.0, -300.0), (-450.0, 0.0)])
+    headings = np.where(np.arange(len(starts)) < len(BESIDE_THE_ZONE), initial_headings(s, starts), 0.0)
+    full = nogo.plan_many(s, starts, "vehicle", headings=headings)
+    quick = nogo.plan_many(s, starts, "vehicle", headings=headings, classes_only=True)
+    for f, q in zip(full, quick):
+        assert q.details["class"] == f.details["class"]
+        if f.success:
+            assert q.success and q.details["steps"] >= f.details["steps"]
+    assert {f.details["class"] for f in full} == {"feasible", "infeasible"}
+    with pytest.raises(NogoError, match="classes_only must be True or False"):
+        nogo.plan(s, "vehicle", classes_only="yes")
+
+
+def test_heading_maps_against_the_vehicle_at_each_heading(tmp_path):
+    s = Scenario()
+    spec = MapSpec("pursuit", extent=500.0, spacing=50.0)
+    maps = run_heading_maps(s, spec, 4, tmp_path / "h")
+    assert sum(x.infeasible for x in maps.summaries) > 0 and sum(x.feasible for x in maps.summaries) > 0
+    assert [m.spec.heading for m in maps.maps] == list(grid_headings(4))
+    for k, (result, reference, summary) in enumerate(zip(maps.maps, maps.references, maps.summaries)):
+        alone = run_map(s, dataclasses.replace(spec, heading=float(maps.headings[k])))
+        assert [r.success for r in result.rows] == [r.success for r in alone.rows]
+        assert reference.spec.method == "vehicle" and reference.spec.options == {"classes_only": True}
+        assert summary.feasible + summary.infeasible + summary.unknown == summary.starts == len(result.rows)
+        assert summary.beyond == 0 and summary.reached == summary.reached_feasible
+    write_summary(maps, tmp_path / "h" / "headings.csv")
+    lines = (tmp_path / "h" / "headings.csv").read_text().splitlines()
+    assert len(lines) == 1 + 4 + 1 and lines[-1].startswith(f"all,,{4 * len(maps.maps[0].rows)},")
+    assert np.nanmax(maps.grid_count()) == 4 and np.nanmin(maps.grid_count()) < 4
+    with pytest.raises(NogoError, match="sets each start heading itself"):
+        run_heading_maps(s, dataclasses.replace(spec, heading=0.0), 4)
+    # the vehicle's own map over headings is its own reference
+    own = run_heading_maps(s, MapSpec("vehicle", extent=500.0, spacing=250.0, options={"classes_only": True}), 2)
+    assert all(m is r for m, r in zip(own.maps, own.references))
+
+
+@pytest.mark.slow
+def test_cli_map_over_headings_writes_and_resumes(tmp_path, capsys):
+    out = tmp_path / "m"
+    args = ["map", "--method", "pursuit", "--headings", "2", "--spacing", "250", "--out", str(out)]
+    assert main(args) == 0
+    first = capsys.readouterr().out
+    assert "pursuit over 2 headings" in first
+    for name in ("headings.csv", "headings.png", "headings_summary.png", "heading_00/map.csv",
+                 "heading_01/feasibility.png", "vehicle/heading_01/classes.png"):
+        assert (out / name).is_file(), name
+    assert main(args) == 0  # every heading's map is complete: resumed, nothing recomputed
+    assert capsys.readouterr().out.splitlines()[-1] == first.splitlines()[-1]
+    assert main([*args, "--heading", "0"]) == 2
+    assert "--heading: a map over --headings" in capsys.readouterr().err

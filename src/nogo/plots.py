@@ -165,6 +165,62 @@ def plot_gap_map(scenario: Scenario, result, title: str | None = None) -> Figure
     return fig
 
 
+def plot_heading_panels(scenario: Scenario, maps) -> Figure:
+    """A map over headings (:class:`nogo.maps.headings.HeadingMaps`), one panel per heading: starts the
+    method reaches in yellow, the others dark, starts the vehicle proves infeasible in grey; the arrow is the
+    start heading, the title the share of the vehicle-feasible starts reached."""
+    from matplotlib.colors import ListedColormap
+    n = len(maps.maps)
+    cols = int(np.ceil(np.sqrt(n)))
+    rows = int(np.ceil(n / cols))
+    fig = Figure(figsize=(2.6 * cols, 2.6 * rows + 0.4), layout="constrained")
+    for k, (result, reference, summary) in enumerate(zip(maps.maps, maps.references, maps.summaries)):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        grid = result.grid("success")
+        for r in reference.rows:
+            if r.class_ == "infeasible":
+                grid[r.iy, r.ix] = 0.5
+        _grid_image(ax, scenario, result, grid, cmap=ListedColormap(["#2c1e5e", "#9a9a9a", "#f6e620"]),
+                    vmin=0, vmax=1)
+        x0, x1, y1 = result.xs[0], result.xs[-1], result.ys[-1]
+        size = 0.1 * (x1 - x0)
+        cx, cy = x0 + 1.3 * size, y1 - 1.3 * size
+        ax.annotate("", xy=(cx + size * np.cos(summary.heading), cy + size * np.sin(summary.heading)),
+                    xytext=(cx, cy), arrowprops={"arrowstyle": "->", "color": "white", "lw": 1.5})
+        ax.set_title(f"{np.degrees(summary.heading):.1f} deg: {summary.share * 100:.1f} %", fontsize=9)
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+        ax.tick_params(labelsize=6)
+    fig.suptitle(f"{maps.spec.method} over {n} start headings (arrows)\nreached: yellow; not reached: dark; "
+                 "infeasible for the vehicle: grey", fontsize=10)
+    return fig
+
+
+def plot_heading_summary(scenario: Scenario, maps) -> Figure:
+    """A map over headings in two panels: per start, the headings from which the method reaches the goal;
+    per heading, the share of the grid the vehicle can reach and the share of that the method reaches."""
+    n = len(maps.maps)
+    fig = Figure(figsize=(11.5, 4.8), layout="constrained")
+    ax = fig.add_subplot(1, 2, 1)
+    img = _grid_image(ax, scenario, maps.maps[0], maps.grid_count(), cmap="viridis", vmin=0, vmax=n)
+    fig.colorbar(img, ax=ax, label=f"headings reached (of {n})")
+    ax.set_title(f"{maps.spec.method}: {maps.share * 100:.2f} % of the vehicle-feasible (start, heading) pairs")
+    ax = fig.add_subplot(1, 2, 2)
+    deg = np.degrees([s.heading for s in maps.summaries])
+    order = np.argsort(deg)
+    feasible = np.array([s.feasible / s.starts for s in maps.summaries]) * 100
+    share = np.array([s.share for s in maps.summaries]) * 100
+    ax.plot(deg[order], feasible[order], "o-", color="black", label="vehicle-feasible share of the grid")
+    ax.plot(deg[order], share[order], "s-", color="tab:orange", label=f"{maps.spec.method}: share of those reached")
+    ax.set_xlabel("start heading, degrees")
+    ax.set_ylabel("%")
+    ax.set_xticks(np.arange(-180, 181, 45))
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_title("per heading")
+    return fig
+
+
 def plot_examples(scenario: Scenario, plans: Sequence[Plan], title: str) -> Figure:
     """Several starts for one planner (the paper's Figs. 7-8): each path drawn, failures dashed."""
     fig = Figure(figsize=(6.0, 5.8), layout="constrained")

@@ -9,8 +9,10 @@ from pathlib import Path
 
 from nogo.cli.common import (EXIT_INTERRUPTED, add_method_options, add_scenario_args, heading_arg,
                              load_cli_scenario, method_options, positive_int)
+from nogo.errors import NogoError
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
+from nogo.maps.headings import REFERENCE, HeadingSummary, run_heading_maps, write_summary
 from nogo.scenario import Scenario
 
 
@@ -25,6 +27,10 @@ def add_commands(sub) -> None:
     m.add_argument("--heading", type=heading_arg, metavar="goal|auto|RAD",
                    help="start heading: 'goal' (at the goal), 'auto' (along the first leg of the exact shortest "
                         "path) or radians (default: the scenario's start_heading, else goal)")
+    m.add_argument("--headings", type=positive_int, metavar="N",
+                   help="map over N start headings 2 pi k / N as well as the grid, each against the step "
+                        "vehicle's feasible set at that heading (folders heading_KK, vehicle/heading_KK; "
+                        "headings.csv, headings.png, headings_summary.png); not with --heading")
     m.add_argument("--executor", choices=EXECUTORS, default="local")
     m.add_argument("--workers", type=positive_int, help="processes (default: all cores)")
     m.add_argument("--address", help="Ray cluster address (with --executor ray)")
@@ -52,6 +58,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
     scenario = load_cli_scenario(args)
     spec = spec_from_args(args)
     folder = Path(args.out)
+    if args.headings is not None:
+        return _cmd_heading_maps(args, scenario, spec, folder)
     bar = ProgressBar("map", "start")
     try:
         with make_executor(args.executor, args.workers, args.address) as executor:
@@ -64,6 +72,36 @@ def _cmd_map(args: argparse.Namespace) -> int:
     bar.close()
     figures = write_map_figures(scenario, result, folder)
     print(summary(result) + f"; written to {folder}/ (map.csv, map.npz, {', '.join(f.name for f in figures)})")
+    return 0
+
+
+def _cmd_heading_maps(args: argparse.Namespace, scenario: Scenario, spec: MapSpec, folder: Path) -> int:
+    from nogo.plots import plot_heading_panels, plot_heading_summary, save_figure
+    if args.heading is not None:
+        raise NogoError("--heading: a map over --headings sets each start heading itself; use one of the two")
+
+    def report(k: int, s: HeadingSummary) -> None:
+        print(f"heading {k + 1:2d}/{args.headings} ({math.degrees(s.heading):6.1f} deg): reached {s.reached} of "
+              f"{s.starts}; vehicle feasible {s.feasible}, infeasible {s.infeasible}, unknown {s.unknown}; "
+              f"reached {s.share * 100:.2f} % of the feasible", flush=True)
+
+    try:
+        with make_executor(args.executor, args.workers, args.address) as executor:
+            maps = run_heading_maps(scenario, spec, args.headings, folder, executor, on_map=report)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted; every heading's map keeps its rows in {folder}: run the same command to resume",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    for k, (result, reference) in enumerate(zip(maps.maps, maps.references)):
+        write_map_figures(scenario, result, folder / f"heading_{k:02d}")
+        if reference is not result:
+            write_map_figures(scenario, reference, folder / REFERENCE / f"heading_{k:02d}")
+    write_summary(maps, folder / "headings.csv")
+    save_figure(plot_heading_panels(scenario, maps), folder / "headings.png")
+    save_figure(plot_heading_summary(scenario, maps), folder / "headings_summary.png")
+    print(f"{spec.method} over {args.headings} headings: {maps.reached_feasible} of the {maps.feasible} "
+          f"vehicle-feasible (start, heading) pairs reached ({maps.share * 100:.2f} %); written to {folder}/ "
+          "(headings.csv, headings.png, headings_summary.png, heading_KK/)")
     return 0
 
 

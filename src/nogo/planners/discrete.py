@@ -64,6 +64,10 @@ class VehicleConfig:
     tries: int = 6
     """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for a path
     one step above its lower bound, before the search over boxes; 0: none."""
+    classes_only: bool = False
+    """Decide the class only (feasible with the first path found, infeasible with its proof, unknown): no
+    search for fewer steps. The step count is then an upper bound, proven optimal only where it meets the
+    lower bound. Much faster from headings far from the exact path's, where the bound is loose."""
 
     def __post_init__(self) -> None:
         check_steps(self.steps)
@@ -74,6 +78,8 @@ class VehicleConfig:
         for name in ("max_depth", "max_nodes", "max_work"):
             check_whole(name, getattr(self, name))
         check_whole("tries", self.tries, low=0)
+        if not isinstance(self.classes_only, bool):
+            raise NogoError(f"classes_only must be True or False, got {self.classes_only!r}")
 
 
 class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", rollout=True):
@@ -89,10 +95,7 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
         for i, (start, heading, path) in enumerate(zip(starts, headings, paths)):
             s = with_start_unchecked(scenario, start, heading)
             if path.success:
-                if path.details["steps"] > lower[i]:
-                    path, lower_i = self._fewest(s, path, int(lower[i]))
-                else:
-                    lower_i = int(lower[i])
+                path, lower_i = self._fewest(s, path, int(lower[i]))
                 plans.append(_certificate(self.method, path, "feasible", lower_i))
                 continue
             verdict, found = prove_infeasible(s, self.config, n_steps)
@@ -108,9 +111,9 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
         turns for one step fewer (a local search that can only find paths, each judged), then by the search
         over boxes of turn sequences, which can also prove that none exists. The optimisation runs where one
         step fewer is the bound itself (a path found then closes the proof); with a loose bound (a heading
-        far from the exact path's) it would rarely pay for itself."""
+        far from the exact path's) it would rarely pay for itself. With ``classes_only``, the path as it is."""
         steps, budget = path.details["steps"], self.config.max_work
-        while steps > lower and budget > 0:
+        while steps > lower and budget > 0 and not self.config.classes_only:
             better = optimise_turns(scenario, path.details["actions"], steps - 1,
                                     self.config.tries if steps - 1 == lower else 0)
             if better is not None:
