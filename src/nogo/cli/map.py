@@ -12,7 +12,8 @@ from nogo.cli.common import (EXIT_INTERRUPTED, add_method_options, add_scenario_
 from nogo.errors import NogoError
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
-from nogo.maps.headings import REFERENCE, HeadingSummary, run_heading_maps, write_summary
+from nogo.maps.headings import (HeadingSummary, heading_folder, reference_folder, run_heading_maps,
+                                write_summary)
 from nogo.scenario import Scenario
 
 
@@ -31,6 +32,9 @@ def add_commands(sub) -> None:
                    help="map over N start headings 2 pi k / N as well as the grid, each against the step "
                         "vehicle's feasible set at that heading (folders heading_KK, vehicle/heading_KK; "
                         "headings.csv, headings.png, headings_summary.png); not with --heading")
+    m.add_argument("--reference-out", metavar="DIR",
+                   help="with --headings: keep the vehicle's maps at each heading here instead (default "
+                        "OUT/vehicle), so that several methods' runs share them")
     m.add_argument("--executor", choices=EXECUTORS, default="local")
     m.add_argument("--workers", type=positive_int, help="processes (default: all cores)")
     m.add_argument("--address", help="Ray cluster address (with --executor ray)")
@@ -60,6 +64,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
     folder = Path(args.out)
     if args.headings is not None:
         return _cmd_heading_maps(args, scenario, spec, folder)
+    if args.reference_out is not None:
+        raise NogoError("--reference-out applies to a map over --headings")
     bar = ProgressBar("map", "start")
     try:
         with make_executor(args.executor, args.workers, args.address) as executor:
@@ -87,15 +93,16 @@ def _cmd_heading_maps(args: argparse.Namespace, scenario: Scenario, spec: MapSpe
 
     try:
         with make_executor(args.executor, args.workers, args.address) as executor:
-            maps = run_heading_maps(scenario, spec, args.headings, folder, executor, on_map=report)
+            maps = run_heading_maps(scenario, spec, args.headings, folder, executor, on_map=report,
+                                    reference_out=args.reference_out)
     except KeyboardInterrupt:
         print(f"\ninterrupted; every heading's map keeps its rows in {folder}: run the same command to resume",
               file=sys.stderr)
         return EXIT_INTERRUPTED
     for k, (result, reference) in enumerate(zip(maps.maps, maps.references)):
-        write_map_figures(scenario, result, folder / f"heading_{k:02d}")
+        write_map_figures(scenario, result, heading_folder(folder, k))
         if reference is not result:
-            write_map_figures(scenario, reference, folder / REFERENCE / f"heading_{k:02d}")
+            write_map_figures(scenario, reference, reference_folder(folder, k, args.reference_out))
     write_summary(maps, folder / "headings.csv")
     save_figure(plot_heading_panels(scenario, maps), folder / "headings.png")
     save_figure(plot_heading_summary(scenario, maps), folder / "headings_summary.png")

@@ -111,9 +111,11 @@ def summarise(heading: float, result: MapResult, reference: MapResult) -> Headin
 
 def run_heading_maps(scenario: Scenario, spec: MapSpec, n_headings: int, out: str | Path | None = None,
                      executor: Executor | None = None,
-                     on_map: Callable[[int, HeadingSummary], None] | None = None) -> HeadingMaps:
+                     on_map: Callable[[int, HeadingSummary], None] | None = None,
+                     reference_out: str | Path | None = None) -> HeadingMaps:
     """The method's map and the vehicle reference's map at each of ``n_headings`` headings (resumed from
-    ``out`` where given); ``on_map(k, summary)`` after each heading."""
+    ``out`` where given); ``on_map(k, summary)`` after each heading. The reference maps are kept in
+    ``reference_out`` (default ``out/vehicle``), which several methods' runs can share."""
     headings = grid_headings(n_headings)
     if spec.heading is not None:
         raise NogoError(f"a map over headings sets each start heading itself: leave heading out (got "
@@ -121,13 +123,13 @@ def run_heading_maps(scenario: Scenario, spec: MapSpec, n_headings: int, out: st
     maps, references, summaries = [], [], []
     for k, h in enumerate(headings):
         one = dataclasses.replace(spec, heading=float(h))
-        result = run_map(scenario, one, _folder(out, spec.method, k), executor)
+        result = run_map(scenario, one, None if out is None else heading_folder(out, k), executor)
         if spec.method == REFERENCE:
             reference = result
         else:
             ref_spec = MapSpec(REFERENCE, spec.extent, spec.spacing, float(h), options=REFERENCE_OPTIONS,
                                center=spec.center)
-            reference = run_map(scenario, ref_spec, _folder(out, REFERENCE, k, sub=True), executor)
+            reference = run_map(scenario, ref_spec, reference_folder(out, k, reference_out), executor)
         maps.append(result)
         references.append(reference)
         summaries.append(summarise(h, result, reference))
@@ -136,11 +138,16 @@ def run_heading_maps(scenario: Scenario, spec: MapSpec, n_headings: int, out: st
     return HeadingMaps(spec, headings, maps, references, summaries)
 
 
-def _folder(out, method: str, k: int, sub: bool = False) -> Path | None:
-    if out is None:
-        return None
-    name = f"heading_{k:02d}"
-    return Path(out) / REFERENCE / name if sub else Path(out) / name
+def heading_folder(out: str | Path, k: int) -> Path:
+    """The folder of heading ``k``'s map."""
+    return Path(out) / f"heading_{k:02d}"
+
+
+def reference_folder(out: str | Path | None, k: int, reference_out: str | Path | None = None) -> Path | None:
+    """The folder of the vehicle reference's map at heading ``k`` (None: not kept)."""
+    if reference_out is not None:
+        return heading_folder(reference_out, k)
+    return None if out is None else heading_folder(Path(out) / REFERENCE, k)
 
 
 def write_summary(maps: HeadingMaps, path: str | Path) -> Path:
@@ -159,4 +166,5 @@ def write_summary(maps: HeadingMaps, path: str | Path) -> Path:
 
 
 __all__ = ["grid_headings", "HeadingSummary", "HeadingMaps", "run_heading_maps", "summarise", "write_summary",
+           "heading_folder", "reference_folder",
            "MAX_HEADINGS", "REFERENCE"]
