@@ -251,6 +251,31 @@ def test_random_headings_share_of_training_and_evaluation_starts():
         TrainConfig(random_headings=0.5)
 
 
+def test_retry_failures_starts_again_where_episodes_failed():
+    s = Scenario()
+    reward = TrainConfig().training_reward
+    env = NoGoVecEnv(s, reward, 16, random_start=True, max_steps=1, retry_failures=1.0)  # every episode times out
+    env.reset()
+    first = np.column_stack([env.pos, env.phi]).copy()
+    env.step_async(np.zeros(16))
+    env.step_wait()
+    assert env.n_failures == 16
+    again = np.column_stack([env.pos, env.phi])
+    assert all(np.any(np.all(np.isclose(first, pose), axis=1)) for pose in again)  # all from the failed ones
+    plain = NoGoVecEnv(s, reward, 16, random_start=True, max_steps=1)
+    same = NoGoVecEnv(s, reward, 16, random_start=True, max_steps=1, retry_failures=0.0)
+    for env in (plain, same):
+        env.reset()
+        env.step_async(np.zeros(16))
+        env.step_wait()
+    assert np.array_equal(plain.pos, same.pos) and same.n_failures == 0  # share 0: as before, bit for bit
+    for bad in (-1.0, 2.0):
+        with pytest.raises(NogoError, match="retry_failures must be a share in"):
+            TrainConfig(agent="general", retry_failures=bad)
+    with pytest.raises(NogoError, match="retry_failures applies to a general agent"):
+        TrainConfig(retry_failures=0.5)
+
+
 def test_resume_continues_the_agents_own_kind(tmp_path):
     from nogo.rl.config import GENERAL, SPECIALISED_STAGE1, next_stage_config, specialised_stage2
     cfg = dataclasses.replace(GENERAL, **TINY)

@@ -81,6 +81,9 @@ class TrainConfig:
     random_headings: float = 0.0
     """General agent: share of training and evaluation starts headed uniformly at random instead of at the
     goal (the observation carries the heading, so one agent learns them all); 0: the paper's rule."""
+    retry_failures: float = 0.0
+    """General agent: share of training starts drawn again from the start poses of recent failed episodes (a
+    curriculum on the agent's own misses); 0: none."""
     n_eval_starts: int = 64
     """General agent: random starts used for evaluation (fixed by the seed)."""
     max_steps: int | None = None
@@ -100,13 +103,14 @@ class TrainConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise NogoError(f"{name} must be a non-negative number, got {value!r}")
-        for name in ("near_zones", "random_headings"):
+        for name in ("near_zones", "random_headings", "retry_failures"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 <= value <= 1):
                 raise NogoError(f"{name} must be a share in [0, 1], got {value!r}")
-        if self.random_headings > 0 and self.agent != "general":
-            raise NogoError("random_headings applies to a general agent (random starts); a specialised agent "
-                            "starts from the scenario's start with its start_heading")
+        for name in ("random_headings", "retry_failures"):
+            if getattr(self, name) > 0 and self.agent != "general":
+                raise NogoError(f"{name} applies to a general agent (random starts); a specialised agent "
+                                "starts from the scenario's start with its start_heading")
         if not 0 < self.gamma < 1:
             raise NogoError(f"gamma must lie in (0, 1), got {self.gamma}")
 

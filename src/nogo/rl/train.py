@@ -40,7 +40,8 @@ def episode_length(scenario: Scenario, config: TrainConfig) -> int:
 def make_env(scenario: Scenario, config: TrainConfig, stage: int) -> NoGoVecEnv:
     return NoGoVecEnv(scenario, config.training_reward, config.n_envs, config.agent == "general",
                       episode_length(scenario, config), seed=config.seed + 1000 * stage,
-                      near_zones=config.near_zones, random_headings=config.random_headings)
+                      near_zones=config.near_zones, random_headings=config.random_headings,
+                      retry_failures=config.retry_failures)
 
 
 def make_noise(config: TrainConfig, max_turn: float):

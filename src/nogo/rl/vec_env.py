@@ -15,17 +15,25 @@ from nogo.envs.reward import RewardConfig, step_reward
 from nogo.scenario import Scenario
 from nogo.vehicle import sample_headings, sample_starts, scale_observation, step_vehicle
 
+RETRY_POOL = 2000
+"""Start poses of recent failed episodes kept for ``retry_failures``."""
+
+
 class NoGoVecEnv(VecEnv):
     """``n_envs`` NoGo episodes at once; fixed start (specialised agent) or random starts (general agent, with
-    ``near_zones`` of them in a ring round the zones and ``random_headings`` of them headed anywhere)."""
+    ``near_zones`` of them in a ring round the zones, ``random_headings`` of them headed anywhere and
+    ``retry_failures`` of them started again where a recent episode failed)."""
 
     def __init__(self, scenario: Scenario, reward: RewardConfig, n_envs: int = 8, random_start: bool = False,
                  max_steps: int | None = None, seed: int = 0, near_zones: float = 0.0,
-                 random_headings: float = 0.0):
+                 random_headings: float = 0.0, retry_failures: float = 0.0):
         self.scenario, self.reward = scenario, reward
         self.random_start = random_start
         self.near_zones = near_zones
         self.random_headings = random_headings
+        self.retry_failures = retry_failures
+        self.failures = np.zeros((RETRY_POOL, 3))  # (x, y, phi) of the starts of recent failed episodes
+        self.n_failures = 0
         self.max_steps = max_steps or scenario.max_steps
         self.rng = np.random.default_rng(seed)
         self.vehicle = step_vehicle(scenario)
@@ -35,6 +43,7 @@ class NoGoVecEnv(VecEnv):
         super().__init__(n_envs, obs_space, act_space)
         self.pos = np.zeros((n_envs, 2))
         self.phi = np.zeros(n_envs)
+        self.start_pose = np.zeros((n_envs, 3))
         self.steps = np.zeros(n_envs, dtype=int)
         self.returns = np.zeros(n_envs)
         self._actions = np.zeros(n_envs)
@@ -60,6 +69,8 @@ class NoGoVecEnv(VecEnv):
         obs = self._obs()
         infos = [{} for _ in range(self.num_envs)]
         ended = np.flatnonzero(done)
+        if self.retry_failures > 0:
+            self._remember(self.start_pose[ended[code[ended] != 2]])
         for i in ended:
             infos[i] = {"terminal_observation": obs[i].copy(), "TimeLimit.truncated": bool(truncated[i]),
                         "is_success": bool(code[i] == 2),
@@ -94,10 +105,22 @@ class NoGoVecEnv(VecEnv):
             starts = sample_starts(self.scenario, self.rng, len(idx), self.near_zones)
         else:
             starts = np.tile(np.asarray(self.scenario.start, dtype=float), (len(idx), 1))
+        phi = sample_headings(self.scenario, self.rng, starts, self.random_headings)
+        if self.retry_failures > 0 and self.random_start and self.n_failures:
+            again = np.flatnonzero(self.rng.uniform(size=len(idx)) < self.retry_failures)
+            pick = self.failures[self.rng.integers(min(self.n_failures, RETRY_POOL), size=len(again))]
+            starts[again], phi[again] = pick[:, :2], pick[:, 2]
         self.pos[idx] = starts
-        self.phi[idx] = sample_headings(self.scenario, self.rng, starts, self.random_headings)
+        self.phi[idx] = phi
+        self.start_pose[idx] = np.column_stack([starts, phi])
         self.steps[idx] = 0
         self.returns[idx] = 0.0
+
+    def _remember(self, poses: np.ndarray) -> None:
+        """Keep the start poses of failed episodes, the newest RETRY_POOL of them."""
+        for pose in poses:
+            self.failures[self.n_failures % RETRY_POOL] = pose
+            self.n_failures += 1
 
     def _obs(self) -> np.ndarray:
         return scale_observation(self.scenario, self.pos, self.phi)

@@ -1,0 +1,85 @@
+"""General agents trained over random start headings (issue 11, item 2), mapped over the grid x N headings
+against the step vehicle's feasible set at each heading.
+
+For each share of random headings in training (``--shares``; 0 is the paper's rule, heading at the goal) and
+each seed, a general agent is trained as ``nogo reproduce --quick`` trains one (the GENERAL preset, 80,000
+steps) with ``random_headings`` = that share, then mapped over the 51 x 51 grid at N headings (``nogo map
+--headings N``); the vehicle's maps (classes only) are computed once and shared. Also the map with the
+heading at the goal (the paper's rule), against the vehicle's feasible set there.
+
+Prints per agent: training seconds, the share of the vehicle-feasible (start, heading) pairs reached, the
+worst heading's share, the share at the goal heading; then the share per heading.
+Usage: .venv/bin/python benchmarks/bench_headings.py [--scenario paper] [--shares 0 0.5 1] [--seeds 0]
+       [--headings 16] [--budget 80000] [--out /tmp/nogo_headings]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from nogo.maps.feasibility import MapSpec, run_map
+from nogo.maps.headings import grid_headings, run_heading_maps
+from nogo.rl.config import new_agent_config
+from nogo.rl.train import train
+from nogo.scenario import builtin_scenario, load_scenario
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="paper")
+    ap.add_argument("--shares", type=float, nargs="+", default=[0.0, 0.5, 1.0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0])
+    ap.add_argument("--headings", type=int, default=16)
+    ap.add_argument("--budget", type=int, default=80_000)
+    ap.add_argument("--out", default="/tmp/nogo_headings")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    s = load_scenario(args.scenario) if args.scenario.endswith(".toml") else builtin_scenario(args.scenario)
+    out = Path(args.out) / s.name
+    t0 = time.perf_counter()
+    vehicle = run_heading_maps(s, MapSpec("vehicle", options={"classes_only": True}), args.headings,
+                               out / "vehicle")
+    at_goal = run_map(s, MapSpec("vehicle", options={"classes_only": True}), out / "vehicle_goal")
+    print(f"vehicle maps: {args.headings} headings + the goal rule, {time.perf_counter() - t0:.0f} s; feasible "
+          f"{vehicle.feasible} of {sum(m.starts for m in vehicle.summaries)} (start, heading) pairs, unknown "
+          f"{sum(m.unknown for m in vehicle.summaries)}", flush=True)
+    goal_feasible = {(r.ix, r.iy) for r in at_goal.rows if r.class_ == "feasible"}
+    print(f"{'share':>5} {'seed':>4} {'train s':>7} {'all pairs':>9} {'worst':>7} {'at goal':>7}")
+    per_heading, overall = {}, {}
+    for share in args.shares:
+        for seed in args.seeds:
+            path = out / f"general_rh{share:g}_seed{seed}.zip"
+            t0 = time.perf_counter()
+            if not path.is_file():
+                train(s, new_agent_config("general", budget_steps=args.budget, seed=seed, random_headings=share),
+                      path)
+            seconds = time.perf_counter() - t0
+            spec = MapSpec("ddpg", options={"agent": str(path)})
+            maps = run_heading_maps(s, spec, args.headings, out / f"map_rh{share:g}_seed{seed}",
+                                    reference_out=out / "vehicle")
+            goal = run_map(s, spec)
+            reached = {(r.ix, r.iy) for r in goal.rows if r.success}
+            shares = [m.share for m in maps.summaries]
+            per_heading[(share, seed)] = shares
+            overall[(share, seed)] = maps.share
+            print(f"{share:5.2f} {seed:4d} {seconds:7.0f} {maps.share * 100:8.2f}% {min(shares) * 100:6.2f}% "
+                  f"{len(reached & goal_feasible) / len(goal_feasible) * 100:6.2f}%", flush=True)
+    print("\nshare of the vehicle-feasible starts reached, per start heading (degrees)")
+    degrees = [f"{math.degrees(h):6.1f}" for h in grid_headings(args.headings)]
+    print(f"{'share':>5} {'seed':>4} " + " ".join(degrees))
+    for (share, seed), shares in per_heading.items():
+        print(f"{share:5.2f} {seed:4d} " + " ".join(f"{v * 100:6.1f}" for v in shares))
+    if len(args.seeds) > 1:
+        for share in args.shares:
+            v = np.array([overall[(share, k)] for k in args.seeds]) * 100
+            print(f"share {share:g} over seeds {args.seeds}: all pairs {v.mean():.2f} % (min {v.min():.2f}, "
+                  f"max {v.max():.2f})")
+
+if __name__ == "__main__":
+    main()
