@@ -358,6 +358,12 @@ def test_crafted_agent_files_are_refused_with_one_clear_error(tiny_agent, tmp_pa
     _rewrite(tiny_agent.path, tmp_path / "noalgo.zip", {"nogo.json": json.dumps(meta)})
     with pytest.raises(NogoError, match="lacks algo"):
         load_agent(tmp_path / "noalgo.zip")
+    older = json.loads(zipfile.ZipFile(tiny_agent.path).read("nogo.json"))
+    for key in ("until_steps_over_optimum", "random_headings", "retry_failures"):  # fields added since 0.1
+        del older["config"][key]
+    _rewrite(tiny_agent.path, tmp_path / "older.zip", {"nogo.json": json.dumps(older)})
+    cfg = read_info(tmp_path / "older.zip").train_config
+    assert (cfg.until_steps_over_optimum, cfg.random_headings, cfg.retry_failures) == (None, 0.0, 0.0)
     _rewrite(tiny_agent.path, tmp_path / "latin1.zip", {"nogo.json": b'{"scenario": "caf\xe9"}'})
     with pytest.raises(NogoError, match="not a readable nogo agent"):
         load_agent(tmp_path / "latin1.zip")

@@ -257,12 +257,17 @@ class Stage:
         return cls(**d)
 
 
+ADDED_LATER: dict[str, Any] = {"until_steps_over_optimum": None, "random_headings": 0.0, "retry_failures": 0.0}
+"""Fields newer than some agent files, with the value that means what those files did (no such rule, no
+random headings, no retries); any other missing field is refused."""
+
+
 def config_from_dict(data: dict[str, Any]) -> TrainConfig:
     """A TrainConfig from :func:`dataclasses.asdict` output (as saved in an agent file); every field must be
     there (a missing one would silently take today's default)."""
     if not isinstance(data, dict):
         raise NogoError(f"the training config must be a table, got {type(data).__name__}")
-    data = {"until_steps_over_optimum": None, **data}  # an agent file older than this field had no such rule
+    data = {**ADDED_LATER, **data}
     missing = [f.name for f in dataclasses.fields(TrainConfig) if f.name not in data]
     if missing:
         raise NogoError(f"the training config lacks {', '.join(missing)}")
