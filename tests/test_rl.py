@@ -276,6 +276,24 @@ def test_retry_failures_starts_again_where_episodes_failed():
         TrainConfig(retry_failures=0.5)
 
 
+def test_resume_applies_the_learner_settings_it_changes(tmp_path):
+    """gamma, tau, batch size, gradient steps and warm-up given on resume reach the learner (SB3 would keep
+    the saved ones); what the networks or the buffer fix is refused."""
+    cfg = TrainConfig(seed=2, **TINY)
+    agent = train(Scenario(), cfg, tmp_path / "a.zip")
+    assert (agent.model.gamma, agent.model.batch_size) == (0.9, 64)
+    more = resume(agent.path, out=tmp_path / "b.zip", budget_steps=160, gamma=0.95, tau=0.01, batch_size=32,
+                  env_steps_per_update=4, learning_starts=0)
+    model = more.model
+    assert (model.gamma, model.tau, model.batch_size, model.gradient_steps, model.learning_starts) == \
+        (0.95, 0.01, 32, 2, 0)
+    assert more.info.stages[-1].config.gamma == 0.95
+    resume(agent.path, out=tmp_path / "c.zip", budget_steps=160, net_arch=[64, 64])  # the same shape: fine
+    for name, value in (("net_arch", (16,)), ("n_envs", 4), ("buffer_size", 1000)):
+        with pytest.raises(NogoError, match=f"a resumed agent keeps its {name}"):
+            resume(agent.path, out=tmp_path / "d.zip", **{name: value})
+
+
 def test_resume_continues_the_agents_own_kind(tmp_path):
     from nogo.rl.config import GENERAL, SPECIALISED_STAGE1, next_stage_config, specialised_stage2
     cfg = dataclasses.replace(GENERAL, **TINY)

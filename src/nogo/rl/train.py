@@ -28,8 +28,9 @@ from nogo.rl.vec_env import NoGoVecEnv
 from nogo.scenario import Scenario
 from nogo.vehicle import initial_headings, sample_headings, sample_starts
 
-FIXED_ON_RESUME = ("agent", "algo")
-"""Settings a resumed agent cannot change: its kind and its algorithm are in its networks."""
+FIXED_ON_RESUME = ("agent", "algo", "net_arch", "n_envs", "buffer_size")
+"""Settings a resumed agent cannot change: its kind, algorithm and network shapes are in its networks, the
+number of environments and the capacity in its replay buffer."""
 
 
 def episode_length(scenario: Scenario, config: TrainConfig) -> int:
@@ -54,14 +55,18 @@ def make_noise(config: TrainConfig, max_turn: float):
     return NormalActionNoise(np.zeros(1), sigma)
 
 
+def learner_settings(config: TrainConfig) -> dict[str, Any]:
+    """The learner's settings that a resumed stage may change (set on the model as attributes)."""
+    return dict(learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
+                gamma=config.gamma, gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)))
+
+
 def make_model(config: TrainConfig, env: NoGoVecEnv):
     algo = algorithm_class(config.algo)
     kwargs: dict[str, Any] = dict(
-        learning_rate=config.learning_rate, buffer_size=config.buffer_size,
-        learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
-        gamma=config.gamma, train_freq=(1, "step"),
-        gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)),
-        policy_kwargs={"net_arch": list(config.net_arch)}, seed=config.seed, device="cpu", verbose=0)
+        learning_rate=config.learning_rate, buffer_size=config.buffer_size, train_freq=(1, "step"),
+        policy_kwargs={"net_arch": list(config.net_arch)}, seed=config.seed, device="cpu", verbose=0,
+        **learner_settings(config))
     if config.algo != "sac":
         kwargs["action_noise"] = make_noise(config, env.scenario.max_turn)
     return algo("MlpPolicy", env, **kwargs)
@@ -233,7 +238,8 @@ def resume(path: str | Path, out: str | Path | None = None, progress: bool = Fal
     info = read_info(path)
     previous = info.train_config
     for name in FIXED_ON_RESUME:
-        if name in changes and changes[name] != getattr(previous, name):
+        asked = tuple(changes[name]) if isinstance(changes.get(name), list) else changes.get(name)
+        if name in changes and asked != getattr(previous, name):
             raise NogoError(f"a resumed agent keeps its {name} ({getattr(previous, name)!r}); "
                             f"train a new agent for {name} {changes[name]!r}")
     out = check_destination(out or path)
@@ -246,6 +252,8 @@ def resume(path: str | Path, out: str | Path | None = None, progress: bool = Fal
         agent.model.load_replay_buffer(buffer_path(Path(path)))
     if config.algo != "sac":
         agent.model.action_noise = make_noise(config, scenario.max_turn)
+    for name, value in learner_settings(config).items():  # SB3 keeps the values it was saved with otherwise
+        setattr(agent.model, name, value)
     agent.model.learning_rate = config.learning_rate
     agent.model._setup_lr_schedule()  # SB3 keeps the schedule it was saved with otherwise
     agent.model.set_random_seed(config.seed + 1000 * len(info.stages))
