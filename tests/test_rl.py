@@ -393,7 +393,7 @@ def test_crafted_agent_files_are_refused_with_one_clear_error(tiny_agent, tmp_pa
 
 def test_stopping_rules_count_steps_over_the_proven_optimum():
     stage2 = specialised_stage2(SPECIALISED_STAGE1)
-    assert SPECIALISED_STAGE1.until_reward is None and SPECIALISED_STAGE1.until_steps_over_optimum == 2
+    assert SPECIALISED_STAGE1.until_reward is None and SPECIALISED_STAGE1.until_steps_over_optimum == 0
     assert stage2.until_reward is None and stage2.until_travel_time is None and stage2.until_steps_over_optimum == 0
     assert fewest_steps(Scenario(), np.array([[400.0, 400.0]]), stage2).tolist() == [21.0]  # proven optimum
 
@@ -401,7 +401,9 @@ def test_stopping_rules_count_steps_over_the_proven_optimum():
         return Evaluation(ret, success, 5.5, 0, over)
     assert met(ev(1.0, 0.0), stage2) and not met(ev(1.0, 1.0), stage2) and not met(ev(0.9, 0.0), stage2)
     assert not met(ev(1.0, math.nan), stage2)  # no path known: never met
-    assert met(ev(1.0, 2.0), SPECIALISED_STAGE1) and not met(ev(1.0, 3.0), SPECIALISED_STAGE1)
+    assert met(ev(1.0, 0.0), SPECIALISED_STAGE1) and not met(ev(1.0, 1.0), SPECIALISED_STAGE1)
+    within_two = dataclasses.replace(SPECIALISED_STAGE1, until_steps_over_optimum=2)
+    assert met(ev(1.0, 2.0), within_two) and not met(ev(1.0, 3.0), within_two)
     both = dataclasses.replace(stage2, until_reward=9000.0)
     assert met(ev(1.0, 0.0, 9500.0), both) and not met(ev(1.0, 0.0, 8000.0), both)
     fixed = TrainConfig(agent="general")

@@ -130,12 +130,14 @@ class TrainConfig:
                        scale=(1 - self.gamma) / base.w1)
 
 
-SPECIALISED_STAGE1 = TrainConfig(agent="specialised", noise_deg=5.0, until_steps_over_optimum=2, budget_steps=60_000)
-"""A new specialised agent: the paper's first stage, 5 degrees of noise until success within two steps of the
-step vehicle's optimum (the paper's 5.75 s: 23 steps, the optimum 21 + 2). The paper's rule is a return of
-12,000; but a shorter path earns *less* return here (fewer steps in the attractive field near the goal: 12,194
-along the exact path, about 10,000 along a 22-step rollout), so a return threshold fights the travel time
-and is not used: the steps decide, on any scenario."""
+SPECIALISED_STAGE1 = TrainConfig(agent="specialised", noise_deg=5.0, until_steps_over_optimum=0, budget_steps=60_000)
+"""A new specialised agent: the paper's first stage, 5 degrees of noise until success at the step vehicle's
+proven optimum (21 steps from the paper's start); the second stage (1 degree) goes on where the first ends
+above it. Stopping the first stage within two steps of the optimum (the paper's 5.75 s: 23 steps) left 3 of
+seeds 0-4 at 22 steps after both stages; going on to the optimum in the first stage, 4 of 5 reach it
+(BENCHMARKS.md). The paper's rule is a return of 12,000; but a shorter path earns *less* return here (fewer
+steps in the attractive field near the goal: 12,194 along the exact path, about 10,000 along a 22-step
+rollout), so a return threshold fights the travel time and is not used: the steps decide, on any scenario."""
 
 GENERAL = TrainConfig(agent="general", noise_deg=5.0, until_reward=None, until_travel_time=None,
                       budget_steps=150_000, learning_rate=5e-4, near_zones=0.8)
