@@ -128,7 +128,7 @@ def test_train_plan_and_plot_episode_with_a_tiny_agent(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     out = tmp_path / "a.zip"
     assert main(["train", "--agent", "specialised", "--budget-steps", "400", "--seed", "1", "--no-progress",
-                 "--out", str(out)]) == 0
+                 "--until-steps-over-optimum", "2", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "agent saved to" in text and "stage 1: stopped on budget after 400 env steps" in text
     assert "stop rule: success >= 1, at most 2 steps over the fewest" in text
