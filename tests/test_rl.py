@@ -276,6 +276,7 @@ def test_retry_failures_starts_again_where_episodes_failed():
         TrainConfig(retry_failures=0.5)
 
 
+@pytest.mark.slow
 def test_resume_applies_the_learner_settings_it_changes(tmp_path):
     """gamma, tau, batch size, gradient steps and warm-up given on resume reach the learner (SB3 would keep
     the saved ones); what the networks or the buffer fix is refused."""
