@@ -37,7 +37,7 @@ def main() -> None:
         t0 = time.perf_counter()
         path = out / f"{name}_seed{args.seed}.zip"
         if not path.is_file():
-            train(s, new_agent_config("general", s, budget_steps=args.budget, seed=args.seed), path)
+            train(s, new_agent_config("general", budget_steps=args.budget, seed=args.seed), path)
         seconds = time.perf_counter() - t0
         agent = run_map(s, MapSpec("ddpg", options={"agent": str(path)}))
         vehicle = run_map(s, MapSpec("vehicle"))

@@ -57,8 +57,8 @@ def main() -> None:
             path = out / f"general_rh{share:g}_seed{seed}.zip"
             t0 = time.perf_counter()
             if not path.is_file():
-                train(s, new_agent_config("general", s, budget_steps=args.budget, seed=seed,
-                                          random_headings=share), path)
+                train(s, new_agent_config("general", budget_steps=args.budget, seed=seed, random_headings=share),
+                      path)
             seconds = time.perf_counter() - t0
             spec = MapSpec("ddpg", options={"agent": str(path)})
             maps = run_heading_maps(s, spec, args.headings, out / f"map_rh{share:g}_seed{seed}",

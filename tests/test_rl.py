@@ -295,16 +295,6 @@ def test_resume_applies_the_learner_settings_it_changes(tmp_path):
             resume(agent.path, out=tmp_path / "d.zip", **{name: value})
 
 
-def test_a_general_agent_among_several_zones_gets_wider_networks():
-    from nogo.rl.config import GENERAL, ZONES_NET_ARCH, general_preset, new_agent_config
-    zones = builtin_scenario("three_zones")
-    assert general_preset(zones) == dataclasses.replace(GENERAL, net_arch=ZONES_NET_ARCH)
-    assert general_preset(Scenario()) == general_preset() == GENERAL  # one zone: the paper's small networks
-    assert new_agent_config("general", zones, seed=3).net_arch == ZONES_NET_ARCH
-    assert new_agent_config("general", zones, net_arch=(32,)).net_arch == (32,)  # a change given wins
-    assert new_agent_config("specialised", zones) == SPECIALISED_STAGE1
-
-
 def test_resume_continues_the_agents_own_kind(tmp_path):
     from nogo.rl.config import GENERAL, SPECIALISED_STAGE1, next_stage_config, specialised_stage2
     cfg = dataclasses.replace(GENERAL, **TINY)

@@ -14,7 +14,6 @@ from typing import Any, Literal
 
 from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
-from nogo.scenario import Scenario
 
 ALGOS = ("ddpg", "td3", "sac")
 """Stable-Baselines3 algorithms an agent can be trained with (the paper's is DDPG)."""
@@ -146,7 +145,7 @@ GENERAL = TrainConfig(agent="general", noise_deg=5.0, until_reward=None, until_t
 the training starts in a ring three steps wide around a random zone, where starting headed into a zone is
 hardest. Share of the step vehicle's feasible starts reached (80,000 steps, seed 0): 30 % in the ring gave
 99.6 % on the paper's grid but 96.8-99.0 % on the built-ins with several zones; 80 % gives 99.8 % on the paper's
-and 98.6-99.8 % on those (BENCHMARKS.md), 99.2-99.95 % with the wider networks of :func:`general_preset`."""
+and 98.6-99.8 % on those (BENCHMARKS.md)."""
 
 
 def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
@@ -158,27 +157,11 @@ def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
                    budget_steps=60_000, learning_rate=3e-4, eval_every=1000)
 
 
-ZONES_NET_ARCH = (256, 256)
-"""Hidden layers of a general agent's networks among several zones. Its misses with 64 x 64 are starts one
-to three steps from a zone heading into it, where the first turns must be at the limit at once; wider
-networks resolve them: share of the vehicle-feasible starts, 80,000 steps, seed 0, 64 x 64 -> 256 x 256:
-goal_behind 98.6 -> 99.2 %, narrow_gap 99.0 -> 99.7 %, separate 99.2 -> 99.5 %, three_zones 99.8 -> 99.95 %, at
-about three times the training time (BENCHMARKS.md). One zone keeps the paper's small networks."""
-
-
-def general_preset(scenario: Scenario | None = None) -> TrainConfig:
-    """:data:`GENERAL`, with :data:`ZONES_NET_ARCH` networks where ``scenario`` has several zones."""
-    if scenario is not None and len(scenario.zones) > 1:
-        return replace(GENERAL, net_arch=ZONES_NET_ARCH)
-    return GENERAL
-
-
-def new_agent_config(agent: str = "specialised", scenario: Scenario | None = None, **changes: Any) -> TrainConfig:
-    """The preset of a new agent of kind ``agent`` (for a general agent, of ``scenario``: see
-    :func:`general_preset`) with ``changes`` applied."""
+def new_agent_config(agent: str = "specialised", **changes: Any) -> TrainConfig:
+    """The preset of a new agent of kind ``agent`` with ``changes`` applied."""
     if agent not in AGENT_KINDS:
         raise NogoError(f"agent must be one of {AGENT_KINDS}, got {agent!r}")
-    return replace(SPECIALISED_STAGE1 if agent == "specialised" else general_preset(scenario), **changes)
+    return replace(SPECIALISED_STAGE1 if agent == "specialised" else GENERAL, **changes)
 
 
 def next_stage_config(stages: list[Stage], **changes: Any) -> TrainConfig:
