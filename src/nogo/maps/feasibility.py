@@ -224,12 +224,12 @@ class _PlanJob:
         if self.heading is not None:  # the map's heading rule replaces the scenario's
             s = dataclasses.replace(s, start_heading=None if self.heading == GOAL_HEADING else self.heading)
         starts = np.array([start for start, _ in chunk], dtype=float)
-        headings = None  # each planner starts as the scenario says (nogo.vehicle.initial_headings)
-        plans = plan_many(s, starts, self.method, headings=headings, **self.options)
-        best = self._optimum(s, starts, headings, plans) / s.speed
+        # every planner starts as the scenario says (nogo.vehicle.initial_headings)
+        plans = plan_many(s, starts, self.method, **self.options)
+        best = self._optimum(s, starts, plans) / s.speed
         return [_row(ij, start, p, b) for (start, ij), p, b in zip(chunk, plans, best)]
 
-    def _optimum(self, s: Scenario, starts: np.ndarray, headings, plans: list[Plan]) -> np.ndarray:
+    def _optimum(self, s: Scenario, starts: np.ndarray, plans: list[Plan]) -> np.ndarray:
         """The exact shortest length of each start's own vehicle: to the neighbourhood for a rollout; for the
         exact and PS planners, of the vehicle and end their options name (the exact plans themselves, for the
         exact planner)."""
@@ -238,7 +238,7 @@ class _PlanJob:
         target = PathTarget(**{k: self.options[k] for k in ("vehicle", "to") if k in self.options})
         if target.is_default:
             return exact_lengths(s, starts)
-        exact = plans if self.method == "exact" else plan_many(s, starts, "exact", headings=headings,
+        exact = plans if self.method == "exact" else plan_many(s, starts, "exact",
                                                                 vehicle=target.vehicle, to=target.to)
         return np.array([p.length if p.reason != "unreachable" else math.inf for p in exact])
 

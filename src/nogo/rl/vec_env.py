@@ -118,9 +118,9 @@ class NoGoVecEnv(VecEnv):
 
     def _remember(self, poses: np.ndarray) -> None:
         """Keep the start poses of failed episodes, the newest RETRY_POOL of them."""
-        for pose in poses:
-            self.failures[self.n_failures % RETRY_POOL] = pose
-            self.n_failures += 1
+        poses = poses[-RETRY_POOL:]
+        self.failures[(self.n_failures + np.arange(len(poses))) % RETRY_POOL] = poses
+        self.n_failures += len(poses)
 
     def _obs(self) -> np.ndarray:
         return scale_observation(self.scenario, self.pos, self.phi)
