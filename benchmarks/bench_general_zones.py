@@ -1,11 +1,12 @@
 """General DDPG agents on every built-in scenario with several zones (issue 13's target: the agent reaches at
 least 99 % of the starts the step vehicle's reference calls feasible), trained as `nogo reproduce --quick`
 trains them (the GENERAL preset, 80,000 steps), seed 0; then the agent's map and the vehicle's map over the
-51 x 51 grid (heading at the goal).
+51 x 51 grid (heading at the goal; the vehicle's classes only, saved beside the agents and reused).
 
 Prints per scenario: training seconds, grid share reached, vehicle-feasible starts, share of them reached,
 and starts the agent reaches that the vehicle reference does not call feasible (should be none).
-Usage: .venv/bin/python benchmarks/bench_general_zones.py [--budget 80000] [--seed 0] [--out /tmp/gen]
+Usage: .venv/bin/python benchmarks/bench_general_zones.py [--budget 80000] [--seed 0] [--observation zones]
+       [--scenarios NAME ...] [--out /tmp/gen]
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="/tmp/nogo_general_zones")
     ap.add_argument("--scenarios", nargs="*", default=None)
+    ap.add_argument("--observation", default=None, help="the agents' observation layout (default: the preset's)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     out = Path(args.out)
@@ -35,12 +37,14 @@ def main() -> None:
     for name in args.scenarios or [n for n in builtin_names() if len(builtin_scenario(n).zones) > 1]:
         s = builtin_scenario(name)
         t0 = time.perf_counter()
-        path = out / f"{name}_seed{args.seed}.zip"
+        tag = "" if args.observation is None else f"_{args.observation}"
+        path = out / f"{name}_seed{args.seed}{tag}.zip"
+        changes = {} if args.observation is None else {"observation": args.observation}
         if not path.is_file():
-            train(s, new_agent_config("general", budget_steps=args.budget, seed=args.seed), path)
+            train(s, new_agent_config("general", budget_steps=args.budget, seed=args.seed, **changes), path)
         seconds = time.perf_counter() - t0
         agent = run_map(s, MapSpec("ddpg", options={"agent": str(path)}))
-        vehicle = run_map(s, MapSpec("vehicle"))
+        vehicle = run_map(s, MapSpec("vehicle", options={"classes_only": True}), out / f"vehicle_{name}")
         feasible = {(r.ix, r.iy) for r in vehicle.rows if r.class_ == "feasible"}
         reached = {(r.ix, r.iy) for r in agent.rows if r.success}
         print(f"{name:12} {seconds:7.0f} {agent.success_rate * 100:5.1f}% {len(feasible):8d} "

@@ -10,7 +10,7 @@ heading at the goal (the paper's rule), against the vehicle's feasible set there
 Prints per agent: training seconds, the share of the vehicle-feasible (start, heading) pairs reached, the
 worst heading's share, the share at the goal heading; then the share per heading.
 Usage: .venv/bin/python benchmarks/bench_headings.py [--scenario paper] [--shares 0 0.5 1] [--seeds 0]
-       [--headings 16] [--budget 80000] [--out /tmp/nogo_headings]
+       [--headings 16] [--budget 80000] [--observation state] [--action-search 0] [--out /tmp/nogo_headings]
 """
 
 from __future__ import annotations
@@ -37,6 +37,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--headings", type=int, default=16)
     ap.add_argument("--budget", type=int, default=80_000)
+    ap.add_argument("--observation", default="state", help="the agents' observation layout")
+    ap.add_argument("--action-search", type=int, default=0, help="the agents' action search (0: none)")
     ap.add_argument("--out", default="/tmp/nogo_headings")
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -54,14 +56,16 @@ def main() -> None:
     per_heading, overall = {}, {}
     for share in args.shares:
         for seed in args.seeds:
-            path = out / f"general_rh{share:g}_seed{seed}.zip"
+            tag = (f"rh{share:g}_seed{seed}" + ("" if args.observation == "state" else f"_{args.observation}")
+                   + (f"_as{args.action_search}" if args.action_search else ""))
+            path = out / f"general_{tag}.zip"
             t0 = time.perf_counter()
             if not path.is_file():
-                train(s, new_agent_config("general", budget_steps=args.budget, seed=seed, random_headings=share),
-                      path)
+                train(s, new_agent_config("general", budget_steps=args.budget, seed=seed, random_headings=share,
+                                         observation=args.observation, action_search=args.action_search), path)
             seconds = time.perf_counter() - t0
             spec = MapSpec("ddpg", options={"agent": str(path)})
-            maps = run_heading_maps(s, spec, args.headings, out / f"map_rh{share:g}_seed{seed}",
+            maps = run_heading_maps(s, spec, args.headings, out / f"map_{tag}",
                                     reference_out=out / "vehicle")
             goal = run_map(s, spec)
             reached = {(r.ix, r.iy) for r in goal.rows if r.success}

@@ -82,6 +82,26 @@ def test_numpy_policy_matches_sb3(tiny_agent):
     assert NumpyPolicy.from_sb3(tiny_agent.model)(obs) == pytest.approx(sb3[:, 0], abs=1e-5)
 
 
+def test_an_agent_observing_zones_trains_saves_and_plans_in_its_layout(tmp_path):
+    from nogo.rl.observation import observe
+
+    s = builtin_scenario("three_zones")
+    agent = train(s, TrainConfig(agent="general", seed=3, observation="zones", **TINY), tmp_path / "z.zip")
+    info = read_info(agent.path)
+    assert info.config["observation"] == "zones" and "per zone" in info.observation_layout
+    loaded = load_agent(agent.path, s)
+    assert loaded.policy.observation == "zones" and loaded.policy.n_inputs == 15
+    rng = np.random.default_rng(0)
+    pos, phi = sample_starts(s, rng, 40), rng.uniform(-3, 3, 40)
+    obs = observe(s, pos, phi, "zones")
+    sb3, _ = loaded.model.predict(obs, deterministic=True)
+    assert loaded.policy(obs) == pytest.approx(sb3[:, 0], abs=1e-5)
+    p = plan(s, "ddpg", agent=agent.path)
+    assert p.points.shape[1] == 2 and len(p.points) >= 2
+    with pytest.raises(NogoError, match="keeps its observation"):
+        resume(agent.path, out=tmp_path / "again.zip", observation="state")
+
+
 def test_batched_rollout_equals_one_by_one_env_rollouts(tiny_agent):
     s = Scenario()
     rng = np.random.default_rng(5)

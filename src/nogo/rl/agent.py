@@ -13,6 +13,7 @@ from typing import Any
 from nogo.errors import NogoError
 from nogo.result import jsonable
 from nogo.rl.config import Stage, TrainConfig, algorithm_class, config_from_dict
+from nogo.rl.observation import LAYOUTS
 from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario, scenario_from_dict
 from nogo.vehicle import OBSERVATION_LAYOUT
@@ -85,7 +86,7 @@ def _legacy_stage(stage: dict[str, Any], config: dict[str, Any]) -> dict[str, An
 def make_info(scenario: Scenario, config: TrainConfig) -> AgentInfo:
     cfg = dataclasses.asdict(config)
     return AgentInfo(scenario.to_dict(), cfg, dataclasses.asdict(config.training_reward),
-                     nogo_version=__version__)
+                     observation_layout=LAYOUTS[config.observation], nogo_version=__version__)
 
 
 @dataclass
@@ -103,7 +104,7 @@ class Agent:
         key = getattr(self.model, "num_timesteps", None)
         cached = self.__dict__.get("_policy")
         if cached is None or cached[0] != key:
-            cached = (key, NumpyPolicy.from_sb3(self.model))
+            cached = (key, NumpyPolicy.from_sb3(self.model, self.info.train_config.observation))
             self.__dict__["_policy"] = cached
         return cached[1]
 

@@ -14,6 +14,7 @@ from typing import Any, Literal
 
 from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
+from nogo.rl.observation import check_observation
 
 ALGOS = ("ddpg", "td3", "sac")
 """Stable-Baselines3 algorithms an agent can be trained with (the paper's is DDPG)."""
@@ -84,6 +85,13 @@ class TrainConfig:
     retry_failures: float = 0.0
     """General agent: share of training starts drawn again from the start poses of recent failed episodes (a
     curriculum on the agent's own misses); 0: none."""
+    observation: Literal["state", "zones"] = "state"
+    """What the networks see (:mod:`nogo.rl.observation`): ``state``, the paper's scaled [x, y, phi]; or
+    ``zones``, that and the goal's and every zone's distance and bearing from the vehicle."""
+    action_search: int = 0
+    """Turns, evenly spread over the range, at which the critic is evaluated after each gradient step; where
+    the best beats the actor's own action clearly, the actor is pulled to it (:mod:`nogo.rl.search`: it lets
+    the actor leave the wrong side of a zone). 0: the plain algorithm; not used by SAC."""
     n_eval_starts: int = 64
     """General agent: random starts used for evaluation (fixed by the seed)."""
     max_steps: int | None = None
@@ -97,6 +105,7 @@ class TrainConfig:
             raise NogoError(f"agent must be one of {AGENT_KINDS}, got {self.agent!r}")
         if self.algo not in ALGOS:
             raise NogoError(f"algo must be one of {ALGOS}, got {self.algo!r}")
+        check_observation(self.observation)
         if self.noise not in ("gaussian", "ou"):
             raise NogoError(f"noise must be 'gaussian' or 'ou', got {self.noise!r}")
         for name in ("noise_deg", "learning_rate", "budget_steps", "eval_every", "n_envs", "batch_size"):
@@ -111,6 +120,12 @@ class TrainConfig:
             if getattr(self, name) > 0 and self.agent != "general":
                 raise NogoError(f"{name} applies to a general agent (random starts); a specialised agent "
                                 "starts from the scenario's start with its start_heading")
+        if not (isinstance(self.action_search, int) and not isinstance(self.action_search, bool)
+                and (self.action_search == 0 or self.action_search >= 2)):
+            raise NogoError(f"action_search must be 0 (none) or a whole number of turns >= 2, got "
+                            f"{self.action_search!r}")
+        if self.action_search and self.algo == "sac":
+            raise NogoError("action_search applies to ddpg and td3 (a deterministic actor), not sac")
         if not 0 < self.gamma < 1:
             raise NogoError(f"gamma must lie in (0, 1), got {self.gamma}")
 
@@ -186,8 +201,11 @@ def algorithm_class(name: str):
     """The Stable-Baselines3 class of algorithm ``name`` (imports SB3)."""
     if name not in ALGOS:
         raise NogoError(f"unknown algorithm {name!r}; known: {', '.join(ALGOS)}")
-    import stable_baselines3  # heavy and optional: only when an agent is trained or loaded
-    return getattr(stable_baselines3, name.upper())
+    if name == "sac":
+        from stable_baselines3 import SAC  # heavy and optional: only when an agent is trained or loaded
+        return SAC
+    from nogo.rl import search  # heavy (SB3, torch): only when an agent is trained or loaded
+    return {"ddpg": search.SearchDDPG, "td3": search.SearchTD3}[name]
 
 
 # ---- records of a training run -----------------------------------------------------------------------------
@@ -259,7 +277,8 @@ class Stage:
         return cls(**d)
 
 
-ADDED_LATER: dict[str, Any] = {"until_steps_over_optimum": None, "random_headings": 0.0, "retry_failures": 0.0}
+ADDED_LATER: dict[str, Any] = {"until_steps_over_optimum": None, "random_headings": 0.0, "retry_failures": 0.0,
+                               "observation": "state", "action_search": 0}
 """Fields newer than some agent files, with the value that means what those files did (no such rule, no
 random headings, no retries); any other missing field is refused."""
 

@@ -3,7 +3,7 @@
 Both are written once and used for one start and for thousands alike, so a start's path is bit for bit the
 same alone or in a batch (each output is summed over its inputs in order, no reassociation, no fused
 multiply-add). The rollout repeats, in compiled form, what one step of :mod:`nogo.vehicle` does (the
-observation of :func:`nogo.vehicle.scale_observation`, the clipping, eqs. (6)-(7), the wrap of the heading);
+observation of :mod:`nogo.rl.observation` (computed here, by :func:`observe`, for training too), the clipping, eqs. (6)-(7), the wrap of the heading);
 the events along the path are then decided by the one segment judge, in numpy, on all segments at once. A
 test holds the rollout to :meth:`nogo.vehicle.StepVehicle.drive` stepping the same policy bit for bit.
 """
@@ -46,7 +46,7 @@ def _forward(weights, biases, acts, x, low, high):
 
 @numba.njit(cache=True)
 def forward_batch(weights, biases, acts, obs, low, high):
-    """The actor at every row of obs (N, 3), float64."""
+    """The actor at every row of obs (N, inputs), float64."""
     out = np.empty(obs.shape[0])
     for n in range(obs.shape[0]):
         out[n] = _forward(weights, biases, acts, obs[n].astype(np.float64), low, high)
@@ -54,8 +54,47 @@ def forward_batch(weights, biases, acts, obs, low, high):
 
 
 @numba.njit(cache=True)
-def closed_loop(weights, biases, acts, low, high, pos0, phi0, n_steps, mid_x, half_x, mid_y, half_y,
-                max_turn, step_length, centers, inner_radii, goal, goal_inner, x0, x1, y0, y1):
+def observe(code, x, y, phi, mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length, out):
+    """The network's input at one state, layout ``code`` (the position in
+    :data:`nogo.rl.observation.OBSERVATIONS`), into out, each value rounded to float32."""
+    out[0] = np.float64(np.float32((x - mid_x) / half_x))
+    out[1] = np.float64(np.float32((y - mid_y) / half_y))
+    out[2] = np.float64(np.float32(phi / math.pi))
+    if code == 1:
+        c, s = math.cos(phi), math.sin(phi)
+        gx, gy = goal[0] - x, goal[1] - y
+        d = math.hypot(gx, gy)
+        out[3] = np.float64(np.float32(d / max(half_x, half_y)))
+        out[4], out[5] = (np.float64(np.float32((gx * c + gy * s) / d)),
+                          np.float64(np.float32((gy * c - gx * s) / d))) if d > 0.0 else (1.0, 0.0)
+        for j in range(centers.shape[0]):
+            vx, vy = centers[j, 0] - x, centers[j, 1] - y
+            d = math.hypot(vx, vy)
+            gap = max(d - radii[j], 0.0)
+            out[6 + 3 * j] = np.float64(np.float32(step_length / (step_length + gap)))
+            if d > 0.0:
+                out[7 + 3 * j] = np.float64(np.float32((vx * c + vy * s) / d))
+                out[8 + 3 * j] = np.float64(np.float32((vy * c - vx * s) / d))
+            else:
+                out[7 + 3 * j], out[8 + 3 * j] = 1.0, 0.0
+
+
+@numba.njit(cache=True)
+def observe_batch(code, pos, phi, n_obs, mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length):
+    """:func:`observe` at every state: (N, n_obs) float32."""
+    out = np.empty((pos.shape[0], n_obs), dtype=np.float32)
+    row = np.empty(n_obs)
+    for n in range(pos.shape[0]):
+        observe(code, pos[n, 0], pos[n, 1], phi[n], mid_x, half_x, mid_y, half_y, goal, centers, radii,
+                step_length, row)
+        for i in range(n_obs):
+            out[n, i] = np.float32(row[i])
+    return out
+
+
+@numba.njit(cache=True)
+def closed_loop(weights, biases, acts, low, high, pos0, phi0, n_steps, obs_code, n_obs, mid_x, half_x, mid_y,
+                half_y, max_turn, step_length, centers, radii, inner_radii, goal, goal_inner, x0, x1, y0, y1):
     """Roll the actor out from every start for up to n_steps: positions (N, n_steps + 1, 2), actions
     (N, n_steps) and the steps computed per start. A start stops early only where its last point lies
     surely inside a zone or the goal's neighbourhood, or outside the bounds (``inner_radii``, ``goal_inner``
@@ -65,14 +104,12 @@ def closed_loop(weights, biases, acts, low, high, pos0, phi0, n_steps, mid_x, ha
     positions = np.full((n, n_steps + 1, 2), np.nan)
     actions = np.zeros((n, n_steps))
     computed = np.zeros(n, dtype=np.int64)
-    obs = np.empty(3)
+    obs = np.empty(n_obs)
     for s in range(n):
         x, y, phi = pos0[s, 0], pos0[s, 1], phi0[s]
         positions[s, 0, 0], positions[s, 0, 1] = x, y
         for k in range(n_steps):
-            obs[0] = np.float64(np.float32((x - mid_x) / half_x))
-            obs[1] = np.float64(np.float32((y - mid_y) / half_y))
-            obs[2] = np.float64(np.float32(phi / math.pi))
+            observe(obs_code, x, y, phi, mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length, obs)
             a = _forward(weights, biases, acts, obs, low, high)
             a = min(max(a, -max_turn), max_turn)
             p = phi + a

@@ -13,11 +13,10 @@ from functools import cached_property
 import numpy as np
 
 from nogo.errors import NogoError
+from nogo.rl.observation import check_observation
 
 ACTIVATIONS = ("ReLU", "Tanh", "Identity")
 """Activations an actor may use (their codes in :data:`nogo.rl.kernels.ACTIVATION_CODES`, same order)."""
-N_OBSERVATIONS = 3
-"""The actor's input: the scaled state [x, y, phi] (:data:`nogo.vehicle.OBSERVATION_LAYOUT`)."""
 
 
 @dataclass(frozen=True)
@@ -28,11 +27,13 @@ class NumpyPolicy:
     """(weight, bias, activation after it) per linear layer."""
     low: float
     high: float
+    observation: str = "state"
+    """The layout of its input (:data:`nogo.rl.observation.OBSERVATIONS`)."""
 
     @classmethod
-    def from_sb3(cls, model) -> NumpyPolicy:
-        """Read the actor of a DDPG / TD3 (``actor.mu``) or SAC (``actor.latent_pi`` + ``actor.mu``) model; an
-        actor of another form is a :class:`~nogo.errors.NogoError`."""
+    def from_sb3(cls, model, observation: str = "state") -> NumpyPolicy:
+        """Read the actor of a DDPG / TD3 (``actor.mu``) or SAC (``actor.latent_pi`` + ``actor.mu``) model that
+        observes in layout ``observation``; an actor of another form is a :class:`~nogo.errors.NogoError`."""
         import torch.nn as nn  # heavy and optional: only with a trained agent
 
         actor = getattr(model, "actor", None)
@@ -52,11 +53,15 @@ class NumpyPolicy:
                 raise NogoError(f"cannot read the agent's actor: layer {type(m).__name__} is not supported")
         if not layers or layers[-1][2] != "Tanh":
             raise NogoError("cannot read the agent's actor: it must end in tanh")
-        if layers[0][0].shape[1] != N_OBSERVATIONS or layers[-1][0].shape[0] != 1:
-            raise NogoError(f"the agent's actor maps {layers[0][0].shape[1]} inputs to {layers[-1][0].shape[0]} "
-                            f"outputs; a nogo agent maps {N_OBSERVATIONS} to 1")
+        if layers[-1][0].shape[0] != 1:
+            raise NogoError(f"the agent's actor has {layers[-1][0].shape[0]} outputs; a nogo agent has 1")
         space = model.action_space
-        return cls(tuple((w, b, a) for w, b, a in layers), float(space.low[0]), float(space.high[0]))
+        return cls(tuple((w, b, a) for w, b, a in layers), float(space.low[0]), float(space.high[0]),
+                   check_observation(observation))
+
+    @property
+    def n_inputs(self) -> int:
+        return int(self.layers[0][0].shape[1])
 
     @cached_property
     def packed(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...], np.ndarray]:

@@ -11,13 +11,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from nogo.envs.reward import RewardConfig, step_reward
+from nogo.errors import NogoError
 from nogo.planners.exact import shortest_route
 from nogo.shortest.routes import route_states
 from nogo.geometry import ZONE_TOLERANCE, wrap_angle
 from nogo.result import Plan, first_events, segment_events
 from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario
-from nogo.vehicle import Trajectories, initial_headings, scale_observation, step_vehicle, trajectory_plans
+from nogo.rl.observation import OBSERVATIONS, n_observations, observation_params, observe
+from nogo.vehicle import Trajectories, initial_headings, step_vehicle, trajectory_plans
 
 
 @dataclass(frozen=True)
@@ -43,14 +45,16 @@ class Rollouts:
 def rollout(policy, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None,
             n_steps: int | None = None, reward: RewardConfig | None = None) -> Rollouts:
     """Run the policy from every start until each episode ends (or ``n_steps``): a :class:`NumpyPolicy` by
-    the compiled closed loop (one start or thousands, the same path), any other policy (a callable of scaled
-    observations) by :meth:`nogo.vehicle.StepVehicle.drive`, stepping all starts together."""
+    the compiled closed loop (one start or thousands, the same path), any other policy (a callable of
+    observations, in the layout of its ``observation`` attribute, else the paper's state) by :meth:`nogo.vehicle.StepVehicle.drive`, stepping all starts together."""
     steps = n_steps or scenario.max_steps
     if isinstance(policy, NumpyPolicy):
         traj = compiled_rollout(policy, scenario, starts, headings, steps)
     else:
+        observation = getattr(policy, "observation", "state")
+
         def controller(pos, phi, _k):
-            return policy(scale_observation(scenario, pos, phi))
+            return policy(observe(scenario, pos, phi, observation))
 
         traj = step_vehicle(scenario).drive(controller, starts, headings, steps)
     return Rollouts(traj, episode_rewards(traj, scenario, reward or RewardConfig()))
@@ -66,15 +70,18 @@ def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray
     pos0 = np.ascontiguousarray(np.atleast_2d(np.asarray(starts, dtype=float)))
     phi0 = (initial_headings(scenario, pos0) if headings is None
             else wrap_angle(np.asarray(headings, dtype=float)))
+    n_obs = n_observations(scenario, policy.observation)
+    if policy.n_inputs != n_obs:
+        raise NogoError(f"the agent's network takes {policy.n_inputs} inputs, but its {policy.observation!r} "
+                        f"observation of scenario {scenario.name!r} has {n_obs} (another number of zones)")
     (x0, x1), (y0, y1) = scenario.bounds
-    centers = np.array([z.center for z in scenario.zones], dtype=float)
+    mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length = observation_params(scenario)
     margin = 10 * ZONE_TOLERANCE
-    inner = np.array([z.radius for z in scenario.zones], dtype=float) - margin
     weights, biases, acts = policy.packed
     positions, actions, computed = closed_loop(
         weights, biases, acts, policy.low, policy.high, pos0, np.ascontiguousarray(phi0, dtype=float), int(n_steps),
-        (x0 + x1) / 2, (x1 - x0) / 2, (y0 + y1) / 2, (y1 - y0) / 2, float(scenario.max_turn), scenario.step_length,
-        centers, inner, np.asarray(scenario.goal, dtype=float), scenario.goal_radius * (1 - 1e-9),
+        OBSERVATIONS.index(policy.observation), n_obs, mid_x, half_x, mid_y, half_y, float(scenario.max_turn),
+        step_length, centers, radii, radii - margin, goal, scenario.goal_radius * (1 - 1e-9),
         x0 - margin, x1 + margin, y0 - margin, y1 + margin)
     n = len(pos0)
     owner = np.repeat(np.arange(n), computed)  # the computed segments, start by start

@@ -28,9 +28,9 @@ from nogo.rl.vec_env import NoGoVecEnv
 from nogo.scenario import Scenario
 from nogo.vehicle import initial_headings, sample_headings, sample_starts
 
-FIXED_ON_RESUME = ("agent", "algo", "net_arch", "n_envs", "buffer_size")
-"""Settings a resumed agent cannot change: its kind, algorithm and network shapes are in its networks, the
-number of environments and the capacity in its replay buffer."""
+FIXED_ON_RESUME = ("agent", "algo", "net_arch", "n_envs", "buffer_size", "observation")
+"""Settings a resumed agent cannot change: its kind, algorithm, network shapes and observation layout are in
+its networks, the number of environments and the capacity in its replay buffer."""
 
 
 def episode_length(scenario: Scenario, config: TrainConfig) -> int:
@@ -42,7 +42,7 @@ def make_env(scenario: Scenario, config: TrainConfig, stage: int) -> NoGoVecEnv:
     return NoGoVecEnv(scenario, config.training_reward, config.n_envs, config.agent == "general",
                       episode_length(scenario, config), seed=config.seed + 1000 * stage,
                       near_zones=config.near_zones, random_headings=config.random_headings,
-                      retry_failures=config.retry_failures)
+                      retry_failures=config.retry_failures, observation=config.observation)
 
 
 def make_noise(config: TrainConfig, max_turn: float):
@@ -58,18 +58,21 @@ def make_noise(config: TrainConfig, max_turn: float):
 def learner_settings(config: TrainConfig) -> dict[str, Any]:
     """The learner's settings that a resumed stage may change (set on the model as attributes)."""
     return dict(learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
-                gamma=config.gamma, gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)))
+                gamma=config.gamma, action_search=config.action_search, gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)))
 
 
 def make_model(config: TrainConfig, env: NoGoVecEnv):
     algo = algorithm_class(config.algo)
+    settings = learner_settings(config)
+    search = settings.pop("action_search")  # an attribute of nogo's classes, not a constructor argument
     kwargs: dict[str, Any] = dict(
         learning_rate=config.learning_rate, buffer_size=config.buffer_size, train_freq=(1, "step"),
-        policy_kwargs={"net_arch": list(config.net_arch)}, seed=config.seed, device="cpu", verbose=0,
-        **learner_settings(config))
+        policy_kwargs={"net_arch": list(config.net_arch)}, seed=config.seed, device="cpu", verbose=0, **settings)
     if config.algo != "sac":
         kwargs["action_noise"] = make_noise(config, env.scenario.max_turn)
-    return algo("MlpPolicy", env, **kwargs)
+    model = algo("MlpPolicy", env, **kwargs)
+    model.action_search = search
+    return model
 
 
 def evaluation_starts(scenario: Scenario, config: TrainConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -97,7 +100,7 @@ def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray,
     """Deterministic rollouts from the evaluation starts: mean return (eq. 8, no terminal terms), success
     rate, mean travel time of the successful ones (steps x T_s), and their mean steps over ``optimum`` (the
     fewest steps from each start)."""
-    r = rollout(NumpyPolicy.from_sb3(model), scenario, starts, headings, n_steps=episode_length(scenario, config))
+    r = rollout(NumpyPolicy.from_sb3(model, config.observation), scenario, starts, headings, n_steps=episode_length(scenario, config))
     ok = r.success
     over = math.nan
     if optimum is not None and ok.any():

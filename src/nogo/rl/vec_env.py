@@ -1,8 +1,8 @@
 """NoGoVecEnv: n copies of :class:`nogo.envs.NoGoEnv` stepped together in numpy, as an SB3 ``VecEnv``.
 
 It steps with the same :meth:`nogo.vehicle.StepVehicle.step` and rewards with the same ``step_reward`` as
-NoGoEnv, so both give the same episodes; only the observation the network sees is scaled
-(:func:`nogo.vehicle.scale_observation`).
+NoGoEnv, so both give the same episodes; only the observation the network sees is the
+config's layout (:mod:`nogo.rl.observation`) instead of the raw state.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from nogo.envs.reward import RewardConfig, step_reward
 from nogo.scenario import Scenario
-from nogo.vehicle import sample_headings, sample_starts, scale_observation, step_vehicle
+from nogo.rl.observation import check_observation, n_observations, observe
+from nogo.vehicle import sample_headings, sample_starts, step_vehicle
 
 RETRY_POOL = 2000
 """Start poses of recent failed episodes kept for ``retry_failures``."""
@@ -26,19 +27,20 @@ class NoGoVecEnv(VecEnv):
 
     def __init__(self, scenario: Scenario, reward: RewardConfig, n_envs: int = 8, random_start: bool = False,
                  max_steps: int | None = None, seed: int = 0, near_zones: float = 0.0,
-                 random_headings: float = 0.0, retry_failures: float = 0.0):
+                 random_headings: float = 0.0, retry_failures: float = 0.0, observation: str = "state"):
         self.scenario, self.reward = scenario, reward
         self.random_start = random_start
         self.near_zones = near_zones
         self.random_headings = random_headings
         self.retry_failures = retry_failures
+        self.observation = check_observation(observation)
         self.failures = np.zeros((RETRY_POOL, 3))  # (x, y, phi) of the starts of recent failed episodes
         self.n_failures = 0
         self.max_steps = max_steps or scenario.max_steps
         self.rng = np.random.default_rng(seed)
         self.vehicle = step_vehicle(scenario)
         self.render_mode = None
-        obs_space = spaces.Box(-2.0, 2.0, shape=(3,), dtype=np.float32)
+        obs_space = spaces.Box(-4.0, 4.0, shape=(n_observations(scenario, observation),), dtype=np.float32)
         act_space = spaces.Box(-scenario.max_turn, scenario.max_turn, shape=(1,), dtype=np.float32)
         super().__init__(n_envs, obs_space, act_space)
         self.pos = np.zeros((n_envs, 2))
@@ -123,4 +125,4 @@ class NoGoVecEnv(VecEnv):
         self.n_failures += len(poses)
 
     def _obs(self) -> np.ndarray:
-        return scale_observation(self.scenario, self.pos, self.phi)
+        return observe(self.scenario, self.pos, self.phi, self.observation)

@@ -1,0 +1,110 @@
+"""The observation layouts of nogo.rl.observation: the ``zones`` values against a hand computation (bearings by
+atan2, an independent formula), the same numbers in the vec env, the compiled closed loop and the vehicle
+driving the policy (bit for bit), and the errors."""
+
+import math
+
+import numpy as np
+import pytest
+
+from nogo.errors import NogoError
+from nogo.rl.config import TrainConfig, config_from_dict
+from nogo.rl.observation import n_observations, observe
+from nogo.rl.policy import NumpyPolicy
+from nogo.scenario import Scenario, builtin_scenario
+from nogo.vehicle import sample_starts, scale_observation, step_vehicle
+
+
+def by_hand(s: Scenario, p, phi):
+    """The zones layout at one state, written out with angles."""
+    (x0, x1), (y0, y1) = s.bounds
+    scale = max(x1 - x0, y1 - y0) / 2
+    g = np.subtract(s.goal, p)
+    bg = math.atan2(g[1], g[0]) - phi
+    row = [*scale_observation(s, np.array([p]), np.array([phi]))[0], np.hypot(*g) / scale, math.cos(bg), math.sin(bg)]
+    for z in s.zones:
+        v = np.subtract(z.center, p)
+        b = math.atan2(v[1], v[0]) - phi
+        row += [s.step_length / (s.step_length + max(np.hypot(*v) - z.radius, 0.0)), math.cos(b), math.sin(b)]
+    return np.array(row)
+
+
+@pytest.mark.parametrize("name", ["paper", "three_zones"])
+def test_zones_layout_against_a_hand_computation(name):
+    s = builtin_scenario(name)
+    rng = np.random.default_rng(0)
+    pos = sample_starts(s, rng, 50)
+    phi = rng.uniform(-math.pi, math.pi, 50)
+    obs = observe(s, pos, phi, "zones")
+    assert obs.shape == (50, 6 + 3 * len(s.zones)) == (50, n_observations(s, "zones")) and obs.dtype == np.float32
+    for i in range(50):
+        assert obs[i] == pytest.approx(by_hand(s, pos[i], phi[i]), abs=2e-7)
+    assert np.array_equal(obs[:, :3], observe(s, pos, phi, "state"))
+
+
+def test_zones_layout_at_known_states():
+    s = Scenario()  # one zone of radius 240 at the origin, step length 50
+    # one step from the edge, due east, headed at the centre: nearness 1/2, bearing 0
+    o = observe(s, np.array([[290.0, 0.0]]), np.array([math.pi]), "zones")[0]
+    assert o[6:9] == pytest.approx([0.5, 1.0, 0.0])
+    # on the edge, headed north: the centre lies to the left (bearing +90 degrees), nearness 1
+    o = observe(s, np.array([[0.0, -240.0]]), np.array([0.0]), "zones")[0]
+    assert o[6:9] == pytest.approx([1.0, 0.0, 1.0], abs=1e-7)
+    # at the goal itself the bearing is taken as straight ahead
+    o = observe(s, np.array([s.goal]), np.array([1.0]), "zones")[0]
+    assert o[3:6] == pytest.approx([0.0, 1.0, 0.0])
+
+
+def random_policy(n_inputs: int, seed: int, observation: str) -> NumpyPolicy:
+    rng = np.random.default_rng(seed)
+    sizes = [n_inputs, 16, 16, 1]
+    layers = tuple((rng.normal(0, 1.5, (o, i)), rng.normal(0, 0.3, o), act)
+                   for i, o, act in zip(sizes, sizes[1:], ["ReLU", "ReLU", "Tanh"]))
+    return NumpyPolicy(layers, -math.radians(30), math.radians(30), observation)
+
+
+@pytest.mark.parametrize("name", ["paper", "three_zones"])
+def test_compiled_rollout_observing_zones_is_the_vehicle_driving_it_bit_for_bit(name):
+    from nogo.rl.rollout import compiled_rollout
+
+    s = builtin_scenario(name)
+    pol = random_policy(n_observations(s, "zones"), 1, "zones")
+    rng = np.random.default_rng(5)
+    starts = sample_starts(s, rng, 200)
+    headings = rng.uniform(-np.pi, np.pi, 200)
+    a = compiled_rollout(pol, s, starts, headings, 48)
+    b = step_vehicle(s).drive(lambda p, ph, k: pol(observe(s, p, ph, "zones")), starts, headings, 48)
+    assert np.array_equal(a.positions, b.positions, equal_nan=True) and np.array_equal(a.actions, b.actions)
+    assert np.array_equal(a.events, b.events) and np.array_equal(a.event_t, b.event_t)
+    assert len(set(a.events.tolist())) >= 2
+    for i in range(0, 200, 41):
+        one = compiled_rollout(pol, s, starts[i:i + 1], headings[i:i + 1], 48)
+        assert np.array_equal(one.positions[0], a.positions[i], equal_nan=True)
+
+
+def test_vec_env_observes_in_its_layout():
+    pytest.importorskip("stable_baselines3")
+    from nogo.rl.vec_env import NoGoVecEnv
+
+    s = builtin_scenario("three_zones")
+    venv = NoGoVecEnv(s, TrainConfig().training_reward, n_envs=4, random_start=True, observation="zones")
+    obs = venv.reset()
+    assert venv.observation_space.shape == (15,) and obs.shape == (4, 15)
+    assert np.array_equal(obs, observe(s, venv.pos, venv.phi, "zones"))
+    for _ in range(30):  # some episodes end and restart on the way
+        obs, *_ = venv.step(np.full((4, 1), 0.5))
+        assert np.array_equal(obs, observe(s, venv.pos, venv.phi, "zones"))
+
+
+def test_bad_observation_and_mismatched_inputs():
+    from nogo.rl.rollout import compiled_rollout
+
+    with pytest.raises(NogoError, match="observation must be one of"):
+        TrainConfig(observation="pixels")
+    with pytest.raises(NogoError, match="observation must be one of"):
+        observe(Scenario(), np.zeros((1, 2)), np.zeros(1), "pixels")
+    old = {k: v for k, v in TrainConfig().__dict__.items() if k != "observation"}
+    assert config_from_dict(old).observation == "state"  # agent files from before the field
+    pol = random_policy(n_observations(builtin_scenario("three_zones"), "zones"), 0, "zones")
+    with pytest.raises(NogoError, match="takes 15 inputs.*has 9"):
+        compiled_rollout(pol, Scenario(), np.array([[400.0, 400.0]]), None, 24)
