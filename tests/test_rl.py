@@ -373,9 +373,13 @@ def test_an_actor_of_another_form_is_a_clear_error(tiny_agent):
 
     with pytest.raises(NogoError, match="Softplus"):
         NumpyPolicy.from_sb3(Fake)
-    Fake.actor.mu = nn.Sequential(nn.Linear(5, 4), nn.ReLU(), nn.Linear(4, 1), nn.Tanh())
-    with pytest.raises(NogoError, match="maps 5 inputs"):
+    Fake.actor.mu = nn.Sequential(nn.Linear(3, 4), nn.ReLU(), nn.Linear(4, 2), nn.Tanh())
+    with pytest.raises(NogoError, match="has 2 outputs"):
         NumpyPolicy.from_sb3(Fake)
+    Fake.actor.mu = nn.Sequential(nn.Linear(5, 4), nn.ReLU(), nn.Linear(4, 1), nn.Tanh())
+    five = NumpyPolicy.from_sb3(Fake)  # read; its inputs are checked against the layout where it plans
+    with pytest.raises(NogoError, match="takes 5 inputs, but its 'state' observation"):
+        compiled_rollout(five, Scenario(), np.array([[400.0, 400.0]]), None, 24)
 
 
 def test_the_agent_file_decides_the_algorithm(tiny_agent):

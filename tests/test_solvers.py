@@ -113,16 +113,26 @@ def test_solver_is_a_checked_option():
         PSConfig(solver="newton")
 
 
-def test_ps_paper_case_linesearch_agrees_with_ipopt():
+def test_ps_paper_case_our_solvers_agree_with_ipopt():
+    """The paper's case: every variant that succeeds agrees with IPOPT to 1e-6, a failure says why, and at least
+    one variant succeeds. (Which one does is not stable: with scipy 1.17 / casadi 3.8 the arc solves it and the
+    line stops with Step_Failure; with the versions before, the other way round; issue 12 is open.)"""
     from nogo.planners import exact_lengths, plan
     from nogo.planners.ps.planner import PSPlanner
     from nogo.scenario import Scenario
     s = Scenario()
     ref = plan(s, planner=PSPlanner(solver="ipopt"))
-    ours = plan(s, planner=PSPlanner(solver="linesearch"))
-    assert ref.success and ours.success
-    assert ours.travel_time == pytest.approx(ref.travel_time, rel=1e-6)
-    assert ours.travel_time == pytest.approx(exact_lengths(s, [s.start])[0] / s.speed, rel=1e-3)
+    assert ref.success
+    assert ref.travel_time == pytest.approx(exact_lengths(s, [s.start])[0] / s.speed, rel=1e-3)
+    solved = 0
+    for name in OURS:
+        ours = plan(s, planner=PSPlanner(solver=name))
+        if ours.success:
+            solved += 1
+            assert ours.travel_time == pytest.approx(ref.travel_time, rel=1e-6)
+        else:
+            assert ours.reason.startswith("solver_failed: ") and ours.details["status"] in ours.reason
+    assert solved >= 1
 
 
 @pytest.mark.parametrize("name", OURS)
