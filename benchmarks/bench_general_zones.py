@@ -41,7 +41,7 @@ def main() -> None:
         path = out / f"{name}_seed{args.seed}{tag}.zip"
         changes = {} if args.observation is None else {"observation": args.observation}
         if not path.is_file():
-            train(s, new_agent_config("general", budget_steps=args.budget, seed=args.seed, **changes), path)
+            train(s, new_agent_config("general", s, budget_steps=args.budget, seed=args.seed, **changes), path)
         seconds = time.perf_counter() - t0
         agent = run_map(s, MapSpec("ddpg", options={"agent": str(path)}))
         vehicle = run_map(s, MapSpec("vehicle", options={"classes_only": True}), out / f"vehicle_{name}")

@@ -10,7 +10,7 @@ heading at the goal (the paper's rule), against the vehicle's feasible set there
 Prints per agent: training seconds, the share of the vehicle-feasible (start, heading) pairs reached, the
 worst heading's share, the share at the goal heading; then the share per heading.
 Usage: .venv/bin/python benchmarks/bench_headings.py [--scenario paper] [--shares 0 0.5 1] [--seeds 0]
-       [--headings 16] [--budget 80000] [--observation state] [--action-search 0] [--out /tmp/nogo_headings]
+       [--headings 16] [--budget 80000] [--observation zones] [--action-search 9] [--out /tmp/nogo_headings]
 """
 
 from __future__ import annotations
@@ -37,8 +37,9 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--headings", type=int, default=16)
     ap.add_argument("--budget", type=int, default=80_000)
-    ap.add_argument("--observation", default="state", help="the agents' observation layout")
-    ap.add_argument("--action-search", type=int, default=0, help="the agents' action search (0: none)")
+    ap.add_argument("--observation", default=None, help="the agents' observation layout (default: the preset's)")
+    ap.add_argument("--action-search", type=int, default=None, help="the agents' action search (default: the "
+                    "preset's)")
     ap.add_argument("--out", default="/tmp/nogo_headings")
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -56,13 +57,15 @@ def main() -> None:
     per_heading, overall = {}, {}
     for share in args.shares:
         for seed in args.seeds:
-            tag = (f"rh{share:g}_seed{seed}" + ("" if args.observation == "state" else f"_{args.observation}")
-                   + (f"_as{args.action_search}" if args.action_search else ""))
+            tag = (f"rh{share:g}_seed{seed}" + ("" if args.observation is None else f"_{args.observation}")
+                   + ("" if args.action_search is None else f"_as{args.action_search}"))
+            changes = {k: v for k, v in (("observation", args.observation), ("action_search", args.action_search))
+                       if v is not None}
             path = out / f"general_{tag}.zip"
             t0 = time.perf_counter()
             if not path.is_file():
-                train(s, new_agent_config("general", budget_steps=args.budget, seed=seed, random_headings=share,
-                                         observation=args.observation, action_search=args.action_search), path)
+                train(s, new_agent_config("general", s, budget_steps=args.budget, seed=seed, random_headings=share,
+                                         **changes), path)
             seconds = time.perf_counter() - t0
             spec = MapSpec("ddpg", options={"agent": str(path)})
             maps = run_heading_maps(s, spec, args.headings, out / f"map_{tag}",

@@ -58,7 +58,7 @@ def _row(seed, stage, agent, s) -> None:
 
 def general(seed: int, budget: int, folder: Path) -> None:
     s = Scenario()
-    cfg = new_agent_config("general", seed=seed, budget_steps=budget)
+    cfg = new_agent_config("general", s, seed=seed, budget_steps=budget)
     agent = train(s, cfg, folder / f"general_{seed}.zip")
     st = agent.info.stages[-1]
     starts = grid()

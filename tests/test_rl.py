@@ -315,6 +315,19 @@ def test_resume_applies_the_learner_settings_it_changes(tmp_path):
             resume(agent.path, out=tmp_path / "d.zip", **{name: value})
 
 
+def test_the_general_preset_follows_the_zones_and_the_headings():
+    from nogo.rl.config import GENERAL, HEADINGS_SETTINGS, ZONES_SETTINGS, general_preset, new_agent_config
+    zones = builtin_scenario("three_zones")
+    assert general_preset(zones) == dataclasses.replace(GENERAL, **ZONES_SETTINGS)
+    assert general_preset(Scenario()) == general_preset() == GENERAL  # one zone: the paper's settings
+    assert general_preset(Scenario(), random_headings=0.5) == dataclasses.replace(GENERAL, **HEADINGS_SETTINGS)
+    cfg = new_agent_config("general", zones, seed=3)
+    assert (cfg.observation, cfg.action_search, cfg.seed) == ("zones", 9, 3)
+    assert new_agent_config("general", Scenario(), random_headings=1.0).observation == "zones"
+    assert new_agent_config("general", zones, action_search=0).action_search == 0  # a change given wins
+    assert new_agent_config("specialised", zones) == SPECIALISED_STAGE1
+
+
 def test_resume_continues_the_agents_own_kind(tmp_path):
     from nogo.rl.config import GENERAL, SPECIALISED_STAGE1, next_stage_config, specialised_stage2
     cfg = dataclasses.replace(GENERAL, **TINY)

@@ -51,8 +51,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     else:
         if not args.out:
             raise NogoError("--out FILE.zip is required for a new agent")
-        config = new_agent_config(changes.pop("agent", "specialised"), **changes)
-        agent = train(load_cli_scenario(args), config, args.out, progress=not args.no_progress)
+        scenario = load_cli_scenario(args)
+        config = new_agent_config(changes.pop("agent", "specialised"), scenario, **changes)
+        agent = train(scenario, config, args.out, progress=not args.no_progress)
     print(format_stage(agent))
     return EXIT_INTERRUPTED if agent.info.stages[-1].stopped == "interrupted" else 0
 

@@ -189,7 +189,7 @@ def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dic
         log("... stage 2 (smaller noise) ...")
         resume(paths["specialised"], budget_steps=b.stage2)
         log("training the general agent ...")
-        train(s, new_agent_config("general", budget_steps=b.general), paths["general"])
+        train(s, new_agent_config("general", s, budget_steps=b.general), paths["general"])
     else:
         for p in paths.values():
             trained = read_info(p).scenario_

@@ -15,6 +15,7 @@ from typing import Any, Literal
 from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
 from nogo.rl.observation import check_observation
+from nogo.scenario import Scenario
 
 ALGOS = ("ddpg", "td3", "sac")
 """Stable-Baselines3 algorithms an agent can be trained with (the paper's is DDPG)."""
@@ -172,11 +173,39 @@ def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
                    budget_steps=60_000, learning_rate=3e-4, eval_every=1000)
 
 
-def new_agent_config(agent: str = "specialised", **changes: Any) -> TrainConfig:
-    """The preset of a new agent of kind ``agent`` with ``changes`` applied."""
+ZONES_SETTINGS: dict[str, Any] = {"observation": "zones", "action_search": 9}
+"""What a general agent among several zones changes in :data:`GENERAL`: it observes the goal and the zones
+from the vehicle and searches the actions in its actor update. Its misses with the paper's settings are
+starts one to three steps from a zone headed into it, where the actor took the turn towards the zone at the
+limit (the wrong mode of a critic with two) or turned a little too gently; share of the vehicle-feasible
+starts (80,000 steps, seed 0; BENCHMARKS.md): goal_behind 98.62 -> 99.11 %, narrow_gap 99.02 -> 99.45 %,
+separate 99.22 -> 99.17 %, three_zones 99.82 -> 99.54 %, at 1.3-1.8 times the training time."""
+HEADINGS_SETTINGS: dict[str, Any] = {"observation": "zones"}
+"""What a general agent trained over random start headings changes: it observes the goal and the zones from
+the vehicle (the bearings are relative to its heading). Share of the vehicle-feasible (start, heading) pairs
+of the paper's grid x 16 headings, all starts headed at random, 80,000 steps, seeds 0-2: 95.2 % (91.3-97.3)
+with the paper's observation, 97.2 % (96.8-97.6) with this one (BENCHMARKS.md)."""
+
+
+def general_preset(scenario: Scenario | None = None, random_headings: float = 0.0) -> TrainConfig:
+    """:data:`GENERAL`; with :data:`ZONES_SETTINGS` where ``scenario`` has several zones, else with
+    :data:`HEADINGS_SETTINGS` where the starts are headed at random (``random_headings`` > 0). One zone
+    and the heading at the goal keep the paper's settings."""
+    if scenario is not None and len(scenario.zones) > 1:
+        return replace(GENERAL, **ZONES_SETTINGS)
+    if random_headings > 0:
+        return replace(GENERAL, **HEADINGS_SETTINGS)
+    return GENERAL
+
+
+def new_agent_config(agent: str = "specialised", scenario: Scenario | None = None, **changes: Any) -> TrainConfig:
+    """The preset of a new agent of kind ``agent`` (a general one: :func:`general_preset` of ``scenario``
+    and the ``random_headings`` asked for) with ``changes`` applied (a change given wins over the preset)."""
     if agent not in AGENT_KINDS:
         raise NogoError(f"agent must be one of {AGENT_KINDS}, got {agent!r}")
-    return replace(SPECIALISED_STAGE1 if agent == "specialised" else GENERAL, **changes)
+    if agent == "specialised":
+        return replace(SPECIALISED_STAGE1, **changes)
+    return replace(general_preset(scenario, changes.get("random_headings", 0.0)), **changes)
 
 
 def next_stage_config(stages: list[Stage], **changes: Any) -> TrainConfig:
