@@ -315,16 +315,17 @@ def test_resume_applies_the_learner_settings_it_changes(tmp_path):
             resume(agent.path, out=tmp_path / "d.zip", **{name: value})
 
 
-def test_the_general_preset_follows_the_zones_and_the_headings():
-    from nogo.rl.config import GENERAL, HEADINGS_SETTINGS, ZONES_SETTINGS, general_preset, new_agent_config
+def test_the_presets_observe_the_zones_and_search_actions_among_several():
+    from nogo.rl.config import GENERAL, ZONES_SETTINGS, general_preset, new_agent_config
     zones = builtin_scenario("three_zones")
     assert general_preset(zones) == dataclasses.replace(GENERAL, **ZONES_SETTINGS)
-    assert general_preset(Scenario()) == general_preset() == GENERAL  # one zone: the paper's settings
-    assert general_preset(Scenario(), random_headings=0.5) == dataclasses.replace(GENERAL, **HEADINGS_SETTINGS)
+    assert general_preset(Scenario()) == general_preset() == GENERAL  # one zone: no search
+    assert GENERAL.observation == SPECIALISED_STAGE1.observation == "zones"
+    assert specialised_stage2(SPECIALISED_STAGE1).observation == "zones"
     cfg = new_agent_config("general", zones, seed=3)
     assert (cfg.observation, cfg.action_search, cfg.seed) == ("zones", 9, 3)
-    assert new_agent_config("general", Scenario(), random_headings=1.0).observation == "zones"
     assert new_agent_config("general", zones, action_search=0).action_search == 0  # a change given wins
+    assert new_agent_config("general", Scenario(), observation="state").observation == "state"
     assert new_agent_config("specialised", zones) == SPECIALISED_STAGE1
 
 

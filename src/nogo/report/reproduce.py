@@ -201,7 +201,9 @@ def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dic
     training = {k: {"stages": [{"stopped": st.stopped, "env_steps": st.env_steps, "wall_seconds": st.wall_seconds,
                                 "noise_deg": st.config.noise_deg} for st in a.info.stages],
                     "wall_seconds": sum(st.wall_seconds for st in a.info.stages),
-                    "env_steps": a.info.env_steps} for k, a in agents.items()}
+                    "env_steps": a.info.env_steps, "observation": a.info.train_config.observation,
+                    "action_search": a.info.train_config.action_search,
+                    "net_arch": list(a.info.train_config.net_arch)} for k, a in agents.items()}
     return agents, training
 
 

@@ -146,22 +146,27 @@ class TrainConfig:
                        scale=(1 - self.gamma) / base.w1)
 
 
-SPECIALISED_STAGE1 = TrainConfig(agent="specialised", noise_deg=5.0, until_steps_over_optimum=0, budget_steps=60_000)
+SPECIALISED_STAGE1 = TrainConfig(agent="specialised", noise_deg=5.0, until_steps_over_optimum=0, budget_steps=60_000,
+                                 observation="zones")
 """A new specialised agent: the paper's first stage, 5 degrees of noise until success at the step vehicle's
 proven optimum (21 steps from the paper's start); the second stage (1 degree) goes on where the first ends
-above it. Stopping the first stage within two steps of the optimum (the paper's 5.75 s: 23 steps) left 3 of
-seeds 0-4 at 22 steps after both stages; going on to the optimum in the first stage, 4 of 5 reach it
-(BENCHMARKS.md). The paper's rule is a return of 12,000; but a shorter path earns *less* return here (fewer
-steps in the attractive field near the goal: 12,194 along the exact path, about 10,000 along a 22-step
-rollout), so a return threshold fights the travel time and is not used: the steps decide, on any scenario."""
+above it. The networks observe the goal and the zone from the vehicle besides the paper's state
+(:mod:`nogo.rl.observation`): seeds 0-6 then all reach the optimum in the first stage, in 7-100 s (median
+of seeds 0-4: 27 s); with the paper's state alone 4 of seeds 0-4 reached it after both stages (one stayed
+at 22 steps through both budgets), in a median 50 s (BENCHMARKS.md). The paper's rule is a return of 12,000;
+but a shorter path earns *less* return here (fewer steps in the attractive field near the goal: 12,194 along
+the exact path, about 10,000 along a 22-step rollout), so a return threshold fights the travel time and is
+not used: the steps decide, on any scenario."""
 
 GENERAL = TrainConfig(agent="general", noise_deg=5.0, until_reward=None, until_travel_time=None,
-                      budget_steps=150_000, learning_rate=5e-4, near_zones=0.8)
+                      budget_steps=150_000, learning_rate=5e-4, near_zones=0.8, observation="zones")
 """A new general agent: a fixed budget (the paper gives no threshold for it); learning rate 5e-4 and 80 % of
 the training starts in a ring three steps wide around a random zone, where starting headed into a zone is
-hardest. Share of the step vehicle's feasible starts reached (80,000 steps, seed 0): 30 % in the ring gave
-99.6 % on the paper's grid but 96.8-99.0 % on the built-ins with several zones; 80 % gives 99.8 % on the paper's
-and 98.6-99.8 % on those (BENCHMARKS.md)."""
+hardest; the networks observe the goal and the zones from the vehicle (:mod:`nogo.rl.observation`). Share of
+the step vehicle's feasible starts reached (80,000 steps, seed 0; BENCHMARKS.md): 30 % in the ring gave 99.6 %
+on the paper's grid but 96.8-99.0 % on the built-ins with several zones; 80 % gives 99.8 % on the paper's and
+98.6-99.8 % on those; observing the zones, 99.95 % on the paper's and, over all start headings, 97.2 % of the
+vehicle-feasible (start, heading) pairs against 95.2 % (seeds 0-2)."""
 
 
 def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
@@ -173,39 +178,28 @@ def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
                    budget_steps=60_000, learning_rate=3e-4, eval_every=1000)
 
 
-ZONES_SETTINGS: dict[str, Any] = {"observation": "zones", "action_search": 9}
-"""What a general agent among several zones changes in :data:`GENERAL`: it observes the goal and the zones
-from the vehicle and searches the actions in its actor update. Its misses with the paper's settings are
-starts one to three steps from a zone headed into it, where the actor took the turn towards the zone at the
-limit (the wrong mode of a critic with two) or turned a little too gently; share of the vehicle-feasible
-starts (80,000 steps, seed 0; BENCHMARKS.md): goal_behind 98.62 -> 99.11 %, narrow_gap 99.02 -> 99.45 %,
-separate 99.22 -> 99.17 %, three_zones 99.82 -> 99.54 %, at 1.3-1.8 times the training time."""
-HEADINGS_SETTINGS: dict[str, Any] = {"observation": "zones"}
-"""What a general agent trained over random start headings changes: it observes the goal and the zones from
-the vehicle (the bearings are relative to its heading). Share of the vehicle-feasible (start, heading) pairs
-of the paper's grid x 16 headings, all starts headed at random, 80,000 steps, seeds 0-2: 95.2 % (91.3-97.3)
-with the paper's observation, 97.2 % (96.8-97.6) with this one (BENCHMARKS.md)."""
+ZONES_SETTINGS: dict[str, Any] = {"action_search": 9}
+"""What a general agent among several zones changes in :data:`GENERAL`: it searches the actions in its actor
+update (:mod:`nogo.rl.search`). Its misses without are starts one to three steps from a zone headed into it,
+where the actor turned at the limit towards the zone (the wrong mode of a critic with two). Share of the
+vehicle-feasible starts, 80,000 steps, seed 0 (BENCHMARKS.md), without -> with: goal_behind 98.76 -> 99.11 %
+(seed 1: 98.76 -> 98.98 %), narrow_gap 99.70 -> 99.45 %, separate 99.63 -> 99.17 %, at 1.3-1.5 times the
+training time: only goal_behind needs it to reach 99 %, the others stay above."""
 
 
-def general_preset(scenario: Scenario | None = None, random_headings: float = 0.0) -> TrainConfig:
-    """:data:`GENERAL`; with :data:`ZONES_SETTINGS` where ``scenario`` has several zones, else with
-    :data:`HEADINGS_SETTINGS` where the starts are headed at random (``random_headings`` > 0). One zone
-    and the heading at the goal keep the paper's settings."""
+def general_preset(scenario: Scenario | None = None) -> TrainConfig:
+    """:data:`GENERAL`, with :data:`ZONES_SETTINGS` where ``scenario`` has several zones."""
     if scenario is not None and len(scenario.zones) > 1:
         return replace(GENERAL, **ZONES_SETTINGS)
-    if random_headings > 0:
-        return replace(GENERAL, **HEADINGS_SETTINGS)
     return GENERAL
 
 
 def new_agent_config(agent: str = "specialised", scenario: Scenario | None = None, **changes: Any) -> TrainConfig:
-    """The preset of a new agent of kind ``agent`` (a general one: :func:`general_preset` of ``scenario``
-    and the ``random_headings`` asked for) with ``changes`` applied (a change given wins over the preset)."""
+    """The preset of a new agent of kind ``agent`` (a general one: :func:`general_preset` of ``scenario``) with
+    ``changes`` applied (a change given wins over the preset)."""
     if agent not in AGENT_KINDS:
         raise NogoError(f"agent must be one of {AGENT_KINDS}, got {agent!r}")
-    if agent == "specialised":
-        return replace(SPECIALISED_STAGE1, **changes)
-    return replace(general_preset(scenario, changes.get("random_headings", 0.0)), **changes)
+    return replace(SPECIALISED_STAGE1 if agent == "specialised" else general_preset(scenario), **changes)
 
 
 def next_stage_config(stages: list[Stage], **changes: Any) -> TrainConfig:
