@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import shutil
 import statistics
 import time
@@ -175,21 +176,36 @@ def _save(path: Path, out: Path) -> str:
 # ---- agents ---------------------------------------------------------------------------------------------
 
 
+def _train_agent(job: tuple) -> None:
+    """One agent of the reproduction, saved where ``paths`` say: the specialised agent's two stages (stage 1
+    kept beside it for Fig. 3), or the general agent."""
+    import torch  # heavy: only when training
+
+    from nogo.rl.train import resume, train  # imports Stable-Baselines3: only when training
+    torch.set_num_threads(1)  # two trainings side by side, one core each
+    kind, s, b, paths = job
+    if kind == "general":
+        train(s, new_agent_config("general", s, budget_steps=b.general), paths["general"])
+        return
+    train(s, new_agent_config("specialised", budget_steps=b.stage1), paths["specialised_stage1"])
+    for suffix in (".zip", ".buffer.pkl"):
+        shutil.copy(paths["specialised_stage1"].with_suffix("").as_posix() + suffix,
+                    paths["specialised"].with_suffix("").as_posix() + suffix)
+    resume(paths["specialised"], budget_steps=b.stage2)
+
+
 def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dict, dict]:
-    from nogo.rl.train import resume, train  # imports Stable-Baselines3 and torch: only when training
     folder = out / "agents"
     paths = {k: folder / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general")}
     if retrain or not all(p.is_file() for p in paths.values()):
         shutil.rmtree(out / "maps", ignore_errors=True)  # maps of the old agents would be stale
-        log("training the specialised agent, stage 1 ...")
-        train(s, new_agent_config("specialised", budget_steps=b.stage1), paths["specialised_stage1"])
-        for suffix in (".zip", ".buffer.pkl"):
-            shutil.copy(paths["specialised_stage1"].with_suffix("").as_posix() + suffix,
-                        paths["specialised"].with_suffix("").as_posix() + suffix)
-        log("... stage 2 (smaller noise) ...")
-        resume(paths["specialised"], budget_steps=b.stage2)
-        log("training the general agent ...")
-        train(s, new_agent_config("general", s, budget_steps=b.general), paths["general"])
+        log("training the specialised agent (stage 1, then stage 2 with smaller noise) and the general agent, "
+            "side by side ...")
+        jobs = [("specialised", s, b, paths), ("general", s, b, paths)]
+        # each on a core of this machine (the agents are files here, whatever runs the maps); one core: in turn
+        with LocalExecutor(min(2, os.cpu_count() or 1)) as executor:
+            for _ in executor.run(_train_agent, jobs):
+                pass
     else:
         for p in paths.values():
             trained = read_info(p).scenario_
