@@ -182,9 +182,9 @@ ZONES_SETTINGS: dict[str, Any] = {"action_search": 9}
 """What a general agent among several zones changes in :data:`GENERAL`: it searches the actions in its actor
 update (:mod:`nogo.rl.search`). Its misses without are starts one to three steps from a zone headed into it,
 where the actor turned at the limit towards the zone (the wrong mode of a critic with two). Share of the
-vehicle-feasible starts, 80,000 steps, seed 0 (BENCHMARKS.md), without -> with: goal_behind 98.76 -> 99.11 %
-(seed 1: 98.76 -> 98.98 %), narrow_gap 99.70 -> 99.45 %, separate 99.63 -> 99.17 %, at 1.3-1.5 times the
-training time: only goal_behind needs it to reach 99 %, the others stay above."""
+vehicle-feasible starts, 80,000 steps, seed 0 (BENCHMARKS.md), without -> with: goal_behind 98.76 -> 99.16 %
+(seed 1: 98.76 -> 98.71 %), narrow_gap 99.70 -> 99.23 %, separate 99.63 -> 99.31 %, at 1.3 times the training
+time: only goal_behind needs it to reach 99 %, the others stay above."""
 
 
 def general_preset(scenario: Scenario | None = None) -> TrainConfig:
