@@ -46,7 +46,8 @@ def rollout(policy, scenario: Scenario, starts: np.ndarray, headings: np.ndarray
             n_steps: int | None = None, reward: RewardConfig | None = None) -> Rollouts:
     """Run the policy from every start until each episode ends (or ``n_steps``): a :class:`NumpyPolicy` by
     the compiled closed loop (one start or thousands, the same path), any other policy (a callable of
-    observations, in the layout of its ``observation`` attribute, else the paper's state) by :meth:`nogo.vehicle.StepVehicle.drive`, stepping all starts together."""
+    observations, in the layout of its ``observation`` attribute, else the paper's state) by
+    :meth:`nogo.vehicle.StepVehicle.drive`, stepping all starts together."""
     steps = n_steps or scenario.max_steps
     if isinstance(policy, NumpyPolicy):
         traj = compiled_rollout(policy, scenario, starts, headings, steps)

@@ -58,7 +58,8 @@ def make_noise(config: TrainConfig, max_turn: float):
 def learner_settings(config: TrainConfig) -> dict[str, Any]:
     """The learner's settings that a resumed stage may change (set on the model as attributes)."""
     return dict(learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
-                gamma=config.gamma, action_search=config.action_search, gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)))
+                gamma=config.gamma, action_search=config.action_search,
+                gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)))
 
 
 def make_model(config: TrainConfig, env: NoGoVecEnv):
@@ -100,7 +101,8 @@ def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray,
     """Deterministic rollouts from the evaluation starts: mean return (eq. 8, no terminal terms), success
     rate, mean travel time of the successful ones (steps x T_s), and their mean steps over ``optimum`` (the
     fewest steps from each start)."""
-    r = rollout(NumpyPolicy.from_sb3(model, config.observation), scenario, starts, headings, n_steps=episode_length(scenario, config))
+    r = rollout(NumpyPolicy.from_sb3(model, config.observation), scenario, starts, headings,
+                n_steps=episode_length(scenario, config))
     ok = r.success
     over = math.nan
     if optimum is not None and ok.any():

@@ -12,8 +12,8 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from nogo.envs.reward import RewardConfig, step_reward
-from nogo.scenario import Scenario
 from nogo.rl.observation import check_observation, n_observations, observe
+from nogo.scenario import Scenario
 from nogo.vehicle import sample_headings, sample_starts, step_vehicle
 
 RETRY_POOL = 2000
