@@ -111,3 +111,18 @@ def test_reproduce_refuses_what_cannot_be_compared_before_training(tmp_path):
     with pytest.raises(NogoError, match="spacing"):
         reproduce(tmp_path / "s", Budgets(spacing=5000.0), log=lambda *_: None)
     assert not (tmp_path / "w" / "agents").exists()
+
+
+def test_an_interrupted_training_stops_the_reproduction_and_is_not_reused(tmp_path, monkeypatch):
+    """Ctrl-C in either of the two trainings (side by side in two processes) stops the pipeline; the
+    checkpoints it leaves are not taken for trained agents by the next run."""
+    from conftest import interrupt_training_at
+
+    from nogo.report.reproduce import _trained
+    interrupt_training_at(monkeypatch, 150)
+    with pytest.raises(KeyboardInterrupt):
+        reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0), executor=LocalExecutor(2),
+                  log=lambda *_: None)
+    saved = sorted((tmp_path / "agents").glob("*.zip"))
+    assert saved and not any(_trained(p) for p in saved)
+    assert not (tmp_path / "maps").exists() and not (tmp_path / "results.json").exists()

@@ -176,6 +176,17 @@ def _save(path: Path, out: Path) -> str:
 # ---- agents ---------------------------------------------------------------------------------------------
 
 
+def _trained(path: Path) -> bool:
+    """Whether ``path`` holds an agent whose training ran to its end (not a Ctrl-C checkpoint)."""
+    return path.is_file() and read_info(path).stages[-1].stopped != "interrupted"
+
+
+def _interrupted(agent) -> None:
+    """Stop the reproduction where a training was interrupted (train and resume save a checkpoint, then return)."""
+    if agent.info.stages[-1].stopped == "interrupted":
+        raise KeyboardInterrupt
+
+
 def _train_agent(job: tuple) -> None:
     """One agent of the reproduction, saved where ``paths`` say: the specialised agent's two stages (stage 1
     kept beside it for Fig. 3), or the general agent."""
@@ -185,19 +196,20 @@ def _train_agent(job: tuple) -> None:
     torch.set_num_threads(1)  # two trainings side by side, one core each
     kind, s, b, paths = job
     if kind == "general":
-        train(s, new_agent_config("general", s, budget_steps=b.general), paths["general"])
+        _interrupted(train(s, new_agent_config("general", s, budget_steps=b.general), paths["general"]))
         return
-    train(s, new_agent_config("specialised", budget_steps=b.stage1), paths["specialised_stage1"])
-    for suffix in (".zip", ".buffer.pkl"):
+    paths["specialised"].unlink(missing_ok=True)  # stage 2 of an earlier run must not count as done
+    _interrupted(train(s, new_agent_config("specialised", budget_steps=b.stage1), paths["specialised_stage1"]))
+    for suffix in (".buffer.pkl", ".zip"):
         shutil.copy(paths["specialised_stage1"].with_suffix("").as_posix() + suffix,
                     paths["specialised"].with_suffix("").as_posix() + suffix)
-    resume(paths["specialised"], budget_steps=b.stage2)
+    _interrupted(resume(paths["specialised"], budget_steps=b.stage2))
 
 
 def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dict, dict]:
     folder = out / "agents"
     paths = {k: folder / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general")}
-    if retrain or not all(p.is_file() for p in paths.values()):
+    if retrain or not all(_trained(p) for p in paths.values()):
         shutil.rmtree(out / "maps", ignore_errors=True)  # maps of the old agents would be stale
         log("training the specialised agent (stage 1, then stage 2 with smaller noise) and the general agent, "
             "side by side ...")
