@@ -187,6 +187,7 @@ def random_turn_limited_path(s, rng, rho):
     return None
 
 
+@pytest.mark.slow  # about 5 s
 def test_never_longer_than_a_random_judged_path():
     s = builtin_scenario("paper")
     rng = np.random.default_rng(3)

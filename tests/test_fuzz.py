@@ -8,6 +8,7 @@ import math
 import tempfile
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -114,6 +115,7 @@ def check_path(scenario, out: dict, rollout: bool) -> None:
     assert near <= scenario.goal_radius + slack
 
 
+@pytest.mark.slow  # 400 examples: 8 s here
 @settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(documents, st.sampled_from(["exact", "pursuit", "ps", "vehicle"]), flags)
 def test_nogo_plan_never_lies_and_never_crashes(doc, method, flag_groups):

@@ -140,7 +140,7 @@ def test_a_retrained_agent_at_the_same_path_is_not_mistaken_for_the_old_one(tmp_
         run_map(Scenario(), spec, tmp_path / "m")
 
 
-@pytest.mark.parametrize("method", ["exact", "pursuit", "ps"])
+@pytest.mark.parametrize("method", ["exact", "pursuit", pytest.param("ps", marks=pytest.mark.slow)])
 def test_starts_outside_the_bounds_fail_out_of_bounds_for_every_planner(method):
     if method == "ps":
         pytest.importorskip("casadi")

@@ -43,6 +43,7 @@ def actor_after_training(search: int) -> np.ndarray:
         return model.actor(th.as_tensor(rng.uniform(-1, 1, (64, 3)), dtype=th.float32)).numpy()[:, 0]
 
 
+@pytest.mark.slow  # two short trainings of an actor: about 2 s
 def test_plain_ddpg_stays_on_the_lower_mode_and_the_search_leaves_it():
     assert np.abs(actor_after_training(0) + 0.9).max() < 0.05
     assert np.abs(actor_after_training(9) - 0.5).max() < 0.1
