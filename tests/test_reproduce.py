@@ -125,4 +125,6 @@ def test_an_interrupted_training_stops_the_reproduction_and_is_not_reused(tmp_pa
                   log=lambda *_: None)
     saved = sorted((tmp_path / "agents").glob("*.zip"))
     assert saved and not any(_trained(p) for p in saved)
+    from nogo.rl.agent import read_info
+    assert all(read_info(p).stages[-1].stopped == "interrupted" for p in saved)  # whole files: both saved
     assert not (tmp_path / "maps").exists() and not (tmp_path / "results.json").exists()

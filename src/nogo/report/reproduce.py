@@ -17,6 +17,7 @@ import os
 import shutil
 import statistics
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -177,8 +178,31 @@ def _save(path: Path, out: Path) -> str:
 
 
 def _trained(path: Path) -> bool:
-    """Whether ``path`` holds an agent whose training ran to its end (not a Ctrl-C checkpoint)."""
-    return path.is_file() and read_info(path).stages[-1].stopped != "interrupted"
+    """Whether ``path`` holds an agent whose training ran to its end (not a Ctrl-C checkpoint, nor a file cut
+    short while it was written)."""
+    try:
+        return path.is_file() and read_info(path).stages[-1].stopped != "interrupted"
+    except NogoError:
+        return False
+
+
+def _train_side_by_side(jobs: list[tuple]) -> None:
+    """Each job on a core of this machine (the agents are files here, whatever runs the maps); one core: in
+    turn. A Ctrl-C (or an error) in one stops the rest: a job not started does not start, a running one saves
+    its checkpoint before the interruption goes on."""
+    if (os.cpu_count() or 1) < 2:
+        for job in jobs:
+            _train_agent(job)
+        return
+    with ProcessPoolExecutor(max_workers=2) as pool:  # leaving it waits for the running jobs
+        futures = [pool.submit(_train_agent, job) for job in jobs]
+        try:
+            for fut in as_completed(futures):
+                fut.result()
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            raise
 
 
 def _interrupted(agent) -> None:
@@ -213,11 +237,7 @@ def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dic
         shutil.rmtree(out / "maps", ignore_errors=True)  # maps of the old agents would be stale
         log("training the specialised agent (stage 1, then stage 2 with smaller noise) and the general agent, "
             "side by side ...")
-        jobs = [("specialised", s, b, paths), ("general", s, b, paths)]
-        # each on a core of this machine (the agents are files here, whatever runs the maps); one core: in turn
-        with LocalExecutor(min(2, os.cpu_count() or 1)) as executor:
-            for _ in executor.run(_train_agent, jobs):
-                pass
+        _train_side_by_side([("specialised", s, b, paths), ("general", s, b, paths)])
     else:
         for p in paths.values():
             trained = read_info(p).scenario_
