@@ -90,9 +90,9 @@ class TrainConfig:
     """What the networks see (:mod:`nogo.rl.observation`): ``state``, the paper's scaled [x, y, phi]; or
     ``zones``, that and the goal's and every zone's distance and bearing from the vehicle."""
     action_search: int = 0
-    """Turns, evenly spread over the range, at which the critic is evaluated after each gradient step; where
-    the best beats the actor's own action clearly, the actor is pulled to it (:mod:`nogo.rl.search`: it lets
-    the actor leave the wrong side of a zone). 0: the plain algorithm; not used by SAC."""
+    """Turns, evenly spread over the range, at which the critic is evaluated in each actor update; where the
+    best beats the actor's own action clearly, a pull to it joins the actor's loss (:mod:`nogo.rl.search`: it
+    lets the actor leave the wrong side of a zone). 0: the plain algorithm; not used by SAC."""
     n_eval_starts: int = 64
     """General agent: random starts used for evaluation (fixed by the seed)."""
     max_steps: int | None = None
