@@ -51,6 +51,20 @@ def test_batch_shape_matches_pairwise_calls():
             assert t[i, j] == entry(p0[i], p1[i], c[j], r[j])
 
 
+def test_closed_and_open_discs_in_one_call_match_separate_calls():
+    # the judge tests the zones (open) and the goal (closed) in one call; touching is where they differ
+    rng = np.random.default_rng(2)
+    p0 = np.vstack([[-2.0, 1.0], [-2.0, 0.0], rng.uniform(-3, 3, (30, 2))])
+    p1 = np.vstack([[2.0, 1.0], [-1.0, 0.0], rng.uniform(-3, 3, (30, 2))])
+    c, r = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, -1.0]]), np.array([1.0, 1.0, 0.7])
+    closed = np.array([False, True, True])
+    t = first_disc_entry(p0, p1, c, r, inclusive=closed)
+    for j in range(3):
+        assert np.array_equal(t[:, j], first_disc_entry(p0, p1, c[j:j + 1], r[j:j + 1], bool(closed[j]))[:, 0])
+    assert t[0, 0] == math.inf and t[0, 1] == pytest.approx(0.5)  # the tangent touches only the closed disc
+    assert t[1, 0] == math.inf and t[1, 1] == 1.0
+
+
 def test_entry_agrees_with_dense_sampling():
     rng = np.random.default_rng(1)
     s = np.linspace(0, 1, 20001)
@@ -70,6 +84,24 @@ def test_bounds_exit():
     t = first_bounds_exit([[0.0, 0.0], [0.0, 0.0], [0.5, 0.5], [2.0, 0.0]],
                           [[2.0, 0.0], [0.5, 0.5], [0.5, 3.0], [0.0, 0.0]], b)
     assert t[0] == pytest.approx(0.5) and t[1] == math.inf and t[2] == pytest.approx(0.2) and t[3] == 0.0
+
+
+def test_bounds_exit_agrees_with_dense_sampling_and_keeps_the_edge_inside():
+    b = ((-1.0, 2.0), (-0.5, 1.0))
+    rng = np.random.default_rng(3)
+    p0, p1 = rng.uniform(-2, 3, (300, 2)), rng.uniform(-2, 3, (300, 2))
+    t = first_bounds_exit(p0, p1, b)
+    s = np.linspace(0, 1, 20001)
+    for i in range(len(p0)):
+        pts = p0[i] + s[:, None] * (p1[i] - p0[i])
+        out = (pts[:, 0] < -1) | (pts[:, 0] > 2) | (pts[:, 1] < -0.5) | (pts[:, 1] > 1)
+        if out.any():
+            assert t[i] == pytest.approx(s[np.argmax(out)], abs=1e-4)
+        else:
+            assert t[i] == math.inf
+    # ending on the edge, or at a corner, stays inside the closed box; through the corner leaves at it
+    t = first_bounds_exit([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]], [[2.0, 1.0], [2.0, 0.0], [4.0, 2.0]], b)
+    assert t[0] == math.inf and t[1] == math.inf and t[2] == pytest.approx(0.5)
 
 
 def test_distances_and_lengths():

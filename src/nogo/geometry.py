@@ -14,50 +14,61 @@ outside: it absorbs the rounding of tangent points computed in floating point, n
 
 
 def first_disc_entry(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: np.ndarray,
-                     inclusive: bool = False) -> np.ndarray:
+                     inclusive: bool | np.ndarray = False) -> np.ndarray:
     """First t in [0, 1] at which each segment is inside each disc, shape (N, M); inf where never.
 
     ``inclusive=False`` tests the open disc (touching the circle is not entering it); ``inclusive=True`` the
-    closed disc (touching counts, as for reaching the goal). Whether a segment enters is decided on its closest
-    approach to the centre, computed as a vector and measured with ``hypot`` (error about 1e-16 times the
-    coordinates, not their squares, and no overflow); the entry point then follows from the half chord.
+    closed disc (touching counts, as for reaching the goal); an array of M booleans picks per disc. Whether a
+    segment enters is decided on its closest approach to the centre, computed as a vector and measured with
+    ``hypot`` (error about 1e-16 times the coordinates, not their squares, and no overflow); the entry point
+    then follows from the half chord. Written with few array operations: a rollout judges a few dozen
+    segments at a time, where each operation's overhead, not its arithmetic, is the cost.
     """
-    p0 = np.atleast_2d(np.asarray(p0, dtype=float))
-    p1 = np.atleast_2d(np.asarray(p1, dtype=float))
+    p0, p1 = _segments(p0), _segments(p1)
     centers = np.atleast_2d(np.asarray(centers, dtype=float))
-    radii = np.atleast_1d(np.asarray(radii, dtype=float))[None, :]
-    dx, dy = (p1[:, 0] - p0[:, 0])[:, None], (p1[:, 1] - p0[:, 1])[:, None]
-    wx, wy = p0[:, 0, None] - centers[None, :, 0], p0[:, 1, None] - centers[None, :, 1]
+    radii = np.atleast_1d(np.asarray(radii, dtype=float))
+    # x <= r exactly when x < nextafter(r, inf): the closed disc's test as the open one's
+    limit = np.where(inclusive, np.nextafter(radii, np.inf), radii) if inclusive is not False else radii
+    d = p1 - p0
+    dx, dy = d[:, :1], d[:, 1:]
+    wx, wy = p0[:, :1] - centers[:, 0], p0[:, 1:] - centers[:, 1]
     a = dx * dx + dy * dy
     moving = a > 0
+    neg_a = np.where(moving, -a, -1.0)
     with np.errstate(invalid="ignore", over="ignore"):
-        t_line = np.where(moving, -(dx * wx + dy * wy) / np.where(moving, a, 1.0), 0.0)  # closest point of the line
-        t_seg = np.clip(t_line, 0.0, 1.0)
+        # the closest point of the line (0 for a point: its dx = dy = 0; signed zeros and a nan from infinite
+        # coordinates change no answer below)
+        t_line = (dx * wx + dy * wy) / neg_a
+        t_seg = np.minimum(np.maximum(t_line, 0.0), 1.0)
         closest = np.hypot(wx + t_seg * dx, wy + t_seg * dy)
         off_line = np.hypot(wx + t_line * dx, wy + t_line * dy)
-        half = np.sqrt(np.maximum((radii - off_line) * (radii + off_line), 0.0) / np.where(moving, a, 1.0))
-    start = np.hypot(wx, wy)
-    if inclusive:
-        starts_inside, near = start <= radii, closest <= radii
-    else:
-        starts_inside, near = start < radii, closest < radii
-    t1 = np.clip(t_line - half, 0.0, 1.0)
-    return np.where(starts_inside, 0.0, np.where(near & moving, t1, np.inf))
+        half = np.sqrt(np.maximum((radii - off_line) * (radii + off_line), 0.0) / -neg_a)
+    t1 = np.minimum(np.maximum(t_line - half, 0.0), 1.0)
+    return np.where(np.hypot(wx, wy) < limit, 0.0, np.where((closest < limit) & moving, t1, np.inf))
 
 
 def first_bounds_exit(p0: np.ndarray, p1: np.ndarray, bounds) -> np.ndarray:
     """First t in [0, 1] at which each segment leaves the closed box ``bounds``, shape (N,); inf where never."""
-    p0 = np.atleast_2d(np.asarray(p0, dtype=float))
-    p1 = np.atleast_2d(np.asarray(p1, dtype=float))
-    lo = np.array([bounds[0][0], bounds[1][0]])
-    hi = np.array([bounds[0][1], bounds[1][1]])
-    d = p1 - p0
-    safe = np.where(d != 0, d, 1.0)  # where d = 0 the segment cannot cross that side: never used
-    t_lo = np.where(p1 < lo, (lo - p0) / safe, np.inf)
-    t_hi = np.where(p1 > hi, (hi - p0) / safe, np.inf)
-    t = np.minimum(t_lo, t_hi).min(axis=1)
-    outside0 = ((p0 < lo) | (p0 > hi)).any(axis=1)
-    return np.where(outside0, 0.0, np.clip(t, 0.0, np.inf))
+    p0, p1 = _segments(p0), _segments(p1)
+    lo = np.array([bounds[0][0], bounds[1][0]], dtype=float)
+    hi = np.array([bounds[0][1], bounds[1][1]], dtype=float)
+    beyond = (p1 < lo) | (p1 > hi)
+    t = np.full(len(p0), np.inf)
+    rows = np.flatnonzero(beyond[:, 0] | beyond[:, 1])  # only a segment that ends outside can leave
+    if len(rows):
+        q0, q1 = p0[rows], p1[rows]
+        d = q1 - q0
+        safe = np.where(d != 0, d, 1.0)  # where d = 0 the segment cannot cross that side: never used
+        side = np.minimum(np.where(q1 < lo, (lo - q0) / safe, np.inf), np.where(q1 > hi, (hi - q0) / safe, np.inf))
+        t[rows] = np.maximum(np.minimum(side[:, 0], side[:, 1]), 0.0)
+    outside0 = (p0 < lo) | (p0 > hi)
+    t[outside0[:, 0] | outside0[:, 1]] = 0.0
+    return t
+
+
+def _segments(p) -> np.ndarray:
+    p = np.asarray(p, dtype=float)
+    return p if p.ndim == 2 else np.atleast_2d(p)
 
 
 def segment_point_distance(p0: np.ndarray, p1: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -147,33 +147,38 @@ def segment_events(scenario: Scenario, p0: np.ndarray, p1: np.ndarray, with_goal
     """For N segments, the first t in [0, 1] of each event of :data:`EVENTS`, shape (3, N); inf where none.
 
     A zone is entered when the segment comes closer than ``radius - ZONE_TOLERANCE`` to its centre; the goal
-    is reached when it comes within ``goal_radius`` (inclusive).
+    is reached when it comes within ``goal_radius`` (inclusive). The zones and the goal are tested in one
+    call (the goal as the last, closed disc).
     """
-    centers, radii = _zone_arrays(scenario)
-    t_zone = first_disc_entry(p0, p1, centers, radii).min(axis=1)
-    t_out = first_bounds_exit(p0, p1, scenario.bounds)
-    if with_goal:
-        t_goal = first_disc_entry(p0, p1, scenario.goal, scenario.goal_radius, inclusive=True)[:, 0]
-    else:
-        t_goal = np.full_like(t_zone, np.inf)
-    return np.stack([t_zone, t_out, t_goal])
+    centers, radii, inclusive = _discs(scenario)
+    m = len(scenario.zones)
+    if not with_goal:
+        centers, radii, inclusive = centers[:m], radii[:m], inclusive[:m]
+    t = first_disc_entry(p0, p1, centers, radii, inclusive)
+    out = np.empty((3, len(t)))
+    out[0] = t[:, 0] if m == 1 else t[:, :m].min(axis=1)
+    out[1] = first_bounds_exit(p0, p1, scenario.bounds)
+    out[2] = t[:, m] if with_goal else np.inf
+    return out
 
 
 @lru_cache(maxsize=256)
-def _zone_arrays(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """Zone centres and the radii the judge tests against (radius - ZONE_TOLERANCE); cached per scenario."""
-    centers = np.array([z.center for z in scenario.zones], dtype=float)
-    radii = np.array([z.radius for z in scenario.zones], dtype=float) - ZONE_TOLERANCE
-    centers.setflags(write=False)
-    radii.setflags(write=False)
-    return centers, radii
+def _discs(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The discs the judge tests, cached per scenario: the zones (radius - ZONE_TOLERANCE, open), then the
+    goal's neighbourhood (goal_radius, closed); centres, radii and which are closed."""
+    centers = np.array([z.center for z in scenario.zones] + [scenario.goal], dtype=float)
+    radii = np.array([z.radius - ZONE_TOLERANCE for z in scenario.zones] + [scenario.goal_radius], dtype=float)
+    inclusive = np.arange(len(radii)) == len(scenario.zones)
+    for a in (centers, radii, inclusive):
+        a.setflags(write=False)
+    return centers, radii, inclusive
 
 
 def first_events(events: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per segment, the index into :data:`EVENTS` of the first event (-1 where none) and its t."""
     code = np.argmin(events, axis=0)
-    t = np.take_along_axis(events, code[None], axis=0)[0]
-    return np.where(np.isfinite(t), code, -1), t
+    t = events[code, np.arange(events.shape[1])]
+    return np.where(t < np.inf, code, -1), t
 
 
 def judge_plan(scenario: Scenario, plan: Plan, stop_at_goal: bool = False) -> Plan:

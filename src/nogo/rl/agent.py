@@ -4,6 +4,7 @@ nogo version, training history), and the replay buffer beside it (``NAME.buffer.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import zipfile
 from dataclasses import dataclass, field
@@ -38,8 +39,9 @@ class AgentInfo:
     stages: list[Stage] = field(default_factory=list)
     """One record per training run: its settings, steps, seconds, why it stopped, its evaluations."""
 
-    @property
+    @functools.cached_property
     def scenario_(self) -> Scenario:
+        """The scenario it was trained on, parsed once (planning checks it against every call's scenario)."""
         return scenario_from_dict(self.scenario)
 
     @property

@@ -127,3 +127,38 @@ def closed_loop(weights, biases, acts, low, high, pos0, phi0, n_steps, obs_code,
             if done:
                 break
     return positions, actions, computed
+
+
+@numba.njit(cache=True)
+def computed_segments(positions, computed):
+    """The computed segments of every start, start by start and in order: their ends p0, p1, each (S, 2)."""
+    total = 0
+    for s in range(computed.shape[0]):
+        total += computed[s]
+    p0, p1 = np.empty((total, 2)), np.empty((total, 2))
+    i = 0
+    for s in range(computed.shape[0]):
+        for k in range(computed[s]):
+            p0[i, 0], p0[i, 1] = positions[s, k, 0], positions[s, k, 1]
+            p1[i, 0], p1[i, 1] = positions[s, k + 1, 0], positions[s, k + 1, 1]
+            i += 1
+    return p0, p1
+
+
+@numba.njit(cache=True)
+def end_at_first_event(positions, actions, computed, code, event_t):
+    """Each start's episode cut at the first judged event among its computed segments (``code``, ``event_t``
+    in the order of :func:`computed_segments`): steps, event index (-1: none) and where along the step; the
+    positions after the end become nan and the actions 0, in place."""
+    n = computed.shape[0]
+    steps, events, t = computed.copy(), np.full(n, -1), np.zeros(n)
+    i = 0
+    for s in range(n):
+        for k in range(computed[s]):
+            if events[s] < 0 and code[i] >= 0:
+                steps[s], events[s], t[s] = k + 1, code[i], event_t[i]
+            i += 1
+        for k in range(steps[s], actions.shape[1]):
+            actions[s, k] = 0.0
+            positions[s, k + 1, 0], positions[s, k + 1, 1] = np.nan, np.nan
+    return steps, events, t

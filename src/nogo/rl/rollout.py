@@ -65,7 +65,7 @@ def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray
                      n_steps: int) -> Trajectories:
     """The closed loop of :func:`nogo.rl.kernels.closed_loop`, then the one segment judge on every computed
     segment at once: each episode ends at its first event, as :meth:`~nogo.vehicle.StepVehicle.drive` ends it."""
-    from nogo.rl.kernels import closed_loop  # numba: compiled on first use (cached on disc)
+    from nogo.rl.kernels import closed_loop, computed_segments, end_at_first_event  # numba: compiled once, cached
 
     t0 = time.perf_counter()
     pos0 = np.ascontiguousarray(np.atleast_2d(np.asarray(starts, dtype=float)))
@@ -84,17 +84,8 @@ def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray
         OBSERVATIONS.index(policy.observation), n_obs, mid_x, half_x, mid_y, half_y, float(scenario.max_turn),
         step_length, centers, radii, radii - margin, goal, scenario.goal_radius * (1 - 1e-9),
         x0 - margin, x1 + margin, y0 - margin, y1 + margin)
-    n = len(pos0)
-    owner = np.repeat(np.arange(n), computed)  # the computed segments, start by start
-    offset = np.arange(len(owner)) - np.repeat(np.cumsum(computed) - computed, computed)
-    code, t = first_events(segment_events(scenario, positions[owner, offset], positions[owner, offset + 1]))
-    hit = np.flatnonzero(code >= 0)
-    starts_hit, first = np.unique(owner[hit], return_index=True)  # segments are in order: the first event
-    steps, events, event_t = computed.copy(), np.full(n, -1), np.zeros(n)
-    steps[starts_hit] = offset[hit[first]] + 1
-    events[starts_hit], event_t[starts_hit] = code[hit[first]], t[hit[first]]
-    positions[np.arange(n_steps + 1)[None, :] > steps[:, None]] = np.nan
-    actions[np.arange(n_steps)[None, :] >= steps[:, None]] = 0.0
+    code, t = first_events(segment_events(scenario, *computed_segments(positions, computed)))
+    steps, events, event_t = end_at_first_event(positions, actions, computed, code, t)
     return Trajectories(positions, actions, steps, events, event_t, time.perf_counter() - t0)
 
 
