@@ -177,12 +177,28 @@ def test_an_exact_guess_with_more_legs_than_intervals_gets_one_interval_each():
 
 
 def test_a_plan_as_the_guess_is_solved_again_on_a_finer_mesh_when_its_curve_cuts_a_zone(paper):
-    """A Plan guess (an agent's rollout; here the straight line through the zone) on a coarse mesh with no
-    refinement: the first curve cuts the zone, so PS solves once more on twice the intervals, and succeeds.
-    The same guess given as init="straight" (not a Plan) is not retried, and fails."""
-    line = path_plan("line", np.array([paper.start, paper.goal]), np.array([0.0, 5.0]))
-    p = plan(paper, "ps", init=line, n_nodes=4, max_refinements=0)
+    """A Plan guess (an agent's rollout; here the exact path's polyline) on a coarse mesh with no refinement,
+    from a start whose exact path follows the zone's edge a long way (the first mesh, one interval a leg,
+    leaves the arc a single cubic): the first curve cuts the zone, so PS solves once more on twice the
+    intervals, and succeeds. The straight guess (not a Plan) is not retried, and fails."""
+    s = paper.with_start(0.0, 300.0)
+    p = plan(s, "ps", init=plan(s, "exact"), n_nodes=4, max_refinements=0)
     assert p.success and p.details["retried_with_intervals"] == 8 and p.details["mesh"]["n_intervals"] == 8
-    assert 0 <= gap(p, paper) < 1e-3
-    q = plan(paper, "ps", init="straight", n_nodes=4, max_refinements=0)
+    assert 0 <= gap(p, s) < 1e-3
+    q = plan(s, "ps", init="straight", n_nodes=4, max_refinements=0)
     assert not q.success and q.reason == "entered_zone" and "retried_with_intervals" not in q.details
+
+
+def test_an_unfinished_plan_as_the_guess_is_cut_at_its_first_event_and_completed_to_the_goal(paper):
+    """A rollout that enters the zone (here the straight line to the goal) is cut where it enters and
+    completed like the straight guess (a detour each side, the better kept); one that reached the
+    neighbourhood goes on to the goal. Both reach the optimum."""
+    line = path_plan("line", np.array([paper.start, paper.goal]), np.array([0.0, 5.0]))
+    p = plan(paper, "ps", init=line)
+    assert p.success and p.details["n_guesses"] == 2 and "entered_zone point" in p.details["init"]
+    assert 0 <= gap(p, paper) < 1e-4
+    ex = plan(paper, "exact", to="neighbourhood")
+    q = plan(paper, "ps", init=ex)
+    assert q.success and q.details["init"] == "plan (exact), on to the goal" and 0 <= gap(q, paper) < 1e-4
+    r = plan(paper, "ps", init=ex, to="neighbourhood")
+    assert r.success and r.details["init"] == "plan (exact)"

@@ -18,6 +18,7 @@ from nogo.rl.rollout import compiled_rollout, reference_return, rollout, to_plan
 from nogo.rl.train import fewest_steps, met, resume, train  # noqa: E402
 from nogo.rl.vec_env import NoGoVecEnv  # noqa: E402
 from nogo.scenario import Scenario, builtin_scenario  # noqa: E402
+from nogo.geometry import wrap_angle  # noqa: E402
 from nogo.vehicle import sample_starts, scale_observation, step_vehicle  # noqa: E402
 
 TINY = dict(budget_steps=480, learning_starts=160, eval_every=160, buffer_size=5000, batch_size=64)
@@ -271,6 +272,36 @@ def test_random_headings_share_of_training_and_evaluation_starts():
         TrainConfig(random_headings=0.5)
 
 
+def test_auto_headings_share_heads_starts_along_the_exact_paths_first_leg():
+    from nogo.rl.train import evaluation_starts
+    from nogo.shortest.goal_graph import first_leg_headings
+    from nogo.vehicle import initial_headings, sample_headings
+    s = Scenario()
+    starts = sample_starts(s, np.random.default_rng(1), 600)
+    at_goal, smart = initial_headings(s, starts), wrap_angle(first_leg_headings(s, starts))
+    blocked = np.abs(wrap_angle(smart - at_goal)) > 1e-6  # starts whose exact path does not head at the goal
+    assert blocked.sum() > 100
+    assert np.array_equal(sample_headings(s, np.random.default_rng(0), starts, auto_share=1.0), smart)
+    mixed = sample_headings(s, np.random.default_rng(0), starts, 0.3, 0.5)
+    u = np.random.default_rng(0).uniform(size=len(starts))  # the rule each start drew
+    assert np.array_equal(mixed[(u >= 0.3) & (u < 0.8)], smart[(u >= 0.3) & (u < 0.8)])
+    assert np.array_equal(mixed[u >= 0.8], at_goal[u >= 0.8])
+    assert (mixed[(u < 0.3) & blocked] != smart[(u < 0.3) & blocked]).all()  # drawn at random
+    # with no auto share, the random share draws exactly as it did
+    assert np.array_equal(sample_headings(s, np.random.default_rng(0), starts, 0.3, 0.0),
+                          sample_headings(s, np.random.default_rng(0), starts, 0.3))
+    cfg = TrainConfig(agent="general", auto_headings=1.0)
+    eval_starts, eval_headings = evaluation_starts(s, cfg)
+    assert np.array_equal(eval_headings, wrap_angle(first_leg_headings(s, eval_starts)))
+    env = NoGoVecEnv(s, TrainConfig().training_reward, 64, random_start=True, auto_headings=1.0)
+    env.reset()
+    assert np.array_equal(env.phi, wrap_angle(first_leg_headings(s, env.pos)))
+    with pytest.raises(NogoError, match="random_headings \\+ auto_headings must be at most 1"):
+        TrainConfig(agent="general", random_headings=0.6, auto_headings=0.6)
+    with pytest.raises(NogoError, match="auto_headings applies to a general agent"):
+        TrainConfig(auto_headings=0.5)
+
+
 def test_retry_failures_starts_again_where_episodes_failed():
     s = Scenario()
     reward = TrainConfig().training_reward
@@ -460,7 +491,8 @@ def test_an_agents_rollout_refined_by_ps(tiny_agent, vehicle):
     p = plan(s, "ddpg+ps", agent=tiny_agent, vehicle=vehicle)
     roll = plan(s, "ddpg", agent=tiny_agent)
     best = plan(s, "exact", vehicle=vehicle)
-    assert p.method == "ddpg+ps" and p.success and p.details["init"] == "plan (ddpg)"
+    assert p.method == "ddpg+ps" and p.success and p.details["init"].startswith("plan (ddpg)")
+    assert ("straight on" in p.details["init"]) == (not roll.success)  # a failed rollout is completed
     assert 0 <= p.length / best.length - 1 < 1e-3
     assert np.array_equal(p.details["agent_points"], roll.points) and p.details["agent_success"] == roll.success
     assert p.details["vehicle"] == vehicle

@@ -46,11 +46,16 @@ def initial_headings(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
     """Per start, the scenario's start heading: a number as it is, ``"auto"`` along the first leg of the
     free vehicle's exact shortest path from that start, or by default the heading that points at the goal;
     wrapped to [-pi, pi). One function for every caller, so all start identically."""
+    return headings_by_rule(scenario, starts, scenario.start_heading)
+
+
+def headings_by_rule(scenario: Scenario, starts: np.ndarray, rule: float | str | None) -> np.ndarray:
+    """:func:`initial_headings` with ``rule`` in place of the scenario's ``start_heading``."""
     starts = np.atleast_2d(np.asarray(starts, dtype=float))
-    if scenario.start_heading == AUTO_HEADING:
+    if rule == AUTO_HEADING:
         return wrap_angle(first_leg_headings(scenario, starts))
-    if scenario.start_heading is not None:
-        return wrap_angle(np.full(len(starts), float(scenario.start_heading)))
+    if rule is not None:
+        return wrap_angle(np.full(len(starts), float(rule)))
     d = np.asarray(scenario.goal, dtype=float) - starts
     return wrap_angle(np.arctan2(d[:, 1], d[:, 0]))
 
@@ -103,13 +108,19 @@ def sample_starts(scenario: Scenario, rng: np.random.Generator, n: int, near_zon
 
 
 def sample_headings(scenario: Scenario, rng: np.random.Generator, starts: np.ndarray,
-                    random_share: float = 0.0) -> np.ndarray:
+                    random_share: float = 0.0, auto_share: float = 0.0) -> np.ndarray:
     """Start headings for training starts: :func:`initial_headings`, with ``random_share`` of them drawn
-    uniformly in [-pi, pi) instead (the rng is not drawn from when the share is 0)."""
+    uniformly in [-pi, pi) instead and ``auto_share`` of them along the first leg of the exact shortest path
+    (the smart heading, ``"auto"``); the rng is not drawn from when both shares are 0, and the draws with
+    ``auto_share`` 0 are those of ``random_share`` alone."""
     phi = initial_headings(scenario, starts)
-    if random_share > 0:
-        pick = rng.uniform(size=len(phi)) < random_share
-        phi = np.where(pick, wrap_angle(rng.uniform(-np.pi, np.pi, len(phi))), phi)
+    if random_share > 0 or auto_share > 0:
+        u = rng.uniform(size=len(phi))
+        if random_share > 0:
+            phi = np.where(u < random_share, wrap_angle(rng.uniform(-np.pi, np.pi, len(phi))), phi)
+        auto = np.flatnonzero((u >= random_share) & (u < random_share + auto_share))
+        if len(auto):
+            phi[auto] = headings_by_rule(scenario, np.atleast_2d(starts)[auto], AUTO_HEADING)
     return phi
 
 

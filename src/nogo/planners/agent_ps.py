@@ -4,10 +4,11 @@ initial paths and optimize the paths using a numerical optimization method").
 
 The agent's deterministic rollout (a failed or unfinished one too) is resampled onto the PS mesh and the PS
 planner solves from it, for the free or the turn-limited vehicle, verified between nodes like every PS path.
-The plan is PS's; ``details`` keep the agent's own path (``agent_points``), its outcome and its time (PS sizes
-its mesh for a rollout and solves once more on a finer one if its curve still cuts a zone:
-``details["retried_with_intervals"]``). The
-optimiser is the PS planner with its own options, so a different solver of the same transcription slots in.
+The plan is PS's; ``details`` keep the agent's own path (``agent_points``), its outcome and its time (PS places
+its mesh along the exact route of the same vehicle, starts a rollout that reached the goal with a small barrier
+parameter, and solves once more on a finer mesh if its curve still cuts a zone:
+``details["retried_with_intervals"]``). The optimiser is the PS planner with its own options, so a different
+solver of the same transcription slots in.
 """
 
 from __future__ import annotations

@@ -83,6 +83,10 @@ class TrainConfig:
     random_headings: float = 0.0
     """General agent: share of training and evaluation starts headed uniformly at random instead of at the
     goal (the observation carries the heading, so one agent learns them all); 0: the paper's rule."""
+    auto_headings: float = 0.0
+    """General agent: share of training and evaluation starts headed along the first leg of the free
+    vehicle's exact shortest path (the smart heading, ``start_heading = "auto"``) instead of at the goal, so
+    that one agent serves both rules; at most 1 - ``random_headings``; 0: none."""
     retry_failures: float = 0.0
     """General agent: share of training starts drawn again from the start poses of recent failed episodes (a
     curriculum on the agent's own misses); 0: none."""
@@ -113,11 +117,14 @@ class TrainConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise NogoError(f"{name} must be a non-negative number, got {value!r}")
-        for name in ("near_zones", "random_headings", "retry_failures"):
+        for name in ("near_zones", "random_headings", "auto_headings", "retry_failures"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 <= value <= 1):
                 raise NogoError(f"{name} must be a share in [0, 1], got {value!r}")
-        for name in ("random_headings", "retry_failures"):
+        if self.random_headings + self.auto_headings > 1:
+            raise NogoError(f"random_headings + auto_headings must be at most 1, got {self.random_headings!r} + "
+                            f"{self.auto_headings!r}")
+        for name in ("random_headings", "auto_headings", "retry_failures"):
             if getattr(self, name) > 0 and self.agent != "general":
                 raise NogoError(f"{name} applies to a general agent (random starts); a specialised agent "
                                 "starts from the scenario's start with its start_heading")
@@ -301,7 +308,7 @@ class Stage:
 
 
 ADDED_LATER: dict[str, Any] = {"until_steps_over_optimum": None, "random_headings": 0.0, "retry_failures": 0.0,
-                               "observation": "state", "action_search": 0}
+                               "observation": "state", "action_search": 0, "auto_headings": 0.0}
 """Fields newer than some agent files, with the value that means what those files did (no such rule, no
 random headings, no retries); any other missing field is refused."""
 

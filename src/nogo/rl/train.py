@@ -42,7 +42,8 @@ def make_env(scenario: Scenario, config: TrainConfig, stage: int) -> NoGoVecEnv:
     return NoGoVecEnv(scenario, config.training_reward, config.n_envs, config.agent == "general",
                       episode_length(scenario, config), seed=config.seed + 1000 * stage,
                       near_zones=config.near_zones, random_headings=config.random_headings,
-                      retry_failures=config.retry_failures, observation=config.observation)
+                      retry_failures=config.retry_failures, observation=config.observation,
+                      auto_headings=config.auto_headings)
 
 
 def make_noise(config: TrainConfig, max_turn: float):
@@ -83,7 +84,7 @@ def evaluation_starts(scenario: Scenario, config: TrainConfig) -> tuple[np.ndarr
         return starts, initial_headings(scenario, starts)
     rng = np.random.default_rng(config.seed + 7919)
     starts = sample_starts(scenario, rng, config.n_eval_starts)
-    return starts, sample_headings(scenario, rng, starts, config.random_headings)
+    return starts, sample_headings(scenario, rng, starts, config.random_headings, config.auto_headings)
 
 
 def fewest_steps(scenario: Scenario, starts: np.ndarray, config: TrainConfig,

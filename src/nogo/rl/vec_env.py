@@ -22,16 +22,19 @@ RETRY_POOL = 2000
 
 class NoGoVecEnv(VecEnv):
     """``n_envs`` NoGo episodes at once; fixed start (specialised agent) or random starts (general agent, with
-    ``near_zones`` of them in a ring round the zones, ``random_headings`` of them headed anywhere and
+    ``near_zones`` of them in a ring round the zones, ``random_headings`` of them headed anywhere,
+    ``auto_headings`` of them along the exact path's first leg and
     ``retry_failures`` of them started again where a recent episode failed)."""
 
     def __init__(self, scenario: Scenario, reward: RewardConfig, n_envs: int = 8, random_start: bool = False,
                  max_steps: int | None = None, seed: int = 0, near_zones: float = 0.0,
-                 random_headings: float = 0.0, retry_failures: float = 0.0, observation: str = "state"):
+                 random_headings: float = 0.0, retry_failures: float = 0.0, observation: str = "state",
+                 auto_headings: float = 0.0):
         self.scenario, self.reward = scenario, reward
         self.random_start = random_start
         self.near_zones = near_zones
         self.random_headings = random_headings
+        self.auto_headings = auto_headings
         self.retry_failures = retry_failures
         self.observation = check_observation(observation)
         self.failures = np.zeros((RETRY_POOL, 3))  # (x, y, phi) of the starts of recent failed episodes
@@ -107,7 +110,7 @@ class NoGoVecEnv(VecEnv):
             starts = sample_starts(self.scenario, self.rng, len(idx), self.near_zones)
         else:
             starts = np.tile(np.asarray(self.scenario.start, dtype=float), (len(idx), 1))
-        phi = sample_headings(self.scenario, self.rng, starts, self.random_headings)
+        phi = sample_headings(self.scenario, self.rng, starts, self.random_headings, self.auto_headings)
         if self.retry_failures > 0 and self.random_start and self.n_failures:
             again = np.flatnonzero(self.rng.uniform(size=len(idx)) < self.retry_failures)
             pick = self.failures[self.rng.integers(min(self.n_failures, RETRY_POOL), size=len(again))]

@@ -6,7 +6,7 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.geometry import first_disc_entry
-from nogo.result import Plan
+from nogo.result import Plan, judge_path
 from nogo.planners.exact import reference_route
 from nogo.planners.target import PathTarget
 from nogo.shortest.routes import Route, route_states
@@ -18,27 +18,50 @@ from nogo.vehicle import fixed_start_heading
 
 def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget()) -> tuple[list[np.ndarray], str]:
     """Polylines to start from, and a note of what was done. ``exact`` is the exact route of the same
-    vehicle to the same end."""
+    vehicle to the same end. A Plan that reaches the goal's neighbourhood clear of the zones (an agent's
+    rollout that succeeded) is the guess as it is, on to the goal when that is the end; one that does not (a rollout that entered a zone, left the
+    bounds or ran out of steps) is cut at its first event and completed to the goal as the straight guess
+    is: straight on where that is clear, else one detour on each side of the first zone it crosses (both
+    solved, the faster kept)."""
     if isinstance(init, Plan):
-        return [np.asarray(init.points, float)], f"plan ({init.method})"
+        points = np.asarray(init.points, float)
+        verdict = judge_path(scenario, points, stop_at_goal=True)
+        if verdict.success or len(points) < 2:
+            if target.to == "goal" and verdict.success and not np.array_equal(points[-1], scenario.goal):
+                # a rollout ends in the neighbourhood: on to the goal, inside the disc
+                return [np.vstack([points, scenario.goal])], f"plan ({init.method}), on to the goal"
+            return [points], f"plan ({init.method})"
+        head = points[:verdict.segment + 1] if verdict.segment >= 0 else points
+        if verdict.point is not None:
+            head = np.vstack([head, verdict.point])
+        tails, _ = _straight_on(scenario, head[-1])
+        return ([np.vstack([head[:-1], tail]) for tail in tails],
+                f"plan ({init.method}) to its {verdict.reason} point, then straight on (a detour each side of "
+                "a zone in the way, best kept)")
     if init == "exact":
         route, _ = reference_route(scenario, fixed_start_heading(scenario), target.vehicle, target.to)
         return ([route] if route is not None else []), "exact"
     if init == "straight":
-        start, goal = np.asarray(scenario.start), np.asarray(scenario.goal)
-        line = np.array([start, goal])
-        centers = np.array([z.center for z in scenario.zones])
-        radii = np.array([z.radius for z in scenario.zones])
-        t = first_disc_entry(start, goal, centers, radii)[0]
-        if not np.isfinite(t).any():
-            return [line], "straight (clear)"
-        j = int(np.argmin(t))
-        d = goal - start
-        normal = np.array([-d[1], d[0]]) / np.linalg.norm(d)
-        c = centers[j]
-        detours = [np.array([start, c + normal * side * 1.3 * radii[j], goal]) for side in (1, -1)]
-        return detours, "straight (one detour on each side of the first zone crossed, best kept)"
+        return _straight_on(scenario, np.asarray(scenario.start, dtype=float))
     raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {init!r}")
+
+
+def _straight_on(scenario: Scenario, start: np.ndarray) -> tuple[list[np.ndarray], str]:
+    """The line from ``start`` to the goal where it is clear; else two lines bent round the first zone it
+    crosses, one on each side (through the zone's centre moved 1.3 radii along the line's normal)."""
+    goal = np.asarray(scenario.goal, dtype=float)
+    line = np.array([start, goal])
+    centers = np.array([z.center for z in scenario.zones])
+    radii = np.array([z.radius for z in scenario.zones])
+    t = first_disc_entry(start, goal, centers, radii)[0]
+    if not np.isfinite(t).any() or np.linalg.norm(goal - start) == 0:
+        return [line], "straight (clear)"
+    j = int(np.argmin(t))
+    d = goal - start
+    normal = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+    c = centers[j]
+    detours = [np.array([start, c + normal * side * 1.3 * radii[j], goal]) for side in (1, -1)]
+    return detours, "straight (one detour on each side of the first zone crossed, best kept)"
 
 
 def initial_mesh(guess, n_intervals: int) -> np.ndarray:

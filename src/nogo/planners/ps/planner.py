@@ -2,7 +2,11 @@
 
 1. Initial guess: the exact path (default), a straight line (made into one detour on each side of the first
    zone it crosses; both are solved and the faster kept) or any Plan (a DDPG rollout), resampled onto the
-   mesh at constant speed.
+   mesh at constant speed. The first mesh puts an interval boundary at each tangent point of the exact route
+   (for a Plan, of the exact route of the same vehicle: the mesh is a discretisation, the values of the
+   guess stay the Plan's), so that no interval holds a jump in curvature; a straight guess gets a uniform
+   mesh. From the exact route or a rollout that reached the goal the solver starts with a small barrier
+   parameter.
 2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with the configured solver (IPOPT by
    default, or nogo's arc-search / line-search interior-point method). The zones are imposed at the nodes
    with radius r (1 + 4 clearance).
@@ -25,7 +29,7 @@ import numpy as np
 from nogo.planners.base import ConfiguredPlanner, plan_each
 from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
-from nogo.result import Plan, failed_plan, path_plan
+from nogo.result import Plan, failed_plan, judge_path, path_plan
 from nogo.planners.ps.transcription import interval_rows, per_interval
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_times
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
@@ -81,40 +85,46 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
         best = None
-        warm = not isinstance(self.config.init, Plan) and self.config.init == "exact"
+        warm = _good_guess(scenario, self.config.init)
+        shape = self._mesh_route(scenario)
         for guess in guesses:
-            result = self._solve_refined(scenario, guess, warm, self._intervals(scenario, guess))
+            result = self._solve_refined(scenario, guess, warm, self._intervals(guess, shape), shape)
             if best is None or _better(result, best):
                 best = result
         extra = {}
         if isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0:
             # a rollout is a rougher guess than an exact route: a curve that still cuts a zone after its
             # refinements is solved once more from it on twice the intervals
-            finer = 2 * self._intervals(scenario, guesses[0])
-            again = self._solve_refined(scenario, guesses[0], warm, finer)
+            finer = 2 * self._intervals(guesses[0], shape)
+            again = self._solve_refined(scenario, guesses[0], warm, finer, shape)
             again["iterations"] += best["iterations"]
             again["solve_seconds"] += best["solve_seconds"]
             best, extra = again, {"retried_with_intervals": finer}
         plan = self._to_plan(scenario, best, time.perf_counter() - t0)
         return replace(plan, details=dict(plan.details, init=how, n_guesses=len(guesses), **extra))
 
-    def _intervals(self, scenario: Scenario, guess) -> int:
+    def _mesh_route(self, scenario: Scenario) -> Route | None:
+        """For a Plan given as the guess (an agent's rollout), the exact route of the same vehicle to the same
+        end, which places the mesh (below); None for the other guesses, and where there is no such route."""
+        if not isinstance(self.config.init, Plan):
+            return None
+        route, _ = reference_route(scenario, scenario.start_heading, self.config.vehicle, self.config.to)
+        return route
+
+    def _intervals(self, guess, shape: Route | None) -> int:
         """Intervals of the first mesh: ``n_intervals``, raised to one per leg of an exact guess (no jump in
-        curvature inside an interval) and, for a Plan given as the guess (an agent's rollout), to as many as
-        the exact route of the same vehicle has legs."""
+        curvature inside an interval) or of the route that places the mesh of a Plan's guess."""
         cfg = self.config
-        if isinstance(guess, Route):
-            return max(cfg.n_intervals, len(mesh_legs(guess)))
-        if isinstance(cfg.init, Plan):
-            route, _ = reference_route(scenario, scenario.start_heading, cfg.vehicle, cfg.to)
-            if route is not None:
-                return max(cfg.n_intervals, len(mesh_legs(route)))
-        return cfg.n_intervals
+        route = guess if isinstance(guess, Route) else shape
+        return cfg.n_intervals if route is None else max(cfg.n_intervals, len(mesh_legs(route)))
 
     # ------------------------------------------------------------------------------------------------------
-    def _solve_refined(self, scenario: Scenario, guess, warm: bool, n_intervals: int) -> dict:
+    def _solve_refined(self, scenario: Scenario, guess, warm: bool, n_intervals: int,
+                       shape: Route | None = None) -> dict:
+        """Solve from ``guess`` on a first mesh of ``n_intervals`` placed along ``shape`` (a route: its
+        tangent points are interval boundaries; None: along the guess itself), then verify and refine."""
         cfg = self.config
-        fractions = initial_mesh(guess, n_intervals)
+        fractions = initial_mesh(guess if shape is None else shape, n_intervals)
         x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
         while True:
@@ -184,6 +194,15 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         if cfg.vehicle == "turn-limited" and details["curvature_ratio"] > 1 + TURN_TOLERANCE:
             return replace(plan, success=False, reason="turn_exceeded", travel_time=math.nan)
         return plan  # closer than the margin but outside: the judge's segment test on the polyline decides
+
+
+def _good_guess(scenario: Scenario, init) -> bool:
+    """Whether the guess is close to an optimum, so that the solvers start with a small barrier parameter:
+    the exact route, or a Plan whose polyline the judge passes (clear of the zones to the goal's
+    neighbourhood, as a rollout that reached it; a failed one is rougher)."""
+    if isinstance(init, Plan):
+        return judge_path(scenario, np.asarray(init.points, dtype=float), stop_at_goal=True).success
+    return init == "exact"
 
 
 def _better(a: dict, b: dict) -> bool:
