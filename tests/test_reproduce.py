@@ -76,6 +76,12 @@ def test_results_json_numbers_match_the_tables(reproduction):
     md = (out / "report.md").read_text()
     assert "Why these figures differ" in md and "optimal (proven): 21 steps" in md
     assert "PS / agent = " in md and saved["one_path"]["ps_over_agent"] > 0
+    # the smart heading: its maps counted as saved, and pursuit reaches every grid start with it
+    for label, name in (("DDPG general", "ddpg_general_auto"), ("pursuit", "pursuit_auto")):
+        rows = read_table(out / saved["maps"][name])
+        assert saved["smart_heading"][label] == {"reached": sum(r.success for r in rows), "starts": len(rows)}
+    assert saved["smart_heading"]["pursuit"]["reached"] == saved["smart_heading"]["pursuit"]["starts"]
+    assert "Smart initial heading" in md and "pursuit " in md
 
 
 def test_agents_are_reused(reproduction):

@@ -358,6 +358,14 @@ def test_the_presets_observe_the_zones_and_search_actions_among_several():
     assert new_agent_config("general", zones, action_search=0).action_search == 0  # a change given wins
     assert new_agent_config("general", Scenario(), observation="state").observation == "state"
     assert new_agent_config("specialised", zones) == SPECIALISED_STAGE1
+    # one zone: 30 % of the starts at the smart heading; several: all at the goal
+    assert (GENERAL.auto_headings, general_preset(zones).auto_headings) == (0.3, 0.0)
+    # a random share given takes what it needs from the preset's smart-heading share
+    assert new_agent_config("general", Scenario(), random_headings=1.0).auto_headings == 0.0
+    assert new_agent_config("general", Scenario(), random_headings=0.5).auto_headings == 0.3
+    assert new_agent_config("general", Scenario(), random_headings=0.8).auto_headings == pytest.approx(0.2)
+    with pytest.raises(NogoError, match="at most 1"):
+        new_agent_config("general", Scenario(), random_headings=0.8, auto_headings=0.5)
 
 
 def test_resume_continues_the_agents_own_kind(tmp_path):

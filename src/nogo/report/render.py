@@ -114,13 +114,24 @@ def speed_sentence(results: dict[str, Any]) -> str:
             f"agent's per-path time in the table is far smaller, but a vehicle plans one path).")
 
 
+def smart_heading_sentence(results: dict[str, Any]) -> str:
+    """Starts reached with the smart initial heading (``start_heading = "auto"``)."""
+    sh = results.get("smart_heading")
+    if not sh:
+        return ""
+    parts = ", ".join(f"{name} {v['reached']} of {v['starts']} ({100 * v['reached'] / v['starts']:.1f} %)"
+                      for name, v in sh.items())
+    return (f"Smart initial heading (each start headed along the first leg of the exact shortest path, "
+            f"`start_heading = \"auto\"`), grid starts reached: {parts}.")
+
+
 def markdown(results: dict[str, Any]) -> str:
     head = header(results)
     lines = [f"# nogo reproduction: RL vs optimal control around no-go zones ({results['scenario']['name']})", "",
              describe(results), "", WHY, "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(row) + " |" for row in table_rows(results)]
-    lines += ["", speed_sentence(results), "",
+    lines += ["", speed_sentence(results), "", smart_heading_sentence(results), "",
               f"Budgets: {results['budgets']}. Total time {results['seconds']:.0f} s.", ""]
     for title, keys in sections(results):
         lines += [f"## {title}", ""]
@@ -139,7 +150,8 @@ def html_page(results: dict[str, Any], folder: Path) -> str:
              f"<h1>nogo reproduction: RL vs optimal control around no-go zones "
              f"({html.escape(results['scenario']['name'])})</h1>",
              f"<p>{html.escape(describe(results))}</p>", f"<p>{html.escape(WHY)}</p>",
-             f"<table><tr>{head}</tr>{body}</table>", f"<p>{html.escape(speed_sentence(results))}</p>"]
+             f"<table><tr>{head}</tr>{body}</table>", f"<p>{html.escape(speed_sentence(results))}</p>",
+             f"<p>{html.escape(smart_heading_sentence(results))}</p>"]
     for title, keys in sections(results):
         parts.append(f"<h2>{html.escape(title)}</h2>")
         for k in keys:

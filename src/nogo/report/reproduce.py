@@ -36,7 +36,7 @@ from nogo.report.render import write_reports
 from nogo.result import Plan, jsonable
 from nogo.rl.agent import load_agent, read_info
 from nogo.rl.config import new_agent_config
-from nogo.scenario import Scenario
+from nogo.scenario import AUTO_HEADING, Scenario
 from nogo.vehicle import sample_starts
 
 PAPER = {"ddpg_stage1_s": 5.75, "ddpg_stage2_s": 5.5, "ps_travel_s": 5.54, "ps_compute_s": 8.0,
@@ -87,7 +87,7 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     figures.update(examples)
     table = comparison_table(s, overlay, maps, training)
     speed = one_path_speed(s, agents["specialised"])
-    results = {"one_path": speed, "scenario": s.to_dict(), "is_paper": is_paper(s), "budgets": dataclasses.asdict(budgets),
+    results = {"one_path": speed, "smart_heading": smart_heading(maps), "scenario": s.to_dict(), "is_paper": is_paper(s), "budgets": dataclasses.asdict(budgets),
                "paper": PAPER if is_paper(s) else None, "grid": grid_of(s, budgets.spacing),
                "turn_radius": s.turning_radius if turn_limited_possible(s) else None,
                "exact": {"length": exact_length(s), "travel_time": exact_length(s) / s.speed,
@@ -99,6 +99,12 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     write_reports(out, results)
     log(f"reproduction written to {out}/ in {results['seconds']:.0f} s: report.md, report.html, results.json")
     return results
+
+
+def smart_heading(maps: dict[str, MapResult]) -> dict[str, dict[str, int]]:
+    """Grid starts reached with the smart initial heading, of all grid starts, per planner."""
+    return {label: {"reached": sum(r.success for r in maps[key].rows), "starts": len(maps[key].rows)}
+            for label, key in (("DDPG general", "ddpg_general_auto"), ("pursuit", "pursuit_auto"))}
 
 
 def median_seconds(fn: Callable[[], Any], repeats: int) -> float:
@@ -282,6 +288,10 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
         **({"exact_turn_limited": MapSpec("exact", **grid, options={"vehicle": "turn-limited"})} if turn else {}),
         "pursuit": MapSpec("pursuit", **grid),
         "vehicle": MapSpec("vehicle", **grid, steps=2 * s.max_steps),
+        # the smart initial heading (along the exact path's first leg), for the two step-vehicle planners
+        "ddpg_general_auto": MapSpec("ddpg", **grid, heading=AUTO_HEADING,
+                                     options={"agent": str(agents["general"].path)}),
+        "pursuit_auto": MapSpec("pursuit", **grid, heading=AUTO_HEADING),
     }
     maps = {}
     for name, spec in specs.items():

@@ -166,14 +166,19 @@ the exact path, about 10,000 along a 22-step rollout), so a return threshold fig
 not used: the steps decide, on any scenario."""
 
 GENERAL = TrainConfig(agent="general", noise_deg=5.0, until_reward=None, until_travel_time=None,
-                      budget_steps=150_000, learning_rate=5e-4, near_zones=0.8, observation="zones")
+                      budget_steps=150_000, learning_rate=5e-4, near_zones=0.8, observation="zones",
+                      auto_headings=0.3)
 """A new general agent: a fixed budget (the paper gives no threshold for it); learning rate 5e-4 and 80 % of
 the training starts in a ring three steps wide around a random zone, where starting headed into a zone is
 hardest; the networks observe the goal and the zones from the vehicle (:mod:`nogo.rl.observation`). Share of
 the step vehicle's feasible starts reached (80,000 steps, seed 0; BENCHMARKS.md): 30 % in the ring gave 99.6 %
 on the paper's grid but 96.8-99.0 % on the built-ins with several zones; 80 % gives 99.8 % on the paper's and
 98.6-99.8 % on those; observing the zones, 99.95 % on the paper's and, over all start headings, 97.2 % of the
-vehicle-feasible (start, heading) pairs against 95.2 % (seeds 0-2)."""
+vehicle-feasible (start, heading) pairs against 95.2 % (seeds 0-2). 30 % of the starts are headed along the
+exact path's first leg (the smart heading), so that the agent serves ``start_heading = "auto"`` too: on the
+paper's grid at that heading seeds 0-2 then reach all 2160 starts (without: 2158 and 2160 of seeds 0-1, the
+misses beside the zone's edge headed along it), at the goal heading 100, 99.95 and 99.81 % of the
+vehicle-feasible starts (without: 99.95 and 100 %)."""
 
 
 def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
@@ -185,13 +190,16 @@ def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
                    budget_steps=60_000, learning_rate=3e-4, eval_every=1000)
 
 
-ZONES_SETTINGS: dict[str, Any] = {"action_search": 9}
+ZONES_SETTINGS: dict[str, Any] = {"action_search": 9, "auto_headings": 0.0}
 """What a general agent among several zones changes in :data:`GENERAL`: it searches the actions in its actor
 update (:mod:`nogo.rl.search`). Its misses without are starts one to three steps from a zone headed into it,
 where the actor turned at the limit towards the zone (the wrong mode of a critic with two). Share of the
 vehicle-feasible starts, 80,000 steps, seed 0 (BENCHMARKS.md), without -> with: goal_behind 98.76 -> 99.16 %
 (seed 1: 98.76 -> 98.71 %), narrow_gap 99.70 -> 99.23 %, separate 99.63 -> 99.31 %, at 1.3 times the training
-time: only goal_behind needs it to reach 99 %, the others stay above."""
+time: only goal_behind needs it to reach 99 %, the others stay above. And its starts all head at the goal:
+with 30 % at the smart heading (seed 0) the smart heading reached every start of goal_behind and three_zones
+(2331 of 2333 and 2222 of 2225 without), but the goal heading fell from 99.11 to 98.89 % and 99.54 to
+99.18 % of the vehicle-feasible starts, where issue 13's 99 % is the binding target."""
 
 
 def general_preset(scenario: Scenario | None = None) -> TrainConfig:
@@ -203,10 +211,15 @@ def general_preset(scenario: Scenario | None = None) -> TrainConfig:
 
 def new_agent_config(agent: str = "specialised", scenario: Scenario | None = None, **changes: Any) -> TrainConfig:
     """The preset of a new agent of kind ``agent`` (a general one: :func:`general_preset` of ``scenario``) with
-    ``changes`` applied (a change given wins over the preset)."""
+    ``changes`` applied (a change given wins over the preset: a ``random_headings`` share given takes what it
+    needs from the preset's ``auto_headings``)."""
     if agent not in AGENT_KINDS:
         raise NogoError(f"agent must be one of {AGENT_KINDS}, got {agent!r}")
-    return replace(SPECIALISED_STAGE1 if agent == "specialised" else general_preset(scenario), **changes)
+    preset = SPECIALISED_STAGE1 if agent == "specialised" else general_preset(scenario)
+    share = changes.get("random_headings")
+    if "auto_headings" not in changes and isinstance(share, (int, float)) and 0 <= share <= 1:
+        preset = replace(preset, auto_headings=min(preset.auto_headings, 1.0 - share))
+    return replace(preset, **changes)
 
 
 def next_stage_config(stages: list[Stage], **changes: Any) -> TrainConfig:
