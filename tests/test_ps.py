@@ -199,6 +199,31 @@ def test_an_unfinished_plan_as_the_guess_is_cut_at_its_first_event_and_completed
     assert 0 <= gap(p, paper) < 1e-4
     ex = plan(paper, "exact", to="neighbourhood")
     q = plan(paper, "ps", init=ex)
-    assert q.success and q.details["init"] == "plan (exact), on to the goal" and 0 <= gap(q, paper) < 1e-4
+    assert q.success and q.details["init"] == "plan (exact) to the neighbourhood, on to the goal"
+    assert 0 <= gap(q, paper) < 1e-4
     r = plan(paper, "ps", init=ex, to="neighbourhood")
-    assert r.success and r.details["init"] == "plan (exact)"
+    assert r.success and r.details["init"] == "plan (exact) to the neighbourhood"
+    # from inside the neighbourhood a rollout's first step overshoots the goal: the guess is the line to it
+    inside = paper.with_start(-180.0, -420.0)
+    step = path_plan("step", np.array([inside.start, [-180.0 - 50 * 0.6, -420.0 + 50 * 0.8]]), np.array([0.0, 0.25]))
+    for vehicle in ("free", "turn-limited"):
+        t = plan(inside, "ps", init=step, vehicle=vehicle)
+        assert t.success and -1e-9 <= t.length / plan(inside, "exact", vehicle=vehicle).length - 1 < 1e-4
+
+
+def test_a_warm_solve_from_a_plan_that_fails_is_tried_once_more_cold(paper, monkeypatch):
+    """From a rollout that reached the goal the solver starts with a small barrier parameter; should that solve
+    fail, PS solves once more from the same guess with the default (cold) start, and reports it."""
+    import nogo.planners.ps.planner as ps_planner
+    real, calls = ps_planner.solve, []
+
+    def warm_fails(scenario, cfg, fractions, x, u, tf, speed, warm, multipliers=None):
+        calls.append(warm)
+        sol = real(scenario, cfg, fractions, x, u, tf, speed, warm, multipliers)
+        return dataclasses.replace(sol, converged=False, status="Restoration_Failed") if warm else sol
+
+    monkeypatch.setattr(ps_planner, "solve", warm_fails)
+    guess = plan(paper, "exact", to="neighbourhood")
+    p = plan(paper, "ps", init=guess)
+    assert calls[0] and not calls[-1] and p.success and p.details["retried_cold"] == "Restoration_Failed"
+    assert 0 <= gap(p, paper) < 1e-4

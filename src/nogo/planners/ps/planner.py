@@ -92,6 +92,12 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             if best is None or _better(result, best):
                 best = result
         extra = {}
+        if isinstance(self.config.init, Plan) and warm and not best["sol"].converged:
+            # the small barrier parameter did not suit this rollout after all: once more from it, cold
+            again = self._solve_refined(scenario, guesses[0], False, self._intervals(guesses[0], shape), shape)
+            again["iterations"] += best["iterations"]
+            again["solve_seconds"] += best["solve_seconds"]
+            best, extra = again, {"retried_cold": best["sol"].status}
         if isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0:
             # a rollout is a rougher guess than an exact route: a curve that still cuts a zone after its
             # refinements is solved once more from it on twice the intervals
@@ -99,7 +105,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             again = self._solve_refined(scenario, guesses[0], warm, finer, shape)
             again["iterations"] += best["iterations"]
             again["solve_seconds"] += best["solve_seconds"]
-            best, extra = again, {"retried_with_intervals": finer}
+            best, extra = again, {**extra, "retried_with_intervals": finer}
         plan = self._to_plan(scenario, best, time.perf_counter() - t0)
         return replace(plan, details=dict(plan.details, init=how, n_guesses=len(guesses), **extra))
 
