@@ -192,38 +192,40 @@ def test_a_plan_as_the_guess_is_solved_again_on_a_finer_mesh_when_its_curve_cuts
 def test_an_unfinished_plan_as_the_guess_is_cut_at_its_first_event_and_completed_to_the_goal(paper):
     """A rollout that enters the zone (here the straight line to the goal) is cut where it enters and
     completed like the straight guess (a detour each side, the better kept); one that reached the
-    neighbourhood goes on to the goal. Both reach the optimum."""
+    neighbourhood is the guess as it is. Both reach the optimum."""
     line = path_plan("line", np.array([paper.start, paper.goal]), np.array([0.0, 5.0]))
     p = plan(paper, "ps", init=line)
     assert p.success and p.details["n_guesses"] == 2 and "entered_zone point" in p.details["init"]
     assert 0 <= gap(p, paper) < 1e-4
     ex = plan(paper, "exact", to="neighbourhood")
-    q = plan(paper, "ps", init=ex)
-    assert q.success and q.details["init"] == "plan (exact) to the neighbourhood, on to the goal"
-    assert 0 <= gap(q, paper) < 1e-4
-    r = plan(paper, "ps", init=ex, to="neighbourhood")
-    assert r.success and r.details["init"] == "plan (exact) to the neighbourhood"
+    for to in ("goal", "neighbourhood"):
+        q = plan(paper, "ps", init=ex, to=to)
+        assert q.success and q.details["init"] == "plan (exact)" and q.details["n_guesses"] == 1
+    assert 0 <= gap(plan(paper, "ps", init=ex), paper) < 1e-4
     # from inside the neighbourhood a rollout's first step overshoots the goal: the guess is the line to it
     inside = paper.with_start(-180.0, -420.0)
     step = path_plan("step", np.array([inside.start, [-180.0 - 50 * 0.6, -420.0 + 50 * 0.8]]), np.array([0.0, 0.25]))
     for vehicle in ("free", "turn-limited"):
         t = plan(inside, "ps", init=step, vehicle=vehicle)
-        assert t.success and -1e-9 <= t.length / plan(inside, "exact", vehicle=vehicle).length - 1 < 1e-4
+        assert t.success and t.details["init"] == "plan (step) from inside the neighbourhood"
+        assert -1e-9 <= t.length / plan(inside, "exact", vehicle=vehicle).length - 1 < 1e-4
 
 
-def test_a_warm_solve_from_a_plan_that_fails_is_tried_once_more_cold(paper, monkeypatch):
+@pytest.mark.parametrize("status, converged", [("Restoration_Failed", False), ("Solved_To_Acceptable_Level", True)])
+def test_a_warm_solve_from_a_plan_that_fails_is_tried_once_more_cold(paper, monkeypatch, status, converged):
     """From a rollout that reached the goal the solver starts with a small barrier parameter; should that solve
-    fail, PS solves once more from the same guess with the default (cold) start, and reports it."""
+    fail, or stop at the acceptable level (short of the optimum), PS solves once more from the same guess with
+    the default (cold) start, keeps the better, and reports it."""
     import nogo.planners.ps.planner as ps_planner
     real, calls = ps_planner.solve, []
 
-    def warm_fails(scenario, cfg, fractions, x, u, tf, speed, warm, multipliers=None):
+    def warm_falls_short(scenario, cfg, fractions, x, u, tf, speed, warm, multipliers=None):
         calls.append(warm)
         sol = real(scenario, cfg, fractions, x, u, tf, speed, warm, multipliers)
-        return dataclasses.replace(sol, converged=False, status="Restoration_Failed") if warm else sol
+        return dataclasses.replace(sol, converged=converged, status=status) if warm else sol
 
-    monkeypatch.setattr(ps_planner, "solve", warm_fails)
+    monkeypatch.setattr(ps_planner, "solve", warm_falls_short)
     guess = plan(paper, "exact", to="neighbourhood")
     p = plan(paper, "ps", init=guess)
-    assert calls[0] and not calls[-1] and p.success and p.details["retried_cold"] == "Restoration_Failed"
+    assert calls[0] and not calls[-1] and p.success and p.details["retried_cold"] == status
     assert 0 <= gap(p, paper) < 1e-4

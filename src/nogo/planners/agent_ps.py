@@ -6,7 +6,9 @@ The agent's deterministic rollout (a failed or unfinished one too) is resampled 
 planner solves from it, for the free or the turn-limited vehicle, verified between nodes like every PS path.
 The plan is PS's; ``details`` keep the agent's own path (``agent_points``), its outcome and its time (PS places
 its mesh along the exact route of the same vehicle, starts a rollout that reached the goal with a small barrier
-parameter, and solves once more on a finer mesh if its curve still cuts a zone:
+parameter (cold should that fall short), completes a failed one like the straight guess (see
+:func:`nogo.planners.ps.guess.initial_guesses`), and solves once more on a finer mesh if its curve still cuts a
+zone:
 ``details["retried_with_intervals"]``). The optimiser is the PS planner with its own options, so a different
 solver of the same transcription slots in.
 """

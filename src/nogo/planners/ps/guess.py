@@ -18,10 +18,10 @@ from nogo.vehicle import fixed_start_heading
 
 def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget()) -> tuple[list[np.ndarray], str]:
     """Polylines to start from, and a note of what was done. ``exact`` is the exact route of the same
-    vehicle to the same end. A Plan that ends at the goal clear of the zones is the guess as it is; one that
-    reaches the goal's neighbourhood clear of them (an agent's rollout that succeeded) is the guess up to
-    where it reaches it, then on to the goal when that is the end (from a start inside the neighbourhood:
-    the line to the goal); one that does not (a rollout that entered a zone, left the bounds or ran out of
+    vehicle to the same end. A Plan that ends at the goal clear of the zones, or reaches the goal's
+    neighbourhood clear of them (an agent's rollout that succeeded), is the guess as it is (its last point,
+    inside the neighbourhood, then moves to the goal; from a start inside the neighbourhood, where a first
+    step may overshoot the goal, the line to the goal); one that does not (a rollout that entered a zone, left the bounds or ran out of
     steps) is cut at its first event and completed to the goal as the straight guess is: straight on where
     that is clear, else one detour on each side of the first zone it crosses (both solved, the faster
     kept)."""
@@ -35,10 +35,12 @@ def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget())
         head = points[:verdict.segment + 1] if verdict.segment >= 0 else points
         if verdict.point is not None:  # cut where the first event happened
             head = np.vstack([head, verdict.point])
-        if verdict.success:  # a rollout ends where it reached the neighbourhood: on to the goal, inside the disc
-            if target.to == "neighbourhood" or np.array_equal(head[-1], scenario.goal):
-                return [head], f"plan ({init.method}) to the neighbourhood"
-            return [np.vstack([head, scenario.goal])], f"plan ({init.method}) to the neighbourhood, on to the goal"
+        if verdict.success:
+            if verdict.segment > 0 or target.to == "neighbourhood":
+                return [points], f"plan ({init.method})"  # its last step ends inside the neighbourhood
+            # a start inside the neighbourhood: the first step may overshoot the goal, which the turn-limited
+            # vehicle could not come back to; the line to the goal
+            return [np.array([points[0], scenario.goal])], f"plan ({init.method}) from inside the neighbourhood"
         tails, _ = _straight_on(scenario, head[-1])
         return ([np.vstack([head[:-1], tail]) for tail in tails],
                 f"plan ({init.method}) to its {verdict.reason} point, then straight on (a detour each side of "

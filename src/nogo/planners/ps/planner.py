@@ -6,7 +6,7 @@
    (for a Plan, of the exact route of the same vehicle: the mesh is a discretisation, the values of the
    guess stay the Plan's), so that no interval holds a jump in curvature; a straight guess gets a uniform
    mesh. From the exact route or a rollout that reached the goal the solver starts with a small barrier
-   parameter.
+   parameter (from a rollout, once more cold should that fail or stop at the acceptable level).
 2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with the configured solver (IPOPT by
    default, or nogo's arc-search / line-search interior-point method). The zones are imposed at the nodes
    with radius r (1 + 4 clearance).
@@ -92,12 +92,17 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             if best is None or _better(result, best):
                 best = result
         extra = {}
-        if isinstance(self.config.init, Plan) and warm and not best["sol"].converged:
-            # the small barrier parameter did not suit this rollout after all: once more from it, cold
+        if isinstance(self.config.init, Plan) and warm and best["sol"].status not in SOLVED:
+            # the small barrier parameter did not suit this rollout after all (a failure, or a stop at the
+            # acceptable level short of the optimum): once more from it, cold, and the better kept
             again = self._solve_refined(scenario, guesses[0], False, self._intervals(guesses[0], shape), shape)
             again["iterations"] += best["iterations"]
             again["solve_seconds"] += best["solve_seconds"]
-            best, extra = again, {"retried_cold": best["sol"].status}
+            extra = {"retried_cold": best["sol"].status}
+            if _better(again, best) or not best["sol"].converged:
+                best = again
+            else:
+                best = {**best, "iterations": again["iterations"], "solve_seconds": again["solve_seconds"]}
         if isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0:
             # a rollout is a rougher guess than an exact route: a curve that still cuts a zone after its
             # refinements is solved once more from it on twice the intervals
@@ -313,6 +318,9 @@ def check_between_nodes(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tup
                 bad.append(i)
     return depth, bad
 
+
+SOLVED = ("Solve_Succeeded",)
+"""A solver status that needs no second try from a rollout (not the acceptable level)."""
 
 TURN_TOLERANCE = 1e-3
 """Relative excess of curvature over 1 / turn radius that a turn-limited PS curve may show between its nodes
