@@ -113,26 +113,56 @@ def test_solver_is_a_checked_option():
         PSConfig(solver="newton")
 
 
-def test_ps_paper_case_our_solvers_agree_with_ipopt():
-    """The paper's case: every variant that succeeds agrees with IPOPT to 1e-6, a failure says why, and at least
-    one variant succeeds. (Which one does is not stable: with scipy 1.17 / casadi 3.8 the arc solves it and the
-    line stops with Step_Failure; with the versions before, the other way round; issue 12 is open.)"""
+@pytest.mark.parametrize("start, init", [((400, 400), "exact"), ((500, -250), "exact"), ((0, 250), "exact"),
+                                         ((-500, -250), "straight")])
+def test_ps_our_solvers_agree_with_ipopt(start, init):
+    """PS problems solved by both of our variants to IPOPT's t_f (1e-6 relative): the paper's case, a start
+    whose path is straight (dependent rows: the regularised KKT matrix), one that wraps the zone, and a
+    straight-line guess; IPOPT's answer itself within 1e-3 of the exact optimum."""
     from nogo.planners import exact_lengths, plan
     from nogo.planners.ps.planner import PSPlanner
     from nogo.scenario import Scenario
-    s = Scenario()
-    ref = plan(s, planner=PSPlanner(solver="ipopt"))
+    s = Scenario().with_start(*start)
+    ref = plan(s, planner=PSPlanner(solver="ipopt", init=init))
     assert ref.success
     assert ref.travel_time == pytest.approx(exact_lengths(s, [s.start])[0] / s.speed, rel=1e-3)
-    solved = 0
     for name in OURS:
-        ours = plan(s, planner=PSPlanner(solver=name))
-        if ours.success:
-            solved += 1
-            assert ours.travel_time == pytest.approx(ref.travel_time, rel=1e-6)
-        else:
-            assert ours.reason.startswith("solver_failed: ") and ours.details["status"] in ours.reason
-    assert solved >= 1
+        ours = plan(s, planner=PSPlanner(solver=name, init=init))
+        assert ours.success, (name, ours.reason)
+        assert ours.travel_time == pytest.approx(ref.travel_time, rel=1e-6), name
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_dependent_equalities(name):
+    """The same equality twice (a rank-deficient Jacobian, as on the transcription's straight intervals):
+    min x^2 + y^2 s.t. x + y = 1, 2 x + 2 y = 2 has x = y = 1/2."""
+    x = ca.SX.sym("x", 2)
+    nlp = {"x": x, "f": ca.sumsqr(x), "g": ca.vertcat(x[0] + x[1], 2 * x[0] + 2 * x[1])}
+    out = make_solver(name, nlp, SolverOptions())([3.0, -1.0], [], [-INF] * 2, [INF] * 2, [1, 2], [1, 2])
+    assert out.converged, out.status
+    np.testing.assert_allclose(out.x, [0.5, 0.5], atol=1e-6)
+
+
+def test_inertia_from_bunch_kaufman():
+    """The inertia read from LAPACK's L D L^T (1 x 1 and 2 x 2 blocks) equals the eigenvalues' signs, on
+    random symmetric matrices, KKT-like ones with a zero block, and singular ones."""
+    from scipy.linalg import lapack
+
+    from nogo.solvers.arcsearch import _inertia
+    rng = np.random.default_rng(0)
+    for trial in range(300):
+        n = int(rng.integers(2, 40))
+        a = rng.normal(size=(n, n))
+        a = a + a.T
+        if trial % 3 == 0:
+            a[:n // 2, :n // 2] = 0.0
+        if trial % 5 == 0:
+            a[:, :2] = 0.0
+            a[:2, :] = 0.0
+        lu, piv, _ = lapack.dsytrf(a, lower=1)
+        ev = np.linalg.eigvalsh(a)
+        tol = 1e-9 * max(1.0, np.abs(ev).max())
+        assert _inertia(lu, piv) == (int((ev > tol).sum()), int((ev < -tol).sum()), int((np.abs(ev) <= tol).sum()))
 
 
 @pytest.mark.parametrize("name", OURS)

@@ -1,5 +1,5 @@
-"""An infeasible primal-dual interior-point method whose step follows an arc of an ellipse (``arcsearch``), or
-the straight line through the same end point (``linesearch``, the baseline).
+"""A primal-dual interior-point method whose step follows an arc of an ellipse (``arcsearch``), or the Newton
+line (``linesearch``, the baseline that isolates what the arc buys): the same code otherwise.
 
 Problem (CasADi's form, parameters p fixed during a solve)::
 
@@ -7,89 +7,125 @@ Problem (CasADi's form, parameters p fixed during a solve)::
 
 Variables with lbx = ubx are fixed and dropped. Rows with lbg = ubg are equalities g_E(x) = b_E; every other
 row gets a slack, g_I(x) - s = 0 with lbg_I <= s <= ubg_I. With w = (x, s), c(w) = 0 for all rows, and the
-finite bounds l <= w <= u, the barrier KKT conditions are, with CasADi's multiplier signs (lam_g = y,
-lam_x = z_u - z_l on x)::
+finite bounds l <= w <= u, the barrier problem of parameter mu is min phi_mu(w) = f - mu sum log(w - l)
+- mu sum log(u - w) s.t. c(w) = 0, whose primal-dual conditions, with CasADi's multiplier signs (lam_g = y,
+lam_x = z_u - z_l on x), are F_mu(v) = 0 in v = (w, y, z_l, z_u)::
 
-    grad f + J_c^T y - z_l + z_u = 0         (stationarity, r_d)
-    c(w) = 0                                 (feasibility, r_p)
+    grad f + J_c^T y - z_l + z_u = 0         (stationarity)
+    c(w) = 0                                 (feasibility)
     (w - l) z_l = mu,   (u - w) z_u = mu     (complementarity),   w - l, u - w, z_l, z_u > 0.
 
-Call this F(v) = [r_d; r_p; (w - l) z_l - mu; (u - w) z_u - mu] in v = (w, y, z_l, z_u). Each iteration:
+The globalisation is IPOPT's (Waechter & Biegler, Math. Prog. 106, 2006), the step is the only difference
+between the two variants. Each iteration:
 
-1. **First derivative of the central path** (the affine direction, mu = 0): F'(v) v1 = F_0(v). The
-   condensed system is the sparse KKT matrix::
+1. **Barrier parameter** (monotone, Fiacco-McCormick): while the barrier error E_mu <= 10 mu, mu <-
+   max(tol / 10, min(0.2 mu, mu^1.5)) and the filter is emptied; the fraction to the boundary is
+   tau = max(0.99, 1 - mu).
+2. **First derivative of the central path** (the Newton direction): F_mu'(v) d = -F_mu(v), through the
+   condensed sparse KKT matrix::
 
-       [ H + Sigma + dw I    J_c^T  ] [ dw ]     Sigma = z_l / (w - l) + z_u / (u - w),
-       [ J_c               -dc I    ] [ dy ]     H the Hessian of f + y^T g (CasADi),
+       [ H + Sigma + dw I    J_c^T  ] [ d_w ]     Sigma = z_l / (w - l) + z_u / (u - w),
+       [ J_c               -dc I    ] [ d_y ]     H the Hessian of f + y^T g (CasADi),
 
-   factorised once (SuperLU) and reused below. The regularisation dw (0, else grown) is chosen without
-   inertia, by the curvature test of Chiang & Zavala (2016): w1^T (H + Sigma + dw I) w1 >= kappa |w1|^2; dc
-   only when the matrix is singular.
-2. **Centring** (Mehrotra): the longest step along -v1 that keeps the bounds gives mu_aff, and
-   sigma = (mu_aff / mu)^3, mu_t = sigma mu, floored at tol / 10 and, from a cold start, at
-   0.1 min(error, 1)^1.5 (far from a solution the iterates keep away from the bounds).
-3. **Second derivative of the central path**: F'(v) v2 = -F''(v)[v1, v1] + centring, whose right side is
-   -d^2/dt^2 grad L(x + t x1, y + t y1) for stationarity, -d^2/dt^2 g(x + t x1) for the constraints (both
-   from CasADi, zero for linear functions) and mu_t - 2 (w1 z1) for each complementarity pair (the product
-   rule's cross term, with its sign for the upper bounds). Same factorisation as step 1.
-4. **The step**: ``arcsearch`` moves on the ellipse v(a) = v - v1 sin(a) + v2 (1 - cos(a)), 0 < a <= pi / 2
-   (Yang, arXiv 1609.00694; for nonlinear programs Yamashita, Iida & Yang, arXiv 1909.10706); ``linesearch``
-   on the line v + t (-v1 + v2), 0 < t <= 1, which ends at the same point (a = pi / 2 is t = 1). On either
-   curve the largest a (t) that keeps every bound and multiplier at least a fraction 1 - tau of its distance
-   to the bound (tau = max(0.99, 1 - mu), in closed form on the ellipse: A + B sin a + C cos a = 0 per
-   component), primal and dual separately; then a backtracking of the primal one until IPOPT's filter rule,
-   with the current point as the filter, accepts: |c|_1 or the barrier objective f - mu_t sum log(bound
-   distances) falls by 1e-5 |c|_1, or, near feasibility along a descent curve, Armijo on the barrier
-   objective. Should no point of the curve pass, the barrier Newton step for mu_t (the line
-   v + t (-v1 + v_c), F'(v) v_c = [0; 0; mu_t; mu_t]) is searched the same way.
+   factorised once per iteration and reused below. Inertia correction (IPOPT's rule for dw, dc): the matrix
+   must have as many positive eigenvalues as w has components and as many negative ones as there are rows;
+   up to ``DENSE_MAX`` unknowns the inertia comes from LAPACK's Bunch-Kaufman factorisation (``dsytrf``), on
+   larger matrices (SuperLU, no inertia) from the curvature test of Chiang & Zavala (2016),
+   d_w^T (H + Sigma + dw I) d_w >= 1e-10 |d_w|^2 (much weaker: on the PS problems the inertia-free test took
+   3 to 10 times the iterations). dc = 1e-8 mu^(1/4) always (see ``DELTA_C``).
+3. **Second derivative of the central path**: along v(t) with F_mu(v(t)) = (1 - t) F_mu(v), v'(0) = d and
+   F_mu'(v) e = -F_mu''(v)[d, d]: -d^2/dt^2 grad L(x + t d_x, y + t d_y) for stationarity, -d^2/dt^2 g(x + t d_x)
+   for the rows (both from CasADi, zero for linear functions) and -2 d_w d_z (with its sign for the upper
+   bounds) for complementarity. Same factorisation as step 2.
+4. **The step.** ``linesearch``: IPOPT's backtracking filter line search on the Newton line v + t d,
+   0 < t <= 1, from the largest t that keeps every bound distance and bound multiplier above the fraction
+   1 - tau of its value (primal and dual separately), on (theta, phi) = (|c|_1, phi_mu) with its switching
+   rule, the Armijo condition along the model t grad phi^T d_w, and up to 4 second-order corrections after a
+   rejected full step that increased theta. ``arcsearch`` also evaluates the ellipse v(a) = v + d sin(a)
+   + e (1 - cos(a)), 0 < a <= pi / 2, which matches v(t) to second order at a = 0 (Yang, arXiv 1609.00694;
+   for nonlinear programs Yamashita, Iida & Yang, arXiv 1909.10706), at the largest a the same fraction to
+   the boundary allows (in closed form per component: A + B sin a + C cos a = 0), where its second-order
+   term is no larger than its first (|e_w| <= |d_w|); if the filter accepts that point (model
+   sin(a) grad phi^T d_w) it is taken when it is better than the line search's point: it dominates it in
+   (theta, phi), or neither dominates and its merit phi + nu theta is lower (nu the largest multiplier, at
+   least 1). So the arc costs one more solve with the same factorisation and one more function evaluation
+   an iteration, and never leaves the solver without a step the line would have found. (Backtracking on the
+   arc itself was tried and dropped: a shortened arc is a shortened Newton step plus a correction that is
+   then no longer second-order accurate, and on the PS problems it took more iterations than the line.)
+5. **Restoration**, when no step passes: Levenberg-Marquardt steps on |c|^2 / 2 inside the bounds (the system
+   [[rho (I + Sigma), J^T], [J, -I]]), until a point is acceptable to the filter and reduces theta by 10 %;
+   then the multipliers y are reset to the least-squares ones. A restoration that stalls at a stationary
+   point of |c|^2 with c far from 0 ends the solve as ``Infeasible_Problem_Detected``, otherwise as
+   ``Restoration_Failed``.
+6. The bound multipliers stay within a factor 1e10 of mu / distance (IPOPT's kappa_Sigma).
 
-The first multipliers are the least-squares ones (IPOPT's), unless given. An equality row whose variables are
-all fixed (|V|^2 = 1 at a pinned start velocity) gets a unit diagonal in place of its empty Jacobian row; a
-KKT matrix that is singular at the current point (dependent constraints: a solution 1e8 times its right side)
-gets the constraint regularisation dc = 1e-8.
+The first multipliers are the least-squares ones (IPOPT's), unless given; the first bound multipliers are 1
+(IPOPT's), also from a good guess (mu_init / distance there would make the multipliers of the zone rows that
+an exact path touches tiny, and the Hessian of the Lagrangian lose the curvature they bring), and
+mu_init / distance, or the given ones where larger, from a solution's multipliers. An equality
+row whose variables are all fixed (|V|^2 = 1 at a pinned start velocity) gets a unit diagonal in place of its
+empty Jacobian row.
 
 Convergence: the scaled optimality error (IPOPT's: stationarity and complementarity divided by the average
 multiplier when that exceeds 100) at most ``tol``, or at most 1000 tol for 15 iterations in a row
 (``Solved_To_Acceptable_Level``). Failures return their status: ``Maximum_Iterations_Exceeded``,
-``Maximum_WallTime_Exceeded``, ``Infeasible_Problem_Detected`` (an equality the fixed variables break, or
-|c| stalled at a stationary point of |c|^2 within the bounds), ``Search_Direction_Becomes_Too_Small``, ``Step_Failure``,
-``Regularization_Failure``, ``Evaluation_Error`` (NaN or infinity in a function).
+``Maximum_WallTime_Exceeded``, ``Infeasible_Problem_Detected`` (an equality the fixed variables break, or a
+restoration stalled at a stationary point of |c|^2 within the bounds), ``Restoration_Failed``,
+``Search_Direction_Becomes_Too_Small``, ``Regularization_Failure``, ``Evaluation_Error`` (NaN or infinity).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
+from scipy.linalg import lapack
 from scipy.sparse.linalg import splu
 
 from nogo.solvers.base import CONVERGED, NLPResult, SolverOptions
 
+KAPPA_EPS, KAPPA_MU, THETA_MU, TAU_MIN = 10.0, 0.2, 1.5, 0.99
+"""Barrier update (IPOPT's barrier_tol_factor, mu_linear_decrease_factor, mu_superlinear_decrease_power,
+tau_min)."""
+MU_COLD, MU_WARM, MU_WARM_MULTIPLIERS = 0.1, 1e-5, 1e-7
+"""First barrier parameter from a cold start, a good guess, and a solution's multipliers."""
+PUSH, PUSH_WARM_MULTIPLIERS = 1e-2, 1e-9
+"""How far the start is pushed inside its bounds (IPOPT's bound_push / bound_frac), and from a solution with
+its multipliers (which keeps its point; a good guess without multipliers is pushed like a cold start, since
+the exact path touches the zones that the nodes must clear by a margin)."""
+DENSE_MAX = 1200
+"""Largest KKT matrix factorised densely (Bunch-Kaufman, exact inertia); larger ones by SuperLU."""
+DELTA_FIRST, DELTA_MIN, DELTA_DECREASE, DELTA_GROW, DELTA_GROW_FIRST, DELTA_MAX = \
+    1e-4, 1e-20, 1 / 3, 8.0, 100.0, 1e40
+"""Hessian regularisation (IPOPT's first_hessian_perturbation, min, dec_fact, inc_fact, first_inc_fact, max)."""
+DELTA_C, DELTA_C_POWER = 1e-8, 0.25
+"""Constraint regularisation DELTA_C mu^DELTA_C_POWER (IPOPT's value for a singular matrix), always applied:
+the transcription's rows are dependent wherever an interval is straight (the LGL collocation of P' = V with
+|V| = 1 along a line), where an exact zero block makes the multipliers of those rows arbitrary."""
 KAPPA_CURVATURE = 1e-10
-"""Curvature test of the regularisation: w1^T (H + Sigma + dw I) w1 >= KAPPA_CURVATURE |w1|^2."""
-DELTA_FIRST, DELTA_GROW, DELTA_MAX = 1e-4, 8.0, 1e20
-"""First Hessian regularisation, its growth factor and the largest tried (scaled problem)."""
-DELTA_C = 1e-8
-"""Constraint regularisation of a singular KKT matrix."""
-MU_ERROR_FACTOR, MU_ERROR_POWER = 0.1, 1.5
-"""The centring target never falls below MU_ERROR_FACTOR error^MU_ERROR_POWER: far from a solution the
-iterates stay away from the bounds, near it the target still falls superlinearly."""
-SINGULAR_GROWTH = 1e8
-"""A solution this many times larger than its right side marks the KKT matrix as singular."""
-ARMIJO, GAMMA, BACKTRACKS = 1e-4, 1e-5, 30
-"""Armijo fraction, the filter's margin (IPOPT's gamma_theta = gamma_phi) and the most halvings of a step."""
-STALL_ITERATIONS = 10
-"""Iterations over which an infeasibility that has stopped falling (by less than 0.1 %), at a stationary
-point of |c|^2, ends a solve as ``Infeasible_Problem_Detected``."""
-ACCEPTABLE_ITERATIONS = 15
-"""Iterations in a row at the acceptable level (1000 tol) that end a solve as ``Solved_To_Acceptable_Level``."""
+"""Curvature test (SuperLU path): d_w^T (H + Sigma + dw I) d_w >= KAPPA_CURVATURE |d_w|^2."""
+GAMMA_THETA, GAMMA_PHI, DELTA_SWITCH, S_THETA, S_PHI, ETA_PHI = 1e-5, 1e-5, 1.0, 1.1, 2.3, 1e-4
+"""Filter line search (IPOPT's gamma_theta, gamma_phi, delta, s_theta, s_phi, eta_phi)."""
+BACKTRACKS, SOC_MAX, KAPPA_SOC = 40, 4, 0.99
+"""Most halvings of a line step, second-order corrections and their required decrease."""
+ARC_RATIO = 1.0
+"""The arc is tried only where its second-order term is at most this times the first (|e_w| <= |d_w|):
+beyond, the Taylor model it follows is not to be trusted."""
+RESTORATION_ITERATIONS, RESTORATION_DECREASE = 100, 0.9
+"""Most restoration steps, and the reduction of theta that ends a restoration."""
+KAPPA_SIGMA = 1e10
+"""Bound multipliers stay within [mu / (KAPPA_SIGMA distance), KAPPA_SIGMA mu / distance]."""
+ACCEPTABLE_FACTOR, ACCEPTABLE_ITERATIONS = 1e3, 15
+"""The acceptable level (ACCEPTABLE_FACTOR tol) and the iterations in a row at it that end a solve."""
 SCALE_MAX = 100.0
+"""Multiplier size above which stationarity and complementarity are scaled (IPOPT's s_max)."""
 MULTIPLIER_INIT_MAX = 1e3
 """Least-squares first multipliers larger than this are dropped (IPOPT's constr_mult_init_max)."""
-"""Multiplier size above which stationarity and complementarity are scaled (IPOPT's s_max)."""
+EPS = np.finfo(float).eps
 
 
 class _Derivatives:
@@ -106,7 +142,7 @@ class _Derivatives:
         self.nx, self.ng = nx, ng
         self.jac_rows, self.jac_cols = (np.asarray(v, dtype=np.int64) for v in jac.sparsity().get_triplet())
         self.hess_rows, self.hess_cols = (np.asarray(v, dtype=np.int64) for v in hess.sparsity().get_triplet())
-        self.values = ca.Function("values", [x, p], [f, g])
+        self.values = ca.Function("values", [x, p], [ca.vertcat(f, g)])
         self.first = ca.Function("first", [x, p, lam], [ca.vertcat(f, grad_f, g, ca.vertcat(*jac.nonzeros()),
                                                                     ca.vertcat(*hess.nonzeros()))])
         # d^2/dt^2 of grad L(x + t dx, lam + t dlam) and of g(x + t dx), at t = 0
@@ -119,27 +155,23 @@ class _Derivatives:
         self.second = ca.Function("second", [x, p, lam, dx, dlam], [ca.vertcat(d2_lag, d2_g)])
 
     def evaluate(self, x, p, lam):
+        """f, grad f, g, the Jacobian's and the Lagrangian Hessian's nonzeros."""
         out = self.first(x, p, lam).full().ravel()
         nx, ng, nj = self.nx, self.ng, len(self.jac_rows)
         return out[0], out[1:1 + nx], out[1 + nx:1 + nx + ng], out[1 + nx + ng:1 + nx + ng + nj], \
             out[1 + nx + ng + nj:]
 
+    def value(self, x, p):
+        """f and g."""
+        out = self.values(x, p).full().ravel()
+        return out[0], out[1:]
 
-class ArcSearchSolver:
-    """The interior-point method of the module docstring on one NLP; ``arc=False`` steps on the line."""
 
-    def __init__(self, nlp: dict, options: SolverOptions, arc: bool = True):
-        self.d = _Derivatives(nlp)
-        self.options = options
-        self.arc = arc
-        self._structure_key = None
+class _KKTStructure:
+    """The sparsity of the condensed KKT matrix for one pattern of fixed variables and equality rows, and its
+    assembly from the Hessian's and Jacobian's nonzeros."""
 
-    # ---- the structure of the condensed KKT matrix (once per pattern of fixed variables and equalities) ----
-    def _structure(self, free: np.ndarray, eq: np.ndarray):
-        key = (free.tobytes(), eq.tobytes())
-        if key == self._structure_key:
-            return
-        d = self.d
+    def __init__(self, d: _Derivatives, free: np.ndarray, eq: np.ndarray):
         col_of = np.full(d.nx, -1)
         col_of[free] = np.arange(free.size)
         ineq = np.flatnonzero(~eq)
@@ -157,31 +189,147 @@ class ArcSearchSolver:
         cols = np.concatenate([hc, diag_w, jc, jr, sc, sr, diag_c])
         keys = cols.astype(np.int64) * n + rows
         unique = np.unique(keys)
-        self._slot = np.searchsorted(unique, keys)
-        self._indices = (unique % n).astype(np.int32)
-        self._indptr = np.searchsorted(unique // n, np.arange(n + 1)).astype(np.int32)
-        self._nnz, self._n = unique.size, n
-        self._h_keep, self._j_keep = h_keep, j_keep
-        self._h_rows, self._h_cols, self._j_cols, self._n_free = hr, hc, jc, n_free
+        self.slot = np.searchsorted(unique, keys)
+        self.indices = (unique % n).astype(np.int32)
+        self.indptr = np.searchsorted(unique // n, np.arange(n + 1)).astype(np.int32)
+        self.nnz, self.n, self.nw, self.ng, self.n_free, self.n_slack = unique.size, n, nw, d.ng, n_free, n_slack
+        self.h_keep, self.j_keep = h_keep, j_keep
+        self.h_rows, self.h_cols, self.j_cols = hr, hc, jc
+        self.jac_rows = d.jac_rows[j_keep]
         # equality rows of fixed variables only (e.g. |V|^2 = 1 at a pinned start velocity): their Jacobian row
         # is empty, which would make the KKT matrix singular; a unit diagonal keeps their multiplier at 0
         touched = np.zeros(d.ng, dtype=bool)
-        touched[d.jac_rows[j_keep]] = True
-        self._constant_rows = eq & ~touched
-        self._sizes = (hr.size, nw, jr.size, n_slack, d.ng)
-        self._structure_key = key
+        touched[self.jac_rows] = True
+        self.constant_rows = eq & ~touched
 
-    def _kkt(self, hess_nz, jac_nz, diag, delta_c):
-        n_h, nw, n_j, n_s, ng = self._sizes
-        values = np.concatenate([hess_nz[self._h_keep], diag, jac_nz[self._j_keep], jac_nz[self._j_keep],
-                                 -np.ones(2 * n_s), -(delta_c + self._constant_rows)])
-        data = np.bincount(self._slot, weights=values, minlength=self._nnz)
-        return sp.csc_matrix((data, self._indices, self._indptr), shape=(self._n, self._n))
+    def matrix(self, hess_nz, jac_nz, diag, delta_c) -> sp.csc_matrix:
+        """The condensed KKT matrix (both triangles)."""
+        jac = jac_nz[self.j_keep]
+        values = np.concatenate([hess_nz[self.h_keep], diag, jac, jac, -np.ones(2 * self.n_slack),
+                                 -(delta_c + self.constant_rows)])
+        data = np.bincount(self.slot, weights=values, minlength=self.nnz)
+        return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
 
-    # ---- one solve ------------------------------------------------------------------------------------------
+    def curvature(self, hess_nz, dw) -> float:
+        """dw^T H dw over the free variables, from the Hessian's nonzeros (slacks have no curvature)."""
+        return float((hess_nz[self.h_keep] * dw[self.h_rows] * dw[self.h_cols]).sum())
+
+    def jacobian(self, jac_nz) -> sp.csr_matrix:
+        """The constraint Jacobian's columns of the free variables."""
+        return sp.csr_matrix((jac_nz[self.j_keep], (self.jac_rows, self.j_cols)), shape=(self.ng, self.n_free))
+
+
+class _Factor:
+    """One factorisation of a KKT matrix: ``solve(rhs)``, and its inertia (positive, negative, zero) where
+    known (dense Bunch-Kaufman), else None."""
+
+    def __init__(self, kkt: sp.csc_matrix):
+        self.inertia = None
+        self.ok = True
+        if kkt.shape[0] <= DENSE_MAX:
+            dense = kkt.toarray()
+            lu, piv, info = lapack.dsytrf(dense, lower=1, lwork=64 * dense.shape[0])
+            self._lu, self._piv = lu, piv
+            self.inertia = _inertia(lu, piv)
+            self.ok = info == 0 and self.inertia[2] == 0
+            self._dense = True
+        else:
+            self._dense = False
+            try:
+                self._splu = splu(kkt)
+            except RuntimeError:  # exactly singular
+                self.ok = False
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        if self._dense:
+            sol, _ = lapack.dsytrs(self._lu, self._piv, rhs, lower=1)
+            return sol
+        return self._splu.solve(rhs)
+
+
+def _inertia(lu: np.ndarray, piv: np.ndarray) -> tuple[int, int, int]:
+    """(positive, negative, zero) eigenvalues of D in LAPACK's L D L^T (lower, Bunch-Kaufman), by Sylvester's
+    law the KKT matrix's inertia. A 2 x 2 block sits in rows k, k + 1 where piv[k] = piv[k + 1] < 0: in a run
+    of negative pivots, the rows at even offsets start blocks. Only exact zeros count as zero."""
+    n = lu.shape[0]
+    diag = np.diag(lu)
+    sub = np.append(np.diag(lu, -1), 0.0)
+    rows = np.arange(n)
+    negative = piv < 0
+    run_start = negative & ~np.concatenate([[False], negative[:-1]])
+    offset = rows - np.maximum.accumulate(np.where(run_start, rows, 0))
+    first = negative & (offset % 2 == 0) & (rows + 1 < n)
+    second = np.concatenate([[False], first[:-1]])
+    single = ~(first | second)
+    d1 = diag[single]
+    a, b, c = diag[first], sub[first], diag[np.flatnonzero(first) + 1]
+    det = a * c - b * b
+    both_pos = (det > 0) & (a + c > 0)
+    both_neg = (det > 0) & (a + c <= 0)
+    split = det < 0
+    singular = det == 0  # one zero eigenvalue, the other of the sign of the trace
+    pos = int((d1 > 0).sum() + 2 * both_pos.sum() + split.sum() + (singular & (a + c > 0)).sum())
+    neg = int((d1 < 0).sum() + 2 * both_neg.sum() + split.sum() + (singular & (a + c <= 0)).sum())
+    return pos, neg, int((d1 == 0).sum() + singular.sum())
+
+
+@dataclass
+class _Problem:
+    """One solve's bounds: the free variables, equality and inequality rows, and w's finite bounds."""
+
+    free: np.ndarray
+    fixed: np.ndarray
+    eq: np.ndarray
+    ineq: np.ndarray
+    low: np.ndarray
+    up: np.ndarray
+    lbg: np.ndarray
+
+    def __post_init__(self):
+        self.has_l, self.has_u = np.isfinite(self.low), np.isfinite(self.up)
+        self.L, self.U = np.flatnonzero(self.has_l), np.flatnonzero(self.has_u)
+        self.n_free = self.free.size
+        self.nw = self.low.size
+        self.n_pairs = self.L.size + self.U.size
+
+    def gaps(self, w):
+        """Distances to the lower and upper bounds (1 where there is none)."""
+        return np.where(self.has_l, w - self.low, 1.0), np.where(self.has_u, self.up - w, 1.0)
+
+    def residual(self, g, w):
+        """c(w): g - b on equality rows, g - s on the others."""
+        c = g - np.where(self.eq, self.lbg, 0.0)
+        c[self.ineq] -= w[self.n_free:]
+        return c
+
+    def inside(self, w) -> bool:
+        return not (np.any(w[self.L] <= self.low[self.L]) or np.any(w[self.U] >= self.up[self.U]))
+
+    def barrier(self, f, w, mu) -> float:
+        phi = f
+        if self.L.size:
+            phi -= mu * np.log(w[self.L] - self.low[self.L]).sum()
+        if self.U.size:
+            phi -= mu * np.log(self.up[self.U] - w[self.U]).sum()
+        return phi
+
+
+class ArcSearchSolver:
+    """The interior-point method of the module docstring on one NLP; ``arc=False`` steps on the Newton line."""
+
+    def __init__(self, nlp: dict, options: SolverOptions, arc: bool = True):
+        self.d = _Derivatives(nlp)
+        self.options = options
+        self.arc = arc
+        self._structures: dict = {}
+
+    def _structure(self, free: np.ndarray, eq: np.ndarray) -> _KKTStructure:
+        key = (free.tobytes(), eq.tobytes())
+        if key not in self._structures:
+            self._structures = {key: _KKTStructure(self.d, free, eq)}
+        return self._structures[key]
+
     def __call__(self, x0, p, lbx, ubx, lbg, ubg, lam_x0=None, lam_g0=None) -> NLPResult:
-        t_start = time.perf_counter()
-        d, opt = self.d, self.options
         p = np.asarray(p, float).ravel() if p is not None else np.zeros(0)
         lbx, ubx = np.asarray(lbx, float).ravel(), np.asarray(ubx, float).ravel()
         lbg, ubg = np.asarray(lbg, float).ravel(), np.asarray(ubg, float).ravel()
@@ -191,117 +339,189 @@ class ArcSearchSolver:
         free = np.flatnonzero(~fixed)
         eq = lbg == ubg
         ineq = np.flatnonzero(~eq)
-        self._structure(free, eq)
-        n_free, n_slack, ng = free.size, ineq.size, d.ng
-        nw = n_free + n_slack
+        prob = _Problem(free, fixed, eq, ineq, np.concatenate([lbx[free], lbg[ineq]]),
+                        np.concatenate([ubx[free], ubg[ineq]]), lbg)
         x = np.clip(np.asarray(x0, float).ravel(), lbx, ubx)
         x[fixed] = lbx[fixed]
-        low = np.concatenate([lbx[free], lbg[ineq]])
-        up = np.concatenate([ubx[free], ubg[ineq]])
-        has_l, has_u = np.isfinite(low), np.isfinite(up)
-        L, U = np.flatnonzero(has_l), np.flatnonzero(has_u)
+        return _Solve(self, prob, self._structure(free, eq), x, p, lam_x0, lam_g0).run()
 
-        # ---- starting point: pushed inside the bounds; multipliers given or from mu_init -------------------
-        push = 1e-9 if opt.warm_multipliers else 1e-2
-        mu_init = 1e-7 if opt.warm_multipliers else (1e-5 if opt.warm else 1e-1)
-        f0, g0 = (np.asarray(v.full()).ravel() for v in d.values(x, p))
-        if not (np.all(np.isfinite(g0)) and np.isfinite(f0[0])):
-            return NLPResult(x, None, None, math.nan, "Evaluation_Error", 0, False)
-        if np.any(np.abs(g0 - lbg)[self._constant_rows] > opt.tol):  # an equality the fixed variables break
-            return NLPResult(x, None, None, float(f0[0]), "Infeasible_Problem_Detected", 0, False)
-        w = np.concatenate([x[free], g0[ineq]])
-        w = _push_inside(w, low, up, push)
-        y = np.zeros(ng) if lam_g0 is None else np.asarray(lam_g0, float).ravel()[:ng].copy()
-        # z from the given bound multipliers (lam_x on x, lam_g on a slack's row), floored at mu_init / distance
-        given = np.concatenate([np.zeros(n_free) if lam_x0 is None else np.asarray(lam_x0, float).ravel()[free],
-                                y[ineq]])
-        z_l = np.zeros(nw)
-        z_u = np.zeros(nw)
-        z_l[L] = np.maximum(-given[L], mu_init / (w[L] - low[L]))
-        z_u[U] = np.maximum(given[U], mu_init / (up[U] - w[U]))
-        if lam_g0 is None:
-            y = self._least_squares_multipliers(x, p, w, z_l, z_u, free, ineq, n_free)
+
+class _Solve:
+    """The state of one solve (the iterate, the barrier parameter, the filter) and its steps."""
+
+    def __init__(self, solver: ArcSearchSolver, prob: _Problem, kkt: _KKTStructure, x, p, lam_x0, lam_g0):
+        self.d, self.opt, self.arc = solver.d, solver.options, solver.arc
+        self.prob, self.kkt, self.x, self.p = prob, kkt, x, p
+        self.lam_x0, self.lam_g0 = lam_x0, lam_g0
+        self.t_start = time.perf_counter()
+        self.iterations = 0
+        self.delta_w_last = 0.0
+        self.filter: list[tuple[float, float]] = []
+
+    # ---- helpers ----------------------------------------------------------------------------------------
+    def full_x(self, w):
+        out = self.x.copy()
+        out[self.prob.free] = w[:self.prob.n_free]
+        return out
+
+    def measures(self, w, mu):
+        """(theta, phi, f, g) at a trial point; infinite outside the bounds or where a function is not finite."""
+        if not self.prob.inside(w):
+            return math.inf, math.inf, math.nan, None
+        f, g = self.d.value(self.full_x(w), self.p)
+        if not (np.isfinite(f) and np.all(np.isfinite(g))):
+            return math.inf, math.inf, math.nan, None
+        return float(np.abs(self.prob.residual(g, w)).sum()), self.prob.barrier(f, w, mu), f, g
+
+    def acceptable_to_filter(self, theta, phi) -> bool:
+        return all(theta < th or phi < ph for th, ph in self.filter)
+
+    def clip_multipliers(self, w, z_l, z_u, mu):
+        pr = self.prob
+        gap_l, gap_u = pr.gaps(w)
+        L, U = pr.L, pr.U
+        z_l = np.where(pr.has_l, z_l, 0.0)
+        z_u = np.where(pr.has_u, z_u, 0.0)
+        z_l[L] = np.clip(z_l[L], mu / (KAPPA_SIGMA * gap_l[L]), KAPPA_SIGMA * mu / gap_l[L])
+        z_u[U] = np.clip(z_u[U], mu / (KAPPA_SIGMA * gap_u[U]), KAPPA_SIGMA * mu / gap_u[U])
+        return z_l, z_u
+
+    def least_squares_multipliers(self, w, z_l, z_u):
+        """IPOPT's first multipliers: y minimising |grad f + J_c^T y - z_l + z_u| (from the system
+        [[I, J_c^T], [J_c, 0]] [d; y] = [-(grad f - z_l + z_u); 0]); zero when that is larger than
+        MULTIPLIER_INIT_MAX or the system is singular."""
+        pr, kkt, d = self.prob, self.kkt, self.d
+        _, grad_f, _, jac_nz, _ = d.evaluate(self.full_x(w), self.p, np.zeros(d.ng))
+        matrix = kkt.matrix(np.zeros(d.hess_rows.size), jac_nz, np.ones(pr.nw), DELTA_C)
+        rhs = np.concatenate([-(np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)]) - z_l + z_u),
+                              np.zeros(d.ng)])
+        factor = _Factor(matrix)
+        if not factor.ok:
+            return np.zeros(d.ng)
+        y = factor.solve(rhs)[pr.nw:]
+        if not np.all(np.isfinite(y)) or np.abs(y).max(initial=0.0) > MULTIPLIER_INIT_MAX:
+            return np.zeros(d.ng)
+        return y
+
+    def result(self, w, y, z_l, z_u, status) -> NLPResult:
+        pr, d = self.prob, self.d
+        xf = self.full_x(w)
+        lam_x = np.zeros(d.nx)
+        lam_x[pr.free] = (z_u - z_l)[:pr.n_free]
+        if np.any(pr.fixed):  # the multiplier of a fixed variable closes stationarity
+            _, grad_f, _, jac_nz, _ = d.evaluate(xf, self.p, y)
+            jac = sp.csr_matrix((jac_nz, (d.jac_rows, d.jac_cols)), shape=(d.ng, d.nx))
+            lam_x[pr.fixed] = -(grad_f + jac.T @ y)[pr.fixed]
+        f_final, _ = d.value(xf, self.p)
+        return NLPResult(xf, lam_x, y.copy(), float(f_final), status, self.iterations, status in CONVERGED)
+
+    # ---- the direction --------------------------------------------------------------------------------------
+    def factorise(self, hess_nz, jac_nz, sigma, mu, rhs):
+        """The regularised factorisation (IPOPT's inertia correction) and the solution of ``rhs``; None when
+        no regularisation gives the right inertia."""
+        kkt, pr = self.kkt, self.prob
+        delta_w, delta_c = 0.0, DELTA_C * mu ** DELTA_C_POWER
+        while True:
+            factor = _Factor(kkt.matrix(hess_nz, jac_nz, sigma + delta_w, delta_c))
+            sol = factor.solve(rhs) if factor.ok or factor.inertia is not None else None
+            if factor.inertia is not None:
+                pos, neg, zero = factor.inertia
+                if (zero or neg < kkt.ng) and delta_c == 0.0:  # dependent rows
+                    delta_c = DELTA_C * mu ** DELTA_C_POWER
+                    continue
+                good = zero == 0 and pos == pr.nw and neg == kkt.ng
+            else:
+                if not factor.ok and delta_c == 0.0:
+                    delta_c = DELTA_C * mu ** DELTA_C_POWER
+                    continue
+                good = factor.ok and np.all(np.isfinite(sol)) and \
+                    kkt.curvature(hess_nz, sol[:pr.nw]) + sol[:pr.nw] @ ((sigma + delta_w) * sol[:pr.nw]) \
+                    >= KAPPA_CURVATURE * (sol[:pr.nw] @ sol[:pr.nw])
+            if good and np.all(np.isfinite(sol)):
+                if delta_w > 0:
+                    self.delta_w_last = delta_w
+                return factor, sol
+            if delta_w == 0.0:
+                delta_w = DELTA_FIRST if self.delta_w_last == 0.0 else max(DELTA_MIN,
+                                                                           DELTA_DECREASE * self.delta_w_last)
+            else:
+                delta_w *= DELTA_GROW_FIRST if self.delta_w_last == 0.0 else DELTA_GROW
+            if delta_w > DELTA_MAX:
+                return None, None
+
+    # ---- the solve ------------------------------------------------------------------------------------------
+    def run(self) -> NLPResult:
+        pr, d, opt, kkt = self.prob, self.d, self.opt, self.kkt
+        L, U = pr.L, pr.U
+        f0, g0 = d.value(self.x, self.p)
+        if not (np.all(np.isfinite(g0)) and np.isfinite(f0)):
+            return NLPResult(self.x, None, None, math.nan, "Evaluation_Error", 0, False)
+        if np.any(np.abs(g0 - pr.lbg)[kkt.constant_rows] > opt.tol):  # an equality the fixed variables break
+            return NLPResult(self.x, None, None, float(f0), "Infeasible_Problem_Detected", 0, False)
+        mu = MU_WARM_MULTIPLIERS if opt.warm_multipliers else (MU_WARM if opt.warm else MU_COLD)
+        w = _push_inside(np.concatenate([self.x[pr.free], g0[pr.ineq]]), pr.low, pr.up,
+                         PUSH_WARM_MULTIPLIERS if opt.warm_multipliers else PUSH)
+        y = np.zeros(d.ng) if self.lam_g0 is None else np.asarray(self.lam_g0, float).ravel()[:d.ng].copy()
+        given = np.concatenate([np.zeros(pr.n_free) if self.lam_x0 is None
+                                else np.asarray(self.lam_x0, float).ravel()[pr.free], y[pr.ineq]])
+        gap_l, gap_u = pr.gaps(w)
+        z_l, z_u = np.zeros(pr.nw), np.zeros(pr.nw)
+        if opt.warm_multipliers:  # on the central path of mu, or the multipliers given where larger
+            z_l[L] = np.maximum(-given[L], mu / gap_l[L])
+            z_u[U] = np.maximum(given[U], mu / gap_u[U])
+        else:
+            z_l[L], z_u[U] = 1.0, 1.0
+        if self.lam_g0 is None:
+            y = self.least_squares_multipliers(w, z_l, z_u)
+        mu_min = opt.tol / 10
+        acceptable_run, small_steps = 0, 0
         theta_max = theta_min = None
-        delta_w_last = 0.0
-        acceptable_run = 0
-        iterations = 0
-        status = "Maximum_Iterations_Exceeded"
-        small_steps = 0
-
-        theta_history = []
-
-        def infeasible_stationary(c, jac_free, w, rtol):
-            """Is w (nearly) a stationary point of |c|^2 / 2 within the bounds, with c far from 0? The gradient
-            J_c^T c, less its components that push into a bound w is close to, is small against |c|."""
-            theta = np.abs(c).max(initial=0.0)
-            if theta <= 1e3 * opt.tol:
-                return False
-            jtc = np.concatenate([jac_free.T @ c, -c[ineq]])
-            lo, hi = np.where(has_l, low, 0.0), np.where(has_u, up, 0.0)
-            near_l = has_l & (w - lo <= 1e-3 * np.maximum(1.0, np.abs(lo))) & (jtc > 0)
-            near_u = has_u & (hi - w <= 1e-3 * np.maximum(1.0, np.abs(hi))) & (jtc < 0)
-            jtc[near_l | near_u] = 0.0
-            return bool(np.abs(jtc).max(initial=0.0) <= rtol * max(1.0, theta))
-
-        def full_x(w_part):
-            out = x.copy()
-            out[free] = w_part[:n_free]
-            return out
-
-        def constraint_residual(g_val, w_val):
-            c = g_val - np.where(eq, lbg, 0.0)
-            c[ineq] -= w_val[n_free:]
-            return c
 
         while True:
-            xf = full_x(w)
-            f, grad_f, g, jac_nz, hess_nz = d.evaluate(xf, p, y)
+            xf = self.full_x(w)
+            f, grad_f, g, jac_nz, hess_nz = d.evaluate(xf, self.p, y)
             if not (np.isfinite(f) and np.all(np.isfinite(grad_f)) and np.all(np.isfinite(g))
                     and np.all(np.isfinite(jac_nz)) and np.all(np.isfinite(hess_nz))):
-                status = "Evaluation_Error"
-                break
-            jac_free = self._jacobian_free(jac_nz)
-            c = constraint_residual(g, w)
-            grad_w = np.concatenate([grad_f[free], np.zeros(n_slack)])
-            jty = np.concatenate([jac_free.T @ y, -y[ineq]])
-            r_d = grad_w + jty - z_l + z_u
-            gap_l = np.where(has_l, w - low, 1.0)
-            gap_u = np.where(has_u, up - w, 1.0)
+                return self.result(w, y, z_l, z_u, "Evaluation_Error")
+            jac = kkt.jacobian(jac_nz)
+            c = pr.residual(g, w)
+            grad_w = np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)])
+            stationarity = grad_w + np.concatenate([jac.T @ y, -y[pr.ineq]]) - z_l + z_u
+            gap_l, gap_u = pr.gaps(w)
             comp_l, comp_u = (gap_l * z_l)[L], (gap_u * z_u)[U]
-            n_pairs = L.size + U.size
-            mu = (comp_l.sum() + comp_u.sum()) / n_pairs if n_pairs else 0.0
-            # ---- convergence (IPOPT's scaled optimality error) ------------------------------------------
-            z_sum = z_l.sum() + z_u.sum()
-            s_d = max(SCALE_MAX, (np.abs(y).sum() + z_sum) / max(ng + n_pairs, 1)) / SCALE_MAX
-            s_c = max(SCALE_MAX, z_sum / max(n_pairs, 1)) / SCALE_MAX
-            comp_err = max(np.abs(comp_l).max(initial=0.0), np.abs(comp_u).max(initial=0.0)) / s_c
-            error = max(np.abs(r_d).max(initial=0.0) / s_d, np.abs(c).max(initial=0.0), comp_err)
-            if error <= opt.tol:
-                status = "Solve_Succeeded"
-                break
-            acceptable_run = acceptable_run + 1 if error <= 1e3 * opt.tol else 0
+
+            def error(mu_):
+                z_sum = z_l.sum() + z_u.sum()
+                s_d = max(SCALE_MAX, (np.abs(y).sum() + z_sum) / max(d.ng + pr.n_pairs, 1)) / SCALE_MAX
+                s_c = max(SCALE_MAX, z_sum / max(pr.n_pairs, 1)) / SCALE_MAX
+                comp = max(np.abs(comp_l - mu_).max(initial=0.0), np.abs(comp_u - mu_).max(initial=0.0)) / s_c
+                return max(np.abs(stationarity).max(initial=0.0) / s_d, np.abs(c).max(initial=0.0), comp)
+
+            # ---- convergence ------------------------------------------------------------------------------
+            e0 = error(0.0)
+            if e0 <= opt.tol:
+                return self.result(w, y, z_l, z_u, "Solve_Succeeded")
+            acceptable_run = acceptable_run + 1 if e0 <= ACCEPTABLE_FACTOR * opt.tol else 0
             if acceptable_run >= ACCEPTABLE_ITERATIONS:
-                status = "Solved_To_Acceptable_Level"
-                break
-            if iterations >= opt.max_iter:
-                status = "Maximum_Iterations_Exceeded"
-                break
-            if time.perf_counter() - t_start > opt.max_seconds:
-                status = "Maximum_WallTime_Exceeded"
-                break
-            theta_history.append(np.abs(c).max(initial=0.0))
-            if len(theta_history) > STALL_ITERATIONS and theta_history[-1] > 1e3 * opt.tol \
-                    and theta_history[-1] > (1 - 1e-3) * theta_history[-1 - STALL_ITERATIONS] \
-                    and infeasible_stationary(c, jac_free, w, 1e-4):
-                status = "Infeasible_Problem_Detected"
-                break
-            iterations += 1
+                return self.result(w, y, z_l, z_u, "Solved_To_Acceptable_Level")
+            if self.iterations >= opt.max_iter:
+                return self.result(w, y, z_l, z_u, "Maximum_Iterations_Exceeded")
+            if time.perf_counter() - self.t_start > opt.max_seconds:
+                return self.result(w, y, z_l, z_u, "Maximum_WallTime_Exceeded")
+            self.iterations += 1
 
-            sigma_diag = np.zeros(nw)
-            sigma_diag[L] += z_l[L] / gap_l[L]
-            sigma_diag[U] += z_u[U] / gap_u[U]
+            # ---- 1. the barrier parameter -----------------------------------------------------------------
+            while mu > mu_min and error(mu) <= KAPPA_EPS * mu:
+                mu = max(mu_min, min(KAPPA_MU * mu, mu ** THETA_MU))
+                self.filter = []
+            tau = max(TAU_MIN, 1.0 - mu)
 
-            def condensed_rhs(r1, r2, r3, r4):
+            # ---- 2. the Newton direction --------------------------------------------------------------------
+            sigma = np.zeros(pr.nw)
+            sigma[L] += z_l[L] / gap_l[L]
+            sigma[U] += z_u[U] / gap_u[U]
+
+            def condensed(r1, r2, r3, r4):
                 """Right side of the condensed system for F'(v) dv = (r1, r2, r3, r4)."""
                 top = r1.copy()
                 top[L] += r3[L] / gap_l[L]
@@ -309,231 +529,233 @@ class ArcSearchSolver:
                 return np.concatenate([top, r2])
 
             def expand(sol, r3, r4):
-                dw, dy = sol[:nw], sol[nw:]
-                dz_l = np.zeros(nw)
-                dz_u = np.zeros(nw)
+                dw, dy = sol[:pr.nw], sol[pr.nw:]
+                dz_l, dz_u = np.zeros(pr.nw), np.zeros(pr.nw)
                 dz_l[L] = (r3[L] - z_l[L] * dw[L]) / gap_l[L]
                 dz_u[U] = (r4[U] + z_u[U] * dw[U]) / gap_u[U]
                 return dw, dy, dz_l, dz_u
 
-            # ---- 1. first derivative, with the regularisation chosen by the curvature test -------------------
-            r3_first = np.where(has_l, gap_l * z_l, 0.0)
-            r4_first = np.where(has_u, gap_u * z_u, 0.0)
-            rhs_first = condensed_rhs(r_d, c, r3_first, r4_first)
-            delta_w = 0.0
-            delta_c = 0.0
-            lu = None
-            while True:
-                kkt = self._kkt(hess_nz, jac_nz, sigma_diag + delta_w, delta_c)
-                try:
-                    lu = splu(kkt)
-                    sol = lu.solve(rhs_first)
-                    # a (numerically) singular matrix: dependent constraints at this point
-                    singular = not (np.all(np.isfinite(sol)) and np.abs(sol).max(initial=0.0)
-                                    <= SINGULAR_GROWTH * max(1.0, np.abs(rhs_first).max(initial=0.0)))
-                except RuntimeError:  # exactly singular
-                    singular = True
-                if singular and delta_c == 0.0:
-                    delta_c = DELTA_C
-                    continue
-                if not singular:
-                    dw = sol[:nw]
-                    curvature = self._curvature(hess_nz, dw) + dw @ ((sigma_diag + delta_w) * dw)
-                    if curvature >= KAPPA_CURVATURE * (dw @ dw):
-                        break
-                delta_w = (max(DELTA_FIRST, delta_w_last / 3) if delta_w == 0.0 else DELTA_GROW * delta_w)
-                if delta_w > DELTA_MAX:
-                    lu = None
-                    break
-            if lu is None:
-                status = "Regularization_Failure"
-                break
-            if delta_w > 0:
-                delta_w_last = delta_w
-            w1, y1, zl1, zu1 = expand(sol, r3_first, r4_first)
+            r3 = np.where(pr.has_l, mu - gap_l * z_l, 0.0)
+            r4 = np.where(pr.has_u, mu - gap_u * z_u, 0.0)
+            factor, sol = self.factorise(hess_nz, jac_nz, sigma, mu, condensed(-stationarity, -c, r3, r4))
+            if factor is None:
+                return self.result(w, y, z_l, z_u, "Regularization_Failure")
+            newton = expand(sol, r3, r4)
+            dw = newton[0]
 
-            # ---- 2. centring from the affine step ----------------------------------------------------------
-            a_p = _line_max(w - low, w1, L, 1.0, up - w, U)
-            a_d = min(_ratio(z_l[L], zl1[L], 1.0), _ratio(z_u[U], zu1[U], 1.0))
-            if n_pairs:
-                mu_aff = ((((w - a_p * w1) - low)[L] * (z_l - a_d * zl1)[L]).sum()
-                          + ((up - (w - a_p * w1))[U] * (z_u - a_d * zu1)[U]).sum()) / n_pairs
-                sigma = min(1.0, (max(mu_aff, 0.0) / mu) ** 3) if mu > 0 else 0.0
-            else:
-                sigma = 0.0
-            floor = 0.0 if opt.warm else MU_ERROR_FACTOR * min(error, 1.0) ** MU_ERROR_POWER
-            mu_t = max(sigma * mu, opt.tol / 10, floor)
-
-            # ---- 3. second derivative ------------------------------------------------------------------
-            x1_full = np.zeros(d.nx)
-            x1_full[free] = w1[:n_free]
-            second = d.second(xf, p, y, x1_full, y1).full().ravel()
-            d2_lag, d2_g = second[:d.nx], second[d.nx:]
-            r1 = -np.concatenate([d2_lag[free], np.zeros(n_slack)])
-            r2 = -d2_g
-            r3 = np.where(has_l, mu_t - 2 * w1 * zl1, 0.0)
-            r4 = np.where(has_u, mu_t + 2 * w1 * zu1, 0.0)
-            sol2 = lu.solve(condensed_rhs(r1, r2, r3, r4))
-            if not np.all(np.isfinite(sol2)):
-                sol2 = np.zeros_like(sol2)
-            w2, y2, zl2, zu2 = expand(sol2, r3, r4)
-
-            # ---- 4. the step on the arc (or the line); the barrier Newton step if neither decreases the merit ----
-            tau = max(0.99, 1.0 - mu)
-            grad_barrier = grad_w.copy()
-            grad_barrier[L] -= mu_t / gap_l[L]
-            grad_barrier[U] += mu_t / gap_u[U]
-
-            def measures(w_val, g_val, f_val):
-                """Infeasibility theta = |c|_1 and barrier objective phi = f - mu_t sum log(bound distances)."""
-                if np.any(w_val[L] <= low[L]) or np.any(w_val[U] >= up[U]):
-                    return math.inf, math.inf  # outside the bounds (rounding at the fraction to the boundary)
-                phi = f_val
-                if L.size:
-                    phi -= mu_t * np.log(w_val[L] - low[L]).sum()
-                if U.size:
-                    phi -= mu_t * np.log(up[U] - w_val[U]).sum()
-                return np.abs(constraint_residual(g_val, w_val)).sum(), phi
-
-            theta0, phi0 = measures(w, g, f)
+            # ---- 3. the second derivative (arc only) --------------------------------------------------------
+            grad_phi = grad_w.copy()
+            grad_phi[L] -= mu / gap_l[L]
+            grad_phi[U] += mu / gap_u[U]
+            slope = float(grad_phi @ dw)
+            theta0 = float(np.abs(c).sum())
+            phi0 = pr.barrier(f, w, mu)
             if theta_max is None:
                 theta_max, theta_min = 1e4 * max(1.0, theta0), 1e-4 * max(1.0, theta0)
-
-            def slope(direction):
-                """Directional derivative of the barrier objective at w along ``direction``."""
-                return float(grad_barrier @ direction)
-
+            ctx = _StepContext(w, y, z_l, z_u, gap_l, gap_u, theta0, phi0, slope, mu, tau, theta_max, theta_min)
+            # ---- 4. the step: the arc's end point (arcsearch) against the line search's point --------------
+            step = self.search_line(ctx, newton, factor, condensed, expand, stationarity, c, r3, r4)
             if self.arc:
-                curve = _Ellipse(v1=(w1, y1, zl1, zu1), v2=(w2, y2, zl2, zu2))
-                a_max_p = _arc_max(w - low, w1, w2, L, tau, up - w, U)
-                a_max_d = min(_arc_ratio(z_l[L], zl1[L], zl2[L], tau), _arc_ratio(z_u[U], zu1[U], zu2[U], tau))
-                initial_slope = slope(-w1)          # the ellipse leaves v along -v1
+                dx_full = np.zeros(d.nx)
+                dx_full[pr.free] = dw[:pr.n_free]
+                second = d.second(xf, self.p, y, dx_full, newton[1]).full().ravel()
+                q3 = np.where(pr.has_l, -2 * dw * newton[2], 0.0)
+                q4 = np.where(pr.has_u, 2 * dw * newton[3], 0.0)
+                r1 = -np.concatenate([second[:d.nx][pr.free], np.zeros(pr.ineq.size)])
+                sol2 = factor.solve(condensed(r1, -second[d.nx:], q3, q4))
+                if np.all(np.isfinite(sol2)) and np.linalg.norm(sol2[:pr.nw]) <= ARC_RATIO * np.linalg.norm(dw):
+                    arc = self.search_arc(ctx, newton, expand(sol2, q3, q4))
+                    if arc is not None and (step is None or _better(arc, step, max(1.0, np.abs(y).max(initial=0.0)))):
+                        step = arc
+            if step is None:  # no step passes: restoration
+                restored = self.restoration(w, z_l, z_u, mu, theta0, phi0, jac_nz, hess_nz)
+                if isinstance(restored, str):
+                    return self.result(w, y, z_l, z_u, restored)
+                w_new, z_l, z_u = restored
+                y = self.least_squares_multipliers(w_new, z_l, z_u)
             else:
-                curve = _Line((w2 - w1, y2 - y1, zl2 - zl1, zu2 - zu1))
-                a_max_p = _line_max(w - low, w1 - w2, L, tau, up - w, U)
-                a_max_d = min(_ratio(z_l[L], zl1[L] - zl2[L], tau), _ratio(z_u[U], zu1[U] - zu2[U], tau))
-                initial_slope = slope(w2 - w1)
-
-            def search(curve, a_max, initial_slope):
-                """Backtrack from a_max until the filter accepts (IPOPT's rule with the current point as the
-                filter: less infeasibility or less barrier objective; Armijo on phi where the step is a
-                descent step and the point nearly feasible)."""
-                a = a_max
-                full = curve.parameter(a_max)
-                for _ in range(BACKTRACKS):
-                    w_try = curve.at(a, w, 0)
-                    f_try, g_try = (np.asarray(v.full()).ravel() for v in d.values(full_x(w_try), p))
-                    if np.isfinite(f_try[0]) and np.all(np.isfinite(g_try)):
-                        theta, phi = measures(w_try, g_try, f_try[0])
-                        frac = curve.parameter(a) / full if full > 0 else 0.0
-                        model = frac * full * initial_slope
-                        switching = initial_slope < 0 and -model > theta0 ** 1.1 and theta0 <= theta_min
-                        if theta <= theta_max:
-                            if switching:
-                                if phi <= phi0 + ARMIJO * model + 1e-14 * abs(phi0):
-                                    return a
-                            elif theta <= (1 - GAMMA) * theta0 or phi <= phi0 - GAMMA * theta0 \
-                                    + 1e-14 * abs(phi0):
-                                return a
-                    a /= 2
-                return None
-
-            a = search(curve, a_max_p, initial_slope)
-            if a is None:  # the barrier Newton step for mu_t
-                zero = np.zeros(nw)
-                r3c, r4c = np.where(has_l, mu_t, 0.0), np.where(has_u, mu_t, 0.0)
-                wc, yc, zlc, zuc = expand(lu.solve(condensed_rhs(zero, np.zeros(ng), r3c, r4c)), r3c, r4c)
-                curve = _Line((wc - w1, yc - y1, zlc - zl1, zuc - zu1))
-                a_max_p = _line_max(w - low, w1 - wc, L, tau, up - w, U)
-                a_max_d = min(_ratio(z_l[L], zl1[L] - zlc[L], tau), _ratio(z_u[U], zu1[U] - zuc[U], tau))
-                a = search(curve, a_max_p, slope(wc - w1))
-            if a is None:
-                status = "Infeasible_Problem_Detected" if infeasible_stationary(c, jac_free, w, 1e-6) \
-                    else "Step_Failure"
-                break
-            w_new = curve.at(a, w, 0)
-            if np.abs(w_new - w).max(initial=0.0) <= 1e-15 * max(1.0, np.abs(w).max(initial=0.0)):
+                self.take(ctx, step.kind)
+                w_new, y, z_l, z_u = step.w, step.y, step.z_l, step.z_u
+            if np.abs(w_new - w).max(initial=0.0) <= 10 * EPS * max(1.0, np.abs(w).max(initial=0.0)):
                 small_steps += 1
                 if small_steps >= 3:
-                    status = "Search_Direction_Becomes_Too_Small"
-                    break
+                    return self.result(w_new, y, z_l, z_u, "Search_Direction_Becomes_Too_Small")
             else:
                 small_steps = 0
             w = w_new
-            y = curve.at(a, y, 1)
-            z_l = np.where(has_l, curve.at(a_max_d, z_l, 2), 0.0)
-            z_u = np.where(has_u, curve.at(a_max_d, z_u, 3), 0.0)
-            # keep the bound multipliers within a factor of mu / distance (IPOPT's kappa_Sigma safeguard)
-            gap_l = np.where(has_l, w - low, 1.0)
-            gap_u = np.where(has_u, up - w, 1.0)
-            z_l[L] = np.clip(z_l[L], mu_t / (1e10 * gap_l[L]), 1e10 * mu_t / gap_l[L])
-            z_u[U] = np.clip(z_u[U], mu_t / (1e10 * gap_u[U]), 1e10 * mu_t / gap_u[U])
+            z_l, z_u = self.clip_multipliers(w, z_l, z_u, mu)
 
-        xf = full_x(w)
-        lam_x = np.zeros(d.nx)
-        lam_x[free] = (z_u - z_l)[:n_free]
-        if np.any(fixed):  # the multiplier of a fixed variable closes stationarity
-            _, grad_f, _, jac_nz, _ = d.evaluate(xf, p, y)
-            jac = sp.csr_matrix((jac_nz, (d.jac_rows, d.jac_cols)), shape=(ng, d.nx))
-            lam_x[fixed] = -(grad_f + jac.T @ y)[fixed]
-        f_final = float(d.values(xf, p)[0])
-        return NLPResult(xf, lam_x, y.copy(), f_final, status, iterations, status in CONVERGED)
+    # ---- step searches --------------------------------------------------------------------------------------
+    def accept(self, ctx, theta, phi, model) -> str | None:
+        """IPOPT's acceptance of a trial point: 'f' (Armijo under the switching rule), 'h' (filter sufficient
+        decrease; the filter grows), or None."""
+        if theta > ctx.theta_max or not self.acceptable_to_filter(theta, phi):
+            return None
+        switching = ctx.slope < 0 and model < 0 and ctx.theta0 <= ctx.theta_min and \
+            (-model) ** S_PHI * ctx.fraction ** (1 - S_PHI) > DELTA_SWITCH * ctx.theta0 ** S_THETA
+        slack = 10 * EPS * abs(ctx.phi0)
+        if switching:
+            return "f" if phi <= ctx.phi0 + ETA_PHI * model + slack else None
+        if theta <= (1 - GAMMA_THETA) * ctx.theta0 or phi <= ctx.phi0 - GAMMA_PHI * ctx.theta0 + slack:
+            return "h"
+        return None
 
-    def _least_squares_multipliers(self, x, p, w, z_l, z_u, free, ineq, n_free):
-        """IPOPT's first multipliers: y minimising |grad f + J_c^T y - z_l + z_u| (from the system
-        [[I, J_c^T], [J_c, 0]] [d; y] = [-(grad f - z_l + z_u); 0]); zero when that is larger than
-        MULTIPLIER_INIT_MAX or the system is singular."""
-        d = self.d
-        x = x.copy()
-        x[free] = w[:n_free]
-        _, grad_f, _, jac_nz, _ = d.evaluate(x, p, np.zeros(d.ng))
-        nw = w.size
-        kkt = self._kkt(np.zeros_like(d.hess_rows, dtype=float), jac_nz, np.ones(nw), 0.0)
-        rhs = np.concatenate([-(np.concatenate([grad_f[free], np.zeros(ineq.size)]) - z_l + z_u), np.zeros(d.ng)])
-        try:
-            y = splu(kkt).solve(rhs)[nw:]
-        except RuntimeError:
-            return np.zeros(d.ng)
-        if not np.all(np.isfinite(y)) or np.abs(y).max(initial=0.0) > MULTIPLIER_INIT_MAX:
-            return np.zeros(d.ng)
-        return y
+    def take(self, ctx, kind):
+        if kind == "h":  # the filter keeps the point we leave
+            self.filter.append(((1 - GAMMA_THETA) * ctx.theta0, ctx.phi0 - GAMMA_PHI * ctx.theta0))
 
-    def _curvature(self, hess_nz, dw):
-        """dw^T H dw over the free variables, from the Hessian's nonzeros (slacks have no curvature)."""
-        return float((hess_nz[self._h_keep] * dw[self._h_rows] * dw[self._h_cols]).sum())
+    def search_arc(self, ctx, v1, v2) -> _Trial | None:
+        """The end point of the ellipse v + v1 sin a + v2 (1 - cos a) at the largest a the bounds allow, if the
+        filter accepts it (no backtracking on the arc: a shorter arc is a shorter Newton step plus a smaller
+        correction, which the line search below already covers)."""
+        pr = self.prob
+        L, U = pr.L, pr.U
+        dw, dy, dzl, dzu = v1
+        ew, ey, ezl, ezu = v2
+        a = min(_arc_ratio(ctx.gap_l[L], -dw[L], ew[L], ctx.tau), _arc_ratio(ctx.gap_u[U], dw[U], -ew[U], ctx.tau))
+        a_d = min(_arc_ratio(ctx.z_l[L], -dzl[L], ezl[L], ctx.tau), _arc_ratio(ctx.z_u[U], -dzu[U], ezu[U], ctx.tau))
+        s, k = math.sin(a), 1 - math.cos(a)
+        w_try = ctx.w + s * dw + k * ew
+        theta, phi, _, _ = self.measures(w_try, ctx.mu)
+        ctx.fraction = s
+        kind = self.accept(ctx, theta, phi, s * ctx.slope)
+        if not kind:
+            return None
+        sd, kd = math.sin(a_d), 1 - math.cos(a_d)
+        return _Trial(w_try, ctx.y + s * dy + k * ey, ctx.z_l + sd * dzl + kd * ezl, ctx.z_u + sd * dzu + kd * ezu,
+                      theta, phi, kind)
 
-    def _jacobian_free(self, jac_nz):
-        """The constraint Jacobian's columns of the free variables."""
-        return sp.csr_matrix((jac_nz[self._j_keep], (self.d.jac_rows[self._j_keep], self._j_cols)),
-                             shape=(self.d.ng, self._n_free))
+    def search_line(self, ctx, v1, factor, condensed, expand, stationarity, c, r3, r4) -> _Trial | None:
+        """IPOPT's backtracking line search on the Newton direction, with second-order corrections after a
+        rejected full step; None if no step passes."""
+        pr = self.prob
+        L, U = pr.L, pr.U
+        dw, dy, dzl, dzu = v1
+        t_max = _line_max(ctx.gap_l, -dw, L, ctx.tau, ctx.gap_u, U)
+        t_d = min(_ratio(ctx.z_l[L], -dzl[L], ctx.tau), _ratio(ctx.z_u[U], -dzu[U], ctx.tau))
+
+        def done(w_try, y_try, kind, theta, phi):
+            return _Trial(w_try, y_try, ctx.z_l + t_d * dzl, ctx.z_u + t_d * dzu, theta, phi, kind)
+
+        t = t_max
+        for trial in range(BACKTRACKS):
+            w_try = ctx.w + t * dw
+            theta, phi, _, g_try = self.measures(w_try, ctx.mu)
+            ctx.fraction = t
+            kind = self.accept(ctx, theta, phi, t * ctx.slope)
+            if kind:
+                return done(w_try, ctx.y + t * dy, kind, theta, phi)
+            if trial == 0 and g_try is not None and theta >= ctx.theta0:  # second-order corrections
+                c_soc = t * c + pr.residual(g_try, w_try)
+                theta_prev = theta
+                for _ in range(SOC_MAX):
+                    sol = factor.solve(condensed(-stationarity, -c_soc, r3, r4))
+                    ws, ys = sol[:pr.nw], sol[pr.nw:]
+                    t_soc = _line_max(ctx.gap_l, -ws, L, ctx.tau, ctx.gap_u, U)
+                    w_soc = ctx.w + t_soc * ws
+                    theta_s, phi_s, _, g_soc = self.measures(w_soc, ctx.mu)
+                    kind = self.accept(ctx, theta_s, phi_s, t * ctx.slope)
+                    if kind:
+                        return done(w_soc, ctx.y + t_soc * ys, kind, theta_s, phi_s)
+                    if g_soc is None or theta_s > KAPPA_SOC * theta_prev:
+                        break
+                    theta_prev = theta_s
+                    c_soc = t_soc * c_soc + pr.residual(g_soc, w_soc)
+            t /= 2
+            if t * np.abs(dw).max(initial=0.0) <= 10 * EPS * max(1.0, np.abs(ctx.w).max(initial=0.0)):
+                break
+        return None
+
+    def restoration(self, w, z_l, z_u, mu, theta_start, phi_start, jac_nz, hess_nz):
+        """Levenberg-Marquardt steps on |c|^2 / 2 inside the bounds, until a point acceptable to the filter
+        (with the point we leave added) reduces theta by RESTORATION_DECREASE; the new (w, z_l, z_u), or the
+        status that ends the solve."""
+        pr, d, kkt = self.prob, self.d, self.kkt
+        self.filter.append(((1 - GAMMA_THETA) * theta_start, phi_start - GAMMA_PHI * theta_start))
+        rho = 1e-4
+        theta = theta_start
+        zero_hess = np.zeros(d.hess_rows.size)
+        tau = max(TAU_MIN, 1.0 - mu)
+        for _ in range(RESTORATION_ITERATIONS):
+            if self.iterations >= self.opt.max_iter:
+                return "Maximum_Iterations_Exceeded"
+            if time.perf_counter() - self.t_start > self.opt.max_seconds:
+                return "Maximum_WallTime_Exceeded"
+            self.iterations += 1
+            _, _, g, jac_nz, _ = d.evaluate(self.full_x(w), self.p, np.zeros(d.ng))
+            c = pr.residual(g, w)
+            gap_l, gap_u = pr.gaps(w)
+            sigma = np.zeros(pr.nw)
+            sigma[pr.L] += z_l[pr.L] / gap_l[pr.L]
+            sigma[pr.U] += z_u[pr.U] / gap_u[pr.U]
+            grad = -np.concatenate([(kkt.jacobian(jac_nz).T @ c), -c[pr.ineq]])
+            improved = False
+            while rho < 1e20:
+                factor = _Factor(kkt.matrix(zero_hess, jac_nz, rho * (1.0 + sigma), 1.0))
+                if not factor.ok:
+                    rho *= 10
+                    continue
+                step = factor.solve(np.concatenate([np.zeros(pr.nw), -c]))[:pr.nw]
+                t = _line_max(gap_l, -step, pr.L, tau, gap_u, pr.U)
+                w_try = w + t * step
+                theta_try, phi_try, _, _ = self.measures(w_try, mu)
+                if theta_try < (1 - 1e-4 * t) * theta:
+                    improved = True
+                    break
+                rho *= 10
+            if not improved:
+                stationary = np.abs(grad).max(initial=0.0) <= 1e-6 * max(1.0, theta)
+                return "Infeasible_Problem_Detected" if stationary or theta > 1e3 * self.opt.tol \
+                    else "Restoration_Failed"
+            w, theta = w_try, theta_try
+            rho = max(1e-8, rho / 10)
+            z_l, z_u = self.clip_multipliers(w, z_l, z_u, mu)
+            if theta <= RESTORATION_DECREASE * theta_start and self.acceptable_to_filter(theta, phi_try):
+                return w, z_l, z_u
+        return "Restoration_Failed"
 
 
-class _Ellipse:
-    """v(a) = v - v1 sin(a) + v2 (1 - cos(a)), 0 < a <= pi / 2, per block (w, y, z_l, z_u)."""
+@dataclass
+class _StepContext:
+    """The point a step search leaves and what its acceptance needs."""
 
-    def __init__(self, v1, v2):
-        self.v1, self.v2 = v1, v2
+    w: np.ndarray
+    y: np.ndarray
+    z_l: np.ndarray
+    z_u: np.ndarray
+    gap_l: np.ndarray
+    gap_u: np.ndarray
+    theta0: float
+    phi0: float
+    slope: float
+    mu: float
+    tau: float
+    theta_max: float
+    theta_min: float
+    fraction: float = 1.0
 
-    def at(self, a, v, block):
-        return v - self.v1[block] * math.sin(a) + self.v2[block] * (1 - math.cos(a))
 
-    @staticmethod
-    def parameter(a):
-        return a
+@dataclass(frozen=True)
+class _Trial:
+    """An accepted trial point, its (theta, phi) and how the filter accepted it ('f' or 'h')."""
+
+    w: np.ndarray
+    y: np.ndarray
+    z_l: np.ndarray
+    z_u: np.ndarray
+    theta: float
+    phi: float
+    kind: str
 
 
-class _Line:
-    """v(t) = v + t dv, 0 < t <= 1, per block (w, y, z_l, z_u)."""
-
-    def __init__(self, dv):
-        self.dv = dv
-
-    def at(self, t, v, block):
-        return v + t * self.dv[block]
-
-    @staticmethod
-    def parameter(t):
-        return t
+def _better(a: _Trial, b: _Trial, nu: float) -> bool:
+    """Whether trial a is better than b: it dominates b in (theta, phi), or neither dominates and its penalty
+    merit phi + nu theta (nu the largest multiplier, at least 1) is lower."""
+    if a.theta <= b.theta and a.phi <= b.phi:
+        return True
+    if b.theta <= a.theta and b.phi <= a.phi:
+        return False
+    return a.phi + nu * a.theta < b.phi + nu * b.theta
 
 
 def _push_inside(w, low, up, push):
@@ -582,9 +804,3 @@ def _arc_ratio(value, first, second, tau):
     roots = np.stack([np.mod(base - phi, two_pi), np.mod(math.pi - base - phi, two_pi)])
     roots = np.where(roots <= 1e-14, roots + two_pi, roots)
     return float(min(math.pi / 2, roots.min()))
-
-
-def _arc_max(gap_low, w1, w2, L, tau, gap_up, U):
-    """Largest a on the ellipse w - w1 sin(a) + w2 (1 - cos(a)) that keeps the fraction tau of each bound
-    distance (an upper bound's distance moves with the opposite signs)."""
-    return min(_arc_ratio(gap_low[L], w1[L], w2[L], tau), _arc_ratio(gap_up[U], -w1[U], -w2[U], tau))
