@@ -1,11 +1,12 @@
 """NLP solvers side by side on the PS transcription (issue 12): IPOPT, nogo's arc-search interior-point method
 and its line-search twin, in one process, from the exact and the straight guess.
 
-Run: .venv/bin/python benchmarks/bench_solvers.py [--spacing 250] [--inits exact straight]
+Run: .venv/bin/python benchmarks/bench_solvers.py [--spacing 250] [--inits exact straight] [--random N --seed S]
 Per solver and guess: starts solved (judged success) and the share that agree with IPOPT's t_f within 1e-6
 relative, median and worst iterations per plan, median seconds per plan, and median ratios to IPOPT on the
-same starts (iterations, time). Targets (issue 12): 100 % converged and within 1e-6 of IPOPT; median
-iterations at or below IPOPT's; time within 3x of IPOPT's.
+same starts (iterations, time); "<line it": the share of the starts both of nogo's variants solved where the
+arc took fewer iterations than the line. Targets (issue 12): 100 % converged and within 1e-6 of IPOPT; median
+iterations at or below IPOPT's; the arc fewer than the line on >= 80 %; time within 3x of IPOPT's.
 """
 
 from __future__ import annotations
@@ -29,17 +30,37 @@ def grid(s: Scenario, spacing: float) -> np.ndarray:
     return starts[keep]
 
 
+def random_starts(s: Scenario, n: int, seed: int) -> np.ndarray:
+    """Starts drawn uniformly in the bounds, outside the zone and the goal's neighbourhood (none of them was
+    used to tune the solvers)."""
+    rng = np.random.default_rng(seed)
+    (x0, x1), (y0, y1) = s.bounds
+    out = []
+    while len(out) < n:
+        p = rng.uniform([x0, y0], [x1, y1])
+        if np.linalg.norm(p - np.asarray(s.zones[0].center)) > s.zones[0].radius * 1.01 and \
+                np.linalg.norm(p - np.asarray(s.goal)) > s.goal_radius:
+            out.append(p)
+    return np.array(out)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--spacing", type=float, default=250.0)
     ap.add_argument("--inits", nargs="+", default=["exact", "straight"])
+    ap.add_argument("--random", type=int, default=0, help="instead of the grid, this many random starts")
+    ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     s = Scenario()
-    starts = np.vstack([[s.start], grid(s, args.spacing)])
-    print(f"paper scenario: the paper's start and a grid of spacing {args.spacing:g} ({len(starts)} starts), "
-          "fixed speed, default mesh 4 x 8; one process")
+    if args.random:
+        starts = random_starts(s, args.random, args.seed)
+        what = f"{len(starts)} random starts (seed {args.seed})"
+    else:
+        starts = np.vstack([[s.start], grid(s, args.spacing)])
+        what = f"the paper's start and a grid of spacing {args.spacing:g} ({len(starts)} starts)"
+    print(f"paper scenario: {what}, fixed speed, default mesh 4 x 8; one process")
     print(f"{'init':8} {'solver':10} {'solved':>7} {'=ipopt':>7} {'med it':>6} {'max it':>6} {'med ms':>7} "
-          f"{'it/ipopt':>8} {'t/ipopt':>7}   failures")
+          f"{'it/ipopt':>8} {'t/ipopt':>7} {'<line it':>8}   failures")
     for init in args.inits:
         results = {}
         for name in SOLVERS:
@@ -60,9 +81,13 @@ def main() -> None:
             t_ratio = statistics.median(rows[i].compute_seconds / ref[i].compute_seconds for i in both) if both \
                 else float("nan")
             reasons = sorted({p.reason for p in rows if not p.success})
+            line = results["linesearch"]
+            both_ours = [i for i in range(len(rows)) if rows[i].success and line[i].success]
+            fewer = (f"{np.mean([its[i] < line[i].details['iterations'] for i in both_ours]) * 100:5.1f}%"
+                     if name == "arcsearch" and both_ours else "     -")
             print(f"{init:8} {name:10} {np.mean(ok) * 100:6.1f}% {np.mean(agree) * 100:6.1f}% "
                   f"{statistics.median(its):6.0f} {max(its):6d} {statistics.median(ms):7.1f} {it_ratio:8.2f} "
-                  f"{t_ratio:7.2f}   {', '.join(reasons)}")
+                  f"{t_ratio:7.2f} {fewer:>8}   {', '.join(reasons)}")
 
 
 if __name__ == "__main__":
