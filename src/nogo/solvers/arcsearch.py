@@ -568,7 +568,7 @@ class _Solve:
                     if arc is not None and (step is None or _better(arc, step, max(1.0, np.abs(y).max(initial=0.0)))):
                         step = arc
             if step is None:  # no step passes: restoration
-                restored = self.restoration(w, z_l, z_u, mu, theta0, phi0, jac_nz, hess_nz)
+                restored = self.restoration(w, z_l, z_u, mu, theta0, phi0)
                 if isinstance(restored, str):
                     return self.result(w, y, z_l, z_u, restored)
                 w_new, z_l, z_u = restored
@@ -666,7 +666,7 @@ class _Solve:
                 break
         return None
 
-    def restoration(self, w, z_l, z_u, mu, theta_start, phi_start, jac_nz, hess_nz):
+    def restoration(self, w, z_l, z_u, mu, theta_start, phi_start):
         """Levenberg-Marquardt steps on |c|^2 / 2 inside the bounds, until a point acceptable to the filter
         (with the point we leave added) reduces theta by RESTORATION_DECREASE; the new (w, z_l, z_u), or the
         status that ends the solve."""
