@@ -5,11 +5,11 @@ Light on import (the CLI reads ``SOLVERS`` for its choices); the solvers themsel
 ``from nogo.solvers.base import make_solver``.
 
 - ``ipopt``: IPOPT through ``casadi.nlpsol`` (C++).
-- ``arcsearch``: nogo's primal-dual interior-point method whose step follows an ellipse arc fitted to the
-  first and second derivatives of the central path (Yang; Yamashita, Iida & Yang), in
-  :mod:`nogo.solvers.arcsearch`.
-- ``linesearch``: the same code with the arc replaced by the straight line through the arc's end point (a
-  Mehrotra-type predictor-corrector step): the baseline that isolates what the arc buys.
+- ``arcsearch``: nogo's primal-dual interior-point method (IPOPT's globalisation, in Python) whose step may
+  follow an ellipse arc fitted to the first and second derivatives of the central path (Yang; Yamashita,
+  Iida & Yang), in :mod:`nogo.solvers.arcsearch`.
+- ``linesearch``: the same code stepping on the Newton line only: the baseline that isolates what the arc
+  buys.
 """
 
 SOLVERS = ("ipopt", "arcsearch", "linesearch")

@@ -30,7 +30,7 @@ class PSConfig(PathTarget):
     """Initial guess: ``exact``, ``straight`` or a Plan whose points are resampled onto the mesh."""
     solver: Literal[SOLVERS] = "ipopt"
     """NLP solver of the transcription: ``ipopt`` (C++), ``arcsearch`` (nogo's arc-search interior-point
-    method) or ``linesearch`` (the same with a straight step); the same verification, refinement and failure
+    method) or ``linesearch`` (the same on the Newton line only); the same verification, refinement and failure
     reasons for all."""
     u_max_factor: float = 4.0
     """``max`` model: |U| <= u_max_factor * speed^2 / (smallest radius), four times the acceleration needed to
