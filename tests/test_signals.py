@@ -47,7 +47,9 @@ def test_ctrl_c_stops_a_ps_map_keeps_its_rows_and_it_resumes(tmp_path, workers):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130 and "Traceback" not in err, err
-    assert time.monotonic() - t0 < 10  # it stopped, it did not run on to the end
+    # it stopped soon, and before the end (the rows kept); the bound is loose: with two workers the pool's
+    # shutdown took 5.8 s on a slow day here, and once over 10 s
+    assert time.monotonic() - t0 < 20
     kept = rows(tmp_path / "m")
     assert 40 <= kept < 372
     done = subprocess.run([sys.executable, "-m", "nogo", *args], capture_output=True, text=True)
