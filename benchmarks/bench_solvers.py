@@ -20,6 +20,7 @@ from nogo.planners import plan
 from nogo.planners.ps.planner import PSPlanner
 from nogo.scenario import Scenario
 from nogo.solvers import SOLVERS
+from nogo.vehicle import sample_starts
 
 
 def grid(s: Scenario, spacing: float) -> np.ndarray:
@@ -28,20 +29,6 @@ def grid(s: Scenario, spacing: float) -> np.ndarray:
     keep = (np.linalg.norm(starts, axis=1) > s.zones[0].radius) & \
         (np.linalg.norm(starts - np.asarray(s.goal), axis=1) > 1e-6)
     return starts[keep]
-
-
-def random_starts(s: Scenario, n: int, seed: int) -> np.ndarray:
-    """Starts drawn uniformly in the bounds, outside the zone and the goal's neighbourhood (none of them was
-    used to tune the solvers)."""
-    rng = np.random.default_rng(seed)
-    (x0, x1), (y0, y1) = s.bounds
-    out = []
-    while len(out) < n:
-        p = rng.uniform([x0, y0], [x1, y1])
-        if np.linalg.norm(p - np.asarray(s.zones[0].center)) > s.zones[0].radius * 1.01 and \
-                np.linalg.norm(p - np.asarray(s.goal)) > s.goal_radius:
-            out.append(p)
-    return np.array(out)
 
 
 def main() -> None:
@@ -53,7 +40,7 @@ def main() -> None:
     args = ap.parse_args()
     s = Scenario()
     if args.random:
-        starts = random_starts(s, args.random, args.seed)
+        starts = sample_starts(s, np.random.default_rng(args.seed), args.random)  # none used in tuning
         what = f"{len(starts)} random starts (seed {args.seed})"
     else:
         starts = np.vstack([[s.start], grid(s, args.spacing)])

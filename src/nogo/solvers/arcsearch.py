@@ -302,6 +302,13 @@ class _Problem:
         c[self.ineq] -= w[self.n_free:]
         return c
 
+    def sigma(self, z_l, z_u, gap_l, gap_u) -> np.ndarray:
+        """The barrier terms' diagonal Sigma = z_l / (w - l) + z_u / (u - w)."""
+        out = np.zeros(self.nw)
+        out[self.L] += z_l[self.L] / gap_l[self.L]
+        out[self.U] += z_u[self.U] / gap_u[self.U]
+        return out
+
     def inside(self, w) -> bool:
         return not (np.any(w[self.L] <= self.low[self.L]) or np.any(w[self.U] >= self.up[self.U]))
 
@@ -423,18 +430,14 @@ class _Solve:
         delta_w, delta_c = 0.0, DELTA_C * mu ** DELTA_C_POWER
         while True:
             factor = _Factor(kkt.matrix(hess_nz, jac_nz, sigma + delta_w, delta_c))
-            sol = factor.solve(rhs) if factor.ok or factor.inertia is not None else None
+            sol = None
             if factor.inertia is not None:
-                pos, neg, zero = factor.inertia
-                if (zero or neg < kkt.ng) and delta_c == 0.0:  # dependent rows
-                    delta_c = DELTA_C * mu ** DELTA_C_POWER
-                    continue
-                good = zero == 0 and pos == pr.nw and neg == kkt.ng
+                good = factor.inertia == (pr.nw, kkt.ng, 0)
+                if good:
+                    sol = factor.solve(rhs)
             else:
-                if not factor.ok and delta_c == 0.0:
-                    delta_c = DELTA_C * mu ** DELTA_C_POWER
-                    continue
-                good = factor.ok and np.all(np.isfinite(sol)) and \
+                sol = factor.solve(rhs) if factor.ok else None
+                good = sol is not None and np.all(np.isfinite(sol)) and \
                     kkt.curvature(hess_nz, sol[:pr.nw]) + sol[:pr.nw] @ ((sigma + delta_w) * sol[:pr.nw]) \
                     >= KAPPA_CURVATURE * (sol[:pr.nw] @ sol[:pr.nw])
             if good and np.all(np.isfinite(sol)):
@@ -517,9 +520,7 @@ class _Solve:
             tau = max(TAU_MIN, 1.0 - mu)
 
             # ---- 2. the Newton direction --------------------------------------------------------------------
-            sigma = np.zeros(pr.nw)
-            sigma[L] += z_l[L] / gap_l[L]
-            sigma[U] += z_u[U] / gap_u[U]
+            sigma = pr.sigma(z_l, z_u, gap_l, gap_u)
 
             def condensed(r1, r2, r3, r4):
                 """Right side of the condensed system for F'(v) dv = (r1, r2, r3, r4)."""
@@ -586,13 +587,13 @@ class _Solve:
             z_l, z_u = self.clip_multipliers(w, z_l, z_u, mu)
 
     # ---- step searches --------------------------------------------------------------------------------------
-    def accept(self, ctx, theta, phi, model) -> str | None:
+    def accept(self, ctx, theta, phi, model, fraction) -> str | None:
         """IPOPT's acceptance of a trial point: 'f' (Armijo under the switching rule), 'h' (filter sufficient
         decrease; the filter grows), or None."""
         if theta > ctx.theta_max or not self.acceptable_to_filter(theta, phi):
             return None
         switching = ctx.slope < 0 and model < 0 and ctx.theta0 <= ctx.theta_min and \
-            (-model) ** S_PHI * ctx.fraction ** (1 - S_PHI) > DELTA_SWITCH * ctx.theta0 ** S_THETA
+            (-model) ** S_PHI * fraction ** (1 - S_PHI) > DELTA_SWITCH * ctx.theta0 ** S_THETA
         slack = 10 * EPS * abs(ctx.phi0)
         if switching:
             return "f" if phi <= ctx.phi0 + ETA_PHI * model + slack else None
@@ -617,8 +618,7 @@ class _Solve:
         s, k = math.sin(a), 1 - math.cos(a)
         w_try = ctx.w + s * dw + k * ew
         theta, phi, _, _ = self.measures(w_try, ctx.mu)
-        ctx.fraction = s
-        kind = self.accept(ctx, theta, phi, s * ctx.slope)
+        kind = self.accept(ctx, theta, phi, s * ctx.slope, s)
         if not kind:
             return None
         sd, kd = math.sin(a_d), 1 - math.cos(a_d)
@@ -641,8 +641,7 @@ class _Solve:
         for trial in range(BACKTRACKS):
             w_try = ctx.w + t * dw
             theta, phi, _, g_try = self.measures(w_try, ctx.mu)
-            ctx.fraction = t
-            kind = self.accept(ctx, theta, phi, t * ctx.slope)
+            kind = self.accept(ctx, theta, phi, t * ctx.slope, t)
             if kind:
                 return done(w_try, ctx.y + t * dy, kind, theta, phi)
             if trial == 0 and g_try is not None and theta >= ctx.theta0:  # second-order corrections
@@ -654,7 +653,7 @@ class _Solve:
                     t_soc = _line_max(ctx.gap_l, -ws, L, ctx.tau, ctx.gap_u, U)
                     w_soc = ctx.w + t_soc * ws
                     theta_s, phi_s, _, g_soc = self.measures(w_soc, ctx.mu)
-                    kind = self.accept(ctx, theta_s, phi_s, t * ctx.slope)
+                    kind = self.accept(ctx, theta_s, phi_s, t * ctx.slope, t)
                     if kind:
                         return done(w_soc, ctx.y + t_soc * ys, kind, theta_s, phi_s)
                     if g_soc is None or theta_s > KAPPA_SOC * theta_prev:
@@ -685,9 +684,7 @@ class _Solve:
             _, _, g, jac_nz, _ = d.evaluate(self.full_x(w), self.p, np.zeros(d.ng))
             c = pr.residual(g, w)
             gap_l, gap_u = pr.gaps(w)
-            sigma = np.zeros(pr.nw)
-            sigma[pr.L] += z_l[pr.L] / gap_l[pr.L]
-            sigma[pr.U] += z_u[pr.U] / gap_u[pr.U]
+            sigma = pr.sigma(z_l, z_u, gap_l, gap_u)
             grad = -np.concatenate([(kkt.jacobian(jac_nz).T @ c), -c[pr.ineq]])
             improved = False
             while rho < 1e20:
@@ -732,7 +729,6 @@ class _StepContext:
     tau: float
     theta_max: float
     theta_min: float
-    fraction: float = 1.0
 
 
 @dataclass(frozen=True)
