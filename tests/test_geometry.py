@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from nogo.geometry import (first_bounds_exit, first_disc_entry, max_penetration, polyline_length,
-                           segment_point_distance, wrap_angle)
+                           segment_point_distance, winding_angles, wrap_angle)
 
 
 def entry(p0, p1, c=(0.0, 0.0), r=1.0, inclusive=False):
@@ -109,3 +109,19 @@ def test_distances_and_lengths():
     assert polyline_length([[0, 0], [3, 4], [3, 0]]) == 9.0
     assert max_penetration([[-2.0, 0.5], [2.0, 0.5]], [[0.0, 0.0]], [1.0]) == pytest.approx(0.5)
     assert wrap_angle(3 * math.pi) == pytest.approx(-math.pi)
+
+
+def test_winding_angles_count_the_turns_round_each_centre():
+    """Closed forms: a square round the origin counter-clockwise turns 2 pi round it and 0 round a point
+    outside; the two halves of a circle from (-2, 0) to (2, 0), over and under the origin, turn -pi and +pi;
+    a dense circle sampled twice round, 4 pi."""
+    square = np.array([[1, -1], [1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float)
+    np.testing.assert_allclose(winding_angles(square, np.array([[0.0, 0.0], [5.0, 0.0]])), [2 * np.pi, 0.0],
+                               atol=1e-12)
+    over = np.array([[-2.0, 0.0], [0.0, 1.0], [2.0, 0.0]])
+    under = over * [1, -1]
+    c = np.zeros((1, 2))
+    np.testing.assert_allclose([winding_angles(over, c)[0], winding_angles(under, c)[0]], [-np.pi, np.pi])
+    a = np.linspace(0, 4 * np.pi, 97)
+    np.testing.assert_allclose(winding_angles(np.column_stack([np.cos(a), np.sin(a)]) * 3 + 1, [[1.0, 1.0]]),
+                               [4 * np.pi])

@@ -14,12 +14,16 @@ for name in sys.argv[1].split(","):
 import pytest
 sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", "-m", "not slow", "-x", *sys.argv[2:]]))
 """
+BLOCKED = ("casadi", "stable_baselines3,torch")
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("blocked", ["casadi", "stable_baselines3,torch"])
-def test_the_suite_passes_without(blocked):
-    r = subprocess.run([sys.executable, "-c", RUN, blocked, str(TESTS)], capture_output=True, text=True,
-                       cwd=TESTS.parent)
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
-    assert "skipped" in r.stdout.splitlines()[-1]
+def test_the_suite_passes_without_each_optional_dependency():
+    """Both suites at once (each in its own process, one core each): the same checks in half the time."""
+    runs = {blocked: subprocess.Popen([sys.executable, "-c", RUN, blocked, str(TESTS)], stdout=subprocess.PIPE,
+                                      stderr=subprocess.PIPE, text=True, cwd=TESTS.parent)
+            for blocked in BLOCKED}
+    for blocked, proc in runs.items():
+        out, err = proc.communicate()
+        assert proc.returncode == 0, f"without {blocked}:\n" + out[-3000:] + err[-2000:]
+        assert "skipped" in out.splitlines()[-1], f"without {blocked}: nothing skipped"

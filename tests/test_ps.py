@@ -211,6 +211,32 @@ def test_an_unfinished_plan_as_the_guess_is_cut_at_its_first_event_and_completed
         assert -1e-9 <= t.length / plan(inside, "exact", vehicle=vehicle).length - 1 < 1e-4
 
 
+@pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
+def test_a_plan_round_the_other_side_of_the_zone_is_solved_from_the_exact_route_too(paper, vehicle, monkeypatch):
+    """A rollout that passes the zone on the side the optimum does not leads a local optimiser to the best
+    path on that side (longer); PS sees that its answer winds round the zone the other way than the exact
+    route of the same vehicle and solves once more from that route, keeping the better: the optimum. A guess
+    on the optimum's side is solved once."""
+    s = paper.with_start(150.0, 320.0)
+    best = plan(s, "exact", vehicle=vehicle)
+    normal = np.array([-(s.goal[1] - s.start[1]), s.goal[0] - s.start[0]]) / math.dist(s.start, s.goal)
+    sides = {}
+    for side in (1, -1):
+        points = np.array([s.start, normal * side * 1.5 * 240.0, s.goal])
+        guess = path_plan("guess", points, np.linspace(0.0, 6.0, 3))
+        p = plan(s, "ps", init=guess, vehicle=vehicle)
+        assert p.success and -1e-9 <= p.length / best.length - 1 < 1e-4
+        sides[side] = p.details.get("other_side")
+    assert set(sides.values()) == {"better", None}
+    # without that check the guess on the other side stays there
+    import nogo.planners.ps.planner as ps_planner
+    monkeypatch.setattr(ps_planner, "_same_sides", lambda *args: True)
+    wrong = [side for side, how in sides.items() if how == "better"][0]
+    points = np.array([s.start, normal * wrong * 1.5 * 240.0, s.goal])
+    stuck = plan(s, "ps", init=path_plan("guess", points, np.linspace(0.0, 6.0, 3)), vehicle=vehicle)
+    assert stuck.success and stuck.length > best.length * 1.005
+
+
 @pytest.mark.parametrize("status, converged", [("Restoration_Failed", False), ("Solved_To_Acceptable_Level", True)])
 def test_a_warm_solve_from_a_plan_that_fails_is_tried_once_more_cold(paper, monkeypatch, status, converged):
     """From a rollout that reached the goal the solver starts with a small barrier parameter; should that solve

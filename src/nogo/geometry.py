@@ -100,6 +100,20 @@ def polyline_length(points: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
 
 
+def winding_angles(points: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """The angle a polyline turns round each centre: the sum over its segments of the signed angle each
+    subtends there (each in (-pi, pi]; exact for a polyline whose segments miss the centre). Two paths
+    between the same ends pass a disc round a centre on the same side when their angles differ by less than
+    pi (they differ by a multiple of 2 pi, up to how far apart their ends are)."""
+    p = np.asarray(points, dtype=float)
+    out = np.empty(len(centers))
+    for k, c in enumerate(np.asarray(centers, dtype=float)):
+        w = p - c
+        a, b = w[:-1], w[1:]
+        out[k] = np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)).sum()
+    return out
+
+
 def wrap_angle(phi):
     """Angle(s) wrapped to [-pi, pi)."""
     return (np.asarray(phi) + np.pi) % (2 * np.pi) - np.pi

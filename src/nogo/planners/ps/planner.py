@@ -33,10 +33,10 @@ from nogo.result import Plan, failed_plan, judge_path, path_plan
 from nogo.planners.ps.transcription import interval_rows, per_interval
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_times
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
-from nogo.geometry import onto_disc
+from nogo.geometry import onto_disc, winding_angles
 from nogo.planners.dubins import check_turn_radius
 from nogo.planners.exact import reference_route
-from nogo.shortest.routes import Route
+from nogo.shortest.routes import Route, sample_route
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.solvers.base import NLPSolver, SolverOptions, make_solver
 from nogo.vehicle import fixed_start_heading, initial_heading
@@ -111,6 +111,18 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             again["iterations"] += best["iterations"]
             again["solve_seconds"] += best["solve_seconds"]
             best, extra = again, {**extra, "retried_with_intervals": finer}
+        if shape is not None and best["sol"].converged and not _same_sides(scenario, best["sol"], self.config.n_nodes, shape):
+            # a local optimiser stays on the side of each zone its guess took: where the answer passes a zone
+            # on the other side than the exact route of the same vehicle, once more from that route (the
+            # ``init="exact"`` solve), the better kept
+            again = self._solve_refined(scenario, shape, True, self._intervals(shape, None))
+            again["iterations"] += best["iterations"]
+            again["solve_seconds"] += best["solve_seconds"]
+            extra = {**extra, "other_side": "better" if _better(again, best) else "kept"}
+            if _better(again, best):
+                best = again
+            else:
+                best = {**best, "iterations": again["iterations"], "solve_seconds": again["solve_seconds"]}
         plan = self._to_plan(scenario, best, time.perf_counter() - t0)
         return replace(plan, details=dict(plan.details, init=how, n_guesses=len(guesses), **extra))
 
@@ -214,6 +226,15 @@ def _good_guess(scenario: Scenario, init) -> bool:
     if isinstance(init, Plan):
         return judge_path(scenario, np.asarray(init.points, dtype=float), stop_at_goal=True).success
     return init == "exact"
+
+
+def _same_sides(scenario: Scenario, sol: Solution, n_nodes: int, route: Route) -> bool:
+    """Whether a solution passes every zone on the side the route does (their winding angles round each
+    zone's centre differ by less than pi)."""
+    centers = np.array([z.center for z in scenario.zones])
+    points = evaluate_states(sol, n_nodes, np.linspace(0.0, sol.tf, 400))[:, :2]
+    along, _ = sample_route(route, scenario.speed, 0.1)
+    return bool(np.all(np.abs(winding_angles(points, centers) - winding_angles(along, centers)) < math.pi))
 
 
 def _better(a: dict, b: dict) -> bool:
