@@ -7,6 +7,7 @@ of the vehicle-feasible starts (turn-limited), gap <= 0.1 %, median time per pat
 ``init="straight"`` in the same run.
 
 Usage: .venv/bin/python benchmarks/bench_agent_ps.py AGENT.zip [--vehicle free|turn-limited] [--spacing 20]
+       [--guesses exact straight agent] [--solver ipopt|arcsearch|linesearch]
 (serial, one process: the times per path are not shared with another solve).
 """
 
@@ -29,17 +30,22 @@ def main() -> None:
     ap.add_argument("agent")
     ap.add_argument("--vehicle", choices=("free", "turn-limited"), default="free")
     ap.add_argument("--spacing", type=float, default=20.0)
+    ap.add_argument("--solver", default="ipopt", help="the PS planner's NLP solver (PSConfig.solver)")
+    ap.add_argument("--guesses", nargs="+", choices=("exact", "straight", "agent"),
+                    default=["exact", "straight", "agent"], help="which rows to run (default: all three)")
     args = ap.parse_args()
     s = Scenario()
     planner = RLPlanner(agent=args.agent)  # loaded once
     agent = planner.agent
     planner.plan(s)  # the compiled rollout loaded (about 0.6 s, once a process), not timed in a map
-    vehicle = {"vehicle": args.vehicle}
-    runs = (("ps, exact guess", MapSpec("ps", spacing=args.spacing, options=dict(vehicle, init="exact"))),
-            ("ps, straight guess", MapSpec("ps", spacing=args.spacing, options=dict(vehicle, init="straight"))),
-            (f"{agent.info.algo}+ps (agent's rollout)",
-             MapSpec(f"{agent.info.algo}+ps", spacing=args.spacing, options=dict(vehicle, agent=agent))))
-    print(f"vehicle {args.vehicle}, grid spacing {args.spacing:g}")
+    vehicle = {"vehicle": args.vehicle, "solver": args.solver}
+    runs = {"exact": ("ps, exact guess", MapSpec("ps", spacing=args.spacing, options=dict(vehicle, init="exact"))),
+            "straight": ("ps, straight guess",
+                         MapSpec("ps", spacing=args.spacing, options=dict(vehicle, init="straight"))),
+            "agent": (f"{agent.info.algo}+ps (agent's rollout)",
+                      MapSpec(f"{agent.info.algo}+ps", spacing=args.spacing, options=dict(vehicle, agent=agent)))}
+    runs = [runs[k] for k in args.guesses]
+    print(f"vehicle {args.vehicle}, solver {args.solver}, grid spacing {args.spacing:g}")
     print(f"{'guess':28} {'starts':>6} {'reachable':>9} {'solved':>7} {'gap<=0.1%':>9} {'max gap':>9} "
           f"{'median ms':>9} {'p90 ms':>7} {'map s':>6}")
     for name, spec in runs:
@@ -52,6 +58,10 @@ def main() -> None:
         print(f"{name:28} {len(rows):6d} {len(reachable):9d} {100 * len(solved) / len(reachable):6.2f}% "
               f"{100 * np.mean(gaps <= GAP) * len(solved) / len(reachable):8.2f}% {100 * gaps.max():8.4f}% "
               f"{np.median(ms):9.1f} {np.percentile(ms, 90):7.1f} {result.seconds:6.1f}")
+        misses = [f"({r.x:g}, {r.y:g}) " + (f"{100 * r.gap:+.3f} %" if r.success else r.reason)
+                  for r in reachable if not (r.success and r.gap <= GAP)]
+        if misses:
+            print(f"{'':28} not solved within 0.1 %: " + ", ".join(misses[:10]) + (" ..." if len(misses) > 10 else ""))
 
 
 if __name__ == "__main__":

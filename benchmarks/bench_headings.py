@@ -10,7 +10,8 @@ heading at the goal (the paper's rule), against the vehicle's feasible set there
 Prints per agent: training seconds, the share of the vehicle-feasible (start, heading) pairs reached, the
 worst heading's share, the share at the goal heading; then the share per heading.
 Usage: .venv/bin/python benchmarks/bench_headings.py [--scenario paper] [--shares 0 0.5 1] [--seeds 0]
-       [--headings 16] [--budget 80000] [--observation zones] [--action-search 9] [--out /tmp/nogo_headings]
+       [--headings 16] [--budget 80000] [--observation zones] [--action-search 9] [--set FIELD=VALUE ...]
+       [--out /tmp/nogo_headings]
 """
 
 from __future__ import annotations
@@ -40,9 +41,15 @@ def main() -> None:
     ap.add_argument("--observation", default=None, help="the agents' observation layout (default: the preset's)")
     ap.add_argument("--action-search", type=int, default=None, help="the agents' action search (default: the "
                     "preset's)")
+    ap.add_argument("--set", nargs="+", default=[], metavar="FIELD=VALUE",
+                    help="other TrainConfig fields for every agent, e.g. retry_failures=0.3")
     ap.add_argument("--out", default="/tmp/nogo_headings")
     args = ap.parse_args()
     torch.set_num_threads(1)
+    extra = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        extra[key] = float(value) if "." in value or "e" in value else int(value)
     s = load_scenario(args.scenario) if args.scenario.endswith(".toml") else builtin_scenario(args.scenario)
     out = Path(args.out) / s.name
     t0 = time.perf_counter()
@@ -58,9 +65,10 @@ def main() -> None:
     for share in args.shares:
         for seed in args.seeds:
             tag = (f"rh{share:g}_seed{seed}" + ("" if args.observation is None else f"_{args.observation}")
-                   + ("" if args.action_search is None else f"_as{args.action_search}"))
+                   + ("" if args.action_search is None else f"_as{args.action_search}")
+                   + "".join(f"_{k}{v:g}" for k, v in extra.items()))
             changes = {k: v for k, v in (("observation", args.observation), ("action_search", args.action_search))
-                       if v is not None}
+                       if v is not None} | extra
             path = out / f"general_{tag}.zip"
             t0 = time.perf_counter()
             if not path.is_file():

@@ -211,29 +211,58 @@ def test_an_unfinished_plan_as_the_guess_is_cut_at_its_first_event_and_completed
         assert -1e-9 <= t.length / plan(inside, "exact", vehicle=vehicle).length - 1 < 1e-4
 
 
+def test_a_rollout_is_traversed_along_the_smooth_curve_through_its_points():
+    """Closed forms for :func:`smooth_states`: through points on a circle (15 degrees apart) the curve stays
+    within 1e-4 of the circle with curvature within 2 % of its own, its tangents at the points bisect the
+    chords; through points on a line it is the line, at zero curvature; it passes through every point; and
+    corners sharper than its limit stay corners."""
+    from nogo.planners.ps.guess import smooth_states
+    r = 96.6
+    a = np.linspace(0.0, np.pi, 13)
+    points = r * np.column_stack([np.cos(a), np.sin(a)])
+    chord = 2 * r * math.sin(np.pi / 24)
+    s = np.linspace(0.0, 12 * chord, 241)
+    pos, tan, curv = smooth_states(points, s)
+    assert np.abs(np.linalg.norm(pos, axis=1) / r - 1).max() < 1e-4
+    assert np.abs(np.linalg.norm(curv, axis=1) * r - 1).max() < 0.02
+    np.testing.assert_allclose(pos[::20], points, atol=1e-9)
+    np.testing.assert_allclose(tan[::20], np.column_stack([-np.sin(a), np.cos(a)]), atol=1e-12)
+    line = np.array([[0.0, 0.0], [1.0, 2.0], [3.0, 6.0], [3.5, 7.0]])
+    pos, tan, curv = smooth_states(line, np.linspace(0.0, math.hypot(3.5, 7.0), 9))
+    np.testing.assert_allclose(pos, np.linspace(line[0], line[-1], 9), atol=1e-12)
+    np.testing.assert_allclose(tan, np.tile([1.0, 2.0], (9, 1)) / math.sqrt(5), atol=1e-12)
+    np.testing.assert_allclose(curv, 0.0, atol=1e-12)
+    # corners sharper than the limit are kept: the polyline itself
+    stairs = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [20.0, 10.0]])
+    pos, tan, curv = smooth_states(stairs, np.array([2.5, 5.0, 12.5, 17.5, 27.5]), max_corner=math.pi / 4)
+    np.testing.assert_allclose(pos, [[2.5, 0], [5, 0], [10, 2.5], [10, 7.5], [17.5, 10]], atol=1e-12)
+    np.testing.assert_allclose(curv, 0.0, atol=1e-12)
+
+
 @pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
-def test_a_plan_round_the_other_side_of_the_zone_is_solved_from_the_exact_route_too(paper, vehicle, monkeypatch):
-    """A rollout that passes the zone on the side the optimum does not leads a local optimiser to the best
-    path on that side (longer); PS sees that its answer winds round the zone the other way than the exact
-    route of the same vehicle and solves once more from that route, keeping the better: the optimum. A guess
-    on the optimum's side is solved once."""
+def test_a_plan_round_the_other_side_of_the_zone_is_replaced_by_the_exact_route(paper, vehicle, monkeypatch):
+    """A rollout that passes the zone on the side the optimum does not would lead a local optimiser to the
+    best path on that side (longer): PS sees that the guess winds round the zone the other way than the exact
+    route of the same vehicle and solves from that route instead: the optimum. A guess on the optimum's side
+    is solved as it is (and from the route too should that solve fail or end on the other side)."""
     s = paper.with_start(150.0, 320.0)
     best = plan(s, "exact", vehicle=vehicle)
     normal = np.array([-(s.goal[1] - s.start[1]), s.goal[0] - s.start[0]]) / math.dist(s.start, s.goal)
-    sides = {}
+
+    def guess(side):
+        return path_plan("guess", np.array([s.start, normal * side * 1.5 * 240.0, s.goal]), np.linspace(0, 6, 3))
+
+    how = {}
     for side in (1, -1):
-        points = np.array([s.start, normal * side * 1.5 * 240.0, s.goal])
-        guess = path_plan("guess", points, np.linspace(0.0, 6.0, 3))
-        p = plan(s, "ps", init=guess, vehicle=vehicle)
+        p = plan(s, "ps", init=guess(side), vehicle=vehicle)
         assert p.success and -1e-9 <= p.length / best.length - 1 < 1e-4
-        sides[side] = p.details.get("other_side")
-    assert set(sides.values()) == {"better", None}
-    # without that check the guess on the other side stays there
+        how[side] = p.details.get("other_side")
+    assert set(how.values()) == {None, "1 of 1 guesses"}
+    # without that check the guess on the other side leads to a longer path
     import nogo.planners.ps.planner as ps_planner
     monkeypatch.setattr(ps_planner, "_same_sides", lambda *args: True)
-    wrong = [side for side, how in sides.items() if how == "better"][0]
-    points = np.array([s.start, normal * wrong * 1.5 * 240.0, s.goal])
-    stuck = plan(s, "ps", init=path_plan("guess", points, np.linspace(0.0, 6.0, 3)), vehicle=vehicle)
+    wrong = [side for side, h in how.items() if h][0]
+    stuck = plan(s, "ps", init=guess(wrong), vehicle=vehicle)
     assert stuck.success and stuck.length > best.length * 1.005
 
 

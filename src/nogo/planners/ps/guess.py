@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from nogo.errors import NogoError
@@ -106,8 +108,10 @@ def mesh_legs(guess) -> np.ndarray | None:
     return np.array(out if out else [guess.length])
 
 
-def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float):
-    """A route or polyline traversed at constant speed, sampled at the mesh's node times: X, U, t_f."""
+def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float, round_corners: float = 0.0):
+    """A route or polyline traversed at constant speed, sampled at the mesh's node times: X, U, t_f. A
+    polyline's corners that turn by at most ``round_corners`` radians (a step vehicle's, for a rollout) are
+    rounded (:func:`smooth_states`), so that velocity and acceleration are continuous there; 0: none."""
     if isinstance(guess, Route):
         tf = guess.length / speed
         times = node_times(fractions, n_nodes, tf)
@@ -117,6 +121,15 @@ def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float):
         u = per_interval(acc, len(fractions) - 1, n_nodes)
         return x, u, tf
     points = guess
+    if round_corners > 0:
+        pts = _distinct(np.asarray(points, dtype=float))
+        if len(pts) >= 3:
+            length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+            tf = length / speed
+            times = node_times(fractions, n_nodes, tf)
+            pos, tan, curv = smooth_states(pts, np.clip(times * speed, 0.0, length), round_corners)
+            x = np.column_stack([pos, speed * tan])
+            return x, per_interval(speed**2 * curv, len(fractions) - 1, n_nodes), tf
     seg = np.diff(points, axis=0)
     seg_len = np.linalg.norm(seg, axis=1)
     keep = seg_len > 1e-12
@@ -133,6 +146,49 @@ def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float):
     n_i = len(fractions) - 1
     u = per_interval(acc, n_i, n_nodes)
     return x, np.nan_to_num(u), tf
+
+
+def _distinct(points: np.ndarray) -> np.ndarray:
+    """The polyline without repeated points (segments shorter than 1e-12)."""
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=1) > 1e-12])
+    return points[keep]
+
+
+def smooth_states(points: np.ndarray, s: np.ndarray, max_corner: float = math.pi) -> tuple[np.ndarray, ...]:
+    """Position, unit tangent and curvature vector at chord-length parameters ``s`` along the curve through
+    ``points`` (distinct) with its corners of at most ``max_corner`` radians rounded: on segment k of length L
+    the cubic Hermite from P_k to P_k+1 with end derivatives L m_k+, L m_k+1-. At a rounded corner both
+    tangents m are the unit direction of P_k+1 - P_k-1 (Catmull-Rom: the curve turns there half-way between
+    its segments' directions, as a step vehicle's path does); at a sharper corner each is its own segment's
+    direction (the corner is kept, and a segment between two kept corners stays straight); at an end, the
+    neighbour's tangent reflected in the end segment (as on a circle through the points). Through points on a
+    circle a chord L apart the curvature is then within a few % of the circle's."""
+    seg = np.diff(points, axis=0)
+    lengths = np.linalg.norm(seg, axis=1)
+    unit = seg / lengths[:, None]
+    cum = np.concatenate([[0.0], np.cumsum(lengths)])
+    inner = points[2:] - points[:-2]
+    inner = inner / np.linalg.norm(inner, axis=1)[:, None]
+    turn = np.arccos(np.clip((unit[:-1] * unit[1:]).sum(axis=1), -1.0, 1.0))
+    rounded = (turn <= max_corner)[:, None]
+    arrive = np.vstack([[np.nan, np.nan], np.where(rounded, inner, unit[:-1]), [np.nan, np.nan]])
+    leave = np.vstack([[np.nan, np.nan], np.where(rounded, inner, unit[1:]), [np.nan, np.nan]])
+    leave[0] = 2 * (arrive[1] @ unit[0]) * unit[0] - arrive[1] if rounded[0, 0] else unit[0]
+    arrive[-1] = 2 * (leave[-2] @ unit[-1]) * unit[-1] - leave[-2] if rounded[-1, 0] else unit[-1]
+    k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
+    L = lengths[k][:, None]
+    t = ((s - cum[k]) / lengths[k])[:, None]
+    p0, p1, m0, m1 = points[k], points[k + 1], L * leave[k], L * arrive[k + 1]
+    h = (2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2)
+    dh = (6 * t**2 - 6 * t, 3 * t**2 - 4 * t + 1, -6 * t**2 + 6 * t, 3 * t**2 - 2 * t)
+    d2h = (12 * t - 6, 6 * t - 4, -12 * t + 6, 6 * t - 2)
+    pos = h[0] * p0 + h[1] * m0 + h[2] * p1 + h[3] * m1
+    d1 = (dh[0] * p0 + dh[1] * m0 + dh[2] * p1 + dh[3] * m1) / L
+    d2 = (d2h[0] * p0 + d2h[1] * m0 + d2h[2] * p1 + d2h[3] * m1) / L**2
+    speed = np.linalg.norm(d1, axis=1)[:, None]
+    tan = d1 / speed
+    curv = (d2 - (d2 * tan).sum(axis=1)[:, None] * tan) / speed**2  # d^2 P / d(arc length)^2
+    return pos, tan, curv
 
 
 def node_times(fractions: np.ndarray, n_nodes: int, tf: float) -> np.ndarray:

@@ -6,7 +6,11 @@
    (for a Plan, of the exact route of the same vehicle: the mesh is a discretisation, the values of the
    guess stay the Plan's), so that no interval holds a jump in curvature; a straight guess gets a uniform
    mesh. From the exact route or a rollout that reached the goal the solver starts with a small barrier
-   parameter (from a rollout, once more cold should that fail or stop at the acceptable level).
+   parameter (from a rollout, once more cold should that fail or stop at the acceptable level). A Plan's
+   polyline is traversed with the corners a step vehicle makes (turns up to ``max_turn``) rounded, so that
+   the guess's velocity and acceleration are continuous there. A local optimiser stays on the side of each
+   zone its guess takes, so a Plan's guess that winds round a zone the other way than the exact route of the
+   same vehicle is replaced by that route, and so is an answer that ends on the other side (the better kept).
 2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with the configured solver (IPOPT by
    default, or nogo's arc-search / line-search interior-point method). The zones are imposed at the nodes
    with radius r (1 + 4 clearance).
@@ -84,47 +88,42 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         guesses, how = initial_guesses(scenario, self.config.init, self.config)
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
-        best = None
+        best, extra, n_guesses = None, {}, len(guesses)
         warm = _good_guess(scenario, self.config.init)
         shape = self._mesh_route(scenario)
+        if shape is not None:
+            # a local optimiser stays on the side of each zone its guess takes: a guess that passes a zone on
+            # the other side than the exact route of the same vehicle (the global optimum's side) is left out,
+            # and that route is solved instead (below)
+            same = [g for g in guesses if _same_sides(scenario, g, shape)]
+            if len(same) < len(guesses):
+                extra["other_side"] = f"{len(guesses) - len(same)} of {len(guesses)} guesses"
+            guesses = same
         for guess in guesses:
             result = self._solve_refined(scenario, guess, warm, self._intervals(guess, shape), shape)
             if best is None or _better(result, best):
                 best = result
-        extra = {}
-        if isinstance(self.config.init, Plan) and warm and best["sol"].status not in SOLVED:
+        if guesses and isinstance(self.config.init, Plan) and warm and best["sol"].status not in SOLVED:
             # the small barrier parameter did not suit this rollout after all (a failure, or a stop at the
             # acceptable level short of the optimum): once more from it, cold, and the better kept
             again = self._solve_refined(scenario, guesses[0], False, self._intervals(guesses[0], shape), shape)
-            again["iterations"] += best["iterations"]
-            again["solve_seconds"] += best["solve_seconds"]
-            extra = {"retried_cold": best["sol"].status}
-            if _better(again, best) or not best["sol"].converged:
-                best = again
-            else:
-                best = {**best, "iterations": again["iterations"], "solve_seconds": again["solve_seconds"]}
-        if isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0:
+            extra["retried_cold"] = best["sol"].status
+            best = _keep_better(best, again, prefer_new=not best["sol"].converged)
+        if guesses and isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0:
             # a rollout is a rougher guess than an exact route: a curve that still cuts a zone after its
             # refinements is solved once more from it on twice the intervals
             finer = 2 * self._intervals(guesses[0], shape)
             again = self._solve_refined(scenario, guesses[0], warm, finer, shape)
-            again["iterations"] += best["iterations"]
-            again["solve_seconds"] += best["solve_seconds"]
-            best, extra = again, {**extra, "retried_with_intervals": finer}
-        if shape is not None and best["sol"].converged and not _same_sides(scenario, best["sol"], self.config.n_nodes, shape):
-            # a local optimiser stays on the side of each zone its guess took: where the answer passes a zone
-            # on the other side than the exact route of the same vehicle, once more from that route (the
-            # ``init="exact"`` solve), the better kept
+            best, extra["retried_with_intervals"] = _keep_better(best, again, prefer_new=True), finer
+        if shape is not None and (best is None or not best["sol"].converged
+                                  or not _same_sides(scenario, _solution_points(best["sol"], self.config), shape)):
+            # the route itself (the ``init="exact"`` solve) where a guess was on the other side or the answer
+            # ended there, or nothing converged; the better kept
             again = self._solve_refined(scenario, shape, True, self._intervals(shape, None))
-            again["iterations"] += best["iterations"]
-            again["solve_seconds"] += best["solve_seconds"]
-            extra = {**extra, "other_side": "better" if _better(again, best) else "kept"}
-            if _better(again, best):
-                best = again
-            else:
-                best = {**best, "iterations": again["iterations"], "solve_seconds": again["solve_seconds"]}
+            extra["from_route"] = "kept" if best is not None and not _better(again, best) else "better"
+            best = again if best is None else _keep_better(best, again)
         plan = self._to_plan(scenario, best, time.perf_counter() - t0)
-        return replace(plan, details=dict(plan.details, init=how, n_guesses=len(guesses), **extra))
+        return replace(plan, details=dict(plan.details, init=how, n_guesses=n_guesses, **extra))
 
     def _mesh_route(self, scenario: Scenario) -> Route | None:
         """For a Plan given as the guess (an agent's rollout), the exact route of the same vehicle to the same
@@ -148,7 +147,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         tangent points are interval boundaries; None: along the guess itself), then verify and refine."""
         cfg = self.config
         fractions = initial_mesh(guess if shape is None else shape, n_intervals)
-        x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed)
+        corners = scenario.max_turn * (1 + 1e-9) if isinstance(cfg.init, Plan) else 0.0  # a step vehicle's
+        x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed, round_corners=corners)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
         while True:
             sol, steps = self._solve_mesh(scenario, fractions, x, u, tf, warm)
@@ -228,13 +228,27 @@ def _good_guess(scenario: Scenario, init) -> bool:
     return init == "exact"
 
 
-def _same_sides(scenario: Scenario, sol: Solution, n_nodes: int, route: Route) -> bool:
-    """Whether a solution passes every zone on the side the route does (their winding angles round each
-    zone's centre differ by less than pi)."""
+def _same_sides(scenario: Scenario, points, route: Route) -> bool:
+    """Whether a path (a polyline, or a route) passes every zone on the side the route does: their winding
+    angles round each zone's centre differ by less than pi."""
     centers = np.array([z.center for z in scenario.zones])
-    points = evaluate_states(sol, n_nodes, np.linspace(0.0, sol.tf, 400))[:, :2]
+    if isinstance(points, Route):
+        points, _ = sample_route(points, scenario.speed, 0.1)
     along, _ = sample_route(route, scenario.speed, 0.1)
     return bool(np.all(np.abs(winding_angles(points, centers) - winding_angles(along, centers)) < math.pi))
+
+
+def _solution_points(sol: Solution, cfg: PSConfig) -> np.ndarray:
+    """A solution's positions at 400 evenly spaced times (for its winding round the zones)."""
+    return evaluate_states(sol, cfg.n_nodes, np.linspace(0.0, sol.tf, 400))[:, :2]
+
+
+def _keep_better(best: dict, again: dict, prefer_new: bool = False) -> dict:
+    """The better of two solves (``again`` also where ``prefer_new``), with both solves' iterations and
+    seconds."""
+    totals = {"iterations": best["iterations"] + again["iterations"],
+              "solve_seconds": best["solve_seconds"] + again["solve_seconds"]}
+    return {**(again if prefer_new or _better(again, best) else best), **totals}
 
 
 def _better(a: dict, b: dict) -> bool:
