@@ -20,7 +20,7 @@ from nogo.scenario import Scenario, Zone, builtin_scenario  # noqa: E402
 @pytest.fixture(scope="module")
 def reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("results")
-    results = reproduce(out, Budgets(stage1=300, stage2=200, general=300, spacing=200.0),
+    results = reproduce(out, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4),
                         executor=LocalExecutor(2), log=lambda *_: None)
     return out, results
 
@@ -66,8 +66,8 @@ def test_results_json_numbers_match_the_tables(reproduction):
             assert row["steps"] >= 21 and row["optimal_proven"] == (row["steps"] == 21)
     assert by_method["PS fixed speed"]["own_vehicle"] == "free"
     combined = by_method["DDPG general + PS"]
-    # against the free exact optimum; from a tiny agent's rollout PS may settle on the other side of the zone
-    assert combined["own_vehicle"] == "free" and combined["success"] and 0 <= combined["own_gap"]
+    # against the free exact optimum, whichever side of the zone the tiny agent's rollout took
+    assert combined["own_vehicle"] == "free" and combined["success"] and 0 <= combined["own_gap"] < 1e-3
     assert combined["own_gap"] == pytest.approx(combined["travel_time"] / exact["travel_time"] - 1, abs=1e-9)
     turn = by_method["PS turn-limited"]
     assert turn["own_vehicle"] == "turn-limited" and 0 <= turn["own_gap"] < 5e-4
@@ -82,18 +82,33 @@ def test_results_json_numbers_match_the_tables(reproduction):
         assert saved["smart_heading"][label] == {"reached": sum(r.success for r in rows), "starts": len(rows)}
     assert saved["smart_heading"]["pursuit"]["reached"] == saved["smart_heading"]["pursuit"]["starts"]
     assert "Smart initial heading" in md and "pursuit " in md
+    # the heading-general agent: its pairs counted from the saved maps of each heading against the vehicle's
+    hg = saved["heading_general"]
+    assert hg["headings"] == 4 and len(hg["per_heading"]) == 4
+    pairs = 0
+    for k in range(4):
+        agent = read_table(out / "maps" / "ddpg_headings" / f"heading_{k:02d}" / "map.csv")
+        vehicle = read_table(out / "maps" / "vehicle_headings" / f"heading_{k:02d}" / "map.csv")
+        feasible = {(r.ix, r.iy) for r in vehicle if r.class_ == "feasible"}
+        reached = {(r.ix, r.iy) for r in agent if r.success} & feasible
+        assert hg["per_heading"][k]["feasible"] == len(feasible) and hg["per_heading"][k]["reached"] == len(reached)
+        pairs += len(reached)
+    assert hg["pairs_reached"] == pairs and hg["share"] == pytest.approx(pairs / hg["pairs_feasible"])
+    assert by_method["DDPG heading-general"]["own_vehicle"] == "step"
+    assert by_method["DDPG heading-general"]["training_seconds"] > 0
+    assert "Heading-general agent" in md and "headings_summary" in results["figures"]
 
 
 def test_agents_are_reused(reproduction):
     out, _ = reproduction
     messages = []
-    reproduce(out, Budgets(stage1=300, stage2=200, general=300, spacing=200.0), log=messages.append)
+    reproduce(out, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4), log=messages.append)
     assert any("reusing the agents" in m for m in messages)
 
 
 def test_reproduce_on_another_scenario_has_no_paper_parts(tmp_path):
     s = builtin_scenario("separate")
-    results = reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0),
+    results = reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4),
                         executor=LocalExecutor(2), log=lambda *_: None, scenario=s)
     assert not results["is_paper"] and results["paper"] is None
     assert results["scenario"]["name"] == "separate" and results["exact"]["length"] == pytest.approx(
@@ -105,7 +120,7 @@ def test_reproduce_on_another_scenario_has_no_paper_parts(tmp_path):
     rows = read_table(tmp_path / results["maps"]["exact"])
     assert rows and all(r.success == (r.reason == "reached") for r in rows)
     with pytest.raises(NogoError, match="trained on scenario 'separate'"):
-        reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0), log=lambda *_: None)
+        reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4), log=lambda *_: None)
 
 
 def test_reproduce_refuses_what_cannot_be_compared_before_training(tmp_path):
@@ -127,7 +142,7 @@ def test_an_interrupted_training_stops_the_reproduction_and_is_not_reused(tmp_pa
     from nogo.report.reproduce import _trained
     interrupt_training_at(monkeypatch, 150)
     with pytest.raises(KeyboardInterrupt):
-        reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0), executor=LocalExecutor(2),
+        reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4), executor=LocalExecutor(2),
                   log=lambda *_: None)
     saved = sorted((tmp_path / "agents").glob("*.zip"))
     assert saved and not any(_trained(p) for p in saved)

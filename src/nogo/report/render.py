@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import html
+import math
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,8 @@ SECTIONS = [
     ("Example paths (Figs. 7-8) and every planner from (400, 400)",
      ["fig7_examples_specialised", "fig8_examples_general", "overlay"]),
     ("Pseudo-spectral paths, both speed models (Fig. 9)", ["fig9_ps"]),
+    ("The heading-general agent over start headings, against the step vehicle's feasible set at each",
+     ["headings_summary", "headings_panels"]),
 ]
 
 
@@ -125,6 +128,22 @@ def smart_heading_sentence(results: dict[str, Any]) -> str:
             f"`start_heading = \"auto\"`), grid starts reached: {parts}.")
 
 
+def heading_general_sentence(results: dict[str, Any]) -> str:
+    """The heading-general agent over (start, heading) pairs and at the goal heading."""
+    hg = results.get("heading_general")
+    if not hg:
+        return ""
+    worst = min(hg["per_heading"], key=lambda h: h["reached"] / h["feasible"] if h["feasible"] else 1.0)
+    at_goal = hg["at_goal"]
+    return (f"Heading-general agent (trained from random start headings as well as positions): "
+            f"{hg['pairs_reached']} of the {hg['pairs_feasible']} (start, heading) pairs of the grid x "
+            f"{hg['headings']} headings that the step vehicle can reach ({100 * hg['share']:.1f} %; "
+            f"{hg['unknown']} pairs undecided); worst heading {math.degrees(worst['heading']):.1f} deg "
+            f"({100 * worst['reached'] / max(worst['feasible'], 1):.1f} %); headed at the goal "
+            f"{at_goal['reached']} of {at_goal['feasible']} "
+            f"({100 * at_goal['reached'] / max(at_goal['feasible'], 1):.1f} %).")
+
+
 def markdown(results: dict[str, Any]) -> str:
     head = header(results)
     lines = [f"# nogo reproduction: RL vs optimal control around no-go zones ({results['scenario']['name']})", "",
@@ -132,6 +151,7 @@ def markdown(results: dict[str, Any]) -> str:
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(row) + " |" for row in table_rows(results)]
     lines += ["", speed_sentence(results), "", smart_heading_sentence(results), "",
+              heading_general_sentence(results), "",
               f"Budgets: {results['budgets']}. Total time {results['seconds']:.0f} s.", ""]
     for title, keys in sections(results):
         lines += [f"## {title}", ""]
@@ -151,7 +171,8 @@ def html_page(results: dict[str, Any], folder: Path) -> str:
              f"({html.escape(results['scenario']['name'])})</h1>",
              f"<p>{html.escape(describe(results))}</p>", f"<p>{html.escape(WHY)}</p>",
              f"<table><tr>{head}</tr>{body}</table>", f"<p>{html.escape(speed_sentence(results))}</p>",
-             f"<p>{html.escape(smart_heading_sentence(results))}</p>"]
+             f"<p>{html.escape(smart_heading_sentence(results))}</p>",
+             f"<p>{html.escape(heading_general_sentence(results))}</p>"]
     for title, keys in sections(results):
         parts.append(f"<h2>{html.escape(title)}</h2>")
         for k in keys:

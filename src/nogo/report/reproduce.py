@@ -27,15 +27,17 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.maps.executor import Executor, LocalExecutor
 from nogo.maps.feasibility import MapResult, MapSpec, grid_starts, run_map
+from nogo.maps.headings import HeadingMaps, run_heading_maps
 from nogo.planners import exact_length, plan, plan_many
 from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
-from nogo.plots import (plot_classes, plot_episode, plot_examples, plot_feasibility, plot_gap_map, plot_overlay, plot_ps_models,
-                        plot_reward_heatmap, save_figure)
+from nogo.plots import (plot_classes, plot_episode, plot_examples, plot_feasibility, plot_gap_map,
+                        plot_heading_panels, plot_heading_summary, plot_overlay, plot_ps_models, plot_reward_heatmap,
+                        save_figure)
 from nogo.report.render import write_reports
 from nogo.result import Plan, jsonable
 from nogo.rl.agent import load_agent, read_info
-from nogo.rl.config import new_agent_config
+from nogo.rl.config import HEADINGS_SETTINGS, new_agent_config
 from nogo.scenario import AUTO_HEADING, Scenario
 from nogo.vehicle import sample_starts
 
@@ -59,6 +61,9 @@ class Budgets:
     """... of the general agent; quick: 80,000."""
     spacing: float = 20.0
     """Spacing of the map grid (the paper's 20: 51 x 51 starts over [-500, 500]^2)."""
+    headings: int = 16
+    """Start headings 2 pi k / n of the heading-general agent's maps (trained with the general agent's
+    budget), each against the step vehicle's feasible set at that heading."""
 
     @classmethod
     def quick(cls) -> Budgets:
@@ -81,13 +86,18 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     figures["fig2_heatmap"] = _save(save_figure(plot_reward_heatmap(s), out / "fig2_heatmap.png"), out)
     agents, training = _agents(s, out, budgets, retrain, log)
     figures.update(_episode_figures(s, agents, out))
-    maps = _maps(s, agents, out, budgets, executor or LocalExecutor(), log)
+    executor = executor or LocalExecutor()
+    maps = _maps(s, agents, out, budgets, executor, log)
     figures.update(_map_figures(s, maps, out))
+    headings = _heading_maps(s, agents, out, budgets, executor, log)
+    figures.update(_heading_figures(s, headings, out))
     overlay, examples = _example_figures(s, agents, out)
     figures.update(examples)
     table = comparison_table(s, overlay, maps, training)
     speed = one_path_speed(s, agents["specialised"])
-    results = {"one_path": speed, "smart_heading": smart_heading(maps), "scenario": s.to_dict(), "is_paper": is_paper(s), "budgets": dataclasses.asdict(budgets),
+    results = {"one_path": speed, "smart_heading": smart_heading(maps),
+               "heading_general": heading_general(headings, maps), "scenario": s.to_dict(), "is_paper": is_paper(s),
+               "budgets": dataclasses.asdict(budgets),
                "paper": PAPER if is_paper(s) else None, "grid": grid_of(s, budgets.spacing),
                "turn_radius": s.turning_radius if turn_limited_possible(s) else None,
                "exact": {"length": exact_length(s), "travel_time": exact_length(s) / s.speed,
@@ -105,6 +115,19 @@ def smart_heading(maps: dict[str, MapResult]) -> dict[str, dict[str, int]]:
     """Grid starts reached with the smart initial heading, of all grid starts, per planner."""
     return {label: {"reached": sum(r.success for r in maps[key].rows), "starts": len(maps[key].rows)}
             for label, key in (("DDPG general", "ddpg_general_auto"), ("pursuit", "pursuit_auto"))}
+
+
+def heading_general(headings: HeadingMaps, maps: dict[str, MapResult]) -> dict[str, Any]:
+    """The heading-general agent over the grid x headings against the step vehicle's feasible set there (all
+    (start, heading) pairs, and per heading), and with the heading at the goal against the vehicle's map."""
+    feasible = {(r.ix, r.iy) for r in maps["vehicle"].rows if r.class_ == "feasible"}
+    reached = {(r.ix, r.iy) for r in maps["ddpg_headings_goal"].rows if r.success}
+    return {"headings": len(headings.headings), "pairs_feasible": headings.feasible,
+            "pairs_reached": headings.reached_feasible, "share": headings.share,
+            "unknown": sum(m.unknown for m in headings.summaries),
+            "per_heading": [{"heading": m.heading, "feasible": m.feasible, "reached": m.reached_feasible}
+                            for m in headings.summaries],
+            "at_goal": {"feasible": len(feasible), "reached": len(reached & feasible)}}
 
 
 def median_seconds(fn: Callable[[], Any], repeats: int) -> float:
@@ -219,7 +242,7 @@ def _interrupted(agent) -> None:
 
 def _train_agent(job: tuple) -> None:
     """One agent of the reproduction, saved where ``paths`` say: the specialised agent's two stages (stage 1
-    kept beside it for Fig. 3), or the general agent."""
+    kept beside it for Fig. 3), the general agent, or the heading-general one (random start headings)."""
     import torch  # heavy: only when training
 
     from nogo.rl.train import resume, train  # imports Stable-Baselines3: only when training
@@ -227,6 +250,10 @@ def _train_agent(job: tuple) -> None:
     kind, s, b, paths = job
     if kind == "general":
         _interrupted(train(s, new_agent_config("general", s, budget_steps=b.general), paths["general"]))
+        return
+    if kind == "general_headings":
+        _interrupted(train(s, new_agent_config("general", s, budget_steps=b.general, **HEADINGS_SETTINGS),
+                           paths["general_headings"]))
         return
     paths["specialised"].unlink(missing_ok=True)  # stage 2 of an earlier run must not count as done
     _interrupted(train(s, new_agent_config("specialised", budget_steps=b.stage1), paths["specialised_stage1"]))
@@ -238,12 +265,13 @@ def _train_agent(job: tuple) -> None:
 
 def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dict, dict]:
     folder = out / "agents"
-    paths = {k: folder / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general")}
+    paths = {k: folder / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general", "general_headings")}
     if retrain or not all(_trained(p) for p in paths.values()):
         shutil.rmtree(out / "maps", ignore_errors=True)  # maps of the old agents would be stale
-        log("training the specialised agent (stage 1, then stage 2 with smaller noise) and the general agent, "
-            "side by side ...")
-        _train_side_by_side([("specialised", s, b, paths), ("general", s, b, paths)])
+        log("training the specialised agent (stage 1, then stage 2 with smaller noise), the general agent and "
+            "the heading-general agent (random start headings), two at a time ...")
+        _train_side_by_side([("specialised", s, b, paths), ("general", s, b, paths),
+                             ("general_headings", s, b, paths)])
     else:
         for p in paths.values():
             trained = read_info(p).scenario_
@@ -292,12 +320,30 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
         "ddpg_general_auto": MapSpec("ddpg", **grid, heading=AUTO_HEADING,
                                      options={"agent": str(agents["general"].path)}),
         "pursuit_auto": MapSpec("pursuit", **grid, heading=AUTO_HEADING),
+        "ddpg_headings_goal": MapSpec("ddpg", **grid, options={"agent": str(agents["general_headings"].path)}),
     }
     maps = {}
     for name, spec in specs.items():
         log(f"map: {name} ...")
         maps[name] = run_map(s, spec, out / "maps" / name, executor)
     return maps
+
+
+def _heading_maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, log) -> HeadingMaps:
+    """The heading-general agent's maps at ``b.headings`` start headings, beside the step vehicle's."""
+    g = grid_of(s, b.spacing)
+    spec = MapSpec("ddpg", g["extent"], g["spacing"], center=g["center"],
+                   options={"agent": str(agents["general_headings"].path)})
+    log(f"maps: the heading-general agent and the vehicle at {b.headings} start headings ...")
+    return run_heading_maps(s, spec, b.headings, out / "maps" / "ddpg_headings", executor,
+                            reference_out=out / "maps" / "vehicle_headings")
+
+
+def _heading_figures(s: Scenario, headings: HeadingMaps, out: Path) -> dict[str, str]:
+    return {"headings_summary": _save(save_figure(plot_heading_summary(s, headings), out / "headings_summary.png"),
+                                      out),
+            "headings_panels": _save(save_figure(plot_heading_panels(s, headings), out / "headings_panels.png"),
+                                     out)}
 
 
 def _map_figures(s: Scenario, maps: dict[str, MapResult], out: Path) -> dict[str, str]:
@@ -336,6 +382,7 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
         figs[key] = _save(save_figure(plot_examples(s, plans, label), out / f"{key}.png"), out)
     overlay = {"DDPG specialised": plan(s, "ddpg", agent=agents["specialised"]),
                "DDPG general": plan(s, "ddpg", agent=agents["general"]),
+               "DDPG heading-general": plan(s, "ddpg", agent=agents["general_headings"]),
                "PS fixed speed": plan(s, "ps", speed="fixed"), "PS max speed": plan(s, "ps", speed="max"),
                "DDPG general + PS": plan(s, "ddpg+ps", agent=agents["general"]), "exact": plan(s, "exact")}
     if turn_limited_possible(s):
@@ -350,11 +397,13 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
     return overlay, figs
 
 
-MAP_OF = {"DDPG specialised": "ddpg_specialised", "DDPG general": "ddpg_general", "PS fixed speed": "ps_fixed",
+MAP_OF = {"DDPG specialised": "ddpg_specialised", "DDPG general": "ddpg_general",
+          "DDPG heading-general": "ddpg_headings_goal", "PS fixed speed": "ps_fixed",
           "DDPG general + PS": "ddpg_ps",
           "PS turn-limited": "ps_turn_limited", "exact": "exact", "exact turn-limited": "exact_turn_limited",
           "pursuit": "pursuit", "vehicle optimum": "vehicle"}
-TRAINING_OF = {"DDPG specialised": "specialised", "DDPG general": "general"}
+TRAINING_OF = {"DDPG specialised": "specialised", "DDPG general": "general",
+               "DDPG heading-general": "general_headings"}
 PAPER_OF = {"DDPG specialised": "DDPG 5.5 s (22 steps)", "PS fixed speed": "PS 5.54 s, about 8 s compute",
             "exact": "5.2675 s"}
 

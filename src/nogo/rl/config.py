@@ -202,6 +202,14 @@ with 30 % at the smart heading (seed 0) the smart heading reached every start of
 99.18 % of the vehicle-feasible starts, where issue 13's 99 % is the binding target."""
 
 
+HEADINGS_SETTINGS: dict[str, Any] = {"random_headings": 1.0}
+"""What a heading-general agent (one for any start heading, issue 11) changes in the general preset: every
+training and evaluation start headed at random. Share of the step vehicle's feasible (start, heading) pairs
+of the paper's grid x 16 headings, 80,000 steps (BENCHMARKS.md): 97.2 % (96.8-97.6 %, seeds 0-2) against
+88.1 % for agents trained at the goal heading only, at the goal heading 99.4-99.8 % of the feasible starts;
+70 % at random with the action search and a retry of failures: 97.9 % (seed 0), 99.3 % at the goal."""
+
+
 def general_preset(scenario: Scenario | None = None) -> TrainConfig:
     """:data:`GENERAL`, with :data:`ZONES_SETTINGS` where ``scenario`` has several zones."""
     if scenario is not None and len(scenario.zones) > 1:
