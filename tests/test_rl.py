@@ -393,6 +393,19 @@ def test_resume_refuses_a_new_kind_or_algorithm_and_honours_the_rest(tiny_agent,
     assert again.info.stages[-1].config.seed == 11 and again.info.stages[-1].config.noise == "ou"
 
 
+def test_training_and_resuming_leave_no_logger_folder_behind(tmp_path, monkeypatch):
+    """Stable-Baselines3's default logger makes a folder SB3-<time> in the temporary directory at every
+    learn(), even with nothing to write; nogo trains with an empty logger of its own."""
+    import tempfile
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    agent = train(Scenario(), TrainConfig(seed=3, **{**TINY, "budget_steps": 160}), tmp_path / "t.zip")
+    resume(agent.path, budget_steps=160)
+    assert list(scratch.glob("SB3-*")) == []
+
+
 def test_training_leaves_the_torch_thread_count_alone(tmp_path):
     import torch
     before = torch.get_num_threads()

@@ -16,6 +16,7 @@ from typing import Any, Callable
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
 from nogo.errors import NogoError
@@ -293,6 +294,7 @@ def _run(agent: Agent, scenario: Scenario, config: TrainConfig, reset: bool, pro
     stop = EvalStop(scenario, config, on_eval=bar.show if bar else None, give_up_after=give_up_after)
     callbacks = CallbackList([c for c in (stop, bar) if c is not None])
     start_steps, t0, why = agent.model.num_timesteps, time.perf_counter(), "budget"
+    agent.model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's own would leave a /tmp/SB3-* folder
     try:
         agent.model.learn(config.budget_steps, callback=callbacks, reset_num_timesteps=reset)
         if stop.reached:
