@@ -55,7 +55,8 @@ between the two variants. Each iteration:
 5. **Restoration**, when no step passes: Levenberg-Marquardt steps on |c|^2 / 2 inside the bounds (the system
    [[rho (I + Sigma), J^T], [J, -I]]), until a point is acceptable to the filter and reduces theta by 10 %;
    then the multipliers y are reset to the least-squares ones. A restoration that stalls at a stationary
-   point of |c|^2 with c far from 0 ends the solve as ``Infeasible_Problem_Detected``, otherwise as
+   point of |c|^2 within the bounds (its gradient, scaled by each variable's distance to its nearer bound,
+   below 1e-4 theta) with c far from 0 ends the solve as ``Infeasible_Problem_Detected``, otherwise as
    ``Restoration_Failed``.
 6. The bound multipliers stay within a factor 1e10 of mu / distance (IPOPT's kappa_Sigma).
 
@@ -701,8 +702,11 @@ class _Solve:
                     break
                 rho *= 10
             if not improved:
-                stationary = np.abs(grad).max(initial=0.0) <= 1e-6 * max(1.0, theta)
-                return "Infeasible_Problem_Detected" if stationary or theta > 1e3 * self.opt.tol \
+                # stationary for |c|^2 within the bounds: the gradient scaled by the distance to the nearer
+                # bound (a component pushing a variable through the bound it sits at does not count)
+                room = np.minimum(1.0, np.minimum(np.where(pr.has_l, gap_l, np.inf), np.where(pr.has_u, gap_u, np.inf)))
+                stationary = np.abs(room * grad).max(initial=0.0) <= 1e-4 * theta
+                return "Infeasible_Problem_Detected" if stationary and theta > 1e3 * self.opt.tol \
                     else "Restoration_Failed"
             w, theta = w_try, theta_try
             rho = max(1e-8, rho / 10)

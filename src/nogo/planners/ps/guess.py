@@ -19,14 +19,13 @@ from nogo.vehicle import fixed_start_heading
 
 
 def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget()) -> tuple[list[np.ndarray], str]:
-    """Polylines to start from, and a note of what was done. ``exact`` is the exact route of the same
-    vehicle to the same end. A Plan that ends at the goal clear of the zones, or reaches the goal's
-    neighbourhood clear of them (an agent's rollout that succeeded), is the guess as it is (its last point,
-    inside the neighbourhood, then moves to the goal; from a start inside the neighbourhood, where a first
-    step may overshoot the goal, the line to the goal); one that does not (a rollout that entered a zone, left the bounds or ran out of
-    steps) is cut at its first event and completed to the goal as the straight guess is: straight on where
-    that is clear, else one detour on each side of the first zone it crosses (both solved, the faster
-    kept)."""
+    """Polylines to start from, and a note of what was done. ``exact`` is the exact route of the same vehicle
+    to the same end. A Plan that ends at the goal clear of the zones, or reaches the goal's neighbourhood clear
+    of them (an agent's rollout that succeeded), is the guess as it is (its last point, inside the neighbourhood,
+    then moves to the goal; from a start inside the neighbourhood, where a first step may overshoot the goal, the
+    line to the goal); one that does not (a rollout that entered a zone, left the bounds or ran out of steps) is
+    cut at its first event and completed to the goal as the straight guess is: straight on where that is clear,
+    else one detour on each side of the first zone it crosses (both solved, the faster kept)."""
     if isinstance(init, Plan):
         points = np.asarray(init.points, float)
         if len(points) < 2:
