@@ -95,6 +95,8 @@ def test_results_json_numbers_match_the_tables(reproduction):
         pairs += len(reached)
     assert hg["pairs_reached"] == pairs and hg["share"] == pytest.approx(pairs / hg["pairs_feasible"])
     assert by_method["DDPG heading-general"]["own_vehicle"] == "step"
+    assert hg["at_goal"]["reached"] / hg["at_goal"]["feasible"] == pytest.approx(
+        by_method["DDPG heading-general"]["vehicle_feasible_share"])
     assert by_method["DDPG heading-general"]["training_seconds"] > 0
     assert "Heading-general agent" in md and "headings_summary" in results["figures"]
 

@@ -27,7 +27,7 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.maps.executor import Executor, LocalExecutor
 from nogo.maps.feasibility import MapResult, MapSpec, grid_starts, run_map
-from nogo.maps.headings import HeadingMaps, run_heading_maps
+from nogo.maps.headings import HeadingMaps, run_heading_maps, summarise
 from nogo.planners import exact_length, plan, plan_many
 from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
@@ -120,14 +120,13 @@ def smart_heading(maps: dict[str, MapResult]) -> dict[str, dict[str, int]]:
 def heading_general(headings: HeadingMaps, maps: dict[str, MapResult]) -> dict[str, Any]:
     """The heading-general agent over the grid x headings against the step vehicle's feasible set there (all
     (start, heading) pairs, and per heading), and with the heading at the goal against the vehicle's map."""
-    feasible = {(r.ix, r.iy) for r in maps["vehicle"].rows if r.class_ == "feasible"}
-    reached = {(r.ix, r.iy) for r in maps["ddpg_headings_goal"].rows if r.success}
+    at_goal = summarise(math.nan, maps["ddpg_headings_goal"], maps["vehicle"])  # each start headed at the goal
     return {"headings": len(headings.headings), "pairs_feasible": headings.feasible,
             "pairs_reached": headings.reached_feasible, "share": headings.share,
             "unknown": sum(m.unknown for m in headings.summaries),
             "per_heading": [{"heading": m.heading, "feasible": m.feasible, "reached": m.reached_feasible}
                             for m in headings.summaries],
-            "at_goal": {"feasible": len(feasible), "reached": len(reached & feasible)}}
+            "at_goal": {"feasible": at_goal.feasible, "reached": at_goal.reached_feasible}}
 
 
 def median_seconds(fn: Callable[[], Any], repeats: int) -> float:

@@ -95,7 +95,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             # a local optimiser stays on the side of each zone its guess takes: a guess that passes a zone on
             # the other side than the exact route of the same vehicle (the global optimum's side) is left out,
             # and that route is solved instead (below)
-            same = [g for g in guesses if _same_sides(scenario, g, shape)]
+            route_sides = _windings(scenario, sample_route(shape, scenario.speed, 0.1)[0])
+            same = [g for g in guesses if _same_sides(scenario, g, route_sides)]
             if len(same) < len(guesses):
                 extra["other_side"] = f"{len(guesses) - len(same)} of {len(guesses)} guesses"
             guesses = same
@@ -116,7 +117,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             again = self._solve_refined(scenario, guesses[0], warm, finer, shape)
             best, extra["retried_with_intervals"] = _keep_better(best, again, prefer_new=True), finer
         if shape is not None and (best is None or not best["sol"].converged
-                                  or not _same_sides(scenario, _solution_points(best["sol"], self.config), shape)):
+                                  or not _same_sides(scenario, _solution_points(best["sol"], self.config),
+                                                     route_sides)):
             # the route itself (the ``init="exact"`` solve) where a guess was on the other side or the answer
             # ended there, or nothing converged; the better kept
             again = self._solve_refined(scenario, shape, True, self._intervals(shape, None))
@@ -228,14 +230,15 @@ def _good_guess(scenario: Scenario, init) -> bool:
     return init == "exact"
 
 
-def _same_sides(scenario: Scenario, points, route: Route) -> bool:
-    """Whether a path (a polyline, or a route) passes every zone on the side the route does: their winding
-    angles round each zone's centre differ by less than pi."""
-    centers = np.array([z.center for z in scenario.zones])
-    if isinstance(points, Route):
-        points, _ = sample_route(points, scenario.speed, 0.1)
-    along, _ = sample_route(route, scenario.speed, 0.1)
-    return bool(np.all(np.abs(winding_angles(points, centers) - winding_angles(along, centers)) < math.pi))
+def _windings(scenario: Scenario, points: np.ndarray) -> np.ndarray:
+    """A polyline's winding angles round the scenario's zone centres."""
+    return winding_angles(points, np.array([z.center for z in scenario.zones]))
+
+
+def _same_sides(scenario: Scenario, points: np.ndarray, route_sides: np.ndarray) -> bool:
+    """Whether a polyline passes every zone on the side the route does (``route_sides``: the route's winding
+    angles): their winding angles round each zone's centre differ by less than pi."""
+    return bool(np.all(np.abs(_windings(scenario, points) - route_sides) < math.pi))
 
 
 def _solution_points(sol: Solution, cfg: PSConfig) -> np.ndarray:
