@@ -16,6 +16,20 @@ def run_cli(*args):
                           env={**os.environ, "PYTHONWARNINGS": "ignore"})
 
 
+@pytest.fixture
+def cli(capsys):
+    """The command run in this process (argparse's own errors exit through SystemExit): what ``run_cli``
+    returns, without a fresh interpreter's second of start-up."""
+    def run(*args):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:
+            code = exc.code
+        out = capsys.readouterr()
+        return subprocess.CompletedProcess(["nogo", *args], code, out.out, out.err)
+    return run
+
+
 def test_plan_json_has_the_documented_fields(capsys):
     assert main(["plan", "--method", "exact", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -43,8 +57,8 @@ def test_plan_turn_limited_json_names_vehicle_end_and_own_optimum(capsys):
     (["--vehicle", "bike"], "--vehicle"),
     (["--method", "ps", "--vehicle", "turn-limited", "--speed", "max"], "speed"),
 ])
-def test_plan_turn_limited_bad_input_is_one_line_and_exit_2(args, text):
-    r = run_cli("plan", *args)
+def test_plan_turn_limited_bad_input_is_one_line_and_exit_2(args, text, cli):
+    r = cli("plan", *args)
     assert r.returncode == 2 and text in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 
@@ -95,13 +109,13 @@ def test_heatmap(tmp_path):
     (["plan", "--arc-step", "0"], "arc_step"),
     (["train", "--out", "/etc/passwd/x.zip"], "cannot write the agent"),
 ])
-def test_bad_input_is_one_line_and_exit_code_2(args, words, tmp_path):
+def test_bad_input_is_one_line_and_exit_code_2(args, words, tmp_path, cli):
     if "BAD" in args:
         bad = tmp_path / "bad.toml"
         bad.write_text("speeed = 3.0\n")
         args = [str(bad) if a == "BAD" else a for a in args]
     args = [str(tmp_path / "out") if a == "OUT" else str(tmp_path) + "/" if a == "DIR/" else a for a in args]
-    r = run_cli(*args)
+    r = cli(*args)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
@@ -119,11 +133,12 @@ def test_plan_ps_json_carries_the_solver_details(capsys):
     assert abs(out["travel_time"] / (PAPER_LENGTH / 200) - 1) < 1e-3
 
 
-def test_ps_flags_with_another_method_are_refused():
-    r = run_cli("plan", "--method", "exact", "--speed", "max")
+def test_ps_flags_with_another_method_are_refused(cli):
+    r = cli("plan", "--method", "exact", "--speed", "max")
     assert r.returncode == 2 and "--speed applies to --method ps |" in r.stderr and "only" in r.stderr
 
 
+@pytest.mark.slow  # trains twice: about 5 s
 def test_train_plan_and_plot_episode_with_a_tiny_agent(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     out = tmp_path / "a.zip"
@@ -150,9 +165,8 @@ def test_train_plan_and_plot_episode_with_a_tiny_agent(tmp_path, capsys):
     (["train", "--agent", "specialised"], "--out FILE.zip is required"),
     (["train", "--resume", "missing.zip"], "not found"),
 ])
-@pytest.mark.slow  # each run imports torch: about 2 s
-def test_agent_commands_bad_input(args, words):
-    r = run_cli(*args)
+def test_agent_commands_bad_input(args, words, cli):
+    r = cli(*args)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and words in r.stderr, r.stderr
 
@@ -216,6 +230,7 @@ def test_interrupted_training_exits_130_and_resumes_its_own_stage(tmp_path, monk
         assert r.returncode == 2 and words in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow  # a vehicle map: about 3 s
 def test_plan_and_map_with_the_vehicle_reference(tmp_path, capsys):
     assert main(["plan", "--method", "vehicle", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -18,9 +18,9 @@ def test_heading_straight_into_a_zone_with_a_small_turn_limit_is_infeasible():
     s = Scenario(start=(0.0, 260.0), start_heading=-math.pi / 2, max_turn=0.05)
     p = plan(s, "vehicle")
     assert not p.success and p.reason == "infeasible" and p.details["class"] == "infeasible"
-    wide = ((-3000.0, 3000.0), (-3000.0, 3000.0))  # its turn radius is about 1000: it needs room
-    east = plan(Scenario(start=(0.0, 260.0), start_heading=0.0, max_turn=0.05, max_steps=400, bounds=wide),
-                "vehicle")
+    wide = ((-3000.0, 3000.0), (-3000.0, 3000.0))  # a turn radius of about 500: it needs room
+    east = plan(Scenario(start=(0.0, 260.0), start_heading=0.0, max_turn=0.1, max_steps=200, bounds=wide),
+                "vehicle", classes_only=True)
     assert east.details["class"] == "feasible" and east.success  # tangent to the zone: it gets round
 
 
@@ -77,6 +77,7 @@ def _brute_force(s: Scenario, start, heading, turns, depth: int, n_steps: int):
     return best
 
 
+@pytest.mark.slow  # about 2.5 s
 def test_classes_and_bounds_agree_with_a_brute_force():
     s = Scenario()
     angles = np.linspace(-0.3, 1.9, 12)

@@ -36,22 +36,23 @@ def dubins_by_roots(start, heading, goal, rho) -> float:
         c = p0 + o * rho * np.array([-math.sin(heading), math.cos(heading)])
         a0 = math.atan2(*(p0 - c)[::-1])
 
-        def pose(a):
+        def pose(a):  # a scalar or an array of arc angles; coordinates along the first axis
+            a = np.asarray(a, dtype=float)
             ang = a0 + o * a
-            return c + rho * np.array([math.cos(ang), math.sin(ang)]), heading + o * a
+            return c.reshape((2,) + (1,) * a.ndim) + rho * np.array([np.cos(ang), np.sin(ang)]), heading + o * a
 
         def cs(a):
             p, h = pose(a)
-            u, w = np.array([math.cos(h), math.sin(h)]), g - p
-            return u[0] * w[1] - u[1] * w[0], float(u @ w)
+            u, w = np.array([np.cos(h), np.sin(h)]), g.reshape(p.shape[:1] + (1,) * (p.ndim - 1)) - p
+            return u[0] * w[1] - u[1] * w[0], (u * w).sum(axis=0)
 
         def cc(a):
             p, h = pose(a)
-            c2 = p - o * rho * np.array([-math.sin(h), math.cos(h)])
-            return float(np.linalg.norm(g - c2)) - rho, c2, p
+            c2 = p - o * rho * np.array([-np.sin(h), np.cos(h)])
+            return np.linalg.norm(g.reshape(p.shape[:1] + (1,) * (p.ndim - 1)) - c2, axis=0) - rho, c2, p
 
         for kind, f in (("cs", lambda a: cs(a)[0]), ("cc", lambda a: cc(a)[0])):
-            vals = np.array([f(a) for a in grid])
+            vals = f(grid)  # the scan, vectorised; the bisection below evaluates one angle at a time
             for k in np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0):
                 lo, hi = grid[k], grid[k + 1]
                 for _ in range(80):

@@ -92,6 +92,7 @@ def test_graph_equals_closed_form_on_one_zone(paper):
     assert GoalGraph(paper.goal, paper.zones).lengths([paper.start])[0] == pytest.approx(exact_length(paper), abs=1e-9)
 
 
+@pytest.mark.slow  # about 2 s
 def test_the_goal_graph_equals_the_graph_with_the_start_in_it():
     """Several zones, overlapping ones too: joining the start-free graph from each start gives the per-start
     graph's length (the independent construction of visibility.graph_route), and a route of that length."""

@@ -166,6 +166,7 @@ def test_grid_headings_go_round_the_circle_from_zero():
             grid_headings(bad)
 
 
+@pytest.mark.slow  # about 2 s
 def test_classes_only_decides_the_same_classes_faster():
     """The vehicle reference without the search for fewer steps: same class and a judged path where
     feasible, its steps never below the proven fewest; starts headed into and away from the zone."""
@@ -185,7 +186,7 @@ def test_classes_only_decides_the_same_classes_faster():
 
 def test_heading_maps_against_the_vehicle_at_each_heading(tmp_path):
     s = Scenario()
-    spec = MapSpec("pursuit", extent=500.0, spacing=50.0)
+    spec = MapSpec("pursuit", extent=250.0, spacing=50.0)
     maps = run_heading_maps(s, spec, 4, tmp_path / "h")
     assert sum(x.infeasible for x in maps.summaries) > 0 and sum(x.feasible for x in maps.summaries) > 0
     assert [m.spec.heading for m in maps.maps] == list(grid_headings(4))

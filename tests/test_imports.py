@@ -111,6 +111,7 @@ def test_a_known_cycle_is_caught(monkeypatch):
         test_no_import_cycle()
 
 
+@pytest.mark.slow  # a fresh interpreter per module: about 2 s
 def test_local_imports_of_nogo_modules_only_where_they_pull_in_a_heavy_dependency():
     edges = graph()
     heavy = heavy_modules(edges)

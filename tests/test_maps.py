@@ -68,6 +68,7 @@ def test_rollout_maps(method, tmp_path, tiny_agent):
         assert result.success_rate > 0.9
 
 
+@pytest.mark.slow  # starts a process pool: about 2 s
 def test_ps_map_on_a_process_pool_equals_serial(tmp_path):
     pytest.importorskip("casadi")
     spec = MapSpec("ps", options={"speed": "max"}, chunk=8, **COARSE)
@@ -92,6 +93,7 @@ def test_ray_executor_gives_the_same_table(tmp_path):
     assert same_tables(on_ray, serial)
 
 
+@pytest.mark.slow  # about 2 s
 def test_an_interrupted_map_resumes(tmp_path):
     pytest.importorskip("casadi")
     spec = MapSpec("ps", options={"speed": "max"}, chunk=6, **COARSE)

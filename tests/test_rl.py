@@ -46,6 +46,7 @@ def test_train_saves_an_agent_with_its_settings(tiny_agent):
     assert tiny_agent.path.with_name("tiny.buffer.pkl").is_file()
 
 
+@pytest.mark.slow  # trains twice: about 3 s
 def test_same_seed_same_agent(tiny_agent, tmp_path):
     again = train(Scenario(), TrainConfig(seed=3, **TINY), tmp_path / "again.zip")
     assert all(np.array_equal(a, b) for a, b in zip(weights(tiny_agent), weights(again)))
@@ -53,6 +54,7 @@ def test_same_seed_same_agent(tiny_agent, tmp_path):
     assert not all(np.array_equal(a, b) for a, b in zip(weights(tiny_agent), weights(other)))
 
 
+@pytest.mark.slow  # about 1.5 s
 def test_resume_continues_with_new_noise(tiny_agent, tmp_path):
     out = tmp_path / "resumed.zip"
     before = load_agent(tiny_agent.path)
@@ -214,6 +216,7 @@ def test_an_attempt_that_never_reaches_the_goal_restarts_with_the_next_seed(tmp_
     assert all(np.array_equal(a, b) for a, b in zip(weights(agent), weights(again)))
 
 
+@pytest.mark.slow  # about 1.5 s
 def test_the_best_evaluated_policy_is_kept_at_the_end_of_the_budget(tmp_path):
     from nogo.rl.train import _score, evaluate, evaluation_starts
     cfg = TrainConfig(seed=5, **TINY)
@@ -368,6 +371,7 @@ def test_the_presets_observe_the_zones_and_search_actions_among_several():
         new_agent_config("general", Scenario(), random_headings=0.8, auto_headings=0.5)
 
 
+@pytest.mark.slow  # trains three times: about 3 s
 def test_resume_continues_the_agents_own_kind(tmp_path):
     from nogo.rl.config import GENERAL, SPECIALISED_STAGE1, next_stage_config, specialised_stage2
     cfg = dataclasses.replace(GENERAL, **TINY)

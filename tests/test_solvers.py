@@ -113,8 +113,9 @@ def test_solver_is_a_checked_option():
         PSConfig(solver="newton")
 
 
-@pytest.mark.parametrize("start, init", [((400, 400), "exact"), ((500, -250), "exact"), ((0, 250), "exact"),
-                                         ((-500, -250), "straight")])
+@pytest.mark.parametrize("start, init", [((400, 400), "exact"),
+                                         pytest.param((500, -250), "exact", marks=pytest.mark.slow),  # 2.5 s
+                                         ((0, 250), "exact"), ((-500, -250), "straight")])
 def test_ps_our_solvers_agree_with_ipopt(start, init):
     """PS problems solved by both of our variants to IPOPT's t_f (1e-6 relative): the paper's case, a start
     whose path is straight (dependent rows: the regularised KKT matrix), one that wraps the zone, and a
