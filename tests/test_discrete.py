@@ -24,6 +24,22 @@ def test_heading_straight_into_a_zone_with_a_small_turn_limit_is_infeasible():
     assert east.details["class"] == "feasible" and east.success  # tangent to the zone: it gets round
 
 
+def test_each_infeasible_class_names_its_proof():
+    # a goal walled in by eight overlapping zones: no clear path for any vehicle, so no step bound either
+    ring = tuple(Zone((120 * math.cos(a), 120 * math.sin(a)), 60.0) for a in np.arange(8) * math.pi / 4)
+    walled = plan(Scenario(goal=(0.0, 0.0), zones=ring, goal_radius=20.0), "vehicle")
+    assert walled.details["class"] == "infeasible" and walled.details["proof"] == "unreachable"
+    assert walled.details["steps_lower_bound"] is None and not walled.success
+    # the paper's start needs 21 steps (1003.497 / 50 = 20.07): within 20 it is infeasible, by the bound
+    short = plan(Scenario(), "vehicle", steps=20)
+    assert short.details["class"] == "infeasible" and short.details["proof"] == "steps"
+    assert short.details["steps_lower_bound"] == 21
+    assert plan(Scenario(), "vehicle", steps=21).details["class"] == "feasible"  # the bound is tight here
+    # beside the zone, headed into it: every turn sequence fails (the reachable-set proof)
+    beside = plan(Scenario(start=(240.0, 100.0)), "vehicle")
+    assert beside.details["class"] == "infeasible" and beside.details["proof"] == "reachable_set"
+
+
 def test_a_clear_straight_start_is_proven_optimal():
     s = Scenario(start=(-500.0, -400.0))  # 300 from the goal, straight: 250 to the neighbourhood, 5 steps
     p = plan(s, "vehicle")

@@ -13,6 +13,7 @@ from nogo.errors import NogoError
 from nogo.maps.feasibility import GOAL_HEADING
 from nogo.planners import exact_length, plan
 from nogo.planners.base import method
+from nogo.planners.discrete import PROOFS
 from nogo.planners.exact import exact_length_to_neighbourhood
 from nogo.planners.target import PathTarget
 from nogo.result import Plan
@@ -102,7 +103,7 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
         f"  success       {'yes' if result.success else 'no'} ({result.reason})",
         f"  length        {result.length:.6f}",
         f"  travel time   {result.travel_time:.6f} s",
-        f"  exact optimum {optimum:.6f} long, {best_time:.6f} s (gap {gap:+.4f} %)" if math.isfinite(optimum)
+        f"  exact optimum {optimum:.6f} long, {best_time:.6f} s{_gap(gap)}" if math.isfinite(optimum)
         else "  exact optimum none: the goal cannot be reached",
         *_own_line(scenario, result, target, own),
         *_agent_line(result),
@@ -114,6 +115,11 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
     return "\n".join(lines)
 
 
+def _gap(gap: float) -> str:
+    """" (gap +x.xxxx %)", or nothing where there is no path to compare."""
+    return f" (gap {gap:+.4f} %)" if math.isfinite(gap) else ""
+
+
 def _own_line(scenario: Scenario, result: Plan, target: PathTarget, own: float | None) -> list[str]:
     """The exact optimum of the plan's own vehicle and end (turn-limited, or to the neighbourhood)."""
     if own is None:
@@ -122,7 +128,7 @@ def _own_line(scenario: Scenario, result: Plan, target: PathTarget, own: float |
     if not math.isfinite(own):
         return [f"  {what}: exact none (no clear path)"]
     gap = (result.length / own - 1) * 100 if result.success else math.nan
-    return [f"  {what}: exact {own:.6f} long, {own / scenario.speed:.6f} s (gap {gap:+.4f} %)"]
+    return [f"  {what}: exact {own:.6f} long, {own / scenario.speed:.6f} s{_gap(gap)}"]
 
 
 def _agent_line(result: Plan) -> list[str]:
@@ -140,7 +146,7 @@ def _neighbourhood_line(scenario: Scenario, result: Plan) -> list[str]:
         return []
     best = exact_length_to_neighbourhood(scenario) / scenario.speed
     gap = (result.travel_time / best - 1) * 100 if result.success and best > 0 else math.nan
-    return [f"  to the neighbourhood (r = {scenario.goal_radius:g}): exact {best:.6f} s (gap {gap:+.4f} %)"]
+    return [f"  to the neighbourhood (r = {scenario.goal_radius:g}): exact {best:.6f} s{_gap(gap)}"]
 
 
 def _vehicle_lines(result: Plan, reference: Plan | None) -> list[str]:
@@ -149,7 +155,7 @@ def _vehicle_lines(result: Plan, reference: Plan | None) -> list[str]:
     if result.method == "vehicle":
         bound = d["steps_lower_bound"]
         if d["class"] != "feasible":
-            return [f"  step vehicle  {d['class']}" + (" (proven: every turn sequence fails)"
+            return [f"  step vehicle  {d['class']}" + (f" (proven: {PROOFS[d['proof']]})"
                                                         if d["class"] == "infeasible" else "")]
         proof = "optimal (proven)" if d["steps"] == bound else f"at least {bound} proven"
         return [f"  step vehicle  {d['steps']} steps, {proof}"]

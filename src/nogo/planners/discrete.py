@@ -3,8 +3,12 @@ neighbourhood reachable at all, and in how few steps, each answer with a certifi
 
 - **Feasible** needs a path: a judged rollout of the vehicle (the pursuit controller's, or one found by the
   search below), one point a step.
-- **Infeasible** needs a proof. The turn sequences of the next k steps are covered by boxes (each step's turn
-  range [-max_turn, max_turn] split into pieces); for a box, every trajectory in it stays within rho_j of the
+- **Infeasible** needs a proof, of one of three kinds (``details["proof"]``). ``"unreachable"``: no clear
+  path to the neighbourhood exists even for the free vehicle (the zones close it off; ``steps_lower_bound``
+  is then None). ``"steps"``: the lower bound on the steps below (``steps_lower_bound``) exceeds the steps
+  allowed (``VehicleConfig.steps``, else the scenario's ``max_steps``), so no path within them exists.
+  ``"reachable_set"``: the turn sequences of the
+  next k steps are covered by boxes (each step's turn range [-max_turn, max_turn] split into pieces); for a box, every trajectory in it stays within rho_j of the
   trajectory of the box's mid turns at step j, where rho_j = L sum_{i <= j} min(h_i, 2) and h_i is the half
   width of the heading interval after step i (|e^{i phi} - e^{i phi_mid}| <= |phi - phi_mid|). A box is dead at
   step j when its whole disc lies inside a zone (its trajectories entered it) or outside the bounds, and no
@@ -41,6 +45,10 @@ from nogo.scenario import Scenario, check_steps, with_start_unchecked
 from nogo.vehicle import initial_heading, initial_headings, step_vehicle
 
 CLASSES = ("feasible", "infeasible", "unknown")
+PROOFS = {"unreachable": "no clear path reaches the neighbourhood at all",
+          "steps": "it needs more steps than allowed",
+          "reachable_set": "every turn sequence fails"}
+"""The kinds of infeasibility proof (``details["proof"]``), with what each shows."""
 ROUNDING = 1e-9
 """Added to rho each step, relative to the coordinates: covers the float rounding of the trajectories."""
 REACHED = EVENTS.index("reached")
@@ -94,6 +102,10 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
         plans = []
         for i, (start, heading, path) in enumerate(zip(starts, headings, paths)):
             s = with_start_unchecked(scenario, start, heading)
+            if not path.success and lower[i] > n_steps:  # the bound alone: more steps than allowed, or none
+                proof = "unreachable" if math.isinf(lower[i]) else "steps"
+                plans.append(_no_path(self.method, path, "infeasible", _whole(lower[i]), proof))
+                continue
             if path.success:
                 path, lower_i = self._fewest(s, path, int(lower[i]))
                 plans.append(_certificate(self.method, path, "feasible", lower_i))
@@ -103,7 +115,8 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
                 found, lower_i = self._fewest(s, found, int(lower[i]))
                 plans.append(_certificate(self.method, found, "feasible", lower_i))
             else:
-                plans.append(_no_path(self.method, path, verdict, int(lower[i])))
+                plans.append(_no_path(self.method, path, verdict, _whole(lower[i]),
+                                      "reachable_set" if verdict == "infeasible" else None))
         return plans
 
     def _fewest(self, scenario: Scenario, path: Plan, lower: int) -> tuple[Plan, int]:
@@ -387,8 +400,16 @@ def _certificate(method: str, path: Plan, cls: str, lower: int) -> Plan:
     return replace(path, method=method, details=details)
 
 
-def _no_path(method: str, path: Plan, cls: str, lower: int) -> Plan:
+def _whole(lower: float) -> int | None:
+    """A step bound as a whole number; None where it is infinite (no path at all)."""
+    return None if math.isinf(lower) else int(lower)
+
+
+def _no_path(method: str, path: Plan, cls: str, lower: int | None, proof: str | None) -> Plan:
+    """No path: ``cls`` infeasible with its ``proof`` (``"unreachable"``, ``"steps"`` or ``"reachable_set"``),
+    or unknown (``proof`` None)."""
     start = np.asarray(path.points[:1], dtype=float)
     reason = "infeasible" if cls == "infeasible" else "unknown"
     return Plan(method, start, np.zeros(1), False, reason, math.nan, math.nan, 0.0,
-                {"class": cls, "steps": None, "steps_lower_bound": lower, "pursuit_reason": path.reason})
+                {"class": cls, "steps": None, "steps_lower_bound": lower, "proof": proof,
+                 "pursuit_reason": path.reason})
