@@ -2,6 +2,7 @@
 and its line-search twin, in one process, from the exact and the straight guess.
 
 Run: .venv/bin/python benchmarks/bench_solvers.py [--spacing 250] [--inits exact straight] [--random N --seed S]
+     [--solvers ipopt arcsearch linesearch]
 Per solver and guess: starts solved (judged success) and the share that agree with IPOPT's t_f within 1e-6
 relative, median and worst iterations per plan, median seconds per plan, and median ratios to IPOPT on the
 same starts (iterations, time); "<line it": the share of the starts both of nogo's variants solved where the
@@ -37,7 +38,10 @@ def main() -> None:
     ap.add_argument("--inits", nargs="+", default=["exact", "straight"])
     ap.add_argument("--random", type=int, default=0, help="instead of the grid, this many random starts")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SOLVERS,
+                    help="solvers to run (IPOPT always runs: it is the reference)")
     args = ap.parse_args()
+    names = ["ipopt"] + [n for n in SOLVERS if n in args.solvers and n != "ipopt"]
     s = Scenario()
     if args.random:
         starts = sample_starts(s, np.random.default_rng(args.seed), args.random)  # none used in tuning
@@ -50,12 +54,13 @@ def main() -> None:
           f"{'it/ipopt':>8} {'t/ipopt':>7} {'<line it':>8}   failures")
     for init in args.inits:
         results = {}
-        for name in SOLVERS:
+        for name in names:
             planner = PSPlanner(solver=name, init=init)
             plan(s, planner=planner)  # builds the NLP and the solver's functions
             results[name] = [plan(s.with_start(*p), planner=planner) for p in starts]
         ref = results["ipopt"]
-        for name in SOLVERS:
+        apart = []
+        for name in names:
             rows = results[name]
             ok = [p.success for p in rows]
             agree = [p.success and r.success and abs(p.travel_time / r.travel_time - 1) <= 1e-6
@@ -68,13 +73,16 @@ def main() -> None:
             t_ratio = statistics.median(rows[i].compute_seconds / ref[i].compute_seconds for i in both) if both \
                 else float("nan")
             reasons = sorted({p.reason for p in rows if not p.success})
-            line = results["linesearch"]
-            both_ours = [i for i in range(len(rows)) if rows[i].success and line[i].success]
+            line = results.get("linesearch")
+            both_ours = [i for i in range(len(rows)) if line and rows[i].success and line[i].success]
             fewer = (f"{np.mean([its[i] < line[i].details['iterations'] for i in both_ours]) * 100:5.1f}%"
                      if name == "arcsearch" and both_ours else "     -")
+            apart += [(name, starts[i], rows[i].travel_time / ref[i].travel_time - 1) for i in both if not agree[i]]
             print(f"{init:8} {name:10} {np.mean(ok) * 100:6.1f}% {np.mean(agree) * 100:6.1f}% "
                   f"{statistics.median(its):6.0f} {max(its):6d} {statistics.median(ms):7.1f} {it_ratio:8.2f} "
                   f"{t_ratio:7.2f} {fewer:>8}   {', '.join(reasons)}")
+        for name, start, gap in apart[:12]:  # solved, but not to IPOPT's t_f: another local optimum, or worse
+            print(f"  {init} {name}: from {tuple(float(v) for v in start)} t_f {gap:+.2e} relative to IPOPT's")
 
 
 if __name__ == "__main__":

@@ -63,6 +63,16 @@ def test_plan_turn_limited_bad_input_is_one_line_and_exit_2(args, text, cli):
     assert len(r.stderr.strip().splitlines()) == 1
 
 
+def test_plan_text_names_what_a_gap_or_a_proof_means(cli):
+    r = cli("plan", "--method", "ps", "--heading", "0.785")  # the free vehicle, its first velocity pinned
+    assert r.returncode == 0 and "start heading pinned; the free exact path turns at once" in r.stdout
+    assert "pinned" not in cli("plan", "--method", "ps", "--heading", "auto").stdout  # along the first leg
+    r = cli("plan", "--method", "vehicle", "--steps", "20")  # 21 steps needed (1003.497 / 50 = 20.07)
+    assert "infeasible (proven: it needs more steps than allowed)" in r.stdout and "gap +nan" not in r.stdout
+    r = cli("plan", "--method", "vehicle", "--start", "240", "100")
+    assert "infeasible (proven: every turn sequence fails)" in r.stdout
+
+
 def test_plan_text_and_plot(tmp_path, capsys):
     png = tmp_path / "p.png"
     assert main(["plan", "--start", "-500", "300", "--plot", str(png)]) == 0

@@ -106,6 +106,7 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
         f"  exact optimum {optimum:.6f} long, {best_time:.6f} s{_gap(gap)}" if math.isfinite(optimum)
         else "  exact optimum none: the goal cannot be reached",
         *_own_line(scenario, result, target, own),
+        *_pinned_line(scenario, result, target),
         *_agent_line(result),
         *_neighbourhood_line(scenario, result),
         *_vehicle_lines(result, reference),
@@ -113,6 +114,15 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
         f"  points        {len(result.points)}",
     ]
     return "\n".join(lines)
+
+
+def _pinned_line(scenario: Scenario, result: Plan, target: PathTarget) -> list[str]:
+    """The free vehicle's PS with a start heading pins the first velocity's direction, which the free exact
+    path (turning at once) does not: say that the gap then holds the cost of the turn."""
+    if method(result.method).stops_at_goal or target.vehicle != "free" or result.method == "exact" \
+            or not isinstance(scenario.start_heading, float):  # None and "auto" need no turn
+        return []
+    return ["  start heading pinned; the free exact path turns at once (the gap includes the turn)"]
 
 
 def _gap(gap: float) -> str:
