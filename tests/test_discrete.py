@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from nogo.planners import plan, plan_many
-from nogo.planners.discrete import VehicleConfig, steps_lower_bound
+from nogo.planners.discrete import VehicleConfig, heading_steps_bound, steps_lower_bound
 from nogo.result import judge_path
 from nogo.scenario import Scenario, Zone
 
@@ -113,6 +113,32 @@ def test_classes_and_bounds_agree_with_a_brute_force():
         if p.success:
             assert p.details["steps_lower_bound"] <= p.details["steps"]
     assert classes == {"feasible", "infeasible"}
+
+
+def test_the_heading_bound_never_exceeds_a_path_and_counts_the_turn():
+    """heading_steps_bound against the brute force above, from random starts within a few steps of the goal
+    at random headings (turn limits 15-60 degrees, zones of radius 150-300): never above a path it finds, and
+    tighter than the free bound where the heading points away."""
+    rng = np.random.default_rng(11)
+    checked = raised = 0
+    for _ in range(40):
+        s = Scenario(zones=(Zone((0.0, 0.0), float(rng.uniform(150, 300))),), goal_radius=float(rng.uniform(20, 60)),
+                     max_turn=math.radians(float(rng.uniform(15, 60))))
+        while True:
+            r, a = rng.uniform(60, 250), rng.uniform(-math.pi, math.pi)
+            start = np.asarray(s.goal) + r * np.array([math.cos(a), math.sin(a)])
+            if math.dist(start, (0, 0)) > s.zones[0].radius + 1 and math.dist(start, s.goal) > s.goal_radius:
+                break
+        heading = float(rng.uniform(-math.pi, math.pi))
+        bound = heading_steps_bound(s, start, heading)
+        brute = _brute_force(s, start, heading, np.linspace(-s.max_turn, s.max_turn, 7), 3, 12)
+        if brute is not None:
+            checked += 1
+            assert bound <= brute, (start, heading, s.max_turn)
+            raised += bound > steps_lower_bound(s, start[None])[0]
+    assert checked >= 30 and raised >= 10
+    # the paper's start headed north-east, away from the goal: 24 steps at least, not the free 21
+    assert heading_steps_bound(Scenario(), (400.0, 400.0), math.pi / 4) == 24
 
 
 def test_several_zones_agree_with_the_brute_force():

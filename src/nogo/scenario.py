@@ -366,14 +366,21 @@ def with_start_unchecked(scenario: Scenario, start, heading: float | str | None)
     """``scenario`` from ``start`` with ``heading`` (radians, :data:`AUTO_HEADING` or None), *not* validated:
     for planning from many starts, where a start outside the bounds is planned and then judged
     ``out_of_bounds`` (the caller refuses starts in zones)."""
+    return replace_unchecked(scenario, start=(float(start[0]), float(start[1])),
+                             start_heading=None if heading is None else heading if heading == AUTO_HEADING
+                             else float(heading))
+
+
+def replace_unchecked(scenario: Scenario, **changes: Any) -> Scenario:
+    """``scenario`` with some fields changed, *not* validated: for a relaxed problem that a proof solves (a
+    start outside the bounds, zones shrunk below the turn radius's rule) or for planning from many starts."""
     s = object.__new__(Scenario)
     for name in scenario.__dataclass_fields__:
-        object.__setattr__(s, name, getattr(scenario, name))
-    object.__setattr__(s, "start", (float(start[0]), float(start[1])))
-    object.__setattr__(s, "start_heading", None if heading is None else heading if heading == AUTO_HEADING
-                       else float(heading))
+        object.__setattr__(s, name, changes.pop(name) if name in changes else getattr(scenario, name))
+    if changes:
+        raise TypeError(f"Scenario has no fields {sorted(changes)}")
     return s
 
 
 __all__ = ["Zone", "Scenario", "Point", "AUTO_HEADING", "MAX_MAGNITUDE", "MIN_RADIUS", "MAX_STEPS", "builtin_scenario", "builtin_names", "load_scenario", "scenario_from_dict", "point_is_free",
-           "with_start_unchecked", "check_starts", "check_steps"]
+           "with_start_unchecked", "replace_unchecked", "check_starts", "check_steps"]

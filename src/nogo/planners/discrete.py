@@ -16,8 +16,10 @@ neighbourhood reachable at all, and in how few steps, each answer with a certifi
   i <= j). When every box of some depth is dead, no turn sequence succeeds: the start is infeasible.
 - **Unknown** where neither was found within the search's budget; never "infeasible".
 - **Fewest steps**: the lower bound ceil((d - slack) / L), d the exact free-vehicle length to the
-  neighbourhood (no path of k steps of length L is shorter than d), and where a path of that many steps
-  exists the count is proven optimal. Otherwise a search over boxes, pruned where j + ceil((d(p_j) - rho_j -
+  neighbourhood (no path of k steps of length L is shorter than d), raised where the start heading costs
+  steps by :func:`heading_steps_bound` (the turn-limited vehicle's exact length, after smoothing the
+  polyline), which is computed only where the path found is above the first bound or none was found; where
+  a path of that many steps exists the count is proven optimal. Otherwise a search over boxes, pruned where j + ceil((d(p_j) - rho_j -
   slack) / L) exceeds the target (d is 1-Lipschitz along clear segments, so the exact d is used only where
   the box's disc is clear of the zones, the straight distance elsewhere), proves that no shorter path exists
   or finds one, within its budget; the bound reported is what was proven. A box one of whose trajectories may
@@ -41,7 +43,8 @@ from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
 from nogo.planners.pursuit import PursuitPlanner
 from nogo.planners.base import ConfiguredPlanner
 from nogo.result import EVENTS, Plan, judge_path
-from nogo.scenario import Scenario, check_steps, with_start_unchecked
+from nogo.planners.dubins import turn_limited_route
+from nogo.scenario import Scenario, Zone, check_steps, replace_unchecked, with_start_unchecked
 from nogo.vehicle import initial_heading, initial_headings, step_vehicle
 
 CLASSES = ("feasible", "infeasible", "unknown")
@@ -102,20 +105,23 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
         plans = []
         for i, (start, heading, path) in enumerate(zip(starts, headings, paths)):
             s = with_start_unchecked(scenario, start, heading)
-            if not path.success and lower[i] > n_steps:  # the bound alone: more steps than allowed, or none
-                proof = "unreachable" if math.isinf(lower[i]) else "steps"
-                plans.append(_no_path(self.method, path, "infeasible", _whole(lower[i]), proof))
+            low = lower[i]
+            if math.isfinite(low) and not (path.success and path.details["steps"] <= low):
+                low = max(low, heading_steps_bound(scenario, start, heading))  # needed: count the turn too
+            if not path.success and low > n_steps:  # the bound alone: more steps than allowed, or none
+                proof = "unreachable" if math.isinf(low) else "steps"
+                plans.append(_no_path(self.method, path, "infeasible", _whole(low), proof))
                 continue
             if path.success:
-                path, lower_i = self._fewest(s, path, int(lower[i]))
+                path, lower_i = self._fewest(s, path, int(low))
                 plans.append(_certificate(self.method, path, "feasible", lower_i))
                 continue
             verdict, found = prove_infeasible(s, self.config, n_steps)
             if found is not None:
-                found, lower_i = self._fewest(s, found, int(lower[i]))
+                found, lower_i = self._fewest(s, found, int(low))
                 plans.append(_certificate(self.method, found, "feasible", lower_i))
             else:
-                plans.append(_no_path(self.method, path, verdict, _whole(lower[i]),
+                plans.append(_no_path(self.method, path, verdict, _whole(low),
                                       "reachable_set" if verdict == "infeasible" else None))
         return plans
 
@@ -144,6 +150,45 @@ def steps_lower_bound(scenario: Scenario, points: np.ndarray) -> np.ndarray:
     """ceil((d - slack) / L) per point: no path of the step vehicle reaches the neighbourhood in fewer steps."""
     d = _length_bound(scenario, points)
     return np.maximum(np.ceil((d - _slack(scenario)) / scenario.step_length - 1e-9), 0.0)
+
+
+def heading_steps_bound(scenario: Scenario, start, heading: float) -> int:
+    """A lower bound on the steps from ``start`` headed ``heading`` that counts the turn: 0 where it does not
+    apply. Smooth the vehicle's polyline between segment midpoints, with a virtual half step behind the
+    start along its heading: each corner (a turn |d| <= max_turn between half steps of L / 2) becomes the arc
+    tangent to both halves at their midpoints, of radius (L / 2) / tan(|d| / 2) >= r = (L / 2) / tan(max_turn
+    / 2), no longer than the two halves and within delta = (L / 2) tan(max_turn / 4) of them (the corner's
+    distance to the arc, the farthest the two curves get apart). So a path of n steps that reaches the
+    neighbourhood clear of the zones gives a turn-limited path of radius r, from the point L / 2 behind the
+    start with its heading, of length at most n L + L / 2, that reaches the disc of goal_radius + delta and
+    stays clear of the zones shrunk by delta: n >= (D - L / 2) / L, D that path's exact shortest length
+    (:func:`nogo.planners.dubins.turn_limited_route`). It applies where the half step behind the start is
+    clear, every shrunk zone is at least r wide, and the shortest length is exact (no zone reaches into the
+    disc); the proof rests on that planner's optimality. Where the heading is far from the free path's
+    first leg, it is much tighter than :func:`steps_lower_bound`."""
+    length, turn = scenario.step_length, scenario.max_turn
+    rho = length / 2 / math.tan(turn / 2)
+    delta = length / 2 * math.tan(turn / 4) + 10 * ZONE_TOLERANCE
+    back = np.asarray(start, dtype=float) - length / 2 * np.array([math.cos(heading), math.sin(heading)])
+    zones = tuple(Zone(z.center, z.radius - delta) for z in scenario.zones)
+    if rho <= 1e-9 * length or any(z.radius < rho for z in zones) or not all(
+            _segment_clear(back, start, z) for z in scenario.zones):
+        return 0
+    relaxed = replace_unchecked(scenario, start=(float(back[0]), float(back[1])), start_heading=float(heading),
+                                zones=zones, goal_radius=scenario.goal_radius + delta, turn_radius=rho)
+    route, exact = turn_limited_route(relaxed, float(heading), "neighbourhood")
+    if route is None or not exact:
+        return 0  # "no route" from that planner is not a proof; a zone in the disc: not exact
+    d = route.length * (1 - 1e-9) - _slack(scenario)
+    return max(int(math.ceil((d - length / 2) / length - 1e-9)), 0)
+
+
+def _segment_clear(a, b, zone: Zone) -> bool:
+    """Segment a-b keeps out of the zone's open disc (its closest approach to the centre at least the radius)."""
+    a, b, c = np.asarray(a, float), np.asarray(b, float), np.asarray(zone.center, float)
+    ab = b - a
+    t = min(max(float((c - a) @ ab) / max(float(ab @ ab), 1e-300), 0.0), 1.0)
+    return float(np.linalg.norm(a + t * ab - c)) >= zone.radius
 
 
 def _slack(scenario: Scenario) -> float:
