@@ -32,7 +32,7 @@ between the two variants. Each iteration:
    up to ``DENSE_MAX`` unknowns the inertia comes from LAPACK's Bunch-Kaufman factorisation (``dsytrf``), on
    larger matrices (SuperLU, no inertia) from the curvature test of Chiang & Zavala (2016),
    d_w^T (H + Sigma + dw I) d_w >= 1e-10 |d_w|^2 (much weaker: on the PS problems the inertia-free test took
-   3 to 10 times the iterations). dc = 1e-8 mu^(1/4) always (see ``DELTA_C``).
+   3 to 10 times the iterations). dc = 1e-4 mu^(1/4) always (see ``DELTA_C``).
 3. **Second derivative of the central path**: along v(t) with F_mu(v(t)) = (1 - t) F_mu(v), v'(0) = d and
    F_mu'(v) e = -F_mu''(v)[d, d]: -d^2/dt^2 grad L(x + t d_x, y + t d_y) for stationarity, -d^2/dt^2 g(x + t d_x)
    for the rows (both from CasADi, zero for linear functions) and -2 d_w d_z (with its sign for the upper
@@ -103,10 +103,16 @@ DENSE_MAX = 1200
 DELTA_FIRST, DELTA_MIN, DELTA_DECREASE, DELTA_GROW, DELTA_GROW_FIRST, DELTA_MAX = \
     1e-4, 1e-20, 1 / 3, 8.0, 100.0, 1e40
 """Hessian regularisation (IPOPT's first_hessian_perturbation, min, dec_fact, inc_fact, first_inc_fact, max)."""
-DELTA_C, DELTA_C_POWER = 1e-8, 0.25
-"""Constraint regularisation DELTA_C mu^DELTA_C_POWER (IPOPT's value for a singular matrix), always applied:
-the transcription's rows are dependent wherever an interval is straight (the LGL collocation of P' = V with
-|V| = 1 along a line), where an exact zero block makes the multipliers of those rows arbitrary."""
+DELTA_C, DELTA_C_POWER = 1e-4, 0.25
+"""Constraint regularisation DELTA_C mu^DELTA_C_POWER, always applied: the transcription's rows are dependent
+wherever an interval is straight (the LGL collocation of P' = V with |V| = 1 along a line), where an exact
+zero block makes the multipliers of those rows arbitrary. IPOPT's value for a singular matrix, 1e-8 mu^(1/4),
+is too small here: the step of the multipliers along the left null space of the Jacobian is the residual
+there divided by dc, so with dc ~ 1e-10 they jumped by O(1) at each iteration, and through y^T g'' they made
+the Lagrangian's Hessian indefinite on the null space of the Jacobian (up to 5 negative eigenvalues, -0.003,
+measured), so the inertia correction added dw ~ 0.01-1 at every iteration and the dual error stalled at
+1e-6..1e-4 (5 of the 2160 grid starts failed from the exact guess). With 1e-4 mu^(1/4) all 2160 converge,
+in fewer iterations from the straight guess too (BENCHMARKS.md, "NLP solvers")."""
 KAPPA_CURVATURE = 1e-10
 """Curvature test (SuperLU path): d_w^T (H + Sigma + dw I) d_w >= KAPPA_CURVATURE |d_w|^2."""
 GAMMA_THETA, GAMMA_PHI, DELTA_SWITCH, S_THETA, S_PHI, ETA_PHI = 1e-5, 1e-5, 1.0, 1.1, 2.3, 1e-4
