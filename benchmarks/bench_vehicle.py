@@ -14,7 +14,7 @@ from collections import Counter
 import numpy as np
 
 from nogo.maps.feasibility import grid_starts
-from nogo.planners import plan_many
+from nogo.planners import discrete, plan_many
 from nogo.scenario import Scenario
 
 
@@ -22,7 +22,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--heading", type=float, nargs="*", default=None,
                     help="fixed start headings, radians (default: at the goal)")
+    ap.add_argument("--without-heading-bound", action="store_true",
+                    help="switch the heading-aware step bound off (what it adds, side by side)")
     args = ap.parse_args()
+    if args.without_heading_bound:
+        discrete.heading_steps_bound = lambda *a: 0
     s = Scenario()
     _, starts, _ = grid_starts(s, 500.0, 20.0)
     starts = starts[np.linalg.norm(starts - np.asarray(s.goal), axis=1) > s.goal_radius]
