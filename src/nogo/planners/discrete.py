@@ -38,7 +38,7 @@ import numpy as np
 
 from nogo.checks import check_whole
 from nogo.errors import NogoError
-from nogo.geometry import ZONE_TOLERANCE
+from nogo.geometry import ZONE_TOLERANCE, segment_point_distance
 from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
 from nogo.planners.pursuit import PursuitPlanner
 from nogo.planners.base import ConfiguredPlanner
@@ -171,8 +171,10 @@ def heading_steps_bound(scenario: Scenario, start, heading: float) -> int:
     delta = length / 2 * math.tan(turn / 4) + 10 * ZONE_TOLERANCE
     back = np.asarray(start, dtype=float) - length / 2 * np.array([math.cos(heading), math.sin(heading)])
     zones = tuple(Zone(z.center, z.radius - delta) for z in scenario.zones)
-    if rho <= 1e-9 * length or any(z.radius < rho for z in zones) or not all(
-            _segment_clear(back, start, z) for z in scenario.zones):
+    centers = np.array([z.center for z in scenario.zones], dtype=float)
+    radii = np.array([z.radius for z in scenario.zones])
+    if rho <= 1e-9 * length or any(z.radius < rho for z in zones) or \
+            (segment_point_distance(back, start, centers)[0] < radii).any():  # the half step behind: clear
         return 0
     relaxed = replace_unchecked(scenario, start=(float(back[0]), float(back[1])), start_heading=float(heading),
                                 zones=zones, goal_radius=scenario.goal_radius + delta, turn_radius=rho)
@@ -181,14 +183,6 @@ def heading_steps_bound(scenario: Scenario, start, heading: float) -> int:
         return 0  # "no route" from that planner is not a proof; a zone in the disc: not exact
     d = route.length * (1 - 1e-9) - _slack(scenario)
     return max(int(math.ceil((d - length / 2) / length - 1e-9)), 0)
-
-
-def _segment_clear(a, b, zone: Zone) -> bool:
-    """Segment a-b keeps out of the zone's open disc (its closest approach to the centre at least the radius)."""
-    a, b, c = np.asarray(a, float), np.asarray(b, float), np.asarray(zone.center, float)
-    ab = b - a
-    t = min(max(float((c - a) @ ab) / max(float(ab @ ab), 1e-300), 0.0), 1.0)
-    return float(np.linalg.norm(a + t * ab - c)) >= zone.radius
 
 
 def _slack(scenario: Scenario) -> float:
