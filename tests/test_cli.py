@@ -58,12 +58,15 @@ def test_plan_turn_limited_json_names_vehicle_end_and_own_optimum(capsys):
     (["--method", "ps", "--vehicle", "turn-limited", "--speed", "max"], "speed"),
 ])
 def test_plan_turn_limited_bad_input_is_one_line_and_exit_2(args, text, cli):
+    if "ps" in args:
+        pytest.importorskip("casadi")  # without it the error is that it is missing
     r = cli("plan", *args)
     assert r.returncode == 2 and text in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 
 
 def test_plan_text_names_what_a_gap_or_a_proof_means(cli):
+    pytest.importorskip("casadi")
     r = cli("plan", "--method", "ps", "--heading", "0.785")  # the free vehicle, its first velocity pinned
     assert r.returncode == 0 and "start heading pinned; the free exact path turns at once" in r.stdout
     assert "pinned" not in cli("plan", "--method", "ps", "--heading", "auto").stdout  # along the first leg
@@ -125,6 +128,8 @@ def test_bad_input_is_one_line_and_exit_code_2(args, words, tmp_path, cli):
         bad.write_text("speeed = 3.0\n")
         args = [str(bad) if a == "BAD" else a for a in args]
     args = [str(tmp_path / "out") if a == "OUT" else str(tmp_path) + "/" if a == "DIR/" else a for a in args]
+    if args[0] == "train":
+        pytest.importorskip("stable_baselines3")  # without it the error is that it is missing
     r = cli(*args)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr
@@ -176,9 +181,22 @@ def test_train_plan_and_plot_episode_with_a_tiny_agent(tmp_path, capsys):
     (["train", "--resume", "missing.zip"], "not found"),
 ])
 def test_agent_commands_bad_input(args, words, cli):
+    pytest.importorskip("stable_baselines3")  # without it the error is that it is missing (tested below)
     r = cli(*args)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and words in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("args", [["train", "--agent", "specialised", "--out", "a.zip"],
+                                  ["train", "--resume", "a.zip"], ["plan", "--method", "ddpg", "--agent", "a.zip"],
+                                  ["plan", "--method", "ps"]])
+def test_a_missing_optional_dependency_is_named_with_its_extra(args, cli, monkeypatch):
+    import nogo.planners.base as base
+    monkeypatch.setattr(base, "available", lambda module: module not in ("stable_baselines3", "casadi"))
+    r = cli(*args)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "needs stable_baselines3: pip install 'nogo[rl]'" in r.stderr or \
+        "needs casadi: pip install 'nogo[ps]'" in r.stderr, r.stderr
 
 
 def test_python_dash_m_nogo_and_the_version():

@@ -14,6 +14,7 @@ from nogo.cli.common import (EXIT_INTERRUPTED, add_flags, add_scenario_args, con
                              image_path, load_cli_scenario, single_threaded_torch)
 from nogo.errors import NogoError
 from nogo.planners import plan
+from nogo.planners.base import require
 from nogo.planners.rl import AgentConfig
 from nogo.rl.agent import read_info
 from nogo.rl.config import TrainConfig, new_agent_config
@@ -41,6 +42,7 @@ def add_commands(sub) -> None:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    require("stable_baselines3", "nogo train")
     from nogo.rl.train import resume, train
     changes = given(args, TRAIN_FLAGS)
     single_threaded_torch()

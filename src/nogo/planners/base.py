@@ -76,8 +76,7 @@ class Method:
 
     def make(self, **options: Any) -> Planner:
         for need in self.requirements:
-            if not available(need):
-                raise NogoError(f"--method {self.name} needs {need}: pip install 'nogo[{_EXTRA[need]}]'")
+            require(need, f"--method {self.name}")
         cls = _load(self.planner)
         known = {f.name for f in dataclasses.fields(self.config_class())}
         unknown = sorted(set(options) - known - {"config"})
@@ -95,6 +94,13 @@ def available(module: str) -> bool:
         return importlib.util.find_spec(module) is not None
     except (ImportError, ValueError):  # ValueError: blocked (sys.modules[name] = None)
         return False
+
+
+def require(module: str, what: str) -> None:
+    """A clear error, naming the pip extra, where ``what`` needs an optional dependency that is absent."""
+    if not available(module):
+        raise NogoError(f"{what} needs {module}: pip install 'nogo[{_EXTRA[module]}]'")
+
 METHODS: dict[str, Method] = {}
 """Every planner by name, in the order registered."""
 
