@@ -7,19 +7,20 @@ neighbourhood reachable at all, and in how few steps, each answer with a certifi
   path to the neighbourhood exists even for the free vehicle (the zones close it off; ``steps_lower_bound``
   is then None). ``"steps"``: the lower bound on the steps below (``steps_lower_bound``) exceeds the steps
   allowed (``VehicleConfig.steps``, else the scenario's ``max_steps``), so no path within them exists.
-  ``"reachable_set"``: the turn sequences of the
-  next k steps are covered by boxes (each step's turn range [-max_turn, max_turn] split into pieces); for a box, every trajectory in it stays within rho_j of the
+  ``"reachable_set"``: the turn sequences of the next k steps are covered by boxes (each step's turn range
+  [-max_turn, max_turn] split into pieces); for a box, every trajectory in it stays within rho_j of the
   trajectory of the box's mid turns at step j, where rho_j = L sum_{i <= j} min(h_i, 2) and h_i is the half
-  width of the heading interval after step i (|e^{i phi} - e^{i phi_mid}| <= |phi - phi_mid|). A box is dead at
-  step j when its whole disc lies inside a zone (its trajectories entered it) or outside the bounds, and no
-  trajectory in it can have reached the neighbourhood before (|p_i - goal| > goal_radius + L + rho_i for all
-  i <= j). When every box of some depth is dead, no turn sequence succeeds: the start is infeasible.
+  width of the heading interval after step i (|e^{i phi} - e^{i phi_mid}| <= |phi - phi_mid|). A box is dead
+  at step j when its whole disc lies inside a zone (its trajectories entered it) or outside the bounds, and
+  no trajectory in it can have reached the neighbourhood before (|p_i - goal| > goal_radius + L + rho_i for
+  all i <= j). When every box of some depth is dead, no turn sequence succeeds: the start is infeasible.
 - **Unknown** where neither was found within the search's budget; never "infeasible".
 - **Fewest steps**: the lower bound ceil((d - slack) / L), d the exact free-vehicle length to the
   neighbourhood (no path of k steps of length L is shorter than d), raised where the start heading costs
   steps by :func:`heading_steps_bound` (the turn-limited vehicle's exact length, after smoothing the
-  polyline), which is computed only where the path found is above the first bound or none was found; where
-  a path of that many steps exists the count is proven optimal. Otherwise a search over boxes, pruned where j + ceil((d(p_j) - rho_j -
+  polyline), computed only where the path found is above the first bound (not with ``classes_only``, which
+  does not search for fewer steps) or none was found; where a path of that many steps exists the count is
+  proven optimal. Otherwise a search over boxes, pruned where j + ceil((d(p_j) - rho_j -
   slack) / L) exceeds the target (d is 1-Lipschitz along clear segments, so the exact d is used only where
   the box's disc is clear of the zones, the straight distance elsewhere), proves that no shorter path exists
   or finds one, within its budget; the bound reported is what was proven. A box one of whose trajectories may
@@ -106,7 +107,8 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
         for i, (start, heading, path) in enumerate(zip(starts, headings, paths)):
             s = with_start_unchecked(scenario, start, heading)
             low = lower[i]
-            if math.isfinite(low) and not (path.success and path.details["steps"] <= low):
+            closed = path.success and (path.details["steps"] <= low or self.config.classes_only)
+            if math.isfinite(low) and not closed:
                 low = max(low, heading_steps_bound(scenario, start, heading))  # needed: count the turn too
             if not path.success and low > n_steps:  # the bound alone: more steps than allowed, or none
                 proof = "unreachable" if math.isinf(low) else "steps"
