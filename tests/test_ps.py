@@ -70,6 +70,17 @@ def test_a_path_cutting_between_nodes_is_caught_and_refined(paper):
 
 
 @pytest.mark.slow
+def test_a_solve_stopped_at_the_acceptable_level_is_continued():
+    """From (-280, 380) IPOPT stops at its acceptable level 0.08 % above the exact optimum; the planner goes on
+    from that point with its multipliers and returns the fully converged answer."""
+    s = Scenario().with_start(-280.0, 380.0)
+    p = plan(s, "ps")
+    statuses = [phase["status"] for phase in p.details["phases"]]
+    assert p.success and p.details["status"] == "Solve_Succeeded"
+    assert "Solved_To_Acceptable_Level" in statuses  # else this start no longer tests the continuation
+    assert p.length / exact_length(s) - 1 < 1e-5
+
+
 def test_an_impossible_problem_is_a_failed_result():
     # a wall of two overlapping zones across the whole width of the bounds: no way through
     s = Scenario(start=(0.0, 500.0), goal=(0.0, -500.0),

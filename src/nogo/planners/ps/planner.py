@@ -184,6 +184,10 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             return sol
 
         first = run(cfg.speed, x, u, tf, warm)
+        if first.converged and first.status not in SOLVED:  # stopped at its acceptable level: go on from there
+            again = run(cfg.speed, first.x, first.u, first.tf, True, first.multipliers)
+            if again.status in SOLVED and again.tf <= first.tf * (1 + ACCEPTABLE_SLACK):
+                return again, steps
         if first.converged or cfg.speed == "max" or cfg.vehicle == "turn-limited":
             return first, steps
         relaxed = run("max", x, u, tf, warm)
@@ -358,6 +362,10 @@ def check_between_nodes(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tup
 
 
 SOLVED = ("Solve_Succeeded",)
+ACCEPTABLE_SLACK = 1e-5
+"""A solve that stopped at the solver's acceptable level is continued from its primal-dual point; the
+continued answer, converged to the full tolerance, replaces it unless its t_f is longer by more than this
+(relative): the acceptable point's t_f can be a little shorter because it is a little less feasible."""
 """A solver status that needs no second try from a rollout (not the acceptable level)."""
 
 TURN_TOLERANCE = 1e-3
