@@ -372,8 +372,8 @@ def with_start_unchecked(scenario: Scenario, start, heading: float | str | None)
 
 
 def replace_unchecked(scenario: Scenario, **changes: Any) -> Scenario:
-    """``scenario`` with some fields changed, *not* validated: for a relaxed problem that a proof solves (a
-    start outside the bounds, zones shrunk below the turn radius's rule) or for planning from many starts."""
+    """``scenario`` with some fields changed, *not* validated: for planning from many starts, or for a relaxed
+    problem that a proof solves (a start outside the bounds or near a zone, shrunk zones, a grown goal disc)."""
     s = object.__new__(Scenario)
     for name in scenario.__dataclass_fields__:
         object.__setattr__(s, name, changes.pop(name) if name in changes else getattr(scenario, name))

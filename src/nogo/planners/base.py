@@ -101,6 +101,7 @@ def require(module: str, what: str) -> None:
     if not available(module):
         raise NogoError(f"{what} needs {module}: pip install 'nogo[{_EXTRA[module]}]'")
 
+
 METHODS: dict[str, Method] = {}
 """Every planner by name, in the order registered."""
 

@@ -40,11 +40,11 @@ import numpy as np
 from nogo.checks import check_whole
 from nogo.errors import NogoError
 from nogo.geometry import ZONE_TOLERANCE, segment_point_distance
+from nogo.planners.base import ConfiguredPlanner
+from nogo.planners.dubins import turn_limited_route
 from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
 from nogo.planners.pursuit import PursuitPlanner
-from nogo.planners.base import ConfiguredPlanner
 from nogo.result import EVENTS, Plan, judge_path
-from nogo.planners.dubins import turn_limited_route
 from nogo.scenario import Scenario, Zone, check_steps, replace_unchecked, with_start_unchecked
 from nogo.vehicle import initial_heading, initial_headings, step_vehicle
 

@@ -362,11 +362,11 @@ def check_between_nodes(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tup
 
 
 SOLVED = ("Solve_Succeeded",)
+"""A solver status that needs no second try from a rollout (not the acceptable level)."""
 ACCEPTABLE_SLACK = 1e-5
 """A solve that stopped at the solver's acceptable level is continued from its primal-dual point; the
 continued answer, converged to the full tolerance, replaces it unless its t_f is longer by more than this
 (relative): the acceptable point's t_f can be a little shorter because it is a little less feasible."""
-"""A solver status that needs no second try from a rollout (not the acceptable level)."""
 
 TURN_TOLERANCE = 1e-3
 """Relative excess of curvature over 1 / turn radius that a turn-limited PS curve may show between its nodes
