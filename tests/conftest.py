@@ -3,7 +3,12 @@ import math
 import numpy as np
 import pytest
 
+from nogo.planners.ps.config import PSConfig
 from nogo.scenario import Scenario, Zone, point_is_free, with_start_unchecked
+
+BELOW_OPTIMUM = PSConfig().tol
+"""How far below the exact optimum a PS path may end (relative): by the solver's tolerance on the scaled
+constraints, within which its end point may fall short of the goal. Shorter by more is a bug."""
 
 
 @pytest.fixture

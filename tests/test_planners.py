@@ -6,6 +6,7 @@ import pytest
 from nogo.result import judge_path
 from nogo.planners import METHODS, exact_length, plan
 from nogo.scenario import Scenario, Zone
+from conftest import BELOW_OPTIMUM
 
 SCENARIOS = {
     "paper": Scenario(),
@@ -47,7 +48,7 @@ def test_every_planner_reaches_the_goal_near_the_exact_optimum(method, name):
     p = plan(s, method)
     assert p.method == method and p.success and p.reason == "reached"
     best = exact_length(s) / s.speed
-    assert -1e-9 <= p.travel_time / best - 1 <= TOLERANCE[method]
+    assert -BELOW_OPTIMUM <= p.travel_time / best - 1 <= TOLERANCE[method]
     assert judge_path(s, p.points, stop_at_goal=False).success
     assert p.compute_seconds > 0 and len(p.times) == len(p.points)
     assert np.all(np.diff(p.times) >= 0)

@@ -12,7 +12,7 @@ from nogo.solvers.base import CONVERGED  # noqa: E402
 from nogo.result import judge_path, path_plan  # noqa: E402
 from nogo.errors import NogoError, ScenarioError  # noqa: E402
 from nogo.scenario import Scenario, Zone, builtin_scenario  # noqa: E402
-from conftest import random_free_poses  # noqa: E402
+from conftest import BELOW_OPTIMUM, random_free_poses  # noqa: E402
 
 
 def gap(p, scenario) -> float:
@@ -71,9 +71,10 @@ def test_a_path_cutting_between_nodes_is_caught_and_refined(paper):
 
 @pytest.mark.slow
 def test_a_solve_stopped_at_the_acceptable_level_is_continued():
-    """From (-280, 380) IPOPT stops at its acceptable level 0.08 % above the exact optimum; the planner goes on
-    from that point with its multipliers and returns the fully converged answer."""
-    s = Scenario().with_start(-280.0, 380.0)
+    """From (-480, 400) IPOPT stops at its acceptable level first (from (-280, 380) it stopped there 0.08 % above
+    the exact optimum before the constraint regularisation was always on); the planner goes on from that point
+    with its multipliers and returns the fully converged answer."""
+    s = Scenario().with_start(-480.0, 400.0)
     p = plan(s, "ps")
     statuses = [phase["status"] for phase in p.details["phases"]]
     assert p.success and p.details["status"] == "Solve_Succeeded"
@@ -219,7 +220,7 @@ def test_an_unfinished_plan_as_the_guess_is_cut_at_its_first_event_and_completed
     for vehicle in ("free", "turn-limited"):
         t = plan(inside, "ps", init=step, vehicle=vehicle)
         assert t.success and t.details["init"] == "plan (step) from inside the neighbourhood"
-        assert -1e-9 <= t.length / plan(inside, "exact", vehicle=vehicle).length - 1 < 1e-4
+        assert -BELOW_OPTIMUM <= t.length / plan(inside, "exact", vehicle=vehicle).length - 1 < 1e-4
 
 
 def test_a_rollout_is_traversed_along_the_smooth_curve_through_its_points():
@@ -266,7 +267,7 @@ def test_a_plan_round_the_other_side_of_the_zone_is_replaced_by_the_exact_route(
     how = {}
     for side in (1, -1):
         p = plan(s, "ps", init=guess(side), vehicle=vehicle)
-        assert p.success and -1e-9 <= p.length / best.length - 1 < 1e-4
+        assert p.success and -BELOW_OPTIMUM <= p.length / best.length - 1 < 1e-4
         how[side] = p.details.get("other_side")
     assert set(how.values()) == {None, "1 of 1 guesses"}
     # without that check the guess on the other side leads to a longer path

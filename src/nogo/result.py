@@ -197,9 +197,14 @@ def judge_plans(scenario: Scenario, plans: Sequence[Plan], stop_at_goal: bool = 
 
 
 def _apply_verdict(plan: Plan, verdict: Verdict) -> Plan:
+    """The judge's verdict on a plan that claims success; and on every plan whose start is itself outside the
+    bounds (``out_of_bounds`` at the start, whatever the planner's own reason: a PS solve from there is of a
+    problem whose nodes the bounds exclude, so its reason says nothing about the start)."""
     details = dict(plan.details, judge={"reason": verdict.reason, "segment": verdict.segment,
                                         "point": verdict.point})
-    if plan.success and not verdict.success:
+    at_start = verdict.reason == "out_of_bounds" and verdict.segment == 0 and \
+        verdict.point is not None and tuple(verdict.point) == tuple(map(float, plan.points[0]))
+    if (plan.success or at_start) and not verdict.success:
         details["planner_reason"] = plan.reason
         return _changed(plan, success=False, reason=verdict.reason, travel_time=math.nan, details=details)
     return _changed(plan, details=details)

@@ -32,7 +32,8 @@ between the two variants. Each iteration:
    up to ``DENSE_MAX`` unknowns the inertia comes from LAPACK's Bunch-Kaufman factorisation (``dsytrf``), on
    larger matrices (SuperLU, no inertia) from the curvature test of Chiang & Zavala (2016),
    d_w^T (H + Sigma + dw I) d_w >= 1e-10 |d_w|^2 (much weaker: on the PS problems the inertia-free test took
-   3 to 10 times the iterations). dc = 1e-4 mu^(1/4) always (see ``DELTA_C``).
+   3 to 10 times the iterations). dc = 1e-4 mu^(1/4) always (see
+   :data:`nogo.solvers.base.JACOBIAN_REGULARIZATION`).
 3. **Second derivative of the central path**: along v(t) with F_mu(v(t)) = (1 - t) F_mu(v), v'(0) = d and
    F_mu'(v) e = -F_mu''(v)[d, d]: -d^2/dt^2 grad L(x + t d_x, y + t d_y) for stationarity, -d^2/dt^2 g(x + t d_x)
    for the rows (both from CasADi, zero for linear functions) and -2 d_w d_z (with its sign for the upper
@@ -87,7 +88,8 @@ import scipy.sparse as sp
 from scipy.linalg import lapack
 from scipy.sparse.linalg import splu
 
-from nogo.solvers.base import CONVERGED, NLPResult, SolverOptions
+from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER, NLPResult,
+                               SolverOptions)
 
 KAPPA_EPS, KAPPA_MU, THETA_MU, TAU_MIN = 10.0, 0.2, 1.5, 0.99
 """Barrier update (IPOPT's barrier_tol_factor, mu_linear_decrease_factor, mu_superlinear_decrease_power,
@@ -103,16 +105,6 @@ DENSE_MAX = 1200
 DELTA_FIRST, DELTA_MIN, DELTA_DECREASE, DELTA_GROW, DELTA_GROW_FIRST, DELTA_MAX = \
     1e-4, 1e-20, 1 / 3, 8.0, 100.0, 1e40
 """Hessian regularisation (IPOPT's first_hessian_perturbation, min, dec_fact, inc_fact, first_inc_fact, max)."""
-DELTA_C, DELTA_C_POWER = 1e-4, 0.25
-"""Constraint regularisation DELTA_C mu^DELTA_C_POWER, always applied: the transcription's rows are dependent
-wherever an interval is straight (the LGL collocation of P' = V with |V| = 1 along a line), where an exact
-zero block makes the multipliers of those rows arbitrary. IPOPT's value for a singular matrix, 1e-8 mu^(1/4),
-is too small here: the step of the multipliers along the left null space of the Jacobian is the residual
-there divided by dc, so with dc ~ 1e-10 they jumped by O(1) at each iteration, and through y^T g'' they made
-the Lagrangian's Hessian indefinite on the null space of the Jacobian (up to 5 negative eigenvalues, -0.003,
-measured), so the inertia correction added dw ~ 0.01-1 at every iteration and the dual error stalled at
-1e-6..1e-4 (5 of the 2160 grid starts failed from the exact guess). With 1e-4 mu^(1/4) all 2160 converge,
-in fewer iterations from the straight guess too (BENCHMARKS.md, "NLP solvers")."""
 KAPPA_CURVATURE = 1e-10
 """Curvature test (SuperLU path): d_w^T (H + Sigma + dw I) d_w >= KAPPA_CURVATURE |d_w|^2."""
 GAMMA_THETA, GAMMA_PHI, DELTA_SWITCH, S_THETA, S_PHI, ETA_PHI = 1e-5, 1e-5, 1.0, 1.1, 2.3, 1e-4
@@ -406,7 +398,7 @@ class _Solve:
         MULTIPLIER_INIT_MAX or the system is singular."""
         pr, kkt, d = self.prob, self.kkt, self.d
         _, grad_f, _, jac_nz, _ = d.evaluate(self.full_x(w), self.p, np.zeros(d.ng))
-        matrix = kkt.matrix(np.zeros(d.hess_rows.size), jac_nz, np.ones(pr.nw), DELTA_C)
+        matrix = kkt.matrix(np.zeros(d.hess_rows.size), jac_nz, np.ones(pr.nw), JACOBIAN_REGULARIZATION)
         rhs = np.concatenate([-(np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)]) - z_l + z_u),
                               np.zeros(d.ng)])
         factor = _Factor(matrix)
@@ -434,7 +426,7 @@ class _Solve:
         """The regularised factorisation (IPOPT's inertia correction) and the solution of ``rhs``; None when
         no regularisation gives the right inertia."""
         kkt, pr = self.kkt, self.prob
-        delta_w, delta_c = 0.0, DELTA_C * mu ** DELTA_C_POWER
+        delta_w, delta_c = 0.0, JACOBIAN_REGULARIZATION * mu ** JACOBIAN_REGULARIZATION_POWER
         while True:
             factor = _Factor(kkt.matrix(hess_nz, jac_nz, sigma + delta_w, delta_c))
             sol = None

@@ -5,7 +5,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from nogo.solvers.base import CONVERGED, NLPResult, SolverOptions
+from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER, NLPResult,
+                               SolverOptions)
+
 INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
 """IPOPT statuses of a solve stopped by Ctrl-C (CasADi catches the KeyboardInterrupt inside IPOPT and reports
 it so; a pure-SX problem throws no other exception)."""
@@ -14,9 +16,13 @@ it so; a pure-SX problem throws no other exception)."""
 def ipopt_options(options: SolverOptions) -> dict:
     """From a good guess (an exact path, an earlier solution) a small, monotone barrier parameter keeps the
     point where it is; from a poor one IPOPT's adaptive strategy does better. With a solution's multipliers,
-    a primal-dual warm start."""
+    a primal-dual warm start. The constraint regularisation at every iteration, as nogo's own solvers do
+    (:data:`nogo.solvers.base.JACOBIAN_REGULARIZATION`: the transcription's rows are dependent on straight
+    intervals)."""
     opts = {"max_iter": options.max_iter, "max_wall_time": options.max_seconds, "tol": options.tol,
-            "acceptable_tol": 1e3 * options.tol, "print_level": 0, "sb": "yes"}
+            "acceptable_tol": 1e3 * options.tol, "print_level": 0, "sb": "yes", "perturb_always_cd": "yes",
+            "jacobian_regularization_value": JACOBIAN_REGULARIZATION,
+            "jacobian_regularization_exponent": JACOBIAN_REGULARIZATION_POWER}
     if options.warm:
         opts.update(mu_strategy="monotone", mu_init=1e-5)
     else:
