@@ -115,11 +115,13 @@ def test_solver_is_a_checked_option():
 
 @pytest.mark.parametrize("start, init", [((400, 400), "exact"),
                                          pytest.param((500, -250), "exact", marks=pytest.mark.slow),  # 2.5 s
-                                         ((0, 250), "exact"), ((-500, -250), "straight")])
+                                         ((0, 250), "exact"), ((-500, -250), "straight"),
+                                         pytest.param((400, 400), "straight", marks=pytest.mark.slow)])  # 12-30 s
 def test_ps_our_solvers_agree_with_ipopt(start, init):
     """PS problems solved by both of our variants to IPOPT's t_f (1e-6 relative): the paper's case, a start
-    whose path is straight (dependent rows: the regularised KKT matrix), one that wraps the zone, and a
-    straight-line guess; IPOPT's answer itself within 1e-3 of the exact optimum."""
+    whose path is straight (dependent rows: the regularised KKT matrix), one that wraps the zone, and
+    straight-line guesses (the free barrier mode, which from the paper's start also falls back to the
+    monotone one); IPOPT's answer itself within 1e-3 of the exact optimum."""
     from nogo.planners import exact_lengths, plan
     from nogo.planners.ps.planner import PSPlanner
     from nogo.scenario import Scenario

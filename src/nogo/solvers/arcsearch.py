@@ -18,8 +18,16 @@ lam_x = z_u - z_l on x), are F_mu(v) = 0 in v = (w, y, z_l, z_u)::
 The globalisation is IPOPT's (Waechter & Biegler, Math. Prog. 106, 2006), the step is the only difference
 between the two variants. Each iteration:
 
-1. **Barrier parameter** (monotone, Fiacco-McCormick): while the barrier error E_mu <= 10 mu, mu <-
-   max(tol / 10, min(0.2 mu, mu^1.5)) and the filter is emptied; the fraction to the boundary is
+1. **Barrier parameter.** From a good guess (``SolverOptions.warm``) monotone (Fiacco-McCormick): while the
+   barrier error E_mu <= 10 mu, mu <- max(tol / 10, min(0.2 mu, mu^1.5)) and the filter is emptied. From a
+   poor guess IPOPT's adaptive strategy (Nocedal, Waechter & Waltz, SIAM J. Optim. 19, 2009) in its
+   ``kkt-error`` form: in the *free mode* mu is chosen afresh each iteration by Mehrotra's probing (the
+   affine-scaling direction, F_0'(v) d = -F_0(v), from the same factorisation; mu = sigma times the average
+   complementarity, sigma = (that average after the longest affine step to the boundary / now)^3), and the
+   full step (the line's, or the arc's end point, whichever has the lower optimality error E_0) is taken if
+   E_0 there is below 0.9999 times the largest E_0 of the last 4 iterates; otherwise the solve goes to the
+   monotone mode from mu = 0.8 times the average complementarity (filter line search, below), and back to
+   the free mode once that barrier problem is solved (E_mu <= 10 mu). The fraction to the boundary is
    tau = max(0.99, 1 - mu).
 2. **First derivative of the central path** (the Newton direction): F_mu'(v) d = -F_mu(v), through the
    condensed sparse KKT matrix::
@@ -38,7 +46,7 @@ between the two variants. Each iteration:
    F_mu'(v) e = -F_mu''(v)[d, d]: -d^2/dt^2 grad L(x + t d_x, y + t d_y) for stationarity, -d^2/dt^2 g(x + t d_x)
    for the rows (both from CasADi, zero for linear functions) and -2 d_w d_z (with its sign for the upper
    bounds) for complementarity. Same factorisation as step 2.
-4. **The step.** ``linesearch``: IPOPT's backtracking filter line search on the Newton line v + t d,
+4. **The step** (monotone mode; the free mode's is in step 1). ``linesearch``: IPOPT's backtracking filter line search on the Newton line v + t d,
    0 < t <= 1, from the largest t that keeps every bound distance and bound multiplier above the fraction
    1 - tau of its value (primal and dual separately), on (theta, phi) = (|c|_1, phi_mu) with its switching
    rule, the Armijo condition along the model t grad phi^T d_w, and up to 4 second-order corrections after a
@@ -105,6 +113,11 @@ DENSE_MAX = 1200
 DELTA_FIRST, DELTA_MIN, DELTA_DECREASE, DELTA_GROW, DELTA_GROW_FIRST, DELTA_MAX = \
     1e-4, 1e-20, 1 / 3, 8.0, 100.0, 1e40
 """Hessian regularisation (IPOPT's first_hessian_perturbation, min, dec_fact, inc_fact, first_inc_fact, max)."""
+MU_MAX_FACTOR, MONOTONE_FACTOR, FREE_MEMORY, KAPPA_FREE = 1e3, 0.8, 4, 0.9999
+"""The free mode (IPOPT's adaptive barrier): mu at most MU_MAX_FACTOR times the first average
+complementarity (mu_max_fact); on leaving it, the monotone mode starts from MONOTONE_FACTOR times the average
+(adaptive_mu_monotone_init_factor); a step must lower the optimality error below KAPPA_FREE times the largest
+of the last FREE_MEMORY accepted (adaptive_mu_kkterror_red_iters, _fact)."""
 KAPPA_CURVATURE = 1e-10
 """Curvature test (SuperLU path): d_w^T (H + Sigma + dw I) d_w >= KAPPA_CURVATURE |d_w|^2."""
 GAMMA_THETA, GAMMA_PHI, DELTA_SWITCH, S_THETA, S_PHI, ETA_PHI = 1e-5, 1e-5, 1.0, 1.1, 2.3, 1e-4
@@ -363,6 +376,8 @@ class _Solve:
         self.iterations = 0
         self.delta_w_last = 0.0
         self.filter: list[tuple[float, float]] = []
+        self.cache = None
+        """(w, y, derivatives) at the point the free mode last took, evaluated by its acceptance test."""
 
     # ---- helpers ----------------------------------------------------------------------------------------
     def full_x(self, w):
@@ -479,9 +494,19 @@ class _Solve:
         acceptable_run, small_steps = 0, 0
         theta_max = theta_min = None
 
+        adaptive = not (opt.warm or opt.warm_multipliers)  # from a poor guess, as IPOPT's adaptive strategy
+        free = adaptive
+        refs: list[float] = []
+        mu_max = None
+
         while True:
             xf = self.full_x(w)
-            f, grad_f, g, jac_nz, hess_nz = d.evaluate(xf, self.p, y)
+            cached = self.cache
+            if cached is not None and cached[0] is w and cached[1] is y:
+                f, grad_f, g, jac_nz, hess_nz = cached[2]  # evaluated at the trial point the free mode took
+            else:
+                f, grad_f, g, jac_nz, hess_nz = d.evaluate(xf, self.p, y)
+            self.cache = None
             if not (np.isfinite(f) and np.all(np.isfinite(grad_f)) and np.all(np.isfinite(g))
                     and np.all(np.isfinite(jac_nz)) and np.all(np.isfinite(hess_nz))):
                 return self.result(w, y, z_l, z_u, "Evaluation_Error")
@@ -490,14 +515,9 @@ class _Solve:
             grad_w = np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)])
             stationarity = grad_w + np.concatenate([jac.T @ y, -y[pr.ineq]]) - z_l + z_u
             gap_l, gap_u = pr.gaps(w)
-            comp_l, comp_u = (gap_l * z_l)[L], (gap_u * z_u)[U]
 
             def error(mu_):
-                z_sum = z_l.sum() + z_u.sum()
-                s_d = max(SCALE_MAX, (np.abs(y).sum() + z_sum) / max(d.ng + pr.n_pairs, 1)) / SCALE_MAX
-                s_c = max(SCALE_MAX, z_sum / max(pr.n_pairs, 1)) / SCALE_MAX
-                comp = max(np.abs(comp_l - mu_).max(initial=0.0), np.abs(comp_u - mu_).max(initial=0.0)) / s_c
-                return max(np.abs(stationarity).max(initial=0.0) / s_d, np.abs(c).max(initial=0.0), comp)
+                return self.optimality_error(stationarity, c, y, z_l, z_u, gap_l, gap_u, mu_)
 
             # ---- convergence ------------------------------------------------------------------------------
             e0 = error(0.0)
@@ -512,11 +532,14 @@ class _Solve:
                 return self.result(w, y, z_l, z_u, "Maximum_WallTime_Exceeded")
             self.iterations += 1
 
-            # ---- 1. the barrier parameter -----------------------------------------------------------------
-            while mu > mu_min and error(mu) <= KAPPA_EPS * mu:
-                mu = max(mu_min, min(KAPPA_MU * mu, mu ** THETA_MU))
-                self.filter = []
-            tau = max(TAU_MIN, 1.0 - mu)
+            # ---- 1. the barrier parameter (monotone mode) --------------------------------------------------
+            if not free:
+                while mu > mu_min and error(mu) <= KAPPA_EPS * mu:
+                    if adaptive:  # the barrier problem is solved: back to the free mode
+                        free, refs = True, []
+                        break
+                    mu = max(mu_min, min(KAPPA_MU * mu, mu ** THETA_MU))
+                    self.filter = []
 
             # ---- 2. the Newton direction --------------------------------------------------------------------
             sigma = pr.sigma(z_l, z_u, gap_l, gap_u)
@@ -535,27 +558,34 @@ class _Solve:
                 dz_u[U] = (r4[U] + z_u[U] * dw[U]) / gap_u[U]
                 return dw, dy, dz_l, dz_u
 
-            r3 = np.where(pr.has_l, mu - gap_l * z_l, 0.0)
-            r4 = np.where(pr.has_u, mu - gap_u * z_u, 0.0)
+            def targets(mu_):
+                return np.where(pr.has_l, mu_ - gap_l * z_l, 0.0), np.where(pr.has_u, mu_ - gap_u * z_u, 0.0)
+
+            r3, r4 = targets(0.0 if free else mu)  # the free mode probes with the affine-scaling direction
             factor, sol = self.factorise(hess_nz, jac_nz, sigma, mu, condensed(-stationarity, -c, r3, r4))
             if factor is None:
                 return self.result(w, y, z_l, z_u, "Regularization_Failure")
-            newton = expand(sol, r3, r4)
-            dw = newton[0]
+            average = ((gap_l * z_l)[L].sum() + (gap_u * z_u)[U].sum()) / max(pr.n_pairs, 1)
+            if free:
+                if mu_max is None:
+                    mu_max = MU_MAX_FACTOR * max(average, mu_min)
+                mu = self.probe(expand(sol, r3, r4), gap_l, gap_u, z_l, z_u, average, mu_min, mu_max)
+                r3, r4 = targets(mu)
+                sol = factor.solve(condensed(-stationarity, -c, r3, r4))
 
-            # ---- 3. the second derivative (arc only) --------------------------------------------------------
-            grad_phi = grad_w.copy()
-            grad_phi[L] -= mu / gap_l[L]
-            grad_phi[U] += mu / gap_u[U]
-            slope = float(grad_phi @ dw)
-            theta0 = float(np.abs(c).sum())
-            phi0 = pr.barrier(f, w, mu)
-            if theta_max is None:
-                theta_max, theta_min = 1e4 * max(1.0, theta0), 1e-4 * max(1.0, theta0)
-            ctx = _StepContext(w, y, z_l, z_u, gap_l, gap_u, theta0, phi0, slope, mu, tau, theta_max, theta_min)
-            # ---- 4. the step: the arc's end point (arcsearch) against the line search's point --------------
-            step = self.search_line(ctx, newton, factor, condensed, expand, stationarity, c, r3, r4)
-            if self.arc:
+            def directions(mu_, r3, r4, sol):
+                """The Newton direction for mu_, the second-order one (arcsearch, where it is small enough
+                to trust), and the context of a step search."""
+                newton = expand(sol, r3, r4)
+                dw = newton[0]
+                grad_phi = grad_w.copy()
+                grad_phi[L] -= mu_ / gap_l[L]
+                grad_phi[U] += mu_ / gap_u[U]
+                ctx = _StepContext(w, y, z_l, z_u, gap_l, gap_u, theta0, pr.barrier(f, w, mu_),
+                                   float(grad_phi @ dw), mu_, max(TAU_MIN, 1.0 - mu_), theta_max, theta_min)
+                # ---- 3. the second derivative (arc only) ----------------------------------------------------
+                if not self.arc:
+                    return newton, None, ctx
                 dx_full = np.zeros(d.nx)
                 dx_full[pr.free] = dw[:pr.n_free]
                 second = d.second(xf, self.p, y, dx_full, newton[1]).full().ravel()
@@ -563,12 +593,35 @@ class _Solve:
                 q4 = np.where(pr.has_u, 2 * dw * newton[3], 0.0)
                 r1 = -np.concatenate([second[:d.nx][pr.free], np.zeros(pr.ineq.size)])
                 sol2 = factor.solve(condensed(r1, -second[d.nx:], q3, q4))
-                if np.all(np.isfinite(sol2)) and np.linalg.norm(sol2[:pr.nw]) <= ARC_RATIO * np.linalg.norm(dw):
-                    arc = self.search_arc(ctx, newton, expand(sol2, q3, q4))
+                if not (np.all(np.isfinite(sol2)) and np.linalg.norm(sol2[:pr.nw]) <= ARC_RATIO * np.linalg.norm(dw)):
+                    return newton, None, ctx
+                return newton, expand(sol2, q3, q4), ctx
+
+            theta0 = float(np.abs(c).sum())
+            if theta_max is None:
+                theta_max, theta_min = 1e4 * max(1.0, theta0), 1e-4 * max(1.0, theta0)
+            newton, curve, ctx = directions(mu, r3, r4, sol)
+
+            # ---- 4. the step ----------------------------------------------------------------------------------
+            step = None
+            if free:  # the full step (arcsearch: the better of the arc's end point and the line's), if it
+                # lowers the optimality error against the last FREE_MEMORY accepted ones; else monotone mode
+                refs = (refs + [e0])[-FREE_MEMORY:]
+                step = self.free_step(ctx, newton, curve, max(refs))
+                if step is None:
+                    free, self.filter = False, []
+                    mu = max(mu_min, MONOTONE_FACTOR * average)
+                    r3, r4 = targets(mu)
+                    sol = factor.solve(condensed(-stationarity, -c, r3, r4))
+                    newton, curve, ctx = directions(mu, r3, r4, sol)
+            if step is None:  # monotone mode: the arc's end point (arcsearch) against the line search's point
+                step = self.search_line(ctx, newton, factor, condensed, expand, stationarity, c, r3, r4)
+                if curve is not None:
+                    arc = self.search_arc(ctx, newton, curve)
                     if arc is not None and (step is None or _better(arc, step, max(1.0, np.abs(y).max(initial=0.0)))):
                         step = arc
             if step is None:  # no step passes: restoration
-                restored = self.restoration(w, z_l, z_u, mu, theta0, phi0)
+                restored = self.restoration(w, z_l, z_u, mu, theta0, ctx.phi0)
                 if isinstance(restored, str):
                     return self.result(w, y, z_l, z_u, restored)
                 w_new, z_l, z_u = restored
@@ -604,10 +657,9 @@ class _Solve:
         if kind == "h":  # the filter keeps the point we leave
             self.filter.append(((1 - GAMMA_THETA) * ctx.theta0, ctx.phi0 - GAMMA_PHI * ctx.theta0))
 
-    def search_arc(self, ctx, v1, v2) -> _Trial | None:
-        """The end point of the ellipse v + v1 sin a + v2 (1 - cos a) at the largest a the bounds allow, if the
-        filter accepts it (no backtracking on the arc: a shorter arc is a shorter Newton step plus a smaller
-        correction, which the line search below already covers)."""
+    def arc_point(self, ctx, v1, v2) -> tuple:
+        """The end point (w, y, z_l, z_u) of the ellipse v + v1 sin a + v2 (1 - cos a) at the largest a the
+        fraction to the boundary allows (primal and dual separately)."""
         pr = self.prob
         L, U = pr.L, pr.U
         dw, dy, dzl, dzu = v1
@@ -615,14 +667,87 @@ class _Solve:
         a = min(_arc_ratio(ctx.gap_l[L], -dw[L], ew[L], ctx.tau), _arc_ratio(ctx.gap_u[U], dw[U], -ew[U], ctx.tau))
         a_d = min(_arc_ratio(ctx.z_l[L], -dzl[L], ezl[L], ctx.tau), _arc_ratio(ctx.z_u[U], -dzu[U], ezu[U], ctx.tau))
         s, k = math.sin(a), 1 - math.cos(a)
-        w_try = ctx.w + s * dw + k * ew
+        sd, kd = math.sin(a_d), 1 - math.cos(a_d)
+        return (ctx.w + s * dw + k * ew, ctx.y + s * dy + k * ey, ctx.z_l + sd * dzl + kd * ezl,
+                ctx.z_u + sd * dzu + kd * ezu, s)
+
+    def line_point(self, ctx, v1) -> tuple:
+        """The Newton step's point (w, y, z_l, z_u) at the largest step the fraction to the boundary allows."""
+        pr = self.prob
+        L, U = pr.L, pr.U
+        dw, dy, dzl, dzu = v1
+        t = _line_max(ctx.gap_l, -dw, L, ctx.tau, ctx.gap_u, U)
+        t_d = min(_ratio(ctx.z_l[L], -dzl[L], ctx.tau), _ratio(ctx.z_u[U], -dzu[U], ctx.tau))
+        return ctx.w + t * dw, ctx.y + t * dy, ctx.z_l + t_d * dzl, ctx.z_u + t_d * dzu, t
+
+    def search_arc(self, ctx, v1, v2) -> _Trial | None:
+        """The arc's end point (:meth:`arc_point`), if the filter accepts it (no backtracking on the arc: a
+        shorter arc is a shorter Newton step plus a smaller correction, which the line search already
+        covers)."""
+        w_try, y_try, z_l, z_u, s = self.arc_point(ctx, v1, v2)
         theta, phi, _, _ = self.measures(w_try, ctx.mu)
         kind = self.accept(ctx, theta, phi, s * ctx.slope, s)
-        if not kind:
+        return _Trial(w_try, y_try, z_l, z_u, theta, phi, kind) if kind else None
+
+    def free_step(self, ctx, newton, curve, reference: float) -> _Trial | None:
+        """The free mode's step: the full step on the line, and (arcsearch) the arc's end point, judged by the
+        optimality error of the barrier-free conditions there; the better one if its error is below
+        KAPPA_FREE times ``reference`` (the largest of the last FREE_MEMORY accepted), else None. Its
+        derivatives are kept for the next iteration."""
+        best, best_eval = None, None
+        for point in [self.line_point(ctx, newton)] + ([self.arc_point(ctx, newton, curve)] if curve else []):
+            w_try, y_try, z_l, z_u, _ = point
+            if not self.prob.inside(w_try):
+                continue
+            z_l, z_u = self.clip_multipliers(w_try, z_l, z_u, ctx.mu)
+            values = self.d.evaluate(self.full_x(w_try), self.p, y_try)
+            f, grad_f, g, jac_nz, _ = values
+            if not (np.isfinite(f) and np.all(np.isfinite(g)) and np.all(np.isfinite(grad_f))
+                    and np.all(np.isfinite(jac_nz))):
+                continue
+            pr = self.prob
+            c = pr.residual(g, w_try)
+            theta = float(np.abs(c).sum())
+            if theta > ctx.theta_max:
+                continue
+            jac = self.kkt.jacobian(jac_nz)
+            stationarity = np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)]) + \
+                np.concatenate([jac.T @ y_try, -y_try[pr.ineq]]) - z_l + z_u
+            gap_l, gap_u = pr.gaps(w_try)
+            err = self.optimality_error(stationarity, c, y_try, z_l, z_u, gap_l, gap_u, 0.0)
+            if best is None or err < best.error:
+                best = _Trial(w_try, y_try, z_l, z_u, theta, pr.barrier(f, w_try, ctx.mu), "free", err)
+                best_eval = values
+        if best is None or not best.error <= KAPPA_FREE * reference:
             return None
-        sd, kd = math.sin(a_d), 1 - math.cos(a_d)
-        return _Trial(w_try, ctx.y + s * dy + k * ey, ctx.z_l + sd * dzl + kd * ezl, ctx.z_u + sd * dzu + kd * ezu,
-                      theta, phi, kind)
+        self.cache = (best.w, best.y, best_eval)
+        return best
+
+    def optimality_error(self, stationarity, c, y, z_l, z_u, gap_l, gap_u, mu) -> float:
+        """IPOPT's scaled optimality error of the barrier problem of ``mu`` (0: of the problem itself):
+        stationarity and complementarity divided by the average multiplier where that exceeds SCALE_MAX."""
+        pr = self.prob
+        z_sum = z_l.sum() + z_u.sum()
+        s_d = max(SCALE_MAX, (np.abs(y).sum() + z_sum) / max(self.d.ng + pr.n_pairs, 1)) / SCALE_MAX
+        s_c = max(SCALE_MAX, z_sum / max(pr.n_pairs, 1)) / SCALE_MAX
+        comp = max(np.abs((gap_l * z_l)[pr.L] - mu).max(initial=0.0),
+                   np.abs((gap_u * z_u)[pr.U] - mu).max(initial=0.0)) / s_c
+        return max(np.abs(stationarity).max(initial=0.0) / s_d, np.abs(c).max(initial=0.0), comp)
+
+    def probe(self, affine, gap_l, gap_u, z_l, z_u, average, mu_min, mu_max) -> float:
+        """Mehrotra's probing (IPOPT's ``mu_oracle=probing``): mu = sigma times the average complementarity,
+        sigma = (average after the longest affine-scaling step to the boundary / average now)^3."""
+        pr = self.prob
+        L, U = pr.L, pr.U
+        if pr.n_pairs == 0:
+            return mu_min
+        dw, _, dzl, dzu = affine
+        t = _line_max(gap_l, -dw, L, 1.0, gap_u, U)
+        t_d = min(_ratio(z_l[L], -dzl[L], 1.0), _ratio(z_u[U], -dzu[U], 1.0))
+        after = ((gap_l[L] + t * dw[L]) @ (z_l[L] + t_d * dzl[L]) +
+                 (gap_u[U] - t * dw[U]) @ (z_u[U] + t_d * dzu[U])) / pr.n_pairs
+        sigma = min(1.0, max(after, 0.0) / max(average, EPS)) ** 3
+        return min(mu_max, max(mu_min, sigma * average))
 
     def search_line(self, ctx, v1, factor, condensed, expand, stationarity, c, r3, r4) -> _Trial | None:
         """IPOPT's backtracking line search on the Newton direction, with second-order corrections after a
@@ -744,6 +869,8 @@ class _Trial:
     theta: float
     phi: float
     kind: str
+    error: float = math.nan
+    """The optimality error there (free-mode steps only)."""
 
 
 def _better(a: _Trial, b: _Trial, nu: float) -> bool:
