@@ -89,12 +89,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import lapack
 from scipy.sparse.linalg import splu
+from threadpoolctl import ThreadpoolController
 
 from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER, NLPResult,
                                SolverOptions)
@@ -110,6 +112,10 @@ its multipliers (which keeps its point; a good guess without multipliers is push
 the exact path touches the zones that the nodes must clear by a margin)."""
 DENSE_MAX = 1200
 """Largest KKT matrix factorised densely (Bunch-Kaufman, exact inertia); larger ones by SuperLU."""
+BLAS_THREADS = 1
+"""BLAS threads during a solve: the KKT matrices are a few hundred rows, where OpenBLAS's threads buy little,
+and where other processes share the cores they cost much (a 392 x 392 ``dsytrf``: 21 ms with OpenBLAS's 2
+threads, 7.9 ms with 1, measured while two other processes ran)."""
 DELTA_FIRST, DELTA_MIN, DELTA_DECREASE, DELTA_GROW, DELTA_GROW_FIRST, DELTA_MAX = \
     1e-4, 1e-20, 1 / 3, 8.0, 100.0, 1e40
 """Hessian regularisation (IPOPT's first_hessian_perturbation, min, dec_fact, inc_fact, first_inc_fact, max)."""
@@ -362,7 +368,14 @@ class ArcSearchSolver:
                         np.concatenate([ubx[free], ubg[ineq]]), lbg)
         x = np.clip(np.asarray(x0, float).ravel(), lbx, ubx)
         x[fixed] = lbx[fixed]
-        return _Solve(self, prob, self._structure(free, eq), x, p, lam_x0, lam_g0).run()
+        with _blas().limit(limits=BLAS_THREADS, user_api="blas"):
+            return _Solve(self, prob, self._structure(free, eq), x, p, lam_x0, lam_g0).run()
+
+
+@lru_cache(maxsize=1)
+def _blas() -> ThreadpoolController:
+    """The process's BLAS libraries (found once: about 15 ms), whose threads a solve limits."""
+    return ThreadpoolController()
 
 
 class _Solve:
