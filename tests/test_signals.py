@@ -1,9 +1,11 @@
 """Interruptions: Ctrl-C (SIGINT) and SIGTERM stop the work, keep what is done, and exit 130."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -65,14 +67,31 @@ def test_ctrl_c_stops_one_ps_plan():
     assert proc.returncode == 130 and "Traceback" not in err, err
 
 
+class _Collect(threading.Thread):
+    """Reads a child's stream as it comes (the progress bar rewrites one line, so lines never end)."""
+
+    def __init__(self, stream):
+        super().__init__(daemon=True)
+        self.fd, self.text = stream.fileno(), ""
+        self.start()
+
+    def run(self) -> None:
+        while chunk := os.read(self.fd, 4096):
+            self.text += chunk.decode(errors="replace")
+
+
 def test_sigterm_saves_training_like_ctrl_c(tmp_path):
     pytest.importorskip("stable_baselines3")
     out = tmp_path / "a.zip"
-    proc = start("train", "--budget-steps", "200000", "--no-progress", "--out", str(out))
-    time.sleep(12.0)
+    proc = start("train", "--budget-steps", "200000", "--out", str(out))
+    err = _Collect(proc.stderr)
+    # the signal once the progress bar shows steps taken (a fixed 12 s was too short on a loaded machine,
+    # where starting took longer)
+    wait_for(lambda: max(map(int, re.findall(r"(\d+)/200000", err.text)), default=0) > 0, 180)
     proc.send_signal(signal.SIGTERM)
-    text, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and "Traceback" not in err, err
+    proc.wait(timeout=60)
+    err.join(timeout=10)
+    assert proc.returncode == 130 and "Traceback" not in err.text, err.text
     from nogo.rl.agent import read_info
     stage = read_info(out).stages[-1]
     assert stage.stopped == "interrupted" and 0 < stage.env_steps < 200000
