@@ -82,6 +82,7 @@ def test_a_solve_stopped_at_the_acceptable_level_is_continued():
     assert p.length / exact_length(s) - 1 < 1e-5
 
 
+@pytest.mark.slow  # 5-8 s: every phase runs to its 1 s clock
 def test_an_impossible_problem_is_a_failed_result():
     # a wall of two overlapping zones across the whole width of the bounds: no way through
     s = Scenario(start=(0.0, 500.0), goal=(0.0, -500.0),
