@@ -523,10 +523,7 @@ class _Solve:
             if not (np.isfinite(f) and np.all(np.isfinite(grad_f)) and np.all(np.isfinite(g))
                     and np.all(np.isfinite(jac_nz)) and np.all(np.isfinite(hess_nz))):
                 return self.result(w, y, z_l, z_u, "Evaluation_Error")
-            jac = kkt.jacobian(jac_nz)
-            c = pr.residual(g, w)
-            grad_w = np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)])
-            stationarity = grad_w + np.concatenate([jac.T @ y, -y[pr.ineq]]) - z_l + z_u
+            grad_w, stationarity, c = self.residuals(w, y, z_l, z_u, grad_f, g, jac_nz)
             gap_l, gap_u = pr.gaps(w)
 
             def error(mu_):
@@ -719,13 +716,10 @@ class _Solve:
                     and np.all(np.isfinite(jac_nz))):
                 continue
             pr = self.prob
-            c = pr.residual(g, w_try)
+            _, stationarity, c = self.residuals(w_try, y_try, z_l, z_u, grad_f, g, jac_nz)
             theta = float(np.abs(c).sum())
             if theta > ctx.theta_max:
                 continue
-            jac = self.kkt.jacobian(jac_nz)
-            stationarity = np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)]) + \
-                np.concatenate([jac.T @ y_try, -y_try[pr.ineq]]) - z_l + z_u
             gap_l, gap_u = pr.gaps(w_try)
             err = self.optimality_error(stationarity, c, y_try, z_l, z_u, gap_l, gap_u, 0.0)
             if best is None or err < best.error:
@@ -735,6 +729,14 @@ class _Solve:
             return None
         self.cache = (best.w, best.y, best_eval)
         return best
+
+    def residuals(self, w, y, z_l, z_u, grad_f, g, jac_nz) -> tuple:
+        """grad_w f, the stationarity residual grad f + J_c^T y - z_l + z_u, and c(w), from the derivatives
+        at w."""
+        pr = self.prob
+        grad_w = np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)])
+        jac = self.kkt.jacobian(jac_nz)
+        return grad_w, grad_w + np.concatenate([jac.T @ y, -y[pr.ineq]]) - z_l + z_u, pr.residual(g, w)
 
     def optimality_error(self, stationarity, c, y, z_l, z_u, gap_l, gap_u, mu) -> float:
         """IPOPT's scaled optimality error of the barrier problem of ``mu`` (0: of the problem itself):
