@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
+import time
 
 import numpy as np
 
@@ -57,7 +59,7 @@ def main() -> None:
         for name in names:
             planner = PSPlanner(solver=name, init=init)
             plan(s, planner=planner)  # builds the NLP and the solver's functions
-            results[name] = [plan(s.with_start(*p), planner=planner) for p in starts]
+            results[name] = _solve_all(s, planner, starts, f"{init} {name}")
         ref = results["ipopt"]
         apart = []
         for name in names:
@@ -83,6 +85,16 @@ def main() -> None:
                   f"{t_ratio:7.2f} {fewer:>8}   {', '.join(reasons)}")
         for name, start, gap in apart[:12]:  # solved, but not to IPOPT's t_f: another local optimum, or worse
             print(f"  {init} {name}: from {tuple(float(v) for v in start)} t_f {gap:+.2e} relative to IPOPT's")
+
+
+def _solve_all(s: Scenario, planner: PSPlanner, starts: np.ndarray, label: str) -> list:
+    """One plan per start, with a progress line on stderr every 100 starts (a whole grid takes an hour)."""
+    out, t0 = [], time.perf_counter()
+    for i, p in enumerate(starts, 1):
+        out.append(plan(s.with_start(*p), planner=planner))
+        if i % 100 == 0 or i == len(starts):
+            print(f"{label}: {i}/{len(starts)} in {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    return out
 
 
 if __name__ == "__main__":

@@ -146,26 +146,41 @@ def test_dependent_equalities(name):
     np.testing.assert_allclose(out.x, [0.5, 0.5], atol=1e-6)
 
 
-def test_inertia_from_bunch_kaufman():
-    """The inertia read from LAPACK's L D L^T (1 x 1 and 2 x 2 blocks) equals the eigenvalues' signs, on
-    random symmetric matrices, KKT-like ones with a zero block, and singular ones."""
-    from scipy.linalg import lapack
-
-    from nogo.solvers.arcsearch import _inertia
+def test_schur_factor_inertia_and_solve():
+    """The KKT factorisation through the primal Schur complement: its inertia test says yes exactly when K
+    has nw positive and ng negative eigenvalues (numpy's eigenvalues, an independent method), and its solve
+    matches a dense solve, on random KKT matrices of one structure (equality and inequality rows, so slacks),
+    definite and indefinite Hessians, small and large dc."""
+    from nogo.solvers.arcsearch import _Derivatives, _KKTStructure
     rng = np.random.default_rng(0)
-    for trial in range(300):
-        n = int(rng.integers(2, 40))
-        a = rng.normal(size=(n, n))
-        a = a + a.T
-        if trial % 3 == 0:
-            a[:n // 2, :n // 2] = 0.0
-        if trial % 5 == 0:
-            a[:, :2] = 0.0
-            a[:2, :] = 0.0
-        lu, piv, _ = lapack.dsytrf(a, lower=1)
-        ev = np.linalg.eigvalsh(a)
-        tol = 1e-9 * max(1.0, np.abs(ev).max())
-        assert _inertia(lu, piv) == (int((ev > tol).sum()), int((ev < -tol).sum()), int((np.abs(ev) <= tol).sum()))
+    n, m = 7, 5
+    x = ca.SX.sym("x", n)
+    a = rng.normal(size=(m, n)) * (rng.uniform(size=(m, n)) < 0.6)
+    nlp = {"x": x, "f": ca.sumsqr(ca.mtimes(rng.normal(size=(n, n)), x)) + ca.sum1(x ** 3),
+           "g": ca.mtimes(a, x) + ca.sin(x[0]) * x[1]}
+    d = _Derivatives(nlp)
+    eq = np.array([True, True, False, True, False])
+    kkt = _KKTStructure(d, np.arange(n), eq)
+    checked = {True: 0, False: 0}
+    for trial in range(200):
+        h = rng.normal(size=(n, n))
+        h = h + h.T + rng.uniform(-3, 6) * np.eye(n)
+        hess_nz = h[d.hess_rows, d.hess_cols]
+        jac_nz = rng.normal(size=d.jac_rows.size)
+        diag = rng.uniform(0, 2, kkt.nw)
+        dc = 10.0 ** rng.uniform(-8, 0)
+        k = kkt.matrix(hess_nz, jac_nz, diag, dc).toarray()
+        ev = np.linalg.eigvalsh(k)
+        right = bool((ev > 0).sum() == kkt.nw and (ev < 0).sum() == kkt.ng)
+        if np.abs(ev).min() < 1e-9 * np.abs(ev).max():
+            continue  # too close to singular to say
+        factor = kkt.factor(hess_nz, jac_nz, diag, dc)
+        assert factor.inertia_ok == right, trial
+        checked[right] += 1
+        if right:
+            rhs = rng.normal(size=kkt.n)
+            np.testing.assert_allclose(factor.solve(rhs), np.linalg.solve(k, rhs), rtol=1e-8, atol=1e-8)
+    assert min(checked.values()) > 20, checked  # both answers were tested
 
 
 @pytest.mark.parametrize("name", OURS)

@@ -36,12 +36,14 @@ between the two variants. Each iteration:
        [ J_c               -dc I    ] [ d_y ]     H the Hessian of f + y^T g (CasADi),
 
    factorised once per iteration and reused below. Inertia correction (IPOPT's rule for dw, dc): the matrix
-   must have as many positive eigenvalues as w has components and as many negative ones as there are rows;
-   up to ``DENSE_MAX`` unknowns the inertia comes from LAPACK's Bunch-Kaufman factorisation (``dsytrf``), on
-   larger matrices (SuperLU, no inertia) from the curvature test of Chiang & Zavala (2016),
-   d_w^T (H + Sigma + dw I) d_w >= 1e-10 |d_w|^2 (much weaker: on the PS problems the inertia-free test took
-   3 to 10 times the iterations). dc = 1e-4 mu^(1/4) always (see
-   :data:`nogo.solvers.base.JACOBIAN_REGULARIZATION`).
+   must have as many positive eigenvalues as w has components and as many negative ones as there are rows.
+   Since dc > 0, that holds exactly when the primal Schur complement H + Sigma + dw I + J_c^T J_c / dc is
+   positive definite (Sylvester's law of inertia), which its dense Cholesky factorisation decides; the same
+   factors solve the system (up to ``SCHUR_MAX`` unknowns in w; see :class:`_Factor`). Larger problems
+   use SuperLU on the whole matrix and the curvature test of Chiang & Zavala (2016),
+   d_w^T (H + Sigma + dw I) d_w >= 1e-10 |d_w|^2 in place of the inertia (weaker: on the PS problems it
+   ended 3 of 30 random starts from the straight guess at points up to 1.3e-5 above IPOPT's). dc = 1e-4
+   mu^(1/4) always (see :data:`nogo.solvers.base.JACOBIAN_REGULARIZATION`).
 3. **Second derivative of the central path**: along v(t) with F_mu(v(t)) = (1 - t) F_mu(v), v'(0) = d and
    F_mu'(v) e = -F_mu''(v)[d, d]: -d^2/dt^2 grad L(x + t d_x, y + t d_y) for stationarity, -d^2/dt^2 g(x + t d_x)
    for the rows (both from CasADi, zero for linear functions) and -2 d_w d_z (with its sign for the upper
@@ -110,12 +112,16 @@ PUSH, PUSH_WARM_MULTIPLIERS = 1e-2, 1e-9
 """How far the start is pushed inside its bounds (IPOPT's bound_push / bound_frac), and from a solution with
 its multipliers (which keeps its point; a good guess without multipliers is pushed like a cold start, since
 the exact path touches the zones that the nodes must clear by a margin)."""
-DENSE_MAX = 1200
-"""Largest KKT matrix factorised densely (Bunch-Kaufman, exact inertia); larger ones by SuperLU."""
+REFINEMENTS, REFINE_TOL = 2, 1e-12
+"""Iterative refinements of a Schur-complement solve at most, and the residual (relative to the right-hand
+side's largest entry) that ends them."""
+SCHUR_MAX = 1500
+"""Most primal unknowns (variables and slacks) for the dense Schur complement with its exact inertia test;
+more: SuperLU and the curvature test (see :class:`_Factor`)."""
 BLAS_THREADS = 1
 """BLAS threads during a solve: the KKT matrices are a few hundred rows, where OpenBLAS's threads buy little,
-and where other processes share the cores they cost much (a 392 x 392 ``dsytrf``: 21 ms with OpenBLAS's 2
-threads, 7.9 ms with 1, measured while two other processes ran)."""
+and where other processes share the cores they cost much (a 392 x 392 symmetric indefinite factorisation,
+``dsytrf``: 21 ms with OpenBLAS's 2 threads, 7.9 ms with 1, measured while two other processes ran)."""
 DELTA_FIRST, DELTA_MIN, DELTA_DECREASE, DELTA_GROW, DELTA_GROW_FIRST, DELTA_MAX = \
     1e-4, 1e-20, 1 / 3, 8.0, 100.0, 1e40
 """Hessian regularisation (IPOPT's first_hessian_perturbation, min, dec_fact, inc_fact, first_inc_fact, max)."""
@@ -219,6 +225,18 @@ class _KKTStructure:
         touched = np.zeros(d.ng, dtype=bool)
         touched[self.jac_rows] = True
         self.constant_rows = eq & ~touched
+        self.w_flat, self.diag_flat = hr * nw + hc, np.arange(nw) * (nw + 1)
+        # J's nonzeros (the Jacobian's, then the slacks' -1), and the pairs of them in one row
+        e_row = np.concatenate([jr - nw, ineq])
+        e_col = np.concatenate([jc, n_free + np.arange(n_slack)])
+        self.j_flat = e_row * nw + e_col
+        order = np.argsort(e_row, kind="stable")
+        starts = np.searchsorted(e_row[order], np.arange(d.ng + 1))
+        pairs = [np.stack(np.meshgrid(order[a:b], order[a:b], indexing="ij")).reshape(2, -1)
+                 for a, b in zip(starts[:-1], starts[1:]) if b > a]
+        self.pair_a, self.pair_b = np.concatenate(pairs, axis=1) if pairs else np.zeros((2, 0), dtype=np.int64)
+        self.pair_row = e_row[self.pair_a]
+        self.pair_flat = e_col[self.pair_a] * nw + e_col[self.pair_b]
 
     def matrix(self, hess_nz, jac_nz, diag, delta_c) -> sp.csc_matrix:
         """The condensed KKT matrix (both triangles)."""
@@ -228,67 +246,83 @@ class _KKTStructure:
         data = np.bincount(self.slot, weights=values, minlength=self.nnz)
         return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
 
+    def dense_blocks(self, hess_nz, jac_nz, diag, delta_c) -> tuple:
+        """W = H + diag (nw x nw), J (ng x nw) and D = dc + unit rows (ng), dense: the blocks of
+        :meth:`matrix`'s K = [[W, J^T], [J, -D]]; and the Schur complement W + J^T D^-1 J, summed over the
+        pairs of nonzeros that share a row of J."""
+        nw = self.nw
+        w = np.zeros(nw * nw)
+        w[self.w_flat] = hess_nz[self.h_keep]
+        w[self.diag_flat] += diag
+        values = np.concatenate([jac_nz[self.j_keep], -np.ones(self.n_slack)])
+        j = np.zeros(self.ng * nw)
+        j[self.j_flat] = values
+        d = delta_c + self.constant_rows
+        schur = w + np.bincount(self.pair_flat, weights=values[self.pair_a] * values[self.pair_b] / d[self.pair_row],
+                                minlength=nw * nw)
+        return w.reshape(nw, nw), j.reshape(self.ng, nw), d, schur.reshape(nw, nw)
+
+    def factor(self, hess_nz, jac_nz, diag, delta_c) -> _Factor:
+        """The factorisation of :meth:`matrix`'s K."""
+        return _Factor(self, hess_nz, jac_nz, diag, delta_c)
+
     def curvature(self, hess_nz, dw) -> float:
         """dw^T H dw over the free variables, from the Hessian's nonzeros (slacks have no curvature)."""
         return float((hess_nz[self.h_keep] * dw[self.h_rows] * dw[self.h_cols]).sum())
 
-    def jacobian(self, jac_nz) -> sp.csr_matrix:
-        """The constraint Jacobian's columns of the free variables."""
-        return sp.csr_matrix((jac_nz[self.j_keep], (self.jac_rows, self.j_cols)), shape=(self.ng, self.n_free))
+    def jacobian_transpose_times(self, jac_nz, y) -> np.ndarray:
+        """J^T y over the free variables, from the Jacobian's nonzeros (no matrix is built)."""
+        return np.bincount(self.j_cols, weights=jac_nz[self.j_keep] * y[self.jac_rows], minlength=self.n_free)
 
 
 class _Factor:
-    """One factorisation of a KKT matrix: ``solve(rhs)``, and its inertia (positive, negative, zero) where
-    known (dense Bunch-Kaufman), else None."""
+    """One factorisation of a KKT matrix K = [[W, J^T], [J, -D]] (W = H + Sigma + dw I, D = diag(dc + unit
+    rows) > 0): ``solve(rhs)``, and ``inertia_ok``, whether K has nw positive and ng negative eigenvalues
+    (None: not known, the caller tests the curvature instead).
 
-    def __init__(self, kkt: sp.csc_matrix):
-        self.inertia = None
+    Up to ``SCHUR_MAX`` columns of W, the primal Schur complement S = W + J^T D^-1 J (dense, Cholesky): since
+    -D is negative definite, K is congruent to diag(S, -D) (Sylvester's law of inertia), so K's inertia is
+    right exactly when S is positive definite, which its Cholesky factorisation decides; and K x = r solves as
+    S x_w = r_w + J^T D^-1 r_c, x_c = D^-1 (J x_w - r_c), refined twice against K (J^T J / dc is large when dc
+    is small: alone, the solve's residual reached 1e-3 relative on PS matrices; after two refinements at most
+    3e-9, median 2e-12; a refinement stops once the residual is REFINE_TOL of the right-hand side). Larger:
+    SuperLU on K, no inertia."""
+
+    def __init__(self, structure: _KKTStructure, hess_nz, jac_nz, diag, delta_c):
+        self.nw = structure.nw
         self.ok = True
-        if kkt.shape[0] <= DENSE_MAX:
-            dense = kkt.toarray()
-            lu, piv, info = lapack.dsytrf(dense, lower=1, lwork=64 * dense.shape[0])
-            self._lu, self._piv = lu, piv
-            self.inertia = _inertia(lu, piv)
-            self.ok = info == 0 and self.inertia[2] == 0
+        if structure.nw <= SCHUR_MAX:
+            self._w, self._j, self._d, schur = structure.dense_blocks(hess_nz, jac_nz, diag, delta_c)
+            self._c, info = lapack.dpotrf(schur, lower=1, clean=0)
+            self.inertia_ok = self.ok = info == 0
             self._dense = True
         else:
-            self._dense = False
+            self._dense, self.inertia_ok = False, None
             try:
-                self._splu = splu(kkt)
+                self._splu = splu(structure.matrix(hess_nz, jac_nz, diag, delta_c))
             except RuntimeError:  # exactly singular
                 self.ok = False
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        if self._dense:
-            sol, _ = lapack.dsytrs(self._lu, self._piv, rhs, lower=1)
-            return sol
-        return self._splu.solve(rhs)
+        if not self._dense:
+            return self._splu.solve(rhs)
+        sol = self._schur_solve(rhs)
+        scale = REFINE_TOL * max(np.abs(rhs).max(initial=0.0), 1e-300)
+        for _ in range(REFINEMENTS):
+            residual = rhs - self._times(sol)
+            if np.abs(residual).max(initial=0.0) <= scale:
+                break
+            sol = sol + self._schur_solve(residual)
+        return sol
 
+    def _schur_solve(self, rhs):
+        r_w, r_c = rhs[:self.nw], rhs[self.nw:]
+        x_w, _ = lapack.dpotrs(self._c, r_w + self._j.T @ (r_c / self._d), lower=1)
+        return np.concatenate([x_w, (self._j @ x_w - r_c) / self._d])
 
-def _inertia(lu: np.ndarray, piv: np.ndarray) -> tuple[int, int, int]:
-    """(positive, negative, zero) eigenvalues of D in LAPACK's L D L^T (lower, Bunch-Kaufman), by Sylvester's
-    law the KKT matrix's inertia. A 2 x 2 block sits in rows k, k + 1 where piv[k] = piv[k + 1] < 0: in a run
-    of negative pivots, the rows at even offsets start blocks. Only exact zeros count as zero."""
-    n = lu.shape[0]
-    diag = np.diag(lu)
-    sub = np.append(np.diag(lu, -1), 0.0)
-    rows = np.arange(n)
-    negative = piv < 0
-    run_start = negative & ~np.concatenate([[False], negative[:-1]])
-    offset = rows - np.maximum.accumulate(np.where(run_start, rows, 0))
-    first = negative & (offset % 2 == 0) & (rows + 1 < n)
-    second = np.concatenate([[False], first[:-1]])
-    single = ~(first | second)
-    d1 = diag[single]
-    a, b, c = diag[first], sub[first], diag[np.flatnonzero(first) + 1]
-    det = a * c - b * b
-    both_pos = (det > 0) & (a + c > 0)
-    both_neg = (det > 0) & (a + c <= 0)
-    split = det < 0
-    singular = det == 0  # one zero eigenvalue, the other of the sign of the trace
-    pos = int((d1 > 0).sum() + 2 * both_pos.sum() + split.sum() + (singular & (a + c > 0)).sum())
-    neg = int((d1 < 0).sum() + 2 * both_neg.sum() + split.sum() + (singular & (a + c <= 0)).sum())
-    return pos, neg, int((d1 == 0).sum() + singular.sum())
+    def _times(self, x):
+        x_w, x_c = x[:self.nw], x[self.nw:]
+        return np.concatenate([self._w @ x_w + self._j.T @ x_c, self._j @ x_w - self._d * x_c])
 
 
 @dataclass
@@ -426,10 +460,9 @@ class _Solve:
         MULTIPLIER_INIT_MAX or the system is singular."""
         pr, kkt, d = self.prob, self.kkt, self.d
         _, grad_f, _, jac_nz, _ = d.evaluate(self.full_x(w), self.p, np.zeros(d.ng))
-        matrix = kkt.matrix(np.zeros(d.hess_rows.size), jac_nz, np.ones(pr.nw), JACOBIAN_REGULARIZATION)
         rhs = np.concatenate([-(np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)]) - z_l + z_u),
                               np.zeros(d.ng)])
-        factor = _Factor(matrix)
+        factor = kkt.factor(np.zeros(d.hess_rows.size), jac_nz, np.ones(pr.nw), JACOBIAN_REGULARIZATION)
         if not factor.ok:
             return np.zeros(d.ng)
         y = factor.solve(rhs)[pr.nw:]
@@ -456,10 +489,10 @@ class _Solve:
         kkt, pr = self.kkt, self.prob
         delta_w, delta_c = 0.0, JACOBIAN_REGULARIZATION * mu ** JACOBIAN_REGULARIZATION_POWER
         while True:
-            factor = _Factor(kkt.matrix(hess_nz, jac_nz, sigma + delta_w, delta_c))
+            factor = kkt.factor(hess_nz, jac_nz, sigma + delta_w, delta_c)
             sol = None
-            if factor.inertia is not None:
-                good = factor.inertia == (pr.nw, kkt.ng, 0)
+            if factor.inertia_ok is not None:
+                good = factor.inertia_ok
                 if good:
                     sol = factor.solve(rhs)
             else:
@@ -735,8 +768,8 @@ class _Solve:
         at w."""
         pr = self.prob
         grad_w = np.concatenate([grad_f[pr.free], np.zeros(pr.ineq.size)])
-        jac = self.kkt.jacobian(jac_nz)
-        return grad_w, grad_w + np.concatenate([jac.T @ y, -y[pr.ineq]]) - z_l + z_u, pr.residual(g, w)
+        jt_y = self.kkt.jacobian_transpose_times(jac_nz, y)
+        return grad_w, grad_w + np.concatenate([jt_y, -y[pr.ineq]]) - z_l + z_u, pr.residual(g, w)
 
     def optimality_error(self, stationarity, c, y, z_l, z_u, gap_l, gap_u, mu) -> float:
         """IPOPT's scaled optimality error of the barrier problem of ``mu`` (0: of the problem itself):
@@ -824,10 +857,10 @@ class _Solve:
             c = pr.residual(g, w)
             gap_l, gap_u = pr.gaps(w)
             sigma = pr.sigma(z_l, z_u, gap_l, gap_u)
-            grad = -np.concatenate([(kkt.jacobian(jac_nz).T @ c), -c[pr.ineq]])
+            grad = -np.concatenate([kkt.jacobian_transpose_times(jac_nz, c), -c[pr.ineq]])
             improved = False
             while rho < 1e20:
-                factor = _Factor(kkt.matrix(zero_hess, jac_nz, rho * (1.0 + sigma), 1.0))
+                factor = kkt.factor(zero_hess, jac_nz, rho * (1.0 + sigma), 1.0)
                 if not factor.ok:
                     rho *= 10
                     continue
