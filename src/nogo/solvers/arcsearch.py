@@ -152,6 +152,26 @@ MULTIPLIER_INIT_MAX = 1e3
 EPS = np.finfo(float).eps
 
 
+class _Buffered:
+    """A CasADi function of dense vectors evaluated through its buffer (``Function.buffer``): no conversion
+    to and from CasADi's matrices, which cost 0.8 ms a call on the PS problem against 0.03 ms for the
+    evaluation itself. Returns a fresh copy of the single output."""
+
+    def __init__(self, fn: ca.Function):
+        self._args = [np.zeros(fn.size1_in(i) * fn.size2_in(i)) for i in range(fn.n_in())]
+        self._out = np.zeros(fn.size1_out(0) * fn.size2_out(0))
+        self._buffer, self._eval = fn.buffer()
+        for i, arg in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(arg))
+        self._buffer.set_res(0, memoryview(self._out))
+
+    def __call__(self, *args) -> np.ndarray:
+        for slot, value in zip(self._args, args):
+            slot[:] = np.asarray(value, dtype=float).ravel()
+        self._eval()
+        return self._out.copy()
+
+
 class _Derivatives:
     """CasADi functions of one NLP: values, first and second derivatives, and the second directional
     derivatives along a direction that the second-order system needs."""
@@ -166,9 +186,9 @@ class _Derivatives:
         self.nx, self.ng = nx, ng
         self.jac_rows, self.jac_cols = (np.asarray(v, dtype=np.int64) for v in jac.sparsity().get_triplet())
         self.hess_rows, self.hess_cols = (np.asarray(v, dtype=np.int64) for v in hess.sparsity().get_triplet())
-        self.values = ca.Function("values", [x, p], [ca.vertcat(f, g)])
-        self.first = ca.Function("first", [x, p, lam], [ca.vertcat(f, grad_f, g, ca.vertcat(*jac.nonzeros()),
-                                                                    ca.vertcat(*hess.nonzeros()))])
+        self.values = _Buffered(ca.Function("values", [x, p], [ca.vertcat(f, g)]))
+        self.first = _Buffered(ca.Function("first", [x, p, lam], [ca.vertcat(
+            f, grad_f, g, ca.vertcat(*jac.nonzeros()), ca.vertcat(*hess.nonzeros()))]))
         # d^2/dt^2 of grad L(x + t dx, lam + t dlam) and of g(x + t dx), at t = 0
         t, dx, dlam = ca.SX.sym("t"), ca.SX.sym("dx", nx), ca.SX.sym("dlam", ng)
         grad_lag = ca.Function("grad_lag", [x, p, lam], [grad_f + ca.mtimes(jac.T, lam)])
@@ -176,18 +196,18 @@ class _Derivatives:
         g_moved = ca.substitute(g, x, x + t * dx)
         d2_lag = ca.substitute(ca.jacobian(ca.jacobian(moved, t), t), t, 0)
         d2_g = ca.substitute(ca.jacobian(ca.jacobian(g_moved, t), t), t, 0)
-        self.second = ca.Function("second", [x, p, lam, dx, dlam], [ca.vertcat(d2_lag, d2_g)])
+        self.second = _Buffered(ca.Function("second", [x, p, lam, dx, dlam], [ca.vertcat(d2_lag, d2_g)]))
 
     def evaluate(self, x, p, lam):
         """f, grad f, g, the Jacobian's and the Lagrangian Hessian's nonzeros."""
-        out = self.first(x, p, lam).full().ravel()
+        out = self.first(x, p, lam)
         nx, ng, nj = self.nx, self.ng, len(self.jac_rows)
         return out[0], out[1:1 + nx], out[1 + nx:1 + nx + ng], out[1 + nx + ng:1 + nx + ng + nj], \
             out[1 + nx + ng + nj:]
 
     def value(self, x, p):
         """f and g."""
-        out = self.values(x, p).full().ravel()
+        out = self.values(x, p)
         return out[0], out[1:]
 
 
@@ -631,7 +651,7 @@ class _Solve:
                     return newton, None, ctx
                 dx_full = np.zeros(d.nx)
                 dx_full[pr.free] = dw[:pr.n_free]
-                second = d.second(xf, self.p, y, dx_full, newton[1]).full().ravel()
+                second = d.second(xf, self.p, y, dx_full, newton[1])
                 q3 = np.where(pr.has_l, -2 * dw * newton[2], 0.0)
                 q4 = np.where(pr.has_u, 2 * dw * newton[3], 0.0)
                 r1 = -np.concatenate([second[:d.nx][pr.free], np.zeros(pr.ineq.size)])
