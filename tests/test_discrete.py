@@ -213,3 +213,20 @@ def test_optimised_turns_close_a_bound_that_pursuit_misses():
     assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 12
     assert judge_path(s, p.points, stop_at_goal=True).success and len(p.points) == 13
     assert plan(s, "vehicle", max_work=1, tries=0).details["steps"] == 13  # without it: pursuit's path
+
+
+def test_the_turn_optimisations_gradients_match_finite_differences():
+    """The exact gradients SLSQP gets (the miss and every constraint: zones, bounds) against central
+    differences, at random turn sequences near two zones."""
+    from nogo.planners.discrete import _TurnProblem
+    s = Scenario(start=(300.0, 250.0), zones=(Zone((0.0, 0.0), 240.0), Zone((-300.0, 150.0), 80.0)))
+    problem = _TurnProblem(s)
+    rng = np.random.default_rng(1)
+    h = 1e-6
+    for _ in range(5):
+        d = rng.uniform(-s.max_turn, s.max_turn, 14)
+        eye = np.eye(d.size) * h
+        miss = np.array([(problem.miss(d + e) - problem.miss(d - e)) / (2 * h) for e in eye])
+        np.testing.assert_allclose(problem.miss_gradient(d), miss, rtol=1e-5, atol=1e-5)
+        clear = np.column_stack([(problem.clear(d + e) - problem.clear(d - e)) / (2 * h) for e in eye])
+        np.testing.assert_allclose(problem.clear_jacobian(d), clear, rtol=1e-5, atol=1e-4)

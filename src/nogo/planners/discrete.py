@@ -73,7 +73,7 @@ class VehicleConfig:
     max_work: int = 300_000
     """Most boxes the search for fewer steps may examine from one start, all its rounds together; the
     infeasibility proof is bounded by ``max_depth`` and ``max_nodes`` alone."""
-    tries: int = 6
+    tries: int = 8
     """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for a path
     one step above its lower bound, before the search over boxes; 0: none."""
     classes_only: bool = False
@@ -367,51 +367,90 @@ def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower
 def optimise_turns(scenario: Scenario, actions: np.ndarray, target: int, tries: int) -> Plan | None:
     """A judged path of at most ``target`` steps, found by SLSQP over the turns (in [-max_turn, max_turn]):
     minimise the last segment's closest approach to the goal, every segment kept clear of every zone (its
-    closest approach to the centre at least the radius) and every point inside the bounds. Starts from the
-    first ``target`` turns of ``actions``, then from seeded perturbations of them. Only finds; proves nothing."""
+    closest approach to the centre at least the radius) and every point inside the bounds, with the exact
+    gradients of :class:`_TurnProblem`. Starts from the first ``target`` turns of ``actions``, then from
+    seeded perturbations of them. Only finds; proves nothing."""
     from scipy.optimize import minimize  # heavy (0.5 s): only when a path is one step from its bound
 
     if target < 1 or tries < 1:
         return None
-    a_max, length = scenario.max_turn, scenario.step_length
-    start, phi0 = np.asarray(scenario.start, dtype=float), initial_heading(scenario, scenario.start)
-    goal = np.asarray(scenario.goal, dtype=float)
-    centers = np.array([z.center for z in scenario.zones])
-    radii = np.array([z.radius for z in scenario.zones]) + 10 * ZONE_TOLERANCE
-    (x0, x1), (y0, y1) = scenario.bounds
-
-    def points(d):
-        phi = phi0 + np.cumsum(d)
-        steps = length * np.column_stack([np.cos(phi), np.sin(phi)])
-        return start + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
-
-    def closest(a, b, c):  # closest approach of segments a -> b to points c: (n_seg, n_c)
-        ab = b - a
-        t = np.clip(((c[None] - a[:, None]) * ab[:, None]).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300)[:, None],
-                    0.0, 1.0)
-        return np.linalg.norm(a[:, None] + t[..., None] * ab[:, None] - c[None], axis=-1)
-
-    def miss(d):
-        p = points(d)
-        return float(closest(p[-2:-1], p[-1:], goal[None])[0, 0])
-
-    def clear(d):
-        p = points(d)
-        zone = (closest(p[:-1], p[1:], centers) - radii).ravel()
-        return np.concatenate([zone, p[1:, 0] - x0, x1 - p[1:, 0], p[1:, 1] - y0, y1 - p[1:, 1]])
-
+    a_max = scenario.max_turn
+    problem = _TurnProblem(scenario)
     first = np.zeros(target)
     first[:min(target, len(actions))] = np.asarray(actions, dtype=float)[:target]
     rng = np.random.default_rng(0)
     for k in range(tries):
         guess = first if k == 0 else np.clip(first + rng.normal(0.0, 0.1 * a_max * k, target), -a_max, a_max)
-        res = minimize(miss, guess, method="SLSQP", bounds=[(-a_max, a_max)] * target,
-                       constraints=[{"type": "ineq", "fun": clear}], options={"maxiter": 200, "ftol": 1e-10})
+        res = minimize(problem.miss, guess, jac=problem.miss_gradient, method="SLSQP",
+                       bounds=[(-a_max, a_max)] * target,
+                       constraints=[{"type": "ineq", "fun": problem.clear, "jac": problem.clear_jacobian}],
+                       options={"maxiter": 200, "ftol": 1e-10})
         turns = np.clip(res.x, -a_max, a_max)
         found = _path(scenario, *_mid_path(scenario, turns))
         if found is not None:
             return found
     return None
+
+
+class _TurnProblem:
+    """The functions :func:`optimise_turns` hands SLSQP, with their exact gradients. Points p_k = p_0 + L sum_{i
+    <= k} e(phi_i), phi_i = phi_0 + sum_{j <= i} d_j, so dp_k / dd_j = L (C_k - C_{j-1}) for j <= k (else 0),
+    C_k = sum_{i <= k} e'(phi_i), e' = (-sin, cos); the closest approach of a segment a -> b to a point c, at
+    the clipped parameter t, moves by ((1 - t) da + t db) . n, n the unit vector from c to the closest point
+    (the envelope theorem, also where t is clipped)."""
+
+    def __init__(self, scenario: Scenario):
+        self.length = scenario.step_length
+        self.start = np.asarray(scenario.start, dtype=float)
+        self.phi0 = initial_heading(scenario, scenario.start)
+        self.goal = np.asarray(scenario.goal, dtype=float)
+        self.centers = np.array([z.center for z in scenario.zones], dtype=float).reshape(-1, 2)
+        self.radii = np.array([z.radius for z in scenario.zones]) + 10 * ZONE_TOLERANCE
+        (self.x0, self.x1), (self.y0, self.y1) = scenario.bounds
+
+    def points(self, d):
+        """Points (n + 1, 2) and their derivatives (n + 1, 2, n) with respect to the turns."""
+        phi = self.phi0 + np.cumsum(d)
+        e = np.column_stack([np.cos(phi), np.sin(phi)])
+        pts = self.start + np.vstack([np.zeros(2), self.length * np.cumsum(e, axis=0)])
+        c = np.vstack([np.zeros(2), np.cumsum(np.column_stack([-e[:, 1], e[:, 0]]), axis=0)])  # C_0 = 0
+        n = len(d)
+        k, j = np.arange(n + 1)[:, None], np.arange(n)[None, :]
+        jac = self.length * (c[:, None, :] - c[None, :n, :]).transpose(0, 2, 1)  # [k, :, j] = L (C_k - C_j)
+        return pts, np.where((j < k)[:, None, :], jac, 0.0)
+
+    @staticmethod
+    def _closest(a, b, c):
+        """Closest approach of segments a -> b (m, 2) to points c (q, 2): distances (m, q), the clipped
+        parameters and the unit vectors from c to the closest points (m, q, 2)."""
+        ab = b - a
+        t = np.clip(((c[None] - a[:, None]) * ab[:, None]).sum(-1) / (ab * ab).sum(-1)[:, None], 0.0, 1.0)
+        gap = a[:, None] + t[..., None] * ab[:, None] - c[None]
+        dist = np.linalg.norm(gap, axis=-1)
+        return dist, t, gap / np.maximum(dist, 1e-300)[..., None]
+
+    def miss(self, d):
+        pts, _ = self.points(d)
+        return float(self._closest(pts[-2:-1], pts[-1:], self.goal[None])[0][0, 0])
+
+    def miss_gradient(self, d):
+        pts, jac = self.points(d)
+        _, t, unit = self._closest(pts[-2:-1], pts[-1:], self.goal[None])
+        t, unit = t[0, 0], unit[0, 0]
+        return unit @ ((1 - t) * jac[-2] + t * jac[-1])
+
+    def clear(self, d):
+        pts, _ = self.points(d)
+        zone = (self._closest(pts[:-1], pts[1:], self.centers)[0] - self.radii).ravel()
+        return np.concatenate([zone, pts[1:, 0] - self.x0, self.x1 - pts[1:, 0], pts[1:, 1] - self.y0,
+                               self.y1 - pts[1:, 1]])
+
+    def clear_jacobian(self, d):
+        pts, jac = self.points(d)
+        _, t, unit = self._closest(pts[:-1], pts[1:], self.centers)  # (m, q), (m, q, 2)
+        along = (1 - t)[..., None, None] * jac[:-1, None] + t[..., None, None] * jac[1:, None]  # (m, q, 2, n)
+        zone = np.einsum("mqx,mqxn->mqn", unit, along).reshape(-1, len(d))
+        return np.vstack([zone, jac[1:, 0], -jac[1:, 0], jac[1:, 1], -jac[1:, 1]])
 
 
 def _steps_needed(scenario: Scenario, boxes: _Boxes) -> np.ndarray:

@@ -155,7 +155,8 @@ EPS = np.finfo(float).eps
 class _Buffered:
     """A CasADi function of dense vectors evaluated through its buffer (``Function.buffer``): no conversion
     to and from CasADi's matrices, which cost 0.8 ms a call on the PS problem against 0.03 ms for the
-    evaluation itself. Returns a fresh copy of the single output."""
+    evaluation itself. Returns a fresh copy of the single output; one evaluation at a time (the buffer is the
+    object's own)."""
 
     def __init__(self, fn: ca.Function):
         self._args = [np.zeros(fn.size1_in(i) * fn.size2_in(i)) for i in range(fn.n_in())]
