@@ -113,6 +113,22 @@ def test_solver_is_a_checked_option():
         PSConfig(solver="newton")
 
 
+def test_a_failed_warm_solve_is_retried_cold():
+    """Turn-limited, from (-160, -460) headed at the goal (a 72-unit straight path): from the exact guess the
+    warm solve stalls infeasible (Restoration_Failed); the cold rerun from the same point solves it, to
+    IPOPT's t_f, the straight-line time |start - goal| / speed."""
+    from nogo.planners import plan
+    from nogo.planners.ps.planner import PSPlanner
+    from nogo.scenario import Scenario
+    s = Scenario().with_start(-160.0, -460.0)
+    ref = plan(s, planner=PSPlanner(solver="ipopt", init="exact", vehicle="turn-limited"))
+    assert ref.travel_time == pytest.approx(math.dist(s.start, s.goal) / s.speed, rel=1e-8)
+    for name in OURS:
+        ours = plan(s, planner=PSPlanner(solver=name, init="exact", vehicle="turn-limited"))
+        assert ours.success, (name, ours.reason)
+        assert ours.travel_time == pytest.approx(ref.travel_time, rel=1e-6), name
+
+
 @pytest.mark.parametrize("start, init", [((400, 400), "exact"),
                                          pytest.param((500, -250), "exact", marks=pytest.mark.slow),  # 2.5 s
                                          ((0, 250), "exact"), ((-500, -250), "straight"),

@@ -78,6 +78,13 @@ mu_init / distance, or the given ones where larger, from a solution's multiplier
 row whose variables are all fixed (|V|^2 = 1 at a pinned start velocity) gets a unit diagonal in place of its
 empty Jacobian row.
 
+A solve from a good guess (``SolverOptions.warm`` or ``warm_multipliers``) that fails is run once more from
+the same point as from a poor one (the adaptive barrier, least-squares multipliers), with the iterations and
+time it has left; the result counts both runs' iterations. (Turn-limited PS problems from starts just outside
+the goal's neighbourhood, whose exact path is a short straight line: from mu = 1e-5 and unit bound
+multipliers the second Newton step left theta at 2e-3, where the line search and the restoration stalled; from
+the adaptive barrier they solve in 3 iterations.)
+
 Convergence: the scaled optimality error (IPOPT's: stationarity and complementarity divided by the average
 multiplier when that exceeds 100) at most ``tol``, or at most 1000 tol for 15 iterations in a row
 (``Solved_To_Acceptable_Level``). Failures return their status: ``Maximum_Iterations_Exceeded``,
@@ -90,7 +97,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -423,8 +430,18 @@ class ArcSearchSolver:
                         np.concatenate([ubx[free], ubg[ineq]]), lbg)
         x = np.clip(np.asarray(x0, float).ravel(), lbx, ubx)
         x[fixed] = lbx[fixed]
+        kkt, opt, t0 = self._structure(free, eq), self.options, time.perf_counter()
         with _blas().limit(limits=BLAS_THREADS, user_api="blas"):
-            return _Solve(self, prob, self._structure(free, eq), x, p, lam_x0, lam_g0).run()
+            first = _Solve(self, prob, kkt, x, p, lam_x0, lam_g0, opt).run()
+            left = opt.max_seconds - (time.perf_counter() - t0)
+            if first.converged or not (opt.warm or opt.warm_multipliers) or left <= 0 or \
+                    first.iterations >= opt.max_iter:
+                return first
+            # a good guess that failed: once more from the same point as from a poor one
+            cold = replace(opt, warm=False, warm_multipliers=False, max_iter=opt.max_iter - first.iterations,
+                           max_seconds=left)
+            second = _Solve(self, prob, kkt, x, p, None, None, cold).run()
+        return replace(second if second.converged else first, iterations=first.iterations + second.iterations)
 
 
 @lru_cache(maxsize=1)
@@ -436,8 +453,9 @@ def _blas() -> ThreadpoolController:
 class _Solve:
     """The state of one solve (the iterate, the barrier parameter, the filter) and its steps."""
 
-    def __init__(self, solver: ArcSearchSolver, prob: _Problem, kkt: _KKTStructure, x, p, lam_x0, lam_g0):
-        self.d, self.opt, self.arc = solver.d, solver.options, solver.arc
+    def __init__(self, solver: ArcSearchSolver, prob: _Problem, kkt: _KKTStructure, x, p, lam_x0, lam_g0,
+                 options: SolverOptions):
+        self.d, self.opt, self.arc = solver.d, options, solver.arc
         self.prob, self.kkt, self.x, self.p = prob, kkt, x, p
         self.lam_x0, self.lam_g0 = lam_x0, lam_g0
         self.t_start = time.perf_counter()
