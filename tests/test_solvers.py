@@ -113,6 +113,23 @@ def test_solver_is_a_checked_option():
         PSConfig(solver="newton")
 
 
+def test_buffered_calls_match_casadis_own():
+    """The buffered evaluation (CasADi's low-overhead interface) and its fallback (the ordinary call) give
+    CasADi's own values, and a second call does not change what the first returned."""
+    from nogo.solvers.arcsearch import _Buffered
+    x, p = ca.SX.sym("x", 3), ca.SX.sym("p", 2)
+    fn = ca.Function("f", [x, p], [ca.vertcat(ca.sin(x) * p[0], ca.sumsqr(x) + p[1])])
+    buffered = _Buffered(fn)
+    a = buffered(np.array([0.1, 0.2, 0.3]), np.array([2.0, 1.0]))
+    expected = fn([0.1, 0.2, 0.3], [2.0, 1.0]).full().ravel()
+    np.testing.assert_array_equal(a, expected)
+    b = buffered(np.array([1.0, 2.0, 3.0]), np.array([0.5, 0.0]))
+    np.testing.assert_array_equal(a, expected)  # a copy, not the buffer
+    np.testing.assert_array_equal(b, fn([1.0, 2.0, 3.0], [0.5, 0.0]).full().ravel())
+    buffered._eval = None  # a CasADi without ``Function.buffer``
+    np.testing.assert_array_equal(buffered(np.array([1.0, 2.0, 3.0]), np.array([0.5, 0.0])), b)
+
+
 def test_a_failed_warm_solve_is_retried_cold():
     """Turn-limited, from (-160, -460) headed at the goal (a 72-unit straight path): from the exact guess the
     warm solve stalls infeasible (Restoration_Failed); the cold rerun from the same point solves it, to

@@ -166,14 +166,19 @@ class _Buffered:
     object's own)."""
 
     def __init__(self, fn: ca.Function):
+        self._fn = fn
         self._args = [np.zeros(fn.size1_in(i) * fn.size2_in(i)) for i in range(fn.n_in())]
         self._out = np.zeros(fn.size1_out(0) * fn.size2_out(0))
-        self._buffer, self._eval = fn.buffer()
-        for i, arg in enumerate(self._args):
-            self._buffer.set_arg(i, memoryview(arg))
-        self._buffer.set_res(0, memoryview(self._out))
+        self._eval = None
+        if hasattr(fn, "buffer"):  # CasADi's low-overhead interface; else the ordinary call
+            self._buffer, self._eval = fn.buffer()
+            for i, arg in enumerate(self._args):
+                self._buffer.set_arg(i, memoryview(arg))
+            self._buffer.set_res(0, memoryview(self._out))
 
     def __call__(self, *args) -> np.ndarray:
+        if self._eval is None:
+            return self._fn(*args).full().ravel()
         for slot, value in zip(self._args, args):
             slot[:] = np.asarray(value, dtype=float).ravel()
         self._eval()
