@@ -49,8 +49,8 @@ between the two variants. Each iteration:
    for the rows (both from CasADi, zero for linear functions) and -2 d_w d_z (with its sign for the upper
    bounds) for complementarity. Same factorisation as step 2.
 4. **The step** (monotone mode; the free mode's is in step 1). ``linesearch``: IPOPT's backtracking filter
-   line search on the Newton line v + t d, 0 < t <= 1, from the largest t that keeps every bound distance and bound multiplier above the fraction
-   1 - tau of its value (primal and dual separately), on (theta, phi) = (|c|_1, phi_mu) with its switching
+   line search on the Newton line v + t d, 0 < t <= 1, from the largest t that keeps every bound distance
+   and bound multiplier above the fraction 1 - tau of its value (primal and dual separately), on (theta, phi) = (|c|_1, phi_mu) with its switching
    rule, the Armijo condition along the model t grad phi^T d_w, and up to 4 second-order corrections after a
    rejected full step that increased theta. ``arcsearch`` also evaluates the ellipse v(a) = v + d sin(a)
    + e (1 - cos(a)), 0 < a <= pi / 2, which matches v(t) to second order at a = 0 (Yang, arXiv 1609.00694;
