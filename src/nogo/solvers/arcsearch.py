@@ -50,9 +50,9 @@ between the two variants. Each iteration:
    bounds) for complementarity. Same factorisation as step 2.
 4. **The step** (monotone mode; the free mode's is in step 1). ``linesearch``: IPOPT's backtracking filter
    line search on the Newton line v + t d, 0 < t <= 1, from the largest t that keeps every bound distance
-   and bound multiplier above the fraction 1 - tau of its value (primal and dual separately), on (theta, phi) = (|c|_1, phi_mu) with its switching
-   rule, the Armijo condition along the model t grad phi^T d_w, and up to 4 second-order corrections after a
-   rejected full step that increased theta. ``arcsearch`` also evaluates the ellipse v(a) = v + d sin(a)
+   and bound multiplier above the fraction 1 - tau of its value (primal and dual separately), on
+   (theta, phi) = (|c|_1, phi_mu) with its switching rule, the Armijo condition along the model
+   t grad phi^T d_w, and up to 4 second-order corrections after a rejected full step that increased theta. ``arcsearch`` also evaluates the ellipse v(a) = v + d sin(a)
    + e (1 - cos(a)), 0 < a <= pi / 2, which matches v(t) to second order at a = 0 (Yang, arXiv 1609.00694;
    for nonlinear programs Yamashita, Iida & Yang, arXiv 1909.10706), at the largest a the same fraction to
    the boundary allows (in closed form per component: A + B sin a + C cos a = 0), where its second-order
