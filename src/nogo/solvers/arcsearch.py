@@ -49,20 +49,20 @@ between the two variants. Each iteration:
    for the rows (both from CasADi, zero for linear functions) and -2 d_w d_z (with its sign for the upper
    bounds) for complementarity. Same factorisation as step 2.
 4. **The step** (monotone mode; the free mode's is in step 1). ``linesearch``: IPOPT's backtracking filter
-   line search on the Newton line v + t d, 0 < t <= 1, from the largest t that keeps every bound distance
-   and bound multiplier above the fraction 1 - tau of its value (primal and dual separately), on
-   (theta, phi) = (|c|_1, phi_mu) with its switching rule, the Armijo condition along the model
-   t grad phi^T d_w, and up to 4 second-order corrections after a rejected full step that increased theta. ``arcsearch`` also evaluates the ellipse v(a) = v + d sin(a)
-   + e (1 - cos(a)), 0 < a <= pi / 2, which matches v(t) to second order at a = 0 (Yang, arXiv 1609.00694;
-   for nonlinear programs Yamashita, Iida & Yang, arXiv 1909.10706), at the largest a the same fraction to
-   the boundary allows (in closed form per component: A + B sin a + C cos a = 0), where its second-order
-   term is no larger than its first (|e_w| <= |d_w|); if the filter accepts that point (model
+   line search on the Newton line v + t d, 0 < t <= 1, from the largest t that keeps every bound distance and
+   bound multiplier above the fraction 1 - tau of its value (primal and dual separately), on (theta, phi) =
+   (|c|_1, phi_mu) with its switching rule, the Armijo condition along the model t grad phi^T d_w, and up to 4
+   second-order corrections after a rejected full step that increased theta. ``arcsearch`` also evaluates the
+   ellipse v(a) = v + d sin(a) + e (1 - cos(a)), 0 < a <= pi / 2, which matches v(t) to second order at a = 0
+   (Yang, arXiv 1609.00694; for nonlinear programs Yamashita, Iida & Yang, arXiv 1909.10706), at the largest a
+   the same fraction to the boundary allows (in closed form per component: A + B sin a + C cos a = 0), where
+   its second-order term is no larger than its first (|e_w| <= |d_w|); if the filter accepts that point (model
    sin(a) grad phi^T d_w) it is taken when it is better than the line search's point: it dominates it in
    (theta, phi), or neither dominates and its merit phi + nu theta is lower (nu the largest multiplier, at
-   least 1). So the arc costs one more solve with the same factorisation and one more function evaluation
-   an iteration, and never leaves the solver without a step the line would have found. (Backtracking on the
-   arc itself was tried and dropped: a shortened arc is a shortened Newton step plus a correction that is
-   then no longer second-order accurate, and on the PS problems it took more iterations than the line.)
+   least 1). So the arc costs one more solve with the same factorisation and one more function evaluation an
+   iteration, and never leaves the solver without a step the line would have found. (Backtracking on the arc
+   itself was tried and dropped: a shortened arc is a shortened Newton step plus a correction that is then no
+   longer second-order accurate, and on the PS problems it took more iterations than the line.)
 5. **Restoration**, when no step passes: Levenberg-Marquardt steps on |c|^2 / 2 inside the bounds (the system
    [[rho (I + Sigma), J^T], [J, -I]]), until a point is acceptable to the filter and reduces theta by 10 %;
    then the multipliers y are reset to the least-squares ones. A restoration that stalls at a stationary
