@@ -2,7 +2,7 @@
 and its line-search twin, in one process, from the exact and the straight guess.
 
 Run: .venv/bin/python benchmarks/bench_solvers.py [--spacing 250] [--inits exact straight] [--random N --seed S]
-     [--solvers ipopt arcsearch linesearch]
+     [--solvers ipopt arcsearch linesearch] [--scenario NAME] [--vehicle free|turn-limited]
 Per solver and guess: starts solved (judged success) and the share that agree with IPOPT's t_f within 1e-6
 relative, median and worst iterations per plan, median seconds per plan, and median ratios to IPOPT on the
 same starts (iterations, time); "<line it": the share of the starts both of nogo's variants solved where the
@@ -21,7 +21,7 @@ import numpy as np
 
 from nogo.planners import plan
 from nogo.planners.ps.planner import PSPlanner
-from nogo.scenario import Scenario
+from nogo.scenario import Scenario, builtin_scenario
 from nogo.solvers import SOLVERS
 from nogo.vehicle import sample_starts
 
@@ -29,8 +29,9 @@ from nogo.vehicle import sample_starts
 def grid(s: Scenario, spacing: float) -> np.ndarray:
     xs = np.arange(-500.0, 500.0 + spacing / 2, spacing)
     starts = np.array([(x, y) for x in xs for y in xs])
-    keep = (np.linalg.norm(starts, axis=1) > s.zones[0].radius) & \
-        (np.linalg.norm(starts - np.asarray(s.goal), axis=1) > 1e-6)
+    keep = np.linalg.norm(starts - np.asarray(s.goal), axis=1) > 1e-6
+    for z in s.zones:
+        keep &= np.linalg.norm(starts - np.asarray(z.center), axis=1) > z.radius
     return starts[keep]
 
 
@@ -42,22 +43,24 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SOLVERS,
                     help="solvers to run (IPOPT always runs: it is the reference)")
+    ap.add_argument("--scenario", default="paper", help="a built-in scenario's name (nogo scenarios)")
+    ap.add_argument("--vehicle", choices=("free", "turn-limited"), default="free")
     args = ap.parse_args()
     names = ["ipopt"] + [n for n in SOLVERS if n in args.solvers and n != "ipopt"]
-    s = Scenario()
+    s = builtin_scenario(args.scenario)
     if args.random:
         starts = sample_starts(s, np.random.default_rng(args.seed), args.random)  # none used in tuning
         what = f"{len(starts)} random starts (seed {args.seed})"
     else:
         starts = np.vstack([[s.start], grid(s, args.spacing)])
-        what = f"the paper's start and a grid of spacing {args.spacing:g} ({len(starts)} starts)"
-    print(f"paper scenario: {what}, fixed speed, default mesh 4 x 8; one process")
+        what = f"the scenario's start and a grid of spacing {args.spacing:g} ({len(starts)} starts)"
+    print(f"{args.scenario} scenario, {args.vehicle} vehicle: {what}, fixed speed, default mesh 4 x 8; one process")
     print(f"{'init':8} {'solver':10} {'solved':>7} {'=ipopt':>7} {'med it':>6} {'max it':>6} {'med ms':>7} "
           f"{'it/ipopt':>8} {'t/ipopt':>7} {'<line it':>8}   failures")
     for init in args.inits:
         results = {}
         for name in names:
-            planner = PSPlanner(solver=name, init=init)
+            planner = PSPlanner(solver=name, init=init, vehicle=args.vehicle)
             plan(s, planner=planner)  # builds the NLP and the solver's functions
             results[name] = _solve_all(s, planner, starts, f"{init} {name}")
         ref = results["ipopt"]
