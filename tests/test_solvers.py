@@ -130,6 +130,7 @@ def test_buffered_calls_match_casadis_own():
     np.testing.assert_array_equal(buffered(np.array([1.0, 2.0, 3.0]), np.array([0.5, 0.0])), b)
 
 
+@pytest.mark.slow  # 5 s: two failed warm solves first
 def test_a_failed_warm_solve_is_retried_cold():
     """Turn-limited, from (-160, -460) headed at the goal (a 72-unit straight path): from the exact guess the
     warm solve stalls infeasible (Restoration_Failed); the cold rerun from the same point solves it, to
