@@ -73,6 +73,14 @@ def _segments(p) -> np.ndarray:
 
 def segment_point_distance(p0: np.ndarray, p1: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Smallest distance from each segment to each point, shape (N, M)."""
+    return segment_point_closest(p0, p1, points)[0]
+
+
+def segment_point_closest(p0: np.ndarray, p1: np.ndarray, points: np.ndarray) -> tuple:
+    """Closest approach of each segment p0 -> p1 (N) to each point (M): the distances (N, M), the clipped
+    parameters t of the closest points p0 + t (p1 - p0) (N, M), and the unit vectors from each point to its
+    closest point (N, M, 2; zero where they coincide). The distance moves by ((1 - t) dp0 + t dp1) . unit
+    when the ends move (the envelope theorem, also where t is clipped)."""
     p0 = np.atleast_2d(np.asarray(p0, dtype=float))[:, None, :]
     p1 = np.atleast_2d(np.asarray(p1, dtype=float))[:, None, :]
     q = np.atleast_2d(np.asarray(points, dtype=float))[None, :, :]
@@ -80,8 +88,12 @@ def segment_point_distance(p0: np.ndarray, p1: np.ndarray, points: np.ndarray) -
     dd = np.einsum("nmk,nmk->nm", d, d)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(dd > 0, np.einsum("nmk,nmk->nm", q - p0, d) / dd, 0.0)
-    t = np.clip(t, 0.0, 1.0)[..., None]
-    return np.linalg.norm(p0 + t * d - q, axis=-1)
+    t = np.clip(t, 0.0, 1.0)
+    gap = p0 + t[..., None] * d - q
+    dist = np.linalg.norm(gap, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unit = np.where(dist[..., None] > 0, gap / dist[..., None], 0.0)
+    return dist, t, unit
 
 
 def max_penetration(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> float:

@@ -39,7 +39,7 @@ import numpy as np
 
 from nogo.checks import check_whole
 from nogo.errors import NogoError
-from nogo.geometry import ZONE_TOLERANCE, segment_point_distance
+from nogo.geometry import ZONE_TOLERANCE, segment_point_closest, segment_point_distance
 from nogo.planners.base import ConfiguredPlanner
 from nogo.planners.dubins import turn_limited_route
 from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
@@ -395,9 +395,8 @@ def optimise_turns(scenario: Scenario, actions: np.ndarray, target: int, tries: 
 class _TurnProblem:
     """The functions :func:`optimise_turns` hands SLSQP, with their exact gradients. Points p_k = p_0 + L sum_{i
     <= k} e(phi_i), phi_i = phi_0 + sum_{j <= i} d_j, so dp_k / dd_j = L (C_k - C_{j-1}) for j <= k (else 0),
-    C_k = sum_{i <= k} e'(phi_i), e' = (-sin, cos); the closest approach of a segment a -> b to a point c, at
-    the clipped parameter t, moves by ((1 - t) da + t db) . n, n the unit vector from c to the closest point
-    (the envelope theorem, also where t is clipped)."""
+    C_k = sum_{i <= k} e'(phi_i), e' = (-sin, cos); each closest approach moves as
+    :func:`nogo.geometry.segment_point_closest` says."""
 
     def __init__(self, scenario: Scenario):
         self.length = scenario.step_length
@@ -409,6 +408,12 @@ class _TurnProblem:
         (self.x0, self.x1), (self.y0, self.y1) = scenario.bounds
 
     def points(self, d):
+        """Points (n + 1, 2)."""
+        phi = self.phi0 + np.cumsum(d)
+        e = np.column_stack([np.cos(phi), np.sin(phi)])
+        return self.start + np.vstack([np.zeros(2), self.length * np.cumsum(e, axis=0)])
+
+    def points_jacobian(self, d):
         """Points (n + 1, 2) and their derivatives (n + 1, 2, n) with respect to the turns."""
         phi = self.phi0 + np.cumsum(d)
         e = np.column_stack([np.cos(phi), np.sin(phi)])
@@ -419,35 +424,25 @@ class _TurnProblem:
         jac = self.length * (c[:, None, :] - c[None, :n, :]).transpose(0, 2, 1)  # [k, :, j] = L (C_k - C_j)
         return pts, np.where((j < k)[:, None, :], jac, 0.0)
 
-    @staticmethod
-    def _closest(a, b, c):
-        """Closest approach of segments a -> b (m, 2) to points c (q, 2): distances (m, q), the clipped
-        parameters and the unit vectors from c to the closest points (m, q, 2)."""
-        ab = b - a
-        t = np.clip(((c[None] - a[:, None]) * ab[:, None]).sum(-1) / (ab * ab).sum(-1)[:, None], 0.0, 1.0)
-        gap = a[:, None] + t[..., None] * ab[:, None] - c[None]
-        dist = np.linalg.norm(gap, axis=-1)
-        return dist, t, gap / np.maximum(dist, 1e-300)[..., None]
-
     def miss(self, d):
-        pts, _ = self.points(d)
-        return float(self._closest(pts[-2:-1], pts[-1:], self.goal[None])[0][0, 0])
+        pts = self.points(d)
+        return float(segment_point_distance(pts[-2], pts[-1], self.goal)[0, 0])
 
     def miss_gradient(self, d):
-        pts, jac = self.points(d)
-        _, t, unit = self._closest(pts[-2:-1], pts[-1:], self.goal[None])
+        pts, jac = self.points_jacobian(d)
+        _, t, unit = segment_point_closest(pts[-2], pts[-1], self.goal)
         t, unit = t[0, 0], unit[0, 0]
         return unit @ ((1 - t) * jac[-2] + t * jac[-1])
 
     def clear(self, d):
-        pts, _ = self.points(d)
-        zone = (self._closest(pts[:-1], pts[1:], self.centers)[0] - self.radii).ravel()
+        pts = self.points(d)
+        zone = (segment_point_distance(pts[:-1], pts[1:], self.centers) - self.radii).ravel()
         return np.concatenate([zone, pts[1:, 0] - self.x0, self.x1 - pts[1:, 0], pts[1:, 1] - self.y0,
                                self.y1 - pts[1:, 1]])
 
     def clear_jacobian(self, d):
-        pts, jac = self.points(d)
-        _, t, unit = self._closest(pts[:-1], pts[1:], self.centers)  # (m, q), (m, q, 2)
+        pts, jac = self.points_jacobian(d)
+        _, t, unit = segment_point_closest(pts[:-1], pts[1:], self.centers)  # (m, q), (m, q, 2)
         along = (1 - t)[..., None, None] * jac[:-1, None] + t[..., None, None] * jac[1:, None]  # (m, q, 2, n)
         zone = np.einsum("mqx,mqxn->mqn", unit, along).reshape(-1, len(d))
         return np.vstack([zone, jac[1:, 0], -jac[1:, 0], jac[1:, 1], -jac[1:, 1]])
