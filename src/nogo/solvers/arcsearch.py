@@ -321,12 +321,13 @@ class _Factor:
     3e-9, median 2e-12; a refinement stops once the residual is REFINE_TOL of the right-hand side). Larger:
     SuperLU on K, no inertia."""
 
-    def __init__(self, structure: _KKTStructure, hess_nz, jac_nz, diag, delta_c):
+    def __init__(self, structure: _KKTStructure, hess_nz, jac_nz, diag, delta_c, blocks: tuple | None = None):
         self.nw = structure.nw
         self.ok = True
+        self._args = (structure, hess_nz, jac_nz, diag, delta_c)
         if structure.nw <= SCHUR_MAX:
-            self._w, self._j, self._d, schur = structure.dense_blocks(hess_nz, jac_nz, diag, delta_c)
-            self._c, info = lapack.dpotrf(schur, lower=1, clean=0)
+            self._w, self._j, self._d, self._schur = blocks or structure.dense_blocks(hess_nz, jac_nz, diag, delta_c)
+            self._c, info = lapack.dpotrf(self._schur, lower=1, clean=0)
             self.inertia_ok = self.ok = info == 0
             self._dense = True
         else:
@@ -335,6 +336,16 @@ class _Factor:
                 self._splu = splu(structure.matrix(hess_nz, jac_nz, diag, delta_c))
             except RuntimeError:  # exactly singular
                 self.ok = False
+
+    def shifted(self, delta: float) -> _Factor:
+        """The factorisation of this K with ``delta`` added to W's diagonal (the inertia correction's dw), the
+        dense blocks reused (only their diagonals change)."""
+        structure, hess_nz, jac_nz, diag, delta_c = self._args
+        if not self._dense:
+            return _Factor(structure, hess_nz, jac_nz, diag + delta, delta_c)
+        eye = delta * np.eye(self.nw)
+        return _Factor(structure, hess_nz, jac_nz, diag + delta, delta_c,
+                       (self._w + eye, self._j, self._d, self._schur + eye))
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         if not self._dense:
@@ -532,8 +543,9 @@ class _Solve:
         no regularisation gives the right inertia."""
         kkt, pr = self.kkt, self.prob
         delta_w, delta_c = 0.0, JACOBIAN_REGULARIZATION * mu ** JACOBIAN_REGULARIZATION_POWER
+        base = kkt.factor(hess_nz, jac_nz, sigma, delta_c)
         while True:
-            factor = kkt.factor(hess_nz, jac_nz, sigma + delta_w, delta_c)
+            factor = base if delta_w == 0.0 else base.shifted(delta_w)
             sol = None
             if factor.inertia_ok is not None:
                 good = factor.inertia_ok
