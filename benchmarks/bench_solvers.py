@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from nogo.maps.feasibility import grid_starts
 from nogo.planners import plan
 from nogo.planners.ps.planner import PSPlanner
 from nogo.scenario import Scenario, builtin_scenario
@@ -27,12 +28,9 @@ from nogo.vehicle import sample_starts
 
 
 def grid(s: Scenario, spacing: float) -> np.ndarray:
-    xs = np.arange(-500.0, 500.0 + spacing / 2, spacing)
-    starts = np.array([(x, y) for x in xs for y in xs])
-    keep = np.linalg.norm(starts - np.asarray(s.goal), axis=1) > 1e-6
-    for z in s.zones:
-        keep &= np.linalg.norm(starts - np.asarray(z.center), axis=1) > z.radius
-    return starts[keep]
+    """The map's grid over [-500, 500]^2 (outside every zone), less the goal itself."""
+    _, starts, _ = grid_starts(s, 500.0, spacing)
+    return starts[np.linalg.norm(starts - np.asarray(s.goal), axis=1) > 1e-6]
 
 
 def main() -> None:
