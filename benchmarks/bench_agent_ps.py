@@ -7,7 +7,8 @@ of the vehicle-feasible starts (turn-limited), gap <= 0.1 %, median time per pat
 ``init="straight"`` in the same run.
 
 Usage: .venv/bin/python benchmarks/bench_agent_ps.py AGENT.zip [--vehicle free|turn-limited] [--spacing 20]
-       [--guesses exact straight agent] [--solver ipopt|arcsearch|linesearch]
+       [--guesses exact straight agent agent-as-is] [--solver ipopt|arcsearch|linesearch]
+("agent": the rollout shortened first, the default; "agent-as-is": ``guess_as_is=True``)
 (serial, one process: the times per path are not shared with another solve).
 """
 
@@ -31,8 +32,8 @@ def main() -> None:
     ap.add_argument("--vehicle", choices=("free", "turn-limited"), default="free")
     ap.add_argument("--spacing", type=float, default=20.0)
     ap.add_argument("--solver", default="ipopt", help="the PS planner's NLP solver (PSConfig.solver)")
-    ap.add_argument("--guesses", nargs="+", choices=("exact", "straight", "agent"),
-                    default=["exact", "straight", "agent"], help="which rows to run (default: all three)")
+    ap.add_argument("--guesses", nargs="+", choices=("exact", "straight", "agent", "agent-as-is"),
+                    default=["exact", "straight", "agent"], help="which rows to run (default: the first three)")
     args = ap.parse_args()
     s = Scenario()
     planner = RLPlanner(agent=args.agent)  # loaded once
@@ -43,7 +44,10 @@ def main() -> None:
             "straight": ("ps, straight guess",
                          MapSpec("ps", spacing=args.spacing, options=dict(vehicle, init="straight"))),
             "agent": (f"{agent.info.algo}+ps (agent's rollout)",
-                      MapSpec(f"{agent.info.algo}+ps", spacing=args.spacing, options=dict(vehicle, agent=agent)))}
+                      MapSpec(f"{agent.info.algo}+ps", spacing=args.spacing, options=dict(vehicle, agent=agent))),
+            "agent-as-is": (f"{agent.info.algo}+ps, rollout as is",
+                            MapSpec(f"{agent.info.algo}+ps", spacing=args.spacing,
+                                    options=dict(vehicle, agent=agent, guess_as_is=True)))}
     runs = [runs[k] for k in args.guesses]
     print(f"vehicle {args.vehicle}, solver {args.solver}, grid spacing {args.spacing:g}")
     print(f"{'guess':28} {'starts':>6} {'reachable':>9} {'solved':>7} {'gap<=0.1%':>9} {'max gap':>9} "

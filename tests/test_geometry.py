@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from nogo.geometry import (first_bounds_exit, first_disc_entry, max_penetration, polyline_length,
-                           segment_point_distance, winding_angles, wrap_angle)
+                           segment_point_distance, shortcut_polyline, winding_angles, wrap_angle)
 
 
 def entry(p0, p1, c=(0.0, 0.0), r=1.0, inclusive=False):
@@ -125,3 +125,76 @@ def test_winding_angles_count_the_turns_round_each_centre():
     a = np.linspace(0, 4 * np.pi, 97)
     np.testing.assert_allclose(winding_angles(np.column_stack([np.cos(a), np.sin(a)]) * 3 + 1, [[1.0, 1.0]]),
                                [4 * np.pi])
+
+
+def _over_the_disc(rng, side=1.0, n_arc=400):
+    """A clear polyline from (-3, 0) to (3, 0) round the unit disc on one side: the tangent legs zigzagged
+    away from the disc, the arc as a polygon whose sides just clear it."""
+    t = math.acos(1 / 3)  # the tangent points' angle from the x axis
+    a = np.linspace(np.pi - t, t, n_arc)
+    rho = (1 + 1e-6) / math.cos((a[0] - a[1]) / 2)
+    arc = rho * np.column_stack([np.cos(a), np.sin(a)])
+    legs = []
+    for p, q in (([-3.0, 0.0], arc[0]), (arc[-1], [3.0, 0.0])):
+        f = np.linspace(0, 1, 30)[1:-1, None]
+        line = np.asarray(p) + f * (np.asarray(q) - np.asarray(p))
+        normal = np.array([-(q[1] - p[1]), q[0] - p[0]]) / math.dist(p, q)
+        normal *= np.sign(normal @ (np.asarray(p) + np.asarray(q)))  # away from the disc
+        legs.append(line + np.abs(rng.normal(0, 0.1, (len(f), 1))) * normal)
+    pts = np.vstack([[-3.0, 0.0], legs[0], arc, legs[1], [3.0, 0.0]])
+    return pts * [1.0, side]
+
+
+def test_shortcut_polyline_pulls_a_clear_path_taut_to_the_exact_shortest_length():
+    """Closed form: round the unit disc from (-3, 0) to (3, 0) the shortest path is 2 sqrt(8) + pi - 2 acos(1/3)
+    long. A zigzagged path over the disc shortens to within 1e-4 of it (never below), and one under it to the
+    same length under it (the same side kept: its winding angle round the centre unchanged)."""
+    rng = np.random.default_rng(3)
+    exact = 2 * math.sqrt(8) + math.pi - 2 * math.acos(1 / 3)
+    c, r = np.zeros((1, 2)), np.ones(1)
+    for side in (1.0, -1.0):
+        pts = _over_the_disc(rng, side)
+        assert polyline_length(pts) > exact + 0.3 and max_penetration(pts, c, r) <= 0
+        short = shortcut_polyline(pts, c, r)
+        assert exact <= polyline_length(short) < exact + 1e-4
+        np.testing.assert_allclose(winding_angles(short, c), winding_angles(pts, c), atol=1e-9)
+        assert np.sign(short[1:-1, 1]).tolist() == [side] * (len(short) - 2)
+
+
+def test_shortcut_polyline_keeps_the_class_of_a_path_that_loops_round_a_disc():
+    """A path that circles the disc once before going on over it keeps its loop (its winding angle 2 pi more
+    than the taut path's): a straight shortcut from the start would pass the disc on the same side but in
+    another class. A path with nothing in the way becomes the segment between its ends."""
+    rng = np.random.default_rng(4)
+    c, r = np.zeros((1, 2)), np.ones(1)
+    a = np.linspace(-np.pi, np.pi, 200)
+    loop = 2.0 * np.column_stack([np.cos(a), -np.sin(a)]) + [-1.0, 0.0]  # (-3, 0) round the disc, clockwise
+    over = _over_the_disc(rng)
+    pts = np.vstack([loop[:-1], over])
+    short = shortcut_polyline(pts, c, r)
+    np.testing.assert_allclose(winding_angles(short, c), winding_angles(pts, c), atol=1e-9)
+    assert abs(winding_angles(short, c)[0] - winding_angles(shortcut_polyline(over, c, r), c)[0]) > 6
+    free = np.column_stack([np.linspace(5, 9, 20), rng.normal(0, 0.3, 20)])
+    np.testing.assert_array_equal(shortcut_polyline(free, c, r), free[[0, -1]])
+
+
+def test_shortcut_polyline_on_random_clear_paths_among_several_discs():
+    """Random walks clear of three discs: the shortened path keeps both ends and a subset of the vertices in
+    order, stays clear, is no longer, and winds round every centre as the walk does."""
+    rng = np.random.default_rng(5)
+    c = np.array([[0.0, 0.0], [3.0, 1.0], [-2.0, 2.5]])
+    r = np.array([1.0, 0.8, 0.6])
+    done = 0
+    while done < 30:
+        steps = [np.array([-4.0, -3.0])]
+        while len(steps) < 60:
+            q = steps[-1] + rng.normal(0, 0.4, 2)
+            if max_penetration(np.array([steps[-1], q]), c, r) < 0:
+                steps.append(q)
+        pts = np.array(steps)
+        short = shortcut_polyline(pts, c, r)
+        rows = [int(np.flatnonzero((pts == v).all(axis=1))[0]) for v in short]
+        assert rows[0] == 0 and rows[-1] == len(pts) - 1 and rows == sorted(rows)
+        assert max_penetration(short, c, r) <= 0 and polyline_length(short) <= polyline_length(pts) + 1e-12
+        np.testing.assert_allclose(winding_angles(short, c), winding_angles(pts, c), atol=1e-9)
+        done += len(short) < len(pts)

@@ -108,7 +108,7 @@ def test_straight_guess_does_not_take_the_long_way():
 def test_any_plan_is_an_initial_guess(paper):
     rough = plan(paper.with_start(400.0, 400.0), "exact")
     p = PSPlanner(init=rough, speed="max").plan(paper)
-    assert p.success and gap(p, paper) < 1e-3 and p.details["init"] == "plan (exact)"
+    assert p.success and gap(p, paper) < 1e-3 and p.details["init"].startswith("plan (exact)")
 
 
 def test_fixed_start_heading_is_kept(paper):
@@ -213,7 +213,7 @@ def test_an_unfinished_plan_as_the_guess_is_cut_at_its_first_event_and_completed
     ex = plan(paper, "exact", to="neighbourhood")
     for to in ("goal", "neighbourhood"):
         q = plan(paper, "ps", init=ex, to=to)
-        assert q.success and q.details["init"] == "plan (exact)" and q.details["n_guesses"] == 1
+        assert q.success and q.details["init"].startswith("plan (exact)") and q.details["n_guesses"] == 1
     assert 0 <= gap(plan(paper, "ps", init=ex), paper) < 1e-4
     # from inside the neighbourhood a rollout's first step overshoots the goal: the guess is the line to it
     inside = paper.with_start(-180.0, -420.0)
@@ -222,6 +222,33 @@ def test_an_unfinished_plan_as_the_guess_is_cut_at_its_first_event_and_completed
         t = plan(inside, "ps", init=step, vehicle=vehicle)
         assert t.success and t.details["init"] == "plan (step) from inside the neighbourhood"
         assert -BELOW_OPTIMUM <= t.length / plan(inside, "exact", vehicle=vehicle).length - 1 < 1e-4
+
+
+@pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
+def test_a_clear_plan_as_the_guess_is_shortened_on_its_own_side_of_the_zone(paper, vehicle):
+    """A clear Plan that wanders (the exact path's polyline with every other point pushed out from the zone)
+    is shortened before it is resampled: the note says so, the guess keeps fewer points, and PS reaches the
+    optimum of its vehicle from it as from the Plan as it is (``guess_as_is``)."""
+    from nogo.planners.ps.guess import initial_guesses
+    s = paper.with_start(150.0, 420.0)
+    ex = plan(s, "exact", vehicle=vehicle).points
+    bumps = ex.copy()
+    bumps[1:-1:2] *= 1.0 + 0.08 * np.hypot(*bumps[1:-1:2].T)[:, None] / np.hypot(*bumps[1:-1:2].T).max()
+    wander = path_plan("wander", bumps, np.linspace(0.0, 6.0, len(bumps)))
+    assert judge_path(s, bumps, stop_at_goal=False).success
+    guesses = initial_guesses(s, wander)
+    (short,), how = guesses.polylines, guesses.note
+    assert guesses.good
+    assert how.startswith("plan (wander), shortened to") and len(short) < len(bumps)
+    best = plan(s, "exact", vehicle=vehicle)
+    for as_is in (False, True):
+        p = plan(s, "ps", init=wander, vehicle=vehicle, guess_as_is=as_is)
+        assert p.success and -BELOW_OPTIMUM <= p.length / best.length - 1 < 1e-4
+        assert ("shortened" in p.details["init"]) == (not as_is)
+    with pytest.raises(NogoError, match="guess_as_is must be True or False"):
+        plan(s, "ps", init=wander, guess_as_is="yes")
+    with pytest.raises(NogoError, match="guess_as_is applies to a Plan"):
+        plan(s, "ps", guess_as_is=True)  # the exact route is not shortened: nothing to leave as it is
 
 
 def test_a_rollout_is_traversed_along_the_smooth_curve_through_its_points():

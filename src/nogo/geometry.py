@@ -126,6 +126,45 @@ def winding_angles(points: np.ndarray, centers: np.ndarray) -> np.ndarray:
     return out
 
 
+def shortcut_polyline(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """A polyline clear of the open discs, shortened without changing how it winds round them: the shortest
+    path through a subsequence of its vertices (both ends kept) whose every segment, from vertex i to vertex j,
+    is clear of every disc (touching allowed, as :func:`first_disc_entry` with ``inclusive=False``) and winds
+    round every centre as the vertices i..j it skips do (their winding angles differ by a multiple of 2 pi;
+    less than pi apart means equal, so the loop they make winds round no centre). So the result is clear, no
+    longer than the polyline, and passes every disc on the side it does. A dynamic programme over the n^2
+    vertex pairs (each segment (i, i + 1) is the polyline's own). Meant for a polyline that is itself clear."""
+    p = np.asarray(points, dtype=float)
+    c, r = np.asarray(centers, dtype=float), np.asarray(radii, dtype=float)
+    n = len(p)
+    if n < 3:
+        return p.copy()
+    w = p[:, None, :] - c[None]  # (n, m, 2)
+    a, b = w[:-1], w[1:]
+    turn = np.arctan2(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], (a * b).sum(axis=-1))
+    cum = np.vstack([np.zeros(len(c)), np.cumsum(turn, axis=0)])  # winding from vertex 0 to each vertex
+    i, j = np.triu_indices(n, 1)  # every pair of vertices, i < j, in one test
+    clear = ~np.isfinite(first_disc_entry(p[i], p[j], c, r)).any(axis=1)
+    wi, wj = w[i], w[j]
+    chord = np.arctan2(wi[..., 0] * wj[..., 1] - wi[..., 1] * wj[..., 0], (wi * wj).sum(axis=-1))
+    ok = (clear & (np.abs(cum[j] - cum[i] - chord) < np.pi).all(axis=1)) | (j == i + 1)  # or its own segment
+    length = np.hypot(*(p[j] - p[i]).T)
+    best = np.full(n, np.inf)
+    best[0] = 0.0
+    before = np.zeros(n, dtype=int)
+    row = 0
+    for a in range(n - 1):  # the pairs from vertex a: best[a] is final, every edge into it relaxed before
+        k = slice(row, row + n - 1 - a)
+        row = k.stop
+        via = np.where(ok[k], best[a] + length[k], np.inf)
+        better = via < best[a + 1:]
+        best[a + 1:][better], before[a + 1:][better] = via[better], a
+    keep = [n - 1]
+    while keep[-1] != 0:
+        keep.append(int(before[keep[-1]]))
+    return p[keep[::-1]]
+
+
 def wrap_angle(phi):
     """Angle(s) wrapped to [-pi, pi)."""
     return (np.asarray(phi) + np.pi) % (2 * np.pi) - np.pi

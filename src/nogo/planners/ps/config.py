@@ -28,6 +28,11 @@ class PSConfig(PathTarget):
     """LGL nodes per interval N_i."""
     init: Union[Literal["exact", "straight"], Plan] = "exact"
     """Initial guess: ``exact``, ``straight`` or a Plan whose points are resampled onto the mesh."""
+    guess_as_is: bool = False
+    """A Plan as the guess that is clear of the zones (an agent's rollout that reached the goal) is resampled
+    as it is; by default its vertices that clear straight segments can skip, passing every zone on the same
+    side, are left out first (:func:`nogo.geometry.shortcut_polyline`): the same local optimum, from a guess
+    closer to it."""
     solver: Literal[SOLVERS] = "ipopt"
     """NLP solver of the transcription: ``ipopt`` (C++), ``arcsearch`` (nogo's arc-search interior-point
     method) or ``linesearch`` (the same on the Newton line only); the same verification, refinement and failure
@@ -54,8 +59,9 @@ class PSConfig(PathTarget):
         check_choice("solver", self.solver, SOLVERS)
         if self.speed not in SPEED_MODELS:
             raise NogoError(f"speed must be 'fixed' or 'max', got {self.speed!r}")
-        if not isinstance(self.init, Plan) and self.init not in INITS:
-            raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {self.init!r}")
+        if not isinstance(self.guess_as_is, bool):
+            raise NogoError(f"guess_as_is must be True or False, got {self.guess_as_is!r}")
+        self._check_init()
         if not isinstance(self.n_intervals, int) or not isinstance(self.n_nodes, int) or self.n_intervals < 1 \
                 or self.n_nodes < 3:
             raise NogoError("the mesh needs at least 1 interval and 3 nodes per interval")
@@ -66,3 +72,10 @@ class PSConfig(PathTarget):
         check_whole("dense", self.dense, low=2)
         if self.vehicle == "turn-limited" and self.speed != "fixed":
             raise NogoError("the turn-limited vehicle keeps its speed: use speed='fixed' with vehicle='turn-limited'")
+
+    def _check_init(self) -> None:
+        if not isinstance(self.init, Plan) and self.init not in INITS:
+            raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {self.init!r}")
+        if self.guess_as_is and not isinstance(self.init, Plan):
+            raise NogoError(f"guess_as_is applies to a Plan as the initial guess (an agent's rollout), not to "
+                            f"init={self.init!r}")

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from nogo.errors import NogoError
-from nogo.geometry import first_disc_entry
+from nogo.geometry import first_disc_entry, shortcut_polyline
 from nogo.result import Plan, judge_path
 from nogo.planners.exact import reference_route
 from nogo.planners.target import PathTarget
@@ -18,40 +19,73 @@ from nogo.scenario import Scenario
 from nogo.vehicle import fixed_start_heading
 
 
-def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget()) -> tuple[list[np.ndarray], str]:
-    """Polylines to start from, and a note of what was done. ``exact`` is the exact route of the same vehicle
-    to the same end. A Plan that ends at the goal clear of the zones, or reaches the goal's neighbourhood clear
-    of them (an agent's rollout that succeeded), is the guess as it is (its last point, inside the neighbourhood,
-    then moves to the goal; from a start inside the neighbourhood, where a first step may overshoot the goal, the
-    line to the goal); one that does not (a rollout that entered a zone, left the bounds or ran out of steps) is
-    cut at its first event and completed to the goal as the straight guess is: straight on where that is clear,
-    else one detour on each side of the first zone it crosses (both solved, the faster kept)."""
+@dataclass(frozen=True)
+class Guesses:
+    """What the PS planner starts from."""
+
+    polylines: list
+    """Routes or polylines to solve from (each solved, the best kept); empty: no route exists."""
+    note: str
+    """What was done, for ``details["init"]``."""
+    good: bool
+    """Close to an optimum (the exact route, or a Plan the judge passes to the goal's neighbourhood, as a
+    rollout that reached it; a failed one is rougher): the solvers start with a small barrier parameter."""
+
+
+def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(), shorten: bool = True) -> Guesses:
+    """The guesses for ``init``. ``exact`` is the exact route of the same vehicle to the same end. A Plan that
+    ends at the goal clear of the zones, or reaches the goal's neighbourhood clear of them (an agent's rollout
+    that succeeded), is the guess, shortened (``shorten``, see :func:`_shortened`): its vertices that straight
+    segments clear of the zones can skip without passing a zone on the other side are left out, so the guess
+    keeps the Plan's side of every zone (and so the local optimum it leads to) but not its detours (from a
+    start inside the neighbourhood, where a first step may overshoot the goal, the line to the goal). One that
+    does not (a rollout that entered a zone, left the bounds or ran out of steps) is cut at its first event and
+    completed to the goal as the straight guess is: straight on where that is clear, else one detour on each
+    side of the first zone it crosses (both solved, the faster kept)."""
     if isinstance(init, Plan):
         points = np.asarray(init.points, float)
-        if len(points) < 2:
-            return [points], f"plan ({init.method})"
-        if np.array_equal(points[-1], scenario.goal) and judge_path(scenario, points, stop_at_goal=False).success:
-            return [points], f"plan ({init.method})"  # a whole path to the goal, clear
         verdict = judge_path(scenario, points, stop_at_goal=True)
+        if len(points) < 2:
+            return Guesses([points], f"plan ({init.method})", verdict.success)
+        if np.array_equal(points[-1], scenario.goal) and judge_path(scenario, points, stop_at_goal=False).success:
+            return _shortened(scenario, points, init, shorten, target)  # a whole path to the goal, clear
         head = points[:verdict.segment + 1] if verdict.segment >= 0 else points
         if verdict.point is not None:  # cut where the first event happened
             head = np.vstack([head, verdict.point])
         if verdict.success:
             if verdict.segment > 0 or target.to == "neighbourhood":
-                return [points], f"plan ({init.method})"  # its last step ends inside the neighbourhood
+                return _shortened(scenario, points, init, shorten, target)  # its last step ends inside it
             # a start inside the neighbourhood: the first step may overshoot the goal, which the turn-limited
             # vehicle could not come back to; the line to the goal
-            return [np.array([points[0], scenario.goal])], f"plan ({init.method}) from inside the neighbourhood"
+            return Guesses([np.array([points[0], scenario.goal])],
+                           f"plan ({init.method}) from inside the neighbourhood", True)
         tails, _ = _straight_on(scenario, head[-1])
-        return ([np.vstack([head[:-1], tail]) for tail in tails],
-                f"plan ({init.method}) to its {verdict.reason} point, then straight on (a detour each side of "
-                "a zone in the way, best kept)")
+        return Guesses([np.vstack([head[:-1], tail]) for tail in tails],
+                       f"plan ({init.method}) to its {verdict.reason} point, then straight on (a detour each side "
+                       "of a zone in the way, best kept)", False)
     if init == "exact":
         route, _ = reference_route(scenario, fixed_start_heading(scenario), target.vehicle, target.to)
-        return ([route] if route is not None else []), "exact"
+        return Guesses([route] if route is not None else [], "exact", True)
     if init == "straight":
-        return _straight_on(scenario, np.asarray(scenario.start, dtype=float))
+        return Guesses(*_straight_on(scenario, np.asarray(scenario.start, dtype=float)), False)
     raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {init!r}")
+
+
+def _shortened(scenario: Scenario, points: np.ndarray, init: Plan, shorten: bool, target: PathTarget) -> Guesses:
+    """A clear Plan's polyline as the one good guess, shortened by :func:`nogo.geometry.shortcut_polyline`
+    where ``shorten``. To the goal, the polyline first goes on from its last point (inside the neighbourhood)
+    to the goal where that segment is clear, so that the guess ends where the path must (a guess that stops
+    short of the goal leaves the solver to stretch it)."""
+    if not shorten:
+        return Guesses([points], f"plan ({init.method})", True)
+    centers = np.array([z.center for z in scenario.zones])
+    radii = np.array([z.radius for z in scenario.zones])
+    goal = np.asarray(scenario.goal, dtype=float)
+    if target.to == "goal" and not np.array_equal(points[-1], goal) \
+            and not np.isfinite(first_disc_entry(points[-1:], goal[None], centers, radii)).any():
+        points = np.vstack([points, goal])
+    short = shortcut_polyline(points, centers, radii)
+    return Guesses([short], f"plan ({init.method}), shortened to {len(short)} of its {len(points)} points", True)
 
 
 def _straight_on(scenario: Scenario, start: np.ndarray) -> tuple[list[np.ndarray], str]:

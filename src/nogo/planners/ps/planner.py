@@ -6,9 +6,10 @@
    (for a Plan, of the exact route of the same vehicle: the mesh is a discretisation, the values of the
    guess stay the Plan's), so that no interval holds a jump in curvature; a straight guess gets a uniform
    mesh. From the exact route or a rollout that reached the goal the solver starts with a small barrier
-   parameter (from a rollout, once more cold should that fail or stop at the acceptable level). A Plan's
-   polyline is traversed with the corners a step vehicle makes (turns up to ``max_turn``) rounded, so that
-   the guess's velocity and acceleration are continuous there. A local optimiser stays on the side of each
+   parameter (from a rollout, once more cold should that fail or stop at the acceptable level). A Plan clear
+   of the zones is first shortened, keeping its side of every zone (``guess_as_is``: not), and its polyline
+   is traversed with the corners a step vehicle makes (turns up to ``max_turn``) rounded, so that the
+   guess's velocity and acceleration are continuous there. A local optimiser stays on the side of each
    zone its guess takes, so a Plan's guess that winds round a zone the other way than the exact route of the
    same vehicle is replaced by that route, and so is an answer that ends on the other side (the better kept).
 2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with the configured solver (IPOPT by
@@ -33,7 +34,7 @@ import numpy as np
 from nogo.planners.base import ConfiguredPlanner, plan_each
 from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
-from nogo.result import Plan, failed_plan, judge_path, path_plan
+from nogo.result import Plan, failed_plan, path_plan
 from nogo.planners.ps.transcription import interval_rows, per_interval
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_times
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
@@ -85,11 +86,11 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             points = np.array([scenario.start, scenario.goal], dtype=float)  # no path to optimise
             return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",
                              iterations=0)
-        guesses, how = initial_guesses(scenario, self.config.init, self.config)
+        start_from = initial_guesses(scenario, self.config.init, self.config, shorten=not self.config.guess_as_is)
+        guesses, how, warm = start_from.polylines, start_from.note, start_from.good
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
         best, extra, n_guesses = None, {}, len(guesses)
-        warm = _good_guess(scenario, self.config.init)
         shape = self._mesh_route(scenario)
         if shape is not None:
             # a local optimiser stays on the side of each zone its guess takes: a guess that passes a zone on
@@ -116,16 +117,17 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             finer = 2 * self._intervals(guesses[0], shape)
             again = self._solve_refined(scenario, guesses[0], warm, finer, shape)
             best, extra["retried_with_intervals"] = _keep_better(best, again, prefer_new=True), finer
+        plan = None if best is None else self._to_plan(scenario, best)
         if shape is not None and (best is None or not best["sol"].converged
-                                  or not _same_sides(scenario, _solution_points(best["sol"], self.config),
-                                                     route_sides)):
+                                  or not _same_sides(scenario, plan.points, route_sides)):
             # the route itself (the ``init="exact"`` solve) where a guess was on the other side or the answer
-            # ended there, or nothing converged; the better kept
+            # (its polyline) ended there, or nothing converged; the better kept
             again = self._solve_refined(scenario, shape, True, self._intervals(shape, None))
             extra["from_route"] = "kept" if best is not None and not _better(again, best) else "better"
             best = again if best is None else _keep_better(best, again)
-        plan = self._to_plan(scenario, best, time.perf_counter() - t0)
-        return replace(plan, details=dict(plan.details, init=how, n_guesses=n_guesses, **extra))
+            plan = self._to_plan(scenario, best)
+        return replace(plan, compute_seconds=time.perf_counter() - t0,
+                       details=dict(plan.details, init=how, n_guesses=n_guesses, **extra))
 
     def _mesh_route(self, scenario: Scenario) -> Route | None:
         """For a Plan given as the guess (an agent's rollout), the exact route of the same vehicle to the same
@@ -197,7 +199,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                 return again, steps
         return first, steps
 
-    def _to_plan(self, scenario: Scenario, best: dict, elapsed: float) -> Plan:
+    def _to_plan(self, scenario: Scenario, best: dict) -> Plan:
+        """The solve as a Plan (its time is set by the caller)."""
         sol, cfg = best["sol"], self.config
         details = {"status": sol.status, "iterations": best["iterations"], "solve_seconds": best["solve_seconds"],
                    "mesh": {"n_intervals": len(sol.fractions) - 1, "n_nodes": cfg.n_nodes,
@@ -207,7 +210,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                    "phases": [{"model": m, "status": st, "iterations": it, "seconds": sec}
                               for m, st, it, sec in best["phases"]]}
         if not sol.converged:
-            return failed_plan(self.method, scenario, f"solver_failed: {sol.status}", elapsed, **details)
+            return failed_plan(self.method, scenario, f"solver_failed: {sol.status}", **details)
         points, times = sample_solution(sol, cfg.n_nodes, scenario, cfg.clearance)
         if cfg.to == "neighbourhood":
             points[-1] = onto_disc(points[-1], scenario.goal, scenario.goal_radius)
@@ -217,21 +220,12 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         if cfg.vehicle == "turn-limited":
             details["turn_radius"] = scenario.turning_radius
             details["curvature_ratio"] = turn_excess(scenario, sol, cfg)[0]
-        plan = path_plan(self.method, points, times, elapsed, length=length, **details)
+        plan = path_plan(self.method, points, times, length=length, **details)
         if best["penetration"] > 0:  # the continuous path enters a zone between nodes
             return replace(plan, success=False, reason="entered_zone", travel_time=math.nan)
         if cfg.vehicle == "turn-limited" and details["curvature_ratio"] > 1 + TURN_TOLERANCE:
             return replace(plan, success=False, reason="turn_exceeded", travel_time=math.nan)
         return plan  # closer than the margin but outside: the judge's segment test on the polyline decides
-
-
-def _good_guess(scenario: Scenario, init) -> bool:
-    """Whether the guess is close to an optimum, so that the solvers start with a small barrier parameter:
-    the exact route, or a Plan whose polyline the judge passes (clear of the zones to the goal's
-    neighbourhood, as a rollout that reached it; a failed one is rougher)."""
-    if isinstance(init, Plan):
-        return judge_path(scenario, np.asarray(init.points, dtype=float), stop_at_goal=True).success
-    return init == "exact"
 
 
 def _windings(scenario: Scenario, points: np.ndarray) -> np.ndarray:
@@ -243,11 +237,6 @@ def _same_sides(scenario: Scenario, points: np.ndarray, route_sides: np.ndarray)
     """Whether a polyline passes every zone on the side the route does (``route_sides``: the route's winding
     angles): their winding angles round each zone's centre differ by less than pi."""
     return bool(np.all(np.abs(_windings(scenario, points) - route_sides) < math.pi))
-
-
-def _solution_points(sol: Solution, cfg: PSConfig) -> np.ndarray:
-    """A solution's positions at 400 evenly spaced times (for its winding round the zones)."""
-    return evaluate_states(sol, cfg.n_nodes, np.linspace(0.0, sol.tf, 400))[:, :2]
 
 
 def _keep_better(best: dict, again: dict, prefer_new: bool = False) -> dict:
