@@ -11,6 +11,7 @@ Prints per agent: training seconds, the share of the vehicle-feasible (start, he
 worst heading's share, the share at the goal heading; then the share per heading.
 Usage: .venv/bin/python benchmarks/bench_headings.py [--scenario paper] [--shares 0 0.5 1] [--seeds 0]
        [--headings 16] [--budget 80000] [--observation zones] [--action-search 9] [--set FIELD=VALUE ...]
+       (a VALUE of whole numbers separated by commas is a tuple: --set net_arch=128,128)
        [--out /tmp/nogo_headings]
 """
 
@@ -49,7 +50,7 @@ def main() -> None:
     extra = {}
     for item in args.set:
         key, _, value = item.partition("=")
-        extra[key] = float(value) if "." in value or "e" in value else int(value)
+        extra[key] = _number_or_numbers(value)
     s = load_scenario(args.scenario) if args.scenario.endswith(".toml") else builtin_scenario(args.scenario)
     out = Path(args.out) / s.name
     t0 = time.perf_counter()
@@ -66,7 +67,7 @@ def main() -> None:
         for seed in args.seeds:
             tag = (f"rh{share:g}_seed{seed}" + ("" if args.observation is None else f"_{args.observation}")
                    + ("" if args.action_search is None else f"_as{args.action_search}")
-                   + "".join(f"_{k}{v:g}" for k, v in extra.items()))
+                   + "".join(f"_{k}{_tag(v)}" for k, v in extra.items()))
             changes = {k: v for k, v in (("observation", args.observation), ("action_search", args.action_search))
                        if v is not None} | extra
             path = out / f"general_{tag}.zip"
@@ -95,6 +96,17 @@ def main() -> None:
             v = np.array([overall[(share, k)] for k in args.seeds]) * 100
             print(f"share {share:g} over seeds {args.seeds}: all pairs {v.mean():.2f} % (min {v.min():.2f}, "
                   f"max {v.max():.2f})")
+
+def _number_or_numbers(text: str):
+    """A --set value: a number, or whole numbers separated by commas (a tuple, e.g. net_arch=128,128)."""
+    if "," in text:
+        return tuple(int(v) for v in text.split(","))
+    return float(text) if "." in text or "e" in text else int(text)
+
+
+def _tag(value) -> str:
+    return "x".join(str(v) for v in value) if isinstance(value, tuple) else f"{value:g}"
+
 
 if __name__ == "__main__":
     main()
