@@ -6,8 +6,10 @@ Run: .venv/bin/python benchmarks/bench_solvers.py [--spacing 250] [--inits exact
 Per solver and guess: starts solved (judged success) and the share that agree with IPOPT's t_f within 1e-6
 relative, median and worst iterations per plan, median seconds per plan, and median ratios to IPOPT on the
 same starts (iterations, time); "<line it": the share of the starts both of nogo's variants solved where the
-arc took fewer iterations than the line. Targets (issue 12): 100 % converged and within 1e-6 of IPOPT; median
-iterations at or below IPOPT's; the arc fewer than the line on >= 80 %; time within 3x of IPOPT's.
+arc took fewer iterations than the line. Where a solver's t_f differs from IPOPT's, how many are below it and
+how many of IPOPT's answers there stopped at its acceptable level rather than its tolerance. Targets (issue
+12): 100 % converged and within 1e-6 of IPOPT; median iterations at or below IPOPT's; the arc fewer than the
+line on >= 80 %; time within 3x of IPOPT's.
 """
 
 from __future__ import annotations
@@ -80,10 +82,16 @@ def main() -> None:
             both_ours = [i for i in range(len(rows)) if line and rows[i].success and line[i].success]
             fewer = (f"{np.mean([its[i] < line[i].details['iterations'] for i in both_ours]) * 100:5.1f}%"
                      if name == "arcsearch" and both_ours else "     -")
-            apart += [(name, starts[i], rows[i].travel_time / ref[i].travel_time - 1) for i in both if not agree[i]]
+            differ = [i for i in both if not agree[i]]
+            apart += [(name, starts[i], rows[i].travel_time / ref[i].travel_time - 1) for i in differ]
             print(f"{init:8} {name:10} {np.mean(ok) * 100:6.1f}% {np.mean(agree) * 100:6.1f}% "
                   f"{statistics.median(its):6.0f} {max(its):6d} {statistics.median(ms):7.1f} {it_ratio:8.2f} "
                   f"{t_ratio:7.2f} {fewer:>8}   {', '.join(reasons)}")
+            if differ:  # IPOPT's answer is the reference, but not always its optimum: say where it may not be
+                below = sum(rows[i].travel_time < ref[i].travel_time for i in differ)
+                loose = sum(ref[i].details.get("status") != "Solve_Succeeded" for i in differ)
+                print(f"  {init} {name}: of the {len(differ)} solved apart from IPOPT's t_f, {below} below it; "
+                      f"IPOPT stopped at its acceptable level (not its tolerance) on {loose}")
         for name, start, gap in apart[:12]:  # solved, but not to IPOPT's t_f: another local optimum, or worse
             print(f"  {init} {name}: from {tuple(float(v) for v in start)} t_f {gap:+.2e} relative to IPOPT's")
 

@@ -239,7 +239,7 @@ def test_a_clear_plan_as_the_guess_is_shortened_on_its_own_side_of_the_zone(pape
     guesses = initial_guesses(s, wander)
     (short,), how = guesses.polylines, guesses.note
     assert guesses.good
-    assert how.startswith("plan (wander), shortened to") and len(short) < len(bumps)
+    assert how == f"plan (wander), shortened from {len(bumps)} to {len(short)} points" and len(short) < len(bumps)
     best = plan(s, "exact", vehicle=vehicle)
     for as_is in (False, True):
         p = plan(s, "ps", init=wander, vehicle=vehicle, guess_as_is=as_is)

@@ -85,7 +85,7 @@ def _shortened(scenario: Scenario, points: np.ndarray, init: Plan, shorten: bool
             and not np.isfinite(first_disc_entry(points[-1:], goal[None], centers, radii)).any():
         points = np.vstack([points, goal])
     short = shortcut_polyline(points, centers, radii)
-    return Guesses([short], f"plan ({init.method}), shortened to {len(short)} of its {len(points)} points", True)
+    return Guesses([short], f"plan ({init.method}), shortened from {len(init.points)} to {len(short)} points", True)
 
 
 def _straight_on(scenario: Scenario, start: np.ndarray) -> tuple[list[np.ndarray], str]:
