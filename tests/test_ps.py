@@ -238,7 +238,9 @@ def test_a_clear_plan_as_the_guess_is_shortened_on_its_own_side_of_the_zone(pape
     assert judge_path(s, bumps, stop_at_goal=False).success
     guesses = initial_guesses(s, wander)
     (short,), how = guesses.polylines, guesses.note
-    assert guesses.good
+    assert guesses.good and guesses.corners == 0  # a few corners between long segments: not rounded
+    as_is = initial_guesses(s, wander, shorten=False)
+    assert as_is.good and as_is.corners == pytest.approx(s.max_turn)  # a step vehicle's corners: rounded
     assert how == f"plan (wander), shortened from {len(bumps)} to {len(short)} points" and len(short) < len(bumps)
     best = plan(s, "exact", vehicle=vehicle)
     for as_is in (False, True):

@@ -30,6 +30,10 @@ class Guesses:
     good: bool
     """Close to an optimum (the exact route, or a Plan the judge passes to the goal's neighbourhood, as a
     rollout that reached it; a failed one is rougher): the solvers start with a small barrier parameter."""
+    corners: float = 0.0
+    """The polylines' corners that turn by at most this (radians) are rounded when they are traversed: a step
+    vehicle's (``max_turn``) in a Plan used as it is (its velocity and acceleration then continuous); 0: none
+    (a shortened Plan's few corners join segments of very unequal length, where rounding bends the curve)."""
 
 
 def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(), shorten: bool = True) -> Guesses:
@@ -45,6 +49,7 @@ def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(),
     if isinstance(init, Plan):
         points = np.asarray(init.points, float)
         verdict = judge_path(scenario, points, stop_at_goal=True)
+        steps = scenario.max_turn * (1 + 1e-9)  # a step vehicle's corners, rounded where the Plan is kept
         if len(points) < 2:
             return Guesses([points], f"plan ({init.method})", verdict.success)
         if np.array_equal(points[-1], scenario.goal) and judge_path(scenario, points, stop_at_goal=False).success:
@@ -62,7 +67,7 @@ def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(),
         tails, _ = _straight_on(scenario, head[-1])
         return Guesses([np.vstack([head[:-1], tail]) for tail in tails],
                        f"plan ({init.method}) to its {verdict.reason} point, then straight on (a detour each side "
-                       "of a zone in the way, best kept)", False)
+                       "of a zone in the way, best kept)", False, steps)
     if init == "exact":
         route, _ = reference_route(scenario, fixed_start_heading(scenario), target.vehicle, target.to)
         return Guesses([route] if route is not None else [], "exact", True)
@@ -77,7 +82,7 @@ def _shortened(scenario: Scenario, points: np.ndarray, init: Plan, shorten: bool
     to the goal where that segment is clear, so that the guess ends where the path must (a guess that stops
     short of the goal leaves the solver to stretch it)."""
     if not shorten:
-        return Guesses([points], f"plan ({init.method})", True)
+        return Guesses([points], f"plan ({init.method})", True, scenario.max_turn * (1 + 1e-9))
     centers = np.array([z.center for z in scenario.zones])
     radii = np.array([z.radius for z in scenario.zones])
     goal = np.asarray(scenario.goal, dtype=float)

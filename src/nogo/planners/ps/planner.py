@@ -7,9 +7,9 @@
    guess stay the Plan's), so that no interval holds a jump in curvature; a straight guess gets a uniform
    mesh. From the exact route or a rollout that reached the goal the solver starts with a small barrier
    parameter (from a rollout, once more cold should that fail or stop at the acceptable level). A Plan clear
-   of the zones is first shortened, keeping its side of every zone (``guess_as_is``: not), and its polyline
-   is traversed with the corners a step vehicle makes (turns up to ``max_turn``) rounded, so that the
-   guess's velocity and acceleration are continuous there. A local optimiser stays on the side of each
+   of the zones is first shortened, keeping its side of every zone; one used as it is (``guess_as_is``, or a
+   failed rollout completed) is traversed with the corners a step vehicle makes (turns up to ``max_turn``)
+   rounded, so that the guess's velocity and acceleration are continuous there. A local optimiser stays on the side of each
    zone its guess takes, so a Plan's guess that winds round a zone the other way than the exact route of the
    same vehicle is replaced by that route, and so is an answer that ends on the other side (the better kept).
 2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with the configured solver (IPOPT by
@@ -87,7 +87,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",
                              iterations=0)
         start_from = initial_guesses(scenario, self.config.init, self.config, shorten=not self.config.guess_as_is)
-        guesses, how, warm = start_from.polylines, start_from.note, start_from.good
+        guesses, how, warm, corners = start_from.polylines, start_from.note, start_from.good, start_from.corners
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
         best, extra, n_guesses = None, {}, len(guesses)
@@ -102,20 +102,21 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                 extra["other_side"] = f"{len(guesses) - len(same)} of {len(guesses)} guesses"
             guesses = same
         for guess in guesses:
-            result = self._solve_refined(scenario, guess, warm, self._intervals(guess, shape), shape)
+            result = self._solve_refined(scenario, guess, warm, self._intervals(guess, shape), shape, corners)
             if best is None or _better(result, best):
                 best = result
         if guesses and isinstance(self.config.init, Plan) and warm and best["sol"].status not in SOLVED:
             # the small barrier parameter did not suit this rollout after all (a failure, or a stop at the
             # acceptable level short of the optimum): once more from it, cold, and the better kept
-            again = self._solve_refined(scenario, guesses[0], False, self._intervals(guesses[0], shape), shape)
+            again = self._solve_refined(scenario, guesses[0], False, self._intervals(guesses[0], shape), shape,
+                                        corners)
             extra["retried_cold"] = best["sol"].status
             best = _keep_better(best, again, prefer_new=not best["sol"].converged)
         if guesses and isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0:
             # a rollout is a rougher guess than an exact route: a curve that still cuts a zone after its
             # refinements is solved once more from it on twice the intervals
             finer = 2 * self._intervals(guesses[0], shape)
-            again = self._solve_refined(scenario, guesses[0], warm, finer, shape)
+            again = self._solve_refined(scenario, guesses[0], warm, finer, shape, corners)
             best, extra["retried_with_intervals"] = _keep_better(best, again, prefer_new=True), finer
         plan = None if best is None else self._to_plan(scenario, best)
         if shape is not None and (best is None or not best["sol"].converged
@@ -146,12 +147,12 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
 
     # ------------------------------------------------------------------------------------------------------
     def _solve_refined(self, scenario: Scenario, guess, warm: bool, n_intervals: int,
-                       shape: Route | None = None) -> dict:
+                       shape: Route | None = None, corners: float = 0.0) -> dict:
         """Solve from ``guess`` on a first mesh of ``n_intervals`` placed along ``shape`` (a route: its
-        tangent points are interval boundaries; None: along the guess itself), then verify and refine."""
+        tangent points are interval boundaries; None: along the guess itself), its corners up to ``corners``
+        rounded (:attr:`nogo.planners.ps.guess.Guesses.corners`), then verify and refine."""
         cfg = self.config
         fractions = initial_mesh(guess if shape is None else shape, n_intervals)
-        corners = scenario.max_turn * (1 + 1e-9) if isinstance(cfg.init, Plan) else 0.0  # a step vehicle's
         x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed, round_corners=corners)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
         while True:
