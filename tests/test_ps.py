@@ -224,6 +224,7 @@ def test_an_unfinished_plan_as_the_guess_is_cut_at_its_first_event_and_completed
         assert -BELOW_OPTIMUM <= t.length / plan(inside, "exact", vehicle=vehicle).length - 1 < 1e-4
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
 def test_a_clear_plan_as_the_guess_is_shortened_on_its_own_side_of_the_zone(paper, vehicle):
     """A clear Plan that wanders (the exact path's polyline with every other point pushed out from the zone)

@@ -30,9 +30,9 @@ class PSConfig(PathTarget):
     """Initial guess: ``exact``, ``straight`` or a Plan whose points are resampled onto the mesh."""
     guess_as_is: bool = False
     """A Plan as the guess that is clear of the zones (an agent's rollout that reached the goal) is resampled
-    as it is; by default its vertices that clear straight segments can skip, passing every zone on the same
-    side, are left out first (:func:`nogo.geometry.shortcut_polyline`): the same local optimum, from a guess
-    closer to it."""
+    as it is, a step vehicle's corners rounded; by default its vertices that clear straight segments can
+    skip, passing every zone on the same side, are left out first (:func:`nogo.geometry.shortcut_polyline`):
+    the same local optimum, from a guess closer to it."""
     solver: Literal[SOLVERS] = "ipopt"
     """NLP solver of the transcription: ``ipopt`` (C++), ``arcsearch`` (nogo's arc-search interior-point
     method) or ``linesearch`` (the same on the Newton line only); the same verification, refinement and failure
