@@ -117,13 +117,14 @@ def winding_angles(points: np.ndarray, centers: np.ndarray) -> np.ndarray:
     subtends there (each in (-pi, pi]; exact for a polyline whose segments miss the centre). Two paths
     between the same ends pass a disc round a centre on the same side when their angles differ by less than
     pi (they differ by a multiple of 2 pi, up to how far apart their ends are)."""
-    p = np.asarray(points, dtype=float)
-    out = np.empty(len(centers))
-    for k, c in enumerate(np.asarray(centers, dtype=float)):
-        w = p - c
-        a, b = w[:-1], w[1:]
-        out[k] = np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)).sum()
-    return out
+    w = np.asarray(points, dtype=float)[:, None, :] - np.asarray(centers, dtype=float).reshape(-1, 2)[None]
+    return subtended_angles(w[:-1], w[1:]).sum(axis=0)
+
+
+def subtended_angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The signed angle from each vector a to b (..., 2), in (-pi, pi]: what a segment subtends at a centre,
+    given its ends relative to it."""
+    return np.arctan2(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], (a * b).sum(axis=-1))
 
 
 def shortcut_polyline(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -140,25 +141,22 @@ def shortcut_polyline(points: np.ndarray, centers: np.ndarray, radii: np.ndarray
     if n < 3:
         return p.copy()
     w = p[:, None, :] - c[None]  # (n, m, 2)
-    a, b = w[:-1], w[1:]
-    turn = np.arctan2(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], (a * b).sum(axis=-1))
-    cum = np.vstack([np.zeros(len(c)), np.cumsum(turn, axis=0)])  # winding from vertex 0 to each vertex
+    cum = np.vstack([np.zeros(len(c)), np.cumsum(subtended_angles(w[:-1], w[1:]), axis=0)])  # from vertex 0
     i, j = np.triu_indices(n, 1)  # every pair of vertices, i < j, in one test
     clear = ~np.isfinite(first_disc_entry(p[i], p[j], c, r)).any(axis=1)
-    wi, wj = w[i], w[j]
-    chord = np.arctan2(wi[..., 0] * wj[..., 1] - wi[..., 1] * wj[..., 0], (wi * wj).sum(axis=-1))
-    ok = (clear & (np.abs(cum[j] - cum[i] - chord) < np.pi).all(axis=1)) | (j == i + 1)  # or its own segment
+    same = (np.abs(cum[j] - cum[i] - subtended_angles(w[i], w[j])) < np.pi).all(axis=1)
+    ok = (clear & same) | (j == i + 1)  # or its own segment
     length = np.hypot(*(p[j] - p[i]).T)
     best = np.full(n, np.inf)
     best[0] = 0.0
     before = np.zeros(n, dtype=int)
     row = 0
-    for a in range(n - 1):  # the pairs from vertex a: best[a] is final, every edge into it relaxed before
-        k = slice(row, row + n - 1 - a)
+    for v in range(n - 1):  # the pairs from vertex v: best[v] is final, every edge into it relaxed before
+        k = slice(row, row + n - 1 - v)
         row = k.stop
-        via = np.where(ok[k], best[a] + length[k], np.inf)
-        better = via < best[a + 1:]
-        best[a + 1:][better], before[a + 1:][better] = via[better], a
+        via = np.where(ok[k], best[v] + length[k], np.inf)
+        better = via < best[v + 1:]
+        best[v + 1:][better], before[v + 1:][better] = via[better], v
     keep = [n - 1]
     while keep[-1] != 0:
         keep.append(int(before[keep[-1]]))

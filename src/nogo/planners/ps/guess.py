@@ -49,7 +49,6 @@ def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(),
     if isinstance(init, Plan):
         points = np.asarray(init.points, float)
         verdict = judge_path(scenario, points, stop_at_goal=True)
-        steps = scenario.max_turn * (1 + 1e-9)  # a step vehicle's corners, rounded where the Plan is kept
         if len(points) < 2:
             return Guesses([points], f"plan ({init.method})", verdict.success)
         if np.array_equal(points[-1], scenario.goal) and judge_path(scenario, points, stop_at_goal=False).success:
@@ -67,7 +66,7 @@ def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(),
         tails, _ = _straight_on(scenario, head[-1])
         return Guesses([np.vstack([head[:-1], tail]) for tail in tails],
                        f"plan ({init.method}) to its {verdict.reason} point, then straight on (a detour each side "
-                       "of a zone in the way, best kept)", False, steps)
+                       "of a zone in the way, best kept)", False, _step_corners(scenario))
     if init == "exact":
         route, _ = reference_route(scenario, fixed_start_heading(scenario), target.vehicle, target.to)
         return Guesses([route] if route is not None else [], "exact", True)
@@ -82,9 +81,8 @@ def _shortened(scenario: Scenario, points: np.ndarray, init: Plan, shorten: bool
     to the goal where that segment is clear, so that the guess ends where the path must (a guess that stops
     short of the goal leaves the solver to stretch it)."""
     if not shorten:
-        return Guesses([points], f"plan ({init.method})", True, scenario.max_turn * (1 + 1e-9))
-    centers = np.array([z.center for z in scenario.zones])
-    radii = np.array([z.radius for z in scenario.zones])
+        return Guesses([points], f"plan ({init.method})", True, _step_corners(scenario))
+    centers, radii = _zones(scenario)
     goal = np.asarray(scenario.goal, dtype=float)
     if target.to == "goal" and not np.array_equal(points[-1], goal) \
             and not np.isfinite(first_disc_entry(points[-1:], goal[None], centers, radii)).any():
@@ -93,13 +91,23 @@ def _shortened(scenario: Scenario, points: np.ndarray, init: Plan, shorten: bool
     return Guesses([short], f"plan ({init.method}), shortened from {len(init.points)} to {len(short)} points", True)
 
 
+def _step_corners(scenario: Scenario) -> float:
+    """A step vehicle's corners (turns up to ``max_turn``, with the rounding of its headings), to be rounded
+    in a Plan used as it is."""
+    return scenario.max_turn * (1 + 1e-9)
+
+
+def _zones(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """The zones' centres (m, 2) and radii (m)."""
+    return np.array([z.center for z in scenario.zones]), np.array([z.radius for z in scenario.zones])
+
+
 def _straight_on(scenario: Scenario, start: np.ndarray) -> tuple[list[np.ndarray], str]:
     """The line from ``start`` to the goal where it is clear; else two lines bent round the first zone it
     crosses, one on each side (through the zone's centre moved 1.3 radii along the line's normal)."""
     goal = np.asarray(scenario.goal, dtype=float)
     line = np.array([start, goal])
-    centers = np.array([z.center for z in scenario.zones])
-    radii = np.array([z.radius for z in scenario.zones])
+    centers, radii = _zones(scenario)
     t = first_disc_entry(start, goal, centers, radii)[0]
     if not np.isfinite(t).any() or np.linalg.norm(goal - start) == 0:
         return [line], "straight (clear)"
