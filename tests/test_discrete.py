@@ -230,3 +230,16 @@ def test_the_turn_optimisations_gradients_match_finite_differences():
         np.testing.assert_allclose(problem.miss_gradient(d), miss, rtol=1e-5, atol=1e-5)
         clear = np.column_stack([(problem.clear(d + e) - problem.clear(d - e)) / (2 * h) for e in eye])
         np.testing.assert_allclose(problem.clear_jacobian(d), clear, rtol=1e-5, atol=1e-4)
+
+
+@pytest.mark.slow  # 10 s
+def test_the_finest_split_closes_a_bound_the_coarser_ones_leave_open():
+    """From (200, 220) heading at the goal the best path found has 17 steps and the bounds give 16; only the
+    round with 32 pieces a turn refutes every 16-step sequence (its boxes are narrow enough at the depth its
+    node limit allows), so with the rounds 4-16 alone the count stays undecided."""
+    s = Scenario(start=(200.0, 220.0))
+    coarse = plan(s, "vehicle", splits=(4, 8, 16))
+    assert coarse.success and (coarse.details["steps"], coarse.details["steps_lower_bound"]) == (17, 16)
+    p = plan(s, "vehicle")
+    assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 17
+    assert judge_path(s, p.points, stop_at_goal=True).success and len(p.points) == 18

@@ -64,15 +64,18 @@ class VehicleConfig:
 
     steps: int | None = None
     """Longest path looked for, steps; None: the scenario's ``max_steps``."""
-    splits: tuple[int, ...] = (4, 8, 16)
-    """Pieces each step's turn range is split into, tried coarse to fine until a proof closes."""
+    splits: tuple[int, ...] = (4, 8, 16, 32)
+    """Pieces each step's turn range is split into, tried coarse to fine until a proof closes. The finest
+    round goes least deep before ``max_nodes`` stops it, but its boxes are narrowest there, which is what
+    closes some bounds: 32 proved 3 of the grid's step counts that 4-16 left open."""
     max_depth: int = 12
     """Steps the infeasibility proof looks ahead."""
     max_nodes: int = 300_000
     """Largest number of boxes kept at one depth; past it the search stops (the answer stays unknown)."""
     max_work: int = 300_000
-    """Most boxes the search for fewer steps may examine from one start, all its rounds together; the
-    infeasibility proof is bounded by ``max_depth`` and ``max_nodes`` alone."""
+    """Most boxes one round of the search for fewer steps (one entry of ``splits``) may examine; its rounds
+    together are bounded by this times their number. The infeasibility proof is bounded by ``max_depth`` and
+    ``max_nodes`` alone."""
     tries: int = 8
     """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for a path
     one step above its lower bound, before the search over boxes; 0: none."""
@@ -333,11 +336,12 @@ def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower
     when every box was refuted). A box is refuted when all its trajectories have failed, or when every one
     still running needs more than ``target`` steps in all; a box one of whose trajectories may have reached the
     neighbourhood is never refuted (it stays open, and bounds the answer by the step it may have reached at).
-    At most ``budget`` boxes (default ``config.max_work``) are examined; the third value is how many were."""
+    At most ``budget`` boxes (default ``config.max_work``) are examined a round; the third value is how many
+    were, all rounds together."""
     proven, work = lower, 0
     limit = config.max_work if budget is None else budget
     for k in config.splits:
-        boxes, bound = _root(scenario), target + 1
+        boxes, bound, start = _root(scenario), target + 1, work
         for depth in range(1, target + 1):
             boxes, reached = _expand(scenario, boxes, k)
             work += len(boxes.pos)
@@ -353,14 +357,12 @@ def search_shorter(scenario: Scenario, config: VehicleConfig, target: int, lower
             boxes = boxes.take(keep)
             if len(boxes.pos) == 0:
                 break
-            if len(boxes.pos) * k > config.max_nodes or work > limit:
+            if len(boxes.pos) * k > config.max_nodes or work - start > limit:
                 bound = min(bound, depth + int(need[keep].min()))
                 break
         proven = max(proven, bound)
         if bound > target:
             return None, target + 1, work
-        if work > limit:
-            break
     return None, proven, work
 
 
