@@ -1,6 +1,6 @@
-"""The observation layouts of nogo.rl.observation: the ``zones`` values against a hand computation (bearings by
-atan2, an independent formula), the same numbers in the vec env, the compiled closed loop and the vehicle
-driving the policy (bit for bit), and the errors."""
+"""The observation layouts of nogo.rl.observation: the ``zones`` and ``bounds`` values against a hand
+computation (bearings by atan2, an independent formula), the same numbers in the vec env, the compiled closed
+loop and the vehicle driving the policy (bit for bit), and the errors."""
 
 import math
 
@@ -15,8 +15,8 @@ from nogo.scenario import Scenario, builtin_scenario
 from nogo.vehicle import sample_starts, scale_observation, step_vehicle
 
 
-def by_hand(s: Scenario, p, phi):
-    """The zones layout at one state, written out with angles."""
+def by_hand(s: Scenario, p, phi, name: str = "zones"):
+    """The zones (or bounds) layout at one state, written out with angles."""
     (x0, x1), (y0, y1) = s.bounds
     scale = max(x1 - x0, y1 - y0) / 2
     g = np.subtract(s.goal, p)
@@ -26,20 +26,26 @@ def by_hand(s: Scenario, p, phi):
         v = np.subtract(z.center, p)
         b = math.atan2(v[1], v[0]) - phi
         row += [s.step_length / (s.step_length + max(np.hypot(*v) - z.radius, 0.0)), math.cos(b), math.sin(b)]
+    if name == "bounds":  # east, north, west, south: the distance to the side, the bearing of the way out
+        for gap, out in ((x1 - p[0], 0.0), (y1 - p[1], math.pi / 2), (p[0] - x0, math.pi), (p[1] - y0, -math.pi / 2)):
+            row += [s.step_length / (s.step_length + max(gap, 0.0)), math.cos(out - phi), math.sin(out - phi)]
     return np.array(row)
 
 
 @pytest.mark.parametrize("name", ["paper", "three_zones"])
-def test_zones_layout_against_a_hand_computation(name):
+@pytest.mark.parametrize("layout, extra", [("zones", 0), ("bounds", 12)])
+def test_zones_and_bounds_layouts_against_a_hand_computation(name, layout, extra):
     s = builtin_scenario(name)
     rng = np.random.default_rng(0)
     pos = sample_starts(s, rng, 50)
     phi = rng.uniform(-math.pi, math.pi, 50)
-    obs = observe(s, pos, phi, "zones")
-    assert obs.shape == (50, 6 + 3 * len(s.zones)) == (50, n_observations(s, "zones")) and obs.dtype == np.float32
+    obs = observe(s, pos, phi, layout)
+    n = 6 + 3 * len(s.zones) + extra
+    assert obs.shape == (50, n) == (50, n_observations(s, layout)) and obs.dtype == np.float32
     for i in range(50):
-        assert obs[i] == pytest.approx(by_hand(s, pos[i], phi[i]), abs=2e-7)
+        assert obs[i] == pytest.approx(by_hand(s, pos[i], phi[i], layout), abs=2e-7)
     assert np.array_equal(obs[:, :3], observe(s, pos, phi, "state"))
+    assert np.array_equal(obs[:, :6 + 3 * len(s.zones)], observe(s, pos, phi, "zones"))
 
 
 def test_zones_layout_at_known_states():
@@ -55,6 +61,18 @@ def test_zones_layout_at_known_states():
     assert o[3:6] == pytest.approx([0.0, 1.0, 0.0])
 
 
+def test_bounds_layout_at_known_states():
+    s = Scenario()  # bounds [-600, 600]^2, step length 50
+    # one step from the east side headed out of it: nearness 1/2 and the way out straight ahead
+    o = observe(s, np.array([[550.0, 0.0]]), np.array([0.0]), "bounds")[0]
+    assert o[9:21] == pytest.approx([0.5, 1.0, 0.0, 50 / 650, 0.0, 1.0, 50 / 1200, -1.0, 0.0, 50 / 650, 0.0, -1.0],
+                                    abs=1e-7)
+    # on the north side (and beyond it, floored), headed west: the way out lies to the right
+    for y in (600.0, 640.0):
+        o = observe(s, np.array([[0.0, y]]), np.array([math.pi]), "bounds")[0]
+        assert o[12:15] == pytest.approx([1.0, 0.0, -1.0], abs=1e-7)
+
+
 def random_policy(n_inputs: int, seed: int, observation: str) -> NumpyPolicy:
     rng = np.random.default_rng(seed)
     sizes = [n_inputs, 16, 16, 1]
@@ -63,17 +81,17 @@ def random_policy(n_inputs: int, seed: int, observation: str) -> NumpyPolicy:
     return NumpyPolicy(layers, -math.radians(30), math.radians(30), observation)
 
 
-@pytest.mark.parametrize("name", ["paper", "three_zones"])
-def test_compiled_rollout_observing_zones_is_the_vehicle_driving_it_bit_for_bit(name):
+@pytest.mark.parametrize("name, layout", [("paper", "zones"), ("three_zones", "zones"), ("paper", "bounds")])
+def test_compiled_rollout_observing_zones_is_the_vehicle_driving_it_bit_for_bit(name, layout):
     from nogo.rl.rollout import compiled_rollout
 
     s = builtin_scenario(name)
-    pol = random_policy(n_observations(s, "zones"), 1, "zones")
+    pol = random_policy(n_observations(s, layout), 1, layout)
     rng = np.random.default_rng(5)
     starts = sample_starts(s, rng, 200)
     headings = rng.uniform(-np.pi, np.pi, 200)
     a = compiled_rollout(pol, s, starts, headings, 48)
-    b = step_vehicle(s).drive(lambda p, ph, k: pol(observe(s, p, ph, "zones")), starts, headings, 48)
+    b = step_vehicle(s).drive(lambda p, ph, k: pol(observe(s, p, ph, layout)), starts, headings, 48)
     assert np.array_equal(a.positions, b.positions, equal_nan=True) and np.array_equal(a.actions, b.actions)
     assert np.array_equal(a.events, b.events) and np.array_equal(a.event_t, b.event_t)
     assert len(set(a.events.tolist())) >= 2

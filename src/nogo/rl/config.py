@@ -90,9 +90,10 @@ class TrainConfig:
     retry_failures: float = 0.0
     """General agent: share of training starts drawn again from the start poses of recent failed episodes (a
     curriculum on the agent's own misses); 0: none."""
-    observation: Literal["state", "zones"] = "state"
+    observation: Literal["state", "zones", "bounds"] = "state"
     """What the networks see (:mod:`nogo.rl.observation`): ``state``, the paper's scaled [x, y, phi]; or
-    ``zones``, that and the goal's and every zone's distance and bearing from the vehicle."""
+    ``zones``, that and the goal's and every zone's distance and bearing from the vehicle; ``bounds``, that and
+    the bounds' four sides seen the same way."""
     action_search: int = 0
     """Turns, evenly spread over the range, at which the critic is evaluated in each actor update; where the
     best beats the actor's own action clearly, a pull to it joins the actor's loss (:mod:`nogo.rl.search`: it

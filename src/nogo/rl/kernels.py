@@ -61,8 +61,8 @@ def observe(code, x, y, phi, mid_x, half_x, mid_y, half_y, goal, centers, radii,
     out[0] = np.float64(np.float32((x - mid_x) / half_x))
     out[1] = np.float64(np.float32((y - mid_y) / half_y))
     out[2] = np.float64(np.float32(phi / math.pi))
-    if code == 1:
-        c, s = math.cos(phi), math.sin(phi)
+    c, s = math.cos(phi), math.sin(phi)
+    if code >= 1:
         gx, gy = goal[0] - x, goal[1] - y
         d = math.hypot(gx, gy)
         out[3] = np.float64(np.float32(d / max(half_x, half_y)))
@@ -78,6 +78,15 @@ def observe(code, x, y, phi, mid_x, half_x, mid_y, half_y, goal, centers, radii,
                 out[8 + 3 * j] = np.float64(np.float32((vy * c - vx * s) / d))
             else:
                 out[7 + 3 * j], out[8 + 3 * j] = 1.0, 0.0
+    if code == 2:  # the bounds' four sides (east, north, west, south) as the zones are seen: nearness, bearing
+        k = 6 + 3 * centers.shape[0]
+        gaps = (mid_x + half_x - x, mid_y + half_y - y, x - (mid_x - half_x), y - (mid_y - half_y))
+        normals = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))  # outward
+        for j in range(4):
+            nx, ny = normals[j]
+            out[k + 3 * j] = np.float64(np.float32(step_length / (step_length + max(gaps[j], 0.0))))
+            out[k + 1 + 3 * j] = np.float64(np.float32(nx * c + ny * s))
+            out[k + 2 + 3 * j] = np.float64(np.float32(ny * c - nx * s))
 
 
 @numba.njit(cache=True)

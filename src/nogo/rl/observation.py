@@ -8,6 +8,10 @@
   L the step length: 1 at the edge, 1/2 one step away) and the cosine and sine of its centre's bearing from
   the heading. 6 + 3 x (number of zones) inputs. A network then need not learn where the zones lie from (x, y)
   alone, which matters most for starts next to a zone and for headings it has seen few of.
+- ``bounds``: the ``zones`` layout, then the bounds' four sides (east, north, west, south) seen the same way:
+  the nearness L / (L + gap) of each (gap = distance to the side, floored at 0) and the cosine and sine of its
+  outward normal's bearing from the heading. 18 + 3 x (number of zones) inputs. A vehicle near a side,
+  headed out, must turn at once and the right way; from (x, y, phi) alone a network learns that late.
 
 Every value is rounded to float32, as SB3 feeds it to the network. The ``zones`` layout is computed by one
 compiled function (:func:`nogo.rl.kernels.observe`) for training, for batches and inside the compiled closed
@@ -22,12 +26,15 @@ from nogo.errors import NogoError
 from nogo.scenario import Scenario
 from nogo.vehicle import OBSERVATION_LAYOUT, scale_observation
 
-OBSERVATIONS = ("state", "zones")
+OBSERVATIONS = ("state", "zones", "bounds")
 """Layouts of the network's input, by name; their position is the code the compiled loops take."""
+_ZONES = (OBSERVATION_LAYOUT[:-1] + ", |g - p| / max(x_half, y_half), cos and sin of (bearing of g - phi), "
+          "per zone: L / (L + max(|c - p| - r, 0)), cos and sin of (bearing of c - phi)")
 LAYOUTS = {
     "state": OBSERVATION_LAYOUT,
-    "zones": OBSERVATION_LAYOUT[:-1] + ", |g - p| / max(x_half, y_half), cos and sin of (bearing of g - phi), "
-             "per zone: L / (L + max(|c - p| - r, 0)), cos and sin of (bearing of c - phi)]",
+    "zones": _ZONES + "]",
+    "bounds": _ZONES + ", per side of the bounds (east, north, west, south): L / (L + max(gap, 0)), cos and sin "
+                       "of (bearing of its outward normal - phi)]",
 }
 """What each layout holds, as saved in an agent file."""
 
@@ -40,7 +47,8 @@ def check_observation(name: str) -> str:
 
 def n_observations(scenario: Scenario, name: str) -> int:
     """The length of the network's input for this layout on this scenario."""
-    return 3 if check_observation(name) == "state" else 6 + 3 * len(scenario.zones)
+    code = OBSERVATIONS.index(check_observation(name))
+    return 3 if code == 0 else 6 + 3 * len(scenario.zones) + (12 if code == 2 else 0)
 
 
 def observation_params(scenario: Scenario) -> tuple:
