@@ -2,9 +2,11 @@
 and its line-search twin, in one process, from the exact and the straight guess.
 
 Run: .venv/bin/python benchmarks/bench_solvers.py [--spacing 250] [--inits exact straight] [--random N --seed S]
-     [--solvers ipopt arcsearch linesearch] [--scenario NAME] [--vehicle free|turn-limited]
+     [--solvers ipopt arcsearch linesearch] [--scenario NAME] [--vehicle free|turn-limited] [--one-nlp]
 Per solver and guess: starts solved (judged success) and the share that agree with IPOPT's t_f within 1e-6
-relative, median and worst iterations per plan, median seconds per plan, and median ratios to IPOPT on the
+relative (``--one-nlp``: instead of whole plans, each guess's first NLP alone, the same problem from the same
+point for every solver, before the planner's verification and refinements make the meshes differ: NLPs
+converged and agreeing), median and worst iterations per plan, median seconds per plan, and median ratios to IPOPT on the
 same starts (iterations, time); "<line it": the share of the starts both of nogo's variants solved where the
 arc took fewer iterations than the line. Where a solver's t_f differs from IPOPT's, how many are below it and
 how many of IPOPT's answers there stopped at its acceptable level rather than its tolerance. Targets (issue
@@ -18,12 +20,15 @@ import argparse
 import statistics
 import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from nogo.maps.feasibility import grid_starts
 from nogo.planners import plan
-from nogo.planners.ps.planner import PSPlanner
+from nogo.planners.ps.guess import initial_guesses
+from nogo.planners.ps.planner import PSPlanner, solve
+from nogo.result import Plan
 from nogo.scenario import Scenario, builtin_scenario
 from nogo.solvers import SOLVERS
 from nogo.vehicle import sample_starts
@@ -45,6 +50,7 @@ def main() -> None:
                     help="solvers to run (IPOPT always runs: it is the reference)")
     ap.add_argument("--scenario", default="paper", help="a built-in scenario's name (nogo scenarios)")
     ap.add_argument("--vehicle", choices=("free", "turn-limited"), default="free")
+    ap.add_argument("--one-nlp", action="store_true", help="each guess's first NLP alone instead of whole plans")
     args = ap.parse_args()
     names = ["ipopt"] + [n for n in SOLVERS if n in args.solvers and n != "ipopt"]
     s = builtin_scenario(args.scenario)
@@ -54,7 +60,9 @@ def main() -> None:
     else:
         starts = np.vstack([[s.start], grid(s, args.spacing)])
         what = f"the scenario's start and a grid of spacing {args.spacing:g} ({len(starts)} starts)"
-    print(f"{args.scenario} scenario, {args.vehicle} vehicle: {what}, fixed speed, default mesh 4 x 8; one process")
+    unit = "each guess's first NLP alone" if args.one_nlp else "whole plans"
+    print(f"{args.scenario} scenario, {args.vehicle} vehicle: {what}, fixed speed, default mesh 4 x 8, {unit}; "
+          "one process")
     print(f"{'init':8} {'solver':10} {'solved':>7} {'=ipopt':>7} {'med it':>6} {'max it':>6} {'med ms':>7} "
           f"{'it/ipopt':>8} {'t/ipopt':>7} {'<line it':>8}   failures")
     for init in args.inits:
@@ -62,41 +70,78 @@ def main() -> None:
         for name in names:
             planner = PSPlanner(solver=name, init=init, vehicle=args.vehicle)
             plan(s, planner=planner)  # builds the NLP and the solver's functions
-            results[name] = _solve_all(s, planner, starts, f"{init} {name}")
-        ref = results["ipopt"]
-        apart = []
-        for name in names:
-            rows = results[name]
-            ok = [p.success for p in rows]
-            agree = [p.success and r.success and abs(p.travel_time / r.travel_time - 1) <= 1e-6
-                     for p, r in zip(rows, ref)]
-            its = [p.details.get("iterations", 0) for p in rows]
-            ms = [p.compute_seconds * 1e3 for p in rows]
-            both = [i for i in range(len(rows)) if rows[i].success and ref[i].success]
-            it_ratio = statistics.median(its[i] / max(ref[i].details["iterations"], 1) for i in both) if both \
-                else float("nan")
-            t_ratio = statistics.median(rows[i].compute_seconds / ref[i].compute_seconds for i in both) if both \
-                else float("nan")
-            reasons = sorted({p.reason for p in rows if not p.success})
-            line = results.get("linesearch")
-            both_ours = [i for i in range(len(rows)) if line and rows[i].success and line[i].success]
-            fewer = (f"{np.mean([its[i] < line[i].details['iterations'] for i in both_ours]) * 100:5.1f}%"
-                     if name == "arcsearch" and both_ours else "     -")
-            differ = [i for i in both if not agree[i]]
-            apart += [(name, starts[i], rows[i].travel_time / ref[i].travel_time - 1) for i in differ]
-            print(f"{init:8} {name:10} {np.mean(ok) * 100:6.1f}% {np.mean(agree) * 100:6.1f}% "
-                  f"{statistics.median(its):6.0f} {max(its):6d} {statistics.median(ms):7.1f} {it_ratio:8.2f} "
-                  f"{t_ratio:7.2f} {fewer:>8}   {', '.join(reasons)}")
-            if differ:  # IPOPT's answer is the reference, but not always its optimum: say where it may not be
-                below = sum(rows[i].travel_time < ref[i].travel_time for i in differ)
-                loose = sum(ref[i].details.get("status") != "Solve_Succeeded" for i in differ)
-                print(f"  {init} {name}: of the {len(differ)} solved apart from IPOPT's t_f, {below} below it; "
-                      f"IPOPT stopped at its acceptable level (not its tolerance) on {loose}")
-        for name, start, gap in apart[:12]:  # solved, but not to IPOPT's t_f: another local optimum, or worse
-            print(f"  {init} {name}: from {tuple(float(v) for v in start)} t_f {gap:+.2e} relative to IPOPT's")
+            solve_all = _first_nlps if args.one_nlp else _plans
+            results[name] = solve_all(s, planner, starts, f"{init} {name}")
+        _table(init, names, results)
 
 
-def _solve_all(s: Scenario, planner: PSPlanner, starts: np.ndarray, label: str) -> list:
+@dataclass(frozen=True)
+class Row:
+    """One solver's answer to one problem (a plan, or one first NLP)."""
+
+    start: tuple[float, float]
+    ok: bool
+    tf: float
+    iterations: int
+    seconds: float
+    status: str
+
+
+def _table(init: str, names: list[str], results: dict[str, list[Row]]) -> None:
+    ref = results["ipopt"]
+    apart = []
+    for name in names:
+        rows = results[name]
+        agree = [p.ok and r.ok and abs(p.tf / r.tf - 1) <= 1e-6 for p, r in zip(rows, ref)]
+        its = [p.iterations for p in rows]
+        both = [i for i in range(len(rows)) if rows[i].ok and ref[i].ok]
+        it_ratio = statistics.median(its[i] / max(ref[i].iterations, 1) for i in both) if both else float("nan")
+        t_ratio = statistics.median(rows[i].seconds / ref[i].seconds for i in both) if both else float("nan")
+        reasons = sorted({p.status for p in rows if not p.ok})
+        line = results.get("linesearch")
+        both_ours = [i for i in range(len(rows)) if line and rows[i].ok and line[i].ok]
+        fewer = (f"{np.mean([its[i] < line[i].iterations for i in both_ours]) * 100:5.1f}%"
+                 if name == "arcsearch" and both_ours else "     -")
+        differ = [i for i in both if not agree[i]]
+        apart += [(name, rows[i].start, rows[i].tf / ref[i].tf - 1, ref[i].status) for i in differ]
+        print(f"{init:8} {name:10} {np.mean([p.ok for p in rows]) * 100:6.1f}% {np.mean(agree) * 100:6.1f}% "
+              f"{statistics.median(its):6.0f} {max(its):6d} {statistics.median(p.seconds for p in rows) * 1e3:7.1f} "
+              f"{it_ratio:8.2f} {t_ratio:7.2f} {fewer:>8}   {', '.join(reasons)}")
+        if differ:  # IPOPT's answer is the reference, but not always its optimum: say where it may not be
+            below = sum(rows[i].tf < ref[i].tf for i in differ)
+            loose = sum(ref[i].status != "Solve_Succeeded" for i in differ)
+            print(f"  {init} {name}: of the {len(differ)} solved apart from IPOPT's t_f, {below} below it; "
+                  f"IPOPT stopped at its acceptable level (not its tolerance) on {loose}")
+    for name, start, gap, status in apart[:12]:  # solved, but not to IPOPT's t_f: another local optimum, or worse
+        print(f"  {init} {name}: from {start} t_f {gap:+.2e} relative to IPOPT's ({status})")
+
+
+def _plans(s: Scenario, planner: PSPlanner, starts: np.ndarray, label: str) -> list[Row]:
+    """One plan per start: solved means a judged success."""
+    def row(start, p):
+        return Row(start, p.success, p.travel_time, p.details.get("iterations", 0), p.compute_seconds,
+                   p.details.get("status", p.reason))
+    return [row(tuple(float(v) for v in start), p) for start, p in zip(starts, _solve_all(s, planner, starts, label))]
+
+
+def _first_nlps(s: Scenario, planner: PSPlanner, starts: np.ndarray, label: str) -> list[Row]:
+    """Each start's first NLP per guess (the straight guess gives one per side of a blocking zone), solved
+    once from the guess as the planner would start it; solved means the solver's own convergence."""
+    cfg, out, t0 = planner.config, [], time.perf_counter()
+    for k, p in enumerate(starts, 1):
+        sc = planner.resolved(s.with_start(*p))
+        guesses = initial_guesses(sc, cfg.init, cfg)
+        for guess in guesses.polylines:
+            fractions, x, u, tf = planner.first_mesh(sc, guess, planner.intervals(guess), None, guesses.corners)
+            sol = solve(sc, cfg, fractions, x, u, tf, cfg.speed, guesses.good)
+            out.append(Row(tuple(float(v) for v in p), sol.converged, sol.tf, sol.iterations, sol.seconds,
+                           sol.status))
+        if k % 100 == 0 or k == len(starts):
+            print(f"{label}: {k}/{len(starts)} in {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    return out
+
+
+def _solve_all(s: Scenario, planner: PSPlanner, starts: np.ndarray, label: str) -> list[Plan]:
     """One plan per start, with a progress line on stderr every 100 starts (a whole grid takes an hour)."""
     out, t0 = [], time.perf_counter()
     for i, p in enumerate(starts, 1):

@@ -73,11 +73,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
 
     def plan(self, scenario: Scenario) -> Plan:
         t0 = time.perf_counter()
-        heading = fixed_start_heading(scenario)  # "auto" resolved: the transcription pins a number
-        if self.config.vehicle == "turn-limited":
-            check_turn_radius(scenario)
-            heading = initial_heading(scenario, scenario.start)  # by default heading at the goal
-        scenario = with_start_unchecked(scenario, scenario.start, heading)
+        scenario = self.resolved(scenario)
         if self.config.to == "neighbourhood" and math.dist(scenario.start, scenario.goal) <= scenario.goal_radius:
             points = np.array([scenario.start, scenario.start], dtype=float)  # there already
             return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",
@@ -102,20 +98,20 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                 extra["other_side"] = f"{len(guesses) - len(same)} of {len(guesses)} guesses"
             guesses = same
         for guess in guesses:
-            result = self._solve_refined(scenario, guess, warm, self._intervals(guess, shape), shape, corners)
+            result = self._solve_refined(scenario, guess, warm, self.intervals(guess, shape), shape, corners)
             if best is None or _better(result, best):
                 best = result
         if guesses and isinstance(self.config.init, Plan) and warm and best["sol"].status not in SOLVED:
             # the small barrier parameter did not suit this rollout after all (a failure, or a stop at the
             # acceptable level short of the optimum): once more from it, cold, and the better kept
-            again = self._solve_refined(scenario, guesses[0], False, self._intervals(guesses[0], shape), shape,
+            again = self._solve_refined(scenario, guesses[0], False, self.intervals(guesses[0], shape), shape,
                                         corners)
             extra["retried_cold"] = best["sol"].status
             best = _keep_better(best, again, prefer_new=not best["sol"].converged)
         if guesses and isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0:
             # a rollout is a rougher guess than an exact route: a curve that still cuts a zone after its
             # refinements is solved once more from it on twice the intervals
-            finer = 2 * self._intervals(guesses[0], shape)
+            finer = 2 * self.intervals(guesses[0], shape)
             again = self._solve_refined(scenario, guesses[0], warm, finer, shape, corners)
             best, extra["retried_with_intervals"] = _keep_better(best, again, prefer_new=True), finer
         plan = None if best is None else self._to_plan(scenario, best)
@@ -123,12 +119,29 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                                   or not _same_sides(scenario, plan.points, route_sides)):
             # the route itself (the ``init="exact"`` solve) where a guess was on the other side or the answer
             # (its polyline) ended there, or nothing converged; the better kept
-            again = self._solve_refined(scenario, shape, True, self._intervals(shape, None))
+            again = self._solve_refined(scenario, shape, True, self.intervals(shape, None))
             extra["from_route"] = "kept" if best is not None and not _better(again, best) else "better"
             best = again if best is None else _keep_better(best, again)
             plan = self._to_plan(scenario, best)
         return replace(plan, compute_seconds=time.perf_counter() - t0,
                        details=dict(plan.details, init=how, n_guesses=n_guesses, **extra))
+
+    def resolved(self, scenario: Scenario) -> Scenario:
+        """The scenario with its start heading a number (``"auto"`` resolved: the transcription pins one), for
+        the turn-limited vehicle by default at the goal; a turn radius it cannot follow is an error."""
+        heading = fixed_start_heading(scenario)
+        if self.config.vehicle == "turn-limited":
+            check_turn_radius(scenario)
+            heading = initial_heading(scenario, scenario.start)
+        return with_start_unchecked(scenario, scenario.start, heading)
+
+    def first_mesh(self, scenario: Scenario, guess, n_intervals: int, shape: Route | None = None,
+                   corners: float = 0.0):
+        """The first NLP from one guess: its mesh (interval boundaries as fractions of t_f, placed along
+        ``shape``, a route, or along the guess itself) and its starting point (x, u, t_f) on that mesh, the
+        guess's corners up to ``corners`` rounded (:attr:`nogo.planners.ps.guess.Guesses.corners`)."""
+        fractions = initial_mesh(guess if shape is None else shape, n_intervals)
+        return (fractions, *guess_on_mesh(guess, fractions, self.config.n_nodes, scenario.speed, corners))
 
     def _mesh_route(self, scenario: Scenario) -> Route | None:
         """For a Plan given as the guess (an agent's rollout), the exact route of the same vehicle to the same
@@ -138,7 +151,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         route, _ = reference_route(scenario, scenario.start_heading, self.config.vehicle, self.config.to)
         return route
 
-    def _intervals(self, guess, shape: Route | None) -> int:
+    def intervals(self, guess, shape: Route | None = None) -> int:
         """Intervals of the first mesh: ``n_intervals``, raised to one per leg of an exact guess (no jump in
         curvature inside an interval) or of the route that places the mesh of a Plan's guess."""
         cfg = self.config
@@ -152,8 +165,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         tangent points are interval boundaries; None: along the guess itself), its corners up to ``corners``
         rounded (:attr:`nogo.planners.ps.guess.Guesses.corners`), then verify and refine."""
         cfg = self.config
-        fractions = initial_mesh(guess if shape is None else shape, n_intervals)
-        x, u, tf = guess_on_mesh(guess, fractions, cfg.n_nodes, scenario.speed, round_corners=corners)
+        fractions, x, u, tf = self.first_mesh(scenario, guess, n_intervals, shape, corners)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
         while True:
             sol, steps = self._solve_mesh(scenario, fractions, x, u, tf, warm)
