@@ -7,12 +7,13 @@ steps) with ``random_headings`` = that share, then mapped over the 51 x 51 grid 
 --headings N``); the vehicle's maps (classes only) are computed once and shared. Also the map with the
 heading at the goal (the paper's rule), against the vehicle's feasible set there.
 
-Prints per agent: training seconds, the share of the vehicle-feasible (start, heading) pairs reached, the
+Prints per agent and critic search (``AgentConfig.critic_search``; 0: the actor alone): training seconds, the
+share of the vehicle-feasible (start, heading) pairs reached, the
 worst heading's share, the share at the goal heading; then the share per heading.
 Usage: .venv/bin/python benchmarks/bench_headings.py [--scenario paper] [--shares 0 0.5 1] [--seeds 0]
        [--headings 16] [--budget 80000] [--observation zones] [--action-search 9] [--set FIELD=VALUE ...]
        (a VALUE of whole numbers separated by commas is a tuple: --set net_arch=128,128)
-       [--out /tmp/nogo_headings]
+       [--critic-search 0 9] [--out /tmp/nogo_headings]
 """
 
 from __future__ import annotations
@@ -44,6 +45,8 @@ def main() -> None:
                     "preset's)")
     ap.add_argument("--set", nargs="+", default=[], metavar="FIELD=VALUE",
                     help="other TrainConfig fields for every agent, e.g. retry_failures=0.3")
+    ap.add_argument("--critic-search", type=int, nargs="+", default=[0],
+                    help="map each agent planning with these critic searches (0: the actor alone)")
     ap.add_argument("--out", default="/tmp/nogo_headings")
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -61,7 +64,7 @@ def main() -> None:
           f"{vehicle.feasible} of {sum(m.starts for m in vehicle.summaries)} (start, heading) pairs, unknown "
           f"{sum(m.unknown for m in vehicle.summaries)}", flush=True)
     goal_feasible = {(r.ix, r.iy) for r in at_goal.rows if r.class_ == "feasible"}
-    print(f"{'share':>5} {'seed':>4} {'train s':>7} {'all pairs':>9} {'worst':>7} {'at goal':>7}")
+    print(f"{'share':>5} {'seed':>4} {'critic':>6} {'train s':>7} {'all pairs':>9} {'worst':>7} {'at goal':>7}")
     per_heading, overall = {}, {}
     for share in args.shares:
         for seed in args.seeds:
@@ -76,26 +79,29 @@ def main() -> None:
                 train(s, new_agent_config("general", s, budget_steps=args.budget, seed=seed, random_headings=share,
                                          **changes), path)
             seconds = time.perf_counter() - t0
-            spec = MapSpec("ddpg", options={"agent": str(path)})
-            maps = run_heading_maps(s, spec, args.headings, out / f"map_{tag}",
-                                    reference_out=out / "vehicle")
-            goal = run_map(s, spec)
-            reached = {(r.ix, r.iy) for r in goal.rows if r.success}
-            shares = [m.share for m in maps.summaries]
-            per_heading[(share, seed)] = shares
-            overall[(share, seed)] = maps.share
-            print(f"{share:5.2f} {seed:4d} {seconds:7.0f} {maps.share * 100:8.2f}% {min(shares) * 100:6.2f}% "
-                  f"{len(reached & goal_feasible) / len(goal_feasible) * 100:6.2f}%", flush=True)
+            for k in args.critic_search:
+                spec = MapSpec("ddpg", options={"agent": str(path)} | ({"critic_search": k} if k else {}))
+                maps = run_heading_maps(s, spec, args.headings, out / (f"map_{tag}" + (f"_cs{k}" if k else "")),
+                                        reference_out=out / "vehicle")
+                goal = run_map(s, spec)
+                reached = {(r.ix, r.iy) for r in goal.rows if r.success}
+                shares = [m.share for m in maps.summaries]
+                per_heading[(share, seed, k)] = shares
+                overall[(share, seed, k)] = maps.share
+                print(f"{share:5.2f} {seed:4d} {k:6d} {seconds:7.0f} {maps.share * 100:8.2f}% "
+                      f"{min(shares) * 100:6.2f}% {len(reached & goal_feasible) / len(goal_feasible) * 100:6.2f}%",
+                      flush=True)
     print("\nshare of the vehicle-feasible starts reached, per start heading (degrees)")
     degrees = [f"{math.degrees(h):6.1f}" for h in grid_headings(args.headings)]
-    print(f"{'share':>5} {'seed':>4} " + " ".join(degrees))
-    for (share, seed), shares in per_heading.items():
-        print(f"{share:5.2f} {seed:4d} " + " ".join(f"{v * 100:6.1f}" for v in shares))
+    print(f"{'share':>5} {'seed':>4} {'critic':>6} " + " ".join(degrees))
+    for (share, seed, k), shares in per_heading.items():
+        print(f"{share:5.2f} {seed:4d} {k:6d} " + " ".join(f"{v * 100:6.1f}" for v in shares))
     if len(args.seeds) > 1:
         for share in args.shares:
-            v = np.array([overall[(share, k)] for k in args.seeds]) * 100
-            print(f"share {share:g} over seeds {args.seeds}: all pairs {v.mean():.2f} % (min {v.min():.2f}, "
-                  f"max {v.max():.2f})")
+            for k in args.critic_search:
+                v = np.array([overall[(share, seed, k)] for seed in args.seeds]) * 100
+                print(f"share {share:g}, critic search {k}, over seeds {args.seeds}: all pairs {v.mean():.2f} % "
+                      f"(min {v.min():.2f}, max {v.max():.2f})")
 
 def _number_or_numbers(text: str):
     """A --set value: a number, or whole numbers separated by commas (a tuple, e.g. net_arch=128,128)."""

@@ -177,6 +177,8 @@ def test_train_plan_and_plot_episode_with_a_tiny_agent(tmp_path, capsys):
     (["plan", "--method", "ddpg"], "needs one: --agent"),
     (["plan", "--method", "ddpg", "--agent", "missing.zip"], "not found"),
     (["plan", "--method", "exact", "--agent", "x.zip"], "--agent applies to --method ddpg"),
+    (["plan", "--method", "exact", "--critic-search", "9"], "--critic-search applies to --method ddpg"),
+    (["plan", "--method", "ddpg", "--agent", "x.zip", "--critic-search", "1"], "critic_search must be 0"),
     (["train", "--agent", "specialised"], "--out FILE.zip is required"),
     (["train", "--resume", "missing.zip"], "not found"),
 ])

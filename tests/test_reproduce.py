@@ -98,6 +98,21 @@ def test_results_json_numbers_match_the_tables(reproduction):
     assert hg["at_goal"]["reached"] / hg["at_goal"]["feasible"] == pytest.approx(
         by_method["DDPG heading-general"]["vehicle_feasible_share"])
     assert by_method["DDPG heading-general"]["training_seconds"] > 0
+    # and with the critic's choice among 9 turns: counted from its own maps, the goal heading's too
+    cs = hg["critic_search"]
+    assert cs["turns"] == 9
+    pairs = 0
+    for k in range(4):
+        agent = read_table(out / "maps" / "ddpg_headings_critic" / f"heading_{k:02d}" / "map.csv")
+        vehicle = read_table(out / "maps" / "vehicle_headings" / f"heading_{k:02d}" / "map.csv")
+        feasible = {(r.ix, r.iy) for r in vehicle if r.class_ == "feasible"}
+        pairs += len({(r.ix, r.iy) for r in agent if r.success} & feasible)
+    assert cs["pairs_reached"] == pairs and cs["share"] == pytest.approx(pairs / hg["pairs_feasible"])
+    goal = read_table(out / saved["maps"]["ddpg_headings_goal_critic"])
+    vehicle = {(r.ix, r.iy) for r in read_table(out / saved["maps"]["vehicle"]) if r.class_ == "feasible"}
+    assert cs["at_goal"] == {"feasible": len(vehicle), "reached": len({(r.ix, r.iy) for r in goal if r.success}
+                                                                        & vehicle)}
+    assert "critic's choice among the actor's turn and 9" in md
     assert "Heading-general agent" in md and "headings_summary" in results["figures"]
 
 

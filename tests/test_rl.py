@@ -85,6 +85,55 @@ def test_numpy_policy_matches_sb3(tiny_agent):
     assert NumpyPolicy.from_sb3(tiny_agent.model)(obs) == pytest.approx(sb3[:, 0], abs=1e-5)
 
 
+def test_the_critic_search_takes_the_turn_the_sb3_critic_values_most(tiny_agent):
+    """NumpyPolicy with critic_search against the same choice made here with SB3's own torch networks: the
+    actor's action and 9 turns evenly spread over [-1, 1], the first of the largest Q1 (where the two best
+    differ by more than float32's rounding)."""
+    import torch
+
+    s = Scenario()
+    rng = np.random.default_rng(2)
+    obs = scale_observation(s, rng.uniform(-600, 600, (300, 2)), rng.uniform(-3, 3, 300)).astype(np.float32)
+    model = tiny_agent.model
+    with torch.no_grad():
+        t = torch.as_tensor(obs)
+        candidates = torch.cat([model.actor(t), torch.linspace(-1, 1, 9).repeat(len(obs), 1)], dim=1)
+        q = torch.stack([model.critic.q1_forward(t, candidates[:, j:j + 1])[:, 0] for j in range(10)], dim=1)
+    q, candidates = q.double().numpy(), candidates.double().numpy()
+    top = np.sort(q, axis=1)
+    clear = top[:, -1] - top[:, -2] > 1e-4
+    chosen = candidates[np.arange(len(obs)), q.argmax(axis=1)] * s.max_turn
+    ours = tiny_agent.searching(9)(obs)
+    assert clear.sum() > 250 and ours[clear] == pytest.approx(chosen[clear], abs=1e-5)
+    assert not np.allclose(ours, tiny_agent.policy(obs))  # the search changes some actions: the test has teeth
+
+
+def test_the_critic_search_rule_on_hand_made_critics():
+    """A critic linear in the turn picks the limit it rises towards; a flat one keeps the actor's action (ties
+    go to the actor); the observation's part of the input is the critic's too."""
+    actor = ((np.array([[0.3, -0.2, 0.1]]), np.array([0.05]), "Tanh"),)
+    low, high = -math.radians(30), math.radians(30)
+    obs = scale_observation(Scenario(), np.array([[100.0, 200.0], [-300.0, 50.0]]), np.array([0.4, -2.0]))
+    alone = NumpyPolicy(actor, low, high)(obs)
+
+    def with_critic(w_obs, w_turn, k=5):
+        critic = ((np.array([[*w_obs, w_turn]]), np.array([0.0]), "Identity"),)
+        return NumpyPolicy(actor, low, high, critic=critic, critic_search=k)(obs)
+
+    assert np.array_equal(with_critic([1.0, 2.0, 3.0], 5.0), [high, high])
+    assert np.array_equal(with_critic([1.0, 2.0, 3.0], -5.0), [low, low])
+    assert np.array_equal(with_critic([1.0, 2.0, 3.0], 0.0), alone)
+    two_layer = ((np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, -1.0]]), np.zeros(2), "ReLU"),
+                 (np.array([[-1.0, -1.0]]), np.array([0.0]), "Identity"))  # Q = -|turn|: the middle turn
+    middle = NumpyPolicy(actor, low, high, critic=two_layer, critic_search=5)(obs)
+    assert np.array_equal(middle, np.where(np.abs(alone) < 1e-12, alone, 0.0))
+    for bad in (1, -1, 2.5, True):
+        with pytest.raises(NogoError, match="critic_search must be 0"):
+            NumpyPolicy(actor, low, high, critic=two_layer, critic_search=bad)
+    with pytest.raises(NogoError, match="needs the agent's critic"):
+        NumpyPolicy(actor, low, high, critic_search=9)
+
+
 def test_an_agent_observing_zones_trains_saves_and_plans_in_its_layout(tmp_path):
     from nogo.rl.observation import observe
 
@@ -155,6 +204,10 @@ def test_planning_with_an_agent_and_refusing_another_scenario(tiny_agent):
         plan(other, "ddpg", agent=str(tiny_agent.path))
     assert plan(other, "ddpg", agent=str(tiny_agent.path), force=True).method == "ddpg"
     assert plan(Scenario().with_start(-500.0, 500.0), "ddpg", agent=str(tiny_agent.path)).points[0][0] == -500
+    searched = plan(Scenario(), "ddpg", agent=str(tiny_agent.path), critic_search=9)
+    assert searched.details["critic_search"] == 9 and p.details["critic_search"] == 0
+    with pytest.raises(NogoError, match="critic_search must be 0"):
+        plan(Scenario(), "ddpg", agent=str(tiny_agent.path), critic_search=1)
 
 
 def test_missing_and_corrupt_agent_files(tmp_path, tiny_agent):
@@ -527,12 +580,13 @@ def test_an_agents_rollout_refined_by_ps(tiny_agent, vehicle):
         plan(s, "ddpg+ps", agent=tiny_agent, init="straight")
 
 
-@pytest.mark.parametrize("name", ["paper", "three_zones"])
-def test_the_compiled_rollout_is_the_vehicle_driving_the_policy_bit_for_bit(tiny_agent, name):
-    """The compiled closed loop (nogo.rl.kernels) against StepVehicle.drive stepping the same policy: the same
-    positions, actions, steps, events and event points, to the bit; one start alone as in the batch."""
+@pytest.mark.parametrize("name, critic_search", [("paper", 0), ("three_zones", 0), ("paper", 9)])
+def test_the_compiled_rollout_is_the_vehicle_driving_the_policy_bit_for_bit(tiny_agent, name, critic_search):
+    """The compiled closed loop (nogo.rl.kernels) against StepVehicle.drive stepping the same policy (the
+    actor alone, or with the critic's choice among 9 turns): the same positions, actions, steps, events and
+    event points, to the bit; one start alone as in the batch."""
     s = builtin_scenario(name)
-    pol = tiny_agent.policy
+    pol = tiny_agent.searching(critic_search)
     rng = np.random.default_rng(5)
     starts = sample_starts(s, rng, 300)
     headings = rng.uniform(-np.pi, np.pi, 300)

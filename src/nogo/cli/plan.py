@@ -99,7 +99,9 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
     best_time = optimum / scenario.speed
     gap = (result.travel_time / best_time - 1) * 100 if math.isfinite(optimum) and result.success else math.nan
     lines = [
-        f"{result.method} plan on '{scenario.name}' from {list(scenario.start)} to {list(scenario.goal)}",
+        f"{result.method} plan on '{scenario.name}' from {list(scenario.start)} to {list(scenario.goal)}"
+        + (f" (critic search of {result.details['critic_search']} turns)" if result.details.get("critic_search")
+           else ""),
         f"  success       {'yes' if result.success else 'no'} ({result.reason})",
         f"  length        {result.length:.6f}",
         f"  travel time   {result.travel_time:.6f} s",

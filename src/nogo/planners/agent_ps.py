@@ -35,8 +35,8 @@ from nogo.vehicle import initial_headings
 
 @dataclass(frozen=True)
 class AgentPSConfig(PSConfig, AgentConfig):
-    """Options of an agent's rollout refined by PS: the agent's (``agent``, ``steps``, ``force``) and the PS
-    planner's; ``init`` is the rollout and cannot be set."""
+    """Options of an agent's rollout refined by PS: the agent's (``agent``, ``steps``, ``force``,
+    ``critic_search``) and the PS planner's; ``init`` is the rollout and cannot be set."""
 
     def __post_init__(self) -> None:
         PSConfig.__post_init__(self)
@@ -53,7 +53,7 @@ class AgentPSPlanner(ConfiguredPlanner, config=AgentPSConfig, method="ddpg+ps"):
     def __init__(self, config=None, method: str | None = None, **options):
         super().__init__(config, None, **options)
         cfg = self.config
-        self.agent = RLPlanner(AgentConfig(agent=cfg.agent, steps=cfg.steps, force=cfg.force))
+        self.agent = RLPlanner(AgentConfig(**{f.name: getattr(cfg, f.name) for f in dataclasses.fields(AgentConfig)}))
         self.method = f"{self.agent.method}+ps"
         if method is not None and method != self.method:
             raise NogoError(f"the agent was trained with {self.agent.method}: use --method {self.method}")

@@ -13,6 +13,7 @@ from nogo.errors import NogoError
 from nogo.planners.base import plan_start
 from nogo.result import Plan
 from nogo.rl.agent import Agent, check_scenario, load_agent
+from nogo.rl.policy import check_critic_search
 from nogo.rl.rollout import rollout, to_plans
 from nogo.scenario import Scenario, check_steps
 
@@ -27,9 +28,16 @@ class AgentConfig:
     """Rollout length, steps; None: the scenario's ``max_steps``."""
     force: bool = False
     """Use an agent trained on a scenario that differs in goal, zones, speed, dt, bounds or turn limit."""
+    critic_search: int = 0
+    """At each step, the turn the agent's critic values most among the actor's own and this many evenly
+    spread over the range (both limits among them); 0: the actor alone, as the paper plans. The critic
+    often knows which way round a zone, or back from a bound, pays where the actor's smooth output is still
+    on the wrong side (BENCHMARKS.md: a heading-general agent from 98.0 % to 99.6 % of the vehicle-feasible
+    states with 9)."""
 
     def __post_init__(self) -> None:
         check_steps(self.steps)
+        check_critic_search(self.critic_search)
 
 
 class RLPlanner:
@@ -47,7 +55,7 @@ class RLPlanner:
         if method is not None and method != self.method:
             raise NogoError(f"the agent {str(self.agent.path or '')!r} was trained with {self.method}, not "
                             f"{method}: use --method {self.method}")
-        self.policy = self.agent.policy
+        self.policy = self.agent.searching(self.config.critic_search)
 
     def plan(self, scenario: Scenario) -> Plan:
         return plan_start(self, scenario)
@@ -57,4 +65,5 @@ class RLPlanner:
         if not self.config.force:
             check_scenario(self.agent.info, scenario)
         r = rollout(self.policy, scenario, starts, headings, n_steps=self.config.steps or scenario.max_steps)
-        return to_plans(r, scenario, self.method, agent=str(self.agent.path) if self.agent.path else None)
+        return to_plans(r, scenario, self.method, agent=str(self.agent.path) if self.agent.path else None,
+                        critic_search=self.config.critic_search)

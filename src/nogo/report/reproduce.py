@@ -41,6 +41,8 @@ from nogo.rl.config import HEADINGS_SETTINGS, new_agent_config
 from nogo.scenario import AUTO_HEADING, Scenario
 from nogo.vehicle import sample_starts
 
+HEADING_CRITIC = "_critic"
+"""Suffix of the heading-general agent's maps folder with the critic search (``maps/ddpg_headings_critic``)."""
 PAPER = {"ddpg_stage1_s": 5.75, "ddpg_stage2_s": 5.5, "ps_travel_s": 5.54, "ps_compute_s": 8.0,
          "exact_length": 1053.497, "exact_s": 5.2675}
 """The paper's own figures."""
@@ -64,6 +66,9 @@ class Budgets:
     headings: int = 16
     """Start headings 2 pi k / n of the heading-general agent's maps (trained with the general agent's
     budget), each against the step vehicle's feasible set at that heading."""
+    critic_search: int = 9
+    """Turns of the critic search (:attr:`nogo.planners.rl.AgentConfig.critic_search`) the heading-general
+    agent is mapped with as well as by its actor alone; 0: not."""
 
     @classmethod
     def quick(cls) -> Budgets:
@@ -90,13 +95,16 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     maps = _maps(s, agents, out, budgets, executor, log)
     figures.update(_map_figures(s, maps, out))
     headings = _heading_maps(s, agents, out, budgets, executor, log)
+    searched = (_heading_maps(s, agents, out, budgets, executor, log, budgets.critic_search)
+                if budgets.critic_search else None)
     figures.update(_heading_figures(s, headings, out))
     overlay, examples = _example_figures(s, agents, out)
     figures.update(examples)
     table = comparison_table(s, overlay, maps, training)
     speed = one_path_speed(s, agents["specialised"])
     results = {"one_path": speed, "smart_heading": smart_heading(maps),
-               "heading_general": heading_general(headings, maps), "scenario": s.to_dict(), "is_paper": is_paper(s),
+               "heading_general": heading_general(headings, maps, searched, budgets.critic_search),
+               "scenario": s.to_dict(), "is_paper": is_paper(s),
                "budgets": dataclasses.asdict(budgets),
                "paper": PAPER if is_paper(s) else None, "grid": grid_of(s, budgets.spacing),
                "turn_radius": s.turning_radius if turn_limited_possible(s) else None,
@@ -117,16 +125,24 @@ def smart_heading(maps: dict[str, MapResult]) -> dict[str, dict[str, int]]:
             for label, key in (("DDPG general", "ddpg_general_auto"), ("pursuit", "pursuit_auto"))}
 
 
-def heading_general(headings: HeadingMaps, maps: dict[str, MapResult]) -> dict[str, Any]:
+def heading_general(headings: HeadingMaps, maps: dict[str, MapResult], searched: HeadingMaps | None = None,
+                    critic_search: int = 0) -> dict[str, Any]:
     """The heading-general agent over the grid x headings against the step vehicle's feasible set there (all
-    (start, heading) pairs, and per heading), and with the heading at the goal against the vehicle's map."""
+    (start, heading) pairs, and per heading), and with the heading at the goal against the vehicle's map; the
+    same with the critic search (``searched``, its maps; None: not run)."""
     at_goal = summarise(math.nan, maps["ddpg_headings_goal"], maps["vehicle"])  # each start headed at the goal
-    return {"headings": len(headings.headings), "pairs_feasible": headings.feasible,
-            "pairs_reached": headings.reached_feasible, "share": headings.share,
-            "unknown": sum(m.unknown for m in headings.summaries),
-            "per_heading": [{"heading": m.heading, "feasible": m.feasible, "reached": m.reached_feasible}
-                            for m in headings.summaries],
-            "at_goal": {"feasible": at_goal.feasible, "reached": at_goal.reached_feasible}}
+    out = {"headings": len(headings.headings), "pairs_feasible": headings.feasible,
+           "pairs_reached": headings.reached_feasible, "share": headings.share,
+           "unknown": sum(m.unknown for m in headings.summaries),
+           "per_heading": [{"heading": m.heading, "feasible": m.feasible, "reached": m.reached_feasible}
+                           for m in headings.summaries],
+           "at_goal": {"feasible": at_goal.feasible, "reached": at_goal.reached_feasible}, "critic_search": None}
+    if searched is not None:
+        goal = summarise(math.nan, maps["ddpg_headings_goal_critic"], maps["vehicle"])
+        out["critic_search"] = {"turns": critic_search, "pairs_reached": searched.reached_feasible,
+                                "share": searched.share,
+                                "at_goal": {"feasible": goal.feasible, "reached": goal.reached_feasible}}
+    return out
 
 
 def median_seconds(fn: Callable[[], Any], repeats: int) -> float:
@@ -320,6 +336,9 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
                                      options={"agent": str(agents["general"].path)}),
         "pursuit_auto": MapSpec("pursuit", **grid, heading=AUTO_HEADING),
         "ddpg_headings_goal": MapSpec("ddpg", **grid, options={"agent": str(agents["general_headings"].path)}),
+        **({"ddpg_headings_goal_critic": MapSpec("ddpg", **grid, options={
+            "agent": str(agents["general_headings"].path), "critic_search": b.critic_search})}
+           if b.critic_search else {}),
     }
     maps = {}
     for name, spec in specs.items():
@@ -328,14 +347,18 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
     return maps
 
 
-def _heading_maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, log) -> HeadingMaps:
-    """The heading-general agent's maps at ``b.headings`` start headings, beside the step vehicle's."""
+def _heading_maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, log,
+                  critic_search: int = 0) -> HeadingMaps:
+    """The heading-general agent's maps at ``b.headings`` start headings (by its actor alone, or with the
+    critic's choice among ``critic_search`` turns), beside the step vehicle's."""
     g = grid_of(s, b.spacing)
-    spec = MapSpec("ddpg", g["extent"], g["spacing"], center=g["center"],
-                   options={"agent": str(agents["general_headings"].path)})
-    log(f"maps: the heading-general agent and the vehicle at {b.headings} start headings ...")
-    return run_heading_maps(s, spec, b.headings, out / "maps" / "ddpg_headings", executor,
-                            reference_out=out / "maps" / "vehicle_headings")
+    options = {"agent": str(agents["general_headings"].path)} | ({"critic_search": critic_search}
+                                                                 if critic_search else {})
+    spec = MapSpec("ddpg", g["extent"], g["spacing"], center=g["center"], options=options)
+    how = f" with a critic search of {critic_search} turns" if critic_search else ""
+    log(f"maps: the heading-general agent{how} and the vehicle at {b.headings} start headings ...")
+    folder = out / "maps" / ("ddpg_headings" + (HEADING_CRITIC if critic_search else ""))
+    return run_heading_maps(s, spec, b.headings, folder, executor, reference_out=out / "maps" / "vehicle_headings")
 
 
 def _heading_figures(s: Scenario, headings: HeadingMaps, out: Path) -> dict[str, str]:

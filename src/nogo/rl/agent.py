@@ -101,14 +101,19 @@ class Agent:
 
     @property
     def policy(self) -> NumpyPolicy:
-        """The actor in float64, read from the model once per training step count (planning with the same
-        agent again does not convert it again; training on reads it afresh)."""
-        key = getattr(self.model, "num_timesteps", None)
-        cached = self.__dict__.get("_policy")
-        if cached is None or cached[0] != key:
-            cached = (key, NumpyPolicy.from_sb3(self.model, self.info.train_config.observation))
-            self.__dict__["_policy"] = cached
-        return cached[1]
+        """The actor in float64 (:meth:`searching` with 0)."""
+        return self.searching(0)
+
+    def searching(self, critic_search: int) -> NumpyPolicy:
+        """The policy in float64 that takes, at each step, the turn its critic values most among the actor's
+        and ``critic_search`` evenly spread ones (0: the actor alone; :class:`NumpyPolicy`). Read from the
+        model once per training step count (planning with the same agent again does not convert it again;
+        training on reads it afresh)."""
+        key = (getattr(self.model, "num_timesteps", None), critic_search)
+        cache = self.__dict__.setdefault("_policies", {})
+        if key not in cache:
+            cache[key] = NumpyPolicy.from_sb3(self.model, self.info.train_config.observation, critic_search)
+        return cache[key]
 
     @property
     def scenario(self) -> Scenario:

@@ -1,4 +1,5 @@
-"""Compiled inner loops of a trained agent (numba): the actor's forward pass, and a whole closed-loop rollout.
+"""Compiled inner loops of a trained agent (numba): the policy's forward pass (the actor, and where asked the
+critic's choice among turns), and a whole closed-loop rollout.
 
 Both are written once and used for one start and for thousands alike, so a start's path is bit for bit the
 same alone or in a batch (each output is summed over its inputs in order, no reassociation, no fused
@@ -21,9 +22,9 @@ ACTIVATION_CODES = {"ReLU": RELU, "Tanh": TANH, "Identity": IDENTITY}
 
 
 @numba.njit(cache=True)
-def _forward(weights, biases, acts, x, low, high):
-    """The actor at one observation x: layer by layer acc[o] = sum_i x[i] w[i, o] (in order of i) + b[o],
-    then the activation; the action low + (tanh output + 1) / 2 (high - low)."""
+def _mlp(weights, biases, acts, x):
+    """A network at one input x: layer by layer acc[o] = sum_i x[i] w[i, o] (in order of i) + b[o], then the
+    activation; its first output."""
     h = x
     for layer in range(len(weights)):
         w, b = weights[layer], biases[layer]
@@ -42,15 +43,40 @@ def _forward(weights, biases, acts, x, low, high):
                 v = math.tanh(v)
             acc[o] = v
         h = acc
-    return low + (h[0] + 1.0) / 2.0 * (high - low)
+    return h[0]
 
 
 @numba.njit(cache=True)
-def forward_batch(weights, biases, acts, obs, low, high):
-    """The actor at every row of obs (N, inputs), float64."""
+def _forward(weights, biases, acts, critic_weights, critic_biases, critic_acts, n_turns, x, low, high):
+    """The action at one observation x. The actor's tanh output t; with ``n_turns`` >= 2, the critic is
+    evaluated at [x, c] for c = t and for n_turns values evenly spread over [-1, 1] (the scaled turns the
+    critic was trained on), and the first c of the largest value is taken (ties: the actor's own). The action
+    low + (c + 1) / 2 (high - low)."""
+    c = _mlp(weights, biases, acts, x)
+    if n_turns >= 2:
+        n = x.shape[0]
+        xc = np.empty(n + 1)
+        for i in range(n):
+            xc[i] = x[i]
+        xc[n] = c
+        best_q, best_c = _mlp(critic_weights, critic_biases, critic_acts, xc), c
+        for j in range(n_turns):
+            turn = -1.0 + 2.0 * j / (n_turns - 1)
+            xc[n] = turn
+            q = _mlp(critic_weights, critic_biases, critic_acts, xc)
+            if q > best_q:
+                best_q, best_c = q, turn
+        c = best_c
+    return low + (c + 1.0) / 2.0 * (high - low)
+
+
+@numba.njit(cache=True)
+def forward_batch(weights, biases, acts, critic_weights, critic_biases, critic_acts, n_turns, obs, low, high):
+    """The action at every row of obs (N, inputs), float64."""
     out = np.empty(obs.shape[0])
     for n in range(obs.shape[0]):
-        out[n] = _forward(weights, biases, acts, obs[n].astype(np.float64), low, high)
+        out[n] = _forward(weights, biases, acts, critic_weights, critic_biases, critic_acts, n_turns,
+                          obs[n].astype(np.float64), low, high)
     return out
 
 
@@ -103,9 +129,10 @@ def observe_batch(code, pos, phi, n_obs, mid_x, half_x, mid_y, half_y, goal, cen
 
 
 @numba.njit(cache=True)
-def closed_loop(weights, biases, acts, low, high, pos0, phi0, n_steps, obs_code, n_obs, mid_x, half_x, mid_y,
-                half_y, max_turn, step_length, centers, radii, inner_radii, goal, goal_inner, x0, x1, y0, y1):
-    """Roll the actor out from every start for up to n_steps: positions (N, n_steps + 1, 2), actions
+def closed_loop(weights, biases, acts, critic_weights, critic_biases, critic_acts, n_turns, low, high, pos0, phi0,
+                n_steps, obs_code, n_obs, mid_x, half_x, mid_y, half_y, max_turn, step_length, centers, radii,
+                inner_radii, goal, goal_inner, x0, x1, y0, y1):
+    """Roll the policy (:func:`_forward`) out from every start for up to n_steps: positions (N, n_steps + 1, 2), actions
     (N, n_steps) and the steps computed per start. A start stops early only where its last point lies
     surely inside a zone or the goal's neighbourhood, or outside the bounds (``inner_radii``, ``goal_inner``
     and the bounds leave a margin over the judge's tolerance), so the judge finds its event on a computed
@@ -120,7 +147,7 @@ def closed_loop(weights, biases, acts, low, high, pos0, phi0, n_steps, obs_code,
         positions[s, 0, 0], positions[s, 0, 1] = x, y
         for k in range(n_steps):
             observe(obs_code, x, y, phi, mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length, obs)
-            a = _forward(weights, biases, acts, obs, low, high)
+            a = _forward(weights, biases, acts, critic_weights, critic_biases, critic_acts, n_turns, obs, low, high)
             a = min(max(a, -max_turn), max_turn)
             p = phi + a
             x = x + step_length * math.cos(p)

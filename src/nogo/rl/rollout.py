@@ -78,9 +78,8 @@ def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray
     (x0, x1), (y0, y1) = scenario.bounds
     mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length = observation_params(scenario)
     margin = 10 * ZONE_TOLERANCE
-    weights, biases, acts = policy.packed
     positions, actions, computed = closed_loop(
-        weights, biases, acts, policy.low, policy.high, pos0, np.ascontiguousarray(phi0, dtype=float), int(n_steps),
+        *policy.packed, policy.low, policy.high, pos0, np.ascontiguousarray(phi0, dtype=float), int(n_steps),
         OBSERVATIONS.index(policy.observation), n_obs, mid_x, half_x, mid_y, half_y, float(scenario.max_turn),
         step_length, centers, radii, radii - margin, goal, scenario.goal_radius * (1 - 1e-9),
         x0 - margin, x1 + margin, y0 - margin, y1 + margin)
