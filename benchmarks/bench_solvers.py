@@ -6,8 +6,8 @@ Run: .venv/bin/python benchmarks/bench_solvers.py [--spacing 250] [--inits exact
 Per solver and guess: starts solved (judged success) and the share that agree with IPOPT's t_f within 1e-6
 relative (``--one-nlp``: instead of whole plans, each guess's first NLP alone, the same problem from the same
 point for every solver, before the planner's verification and refinements make the meshes differ: NLPs
-converged and agreeing), median and worst iterations per plan, median seconds per plan, and median ratios to IPOPT on the
-same starts (iterations, time); "<line it": the share of the starts both of nogo's variants solved where the
+converged and agreeing), median and worst iterations per plan, median seconds per plan, and median ratios
+to IPOPT on the same starts (iterations, time); "<line it": the share of the starts both of nogo's variants solved where the
 arc took fewer iterations than the line. Where a solver's t_f differs from IPOPT's, how many are below it and
 how many of IPOPT's answers there stopped at its acceptable level rather than its tolerance. Targets (issue
 12): 100 % converged and within 1e-6 of IPOPT; median iterations at or below IPOPT's; the arc fewer than the

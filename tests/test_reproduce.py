@@ -16,11 +16,13 @@ from nogo.maps.feasibility import read_table  # noqa: E402
 from nogo.report.reproduce import Budgets, reproduce  # noqa: E402
 from nogo.scenario import Scenario, Zone, builtin_scenario  # noqa: E402
 
+TINY = Budgets(stage1=300, stage2=200, general=300, heading_general=300, spacing=200.0, headings=4)
+
 
 @pytest.fixture(scope="module")
 def reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("results")
-    results = reproduce(out, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4),
+    results = reproduce(out, TINY,
                         executor=LocalExecutor(2), log=lambda *_: None)
     return out, results
 
@@ -119,13 +121,13 @@ def test_results_json_numbers_match_the_tables(reproduction):
 def test_agents_are_reused(reproduction):
     out, _ = reproduction
     messages = []
-    reproduce(out, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4), log=messages.append)
+    reproduce(out, TINY, log=messages.append)
     assert any("reusing the agents" in m for m in messages)
 
 
 def test_reproduce_on_another_scenario_has_no_paper_parts(tmp_path):
     s = builtin_scenario("separate")
-    results = reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4),
+    results = reproduce(tmp_path, TINY,
                         executor=LocalExecutor(2), log=lambda *_: None, scenario=s)
     assert not results["is_paper"] and results["paper"] is None
     assert results["scenario"]["name"] == "separate" and results["exact"]["length"] == pytest.approx(
@@ -137,7 +139,7 @@ def test_reproduce_on_another_scenario_has_no_paper_parts(tmp_path):
     rows = read_table(tmp_path / results["maps"]["exact"])
     assert rows and all(r.success == (r.reason == "reached") for r in rows)
     with pytest.raises(NogoError, match="trained on scenario 'separate'"):
-        reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4), log=lambda *_: None)
+        reproduce(tmp_path, TINY, log=lambda *_: None)
 
 
 def test_reproduce_refuses_what_cannot_be_compared_before_training(tmp_path):
@@ -159,7 +161,7 @@ def test_an_interrupted_training_stops_the_reproduction_and_is_not_reused(tmp_pa
     from nogo.report.reproduce import _trained
     interrupt_training_at(monkeypatch, 150)
     with pytest.raises(KeyboardInterrupt):
-        reproduce(tmp_path, Budgets(stage1=300, stage2=200, general=300, spacing=200.0, headings=4), executor=LocalExecutor(2),
+        reproduce(tmp_path, TINY, executor=LocalExecutor(2),
                   log=lambda *_: None)
     saved = sorted((tmp_path / "agents").glob("*.zip"))
     assert saved and not any(_trained(p) for p in saved)

@@ -61,6 +61,8 @@ class Budgets:
     """... of its second stage (1 degree); quick: 40,000."""
     general: int = 80_000
     """... of the general agent; quick: 80,000."""
+    heading_general: int = 60_000
+    """... of the heading-general agent (:data:`nogo.rl.config.HEADINGS_SETTINGS`); quick: 60,000."""
     spacing: float = 20.0
     """Spacing of the map grid (the paper's 20: 51 x 51 starts over [-500, 500]^2)."""
     headings: int = 16
@@ -76,7 +78,7 @@ class Budgets:
 
     @classmethod
     def full(cls) -> Budgets:
-        return cls(stage1=200_000, stage2=100_000, general=400_000)
+        return cls(stage1=200_000, stage2=100_000, general=400_000, heading_general=400_000)
 
 
 def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor: Executor | None = None,
@@ -267,7 +269,7 @@ def _train_agent(job: tuple) -> None:
         _interrupted(train(s, new_agent_config("general", s, budget_steps=b.general), paths["general"]))
         return
     if kind == "general_headings":
-        _interrupted(train(s, new_agent_config("general", s, budget_steps=b.general, **HEADINGS_SETTINGS),
+        _interrupted(train(s, new_agent_config("general", s, budget_steps=b.heading_general, **HEADINGS_SETTINGS),
                            paths["general_headings"]))
         return
     paths["specialised"].unlink(missing_ok=True)  # stage 2 of an earlier run must not count as done
