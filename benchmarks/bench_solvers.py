@@ -7,8 +7,8 @@ Per solver and guess: starts solved (judged success) and the share that agree wi
 relative (``--one-nlp``: instead of whole plans, each guess's first NLP alone, the same problem from the same
 point for every solver, before the planner's verification and refinements make the meshes differ: NLPs
 converged and agreeing), median and worst iterations per plan, median seconds per plan, and median ratios
-to IPOPT on the same starts (iterations, time); "<line it": the share of the starts both of nogo's variants solved where the
-arc took fewer iterations than the line. Where a solver's t_f differs from IPOPT's, how many are below it and
+to IPOPT on the same starts (iterations, time); "<line it": the share of the starts both of nogo's variants
+solved where the arc took fewer iterations than the line. Where a solver's t_f differs from IPOPT's, how many are below it and
 how many of IPOPT's answers there stopped at its acceptable level rather than its tolerance. Targets (issue
 12): 100 % converged and within 1e-6 of IPOPT; median iterations at or below IPOPT's; the arc fewer than the
 line on >= 80 %; time within 3x of IPOPT's.

@@ -88,11 +88,7 @@ def test_results_json_numbers_match_the_tables(reproduction):
     hg = saved["heading_general"]
     assert hg["headings"] == 4 and len(hg["per_heading"]) == 4
     pairs = 0
-    for k in range(4):
-        agent = read_table(out / "maps" / "ddpg_headings" / f"heading_{k:02d}" / "map.csv")
-        vehicle = read_table(out / "maps" / "vehicle_headings" / f"heading_{k:02d}" / "map.csv")
-        feasible = {(r.ix, r.iy) for r in vehicle if r.class_ == "feasible"}
-        reached = {(r.ix, r.iy) for r in agent if r.success} & feasible
+    for k, (feasible, reached) in enumerate(heading_pairs(out, "ddpg_headings", 4)):
         assert hg["per_heading"][k]["feasible"] == len(feasible) and hg["per_heading"][k]["reached"] == len(reached)
         pairs += len(reached)
     assert hg["pairs_reached"] == pairs and hg["share"] == pytest.approx(pairs / hg["pairs_feasible"])
@@ -103,12 +99,7 @@ def test_results_json_numbers_match_the_tables(reproduction):
     # and with the critic's choice among 9 turns: counted from its own maps, the goal heading's too
     cs = hg["critic_search"]
     assert cs["turns"] == 9
-    pairs = 0
-    for k in range(4):
-        agent = read_table(out / "maps" / "ddpg_headings_critic" / f"heading_{k:02d}" / "map.csv")
-        vehicle = read_table(out / "maps" / "vehicle_headings" / f"heading_{k:02d}" / "map.csv")
-        feasible = {(r.ix, r.iy) for r in vehicle if r.class_ == "feasible"}
-        pairs += len({(r.ix, r.iy) for r in agent if r.success} & feasible)
+    pairs = sum(len(reached) for _, reached in heading_pairs(out, "ddpg_headings_critic", 4))
     assert cs["pairs_reached"] == pairs and cs["share"] == pytest.approx(pairs / hg["pairs_feasible"])
     goal = read_table(out / saved["maps"]["ddpg_headings_goal_critic"])
     vehicle = {(r.ix, r.iy) for r in read_table(out / saved["maps"]["vehicle"]) if r.class_ == "feasible"}
@@ -116,6 +107,15 @@ def test_results_json_numbers_match_the_tables(reproduction):
                                                                         & vehicle)}
     assert "critic's choice among the actor's turn and 9" in md
     assert "Heading-general agent" in md and "headings_summary" in results["figures"]
+
+
+def heading_pairs(out, folder: str, n: int):
+    """Per heading of the saved maps: the vehicle's feasible grid cells, and those of them the agent reached."""
+    for k in range(n):
+        agent = read_table(out / "maps" / folder / f"heading_{k:02d}" / "map.csv")
+        vehicle = read_table(out / "maps" / "vehicle_headings" / f"heading_{k:02d}" / "map.csv")
+        feasible = {(r.ix, r.iy) for r in vehicle if r.class_ == "feasible"}
+        yield feasible, {(r.ix, r.iy) for r in agent if r.success} & feasible
 
 
 def test_agents_are_reused(reproduction):

@@ -140,19 +140,21 @@ def heading_general_sentence(results: dict[str, Any]) -> str:
             f"{hg['headings']} headings that the step vehicle can reach ({100 * hg['share']:.1f} %; "
             f"{hg['unknown']} pairs undecided); worst heading {math.degrees(worst['heading']):.1f} deg "
             f"({100 * worst['reached'] / max(worst['feasible'], 1):.1f} %); headed at the goal "
-            f"{at_goal['reached']} of {at_goal['feasible']} "
-            f"({100 * at_goal['reached'] / max(at_goal['feasible'], 1):.1f} %)." + _critic_clause(hg))
+            f"{_of(at_goal)}." + _critic_clause(hg))
 
 
 def _critic_clause(hg: dict[str, Any]) -> str:
     cs = hg.get("critic_search")
     if not cs:
         return ""
-    goal = cs["at_goal"]
     return (f" With the critic's choice among the actor's turn and {cs['turns']} evenly spread ones at each step "
             f"(`critic_search`): {cs['pairs_reached']} of the {hg['pairs_feasible']} pairs "
-            f"({100 * cs['share']:.1f} %); headed at the goal {goal['reached']} of {goal['feasible']} "
-            f"({100 * goal['reached'] / max(goal['feasible'], 1):.1f} %).")
+            f"({100 * cs['share']:.1f} %); headed at the goal {_of(cs['at_goal'])}.")
+
+
+def _of(counts: dict[str, int]) -> str:
+    """'reached of feasible (share %)'."""
+    return f"{counts['reached']} of {counts['feasible']} ({100 * counts['reached'] / max(counts['feasible'], 1):.1f} %)"
 
 
 def markdown(results: dict[str, Any]) -> str:

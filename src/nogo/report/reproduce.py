@@ -132,18 +132,19 @@ def heading_general(headings: HeadingMaps, maps: dict[str, MapResult], searched:
     """The heading-general agent over the grid x headings against the step vehicle's feasible set there (all
     (start, heading) pairs, and per heading), and with the heading at the goal against the vehicle's map; the
     same with the critic search (``searched``, its maps; None: not run)."""
-    at_goal = summarise(math.nan, maps["ddpg_headings_goal"], maps["vehicle"])  # each start headed at the goal
+    def at_goal(name: str) -> dict[str, int]:  # each start headed at the goal, against the vehicle's map
+        m = summarise(math.nan, maps[name], maps["vehicle"])
+        return {"feasible": m.feasible, "reached": m.reached_feasible}
+
     out = {"headings": len(headings.headings), "pairs_feasible": headings.feasible,
            "pairs_reached": headings.reached_feasible, "share": headings.share,
            "unknown": sum(m.unknown for m in headings.summaries),
            "per_heading": [{"heading": m.heading, "feasible": m.feasible, "reached": m.reached_feasible}
                            for m in headings.summaries],
-           "at_goal": {"feasible": at_goal.feasible, "reached": at_goal.reached_feasible}, "critic_search": None}
+           "at_goal": at_goal("ddpg_headings_goal"), "critic_search": None}
     if searched is not None:
-        goal = summarise(math.nan, maps["ddpg_headings_goal_critic"], maps["vehicle"])
         out["critic_search"] = {"turns": critic_search, "pairs_reached": searched.reached_feasible,
-                                "share": searched.share,
-                                "at_goal": {"feasible": goal.feasible, "reached": goal.reached_feasible}}
+                                "share": searched.share, "at_goal": at_goal("ddpg_headings_goal_critic")}
     return out
 
 
@@ -337,9 +338,8 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
         "ddpg_general_auto": MapSpec("ddpg", **grid, heading=AUTO_HEADING,
                                      options={"agent": str(agents["general"].path)}),
         "pursuit_auto": MapSpec("pursuit", **grid, heading=AUTO_HEADING),
-        "ddpg_headings_goal": MapSpec("ddpg", **grid, options={"agent": str(agents["general_headings"].path)}),
-        **({"ddpg_headings_goal_critic": MapSpec("ddpg", **grid, options={
-            "agent": str(agents["general_headings"].path), "critic_search": b.critic_search})}
+        "ddpg_headings_goal": MapSpec("ddpg", **grid, options=_heading_agent(agents)),
+        **({"ddpg_headings_goal_critic": MapSpec("ddpg", **grid, options=_heading_agent(agents, b.critic_search))}
            if b.critic_search else {}),
     }
     maps = {}
@@ -354,13 +354,16 @@ def _heading_maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Ex
     """The heading-general agent's maps at ``b.headings`` start headings (by its actor alone, or with the
     critic's choice among ``critic_search`` turns), beside the step vehicle's."""
     g = grid_of(s, b.spacing)
-    options = {"agent": str(agents["general_headings"].path)} | ({"critic_search": critic_search}
-                                                                 if critic_search else {})
-    spec = MapSpec("ddpg", g["extent"], g["spacing"], center=g["center"], options=options)
+    spec = MapSpec("ddpg", g["extent"], g["spacing"], center=g["center"], options=_heading_agent(agents, critic_search))
     how = f" with a critic search of {critic_search} turns" if critic_search else ""
     log(f"maps: the heading-general agent{how} and the vehicle at {b.headings} start headings ...")
     folder = out / "maps" / ("ddpg_headings" + (HEADING_CRITIC if critic_search else ""))
     return run_heading_maps(s, spec, b.headings, folder, executor, reference_out=out / "maps" / "vehicle_headings")
+
+
+def _heading_agent(agents: dict, critic_search: int = 0) -> dict[str, Any]:
+    """The planner options of the heading-general agent: its file, and the critic search where asked."""
+    return {"agent": str(agents["general_headings"].path)} | ({"critic_search": critic_search} if critic_search else {})
 
 
 def _heading_figures(s: Scenario, headings: HeadingMaps, out: Path) -> dict[str, str]:

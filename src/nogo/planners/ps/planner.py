@@ -9,8 +9,8 @@
    parameter (from a rollout, once more cold should that fail or stop at the acceptable level). A Plan clear
    of the zones is first shortened, keeping its side of every zone; one used as it is (``guess_as_is``, or a
    failed rollout completed) is traversed with the corners a step vehicle makes (turns up to ``max_turn``)
-   rounded, so that the guess's velocity and acceleration are continuous there. A local optimiser stays on the side of each
-   zone its guess takes, so a Plan's guess that winds round a zone the other way than the exact route of the
+   rounded, so that the guess's velocity and acceleration are continuous there. A local optimiser stays on
+   the side of each zone its guess takes, so a Plan's guess that winds round a zone the other way than the exact route of the
    same vehicle is replaced by that route, and so is an answer that ends on the other side (the better kept).
 2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with the configured solver (IPOPT by
    default, or nogo's arc-search / line-search interior-point method). The zones are imposed at the nodes
