@@ -2,17 +2,20 @@
 one line and exit code 2, and no path reported successful that this file's own segment check rejects."""
 
 import contextlib
+import functools
 import io
 import json
 import math
 import tempfile
 from pathlib import Path
+from unittest import mock
 
 import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from nogo.cli import main
+from nogo.cli import plan as plan_cli
 from nogo.planners import METHODS
 from nogo.scenario import load_scenario
 
@@ -115,15 +118,22 @@ def check_path(scenario, out: dict, rollout: bool) -> None:
     assert near <= scenario.goal_radius + slack
 
 
-@pytest.mark.slow  # 400 examples: 8 s here
+VEHICLE_BUDGET = {"max_work": 20_000, "max_nodes": 20_000, "tries": 1}
+"""The step vehicle's reference within a small budget (a path and a bound all the same), so the test's time is
+bounded: for ``--method vehicle`` and for the reference the CLI plans beside a rollout."""
+
+
+@pytest.mark.slow  # 400 examples: 20 s here
 @settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(documents, st.sampled_from(["exact", "pursuit", "ps", "vehicle"]), flags)
 def test_nogo_plan_never_lies_and_never_crashes(doc, method, flag_groups):
-    budget = {"ps": ["--max-seconds", "1", "--max-iter", "300"], "vehicle": ["--max-work", "20000", "--max-nodes", "20000"]}
-    argv = ["plan", "--method", method] + budget.get(method, [])  # bounded, so the test's time is
+    vehicle = [f for k, v in VEHICLE_BUDGET.items() for f in (f"--{k.replace('_', '-')}", str(v))]
+    budget = {"ps": ["--max-seconds", "1", "--max-iter", "300"], "vehicle": vehicle}
+    argv = ["plan", "--method", method] + budget.get(method, [])
     for group in flag_groups:
         argv.extend(group)
-    with tempfile.TemporaryDirectory() as tmp:
+    reference = functools.partial(plan_cli.own_reference, **VEHICLE_BUDGET)
+    with tempfile.TemporaryDirectory() as tmp, mock.patch.object(plan_cli, "own_reference", reference):
         path = Path(tmp) / "s.toml"
         path.write_text(toml(doc), encoding="utf-8")
         code, out, err = run(argv + ["--scenario", str(path), "--json"])

@@ -4,6 +4,7 @@ for modules that pull in a heavy optional dependency, and every module importabl
 import ast
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -131,9 +132,11 @@ def test_the_core_imports_no_heavy_dependency():
 
 @pytest.mark.slow
 def test_every_module_imports_alone():
+    """Each module in a fresh interpreter of its own, two at a time (one a core)."""
     code = "import importlib, sys\nfor m in sys.argv[1:]:\n    importlib.import_module(m)\n"
-    for name in MODULES:
-        if name.endswith("__main__"):
-            continue
-        r = subprocess.run([sys.executable, "-c", code, name], capture_output=True, text=True)
-        assert r.returncode == 0, f"{name}: {r.stderr[-500:]}"
+    names = [name for name in MODULES if not name.endswith("__main__")]
+    with ThreadPoolExecutor(2) as pool:
+        runs = pool.map(lambda name: subprocess.run([sys.executable, "-c", code, name], capture_output=True,
+                                                    text=True), names)
+        for name, r in zip(names, runs):
+            assert r.returncode == 0, f"{name}: {r.stderr[-500:]}"

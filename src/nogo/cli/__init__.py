@@ -7,6 +7,7 @@ what was done is kept, exit code 130; any other failure: one line, exit code 1.
 
 from __future__ import annotations
 
+import functools
 import signal
 import sys
 import threading
@@ -31,13 +32,19 @@ def build_parser() -> Parser:
     return parser
 
 
+@functools.lru_cache(maxsize=1)
+def _parser() -> Parser:
+    """The parser, built once a process (``main`` called again, as the tests do, reuses it)."""
+    return build_parser()
+
+
 def _terminate(signum, frame):
     raise KeyboardInterrupt  # SIGTERM stops like Ctrl-C: the work done so far is kept
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``nogo`` command."""
-    args = build_parser().parse_args(argv)
+    args = _parser().parse_args(argv)
     previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
         return args.run(args)

@@ -76,12 +76,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def own_reference(scenario: Scenario, result: Plan) -> Plan | None:
-    """For a rollout of the step vehicle (not the reference itself): the step vehicle's proven optimum."""
+def own_reference(scenario: Scenario, result: Plan, **options) -> Plan | None:
+    """For a rollout of the step vehicle (not the reference itself): the step vehicle's proven optimum
+    (``options``: :class:`~nogo.planners.discrete.VehicleConfig` fields, its budgets by default)."""
     if not method(result.method).stops_at_goal or result.method == "vehicle":
         return None
     steps = result.details.get("steps", 0)
-    return plan(scenario, "vehicle", steps=max(scenario.max_steps, steps))
+    return plan(scenario, "vehicle", steps=max(scenario.max_steps, steps), **options)
 
 
 def own_optimum(scenario: Scenario, target: PathTarget) -> float | None:
