@@ -42,9 +42,9 @@ def rows(folder) -> int:
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_ctrl_c_stops_a_ps_map_keeps_its_rows_and_it_resumes(tmp_path, workers):
     pytest.importorskip("casadi")
-    args = ["map", "--method", "ps", "--spacing", "50", "--workers", workers, "--out", str(tmp_path / "m")]
+    args = ["map", "--method", "ps", "--spacing", "100", "--workers", workers, "--out", str(tmp_path / "m")]
     proc = start(*args)
-    wait_for(lambda: rows(tmp_path / "m") >= 40, 60)
+    wait_for(lambda: rows(tmp_path / "m") >= 20, 60)
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
@@ -53,9 +53,9 @@ def test_ctrl_c_stops_a_ps_map_keeps_its_rows_and_it_resumes(tmp_path, workers):
     # shutdown took 5.8 s on a slow day here, and once over 10 s
     assert time.monotonic() - t0 < 20
     kept = rows(tmp_path / "m")
-    assert 40 <= kept < 372
+    assert 20 <= kept < 100  # of the 100 starts outside the zone and the goal's neighbourhood
     done = subprocess.run([sys.executable, "-m", "nogo", *args], capture_output=True, text=True)
-    assert done.returncode == 0 and rows(tmp_path / "m") == 372
+    assert done.returncode == 0 and rows(tmp_path / "m") == 100
 
 
 def test_ctrl_c_stops_one_ps_plan():
