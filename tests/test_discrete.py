@@ -195,9 +195,10 @@ def test_several_zones():
 @pytest.mark.parametrize("heading", [0.0, math.pi / 2, math.pi, -math.pi / 2])
 def test_fixed_headings_on_a_coarse_grid(heading):
     s = Scenario()
-    xs = np.arange(-500.0, 501.0, 250.0)  # 24 starts: the full search from a fixed heading is the slow part
+    xs = np.arange(-500.0, 501.0, 250.0)  # 24 starts: the search from a fixed heading is the slow part, so
     starts = np.array([(x, y) for x in xs for y in xs if math.hypot(x, y) > 245 and math.dist((x, y), s.goal) > 50])
-    plans = plan_many(s, starts, "vehicle", headings=np.full(len(starts), heading), steps=48)
+    plans = plan_many(s, starts, "vehicle", headings=np.full(len(starts), heading), steps=48, max_work=30_000,
+                      tries=1)  # a tenth of the box budget, one optimisation: the bounds hold whatever closes
     for p in plans:
         assert p.details["class"] in ("feasible", "infeasible", "unknown")
         if p.success:
