@@ -391,15 +391,27 @@ def test_resume_applies_the_learner_settings_it_changes(tmp_path):
     agent = train(Scenario(), cfg, tmp_path / "a.zip")
     assert (agent.model.gamma, agent.model.batch_size) == (0.9, 64)
     more = resume(agent.path, out=tmp_path / "b.zip", budget_steps=160, gamma=0.95, tau=0.01, batch_size=32,
-                  env_steps_per_update=4, learning_starts=0)
+                  env_steps_per_update=4, learning_starts=0, policy_delay=3)
     model = more.model
-    assert (model.gamma, model.tau, model.batch_size, model.gradient_steps, model.learning_starts) == \
-        (0.95, 0.01, 32, 2, 0)
+    assert (model.gamma, model.tau, model.batch_size, model.gradient_steps, model.learning_starts,
+            model.policy_delay) == (0.95, 0.01, 32, 2, 0, 3)
     assert more.info.stages[-1].config.gamma == 0.95
     resume(agent.path, out=tmp_path / "c.zip", budget_steps=160, net_arch=[64, 64])  # the same shape: fine
     for name, value in (("net_arch", (16,)), ("n_envs", 4), ("buffer_size", 1000)):
         with pytest.raises(NogoError, match=f"a resumed agent keeps its {name}"):
             resume(agent.path, out=tmp_path / "d.zip", **{name: value})
+
+
+def test_the_policy_delay_reaches_the_learner_and_defaults_to_the_algorithms():
+    from nogo.rl.train import make_env, make_model
+    for algo, delay, expected in (("ddpg", None, 1), ("td3", None, 2), ("ddpg", 2, 2), ("td3", 3, 3)):
+        cfg = TrainConfig(algo=algo, policy_delay=delay, **TINY)
+        assert make_model(cfg, make_env(Scenario(), cfg, 0)).policy_delay == expected
+    with pytest.raises(NogoError, match="policy_delay applies to ddpg and td3"):
+        TrainConfig(algo="sac", policy_delay=2)
+    for bad in (0, 1.5, True):
+        with pytest.raises(NogoError, match="policy_delay must be a whole number"):
+            TrainConfig(policy_delay=bad)
 
 
 def test_the_presets_observe_the_zones_and_search_actions_among_several():

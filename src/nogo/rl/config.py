@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
+from nogo.checks import check_whole
 from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
 from nogo.rl.observation import check_observation
@@ -98,6 +99,9 @@ class TrainConfig:
     """Turns, evenly spread over the range, at which the critic is evaluated in each actor update; where the
     best beats the actor's own action clearly, a pull to it joins the actor's loss (:mod:`nogo.rl.search`: it
     lets the actor leave the wrong side of a zone). 0: the plain algorithm; not used by SAC."""
+    policy_delay: int | None = None
+    """Critic updates per actor update (and per update of the target networks); None: the algorithm's own
+    (DDPG 1, TD3 2); not used by SAC."""
     n_eval_starts: int = 64
     """General agent: random starts used for evaluation (fixed by the seed)."""
     max_steps: int | None = None
@@ -135,6 +139,10 @@ class TrainConfig:
                             f"{self.action_search!r}")
         if self.action_search and self.algo == "sac":
             raise NogoError("action_search applies to ddpg and td3 (a deterministic actor), not sac")
+        if self.policy_delay is not None:
+            check_whole("policy_delay", self.policy_delay)
+            if self.algo == "sac":
+                raise NogoError("policy_delay applies to ddpg and td3, not sac")
         if not 0 < self.gamma < 1:
             raise NogoError(f"gamma must lie in (0, 1), got {self.gamma}")
 

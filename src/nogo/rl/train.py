@@ -59,22 +59,31 @@ def make_noise(config: TrainConfig, max_turn: float):
 
 def learner_settings(config: TrainConfig) -> dict[str, Any]:
     """The learner's settings that a resumed stage may change (set on the model as attributes)."""
-    return dict(learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
-                gamma=config.gamma, action_search=config.action_search,
-                gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)))
+    settings = dict(learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
+                    gamma=config.gamma, action_search=config.action_search,
+                    gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)))
+    if config.policy_delay is not None:
+        settings["policy_delay"] = config.policy_delay
+    return settings
+
+
+ATTRIBUTES = ("action_search", "policy_delay")
+"""Learner settings that are attributes of the model, not arguments of its class (DDPG fixes its policy
+delay at 1 in its constructor; the action search is nogo's)."""
 
 
 def make_model(config: TrainConfig, env: NoGoVecEnv):
     algo = algorithm_class(config.algo)
     settings = learner_settings(config)
-    search = settings.pop("action_search")  # an attribute of nogo's classes, not a constructor argument
+    attributes = {name: settings.pop(name) for name in ATTRIBUTES if name in settings}
     kwargs: dict[str, Any] = dict(
         learning_rate=config.learning_rate, buffer_size=config.buffer_size, train_freq=(1, "step"),
         policy_kwargs={"net_arch": list(config.net_arch)}, seed=config.seed, device="cpu", verbose=0, **settings)
     if config.algo != "sac":
         kwargs["action_noise"] = make_noise(config, env.scenario.max_turn)
     model = algo("MlpPolicy", env, **kwargs)
-    model.action_search = search
+    for name, value in attributes.items():
+        setattr(model, name, value)
     return model
 
 
