@@ -286,6 +286,26 @@ def test_the_best_evaluated_policy_is_kept_at_the_end_of_the_budget(tmp_path):
     assert np.array_equal(NumpyPolicy.from_sb3(reloaded.model)(obs), agent.policy(obs))
 
 
+def test_evaluations_roll_out_with_the_critic_search_asked(tiny_agent):
+    """``eval_critic_search``: the training's evaluations plan as the agent will with that search, so the
+    policy kept at the end is chosen by it."""
+    from nogo.rl.train import episode_length, evaluate, evaluation_starts
+    s = Scenario()
+    paths = {}
+    for k in (0, 5):
+        cfg = TrainConfig(agent="general", seed=3, n_eval_starts=32, eval_critic_search=k, **TINY)
+        starts, headings = evaluation_starts(s, cfg)
+        ev = evaluate(tiny_agent.model, s, cfg, starts, headings=headings)
+        r = rollout(tiny_agent.searching(k), s, starts, headings, n_steps=episode_length(s, cfg))
+        assert (ev.success, ev.mean_return) == (r.success.mean(), r.returns.mean())
+        paths[k] = r.trajectories.positions
+    assert not np.array_equal(paths[0], paths[5])  # the search changed some turns: the check can tell
+    with pytest.raises(NogoError, match="eval_critic_search must be 0 .* got 1"):
+        TrainConfig(eval_critic_search=1)
+    with pytest.raises(NogoError, match="eval_critic_search applies to ddpg and td3"):
+        TrainConfig(algo="sac", eval_critic_search=9)
+
+
 def test_near_zone_starts_are_free_and_as_many_as_asked():
     from nogo.vehicle import sample_starts
     s = Scenario()

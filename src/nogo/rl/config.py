@@ -16,6 +16,7 @@ from nogo.checks import check_whole
 from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
 from nogo.rl.observation import check_observation
+from nogo.rl.policy import check_critic_search
 from nogo.scenario import Scenario
 
 ALGOS = ("ddpg", "td3", "sac")
@@ -104,6 +105,10 @@ class TrainConfig:
     (DDPG 1, TD3 2); not used by SAC."""
     n_eval_starts: int = 64
     """General agent: random starts used for evaluation (fixed by the seed)."""
+    eval_critic_search: int = 0
+    """Evaluations roll out with this critic search (:attr:`nogo.planners.rl.AgentConfig.critic_search`: the
+    turn the critic values most among the actor's and that many evenly spread ones), so that the policy kept
+    at the end of the budget is the best at planning that way; 0: the actor alone."""
     max_steps: int | None = None
     """Episode length in training; None takes the scenario's (24; a general agent uses 2 x that)."""
     reward: RewardConfig | None = None
@@ -139,6 +144,9 @@ class TrainConfig:
                             f"{self.action_search!r}")
         if self.action_search and self.algo == "sac":
             raise NogoError("action_search applies to ddpg and td3 (a deterministic actor), not sac")
+        check_critic_search(self.eval_critic_search, "eval_critic_search")
+        if self.eval_critic_search and self.algo == "sac":
+            raise NogoError("eval_critic_search applies to ddpg and td3 (a critic of the turn), not sac")
         if self.policy_delay is not None:
             check_whole("policy_delay", self.policy_delay)
             if self.algo == "sac":

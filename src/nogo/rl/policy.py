@@ -19,10 +19,10 @@ ACTIVATIONS = ("ReLU", "Tanh", "Identity")
 """Activations an actor may use (their codes in :data:`nogo.rl.kernels.ACTIVATION_CODES`, same order)."""
 
 
-def check_critic_search(turns) -> int:
-    """``critic_search``: 0 (the actor alone) or at least 2 turns (both ends of the range among them)."""
+def check_critic_search(turns, name: str = "critic_search") -> int:
+    """A critic search (``name``): 0 (the actor alone) or at least 2 turns (both ends of the range among them)."""
     if isinstance(turns, bool) or not isinstance(turns, int) or turns < 0 or turns == 1:
-        raise NogoError(f"critic_search must be 0 (the actor alone) or a whole number of turns >= 2, got {turns!r}")
+        raise NogoError(f"{name} must be 0 (the actor alone) or a whole number of turns >= 2, got {turns!r}")
     return turns
 
 

@@ -109,10 +109,10 @@ def fewest_steps(scenario: Scenario, starts: np.ndarray, config: TrainConfig,
 
 def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray, env_steps: int = 0,
              optimum: np.ndarray | None = None, headings: np.ndarray | None = None) -> Evaluation:
-    """Deterministic rollouts from the evaluation starts: mean return (eq. 8, no terminal terms), success
-    rate, mean travel time of the successful ones (steps x T_s), and their mean steps over ``optimum`` (the
-    fewest steps from each start)."""
-    r = rollout(NumpyPolicy.from_sb3(model, config.observation), scenario, starts, headings,
+    """Deterministic rollouts from the evaluation starts (with the config's ``eval_critic_search``): mean
+    return (eq. 8, no terminal terms), success rate, mean travel time of the successful ones (steps x T_s),
+    and their mean steps over ``optimum`` (the fewest steps from each start)."""
+    r = rollout(NumpyPolicy.from_sb3(model, config.observation, config.eval_critic_search), scenario, starts, headings,
                 n_steps=episode_length(scenario, config))
     ok = r.success
     over = math.nan
