@@ -68,9 +68,9 @@ class Budgets:
     headings: int = 16
     """Start headings 2 pi k / n of the heading-general agent's maps (trained with the general agent's
     budget), each against the step vehicle's feasible set at that heading."""
-    critic_search: int = 9
+    critic_search: int = HEADINGS_SETTINGS["eval_critic_search"]
     """Turns of the critic search (:attr:`nogo.planners.rl.AgentConfig.critic_search`) the heading-general
-    agent is mapped with as well as by its actor alone; 0: not."""
+    agent is mapped with as well as by its actor alone (the search its training evaluated with); 0: not."""
 
     @classmethod
     def quick(cls) -> Budgets:

@@ -219,17 +219,22 @@ with 30 % at the smart heading (seed 0) the smart heading reached every start of
 99.18 % of the vehicle-feasible starts, where issue 13's 99 % is the binding target."""
 
 
-HEADINGS_SETTINGS: dict[str, Any] = {"random_headings": 1.0, "action_search": 9, "retry_failures": 0.3}
+HEADINGS_SETTINGS: dict[str, Any] = {"random_headings": 1.0, "action_search": 9, "retry_failures": 0.3,
+                                     "policy_delay": 2, "eval_critic_search": 9, "n_eval_starts": 256}
 """What a heading-general agent (one for any start heading, issue 11) changes in the general preset: every
-training and evaluation start headed at random, the action search in the actor's update, and 30 % of the
-starts again where recent episodes failed; ``nogo reproduce`` trains it 60,000 steps and plans with it by
-its actor alone and with the critic search of 9 turns (:attr:`nogo.planners.rl.AgentConfig.critic_search`).
-Share of the step vehicle's feasible (start, heading) pairs of the paper's grid x 16 headings, 60,000 steps,
-seeds 0-2 (BENCHMARKS.md): 96.9-97.1 % by the actor alone, 98.7-99.2 % with the critic search, and 100 % of
-the vehicle-feasible starts headed at the goal with it (98.9-99.2 % without); 379 s of training alone. With
-the random headings alone (80,000 steps): 97.2 % (96.8-97.6 %), at the goal 99.4-99.8 %, but the critic
-search then adds little (98.2 -> 98.5 % with a retry of failures, at the goal 99.8 -> 98.8 %): it needs a
-critic trained with the search."""
+training and evaluation start headed at random, the action search in the actor's update, 30 % of the starts
+again where recent episodes failed, the actor and target networks updated every second critic update, and
+evaluations that plan with the critic search of 9 turns on 256 starts; ``nogo reproduce`` trains it 60,000
+steps and plans with it by its actor alone and with that critic search
+(:attr:`nogo.planners.rl.AgentConfig.critic_search`). Share of the step vehicle's feasible (start, heading)
+pairs of the paper's grid x 16 headings, 60,000 steps, seeds 0-2 (BENCHMARKS.md): 99.06-99.45 % with the
+critic search (95.8-96.7 % by the actor alone), 100 % of the vehicle-feasible starts headed at the goal with
+it on every seed; 272 s of training alone. The policy delay makes the updates about 30 % cheaper (379 s
+before); the evaluation with the search is what the end of the budget keeps the policy by: the critic
+search's share jumps between neighbouring checkpoints (91 to 97 %), which the actor's evaluation on 64
+starts (60 of them reached from 10,000 steps on) could not see, and with the delay alone one seed of three
+kept a policy that reached 90.9 %. With the random headings alone (80,000 steps): 97.2 % (96.8-97.6 %) by the
+actor, but the critic search then adds little: it needs a critic trained with the search."""
 
 
 def general_preset(scenario: Scenario | None = None) -> TrainConfig:
