@@ -11,7 +11,7 @@ from nogo.envs import NoGoEnv  # noqa: E402
 from nogo.errors import NogoError  # noqa: E402
 from nogo.planners import plan  # noqa: E402
 from nogo.rl.agent import load_agent, read_info  # noqa: E402
-from nogo.rl.config import (SPECIALISED_STAGE1, Evaluation, TrainConfig, config_from_dict,  # noqa: E402
+from nogo.rl.config import (ADDED_LATER, SPECIALISED_STAGE1, Evaluation, TrainConfig, config_from_dict,  # noqa: E402
                              specialised_stage2)
 from nogo.rl.policy import NumpyPolicy  # noqa: E402
 from nogo.rl.rollout import compiled_rollout, reference_return, rollout, to_plans  # noqa: E402
@@ -557,11 +557,13 @@ def test_crafted_agent_files_are_refused_with_one_clear_error(tiny_agent, tmp_pa
     with pytest.raises(NogoError, match="lacks algo"):
         load_agent(tmp_path / "noalgo.zip")
     older = json.loads(zipfile.ZipFile(tiny_agent.path).read("nogo.json"))
-    for key in ("until_steps_over_optimum", "random_headings", "retry_failures"):  # fields added since 0.1
+    for key in ADDED_LATER:  # fields added since 0.1
         del older["config"][key]
     _rewrite(tiny_agent.path, tmp_path / "older.zip", {"nogo.json": json.dumps(older)})
     cfg = read_info(tmp_path / "older.zip").train_config
-    assert (cfg.until_steps_over_optimum, cfg.random_headings, cfg.retry_failures) == (None, 0.0, 0.0)
+    assert (cfg.until_steps_over_optimum, cfg.random_headings, cfg.retry_failures, cfg.policy_delay,
+            cfg.eval_critic_search) == (None, 0.0, 0.0, None, 0)
+    assert cfg == TrainConfig(seed=3, **TINY)  # what the file meant: today's defaults are those values
     _rewrite(tiny_agent.path, tmp_path / "latin1.zip", {"nogo.json": b'{"scenario": "caf\xe9"}'})
     with pytest.raises(NogoError, match="not a readable nogo agent"):
         load_agent(tmp_path / "latin1.zip")

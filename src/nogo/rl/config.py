@@ -356,9 +356,11 @@ class Stage:
 
 
 ADDED_LATER: dict[str, Any] = {"until_steps_over_optimum": None, "random_headings": 0.0, "retry_failures": 0.0,
-                               "observation": "state", "action_search": 0, "auto_headings": 0.0}
+                               "observation": "state", "action_search": 0, "auto_headings": 0.0,
+                               "policy_delay": None, "eval_critic_search": 0}
 """Fields newer than some agent files, with the value that means what those files did (no such rule, no
-random headings, no retries); any other missing field is refused."""
+random headings, no retries, the algorithm's own policy delay, evaluations by the actor alone); any other
+missing field is refused."""
 
 
 def config_from_dict(data: dict[str, Any]) -> TrainConfig:
