@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import pytest
@@ -123,6 +124,21 @@ def test_agents_are_reused(reproduction):
     messages = []
     reproduce(out, TINY, log=messages.append)
     assert any("reusing the agents" in m for m in messages)
+
+
+def test_agents_trained_with_other_settings_are_named_and_not_reused(reproduction):
+    """An agent file of another preset or budget (an older nogo, or --quick against --full) is not reused."""
+    from nogo.report.reproduce import _changed_settings, agent_config
+    out, _ = reproduction
+    s = Scenario()
+    paths = {k: out / "agents" / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general",
+                                                       "general_headings")}
+    assert _changed_settings(s, TINY, paths) == []
+    assert agent_config("general_headings", s, TINY).policy_delay == 2
+    more = dataclasses.replace(TINY, heading_general=400)
+    assert _changed_settings(s, more, paths) == ["general_headings (budget_steps)"]
+    assert _changed_settings(s, dataclasses.replace(TINY, stage1=301), paths) == [
+        "specialised_stage1 (budget_steps)", "specialised (budget_steps)"]
 
 
 def test_reproduce_on_another_scenario_has_no_paper_parts(tmp_path):

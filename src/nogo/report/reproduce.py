@@ -37,7 +37,7 @@ from nogo.plots import (plot_classes, plot_episode, plot_examples, plot_feasibil
 from nogo.report.render import write_reports
 from nogo.result import Plan, jsonable
 from nogo.rl.agent import load_agent, read_info
-from nogo.rl.config import HEADINGS_SETTINGS, new_agent_config
+from nogo.rl.config import HEADINGS_SETTINGS, TrainConfig, new_agent_config
 from nogo.scenario import AUTO_HEADING, Scenario
 from nogo.vehicle import sample_starts
 
@@ -266,36 +266,63 @@ def _train_agent(job: tuple) -> None:
     from nogo.rl.train import resume, train  # imports Stable-Baselines3: only when training
     torch.set_num_threads(1)  # two trainings side by side, one core each
     kind, s, b, paths = job
-    if kind == "general":
-        _interrupted(train(s, new_agent_config("general", s, budget_steps=b.general), paths["general"]))
-        return
-    if kind == "general_headings":
-        _interrupted(train(s, new_agent_config("general", s, budget_steps=b.heading_general, **HEADINGS_SETTINGS),
-                           paths["general_headings"]))
+    if kind in ("general", "general_headings"):
+        _interrupted(train(s, agent_config(kind, s, b), paths[kind]))
         return
     paths["specialised"].unlink(missing_ok=True)  # stage 2 of an earlier run must not count as done
-    _interrupted(train(s, new_agent_config("specialised", budget_steps=b.stage1), paths["specialised_stage1"]))
+    _interrupted(train(s, agent_config("specialised", s, b), paths["specialised_stage1"]))
     for suffix in (".buffer.pkl", ".zip"):
         shutil.copy(paths["specialised_stage1"].with_suffix("").as_posix() + suffix,
                     paths["specialised"].with_suffix("").as_posix() + suffix)
     _interrupted(resume(paths["specialised"], budget_steps=b.stage2))
 
 
+def agent_config(kind: str, s: Scenario, b: Budgets) -> TrainConfig:
+    """The first training stage of the reproduction's agent ``kind`` (``specialised``, whose second stage
+    :func:`nogo.rl.train.resume` derives from it; ``general``; ``general_headings``)."""
+    if kind == "specialised":
+        return new_agent_config("specialised", budget_steps=b.stage1)
+    if kind == "general":
+        return new_agent_config("general", s, budget_steps=b.general)
+    return new_agent_config("general", s, budget_steps=b.heading_general, **HEADINGS_SETTINGS)
+
+
+def _changed_settings(s: Scenario, b: Budgets, paths: dict[str, Path]) -> list[str]:
+    """The agent files whose first stage was trained with other settings than the reproduction's now (a seed
+    moved on by a restart aside), each with the fields that differ: e.g. agents of an older preset or of the
+    other budget (``--quick`` / ``--full``)."""
+    changed = []
+    for name, path in paths.items():
+        kind = "specialised" if name.startswith("specialised") else name
+        wanted, had = agent_config(kind, s, b), read_info(path).stages[0].config
+        fields = [f.name for f in dataclasses.fields(TrainConfig)
+                  if f.name != "seed" and getattr(had, f.name) != getattr(wanted, f.name)]
+        if fields:
+            changed.append(f"{name} ({', '.join(fields)})")
+    return changed
+
+
 def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dict, dict]:
     folder = out / "agents"
     paths = {k: folder / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general", "general_headings")}
-    if retrain or not all(_trained(p) for p in paths.values()):
+    trained = all(_trained(p) for p in paths.values())
+    if trained and not retrain:
+        for p in paths.values():
+            on = read_info(p).scenario_
+            if on.to_dict() != s.to_dict():
+                raise NogoError(f"{folder}/ holds agents trained on scenario {on.name!r}, not on {s.name!r}: "
+                                "use another --out, or --retrain to replace them (and the maps)")
+    changed = _changed_settings(s, b, paths) if trained and not retrain else []
+    if changed:
+        log(f"the agents in {folder}/ were trained with other settings than this reproduction's: "
+            f"{'; '.join(changed)}: training them again")
+    if retrain or not trained or changed:
         shutil.rmtree(out / "maps", ignore_errors=True)  # maps of the old agents would be stale
         log("training the specialised agent (stage 1, then stage 2 with smaller noise), the general agent and "
             "the heading-general agent (random start headings), two at a time ...")
         _train_side_by_side([("specialised", s, b, paths), ("general", s, b, paths),
                              ("general_headings", s, b, paths)])
     else:
-        for p in paths.values():
-            trained = read_info(p).scenario_
-            if trained.to_dict() != s.to_dict():
-                raise NogoError(f"{folder}/ holds agents trained on scenario {trained.name!r}, not on {s.name!r}: "
-                                "use another --out, or --retrain to replace them (and the maps)")
         log(f"reusing the agents in {folder}/ (--retrain to train them again)")
     agents = {k: load_agent(p, s) for k, p in paths.items()}
     training = {k: {"stages": [{"stopped": st.stopped, "env_steps": st.env_steps, "wall_seconds": st.wall_seconds,
