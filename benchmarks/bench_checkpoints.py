@@ -10,7 +10,7 @@ grid x ``--headings`` headings, of the vehicle-feasible starts headed at the goa
 rollouts are as long as its training episodes, as ``nogo map`` runs them.
 Usage: .venv/bin/python benchmarks/bench_checkpoints.py [--seed 0] [--budget 60000] [--headings 16]
        [--critic-search 9] [--eval-starts 1024] [--set FIELD=VALUE ...] [--out /tmp/nogo_headings]
-       (the vehicle's maps are computed in --out, or reused from it: bench_headings.py writes the same)
+       (the vehicle's maps are computed in --out, or reused from it: bench_headings.py's, the same)
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ import numpy as np
 import torch
 from stable_baselines3.common.logger import Logger
 
-from nogo.maps.feasibility import MapSpec, run_map
-from nogo.maps.headings import grid_headings, run_heading_maps
+from bench_headings import parse_set, vehicle_maps  # the sibling script (benchmarks/ is the script's folder)
+from nogo.maps.headings import grid_headings
 from nogo.rl.config import HEADINGS_SETTINGS, new_agent_config
 from nogo.rl.policy import NumpyPolicy
 from nogo.rl.rollout import rollout
@@ -62,12 +62,9 @@ def main() -> None:
     ap.add_argument("--out", default="/tmp/nogo_headings")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    extra = {k: (float(v) if "." in v else int(v)) for k, _, v in (item.partition("=") for item in args.set)}
+    extra = parse_set(args.set)
     s = builtin_scenario(args.scenario)
-    out = Path(args.out) / s.name
-    vehicle = run_heading_maps(s, MapSpec("vehicle", options={"classes_only": True}), args.headings,
-                               out / "vehicle")
-    goal_map = run_map(s, MapSpec("vehicle", options={"classes_only": True}), out / "vehicle_goal")
+    vehicle, goal_map = vehicle_maps(s, args.headings, Path(args.out) / s.name)
     starts, headings = [], []
     for h, m in zip(grid_headings(args.headings), vehicle.maps):
         pts = [(r.x, r.y) for r in m.rows if r.class_ == "feasible"]

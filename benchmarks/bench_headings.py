@@ -50,16 +50,11 @@ def main() -> None:
     ap.add_argument("--out", default="/tmp/nogo_headings")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    extra = {}
-    for item in args.set:
-        key, _, value = item.partition("=")
-        extra[key] = _number_or_numbers(value)
+    extra = parse_set(args.set)
     s = load_scenario(args.scenario) if args.scenario.endswith(".toml") else builtin_scenario(args.scenario)
     out = Path(args.out) / s.name
     t0 = time.perf_counter()
-    vehicle = run_heading_maps(s, MapSpec("vehicle", options={"classes_only": True}), args.headings,
-                               out / "vehicle")
-    at_goal = run_map(s, MapSpec("vehicle", options={"classes_only": True}), out / "vehicle_goal")
+    vehicle, at_goal = vehicle_maps(s, args.headings, out)
     print(f"vehicle maps: {args.headings} headings + the goal rule, {time.perf_counter() - t0:.0f} s; feasible "
           f"{vehicle.feasible} of {sum(m.starts for m in vehicle.summaries)} (start, heading) pairs, unknown "
           f"{sum(m.unknown for m in vehicle.summaries)}", flush=True)
@@ -102,6 +97,18 @@ def main() -> None:
                 v = np.array([overall[(share, seed, k)] for seed in args.seeds]) * 100
                 print(f"share {share:g}, critic search {k}, over seeds {args.seeds}: all pairs {v.mean():.2f} % "
                       f"(min {v.min():.2f}, max {v.max():.2f})")
+
+def vehicle_maps(s, n_headings: int, out: Path):
+    """The step vehicle's classes over the grid at ``n_headings`` headings (``out/vehicle``) and with the
+    heading at the goal (``out/vehicle_goal``), computed once and reused from there."""
+    spec = MapSpec("vehicle", options={"classes_only": True})
+    return run_heading_maps(s, spec, n_headings, out / "vehicle"), run_map(s, spec, out / "vehicle_goal")
+
+
+def parse_set(items: list[str]) -> dict:
+    """``--set FIELD=VALUE ...`` as TrainConfig changes."""
+    return {key: _number_or_numbers(value) for key, _, value in (item.partition("=") for item in items)}
+
 
 def _number_or_numbers(text: str):
     """A --set value: a number, or whole numbers separated by commas (a tuple, e.g. net_arch=128,128)."""

@@ -14,7 +14,8 @@ import nogo  # noqa: E402
 from nogo.errors import NogoError  # noqa: E402
 from nogo.maps.executor import LocalExecutor  # noqa: E402
 from nogo.maps.feasibility import read_table  # noqa: E402
-from nogo.report.reproduce import Budgets, reproduce  # noqa: E402
+from nogo.report.reproduce import Budgets, _changed_settings, agent_config, reproduce  # noqa: E402
+from nogo.rl.agent import read_info  # noqa: E402
 from nogo.scenario import Scenario, Zone, builtin_scenario  # noqa: E402
 
 TINY = Budgets(stage1=300, stage2=200, general=300, heading_general=300, spacing=200.0, headings=4)
@@ -128,16 +129,16 @@ def test_agents_are_reused(reproduction):
 
 def test_agents_trained_with_other_settings_are_named_and_not_reused(reproduction):
     """An agent file of another preset or budget (an older nogo, or --quick against --full) is not reused."""
-    from nogo.report.reproduce import _changed_settings, agent_config
     out, _ = reproduction
     s = Scenario()
     paths = {k: out / "agents" / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general",
                                                        "general_headings")}
-    assert _changed_settings(s, TINY, paths) == []
+    infos = {k: read_info(p) for k, p in paths.items()}
+    assert _changed_settings(s, TINY, infos) == []
     assert agent_config("general_headings", s, TINY).policy_delay == 2
     more = dataclasses.replace(TINY, heading_general=400)
-    assert _changed_settings(s, more, paths) == ["general_headings (budget_steps)"]
-    assert _changed_settings(s, dataclasses.replace(TINY, stage1=301), paths) == [
+    assert _changed_settings(s, more, infos) == ["general_headings (budget_steps)"]
+    assert _changed_settings(s, dataclasses.replace(TINY, stage1=301), infos) == [
         "specialised_stage1 (budget_steps)", "specialised (budget_steps)"]
 
 

@@ -36,7 +36,7 @@ from nogo.plots import (plot_classes, plot_episode, plot_examples, plot_feasibil
                         save_figure)
 from nogo.report.render import write_reports
 from nogo.result import Plan, jsonable
-from nogo.rl.agent import load_agent, read_info
+from nogo.rl.agent import AgentInfo, load_agent, read_info
 from nogo.rl.config import HEADINGS_SETTINGS, TrainConfig, new_agent_config
 from nogo.scenario import AUTO_HEADING, Scenario
 from nogo.vehicle import sample_starts
@@ -287,14 +287,14 @@ def agent_config(kind: str, s: Scenario, b: Budgets) -> TrainConfig:
     return new_agent_config("general", s, budget_steps=b.heading_general, **HEADINGS_SETTINGS)
 
 
-def _changed_settings(s: Scenario, b: Budgets, paths: dict[str, Path]) -> list[str]:
-    """The agent files whose first stage was trained with other settings than the reproduction's now (a seed
-    moved on by a restart aside), each with the fields that differ: e.g. agents of an older preset or of the
-    other budget (``--quick`` / ``--full``)."""
+def _changed_settings(s: Scenario, b: Budgets, infos: dict[str, AgentInfo]) -> list[str]:
+    """The agents (by file name, with their :func:`~nogo.rl.agent.read_info`) whose first stage was trained
+    with other settings than the reproduction's now (a seed moved on by a restart aside), each with the fields
+    that differ: e.g. agents of an older preset or of the other budget (``--quick`` / ``--full``)."""
     changed = []
-    for name, path in paths.items():
+    for name, info in infos.items():
         kind = "specialised" if name.startswith("specialised") else name
-        wanted, had = agent_config(kind, s, b), read_info(path).stages[0].config
+        wanted, had = agent_config(kind, s, b), info.stages[0].config
         fields = [f.name for f in dataclasses.fields(TrainConfig)
                   if f.name != "seed" and getattr(had, f.name) != getattr(wanted, f.name)]
         if fields:
@@ -305,14 +305,15 @@ def _changed_settings(s: Scenario, b: Budgets, paths: dict[str, Path]) -> list[s
 def _agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tuple[dict, dict]:
     folder = out / "agents"
     paths = {k: folder / f"{k}.zip" for k in ("specialised_stage1", "specialised", "general", "general_headings")}
+    changed = []
     trained = all(_trained(p) for p in paths.values())
     if trained and not retrain:
-        for p in paths.values():
-            on = read_info(p).scenario_
-            if on.to_dict() != s.to_dict():
-                raise NogoError(f"{folder}/ holds agents trained on scenario {on.name!r}, not on {s.name!r}: "
-                                "use another --out, or --retrain to replace them (and the maps)")
-    changed = _changed_settings(s, b, paths) if trained and not retrain else []
+        infos = {k: read_info(p) for k, p in paths.items()}
+        for info in infos.values():
+            if info.scenario_.to_dict() != s.to_dict():
+                raise NogoError(f"{folder}/ holds agents trained on scenario {info.scenario_.name!r}, not on "
+                                f"{s.name!r}: use another --out, or --retrain to replace them (and the maps)")
+        changed = _changed_settings(s, b, infos)
     if changed:
         log(f"the agents in {folder}/ were trained with other settings than this reproduction's: "
             f"{'; '.join(changed)}: training them again")
