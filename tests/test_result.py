@@ -1,12 +1,14 @@
 import dataclasses
+import importlib
 import json
 import math
+import sys
 
 import numpy as np
 import pytest
 
 from nogo.result import Plan, judge_path, judge_paths, judge_plan, path_plan
-from nogo.scenario import Scenario
+from nogo.scenario import Scenario, Zone
 
 
 def test_a_path_that_cuts_a_zone_between_samples_fails(paper):
@@ -94,3 +96,61 @@ def test_a_batch_is_judged_as_each_path_alone(paper):
         batch = judge_paths(paper, paths, stop)
         assert batch == [judge_paths(paper, [p], stop)[0] for p in paths]
     assert {v.reason for v in judge_paths(paper, paths)} >= {"entered_zone", "out_of_bounds"}
+
+
+def judge_cases(scenario: Scenario, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Segments of every kind for the judge: random ones across the bounds, points, segments tangent to a
+    zone and ending on the goal's circle (the open and the closed test), starting outside the bounds, running
+    along their edge, and with infinite and nan coordinates."""
+    rng = np.random.default_rng(seed)
+    (x0, x1), (y0, y1) = scenario.bounds
+    p0 = rng.uniform([x0 - 100, y0 - 100], [x1 + 100, y1 + 100], (3000, 2))
+    p1 = p0 + rng.normal(0.0, 150.0, p0.shape)
+    edge = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
+    special = [[p0[0], p0[0]], *([c, c] for c in edge), [edge[0], edge[1]], [edge[1], [x1 + 1e-9, 0.0]]]
+    for z in scenario.zones:
+        (cx, cy), r = z.center, z.radius
+        special += [[[cx - 2 * r, cy + r], [cx + 2 * r, cy + r]], [[cx - 2 * r, cy + r - 1e-7], [cx, cy + r - 1e-7]],
+                    [[cx + r, cy], [cx + r, cy]], [[cx, cy], [cx, cy + 3 * r]]]
+    (gx, gy), g = scenario.goal, scenario.goal_radius
+    special += [[[gx + 3 * g, gy], [gx + g, gy]], [[gx - 2 * g, gy + g], [gx + 2 * g, gy + g]],
+                [[gx + g, gy], [gx + g, gy]], [[0.0, 0.0], [np.inf, 0.0]], [[np.nan, 0.0], [1.0, 1.0]],
+                [[1e300, -1e300], [-1e300, 1e300]], [[0.0, np.inf], [0.0, -np.inf]]]
+    special = np.array(special, dtype=float)
+    return np.concatenate([p0, special[:, 0]]), np.concatenate([p1, special[:, 1]])
+
+
+@pytest.mark.parametrize("with_goal", [True, False])
+def test_the_compiled_judge_gives_numpys_answers_bit_for_bit(with_goal):
+    pytest.importorskip("numba")
+    from nogo.compiled import first_segment_events as compiled
+    from nogo.geometry import first_segment_events, first_segment_events_each
+    from nogo.result import judge_arrays
+
+    s = Scenario(zones=(Zone((0.0, 0.0), 240.0), Zone((300.0, -250.0), 80.0)))
+    p0, p1 = judge_cases(s)
+    arrays = judge_arrays(s, with_goal)
+    code, t = first_segment_events(p0, p1, *arrays)
+    assert set(np.unique(code)) == ({-1, 0, 1, 2} if with_goal else {-1, 0, 1})
+    assert np.isinf(t).any() and ((t > 0) & (t < 1)).any()
+    c, tc = compiled(p0, p1, *arrays)
+    assert np.array_equal(c, code) and np.array_equal(tc, t, equal_nan=True)
+    with np.errstate(all="ignore"):  # the loop form in plain Python, as compiled: on the special cases
+        c, tc = first_segment_events_each(p0[-60:], p1[-60:], *arrays)
+    assert np.array_equal(c, code[-60:]) and np.array_equal(tc, t[-60:], equal_nan=True)
+
+
+def test_either_form_of_the_judge_gives_each_path_the_same_verdict(paper, monkeypatch):
+    # judge_paths uses the compiled judge once a process has loaded it, numpy's form before
+    pytest.importorskip("numba")
+    rng = np.random.default_rng(5)
+    paths = [rng.uniform(-700, 700, (rng.integers(1, 8), 2)) for _ in range(300)]
+    paths += [np.array([[400.0, 400.0], [500.0, 100.0], [-300.0, 100.0], [-200.0, -400.0]]),
+              np.array([[400.0, -370.0], [-100.0, -370.0], [-400.0, -370.0]])]
+    monkeypatch.delitem(sys.modules, "nogo.compiled", raising=False)
+    by_numpy = [judge_paths(paper, paths, stop) for stop in (True, False)]
+    assert "nogo.compiled" not in sys.modules
+    assert by_numpy[0][-2].reason == "entered_zone" and by_numpy[0][-1].reason == "reached"
+    assert {v.reason for v in by_numpy[0]} == {"entered_zone", "out_of_bounds", "reached", "not_reached"}
+    monkeypatch.setitem(sys.modules, "nogo.compiled", importlib.import_module("nogo.compiled"))
+    assert [judge_paths(paper, paths, stop) for stop in (True, False)] == by_numpy

@@ -18,52 +18,128 @@ def first_disc_entry(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii:
     """First t in [0, 1] at which each segment is inside each disc, shape (N, M); inf where never.
 
     ``inclusive=False`` tests the open disc (touching the circle is not entering it); ``inclusive=True`` the
-    closed disc (touching counts, as for reaching the goal); an array of M booleans picks per disc. Whether a
-    segment enters is decided on its closest approach to the centre, computed as a vector and measured with
-    ``hypot`` (error about 1e-16 times the coordinates, not their squares, and no overflow); the entry point
-    then follows from the half chord. Written with few array operations: a rollout judges a few dozen
-    segments at a time, where each operation's overhead, not its arithmetic, is the cost.
+    closed disc (touching counts, as for reaching the goal); an array of M booleans picks per disc. The test
+    is :func:`disc_entry_t`, on every pair at once.
     """
     p0, p1 = _segments(p0), _segments(p1)
     centers = np.atleast_2d(np.asarray(centers, dtype=float))
     radii = np.atleast_1d(np.asarray(radii, dtype=float))
-    # x <= r exactly when x < nextafter(r, inf): the closed disc's test as the open one's
-    limit = np.where(inclusive, np.nextafter(radii, np.inf), radii) if inclusive is not False else radii
-    d = p1 - p0
-    dx, dy = d[:, :1], d[:, 1:]
-    wx, wy = p0[:, :1] - centers[:, 0], p0[:, 1:] - centers[:, 1]
-    a = dx * dx + dy * dy
-    moving = a > 0
-    neg_a = np.where(moving, -a, -1.0)
     with np.errstate(invalid="ignore", over="ignore"):
-        # the closest point of the line (0 for a point: its dx = dy = 0; signed zeros and a nan from infinite
-        # coordinates change no answer below)
-        t_line = (dx * wx + dy * wy) / neg_a
-        t_seg = np.minimum(np.maximum(t_line, 0.0), 1.0)
-        closest = np.hypot(wx + t_seg * dx, wy + t_seg * dy)
-        off_line = np.hypot(wx + t_line * dx, wy + t_line * dy)
-        half = np.sqrt(np.maximum((radii - off_line) * (radii + off_line), 0.0) / -neg_a)
-    t1 = np.minimum(np.maximum(t_line - half, 0.0), 1.0)
-    return np.where(np.hypot(wx, wy) < limit, 0.0, np.where((closest < limit) & moving, t1, np.inf))
+        return disc_entry_t(p0[:, :1], p0[:, 1:], p1[:, :1], p1[:, 1:], centers[:, 0], centers[:, 1], radii,
+                            disc_limits(radii, inclusive))
+
+
+def disc_limits(radii: np.ndarray, inclusive: bool | np.ndarray = False) -> np.ndarray:
+    """The bound :func:`disc_entry_t` compares distances with: an open disc's radius, and for a closed disc
+    the next float above it (x <= r exactly when x < nextafter(r, inf): the closed disc's test as the open
+    one's)."""
+    return np.where(inclusive, np.nextafter(radii, np.inf), radii) if inclusive is not False else radii
 
 
 def first_bounds_exit(p0: np.ndarray, p1: np.ndarray, bounds) -> np.ndarray:
-    """First t in [0, 1] at which each segment leaves the closed box ``bounds``, shape (N,); inf where never."""
+    """First t in [0, 1] at which each segment leaves the closed box ``bounds``, shape (N,); inf where never.
+    The test is :func:`bounds_exit_t`."""
     p0, p1 = _segments(p0), _segments(p1)
-    lo = np.array([bounds[0][0], bounds[1][0]], dtype=float)
-    hi = np.array([bounds[0][1], bounds[1][1]], dtype=float)
-    beyond = (p1 < lo) | (p1 > hi)
-    t = np.full(len(p0), np.inf)
-    rows = np.flatnonzero(beyond[:, 0] | beyond[:, 1])  # only a segment that ends outside can leave
-    if len(rows):
-        q0, q1 = p0[rows], p1[rows]
-        d = q1 - q0
-        safe = np.where(d != 0, d, 1.0)  # where d = 0 the segment cannot cross that side: never used
-        side = np.minimum(np.where(q1 < lo, (lo - q0) / safe, np.inf), np.where(q1 > hi, (hi - q0) / safe, np.inf))
-        t[rows] = np.maximum(np.minimum(side[:, 0], side[:, 1]), 0.0)
-    outside0 = (p0 < lo) | (p0 > hi)
-    t[outside0[:, 0] | outside0[:, 1]] = 0.0
-    return t
+    lo, hi = box_corners(bounds)
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        return bounds_exit_t(p0[:, 0], p0[:, 1], p1[:, 0], p1[:, 1], lo[0], lo[1], hi[0], hi[1])
+
+
+def box_corners(bounds) -> tuple[np.ndarray, np.ndarray]:
+    """((x0, x1), (y0, y1)) as the corners (x0, y0) and (x1, y1)."""
+    return (np.array([bounds[0][0], bounds[1][0]], dtype=float),
+            np.array([bounds[0][1], bounds[1][1]], dtype=float))
+
+
+def first_segment_events(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                         limit: np.ndarray, n_zones: int, lo: np.ndarray, hi: np.ndarray) -> tuple:
+    """Per segment p0 -> p1 (N, 2), the first of three events and where along it: entering one of the first
+    ``n_zones`` discs (centres (M, 2), radii and :func:`disc_limits` (M,)): code 0; leaving the box of corners
+    lo, hi: 1; entering the disc after them, where there is one: 2 (:func:`first_event`). Returns code (N,)
+    int and t (N,); all segments at once (numpy). :func:`first_segment_events_each` is the same, a segment at
+    a time, compiled."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        t = disc_entry_t(p0[:, :1], p0[:, 1:], p1[:, :1], p1[:, 1:], centers[:, 0], centers[:, 1], radii, limit)
+    zone = t[:, :n_zones].min(axis=1) if n_zones else np.full(len(t), np.inf)
+    last = t[:, n_zones] if t.shape[1] > n_zones else np.full(len(t), np.inf)
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        box = bounds_exit_t(p0[:, 0], p0[:, 1], p1[:, 0], p1[:, 1], lo[0], lo[1], hi[0], hi[1])
+    return first_event(zone, box, last)
+
+
+def first_segment_events_each(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                              limit: np.ndarray, n_zones: int, lo: np.ndarray, hi: np.ndarray) -> tuple:
+    """:func:`first_segment_events` a segment and a disc at a time, in loops: the form :mod:`nogo.compiled`
+    compiles (in plain Python slow, but the same answers)."""
+    n = p0.shape[0]
+    code, t = np.empty(n, dtype=np.int64), np.empty(n)
+    for i in range(n):
+        x0, y0, x1, y1 = p0[i, 0], p0[i, 1], p1[i, 0], p1[i, 1]
+        zone, last = np.inf, np.inf
+        for j in range(centers.shape[0]):
+            tj = disc_entry_t(x0, y0, x1, y1, centers[j, 0], centers[j, 1], radii[j], limit[j])
+            if j < n_zones:
+                zone = np.minimum(zone, tj)
+            else:
+                last = tj
+        box = bounds_exit_t(x0, y0, x1, y1, lo[0], lo[1], hi[0], hi[1])
+        code[i], t[i] = first_event(zone, box, last)
+    return code, t
+
+
+# The judge's arithmetic, written once and elementwise: numpy runs it on arrays that broadcast (all segments
+# and discs at once), numba compiles it on floats (nogo.compiled: a segment at a time, for one path). Hence
+# only arithmetic, numpy ufuncs and `select` (np.where here; compiled, the conditional expression), and no
+# errstate (the numpy callers set it).
+
+def select(cond, a, b):
+    """a where cond, else b, elementwise (np.where)."""
+    return np.where(cond, a, b)
+
+
+def disc_entry_t(x0, y0, x1, y1, cx, cy, radius, limit):
+    """First t in [0, 1] at which the segment (x0, y0) -> (x1, y1) comes closer than ``limit`` to the centre
+    (cx, cy) of a disc of ``radius``; inf where never. Whether it enters is decided on its closest approach to
+    the centre, computed as a vector and measured with ``hypot`` (error about 1e-16 times the coordinates, not
+    their squares, and no overflow); the entry point then follows from the half chord."""
+    dx, dy = x1 - x0, y1 - y0
+    wx, wy = x0 - cx, y0 - cy
+    a = dx * dx + dy * dy
+    moving = a > 0
+    neg_a = select(moving, -a, -1.0)
+    # the closest point of the line (0 for a point: its dx = dy = 0; signed zeros and a nan from infinite
+    # coordinates change no answer below)
+    t_line = (dx * wx + dy * wy) / neg_a
+    t_seg = np.minimum(np.maximum(t_line, 0.0), 1.0)
+    closest = np.hypot(wx + t_seg * dx, wy + t_seg * dy)
+    off_line = np.hypot(wx + t_line * dx, wy + t_line * dy)
+    half = np.sqrt(np.maximum((radius - off_line) * (radius + off_line), 0.0) / -neg_a)
+    t1 = np.minimum(np.maximum(t_line - half, 0.0), 1.0)
+    return select(np.hypot(wx, wy) < limit, 0.0, select((closest < limit) & moving, t1, np.inf))
+
+
+def leaves_t(a0, a1, lo, hi):
+    """First t at which one coordinate, a0 -> a1, crosses out of [lo, hi] on the side where it ends outside;
+    inf where it ends inside."""
+    d = a1 - a0
+    safe = select(d != 0, d, 1.0)  # where d = 0 the coordinate cannot cross that side: never used
+    return np.minimum(select(a1 < lo, (lo - a0) / safe, np.inf), select(a1 > hi, (hi - a0) / safe, np.inf))
+
+
+def bounds_exit_t(x0, y0, x1, y1, x_lo, y_lo, x_hi, y_hi):
+    """First t in [0, 1] at which the segment (x0, y0) -> (x1, y1) leaves the closed box [x_lo, x_hi] x
+    [y_lo, y_hi]: 0 where it starts outside, inf where it never leaves."""
+    t = np.maximum(np.minimum(leaves_t(x0, x1, x_lo, x_hi), leaves_t(y0, y1, y_lo, y_hi)), 0.0)
+    return select((x0 < x_lo) | (x0 > x_hi) | (y0 < y_lo) | (y0 > y_hi), 0.0, t)
+
+
+def first_event(zone_t, box_t, last_t):
+    """The first of three events (a zone entered at ``zone_t``, the box left at ``box_t``, the last disc
+    entered at ``last_t``): its code 0, 1 or 2, ties going to the lower code (a failure before reaching), and
+    its t; code -1 where none happens (all inf), or where a t is nan (then t is nan)."""
+    first = np.minimum(np.minimum(zone_t, box_t), last_t)
+    code = select((zone_t <= box_t) & (zone_t <= last_t), 0, select(box_t <= last_t, 1, 2))
+    return select(first < np.inf, code, -1), first
 
 
 def _segments(p) -> np.ndarray:

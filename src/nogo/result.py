@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any, Sequence
 
 import numpy as np
 
-from nogo.geometry import ZONE_TOLERANCE, first_bounds_exit, first_disc_entry, polyline_length
+from nogo.geometry import ZONE_TOLERANCE, box_corners, disc_limits, first_segment_events, polyline_length
 from nogo.scenario import Scenario
 
 FAILURE_REASONS = ("entered_zone", "out_of_bounds", "timeout", "not_reached", "unreachable", "solver_failed",
@@ -118,7 +119,7 @@ def judge_paths(scenario: Scenario, paths: Sequence[np.ndarray], stop_at_goal: b
     if judged:
         p0 = np.concatenate([p[:-1] for p in judged])
         p1 = np.concatenate([p[1:] for p in judged])
-        code, t = first_events(segment_events(scenario, p0, p1, with_goal=stop_at_goal))
+        code, t = segment_events(scenario, p0, p1, with_goal=stop_at_goal)
         offsets = np.cumsum([0] + [len(p) - 1 for p in judged])
         order = np.where(code >= 0, np.arange(len(code)), len(code))
         firsts = np.minimum.reduceat(order, offsets[:-1])
@@ -143,42 +144,37 @@ EVENTS = ("entered_zone", "out_of_bounds", "reached")
 """What can happen on a segment, in the order that breaks ties (a failure before reaching)."""
 
 
-def segment_events(scenario: Scenario, p0: np.ndarray, p1: np.ndarray, with_goal: bool = True) -> np.ndarray:
-    """For N segments, the first t in [0, 1] of each event of :data:`EVENTS`, shape (3, N); inf where none.
+def segment_events(scenario: Scenario, p0: np.ndarray, p1: np.ndarray, with_goal: bool = True) -> tuple:
+    """For N segments p0 -> p1, the first event of each: its index into :data:`EVENTS` (-1 where none) and the
+    t in [0, 1] where it happens, arrays (N,) (:func:`nogo.geometry.first_segment_events`).
 
     A zone is entered when the segment comes closer than ``radius - ZONE_TOLERANCE`` to its centre; the goal
     is reached when it comes within ``goal_radius`` (inclusive). The zones and the goal are tested in one
     call (the goal as the last, closed disc).
     """
-    centers, radii, inclusive = _discs(scenario)
-    m = len(scenario.zones)
-    if not with_goal:
-        centers, radii, inclusive = centers[:m], radii[:m], inclusive[:m]
-    t = first_disc_entry(p0, p1, centers, radii, inclusive)
-    out = np.empty((3, len(t)))
-    out[0] = t[:, 0] if m == 1 else t[:, :m].min(axis=1)
-    out[1] = first_bounds_exit(p0, p1, scenario.bounds)
-    out[2] = t[:, m] if with_goal else np.inf
-    return out
+    p0, p1 = np.atleast_2d(np.asarray(p0, dtype=float)), np.atleast_2d(np.asarray(p1, dtype=float))
+    compiled = sys.modules.get("nogo.compiled")  # the same arithmetic compiled, where a process has loaded it
+    if compiled is not None:
+        return compiled.first_segment_events(np.ascontiguousarray(p0), np.ascontiguousarray(p1),
+                                             *judge_arrays(scenario, with_goal))
+    return first_segment_events(p0, p1, *judge_arrays(scenario, with_goal))
 
 
 @lru_cache(maxsize=256)
-def _discs(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The discs the judge tests, cached per scenario: the zones (radius - ZONE_TOLERANCE, open), then the
-    goal's neighbourhood (goal_radius, closed); centres, radii and which are closed."""
-    centers = np.array([z.center for z in scenario.zones] + [scenario.goal], dtype=float)
-    radii = np.array([z.radius - ZONE_TOLERANCE for z in scenario.zones] + [scenario.goal_radius], dtype=float)
-    inclusive = np.arange(len(radii)) == len(scenario.zones)
-    for a in (centers, radii, inclusive):
-        a.setflags(write=False)
-    return centers, radii, inclusive
-
-
-def first_events(events: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per segment, the index into :data:`EVENTS` of the first event (-1 where none) and its t."""
-    code = np.argmin(events, axis=0)
-    t = events[code, np.arange(events.shape[1])]
-    return np.where(t < np.inf, code, -1), t
+def judge_arrays(scenario: Scenario, with_goal: bool = True) -> tuple:
+    """What the judge tests, as :func:`nogo.geometry.first_segment_events` takes it, cached per scenario: the
+    discs' centres, radii and limits (the zones at ``radius - ZONE_TOLERANCE``, open, then, ``with_goal``, the
+    goal's neighbourhood of ``goal_radius``, closed), the number of zones, and the corners of the bounds."""
+    zones = [(z.center, z.radius - ZONE_TOLERANCE) for z in scenario.zones]
+    discs = zones + [(scenario.goal, scenario.goal_radius)] if with_goal else zones
+    centers = np.array([c for c, _ in discs], dtype=float).reshape(-1, 2)
+    radii = np.array([r for _, r in discs], dtype=float)
+    limit = disc_limits(radii, np.arange(len(discs)) >= len(zones))
+    out = (centers, radii, limit, len(zones), *box_corners(scenario.bounds))
+    for a in out:
+        if isinstance(a, np.ndarray):
+            a.setflags(write=False)
+    return out
 
 
 def judge_plan(scenario: Scenario, plan: Plan, stop_at_goal: bool = False) -> Plan:

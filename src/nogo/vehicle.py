@@ -21,7 +21,7 @@ import numpy as np
 
 from nogo.errors import ScenarioError
 from nogo.geometry import polyline_length, wrap_angle
-from nogo.result import EVENTS, Plan, first_events, segment_events
+from nogo.result import EVENTS, Plan, segment_events
 from nogo.scenario import AUTO_HEADING, Scenario
 from nogo.shortest.goal_graph import first_leg_headings
 
@@ -169,7 +169,7 @@ class StepVehicle:
         a = np.clip(np.asarray(actions, dtype=float).reshape(-1), -s.max_turn, s.max_turn)
         p0 = np.asarray(positions, dtype=float)
         p1, phi1 = advance(p0, headings, a, s.step_length)
-        code, t = first_events(segment_events(s, p0, p1))
+        code, t = segment_events(s, p0, p1)
         return StepOutcome(p1, phi1, a, code, t)
 
     def drive(self, controller: Controller, starts: np.ndarray, headings: np.ndarray | None,

@@ -6,8 +6,8 @@ same alone or in a batch (each output is summed over its inputs in order, no rea
 multiply-add). The rollout repeats, in compiled form, what one step of :mod:`nogo.vehicle` does: the
 observation of :mod:`nogo.rl.observation` (:func:`observe`, which training calls too), the clipping,
 eqs. (6)-(7), the wrap of the heading; the events along the path are then decided by the one segment
-judge, in numpy, on all segments at once. A test holds the rollout to :meth:`nogo.vehicle.StepVehicle.drive`
-stepping the same policy bit for bit.
+judge on all segments at once (:mod:`nogo.compiled`: the source numpy runs for every other path, compiled). A test holds the rollout to
+:meth:`nogo.vehicle.StepVehicle.drive` stepping the same policy bit for bit.
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ from nogo.errors import NogoError
 from nogo.planners.exact import shortest_route
 from nogo.shortest.routes import route_states
 from nogo.geometry import ZONE_TOLERANCE, wrap_angle
-from nogo.result import Plan, first_events, segment_events
+from nogo.result import Plan, judge_arrays, segment_events
 from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario
 from nogo.rl.observation import OBSERVATIONS, n_observations, observation_params, observe
@@ -65,7 +65,8 @@ def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray
                      n_steps: int) -> Trajectories:
     """The closed loop of :func:`nogo.rl.kernels.closed_loop`, then the one segment judge on every computed
     segment at once: each episode ends at its first event, as :meth:`~nogo.vehicle.StepVehicle.drive` ends it."""
-    from nogo.rl.kernels import closed_loop, computed_segments, end_at_first_event  # numba: compiled once, cached
+    from nogo.compiled import first_segment_events  # numba: compiled once, cached
+    from nogo.rl.kernels import closed_loop, computed_segments, end_at_first_event
 
     t0 = time.perf_counter()
     pos0 = np.ascontiguousarray(np.atleast_2d(np.asarray(starts, dtype=float)))
@@ -83,7 +84,7 @@ def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray
         OBSERVATIONS.index(policy.observation), n_obs, mid_x, half_x, mid_y, half_y, float(scenario.max_turn),
         step_length, centers, radii, radii - margin, goal, scenario.goal_radius * (1 - 1e-9),
         x0 - margin, x1 + margin, y0 - margin, y1 + margin)
-    code, t = first_events(segment_events(scenario, *computed_segments(positions, computed)))
+    code, t = first_segment_events(*computed_segments(positions, computed), *judge_arrays(scenario))
     steps, events, event_t = end_at_first_event(positions, actions, computed, code, t)
     return Trajectories(positions, actions, steps, events, event_t, time.perf_counter() - t0)
 
@@ -113,7 +114,7 @@ def reference_return(scenario: Scenario, reward: RewardConfig | None = None) -> 
         return math.nan, 0
     s = np.arange(0.0, route.length + scenario.step_length, scenario.step_length)
     pts, _, _ = route_states(route, np.minimum(s, route.length))
-    code, _ = first_events(segment_events(scenario, pts[:-1], pts[1:]))
+    code, _ = segment_events(scenario, pts[:-1], pts[1:])
     k = int(np.argmax(code == 2)) + 1 if (code == 2).any() else len(pts) - 1
     heading = np.arctan2(*(np.diff(pts[:k + 1], axis=0)[:, ::-1].T))
     phi0 = initial_headings(scenario, pts[:1])[0]
