@@ -3,9 +3,10 @@ against PS and the exact planner, in the same run, and their ratios (the paper c
 of times faster" than PS).
 
 Per agent file (e.g. the five seeds of the specialised agent): median over repeats of the compiled rollout
-alone (the path and its judged events: `nogo.rl.rollout.compiled_rollout`), of `nogo.plan` with the agent
-(rollout, rewards, Plan, judge), of `nogo.plan` with PS (its NLP built before timing) and with the exact
-planner; with ``--critic-search 0 9`` each agent also with the critic's choice among 9 turns at each step
+alone (the path and its judged events: `nogo.rl.rollout.compiled_rollout`), of `nogo.plan` with the agent's
+planner made once (rollout, rewards, Plan, judge: a vehicle that loaded its agent and plans one path after
+another), of `nogo.plan(scenario, "ddpg", agent=...)` (the planner made at every call), of `nogo.plan` with PS
+(its planner made once, its NLP built before timing) and with the exact planner; with ``--critic-search 0 9`` each agent also with the critic's choice among 9 turns at each step
 (``AgentConfig.critic_search``). Usage: .venv/bin/python benchmarks/bench_one_path.py AGENT.zip [AGENT.zip ...]
 [--repeats 200] [--critic-search 0 9]
 """
@@ -35,24 +36,27 @@ def main() -> None:
     args = ap.parse_args()
     s = nogo.builtin_scenario("paper")
     start = np.array([s.start])
-    ps_ms = median_ms(lambda: nogo.plan(s, "ps"), max(args.repeats // 10, 5))
-    exact_ms = median_ms(lambda: nogo.plan(s, "exact"), args.repeats)
+    ps, exact = nogo.make_planner("ps"), nogo.make_planner("exact")
+    ps_ms = median_ms(lambda: nogo.plan(s, planner=ps), max(args.repeats // 10, 5))
+    exact_ms = median_ms(lambda: nogo.plan(s, planner=exact), args.repeats)
     print(f"PS {ps_ms:.2f} ms, exact {exact_ms:.3f} ms (nogo.plan, median)")
-    print(f"{'agent':28} {'critic':>6} {'steps':>5} {'rollout ms':>10} {'plan ms':>8} {'PS/rollout':>10} "
-          f"{'PS/plan':>8}")
+    print(f"{'agent':28} {'critic':>6} {'steps':>5} {'rollout ms':>10} {'plan ms':>8} {'made ms':>8} "
+          f"{'PS/rollout':>10} {'PS/plan':>8}")
     ratios = {k: [] for k in args.critic_search}
     for path in args.agents:
         agent = load_agent(path, s)
         for k in args.critic_search:
             policy = agent.searching(k)
             steps = nogo.plan(s, agent.info.algo, agent=agent, critic_search=k).details["steps"]
+            planner = nogo.make_planner(agent.info.algo, agent=agent, critic_search=k)
             roll = median_ms(lambda: compiled_rollout(policy, s, start, None, s.max_steps), args.repeats)
-            full = median_ms(lambda: nogo.plan(s, agent.info.algo, agent=agent, critic_search=k), args.repeats)
+            full = median_ms(lambda: nogo.plan(s, planner=planner), args.repeats)
+            made = median_ms(lambda: nogo.plan(s, agent.info.algo, agent=agent, critic_search=k), args.repeats)
             ratios[k].append(ps_ms / full)
-            print(f"{path[-28:]:28} {k:6d} {steps:5d} {roll:10.3f} {full:8.3f} {ps_ms / roll:10.0f} "
+            print(f"{path[-28:]:28} {k:6d} {steps:5d} {roll:10.3f} {full:8.3f} {made:8.3f} {ps_ms / roll:10.0f} "
                   f"{ps_ms / full:8.0f}")
     for k, r in ratios.items():
-        print(f"PS / agent (nogo.plan), critic search {k}, over {len(r)} agents: median {statistics.median(r):.0f}, "
+        print(f"PS / agent (nogo.plan, planner made once), critic search {k}, over {len(r)} agents: median {statistics.median(r):.0f}, "
               f"range {min(r):.0f}-{max(r):.0f}")
 
 

@@ -116,7 +116,13 @@ def judge_paths(scenario: Scenario, paths: Sequence[np.ndarray], stop_at_goal: b
     finite = [bool(np.isfinite(p).all()) for p in polylines]
     judged = [p for p, ok in zip(polylines, finite) if ok]
     verdicts: list[Verdict] = []
-    if judged:
+    if len(judged) == 1:  # one path (nogo.plan): its segments as they are
+        pts = judged[0]
+        code, t = segment_events(scenario, pts[:-1], pts[1:], with_goal=stop_at_goal)
+        hits = np.flatnonzero(code >= 0)
+        first = int(hits[0]) if len(hits) else len(code)
+        verdicts.append(_verdict(scenario, pts, stop_at_goal, pts[:-1], pts[1:], code, t, 0, first))
+    elif judged:
         p0 = np.concatenate([p[:-1] for p in judged])
         p1 = np.concatenate([p[1:] for p in judged])
         code, t = segment_events(scenario, p0, p1, with_goal=stop_at_goal)

@@ -47,21 +47,23 @@ class RewardConfig:
             raise NogoError(f"action_unit must be 'deg' or 'rad', got {self.action_unit!r}")
 
 
-def potential(points: np.ndarray, mean, covariance) -> np.ndarray:
-    """Peak-1 Gaussian field exp(-1/2 d^T Sigma^-1 d) at each point, d = P - mean; shape (N,)."""
-    d = np.atleast_2d(np.asarray(points, dtype=float)) - np.asarray(mean, dtype=float)
+def potential(points: np.ndarray, means, covariance) -> np.ndarray:
+    """Peak-1 Gaussian field exp(-1/2 d^T Sigma^-1 d) at each point (N, 2) about each mean (M, 2), d = P - mean;
+    shape (N, M)."""
+    d = np.asarray(points, dtype=float).reshape(-1, 1, 2) - np.asarray(means, dtype=float).reshape(1, -1, 2)
     (a, b), (c, e) = covariance
     det = a * e - b * c
-    dx, dy = d[:, 0], d[:, 1]  # elementwise, so a point's value does not depend on the batch around it
+    dx, dy = d[..., 0], d[..., 1]  # elementwise, so a point's value does not depend on the batch around it
     q = (e * dx * dx - (b + c) * dx * dy + a * dy * dy) / det  # d^T Sigma^-1 d for the 2 x 2 Sigma
     return np.exp(-0.5 * q)
 
 
 def field_reward(config: RewardConfig, scenario: Scenario, points: np.ndarray) -> np.ndarray:
     """The position terms of eq. (8), w1 N(P, P_f) - w2 sum N(P, O), at each point (the paper's Fig. 2)."""
-    r = config.w1 * potential(points, scenario.goal, config.covariance)
-    for z in scenario.zones:
-        r = r - config.w2 * potential(points, z.center, config.covariance)
+    n = potential(points, [scenario.goal, *(z.center for z in scenario.zones)], config.covariance)
+    r = config.w1 * n[:, 0]
+    for j in range(1, n.shape[1]):
+        r = r - config.w2 * n[:, j]
     return r
 
 

@@ -28,7 +28,7 @@ from nogo.errors import NogoError
 from nogo.maps.executor import Executor, LocalExecutor
 from nogo.maps.feasibility import MapResult, MapSpec, grid_starts, run_map
 from nogo.maps.headings import HeadingMaps, run_heading_maps, summarise
-from nogo.planners import exact_length, plan, plan_many
+from nogo.planners import exact_length, make_planner, plan, plan_many
 from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
 from nogo.plots import (plot_classes, plot_episode, plot_examples, plot_feasibility, plot_gap_map,
@@ -38,6 +38,7 @@ from nogo.report.render import write_reports
 from nogo.result import Plan, jsonable
 from nogo.rl.agent import AgentInfo, load_agent, read_info
 from nogo.rl.config import HEADINGS_SETTINGS, TrainConfig, new_agent_config
+from nogo.rl.rollout import compiled_rollout
 from nogo.scenario import AUTO_HEADING, Scenario
 from nogo.vehicle import sample_starts
 
@@ -161,11 +162,18 @@ def median_seconds(fn: Callable[[], Any], repeats: int) -> float:
 
 def one_path_speed(s: Scenario, agent, repeats: int = 15) -> dict[str, float]:
     """The paper's claim that a trained agent is hundreds of times faster than PS, checked for one path at a
-    time (a vehicle plans one path, not a grid): median seconds of ``nogo.plan`` from the scenario's start for
-    the agent and for PS (its NLP already built), and their ratio."""
-    agent_s = median_seconds(lambda: plan(s, agent.info.algo, agent=agent), repeats)
-    ps_s = median_seconds(lambda: plan(s, "ps"), repeats)
-    return {"agent_seconds": agent_s, "ps_seconds": ps_s, "ps_over_agent": ps_s / agent_s}
+    time (a vehicle plans one path, not a grid), each planner made once as a vehicle would (the agent loaded,
+    PS's NLP built): median seconds of ``nogo.plan`` from the scenario's start for the agent (``repeats`` x 10
+    calls) and for PS (``repeats``), of the agent's rollout alone (the judged path, no Plan or rewards), and
+    the ratios."""
+    agent_planner, ps_planner = make_planner(agent.info.algo, agent=agent), make_planner("ps")
+    start = np.array([s.start], dtype=float)
+    agent_s = median_seconds(lambda: plan(s, planner=agent_planner), 10 * repeats)
+    path_s = median_seconds(lambda: compiled_rollout(agent_planner.policy, s, start, None, s.max_steps),
+                            10 * repeats)
+    ps_s = median_seconds(lambda: plan(s, planner=ps_planner), repeats)
+    return {"agent_seconds": agent_s, "path_seconds": path_s, "ps_seconds": ps_s, "ps_over_agent": ps_s / agent_s,
+            "ps_over_path": ps_s / path_s}
 
 
 def is_paper(s: Scenario) -> bool:

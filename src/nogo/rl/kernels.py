@@ -133,7 +133,7 @@ def closed_loop(weights, biases, acts, critic_weights, critic_biases, critic_act
                 n_steps, obs_code, n_obs, mid_x, half_x, mid_y, half_y, max_turn, step_length, centers, radii,
                 inner_radii, goal, goal_inner, x0, x1, y0, y1):
     """Roll the policy (:func:`_forward`) out from every start for up to n_steps: positions (N, n_steps + 1, 2), actions
-    (N, n_steps) and the steps computed per start. A start stops early only where its last point lies
+    (N, n_steps), the steps computed per start and the computed segments (:func:`computed_segments`). A start stops early only where its last point lies
     surely inside a zone or the goal's neighbourhood, or outside the bounds (``inner_radii``, ``goal_inner``
     and the bounds leave a margin over the judge's tolerance), so the judge finds its event on a computed
     segment."""
@@ -162,7 +162,8 @@ def closed_loop(weights, biases, acts, critic_weights, critic_biases, critic_act
                     done = True
             if done:
                 break
-    return positions, actions, computed
+    p0, p1 = computed_segments(positions, computed)
+    return positions, actions, computed, p0, p1
 
 
 @numba.njit(cache=True)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -66,27 +67,35 @@ def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray
     """The closed loop of :func:`nogo.rl.kernels.closed_loop`, then the one segment judge on every computed
     segment at once: each episode ends at its first event, as :meth:`~nogo.vehicle.StepVehicle.drive` ends it."""
     from nogo.compiled import first_segment_events  # numba: compiled once, cached
-    from nogo.rl.kernels import closed_loop, computed_segments, end_at_first_event
+    from nogo.rl.kernels import closed_loop, end_at_first_event
 
     t0 = time.perf_counter()
     pos0 = np.ascontiguousarray(np.atleast_2d(np.asarray(starts, dtype=float)))
     phi0 = (initial_headings(scenario, pos0) if headings is None
             else wrap_angle(np.asarray(headings, dtype=float)))
-    n_obs = n_observations(scenario, policy.observation)
-    if policy.n_inputs != n_obs:
+    loop, judge = _compiled_constants(scenario, policy.observation)
+    if policy.n_inputs != loop[1]:
         raise NogoError(f"the agent's network takes {policy.n_inputs} inputs, but its {policy.observation!r} "
-                        f"observation of scenario {scenario.name!r} has {n_obs} (another number of zones)")
+                        f"observation of scenario {scenario.name!r} has {loop[1]} (another number of zones)")
+    positions, actions, computed, p0, p1 = closed_loop(
+        *policy.packed, policy.low, policy.high, pos0, np.ascontiguousarray(phi0, dtype=float), int(n_steps), *loop)
+    code, t = first_segment_events(p0, p1, *judge)
+    steps, events, event_t = end_at_first_event(positions, actions, computed, code, t)
+    return Trajectories(positions, actions, steps, events, event_t, time.perf_counter() - t0)
+
+
+@lru_cache(maxsize=64)
+def _compiled_constants(scenario: Scenario, observation: str) -> tuple[tuple, tuple]:
+    """What the compiled rollout takes of a scenario, made once per scenario: the closed loop's arguments after
+    the number of steps (the observation's layout and size, the scenario's numbers, and the limits that end
+    an episode early, a margin beyond the judge's tolerance), and the judge's arrays."""
     (x0, x1), (y0, y1) = scenario.bounds
     mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length = observation_params(scenario)
     margin = 10 * ZONE_TOLERANCE
-    positions, actions, computed = closed_loop(
-        *policy.packed, policy.low, policy.high, pos0, np.ascontiguousarray(phi0, dtype=float), int(n_steps),
-        OBSERVATIONS.index(policy.observation), n_obs, mid_x, half_x, mid_y, half_y, float(scenario.max_turn),
-        step_length, centers, radii, radii - margin, goal, scenario.goal_radius * (1 - 1e-9),
-        x0 - margin, x1 + margin, y0 - margin, y1 + margin)
-    code, t = first_segment_events(*computed_segments(positions, computed), *judge_arrays(scenario))
-    steps, events, event_t = end_at_first_event(positions, actions, computed, code, t)
-    return Trajectories(positions, actions, steps, events, event_t, time.perf_counter() - t0)
+    loop = (OBSERVATIONS.index(observation), n_observations(scenario, observation), mid_x, half_x, mid_y, half_y,
+            float(scenario.max_turn), step_length, centers, radii, radii - margin, goal,
+            scenario.goal_radius * (1 - 1e-9), x0 - margin, x1 + margin, y0 - margin, y1 + margin)
+    return loop, judge_arrays(scenario)
 
 
 def episode_rewards(traj: Trajectories, scenario: Scenario, reward: RewardConfig) -> np.ndarray:
