@@ -107,6 +107,15 @@ def test_bounds_exit_agrees_with_dense_sampling_and_keeps_the_edge_inside():
 def test_distances_and_lengths():
     assert segment_point_distance([[0.0, 0.0]], [[2.0, 0.0]], [[1.0, 1.0], [3.0, 0.0]])[0] == pytest.approx([1, 1])
     assert polyline_length([[0, 0], [3, 4], [3, 0]]) == 9.0
+    assert polyline_length([[1.0, 2.0]]) == 0.0 and polyline_length(np.zeros((0, 2))) == 0.0
+
+
+def test_polyline_length_is_the_sum_of_euclidean_norms_bit_for_bit():
+    """The same number as np.linalg.norm of the differences, summed (every length printed is this sum)."""
+    rng = np.random.default_rng(7)
+    for n in (2, 3, 22, 200):
+        pts = rng.normal(size=(n, 2)) * rng.uniform(0.01, 1e4)
+        assert polyline_length(pts) == float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
     assert max_penetration([[-2.0, 0.5], [2.0, 0.5]], [[0.0, 0.0]], [1.0]) == pytest.approx(0.5)
     assert wrap_angle(3 * math.pi) == pytest.approx(-math.pi)
 

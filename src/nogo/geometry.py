@@ -185,7 +185,8 @@ def max_penetration(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) 
 def polyline_length(points: np.ndarray) -> float:
     """Sum of the segment lengths of a polyline."""
     points = np.asarray(points, dtype=float)
-    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
+    d = points[1:] - points[:-1]
+    return float(np.sqrt((d * d).sum(axis=1)).sum())  # np.linalg.norm's own sum, without its overhead
 
 
 def winding_angles(points: np.ndarray, centers: np.ndarray) -> np.ndarray:
