@@ -86,6 +86,19 @@ def test_results_json_numbers_match_the_tables(reproduction):
         assert saved["smart_heading"][label] == {"reached": sum(r.success for r in rows), "starts": len(rows)}
     assert saved["smart_heading"]["pursuit"]["reached"] == saved["smart_heading"]["pursuit"]["starts"]
     assert "Smart initial heading" in md and "pursuit " in md
+    # ... and its rows: the same maps' shares, compared with the step vehicle headed as they are
+    auto = nogo.plan(dataclasses.replace(nogo.Scenario(), start_heading="auto"), "vehicle")
+    for label, name in (("DDPG general (smart heading)", "ddpg_general_auto"), ("pursuit (smart heading)",
+                                                                                  "pursuit_auto")):
+        row, rows = by_method[label], read_table(out / saved["maps"][name])
+        assert row["grid_success"] == pytest.approx(saved["smart_heading"][label.split(" (")[0]]["reached"]
+                                                    / len(rows))
+        assert row["own_vehicle"] == "step" and row["vehicle_feasible_share"] is None
+        assert row["own_lower_bound"] == auto.details["steps_lower_bound"]
+        assert f"| {label} |" in md
+    assert by_method["pursuit (smart heading)"]["grid_success"] == 1.0
+    assert by_method["DDPG general (smart heading)"]["training_seconds"] == by_method["DDPG general"][
+        "training_seconds"]
     # the heading-general agent: its pairs counted from the saved maps of each heading against the vehicle's
     hg = saved["heading_general"]
     assert hg["headings"] == 4 and len(hg["per_heading"]) == 4

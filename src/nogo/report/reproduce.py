@@ -103,7 +103,9 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     figures.update(_heading_figures(s, headings, out))
     overlay, examples = _example_figures(s, agents, out)
     figures.update(examples)
-    table = comparison_table(s, overlay, maps, training)
+    smart, smart_optimum = _smart_heading_plans(s, agents)
+    table = comparison_table(s, {**overlay, **smart}, maps, training,
+                             {label: smart_optimum for label in smart})
     speed = one_path_speed(s, agents["specialised"])
     results = {"one_path": speed, "smart_heading": smart_heading(maps),
                "heading_general": heading_general(headings, maps, searched, budgets.critic_search),
@@ -124,8 +126,8 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
 
 def smart_heading(maps: dict[str, MapResult]) -> dict[str, dict[str, int]]:
     """Grid starts reached with the smart initial heading, of all grid starts, per planner."""
-    return {label: {"reached": sum(r.success for r in maps[key].rows), "starts": len(maps[key].rows)}
-            for label, key in (("DDPG general", "ddpg_general_auto"), ("pursuit", "pursuit_auto"))}
+    return {label: {"reached": sum(r.success for r in maps[MAP_OF[label + SMART]].rows),
+                    "starts": len(maps[MAP_OF[label + SMART]].rows)} for label in ("DDPG general", "pursuit")}
 
 
 def heading_general(headings: HeadingMaps, maps: dict[str, MapResult], searched: HeadingMaps | None = None,
@@ -460,40 +462,60 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
     return overlay, figs
 
 
+SMART = " (smart heading)"
+"""What the table adds to a step-vehicle planner's label for its row with ``start_heading = "auto"``."""
+
+
+def _smart_heading_plans(s: Scenario, agents: dict) -> tuple[dict[str, Plan], Plan]:
+    """The general agent and pursuit from the start with the smart initial heading (``start_heading =
+    "auto"``), for rows of the table, and the step vehicle's own optimum from there with that heading, which
+    those rows are compared with."""
+    auto = dataclasses.replace(s, start_heading=AUTO_HEADING)
+    plans = {"DDPG general" + SMART: plan(auto, "ddpg", agent=agents["general"]),
+             "pursuit" + SMART: plan(auto, "pursuit")}
+    return plans, plan(auto, "vehicle")
+
+
 MAP_OF = {"DDPG specialised": "ddpg_specialised", "DDPG general": "ddpg_general",
           "DDPG heading-general": "ddpg_headings_goal", "PS fixed speed": "ps_fixed",
           "DDPG general + PS": "ddpg_ps",
           "PS turn-limited": "ps_turn_limited", "exact": "exact", "exact turn-limited": "exact_turn_limited",
-          "pursuit": "pursuit", "vehicle optimum": "vehicle"}
+          "pursuit": "pursuit", "vehicle optimum": "vehicle",
+          "DDPG general" + SMART: "ddpg_general_auto", "pursuit" + SMART: "pursuit_auto"}
 TRAINING_OF = {"DDPG specialised": "specialised", "DDPG general": "general",
-               "DDPG heading-general": "general_headings"}
+               "DDPG heading-general": "general_headings", "DDPG general" + SMART: "general"}
 PAPER_OF = {"DDPG specialised": "DDPG 5.5 s (22 steps)", "PS fixed speed": "PS 5.54 s, about 8 s compute",
             "exact": "5.2675 s"}
 
 
-def comparison_table(s: Scenario, overlay: dict[str, Plan], maps: dict[str, MapResult],
-                     training: dict) -> list[dict[str, Any]]:
+def comparison_table(s: Scenario, plans: dict[str, Plan], maps: dict[str, MapResult],
+                     training: dict, optima: dict[str, Plan] | None = None) -> list[dict[str, Any]]:
     """One row per method: travel time from the paper's start; the gap to the optimum of its own vehicle (the
     free or turn-limited vehicle's exact optimum for exact and PS; the step vehicle's proven fewest steps for
     rollouts) and to
     the free exact optimum (to the neighbourhood for rollouts); median compute time per path over the grid;
-    training time; grid success share, and for rollouts the share of the step vehicle's feasible starts."""
+    training time; grid success share, and for rollouts the share of the step vehicle's feasible starts.
+
+    A rollout is compared with ``plans["vehicle optimum"]`` (the step vehicle from the scenario's start
+    heading), or with ``optima[label]`` where its row starts with another heading; such a row has no share of
+    the vehicle's feasible starts, whose map is made at the scenario's heading."""
     best = exact_length(s) / s.speed
     best_nbhd = exact_length_to_neighbourhood(s) / s.speed
-    ref_plan = overlay["vehicle optimum"]
-    own_best = {"free": best, "turn-limited": overlay["exact turn-limited"].travel_time
-                if "exact turn-limited" in overlay else math.nan}
+    optima = optima or {}
+    own_best = {"free": best, "turn-limited": plans["exact turn-limited"].travel_time
+                if "exact turn-limited" in plans else math.nan}
     feasible = {(r.ix, r.iy) for r in maps["vehicle"].rows if r.class_ == "feasible"}
     rows = []
-    for label, p in overlay.items():
+    for label, p in plans.items():
         rollout = method(p.method).stops_at_goal
         ref = best_nbhd if rollout else best
         m = maps.get(MAP_OF.get(label, ""))
         per_path = statistics.median(r.compute_seconds for r in m.rows) if m else p.compute_seconds
-        own = _own_vehicle(p, ref_plan, rollout, own_best)
+        own = _own_vehicle(p, optima.get(label, plans["vehicle optimum"]), rollout, own_best)
         reached = {(r.ix, r.iy) for r in m.rows if r.success} if m else set()
+        share = len(reached & feasible) / len(feasible) if rollout and m and label not in optima else None
         rows.append({
-            **own, "vehicle_feasible_share": len(reached & feasible) / len(feasible) if rollout and m else None,
+            **own, "vehicle_feasible_share": share,
             "method": label, "success": p.success, "travel_time": p.travel_time if p.success else None,
             "reference": "exact to the neighbourhood" if rollout else "exact to the goal",
             "exact_time": ref, "gap": (p.travel_time / ref - 1) if p.success else None,
