@@ -12,7 +12,7 @@ from nogo.errors import NogoError  # noqa: E402
 from nogo.planners import plan  # noqa: E402
 from nogo.rl.agent import load_agent, read_info  # noqa: E402
 from nogo.rl.config import (ADDED_LATER, SPECIALISED_STAGE1, Evaluation, TrainConfig, config_from_dict,  # noqa: E402
-                             specialised_stage2)
+                             attempt_seed, specialised_stage2)
 from nogo.rl.policy import NumpyPolicy  # noqa: E402
 from nogo.rl.rollout import compiled_rollout, reference_return, rollout, to_plans  # noqa: E402
 from nogo.rl.train import fewest_steps, met, resume, train  # noqa: E402
@@ -258,13 +258,14 @@ def test_no_rollout_beats_the_exact_time_to_the_neighbourhood(tiny_agent):
         assert p.travel_time >= p.details["time_to_neighbourhood"]
 
 
-def test_an_attempt_that_never_reaches_the_goal_restarts_with_the_next_seed(tmp_path):
+def test_an_attempt_that_never_reaches_the_goal_restarts_with_a_new_seed(tmp_path):
     cfg = TrainConfig(seed=7, **{**TINY, "until_reward": 1e9, "restart_after": 160})
     agent = train(Scenario(), cfg, tmp_path / "r.zip")
     stage = agent.info.stages[-1]
-    assert [a.seed for a in stage.attempts] == [7, 8, 9]
+    seeds = [a.seed for a in stage.attempts]
+    assert seeds == [7, attempt_seed(7, 1), attempt_seed(7, 2)]
     assert [a.stopped for a in stage.attempts] == ["gave_up", "gave_up", "budget"]
-    assert stage.env_steps_all_attempts == 480 and agent.info.config["seed"] == 9
+    assert stage.env_steps_all_attempts == 480 and agent.info.config["seed"] == seeds[-1]
     again = train(Scenario(), cfg, tmp_path / "r2.zip")
     assert all(np.array_equal(a, b) for a, b in zip(weights(agent), weights(again)))
 
@@ -633,3 +634,12 @@ def test_the_compiled_rollout_is_the_vehicle_driving_the_policy_bit_for_bit(tiny
     for i in range(0, 300, 37):
         one = compiled_rollout(pol, s, starts[i:i + 1], headings[i:i + 1], 48)
         assert np.array_equal(one.positions[0], a.positions[i], equal_nan=True) and one.events[0] == a.events[i]
+
+
+def test_a_restart_seed_is_its_own_and_not_another_runs():
+    """Attempt 0 keeps the seed; restarts draw new ones, repeatable, distinct, and none of them a small seed
+    that a sweep would run as its own (seed + 1 was seed 3's run again for seed 2)."""
+    assert attempt_seed(2, 0) == 2
+    drawn = [attempt_seed(s, k) for s in range(5) for k in (1, 2, 3)]
+    assert drawn == [attempt_seed(s, k) for s in range(5) for k in (1, 2, 3)]
+    assert len(set(drawn)) == len(drawn) and min(drawn) > 1000 and max(drawn) < 2**32

@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
+import numpy as np
+
 from nogo.checks import check_whole
 from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
@@ -24,7 +26,7 @@ ALGOS = ("ddpg", "td3", "sac")
 AGENT_KINDS = ("specialised", "general")
 STOP_REASONS = ("threshold", "budget", "gave_up", "interrupted")
 """Why a training run stopped: its rule was met, its step budget ran out, it never reached the goal and made
-way for the next seed, or Ctrl-C / SIGTERM."""
+way for a new attempt (:func:`attempt_seed`), or Ctrl-C / SIGTERM."""
 
 
 @dataclass(frozen=True)
@@ -74,7 +76,7 @@ class TrainConfig:
     """Largest number of environment steps of this run (all attempts together)."""
     restart_after: int | None = 30_000
     """A new agent whose evaluations have not once reached the goal after this many steps starts again with
-    the next seed (seed + 1, + 2, ...; recorded), while the budget lasts. None: never restart. DDPG from a
+    a new seed (:func:`attempt_seed`; recorded), while the budget lasts. None: never restart. DDPG from a
     fixed start sometimes settles early into circling at the turn limit; most runs that learn reach the goal
     within 25,000 steps here."""
     eval_every: int = 2000
@@ -306,9 +308,17 @@ class Evaluation:
     (nan when none succeeded, or in a record older than this field)."""
 
 
+def attempt_seed(seed: int, attempt: int) -> int:
+    """The seed of attempt ``attempt`` (0, 1, ...) of a training run with ``seed``: the seed itself, then for each
+    restart one drawn from (seed, attempt) by numpy's SeedSequence, in [0, 2**32). Not seed + 1: that is
+    another run's seed, so a sweep over seeds 0..4 whose seed 2 restarted would hold seed 3's agent twice."""
+    return seed if attempt == 0 else int(np.random.SeedSequence([seed, attempt]).generate_state(1)[0])
+
+
 @dataclass(frozen=True)
 class Attempt:
-    """One attempt of a training run (a new agent restarts with the next seed when it never reaches the goal)."""
+    """One attempt of a training run (a new agent restarts with a new seed, :func:`attempt_seed`, when it never
+    reaches the goal)."""
 
     seed: int
     env_steps: int

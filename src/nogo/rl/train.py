@@ -22,7 +22,8 @@ from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckA
 from nogo.errors import NogoError
 from nogo.planners.base import plan_many
 from nogo.rl.agent import Agent, buffer_path, load_agent, make_info, read_info, save_agent
-from nogo.rl.config import (Attempt, Evaluation, Stage, TrainConfig, algorithm_class, next_stage_config)
+from nogo.rl.config import (Attempt, Evaluation, Stage, TrainConfig, algorithm_class, attempt_seed,
+                            next_stage_config)
 from nogo.rl.policy import NumpyPolicy
 from nogo.rl.rollout import reference_return, rollout
 from nogo.rl.vec_env import NoGoVecEnv
@@ -223,10 +224,12 @@ def _restore_best(model, stop: EvalStop) -> Evaluation | None:
 
 def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bool = False) -> Agent:
     """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C). An attempt
-    that never reaches the goal within ``restart_after`` steps is replaced by one with the next seed."""
+    that never reaches the goal within ``restart_after`` steps is replaced by one with a new seed
+    (:func:`nogo.rl.config.attempt_seed`)."""
     out = check_destination(out)
-    attempts, used, seed, t0 = [], 0, config.seed, time.perf_counter()
+    attempts, used, t0 = [], 0, time.perf_counter()
     while True:
+        seed = attempt_seed(config.seed, len(attempts))
         left = config.budget_steps - used
         last = config.restart_after is None or not config.has_rule or left <= config.restart_after
         cfg = dataclasses.replace(config, seed=seed)
@@ -238,7 +241,6 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
         used += stage.env_steps
         if stage.stopped != "gave_up":
             break
-        seed += 1
     agent.info.stages.append(dataclasses.replace(
         stage, config=dataclasses.replace(config, seed=seed), attempts=tuple(attempts),
         env_steps_all_attempts=used, wall_seconds_all_attempts=time.perf_counter() - t0))
