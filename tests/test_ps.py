@@ -69,17 +69,44 @@ def test_a_path_cutting_between_nodes_is_caught_and_refined(paper):
     assert gap(refined, paper) < 1e-3
 
 
-@pytest.mark.slow
-def test_a_solve_stopped_at_the_acceptable_level_is_continued():
-    """From (-480, 400) IPOPT stops at its acceptable level first (from (-280, 380) it stopped there 0.08 % above
-    the exact optimum before the constraint regularisation was always on); the planner goes on from that point
-    with its multipliers and returns the fully converged answer."""
-    s = Scenario().with_start(-480.0, 400.0)
-    p = plan(s, "ps")
+def stop_at_the_acceptable_level(monkeypatch) -> None:
+    """IPOPT told to stop at its first acceptable iterate on a solve without a solution's multipliers (the
+    planner's first solves), as it does by itself from some starts on some machines (from (-480, 400) on an
+    earlier one); the solvers built before it are dropped (the caller drops those built with it)."""
+    import nogo.solvers.ipopt as ipopt
+    from nogo.planners.ps.planner import nlp_solver
+
+    own = ipopt.ipopt_options
+
+    def early(options):
+        opts = own(options)
+        if not options.warm_multipliers:
+            opts.update(acceptable_iter=1, acceptable_tol=1e-2, acceptable_constr_viol_tol=1e-4)
+        return opts
+
+    monkeypatch.setattr(ipopt, "ipopt_options", early)
+    nlp_solver.cache_clear()
+
+
+@pytest.mark.parametrize("init", ["exact", "straight"])
+def test_a_solve_stopped_at_the_acceptable_level_is_continued(monkeypatch, init):
+    """A first solve that stops at IPOPT's acceptable level (short of its tolerance: from (-280, 380) it once
+    stopped there 0.08 % above the exact optimum) is continued from its point with its multipliers, and the
+    planner returns the answer of a solve that was not stopped."""
+    from nogo.planners.ps.planner import nlp_solver
+
+    s = Scenario()
+    reference = plan(s, "ps", init=init)
+    try:
+        stop_at_the_acceptable_level(monkeypatch)
+        p = plan(s, "ps", init=init)
+    finally:
+        monkeypatch.undo()
+        nlp_solver.cache_clear()
     statuses = [phase["status"] for phase in p.details["phases"]]
-    assert p.success and p.details["status"] == "Solve_Succeeded"
-    assert "Solved_To_Acceptable_Level" in statuses  # else this start no longer tests the continuation
-    assert p.length / exact_length(s) - 1 < 1e-5
+    assert statuses[0] == "Solved_To_Acceptable_Level"  # else this test no longer tests the continuation
+    assert p.success and p.details["status"] == "Solve_Succeeded" and len(statuses) == 2
+    assert abs(p.length / reference.length - 1) < 1e-6 and 0 <= p.length / exact_length(s) - 1 < 2e-4
 
 
 @pytest.mark.slow  # 5-8 s: every phase runs to its 1 s clock
