@@ -198,3 +198,13 @@ def test_an_interrupted_training_stops_the_reproduction_and_is_not_reused(tmp_pa
     from nogo.rl.agent import read_info
     assert all(read_info(p).stages[-1].stopped == "interrupted" for p in saved)  # whole files: both saved
     assert not (tmp_path / "maps").exists() and not (tmp_path / "results.json").exists()
+
+
+def test_interleaved_medians_call_each_in_turn_every_round():
+    from nogo.report.reproduce import interleaved_medians
+
+    order = []
+    calls = {"a": (lambda: order.append("a"), 2), "b": (lambda: order.append("b"), 1)}
+    medians = interleaved_medians(calls, 3)
+    assert order == ["a", "b"] + ["a", "a", "b"] * 3  # one untimed call each, then the rounds
+    assert set(medians) == {"a", "b"} and all(m >= 0 for m in medians.values())
