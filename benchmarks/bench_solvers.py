@@ -65,6 +65,7 @@ def main() -> None:
           "one process")
     print(f"{'init':8} {'solver':10} {'solved':>7} {'=ipopt':>7} {'med it':>6} {'max it':>6} {'med ms':>7} "
           f"{'it/ipopt':>8} {'t/ipopt':>7} {'<line it':>8}   failures")
+    by_init = {}
     for init in args.inits:
         results = {}
         for name in names:
@@ -73,6 +74,25 @@ def main() -> None:
             solve_all = _first_nlps if args.one_nlp else _plans
             results[name] = solve_all(s, planner, starts, f"{init} {name}")
         _table(init, names, results)
+        by_init[init] = results
+    if len(by_init) > 1 and not args.one_nlp:
+        _against_best_ipopt(by_init, names)
+
+
+def _against_best_ipopt(by_init: dict[str, dict[str, list[Row]]], names: list[str]) -> None:
+    """Per guess and solver, the share of the starts solved within 1e-6 of, or below, the better of IPOPT's
+    answers from all the guesses run (whole plans: one row per start, in the same order for every guess):
+    IPOPT's own answer from a poor guess is not always its best."""
+    inits = list(by_init)
+    n = len(by_init[inits[0]]["ipopt"])
+    best = [min((by_init[i]["ipopt"][k].tf for i in inits if by_init[i]["ipopt"][k].ok), default=float("nan"))
+            for k in range(n)]
+    print("within 1e-6 of, or below, the better of IPOPT's answers from the guesses " + ", ".join(inits) + ":")
+    for init in inits:
+        for name in names:
+            rows = by_init[init][name]
+            share = np.mean([r.ok and r.tf <= b * (1 + 1e-6) for r, b in zip(rows, best)])
+            print(f"  {init:8} {name:10} {share * 100:6.1f}%")
 
 
 @dataclass(frozen=True)
