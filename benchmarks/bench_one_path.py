@@ -6,9 +6,10 @@ Per agent file (e.g. the five seeds of the specialised agent): median over repea
 alone (the path and its judged events: `nogo.rl.rollout.compiled_rollout`), of `nogo.plan` with the agent's
 planner made once (rollout, rewards, Plan, judge: a vehicle that loaded its agent and plans one path after
 another), of `nogo.plan(scenario, "ddpg", agent=...)` (the planner made at every call), of `nogo.plan` with PS
-(its planner made once, its NLP built before timing) and with the exact planner; with ``--critic-search 0 9`` each agent also with the critic's choice among 9 turns at each step
-(``AgentConfig.critic_search``). Usage: .venv/bin/python benchmarks/bench_one_path.py AGENT.zip [AGENT.zip ...]
-[--repeats 200] [--rounds 3] [--critic-search 0 9]
+(its planner made once, its NLP built before timing) and with the exact planner; with ``--critic-search 0
+9`` each agent also with the critic's choice among 9 turns at each step (``AgentConfig.critic_search``).
+Usage: .venv/bin/python benchmarks/bench_one_path.py AGENT.zip [AGENT.zip ...] [--repeats 200] [--rounds 3]
+       [--critic-search 0 9]
 """
 
 from __future__ import annotations

@@ -113,10 +113,10 @@ def speed_sentence(results: dict[str, Any]) -> str:
         return ""
     return (f"One path at a time (the start above, `nogo.plan` with each planner made once; medians in this "
             f"run, the planners' calls interleaved): the specialised agent {sp['agent_seconds'] * 1e3:.2f} ms "
-            f"(its judged rollout alone {sp['path_seconds'] * 1e3:.3f} ms), PS {sp['ps_seconds'] * 1e3:.1f} ms: PS / agent = "
-            f"{sp['ps_over_agent']:.0f}x ({sp['ps_over_path']:.0f}x for the rollout alone; the paper: 'hundreds of "
-            f"times faster'; batched over the grid the agent's per-path time in the table is smaller still, but a "
-            f"vehicle plans one path).")
+            f"(its judged rollout alone {sp['path_seconds'] * 1e3:.3f} ms), PS {sp['ps_seconds'] * 1e3:.1f} ms: "
+            f"PS / agent = {sp['ps_over_agent']:.0f}x ({sp['ps_over_path']:.0f}x for the rollout alone; the paper: "
+            f"'hundreds of times faster'; batched over the grid the agent's per-path time in the table is smaller "
+            f"still, but a vehicle plans one path).")
 
 
 def smart_heading_sentence(results: dict[str, Any]) -> str:

@@ -6,8 +6,9 @@ same alone or in a batch (each output is summed over its inputs in order, no rea
 multiply-add). The rollout repeats, in compiled form, what one step of :mod:`nogo.vehicle` does: the
 observation of :mod:`nogo.rl.observation` (:func:`observe`, which training calls too), the clipping,
 eqs. (6)-(7), the wrap of the heading; the events along the path are then decided by the one segment
-judge on all segments at once (:mod:`nogo.compiled`: the source numpy runs for every other path, compiled). A test holds the rollout to
-:meth:`nogo.vehicle.StepVehicle.drive` stepping the same policy bit for bit.
+judge on all segments at once (:mod:`nogo.compiled`: the arithmetic numpy runs for every other path,
+compiled). A test holds the rollout to :meth:`nogo.vehicle.StepVehicle.drive` stepping the same policy bit
+for bit.
 """
 
 from __future__ import annotations
@@ -132,11 +133,11 @@ def observe_batch(code, pos, phi, n_obs, mid_x, half_x, mid_y, half_y, goal, cen
 def closed_loop(weights, biases, acts, critic_weights, critic_biases, critic_acts, n_turns, low, high, pos0, phi0,
                 n_steps, obs_code, n_obs, mid_x, half_x, mid_y, half_y, max_turn, step_length, centers, radii,
                 inner_radii, goal, goal_inner, x0, x1, y0, y1):
-    """Roll the policy (:func:`_forward`) out from every start for up to n_steps: positions (N, n_steps + 1, 2), actions
-    (N, n_steps), the steps computed per start and the computed segments (:func:`computed_segments`). A start stops early only where its last point lies
-    surely inside a zone or the goal's neighbourhood, or outside the bounds (``inner_radii``, ``goal_inner``
-    and the bounds leave a margin over the judge's tolerance), so the judge finds its event on a computed
-    segment."""
+    """Roll the policy (:func:`_forward`) out from every start for up to n_steps: positions (N, n_steps + 1,
+    2), actions (N, n_steps), the steps computed per start and the computed segments
+    (:func:`computed_segments`). A start stops early only where its last point lies surely inside a zone or
+    the goal's neighbourhood, or outside the bounds (``inner_radii``, ``goal_inner`` and the bounds leave a
+    margin over the judge's tolerance), so the judge finds its event on a computed segment."""
     n = pos0.shape[0]
     positions = np.full((n, n_steps + 1, 2), np.nan)
     actions = np.zeros((n, n_steps))
