@@ -3,6 +3,7 @@ and its line-search twin, in one process, from the exact and the straight guess.
 
 Run: .venv/bin/python benchmarks/bench_solvers.py [--spacing 250] [--inits exact straight] [--random N --seed S]
      [--solvers ipopt arcsearch linesearch] [--scenario NAME] [--vehicle free|turn-limited] [--one-nlp]
+     [--mesh route|guess]
 Per solver and guess: starts solved (judged success) and the share that agree with IPOPT's t_f within 1e-6
 relative (``--one-nlp``: instead of whole plans, each guess's first NLP alone, the same problem from the same
 point for every solver, before the planner's verification and refinements make the meshes differ: NLPs
@@ -51,6 +52,8 @@ def main() -> None:
     ap.add_argument("--scenario", default="paper", help="a built-in scenario's name (nogo scenarios)")
     ap.add_argument("--vehicle", choices=("free", "turn-limited"), default="free")
     ap.add_argument("--one-nlp", action="store_true", help="each guess's first NLP alone instead of whole plans")
+    ap.add_argument("--mesh", choices=("route", "guess"), default="route",
+                    help="PSConfig.mesh: the first mesh at the exact route's tangent points, or along the guess")
     args = ap.parse_args()
     names = ["ipopt"] + [n for n in SOLVERS if n in args.solvers and n != "ipopt"]
     s = builtin_scenario(args.scenario)
@@ -61,15 +64,15 @@ def main() -> None:
         starts = np.vstack([[s.start], grid(s, args.spacing)])
         what = f"the scenario's start and a grid of spacing {args.spacing:g} ({len(starts)} starts)"
     unit = "each guess's first NLP alone" if args.one_nlp else "whole plans"
-    print(f"{args.scenario} scenario, {args.vehicle} vehicle: {what}, fixed speed, default mesh 4 x 8, {unit}; "
-          "one process")
+    print(f"{args.scenario} scenario, {args.vehicle} vehicle: {what}, fixed speed, default mesh 4 x 8 "
+          f"placed along the {args.mesh}, {unit}; one process")
     print(f"{'init':8} {'solver':10} {'solved':>7} {'=ipopt':>7} {'med it':>6} {'max it':>6} {'med ms':>7} "
           f"{'it/ipopt':>8} {'t/ipopt':>7} {'<line it':>8}   failures")
     by_init = {}
     for init in args.inits:
         results = {}
         for name in names:
-            planner = PSPlanner(solver=name, init=init, vehicle=args.vehicle)
+            planner = PSPlanner(solver=name, init=init, vehicle=args.vehicle, mesh=args.mesh)
             plan(s, planner=planner)  # builds the NLP and the solver's functions
             solve_all = _first_nlps if args.one_nlp else _plans
             results[name] = solve_all(s, planner, starts, f"{init} {name}")
@@ -151,8 +154,10 @@ def _first_nlps(s: Scenario, planner: PSPlanner, starts: np.ndarray, label: str)
     for k, p in enumerate(starts, 1):
         sc = planner.resolved(s.with_start(*p))
         guesses = initial_guesses(sc, cfg.init, cfg)
+        shape, _ = planner.mesh_routes(sc)
         for guess in guesses.polylines:
-            fractions, x, u, tf = planner.first_mesh(sc, guess, planner.intervals(guess), None, guesses.corners)
+            fractions, x, u, tf = planner.first_mesh(sc, guess, planner.intervals(guess, shape), shape,
+                                                     guesses.corners)
             sol = solve(sc, cfg, fractions, x, u, tf, cfg.speed, guesses.good)
             out.append(Row(tuple(float(v) for v in p), sol.converged, sol.tf, sol.iterations, sol.seconds,
                            sol.status))

@@ -57,13 +57,15 @@ def test_random_scenarios_within_half_a_percent(scenario):
 
 
 def test_a_path_cutting_between_nodes_is_caught_and_refined(paper):
-    # a straight guess keeps the one interval asked for (an exact guess gets one per leg, a Plan guess as many
-    # as the exact route has legs)
-    coarse = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=0, speed="max", init="straight")
+    # a straight guess with its mesh along itself keeps the one interval asked for (on the exact route's mesh
+    # every guess gets one interval per leg of the route)
+    coarse = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=0, speed="max", init="straight",
+                  mesh="guess")
     assert not coarse.success and coarse.reason == "entered_zone"
     assert coarse.details["status"] == "Solve_Succeeded"  # IPOPT is satisfied: only the check catches it
     assert coarse.details["penetration"] > 1.0
-    refined = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=4, speed="max", init="straight")
+    refined = plan(paper, "ps", n_intervals=1, n_nodes=5, max_refinements=4, speed="max", init="straight",
+                   mesh="guess")
     assert refined.success and refined.details["refinements"] >= 1
     assert refined.details["mesh"]["n_intervals"] > 1 and refined.details["penetration"] < 0
     assert gap(refined, paper) < 1e-3
@@ -122,6 +124,24 @@ def test_an_impossible_problem_is_a_failed_result():
 def test_iteration_limit_is_a_failed_result(paper):
     p = plan(paper, "ps", max_iter=1, init="straight")
     assert not p.success and p.reason == "solver_failed: Maximum_Iterations_Exceeded"
+
+
+@pytest.mark.parametrize("start", [(440.0, 20.0), (380.0, 40.0), (240.0, -120.0)])
+def test_every_guess_gets_the_routes_mesh_and_so_the_same_optimum(start):
+    """By default (``mesh="route"``) the first mesh has its interval boundaries at the exact route's tangent
+    points whatever the guess, so the straight guess solves the exact guess's NLP from another point and
+    reaches the same optimum (within the solver's tolerance); with the mesh along the straight guess itself
+    (uniform: an interval holds the jump in curvature where the path meets the zone) the NLP is another one,
+    whose optimum is longer (from these starts by 4e-6 to 2e-5)."""
+    s = Scenario().with_start(*start)
+    exact, straight = plan(s, "ps"), plan(s, "ps", init="straight")
+    uniform = plan(s, "ps", init="straight", mesh="guess")
+    assert exact.success and straight.success and uniform.success
+    assert exact.details["refinements"] == straight.details["refinements"] == 0
+    mesh = [p.details["mesh"]["fractions"] for p in (exact, straight, uniform)]
+    assert mesh[0] == mesh[1] and mesh[2][:2] == [0.0, 0.25]  # the route's mesh, and a uniform one
+    assert abs(straight.travel_time / exact.travel_time - 1) < 5e-7
+    assert uniform.travel_time / exact.travel_time - 1 > 2e-6
 
 
 def test_straight_guess_does_not_take_the_long_way():

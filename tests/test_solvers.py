@@ -150,6 +150,7 @@ def test_a_failed_warm_solve_is_retried_cold():
 @pytest.mark.parametrize("start, init", [((400, 400), "exact"),
                                          pytest.param((500, -250), "exact", marks=pytest.mark.slow),  # 2.5 s
                                          ((0, 250), "exact"), ((-500, -250), "straight"),
+                                         ((240, -120), "straight"),  # apart by 2.4e-6 on a uniform first mesh
                                          pytest.param((400, 400), "straight", marks=pytest.mark.slow)])  # 12-30 s
 def test_ps_our_solvers_agree_with_ipopt(start, init):
     """PS problems solved by both of our variants to IPOPT's t_f (1e-6 relative): the paper's case, a start

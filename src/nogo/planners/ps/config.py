@@ -13,6 +13,7 @@ from nogo.solvers import SOLVERS
 
 SPEED_MODELS = ("fixed", "max")
 INITS = ("exact", "straight")
+MESHES = ("route", "guess")
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,11 @@ class PSConfig(PathTarget):
     """LGL nodes per interval N_i."""
     init: Union[Literal["exact", "straight"], Plan] = "exact"
     """Initial guess: ``exact``, ``straight`` or a Plan whose points are resampled onto the mesh."""
+    mesh: Literal["route", "guess"] = "route"
+    """Where the first mesh's interval boundaries go: ``route``, at the tangent points of the exact route of the
+    same vehicle to the same end (no interval then holds a jump in curvature), whatever the guess, so that
+    guesses differ only in the values the solver starts from; ``guess``, along the guess itself (a straight
+    line's mesh is then uniform, as without an exact planner). The exact guess is that route either way."""
     guess_as_is: bool = False
     """A Plan as the guess that is clear of the zones (an agent's rollout that reached the goal) is resampled
     as it is, a step vehicle's corners rounded; by default its vertices that clear straight segments can
@@ -57,6 +63,7 @@ class PSConfig(PathTarget):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_choice("solver", self.solver, SOLVERS)
+        check_choice("mesh", self.mesh, MESHES)
         if self.speed not in SPEED_MODELS:
             raise NogoError(f"speed must be 'fixed' or 'max', got {self.speed!r}")
         if not isinstance(self.guess_as_is, bool):

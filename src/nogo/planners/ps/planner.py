@@ -3,9 +3,10 @@
 1. Initial guess: the exact path (default), a straight line (made into one detour on each side of the first
    zone it crosses; both are solved and the faster kept) or any Plan (a DDPG rollout), resampled onto the
    mesh at constant speed. The first mesh puts an interval boundary at each tangent point of the exact route
-   (for a Plan, of the exact route of the same vehicle: the mesh is a discretisation, the values of the
-   guess stay the Plan's), so that no interval holds a jump in curvature; a straight guess gets a uniform
-   mesh. From the exact route or a rollout that reached the goal the solver starts with a small barrier
+   of the same vehicle to the same end, whatever the guess (``mesh="route"``: the mesh is a discretisation,
+   the values of the guess stay its own), so that no interval holds a jump in curvature and two guesses lead
+   to the same NLP; ``mesh="guess"`` places it along the guess itself (a straight line's is uniform: another
+   NLP, whose optimum is up to 2e-5 longer, as without an exact planner). From the exact route or a rollout that reached the goal the solver starts with a small barrier
    parameter (from a rollout, once more cold should that fail or stop at the acceptable level). A Plan clear
    of the zones is first shortened, keeping its side of every zone; one used as it is (``guess_as_is``, or a
    failed rollout completed) is traversed with the corners a step vehicle makes (turns up to ``max_turn``)
@@ -87,12 +88,12 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
         best, extra, n_guesses = None, {}, len(guesses)
-        shape = self._mesh_route(scenario)
-        if shape is not None:
+        shape, sides = self.mesh_routes(scenario)
+        if sides is not None:
             # a local optimiser stays on the side of each zone its guess takes: a guess that passes a zone on
             # the other side than the exact route of the same vehicle (the global optimum's side) is left out,
             # and that route is solved instead (below)
-            route_sides = _windings(scenario, sample_route(shape, scenario.speed, 0.1)[0])
+            route_sides = _windings(scenario, sample_route(sides, scenario.speed, 0.1)[0])
             same = [g for g in guesses if _same_sides(scenario, g, route_sides)]
             if len(same) < len(guesses):
                 extra["other_side"] = f"{len(guesses) - len(same)} of {len(guesses)} guesses"
@@ -115,11 +116,11 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             again = self._solve_refined(scenario, guesses[0], warm, finer, shape, corners)
             best, extra["retried_with_intervals"] = _keep_better(best, again, prefer_new=True), finer
         plan = None if best is None else self._to_plan(scenario, best)
-        if shape is not None and (best is None or not best["sol"].converged
+        if sides is not None and (best is None or not best["sol"].converged
                                   or not _same_sides(scenario, plan.points, route_sides)):
             # the route itself (the ``init="exact"`` solve) where a guess was on the other side or the answer
             # (its polyline) ended there, or nothing converged; the better kept
-            again = self._solve_refined(scenario, shape, True, self.intervals(shape, None))
+            again = self._solve_refined(scenario, sides, True, self.intervals(sides, None))
             extra["from_route"] = "kept" if best is not None and not _better(again, best) else "better"
             best = again if best is None else _keep_better(best, again)
             plan = self._to_plan(scenario, best)
@@ -143,17 +144,20 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         fractions = initial_mesh(guess if shape is None else shape, n_intervals)
         return (fractions, *guess_on_mesh(guess, fractions, self.config.n_nodes, scenario.speed, corners))
 
-    def _mesh_route(self, scenario: Scenario) -> Route | None:
-        """For a Plan given as the guess (an agent's rollout), the exact route of the same vehicle to the same
-        end, which places the mesh (below); None for the other guesses, and where there is no such route."""
-        if not isinstance(self.config.init, Plan):
-            return None
-        route, _ = reference_route(scenario, scenario.start_heading, self.config.vehicle, self.config.to)
-        return route
+    def mesh_routes(self, scenario: Scenario) -> tuple[Route | None, Route | None]:
+        """The exact route of the same vehicle to the same end in its two roles: the route the first mesh
+        follows (``mesh="route"``; None: along the guess itself) and, for a Plan as the guess, the route whose
+        side of each zone the global optimum takes (None: not checked). Neither is needed for the exact guess
+        (the guess is that route); both are None where no route exists."""
+        cfg = self.config
+        if isinstance(cfg.init, str) and (cfg.init == "exact" or cfg.mesh == "guess"):
+            return None, None
+        route, _ = reference_route(scenario, scenario.start_heading, cfg.vehicle, cfg.to)
+        return (route if cfg.mesh == "route" else None), (route if isinstance(cfg.init, Plan) else None)
 
     def intervals(self, guess, shape: Route | None = None) -> int:
         """Intervals of the first mesh: ``n_intervals``, raised to one per leg of an exact guess (no jump in
-        curvature inside an interval) or of the route that places the mesh of a Plan's guess."""
+        curvature inside an interval) or of the route that places the mesh (``shape``)."""
         cfg = self.config
         route = guess if isinstance(guess, Route) else shape
         return cfg.n_intervals if route is None else max(cfg.n_intervals, len(mesh_legs(route)))
