@@ -170,6 +170,23 @@ def test_ps_our_solvers_agree_with_ipopt(start, init):
         assert ours.travel_time == pytest.approx(ref.travel_time, rel=1e-6), name
 
 
+@pytest.mark.parametrize("x0", [[-1.3, -0.7], [-1.1, -0.9]])
+@pytest.mark.parametrize("warm", [True, False])
+def test_the_arc_takes_fewer_iterations_than_the_line_near_a_solution(x0, warm):
+    """min x + y s.t. x^2 + y^2 = 2 (x = y = -1, multiplier 1/2) from near the solution. The full Newton step
+    leaves a residual of second order in the step, and so does Yang's ellipse at its end (v + d + e); the arc
+    to the central path's Taylor point v + d + e / 2 leaves one of third order, so arcsearch gets there in
+    fewer iterations than linesearch (one fewer here; with Yang's ellipse alone, the same number)."""
+    x = ca.SX.sym("x", 2)
+    nlp = {"x": x, "f": x[0] + x[1], "g": x[0] ** 2 + x[1] ** 2}
+    out = {name: make_solver(name, nlp, SolverOptions(warm=warm))(x0, [], [-INF] * 2, [INF] * 2, [2], [2])
+           for name in OURS}
+    for res in out.values():
+        assert res.status == "Solve_Succeeded" and np.allclose(res.x, [-1, -1], atol=1e-7)
+        assert float(res.lam_g[0]) == pytest.approx(0.5, abs=1e-7)
+    assert out["arcsearch"].iterations < out["linesearch"].iterations
+
+
 @pytest.mark.parametrize("name", SOLVERS)
 def test_dependent_equalities(name):
     """The same equality twice (a rank-deficient Jacobian, as on the transcription's straight intervals):

@@ -18,17 +18,19 @@ lam_x = z_u - z_l on x), are F_mu(v) = 0 in v = (w, y, z_l, z_u)::
 The globalisation is IPOPT's (Waechter & Biegler, Math. Prog. 106, 2006), the step is the only difference
 between the two variants. Each iteration:
 
-1. **Barrier parameter.** From a good guess (``SolverOptions.warm``) monotone (Fiacco-McCormick): while the
-   barrier error E_mu <= 10 mu, mu <- max(tol / 10, min(0.2 mu, mu^1.5)) and the filter is emptied. From a
-   poor guess IPOPT's adaptive strategy (Nocedal, Waechter & Waltz, SIAM J. Optim. 19, 2009) in its
-   ``kkt-error`` form: in the *free mode* mu is chosen afresh each iteration by Mehrotra's probing (the
-   affine-scaling direction, F_0'(v) d = -F_0(v), from the same factorisation; mu = sigma times the average
-   complementarity, sigma = (that average after the longest affine step to the boundary / now)^3), and the
-   full step (the line's, or the arc's end point, whichever has the lower optimality error E_0) is taken if
-   E_0 there is below 0.9999 times the largest E_0 of the last 4 iterates; otherwise the solve goes to the
-   monotone mode from mu = 0.8 times the average complementarity (filter line search, below), and back to
-   the free mode once that barrier problem is solved (E_mu <= 10 mu). The fraction to the boundary is
-   tau = max(0.99, 1 - mu).
+1. **Barrier parameter.** IPOPT's adaptive strategy (Nocedal, Waechter & Waltz, SIAM J. Optim. 19, 2009) in
+   its ``kkt-error`` form, from any guess: in the *free mode* mu is chosen afresh each iteration by
+   Mehrotra's probing (the affine-scaling direction, F_0'(v) d = -F_0(v), from the same factorisation; mu =
+   sigma times the average complementarity, sigma = (that average after the longest affine step to the
+   boundary / now)^3, at most 1000 times the first average, and from a good guess at most its first mu),
+   and the full step (the line's, or the best of the arcs' end points: the lowest optimality error E_0) is
+   taken if E_0 there is below 0.9999 times the largest E_0 of the last 4 iterates; otherwise the solve goes
+   to the monotone mode from mu = 0.8 times the average complementarity (filter line search, below), and
+   back to the free mode once that barrier problem is solved (E_mu <= 10 mu). The fraction to the boundary
+   is tau = max(0.99, 1 - mu). A good guess (``SolverOptions.warm``) starts from mu = 1e-5, a solution with
+   its multipliers from 1e-7, a poor guess from 0.1. (Until 2026-12-18 a good guess had IPOPT's monotone
+   rule, mu <- min(0.2 mu, mu^1.5) each time E_mu <= 10 mu: 3-4 iterations at the least, one a barrier
+   level, which left the arc nothing to save.)
 2. **First derivative of the central path** (the Newton direction): F_mu'(v) d = -F_mu(v), through the
    condensed sparse KKT matrix::
 
@@ -52,17 +54,23 @@ between the two variants. Each iteration:
    line search on the Newton line v + t d, 0 < t <= 1, from the largest t that keeps every bound distance and
    bound multiplier above the fraction 1 - tau of its value (primal and dual separately), on (theta, phi) =
    (|c|_1, phi_mu) with its switching rule, the Armijo condition along the model t grad phi^T d_w, and up to 4
-   second-order corrections after a rejected full step that increased theta. ``arcsearch`` also evaluates the
-   ellipse v(a) = v + d sin(a) + e (1 - cos(a)), 0 < a <= pi / 2, which matches v(t) to second order at a = 0
-   (Yang, arXiv 1609.00694; for nonlinear programs Yamashita, Iida & Yang, arXiv 1909.10706), at the largest a
-   the same fraction to the boundary allows (in closed form per component: A + B sin a + C cos a = 0), where
-   its second-order term is no larger than its first (|e_w| <= |d_w|); if the filter accepts that point (model
-   sin(a) grad phi^T d_w) it is taken when it is better than the line search's point: it dominates it in
-   (theta, phi), or neither dominates and its merit phi + nu theta is lower (nu the largest multiplier, at
-   least 1). So the arc costs one more solve with the same factorisation and one more function evaluation an
-   iteration, and never leaves the solver without a step the line would have found. (Backtracking on the arc
-   itself was tried and dropped: a shortened arc is a shortened Newton step plus a correction that is then no
-   longer second-order accurate, and on the PS problems it took more iterations than the line.)
+   second-order corrections after a rejected full step that increased theta. ``arcsearch`` also evaluates two
+   ellipses in the plane of d and e, where the second-order term is no larger than the first (|e_w| <=
+   |d_w|): v(a) = v + d sin(a) + e (1 - cos(a)), 0 < a <= pi / 2, which matches v(t) to second order at a = 0
+   (Yang, arXiv 1609.00694; for nonlinear programs Yamashita, Iida & Yang, arXiv 1909.10706), and the same
+   with e / 2, whose end point v + d + e / 2 is the central path's second-order Taylor point v(1). Yang's
+   ellipse is the better one for short steps, but at a = pi / 2 it lands on v + d + e, where the residual,
+   F_mu(v + d + e) = -F''[d, d] / 2 + O(|d|^3), is as large as the line's (+F''[d, d] / 2: for a product
+   w z the ellipse leaves -(1 - cos a)^2 d_w d_z); the Taylor point's is O(|d|^3), which near a solution
+   makes the full step converge cubically instead of quadratically. Each is taken at the largest a the same
+   fraction to the boundary allows (in closed form per component: A + B sin a + C cos a = 0); if the filter
+   accepts its point (model sin(a) grad phi^T d_w) it is taken when it is better than the line search's
+   point and the other arc's: it dominates in (theta, phi), or neither dominates and its merit phi + nu theta
+   is lower (nu the largest multiplier, at least 1). So the arcs cost one more solve with the same
+   factorisation and two more function evaluations an iteration, and never leave the solver without a step
+   the line would have found. (Backtracking on the arcs themselves was tried and dropped: a shortened arc is
+   a shortened Newton step plus a correction that is then no longer second-order accurate, and on the PS
+   problems it took more iterations than the line.)
 5. **Restoration**, when no step passes: Levenberg-Marquardt steps on |c|^2 / 2 inside the bounds (the system
    [[rho (I + Sigma), J^T], [J, -I]]), until a point is acceptable to the filter and reduces theta by 10 %;
    then the multipliers y are reset to the least-squares ones. A restoration that stalls at a stationary
@@ -79,11 +87,11 @@ row whose variables are all fixed (|V|^2 = 1 at a pinned start velocity) gets a 
 empty Jacobian row.
 
 A solve from a good guess (``SolverOptions.warm`` or ``warm_multipliers``) that fails is run once more from
-the same point as from a poor one (the adaptive barrier, least-squares multipliers), with the iterations and
-time it has left; the result counts both runs' iterations. (Turn-limited PS problems from starts just outside
-the goal's neighbourhood, whose exact path is a short straight line: from mu = 1e-5 and unit bound
-multipliers the second Newton step left theta at 2e-3, where the line search and the restoration stalled; from
-the adaptive barrier they solve in 3 iterations.)
+the same point as from a poor one (mu from 0.1 with no cap, least-squares multipliers), with the iterations
+and time it has left; the result counts both runs' iterations. (Turn-limited PS problems from starts just
+outside the goal's neighbourhood, whose exact path is a short straight line: from mu = 1e-5 and unit bound
+multipliers the monotone rule's second Newton step left theta at 2e-3, where the line search and the
+restoration stalled; as from a poor guess they solve in 3 iterations.)
 
 Convergence: the scaled optimality error (IPOPT's: stationarity and complementarity divided by the average
 multiplier when that exceeds 100) at most ``tol``, or at most 1000 tol for 15 iterations in a row
@@ -110,9 +118,9 @@ from threadpoolctl import ThreadpoolController
 from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER, NLPResult,
                                SolverOptions)
 
-KAPPA_EPS, KAPPA_MU, THETA_MU, TAU_MIN = 10.0, 0.2, 1.5, 0.99
-"""Barrier update (IPOPT's barrier_tol_factor, mu_linear_decrease_factor, mu_superlinear_decrease_power,
-tau_min)."""
+KAPPA_EPS, TAU_MIN = 10.0, 0.99
+"""Barrier problem solved at E_mu <= KAPPA_EPS mu (IPOPT's barrier_tol_factor); the least fraction to the
+boundary (tau_min)."""
 MU_COLD, MU_WARM, MU_WARM_MULTIPLIERS = 0.1, 1e-5, 1e-7
 """First barrier parameter from a cold start, a good guess, and a solution's multipliers."""
 PUSH, PUSH_WARM_MULTIPLIERS = 1e-2, 1e-9
@@ -596,8 +604,8 @@ class _Solve:
         acceptable_run, small_steps = 0, 0
         theta_max = theta_min = None
 
-        adaptive = not (opt.warm or opt.warm_multipliers)  # from a poor guess, as IPOPT's adaptive strategy
-        free = adaptive
+        warm = opt.warm or opt.warm_multipliers
+        free = True  # IPOPT's adaptive strategy, from a good guess too (its first mu small)
         refs: list[float] = []
         mu_max = None
 
@@ -633,12 +641,8 @@ class _Solve:
 
             # ---- 1. the barrier parameter (monotone mode) --------------------------------------------------
             if not free:
-                while mu > mu_min and error(mu) <= KAPPA_EPS * mu:
-                    if adaptive:  # the barrier problem is solved: back to the free mode
-                        free, refs = True, []
-                        break
-                    mu = max(mu_min, min(KAPPA_MU * mu, mu ** THETA_MU))
-                    self.filter = []
+                if mu > mu_min and error(mu) <= KAPPA_EPS * mu:  # the barrier problem is solved: back to the
+                    free, refs = True, []                          # free mode
 
             # ---- 2. the Newton direction --------------------------------------------------------------------
             sigma = pr.sigma(z_l, z_u, gap_l, gap_u)
@@ -666,15 +670,17 @@ class _Solve:
                 return self.result(w, y, z_l, z_u, "Regularization_Failure")
             average = ((gap_l * z_l)[L].sum() + (gap_u * z_u)[U].sum()) / max(pr.n_pairs, 1)
             if free:
-                if mu_max is None:
-                    mu_max = MU_MAX_FACTOR * max(average, mu_min)
+                if mu_max is None:  # from a good guess, never above its first mu (which keeps it where it is)
+                    mu_max = mu if warm else MU_MAX_FACTOR * max(average, mu_min)
                 mu = self.probe(expand(sol, r3, r4), gap_l, gap_u, z_l, z_u, average, mu_min, mu_max)
                 r3, r4 = targets(mu)
                 sol = factor.solve(condensed(-stationarity, -c, r3, r4))
 
             def directions(mu_, r3, r4, sol):
-                """The Newton direction for mu_, the second-order one (arcsearch, where it is small enough
-                to trust), and the context of a step search."""
+                """The Newton direction d for mu_, the second-order terms of the arcs (arcsearch, where the
+                second derivative e is small enough to trust: e for the ellipse that follows the central
+                path's curvature, e / 2 for the one that ends at its Taylor point), and the context of a step
+                search."""
                 newton = expand(sol, r3, r4)
                 dw = newton[0]
                 grad_phi = grad_w.copy()
@@ -684,7 +690,7 @@ class _Solve:
                                    float(grad_phi @ dw), mu_, max(TAU_MIN, 1.0 - mu_), theta_max, theta_min)
                 # ---- 3. the second derivative (arc only) ----------------------------------------------------
                 if not self.arc:
-                    return newton, None, ctx
+                    return newton, (), ctx
                 dx_full = np.zeros(d.nx)
                 dx_full[pr.free] = dw[:pr.n_free]
                 second = d.second(xf, self.p, y, dx_full, newton[1])
@@ -693,29 +699,30 @@ class _Solve:
                 r1 = -np.concatenate([second[:d.nx][pr.free], np.zeros(pr.ineq.size)])
                 sol2 = factor.solve(condensed(r1, -second[d.nx:], q3, q4))
                 if not (np.all(np.isfinite(sol2)) and np.linalg.norm(sol2[:pr.nw]) <= ARC_RATIO * np.linalg.norm(dw)):
-                    return newton, None, ctx
-                return newton, expand(sol2, q3, q4), ctx
+                    return newton, (), ctx
+                e = expand(sol2, q3, q4)
+                return newton, (e, tuple(0.5 * part for part in e)), ctx
 
             theta0 = float(np.abs(c).sum())
             if theta_max is None:
                 theta_max, theta_min = 1e4 * max(1.0, theta0), 1e-4 * max(1.0, theta0)
-            newton, curve, ctx = directions(mu, r3, r4, sol)
+            newton, arcs, ctx = directions(mu, r3, r4, sol)
 
             # ---- 4. the step ----------------------------------------------------------------------------------
             step = None
             if free:  # the full step (arcsearch: the better of the arc's end point and the line's), if it
                 # lowers the optimality error against the last FREE_MEMORY accepted ones; else monotone mode
                 refs = (refs + [e0])[-FREE_MEMORY:]
-                step = self.free_step(ctx, newton, curve, max(refs))
+                step = self.free_step(ctx, newton, arcs, max(refs))
                 if step is None:
                     free, self.filter = False, []
                     mu = max(mu_min, MONOTONE_FACTOR * average)
                     r3, r4 = targets(mu)
                     sol = factor.solve(condensed(-stationarity, -c, r3, r4))
-                    newton, curve, ctx = directions(mu, r3, r4, sol)
+                    newton, arcs, ctx = directions(mu, r3, r4, sol)
             if step is None:  # monotone mode: the arc's end point (arcsearch) against the line search's point
                 step = self.search_line(ctx, newton, factor, condensed, expand, stationarity, c, r3, r4)
-                if curve is not None:
+                for curve in arcs:
                     arc = self.search_arc(ctx, newton, curve)
                     if arc is not None and (step is None or _better(arc, step, max(1.0, np.abs(y).max(initial=0.0)))):
                         step = arc
@@ -788,13 +795,13 @@ class _Solve:
         kind = self.accept(ctx, theta, phi, s * ctx.slope, s)
         return _Trial(w_try, y_try, z_l, z_u, theta, phi, kind) if kind else None
 
-    def free_step(self, ctx, newton, curve, reference: float) -> _Trial | None:
-        """The free mode's step: the full step on the line, and (arcsearch) the arc's end point, judged by the
-        optimality error of the barrier-free conditions there; the better one if its error is below
+    def free_step(self, ctx, newton, arcs, reference: float) -> _Trial | None:
+        """The free mode's step: the full step on the line, and (arcsearch) the end points of the arcs, judged
+        by the optimality error of the barrier-free conditions there; the best one if its error is below
         KAPPA_FREE times ``reference`` (the largest of the last FREE_MEMORY accepted), else None. Its
         derivatives are kept for the next iteration."""
         best, best_eval = None, None
-        for point in [self.line_point(ctx, newton)] + ([self.arc_point(ctx, newton, curve)] if curve else []):
+        for point in [self.line_point(ctx, newton)] + [self.arc_point(ctx, newton, curve) for curve in arcs]:
             w_try, y_try, z_l, z_u, _ = point
             if not self.prob.inside(w_try):
                 continue
