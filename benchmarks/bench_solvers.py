@@ -9,8 +9,10 @@ relative (``--one-nlp``: instead of whole plans, each guess's first NLP alone, t
 point for every solver, before the planner's verification and refinements make the meshes differ: NLPs
 converged and agreeing), median and worst iterations per plan, median seconds per plan, and median ratios
 to IPOPT on the same starts (iterations, time); "<line it": the share of the starts both of nogo's variants
-solved where the arc took fewer iterations than the line. Where a solver's t_f differs from IPOPT's, how many are below it and
-how many of IPOPT's answers there stopped at its acceptable level rather than its tolerance. Targets (issue
+solved where the arc took fewer iterations than the line, and below the table those starts by the line's
+iterations (where the line needs 2, the least a solve from these first multipliers takes, the arc ties).
+Where a solver's t_f differs from IPOPT's, how many are below it and how many of IPOPT's answers there
+stopped at its acceptable level rather than its tolerance. Targets (issue
 12): 100 % converged and within 1e-6 of IPOPT; median iterations at or below IPOPT's; the arc fewer than the
 line on >= 80 %; time within 3x of IPOPT's.
 """
@@ -137,6 +139,26 @@ def _table(init: str, names: list[str], results: dict[str, list[Row]]) -> None:
                   f"IPOPT stopped at its acceptable level (not its tolerance) on {loose}")
     for name, start, gap, status in apart[:12]:  # solved, but not to IPOPT's t_f: another local optimum, or worse
         print(f"  {init} {name}: from {start} t_f {gap:+.2e} relative to IPOPT's ({status})")
+    if "arcsearch" in results and "linesearch" in results:
+        _arc_against_line(init, results["arcsearch"], results["linesearch"])
+
+
+def _arc_against_line(init: str, arc: list[Row], line: list[Row]) -> None:
+    """Where the arc saves iterations: the starts both variants solved, grouped by the line's iterations, each
+    group's share of them with fewer, as many and more for the arc."""
+    pairs = [(a.iterations, b.iterations) for a, b in zip(arc, line) if a.ok and b.ok]
+    if not pairs:
+        return
+    parts = []
+    for low, high in ((0, 2), (3, 3), (4, 7), (8, None)):
+        group = [(a, b) for a, b in pairs if b >= low and (high is None or b <= high)]
+        if group:
+            counts = [sum(a < b for a, b in group), sum(a == b for a, b in group), sum(a > b for a, b in group)]
+            label = f"<= {high}" if low == 0 else (f">= {low}" if high is None else
+                                                   (f"{low}" if low == high else f"{low}-{high}"))
+            parts.append(f"{label}: " + " / ".join(f"{100 * c / len(pairs):.1f}" for c in counts))
+    print(f"  {init} arc against line, % of the starts by the line's iterations (fewer / as many / more): "
+          + "; ".join(parts))
 
 
 def _plans(s: Scenario, planner: PSPlanner, starts: np.ndarray, label: str) -> list[Row]:
