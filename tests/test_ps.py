@@ -179,6 +179,8 @@ def test_bad_options_are_clear_errors():
         PSPlanner(max_seconds=0)
     with pytest.raises(NogoError, match="max_iter"):
         PSPlanner(max_iter=-1)
+    with pytest.raises(NogoError, match="mesh must be one of 'route', 'guess', got 'tangent'"):
+        PSPlanner(mesh="tangent")
 
 
 def test_start_at_the_goal_is_a_trivial_success(paper):
