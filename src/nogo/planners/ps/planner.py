@@ -6,13 +6,14 @@
    of the same vehicle to the same end, whatever the guess (``mesh="route"``: the mesh is a discretisation,
    the values of the guess stay its own), so that no interval holds a jump in curvature and two guesses lead
    to the same NLP; ``mesh="guess"`` places it along the guess itself (a straight line's is uniform: another
-   NLP, whose optimum is up to 2e-5 longer, as without an exact planner). From the exact route or a rollout that reached the goal the solver starts with a small barrier
-   parameter (from a rollout, once more cold should that fail or stop at the acceptable level). A Plan clear
-   of the zones is first shortened, keeping its side of every zone; one used as it is (``guess_as_is``, or a
-   failed rollout completed) is traversed with the corners a step vehicle makes (turns up to ``max_turn``)
-   rounded, so that the guess's velocity and acceleration are continuous there. A local optimiser stays on
-   the side of each zone its guess takes, so a Plan's guess that winds round a zone the other way than the exact route of the
-   same vehicle is replaced by that route, and so is an answer that ends on the other side (the better kept).
+   NLP, whose optimum is up to 2e-5 longer, as without an exact planner). From the exact route or a rollout
+   that reached the goal the solver starts with a small barrier parameter (from a rollout, once more cold
+   should that fail or stop at the acceptable level). A Plan clear of the zones is first shortened, keeping
+   its side of every zone; one used as it is (``guess_as_is``, or a failed rollout completed) is traversed
+   with the corners a step vehicle makes (turns up to ``max_turn``) rounded, so that the guess's velocity and
+   acceleration are continuous there. A local optimiser stays on the side of each zone its guess takes, so a
+   Plan's guess that winds round a zone the other way than the exact route of the same vehicle is replaced by
+   that route, and so is an answer that ends on the other side (the better kept).
 2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with the configured solver (IPOPT by
    default, or nogo's arc-search / line-search interior-point method). The zones are imposed at the nodes
    with radius r (1 + 4 clearance).
