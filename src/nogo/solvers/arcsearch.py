@@ -710,7 +710,7 @@ class _Solve:
 
             # ---- 4. the step ----------------------------------------------------------------------------------
             step = None
-            if free:  # the full step (arcsearch: the better of the arc's end point and the line's), if it
+            if free:  # the full step (arcsearch: the best of the line's and the arcs' end points), if it
                 # lowers the optimality error against the last FREE_MEMORY accepted ones; else monotone mode
                 refs = (refs + [e0])[-FREE_MEMORY:]
                 step = self.free_step(ctx, newton, arcs, max(refs))
@@ -720,7 +720,7 @@ class _Solve:
                     r3, r4 = targets(mu)
                     sol = factor.solve(condensed(-stationarity, -c, r3, r4))
                     newton, arcs, ctx = directions(mu, r3, r4, sol)
-            if step is None:  # monotone mode: the arc's end point (arcsearch) against the line search's point
+            if step is None:  # monotone mode: the arcs' end points (arcsearch) against the line search's point
                 step = self.search_line(ctx, newton, factor, condensed, expand, stationarity, c, r3, r4)
                 for curve in arcs:
                     arc = self.search_arc(ctx, newton, curve)
