@@ -168,6 +168,35 @@ def test_several_zones_agree_with_the_brute_force():
     assert found >= 3  # the brute force got somewhere: the comparison is not empty
 
 
+def test_within_the_steps_allowed_the_search_proves_what_the_reachable_set_cannot():
+    """Two zones narrower than the turn (so no heading bound), headed away: the fewest steps are 16, proven
+    (a path and the search's bound). With 15 allowed the vehicle survives every turn sequence (the
+    reachable set proves nothing), so the proof is the search's: every sequence of at most 15 steps is
+    refuted; with 16, the certificate path."""
+    s = Scenario(start=(220.0, -220.0), goal=(-80.0, 380.0), start_heading=-0.5, max_steps=40,
+                 zones=(Zone((-120.0, 190.0), 80.0), Zone((-250.0, 185.0), 95.0)))
+    assert steps_lower_bound(s, np.array([s.start])).tolist() == [13.0] and heading_steps_bound(s, s.start, -0.5) == 0
+    short = plan(s, "vehicle", steps=15)
+    assert short.details["class"] == "infeasible" and short.details["proof"] == "steps"
+    assert short.details["steps_lower_bound"] == 16 and not short.success
+    enough = plan(s, "vehicle", steps=16)
+    assert enough.success and enough.details["steps"] == enough.details["steps_lower_bound"] == 16
+
+
+def test_a_path_longer_than_the_steps_allowed_is_no_certificate():
+    """In the open, headed 2 rad off the goal, the fewest steps are 7 or 8 (a path of 8, a bound of 7). With 7
+    allowed, the reachable set's search used to return the 9-step path its replay found as "feasible"; a
+    feasible answer must fit the steps allowed."""
+    s = Scenario(start=(0.0, 0.0), goal=(300.0, 0.0), zones=(Zone((0.0, -450.0), 100.0),), start_heading=2.0,
+                 max_steps=40)
+    for steps in (7, 8):
+        p = plan(s, "vehicle", steps=steps)
+        assert p.details["class"] != "feasible" or p.details["steps"] <= steps, steps
+        if p.success:
+            assert judge_path(s, p.points, stop_at_goal=True).success and len(p.points) - 1 <= steps
+    assert plan(s, "vehicle", steps=8).details["steps"] == 8
+
+
 def test_a_search_too_small_says_unknown_never_infeasible():
     s = Scenario(start=(240.0, 100.0))  # beside the zone heading into it: it takes a few steps to prove
     proven = plan(s, "vehicle")

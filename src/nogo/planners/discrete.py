@@ -6,7 +6,9 @@ neighbourhood reachable at all, and in how few steps, each answer with a certifi
 - **Infeasible** needs a proof, of one of three kinds (``details["proof"]``). ``"unreachable"``: no clear
   path to the neighbourhood exists even for the free vehicle (the zones close it off; ``steps_lower_bound``
   is then None). ``"steps"``: the lower bound on the steps below (``steps_lower_bound``) exceeds the steps
-  allowed (``VehicleConfig.steps``, else the scenario's ``max_steps``), so no path within them exists.
+  allowed (``VehicleConfig.steps``, else the scenario's ``max_steps``), so no path within them exists; the
+  bound is the length bound alone or, where the reachable set below proves nothing for any number of steps,
+  the one the search for fewer steps proves with the steps allowed as its target (every box refuted).
   ``"reachable_set"``: the turn sequences of the next k steps are covered by boxes (each step's turn range
   [-max_turn, max_turn] split into pieces); for a box, every trajectory in it stays within rho_j of the
   trajectory of the box's mid turns at step j, where rho_j = L sum_{i <= j} min(h_i, 2) and h_i is the half
@@ -122,12 +124,16 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
                 plans.append(_certificate(self.method, path, "feasible", lower_i))
                 continue
             verdict, found = prove_infeasible(s, self.config, n_steps)
+            proof = "reachable_set" if verdict == "infeasible" else None
+            if verdict == "unknown":  # no proof for any number of steps: perhaps one within the steps allowed
+                found, proven, _ = search_shorter(s, self.config, n_steps, int(low))
+                if proven > n_steps:
+                    verdict, proof, low = "infeasible", "steps", proven
             if found is not None:
                 found, lower_i = self._fewest(s, found, int(low))
                 plans.append(_certificate(self.method, found, "feasible", lower_i))
             else:
-                plans.append(_no_path(self.method, path, verdict, _whole(low),
-                                      "reachable_set" if verdict == "infeasible" else None))
+                plans.append(_no_path(self.method, path, verdict, _whole(low), proof))
         return plans
 
     def _fewest(self, scenario: Scenario, path: Plan, lower: int) -> tuple[Plan, int]:
@@ -279,9 +285,9 @@ def _dead(scenario: Scenario, boxes: _Boxes) -> np.ndarray:
 def _replay(scenario: Scenario, boxes: _Boxes, chosen: np.ndarray, n_steps: int) -> Plan | None:
     """The first judged path among the chosen boxes' mid turns, each followed by the pursuit controller (one
     batched pursuit from all their end states); None where none gets there."""
-    if len(chosen) == 0:
-        return None
     depth = boxes.actions.shape[1]
+    if len(chosen) == 0 or depth >= n_steps:
+        return None
     rest = PursuitPlanner(steps=max(n_steps - depth, 1)).plan_many(scenario, boxes.pos[chosen], boxes.phi[chosen])
     for i, tail in zip(chosen, rest):
         if tail.success:
@@ -303,12 +309,13 @@ def _path(scenario: Scenario, pts: np.ndarray, actions: np.ndarray) -> Plan | No
 
 
 def prove_infeasible(scenario: Scenario, config: VehicleConfig, n_steps: int) -> tuple[str, Plan | None]:
-    """('infeasible', None) with a proof, ('feasible', path) where a path turned up, else ('unknown', None)."""
+    """('infeasible', None) with a proof, ('feasible', path) where a path of at most ``n_steps`` steps turned
+    up, else ('unknown', None)."""
     for k in config.splits:
         boxes = _root(scenario)
         for depth in range(1, config.max_depth + 1):
             boxes, reached = _expand(scenario, boxes, k)
-            if reached.any():
+            if reached.any() and depth <= n_steps:  # a path of more steps than allowed proves nothing
                 found = _path(scenario, *_mid_path(scenario, boxes.actions[int(np.argmax(reached))]))
                 if found is not None:
                     return "feasible", found
