@@ -117,12 +117,12 @@ def test_classes_and_bounds_agree_with_a_brute_force():
 
 def test_the_heading_bound_never_exceeds_a_path_and_counts_the_turn():
     """heading_steps_bound against the brute force above, from random starts within a few steps of the goal
-    at random headings (turn limits 15-60 degrees, zones of radius 150-300): never above a path it finds, and
-    tighter than the free bound where the heading points away."""
+    at random headings (turn limits 15-60 degrees, zones of radius 40-300, so some narrower than the turn and
+    left out): never above a path it finds, and tighter than the free bound where the heading points away."""
     rng = np.random.default_rng(11)
     checked = raised = 0
     for _ in range(40):
-        s = Scenario(zones=(Zone((0.0, 0.0), float(rng.uniform(150, 300))),), goal_radius=float(rng.uniform(20, 60)),
+        s = Scenario(zones=(Zone((0.0, 0.0), float(rng.uniform(40, 300))),), goal_radius=float(rng.uniform(20, 60)),
                      max_turn=math.radians(float(rng.uniform(15, 60))))
         while True:
             r, a = rng.uniform(60, 250), rng.uniform(-math.pi, math.pi)
@@ -169,18 +169,30 @@ def test_several_zones_agree_with_the_brute_force():
 
 
 def test_within_the_steps_allowed_the_search_proves_what_the_reachable_set_cannot():
-    """Two zones narrower than the turn (so no heading bound), headed away: the fewest steps are 16, proven
-    (a path and the search's bound). With 15 allowed the vehicle survives every turn sequence (the
-    reachable set proves nothing), so the proof is the search's: every sequence of at most 15 steps is
-    refuted; with 16, the certificate path."""
+    """Headed south-east, the zone to the north: the fewest steps are 14, proven (a path and the search's
+    bound; the free bound is 11, the heading bound 13). With 13 allowed the vehicle survives every turn
+    sequence (the reachable set proves nothing), so the proof is the search's: every sequence of at most 13
+    steps is refuted; with 14, the certificate path."""
+    s = Scenario(start=(85.0, -400.0), goal=(-270.0, 50.0), zones=(Zone((230.0, 60.0), 195.0),), max_turn=0.8,
+                 start_heading=-1.09, max_steps=40)
+    assert steps_lower_bound(s, np.array([s.start])).tolist() == [11.0] and heading_steps_bound(s, s.start, -1.09) == 13
+    short = plan(s, "vehicle", steps=13)
+    assert short.details["class"] == "infeasible" and short.details["proof"] == "steps"
+    assert short.details["steps_lower_bound"] == 14 and not short.success
+    enough = plan(s, "vehicle", steps=14)
+    assert enough.success and enough.details["steps"] == enough.details["steps_lower_bound"] == 14
+
+
+def test_zones_narrower_than_the_turn_leave_the_heading_bound_standing():
+    """Two zones narrower than the smoothed path's turn (80 and 95 against r = 93.3, less delta): the heading
+    bound leaves them out (it used to give up, 0) and counts the turn from a heading away from the goal, 16
+    steps against the free 13; a 16-step path exists, so 16 is proven."""
     s = Scenario(start=(220.0, -220.0), goal=(-80.0, 380.0), start_heading=-0.5, max_steps=40,
                  zones=(Zone((-120.0, 190.0), 80.0), Zone((-250.0, 185.0), 95.0)))
-    assert steps_lower_bound(s, np.array([s.start])).tolist() == [13.0] and heading_steps_bound(s, s.start, -0.5) == 0
-    short = plan(s, "vehicle", steps=15)
-    assert short.details["class"] == "infeasible" and short.details["proof"] == "steps"
-    assert short.details["steps_lower_bound"] == 16 and not short.success
-    enough = plan(s, "vehicle", steps=16)
-    assert enough.success and enough.details["steps"] == enough.details["steps_lower_bound"] == 16
+    assert steps_lower_bound(s, np.array([s.start])).tolist() == [13.0]
+    assert heading_steps_bound(s, s.start, -0.5) == 16
+    p = plan(s, "vehicle")
+    assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 16
 
 
 def test_a_path_longer_than_the_steps_allowed_is_no_certificate():

@@ -173,25 +173,27 @@ def heading_steps_bound(scenario: Scenario, start, heading: float) -> int:
     neighbourhood clear of the zones gives a turn-limited path of radius r, from the point L / 2 behind the
     start with its heading, of length at most n L + L / 2, that reaches the disc of goal_radius + delta and
     stays clear of the zones shrunk by delta: n >= (D - L / 2) / L, D that path's exact shortest length
-    (:func:`nogo.planners.dubins.turn_limited_route`). It applies where the half step behind the start is
-    clear, every shrunk zone is at least r wide, and the shortest length is exact (no zone reaches into the
-    disc); the proof rests on that planner's optimality. Where the heading is far from the free path's
-    first leg, it is much tighter than :func:`steps_lower_bound`."""
+    (:func:`nogo.planners.dubins.turn_limited_route`). That planner needs every zone at least r wide and is
+    exact where no zone reaches into the disc, and the smoothed path is clear only of the zones the half step
+    behind the start misses; so the zones that fail any of the three are left out, which can only shorten D
+    (with none left, D is the open plane's turn-limited length: the heading's cost alone). The proof rests on
+    that planner's optimality. Where the heading is far from the free path's first leg, it is much tighter
+    than :func:`steps_lower_bound`."""
     length, turn = scenario.step_length, scenario.max_turn
     rho = length / 2 / math.tan(turn / 2)
     delta = length / 2 * math.tan(turn / 4) + 10 * ZONE_TOLERANCE
     back = np.asarray(start, dtype=float) - length / 2 * np.array([math.cos(heading), math.sin(heading)])
-    zones = tuple(Zone(z.center, z.radius - delta) for z in scenario.zones)
-    centers = np.array([z.center for z in scenario.zones], dtype=float)
-    radii = np.array([z.radius for z in scenario.zones])
-    if rho <= 1e-9 * length or any(z.radius < rho for z in zones) or \
-            (segment_point_distance(back, start, centers)[0] < radii).any():  # the half step behind: clear
+    if rho <= 1e-9 * length:
         return 0
+    reach = scenario.goal_radius + delta
+    zones = tuple(Zone(z.center, z.radius - delta) for z in scenario.zones
+                  if z.radius - delta >= rho and math.dist(z.center, scenario.goal) > z.radius - delta + reach
+                  and segment_point_distance(back, start, np.array([z.center], dtype=float))[0, 0] >= z.radius)
     relaxed = replace_unchecked(scenario, start=(float(back[0]), float(back[1])), start_heading=float(heading),
-                                zones=zones, goal_radius=scenario.goal_radius + delta, turn_radius=rho)
+                                zones=zones, goal_radius=reach, turn_radius=rho)
     route, exact = turn_limited_route(relaxed, float(heading), "neighbourhood")
     if route is None or not exact:
-        return 0  # "no route" from that planner is not a proof; a zone in the disc: not exact
+        return 0  # "no route" from that planner is not a proof
     d = route.length * (1 - 1e-9) - _slack(scenario)
     return max(int(math.ceil((d - length / 2) / length - 1e-9)), 0)
 

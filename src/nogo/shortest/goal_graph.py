@@ -142,7 +142,7 @@ class GoalGraph:
         starts = np.atleast_2d(np.asarray(starts, dtype=float))
         n = len(starts)
         goal = np.asarray(self.goal)
-        centers = np.array([z.center for z in self.zones])
+        centers = np.array([z.center for z in self.zones], dtype=float).reshape(-1, 2)
         radii = np.array([z.radius for z in self.zones]) - ZONE_TOLERANCE
         best = np.where(_clear(starts, np.broadcast_to(goal, starts.shape), centers, radii),
                         np.linalg.norm(starts - goal, axis=1), np.inf)

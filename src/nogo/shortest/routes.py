@@ -53,7 +53,7 @@ def chord_clear(p, q, c, r: float) -> bool:
 
 
 def segment_clear(zones, p0, p1) -> np.ndarray:
-    centers = np.array([z.center for z in zones])
+    centers = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
     radii = np.array([z.radius for z in zones]) - ZONE_TOLERANCE
     return ~np.isfinite(first_disc_entry(p0, p1, centers, radii)).any(axis=1)
 

@@ -68,7 +68,7 @@ def bitangents(z1, z2):
 
 def free_nodes(nodes, zones) -> list[bool]:
     pts = np.array([n[:2] for n in nodes])
-    centers = np.array([z.center for z in zones])
+    centers = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
     radii = np.array([z.radius for z in zones]) - ZONE_TOLERANCE
     return list(~(np.linalg.norm(pts[:, None] - centers[None], axis=-1) < radii[None]).any(axis=1))
 
