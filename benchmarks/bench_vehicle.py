@@ -3,6 +3,10 @@ infeasible with a proof, unknown), the fewest steps proven where the bound close
 
 Targets (the vehicle issue): heading at the goal, unknown = 0, the optimum proven for every feasible start,
 the whole grid in at most 60 s on this 2-core machine. Pursuit's own figures are printed beside it.
+
+``--random N --seed S``: N random layouts instead (1-3 zones of radius 40-200, start and goal anywhere in
+the bounds, turn limits 17-69 degrees, a random start heading, 40 steps allowed), one start each: the
+classes, the proofs, how many step counts are proven and how far the others are from their bound.
 """
 
 from __future__ import annotations
@@ -14,8 +18,9 @@ from collections import Counter
 import numpy as np
 
 from nogo.maps.feasibility import grid_starts
-from nogo.planners import discrete, plan_many
-from nogo.scenario import Scenario
+from nogo.errors import ScenarioError
+from nogo.planners import discrete, plan, plan_many
+from nogo.scenario import Scenario, scenario_from_dict
 
 
 def main() -> None:
@@ -24,9 +29,14 @@ def main() -> None:
                     help="fixed start headings, radians (default: at the goal)")
     ap.add_argument("--without-heading-bound", action="store_true",
                     help="switch the heading-aware step bound off (what it adds, side by side)")
+    ap.add_argument("--random", type=int, default=0, help="this many random layouts instead of the grid")
+    ap.add_argument("--seed", type=int, default=7)
     args = ap.parse_args()
     if args.without_heading_bound:
         discrete.heading_steps_bound = lambda *a: 0
+    if args.random:
+        random_layouts(args.random, args.seed)
+        return
     s = Scenario()
     _, starts, _ = grid_starts(s, 500.0, 20.0)
     starts = starts[np.linalg.norm(starts - np.asarray(s.goal), axis=1) > s.goal_radius]
@@ -45,6 +55,36 @@ def main() -> None:
         name = "goal" if heading is None else f"{heading:.3f}"
         print(f"{name:>8} {len(starts):>6} {c['feasible']:>8} {c['infeasible']:>10} {c['unknown']:>7} {optimal:>7} "
               f"{sum(q.success for q in pursuit):>10} {pursuit_lb:>11} {seconds:>7.1f}")
+
+
+def random_layouts(n: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    scenarios = []
+    while len(scenarios) < n:
+        zones = [{"center": [float(x) for x in rng.uniform(-250, 250, 2)], "radius": float(rng.uniform(40, 200))}
+                 for _ in range(int(rng.integers(1, 4)))]
+        doc = {"zones": zones, "start": [float(x) for x in rng.uniform(-450, 450, 2)],
+               "goal": [float(x) for x in rng.uniform(-450, 450, 2)], "max_steps": 40,
+               "max_turn": float(rng.choice([0.3, 0.5236, 0.8, 1.2])),
+               "start_heading": float(rng.uniform(-np.pi, np.pi))}
+        try:
+            scenarios.append(scenario_from_dict(doc))
+        except ScenarioError:
+            continue
+    t0 = time.perf_counter()
+    plans = [plan(s, "vehicle") for s in scenarios]
+    seconds = time.perf_counter() - t0
+    c = Counter(p.details["class"] for p in plans)
+    proofs = Counter(p.details["proof"] for p in plans if p.details["class"] == "infeasible")
+    feasible = [p for p in plans if p.success]
+    gaps = np.array([p.details["steps"] - p.details["steps_lower_bound"] for p in feasible])
+    print(f"{n} random layouts (seed {seed}): feasible {c['feasible']}, infeasible {c['infeasible']} "
+          f"({', '.join(f'{k} {v}' for k, v in sorted(proofs.items()))}), unknown {c['unknown']}")
+    print(f"  step count proven for {int((gaps == 0).sum())} of {len(feasible)} feasible; the others above their "
+          f"bound by {', '.join(f'{g}: {int((gaps == g).sum())}' for g in sorted(set(gaps.tolist()) - {0}))} steps; "
+          f"steps in all {int(sum(p.details['steps'] for p in feasible))}")
+    print(f"  {seconds:.1f} s ({seconds / n:.2f} s a layout, longest "
+          f"{max(p.compute_seconds for p in plans):.1f} s)")
 
 
 if __name__ == "__main__":
