@@ -127,8 +127,9 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
             proof = "reachable_set" if verdict == "infeasible" else None
             if verdict == "unknown":  # no proof for any number of steps: perhaps one within the steps allowed
                 found, proven, _ = search_shorter(s, self.config, n_steps, int(low))
+                low = max(low, proven)  # what the search proved stands, whatever the class
                 if proven > n_steps:
-                    verdict, proof, low = "infeasible", "steps", proven
+                    verdict, proof = "infeasible", "steps"
             if found is not None:
                 found, lower_i = self._fewest(s, found, int(low))
                 plans.append(_certificate(self.method, found, "feasible", lower_i))
