@@ -267,8 +267,8 @@ def _expand(scenario: Scenario, boxes: _Boxes, k: int) -> tuple[_Boxes, np.ndarr
         1.0 + np.abs(o.positions).max(axis=1))
     clean = np.repeat(boxes.clean, k) & (o.events < 0)
     reached_now = np.repeat(boxes.clean, k) & (o.events == REACHED)
-    goal = np.asarray(scenario.goal, dtype=float)
-    may = np.linalg.norm(o.positions - goal, axis=1) <= scenario.goal_radius + scenario.step_length + rho
+    goal = np.asarray(scenario.goal, dtype=float)[None]  # every segment of the box within rho of the mid one's:
+    may = segment_point_distance(pos, o.positions, goal)[:, 0] <= scenario.goal_radius + rho  # (1-t) e0 + t e1
     reachable = np.repeat(boxes.reachable, k) | may
     actions = np.hstack([np.repeat(boxes.actions, k, axis=0), o.actions[:, None]])
     return _Boxes(o.positions, o.headings, half, rho, clean, reachable, actions), reached_now
