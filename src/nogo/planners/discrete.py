@@ -14,8 +14,10 @@ neighbourhood reachable at all, and in how few steps, each answer with a certifi
   trajectory of the box's mid turns at step j, where rho_j = L sum_{i <= j} min(h_i, 2) and h_i is the half
   width of the heading interval after step i (|e^{i phi} - e^{i phi_mid}| <= |phi - phi_mid|). A box is dead
   at step j when its whole disc lies inside a zone (its trajectories entered it) or outside the bounds, and
-  no trajectory in it can have reached the neighbourhood before (|p_i - goal| > goal_radius + L + rho_i for
-  all i <= j). When every box of some depth is dead, no turn sequence succeeds: the start is infeasible.
+  no trajectory in it can have reached the neighbourhood before: the mid trajectory's segment of each step
+  i <= j stays farther than goal_radius + rho_i from the goal (every segment of the box lies pointwise
+  within rho_i of it, its ends within rho_{i-1} <= rho_i and rho_i). When every box of some depth is dead,
+  no turn sequence succeeds: the start is infeasible.
 - **Unknown** where neither was found within the search's budget; never "infeasible".
 - **Fewest steps**: the lower bound ceil((d - slack) / L), d the exact free-vehicle length to the
   neighbourhood (no path of k steps of length L is shorter than d), raised where the start heading costs
@@ -267,8 +269,8 @@ def _expand(scenario: Scenario, boxes: _Boxes, k: int) -> tuple[_Boxes, np.ndarr
         1.0 + np.abs(o.positions).max(axis=1))
     clean = np.repeat(boxes.clean, k) & (o.events < 0)
     reached_now = np.repeat(boxes.clean, k) & (o.events == REACHED)
-    goal = np.asarray(scenario.goal, dtype=float)[None]  # every segment of the box within rho of the mid one's:
-    may = segment_point_distance(pos, o.positions, goal)[:, 0] <= scenario.goal_radius + rho  # (1-t) e0 + t e1
+    goal = np.asarray(scenario.goal, dtype=float)[None]  # the segments of the box: within rho of the mid one's
+    may = segment_point_distance(pos, o.positions, goal)[:, 0] <= scenario.goal_radius + rho
     reachable = np.repeat(boxes.reachable, k) | may
     actions = np.hstack([np.repeat(boxes.actions, k, axis=0), o.actions[:, None]])
     return _Boxes(o.positions, o.headings, half, rho, clean, reachable, actions), reached_now
