@@ -48,6 +48,7 @@ from nogo.planners.base import ConfiguredPlanner
 from nogo.planners.dubins import turn_limited_route
 from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
 from nogo.planners.pursuit import PursuitPlanner
+from nogo.planners.wrap import wrap_refutes
 from nogo.result import EVENTS, Plan, judge_path
 from nogo.scenario import Scenario, Zone, check_steps, replace_unchecked, with_start_unchecked
 from nogo.vehicle import initial_heading, initial_headings, step_vehicle
@@ -80,6 +81,10 @@ class VehicleConfig:
     """Most boxes one round of the search for fewer steps (one entry of ``splits``) may examine; its rounds
     together are bounded by this times their number. The infeasibility proof is bounded by ``max_depth`` and
     ``max_nodes`` alone."""
+    wrap_work: int = 10_000_000
+    """Most boxes the wrap bound (:mod:`nogo.planners.wrap`) may examine for a start whose step count the
+    search left one or more above its bound (about 5 microseconds each; the paper grid's hardest proof took
+    7.6 million); 0: not tried."""
     tries: int = 8
     """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for each
     step fewer than the path found, before the search over boxes; 0: none."""
@@ -96,6 +101,7 @@ class VehicleConfig:
             check_whole("splits", k)
         for name in ("max_depth", "max_nodes", "max_work"):
             check_whole(name, getattr(self, name))
+        check_whole("wrap_work", self.wrap_work, low=0)
         check_whole("tries", self.tries, low=0)
         if not isinstance(self.classes_only, bool):
             raise NogoError(f"classes_only must be True or False, got {self.classes_only!r}")
@@ -156,6 +162,9 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
             better, proven, used = search_shorter(scenario, self.config, steps - 1, lower, budget)
             budget -= used
             if better is None:
+                if proven < steps and self.config.wrap_work and \
+                        wrap_refutes(scenario, scenario.start, steps - 1, self.config.wrap_work)[0]:
+                    return path, steps  # the wrap bound: no path of steps - 1 (module wrap)
                 return path, max(lower, proven)
             path, steps = better, better.details["steps"]
         return path, lower

@@ -1,0 +1,411 @@
+"""The wrap bound: no path of the step vehicle of at most n steps reaches the goal's neighbourhood, proven
+from the few steps that must go round one zone (:func:`wrap_refutes`).
+
+Where the exact free path to the neighbourhood wraps a zone and is only a fraction of a step shorter than n
+steps, a path of n steps has almost no length to spare, and the step vehicle cannot hug the zone's edge: a
+chord of length L round a circle of radius R is longer than the arc it spans. That loss, about
+L^2 / (12 R) per radian wrapped, is what the bound counts. The search over turn sequences
+(:func:`nogo.planners.discrete.search_shorter`) cannot see it: it needs positions to a tenth of a length unit
+after 15-20 steps.
+
+The argument, for one zone D (centre O, radius R less the judge's tolerance; the other zones and the
+scenario's bounds are left out, which only admits more paths), goal g, neighbourhood G (radius r_G, clear of
+D), step length L, turn limit a:
+
+1. *One side.* Let geo(p, q) be the shortest length from p to q round D. A path reaching G winds round D one
+   way or the other; if the other way's shortest length to g, less r_G, exceeds n L, no path of n steps
+   goes that way (nor any winding round D more than once). So a path of at most n steps goes the short way,
+   and, in the frame where that way is anticlockwise, it crosses the ray from O at the middle angle beta of
+   the exact path's arc along D (it starts on one side and ends on the other; beta is outside G's angular
+   span), at some link i, moving anticlockwise across it.
+2. *The window.* Take the m links i - h, ..., i - h + m - 1 round it (h = m // 2; they exist when the ray is
+   farther than h L from the start and than (m - h) L + r_G from g, checked). Their ends v_0 and v_m split the
+   path into a part from the start to v_0 of (i - h) steps and a part from v_m to G of the steps left, so
+   geo(s, v_0) + m L + geo(v_m, g) - r_G <= n L (geo(v, G) >= geo(v, g) - r_G as G is clear of D). The
+   window is m links of length L, each clear of D, each turned by at most a from the one before, the h-th
+   crossing the ray at radius rho, a distance u along itself, heading psi in [beta, beta + pi].
+3. *The proof.* F = geo(s, v_0) + geo(v_m, g) - r_G + (m - n) L > 0 for every such window, shown by branch
+   and bound over boxes of its parameters (rho in [R, R + EXTENT], u in [0, L], psi, the m - 1 turns in
+   [-a, a]; beyond R + EXTENT the path through the crossing is longer than n L, checked): a box is refuted
+   when a lower bound of F over it is positive, or when some link of it enters D for every window in it (a
+   point of the link certainly inside D). The lower bound is the mean value form F(x) >= F(c) + sum_j
+   min(dF/dx_j) (x_j - c_j) about the box's centre c, the partial derivatives enclosed over the box in
+   interval arithmetic from the directions in which geodesics from s and to g meet v_0 and v_m (|grad geo| =
+   1; geo is C^1 off D, and F extends through D with the wrap formula, its gradient there R / r); along a
+   parameter in which F is monotone over the box the expansion point moves to the box's low face. Near the
+   optimum the enclosures shrink with the box, so the bound's error is of the second order in its width,
+   which is what lets the search resolve a margin of a few hundredths of a length unit in five dimensions.
+   A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it.
+
+So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 6
+of the 7 starts one step above their length bound that the search left open (the seventh needs its start
+heading too, which the window does not see).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from nogo.geometry import ZONE_TOLERANCE
+from nogo.scenario import Scenario, Zone
+
+TWO_PI = 2 * math.pi
+WINDOWS = (3,)
+"""Window sizes tried, fewest links first (three suffice where the wrap is short)."""
+EXTENT = 200.0
+"""How far beyond the zone's edge the crossing radius ranges (checked: farther, the path is too long)."""
+SAMPLES = np.linspace(0.0, 1.0, 5)
+"""Points along each link tested for certainly lying inside the zone."""
+
+
+# ---- interval arithmetic on arrays ------------------------------------------------------------------------
+
+def _icos(lo, hi):
+    """cos over [lo, hi] (arrays of intervals)."""
+    a, b = np.cos(lo), np.cos(hi)
+    out_lo, out_hi = np.minimum(a, b), np.maximum(a, b)
+    full = hi - lo >= TWO_PI
+    has_max = np.floor(hi / TWO_PI) * TWO_PI >= lo
+    has_min = np.floor((hi - math.pi) / TWO_PI) * TWO_PI + math.pi >= lo
+    return np.where(has_min | full, -1.0, out_lo), np.where(has_max | full, 1.0, out_hi)
+
+
+def _isin(lo, hi):
+    return _icos(lo - math.pi / 2, hi - math.pi / 2)
+
+
+def _imul(alo, ahi, blo, bhi):
+    p = np.stack([alo * blo, alo * bhi, ahi * blo, ahi * bhi])
+    return p.min(0), p.max(0)
+
+
+@dataclass
+class _IVec:
+    """Interval vectors: x in [xlo, xhi], y in [ylo, yhi] (arrays)."""
+
+    xlo: np.ndarray
+    xhi: np.ndarray
+    ylo: np.ndarray
+    yhi: np.ndarray
+
+    def __add__(self, o: _IVec) -> _IVec:
+        return _IVec(self.xlo + o.xlo, self.xhi + o.xhi, self.ylo + o.ylo, self.yhi + o.yhi)
+
+    def __sub__(self, o: _IVec) -> _IVec:
+        return _IVec(self.xlo - o.xhi, self.xhi - o.xlo, self.ylo - o.yhi, self.yhi - o.ylo)
+
+    def scaled(self, k: float) -> _IVec:  # k >= 0
+        return _IVec(k * self.xlo, k * self.xhi, k * self.ylo, k * self.yhi)
+
+    def times(self, lo, hi) -> _IVec:
+        """Times the scalar interval [lo, hi]."""
+        x, y = _imul(self.xlo, self.xhi, lo, hi), _imul(self.ylo, self.yhi, lo, hi)
+        return _IVec(x[0], x[1], y[0], y[1])
+
+    def dot(self, o: _IVec):
+        a, b = _imul(self.xlo, self.xhi, o.xlo, o.xhi), _imul(self.ylo, self.yhi, o.ylo, o.yhi)
+        return a[0] + b[0], a[1] + b[1]
+
+    def hull(self, o: _IVec, where) -> _IVec:
+        """The hull with ``o`` where ``where``, else self."""
+        return _IVec(np.where(where, np.minimum(self.xlo, o.xlo), self.xlo),
+                     np.where(where, np.maximum(self.xhi, o.xhi), self.xhi),
+                     np.where(where, np.minimum(self.ylo, o.ylo), self.ylo),
+                     np.where(where, np.maximum(self.yhi, o.yhi), self.yhi))
+
+
+def _unit(lo, hi) -> _IVec:
+    """The unit vectors at angles in [lo, hi]."""
+    c, s = _icos(lo, hi), _isin(lo, hi)
+    return _IVec(c[0], c[1], s[0], s[1])
+
+
+def _normal(lo, hi) -> _IVec:
+    """d/dpsi of the unit vector: (-sin, cos) at angles in [lo, hi]."""
+    c, s = _icos(lo, hi), _isin(lo, hi)
+    return _IVec(-s[1], -s[0], c[0], c[1])
+
+
+def _radii(b: _IVec):
+    """Least and largest distance from the origin over the boxes."""
+    nx, ny = np.clip(0.0, b.xlo, b.xhi), np.clip(0.0, b.ylo, b.yhi)
+    return np.hypot(nx, ny), np.hypot(np.maximum(-b.xlo, b.xhi), np.maximum(-b.ylo, b.yhi))
+
+
+def _angles(view, b: _IVec):
+    """The angles of the boxes seen from ``view``: (lo, hi), and where unknown (the box may hold the point, or
+    spans pi or more) the whole circle."""
+    ref = np.arctan2((b.ylo + b.yhi) / 2 - view[1], (b.xlo + b.xhi) / 2 - view[0])
+    rel = [(np.arctan2(y - view[1], x - view[0]) - ref + math.pi) % TWO_PI - math.pi
+           for x in (b.xlo, b.xhi) for y in (b.ylo, b.yhi)]
+    lo, hi = ref + np.min(rel, axis=0), ref + np.max(rel, axis=0)
+    holds = (b.xlo <= view[0]) & (view[0] <= b.xhi) & (b.ylo <= view[1]) & (view[1] <= b.yhi)
+    unknown = holds | (hi - lo >= math.pi)
+    return np.where(unknown, -math.pi, lo), np.where(unknown, math.pi, hi), unknown
+
+
+# ---- the shortest length round one disc at the origin -----------------------------------------------------
+
+def geo(p: np.ndarray, q: np.ndarray, radius: float) -> np.ndarray:
+    """Shortest length from p to q (N, 2) round the disc of ``radius`` at the origin: the segment where it is
+    clear, else the tangents and the arc between them (the shorter way). Inside the disc the same formula
+    with the radius reached (its extension, continuous, with gradient radius / r times the unit)."""
+    d = q - p
+    t = np.clip(-(p * d).sum(1) / np.maximum((d * d).sum(1), 1e-300), 0.0, 1.0)
+    clear = np.linalg.norm(p + t[:, None] * d, axis=1) >= radius
+    rp, rq = np.linalg.norm(p, axis=1), np.linalg.norm(q, axis=1)
+    ang = np.arccos(np.clip((p * q).sum(1) / np.maximum(rp * rq, 1e-300), -1.0, 1.0))
+    wrap = (np.sqrt(np.maximum(rp * rp - radius**2, 0.0)) + np.sqrt(np.maximum(rq * rq - radius**2, 0.0))
+            + radius * (ang - np.arccos(np.minimum(1.0, radius / rp)) - np.arccos(np.minimum(1.0, radius / rq))))
+    return np.where(clear, np.linalg.norm(d, axis=1), wrap)
+
+
+def _gradient(view, radius: float, b: _IVec) -> _IVec:
+    """An enclosure of the gradient of v -> geo(view, v) over the boxes of v: the unit direction in which the
+    shortest path from ``view`` arrives at v, straight (from view) or after the tangent point behind v on
+    either way round, each included unless excluded for the whole box."""
+    rv = math.hypot(*view)
+    half, tangent = math.asin(radius / rv), math.sqrt(rv * rv - radius * radius)
+    alo, ahi, unknown = _angles(view, b)
+    rel_lo = (alo - math.atan2(-view[1], -view[0]) + math.pi) % TWO_PI - math.pi
+    rel_hi = rel_lo + (ahi - alo)
+    in_cone = ~unknown & (rel_lo > -half) & (rel_hi < half)
+    out_cone = ~unknown & (((rel_lo >= half) & (rel_hi <= TWO_PI - half)) | (rel_hi <= -half))
+    near = np.hypot(np.clip(view[0], b.xlo, b.xhi) - view[0], np.clip(view[1], b.ylo, b.yhi) - view[1])
+    far = np.hypot(np.maximum(np.abs(b.xlo - view[0]), np.abs(b.xhi - view[0])),
+                   np.maximum(np.abs(b.ylo - view[1]), np.abs(b.yhi - view[1])))
+    blocked = in_cone & (near >= tangent)      # every segment from view meets the disc
+    clear = out_cone | (far <= rv - radius)    # none does
+    plo, phi, punknown = _angles((0.0, 0.0), b)
+    rlo, rhi = _radii(b)
+    ac_lo, ac_hi = np.arccos(radius / np.maximum(rlo, radius)), np.arccos(radius / np.maximum(rhi, radius))
+    th_lo = (plo - math.atan2(view[1], view[0])) % TWO_PI
+    th_hi = th_lo + (phi - plo)
+    ccw = ~clear & (punknown | (th_lo < math.pi) | (th_hi > TWO_PI))  # the anticlockwise way may be shorter
+    cw = ~clear & (punknown | (th_hi > math.pi))
+    a_ccw = _unit(plo - ac_hi + math.pi / 2, phi - ac_lo + math.pi / 2)  # leaving the tangent point behind v
+    a_cw = _unit(plo + ac_lo - math.pi / 2, phi + ac_hi - math.pi / 2)
+    first = _unit(alo, ahi)  # straight from view; where every segment is blocked, a way round that applies
+    for way, use in ((a_cw, blocked & ~ccw), (a_ccw, blocked & ccw)):
+        first = _IVec(*(np.where(use, a, b) for a, b in zip((way.xlo, way.xhi, way.ylo, way.yhi),
+                                                             (first.xlo, first.xhi, first.ylo, first.yhi))))
+    out = first.hull(a_ccw, ccw).hull(a_cw, cw)
+    whole = punknown & ~clear
+    out = _IVec(np.where(whole, -1.0, out.xlo), np.where(whole, 1.0, out.xhi),
+                np.where(whole, -1.0, out.ylo), np.where(whole, 1.0, out.yhi))
+    # inside the disc the extension's gradient is radius / r times the unit: a factor in [1, radius / r_least]
+    raw = _radii(b)[0]
+    return out.times(np.ones_like(raw), np.where(raw < radius, radius / np.maximum(raw, radius / 2), 1.0))
+
+
+# ---- the window ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _Window:
+    """One window problem, in the frame where the zone is at the origin and the short way round it is
+    anticlockwise."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    radius: float
+    length: float
+    goal_radius: float
+    n: int
+    m: int
+    max_turn: float
+    beta: float
+
+    @property
+    def h(self) -> int:
+        """The window's link that crosses the ray."""
+        return self.m // 2
+
+    @property
+    def ray(self) -> np.ndarray:
+        return np.array([math.cos(self.beta), math.sin(self.beta)])
+
+
+def _round_trip(s: np.ndarray, g: np.ndarray, radius: float, sign: int) -> tuple[float, float, float]:
+    """The length from s to g round the disc the way ``sign`` (+1 anticlockwise) with the tangent lines and
+    the arc, the arc's angle (<= 0: the segment is clear that way) and where it starts (polar angle)."""
+    rs, rg = np.linalg.norm(s), np.linalg.norm(g)
+    ps, pg = math.atan2(s[1], s[0]), math.atan2(g[1], g[0])
+    sweep = (sign * (pg - ps)) % TWO_PI
+    arc = sweep - math.acos(radius / rs) - math.acos(radius / rg)
+    length = math.sqrt(rs * rs - radius**2) + math.sqrt(rg * rg - radius**2) + radius * arc
+    return length, arc, sign * ps + math.acos(radius / rs)
+
+
+def _window(scenario: Scenario, start, zone: Zone, n: int, m: int) -> _Window | None:
+    """The window problem of ``m`` links round ``zone`` for paths of at most ``n`` steps, or None where the
+    argument does not apply (the module docstring's conditions)."""
+    radius = zone.radius - 10 * ZONE_TOLERANCE
+    goal_radius = scenario.goal_radius + 10 * ZONE_TOLERANCE
+    L = scenario.step_length
+    s = np.asarray(start, dtype=float) - zone.center
+    g = np.asarray(scenario.goal, dtype=float) - zone.center
+    rs, rg = np.linalg.norm(s), np.linalg.norm(g)
+    if rs <= radius or rg <= radius + goal_radius:
+        return None
+    ways = sorted([_round_trip(s, g, radius, sign) + (sign,) for sign in (1, -1)])
+    (_, arc, t0, sign), (other, _, _, _) = ways
+    if arc <= 0 or other - goal_radius <= n * L:
+        return None  # the short way is clear of the zone, or the other way is short enough to take
+    if sign < 0:  # mirror: the short way anticlockwise
+        s, g = s * np.array([1.0, -1.0]), g * np.array([1.0, -1.0])
+    beta = t0 + arc / 2
+    ray = np.array([math.cos(beta), math.sin(beta)])
+    goal_angle = math.atan2(s[1], s[0]) + (math.atan2(g[1], g[0]) - math.atan2(s[1], s[0])) % TWO_PI
+    if beta >= goal_angle - math.asin(goal_radius / rg):
+        return None  # the ray passes through the neighbourhood: a path need not cross it
+
+    def to_ray(p):
+        return float(np.linalg.norm(p - max(radius, float(p @ ray)) * ray))
+
+    h = m // 2
+    if to_ray(s) <= h * L or to_ray(g) - goal_radius <= (m - h) * L:
+        return None  # the window would not fit between the start, the ray and the neighbourhood
+    far = radius + EXTENT
+    x = far * ray
+    slope = (far - ray @ s) / np.linalg.norm(x - s) + (far - ray @ g) / np.linalg.norm(x - g)
+    if np.linalg.norm(x - s) + np.linalg.norm(x - g) - goal_radius <= n * L or slope < 0:
+        return None  # crossings beyond EXTENT are not shown too long (convex in rho, rising there)
+    return _Window(s, g, radius, L, goal_radius, n, m, scenario.max_turn, beta)
+
+
+def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
+    """Branch and bound over the window's parameters: (True, boxes) proven, (False, boxes) where a window clear
+    of the zone has F <= 0 (the bound cannot show it), (None, boxes) out of budget."""
+    m, h, L, R = w.m, w.h, w.length, w.radius
+    ray = w.ray
+    after, before = list(range(h + 1, m)), list(range(h - 1, -1, -1))
+    column = {link: 3 + k for k, link in enumerate(after + before)}
+    lo = np.array([[R, 0.0, w.beta] + [-w.max_turn] * (m - 1)])
+    hi = np.array([[R + EXTENT, L, w.beta + math.pi] + [w.max_turn] * (m - 1)])
+    scale = np.array([EXTENT, L, math.pi] + [2 * w.max_turn] * (m - 1))
+    const = (m - w.n) * L - w.goal_radius
+    used = 0
+    while len(lo):
+        used += len(lo)
+        if used > budget:
+            return None, used
+        c = (lo + hi) / 2
+        n_box = len(lo)
+        # headings: intervals and the centre's
+        psi = {h: (lo[:, 2], hi[:, 2])}
+        for link in after:
+            j = column[link]
+            psi[link] = (psi[link - 1][0] + lo[:, j], psi[link - 1][1] + hi[:, j])
+        for link in before:
+            j = column[link]
+            psi[link] = (psi[link + 1][0] - hi[:, j], psi[link + 1][1] - lo[:, j])
+        e = {link: _unit(*psi[link]) for link in range(m)}
+        de = {link: _normal(*psi[link]) for link in range(m)}
+        # the vertices' enclosures
+        ones, zeros = np.ones(n_box), np.zeros(n_box)
+        along = _IVec(ray[0] * ones, ray[0] * ones, ray[1] * ones, ray[1] * ones)
+        cross = along.times(lo[:, 0], hi[:, 0])
+        vert = [None] * (m + 1)
+        vert[h] = cross - e[h].times(lo[:, 1], hi[:, 1])
+        for link in range(h, m):
+            vert[link + 1] = vert[link] + e[link].scaled(L) if link > h else cross + e[h].times(L - hi[:, 1], L - lo[:, 1])
+        for link in range(h - 1, -1, -1):
+            vert[link] = vert[link + 1] - e[link].scaled(L)
+        # a link certainly inside the zone somewhere: every window in the box enters it
+        inside = np.zeros(n_box, dtype=bool)
+        for link in range(m):
+            for t in SAMPLES:
+                point = (cross + e[h].times(t * L - hi[:, 1], t * L - lo[:, 1]) if link == h
+                         else vert[link] + e[link].scaled(t * L))
+                inside |= np.hypot(np.maximum(-point.xlo, point.xhi), np.maximum(-point.ylo, point.yhi)) < R
+        # F's partial derivatives, enclosed: grad geo at v_0 (from the start) and at v_m (to the goal)
+        g0 = _gradient(w.start, R, vert[0])
+        gm = _gradient(w.goal, R, vert[m])
+        zero = _IVec(zeros, zeros, zeros, zeros)
+
+        def total(vecs):
+            out = zero
+            for v in vecs:
+                out = out + v
+            return out
+
+        columns = [(along, along), (zero - e[h], zero - e[h]),
+                   (zero - de[h].times(lo[:, 1], hi[:, 1]) - total(de[q] for q in range(h)).scaled(L),
+                    de[h].times(L - hi[:, 1], L - lo[:, 1]) + total(de[q] for q in range(h + 1, m)).scaled(L))]
+        for link in after:
+            columns.append((zero, total(de[q] for q in range(link, m)).scaled(L)))
+        for link in before:
+            columns.append((total(de[q] for q in range(link + 1)).scaled(L), zero))
+        half = (hi - lo) / 2
+        contribution = np.empty_like(lo)
+        point = c.copy()
+        for j, (j0, jm) in enumerate(columns):
+            a, b = g0.dot(j0), gm.dot(jm)
+            d_lo, d_hi = a[0] + b[0], a[1] + b[1]
+            rising, falling = d_lo >= 0, d_hi <= 0  # monotone: expand about the low face instead
+            contribution[:, j] = np.maximum(np.abs(d_lo), np.abs(d_hi)) * half[:, j]
+            point[:, j] = np.where(rising, lo[:, j], np.where(falling, hi[:, j], c[:, j]))
+        monotone = point != c
+        bound = _value(w, point, column, const) - np.where(monotone, 0.0, contribution).sum(1)
+        inner = (_radii(vert[0])[0] < R / 2) | (_radii(vert[m])[0] < R / 2)  # the extension's gradient bound
+        bound = np.where(inner, -np.inf, bound)
+        keep = (bound <= 0) & ~inside
+        if np.any(_value(w, c[keep], column, const, clear=True) <= 0):  # (elsewhere F(c) >= bound > 0)
+            return False, used
+        lo, hi, contribution = lo[keep], hi[keep], contribution[keep]
+        if not len(lo):
+            break
+        rows = np.arange(len(lo))
+        j = np.where(np.isfinite(bound[keep]), np.argmax(contribution, axis=1), np.argmax((hi - lo) / scale, axis=1))
+        cut = (lo[rows, j] + hi[rows, j]) / 2
+        lo2, hi2 = lo.copy(), hi.copy()
+        hi[rows, j] = cut
+        lo2[rows, j] = cut
+        lo, hi = np.vstack([lo, lo2]), np.vstack([hi, hi2])
+    return True, used
+
+
+def _value(w: _Window, params: np.ndarray, column: dict, const: float, clear: bool = False) -> np.ndarray:
+    """F at windows given by their parameters; with ``clear``, +inf where a link enters the zone (so that only
+    real windows can end the proof)."""
+    m, h, L = w.m, w.h, w.length
+    psi = {h: params[:, 2]}
+    for link in range(h + 1, m):
+        psi[link] = psi[link - 1] + params[:, column[link]]
+    for link in range(h - 1, -1, -1):
+        psi[link] = psi[link + 1] - params[:, column[link]]
+    e = {link: np.column_stack([np.cos(psi[link]), np.sin(psi[link])]) for link in range(m)}
+    vert = [None] * (m + 1)
+    vert[h] = params[:, :1] * w.ray - params[:, 1:2] * e[h]
+    for link in range(h, m):
+        vert[link + 1] = vert[link] + L * e[link]
+    for link in range(h - 1, -1, -1):
+        vert[link] = vert[link + 1] - L * e[link]
+    n = len(params)
+    f = geo(np.broadcast_to(w.start, (n, 2)), vert[0], w.radius) + \
+        geo(vert[m], np.broadcast_to(w.goal, (n, 2)), w.radius) + const
+    if clear:
+        for link in range(m):
+            p, d = vert[link], vert[link + 1] - vert[link]
+            t = np.clip(-(p * d).sum(1) / (d * d).sum(1), 0.0, 1.0)
+            f = np.where(np.linalg.norm(p + t[:, None] * d, axis=1) >= w.radius, f, np.inf)
+    return f
+
+
+def wrap_refutes(scenario: Scenario, start, n_steps: int, budget: int) -> tuple[bool, int]:
+    """Whether no path of at most ``n_steps`` steps from ``start`` reaches the neighbourhood, proven by a
+    window round one of the zones (module docstring), and the boxes examined (at most about ``budget``)."""
+    used = 0
+    for m in WINDOWS:
+        for zone in scenario.zones:
+            w = _window(scenario, start, zone, n_steps, m)
+            if w is None or used >= budget:
+                continue
+            proven, k = _search(w, budget - used)
+            used += k
+            if proven:
+                return True, used
+    return False, used

@@ -1,0 +1,112 @@
+"""The wrap bound (nogo.planners.wrap): its geometry against the exact planner and finite differences, its
+interval enclosures against sampling, and the proof against paths that exist."""
+
+import math
+
+import numpy as np
+import pytest
+
+from nogo.planners import plan
+from nogo.planners.exact import exact_lengths
+from nogo.planners.wrap import _IVec, _gradient, _icos, _window, geo, wrap_refutes
+from nogo.scenario import Scenario, Zone
+
+R = 240.0
+
+
+def _outside(rng, n, low=R + 1.0, high=560.0):
+    r, a = rng.uniform(low, high, n), rng.uniform(-math.pi, math.pi, n)
+    return np.column_stack([r * np.cos(a), r * np.sin(a)])
+
+
+def test_geo_is_the_exact_planners_length_round_one_zone():
+    rng = np.random.default_rng(3)
+    p, q = _outside(rng, 60), _outside(rng, 60)
+    ours = geo(p, q, R)
+    for i in range(len(p)):
+        s = Scenario(start=tuple(p[i]), goal=tuple(q[i]), zones=(Zone((0.0, 0.0), R),))
+        assert ours[i] == pytest.approx(exact_lengths(s, p[i:i + 1])[0], rel=1e-9, abs=1e-7)
+
+
+def test_interval_cosine_holds_every_value():
+    rng = np.random.default_rng(4)
+    lo = rng.uniform(-10, 10, 500)
+    hi = lo + rng.uniform(0, 4, 500)
+    clo, chi = _icos(lo, hi)
+    for a, b, c0, c1 in zip(lo, hi, clo, chi):
+        v = np.cos(np.linspace(a, b, 400))
+        assert c0 <= v.min() + 1e-12 and v.max() - 1e-12 <= c1
+
+
+def _boxes(rng, view, n):
+    """Boxes of many sizes: anywhere, astride the tangent lines from ``view``, astride the ray behind the zone
+    (where the shorter way round changes), and reaching into the zone."""
+    rv = np.linalg.norm(view)
+    tangent_angle = math.asin(R / rv)
+    centres = [_outside(rng, n, R - 20.0)]
+    to_o = math.atan2(-view[1], -view[0])
+    for sign in (1, -1):  # along a tangent line from view, beyond the tangent point and before it
+        a = to_o + sign * tangent_angle
+        t = rng.uniform(0.2, 1.8, n) * math.sqrt(rv * rv - R * R)
+        centres.append(view + t[:, None] * np.array([math.cos(a), math.sin(a)]))
+    behind = -view / rv
+    centres.append(rng.uniform(R, 550, n)[:, None] * behind + rng.normal(0, 5, (n, 2)))
+    c = np.vstack(centres)
+    half = np.exp(rng.uniform(math.log(0.05), math.log(40.0), len(c)))[:, None] * rng.uniform(0.3, 1, (len(c), 2))
+    return c - half, c + half
+
+
+def test_the_gradient_enclosure_holds_the_derivative_of_geo():
+    rng = np.random.default_rng(5)
+    for view in (np.array([420.0, 220.0]), np.array([-200.0, -400.0]), np.array([0.0, 250.0])):
+        lo, hi = _boxes(rng, view, 150)
+        enc = _gradient(view, R, _IVec(lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]))
+        for i in range(len(lo)):
+            pts = lo[i] + rng.uniform(0, 1, (12, 2)) * (hi[i] - lo[i])
+            pts = pts[np.linalg.norm(pts, axis=1) > R / 2 + 1]
+            pts = pts[np.linalg.norm(pts - view, axis=1) > 1e-3]
+            for p in pts:
+                h = 1e-6 * max(1.0, np.linalg.norm(p))
+                grad = [(geo(view[None], (p + h * e)[None], R)[0] - geo(view[None], (p - h * e)[None], R)[0]) / (2 * h)
+                        for e in np.eye(2)]
+                assert enc.xlo[i] - 1e-5 <= grad[0] <= enc.xhi[i] + 1e-5, (view, lo[i], hi[i], p)
+                assert enc.ylo[i] - 1e-5 <= grad[1] <= enc.yhi[i] + 1e-5, (view, lo[i], hi[i], p)
+
+
+def test_it_never_refutes_a_step_count_that_a_path_achieves():
+    # starts round the paper's zone whose fewest steps a judged path achieves: claiming that count impossible
+    # would contradict the path. The window argument applies to each (checked), so the search must end on a
+    # real window that it cannot refute, not run out of budget
+    s = Scenario()
+    applied = 0
+    for start in [(400.0, 400.0), (420.0, 220.0), (300.0, 320.0), (460.0, 480.0), (-80.0, 360.0), (200.0, 420.0),
+                  (480.0, 160.0), (100.0, 400.0)]:
+        p = plan(s.with_start(*start), "vehicle", wrap_work=0)
+        steps = p.details["steps"]
+        assert p.success
+        applied += _window(s, start, s.zones[0], steps, 3) is not None
+        proven, used = wrap_refutes(s, start, steps, 3_000_000)
+        assert not proven, start
+        assert used < 3_000_000, start
+    assert applied >= 6
+
+
+def test_it_proves_a_step_count_the_search_leaves_open():
+    # (300, 320): the exact free path to the neighbourhood is 899.932 long, 17.999 steps, so a path of 18 steps
+    # would have 0.07 of length to spare round a 49-degree arc of the zone, where chords of 50 lose more. The
+    # search over turn sequences leaves the bound at 18; the wrap bound proves it 19, which pursuit's path has
+    s = Scenario(start=(300.0, 320.0))
+    alone = plan(s, "vehicle", wrap_work=0)
+    assert alone.details["steps"] == 19 and alone.details["steps_lower_bound"] == 18
+    p = plan(s, "vehicle")
+    assert p.details["steps"] == p.details["steps_lower_bound"] == 19 and p.details["optimal"]
+    assert wrap_refutes(s, s.start, 18, 3_000_000)[0]
+
+
+def test_it_does_not_apply_where_either_way_round_is_short_enough():
+    # straight behind the zone: both ways round are as long, so a path may take either
+    s = Scenario(start=(0.0, 400.0), goal=(0.0, -400.0))
+    assert _window(s, s.start, s.zones[0], 20, 3) is None
+    # a clear straight line: nothing wraps
+    assert _window(Scenario(start=(-500.0, -300.0)), (-500.0, -300.0), Scenario().zones[0], 5, 3) is None
+    assert wrap_refutes(s, s.start, 20, 1000) == (False, 0)
