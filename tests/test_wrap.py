@@ -73,6 +73,7 @@ def test_the_gradient_enclosure_holds_the_derivative_of_geo():
                 assert enc.ylo[i] - 1e-5 <= grad[1] <= enc.yhi[i] + 1e-5, (view, lo[i], hi[i], p)
 
 
+@pytest.mark.slow  # about 5 s
 def test_it_never_refutes_a_step_count_that_a_path_achieves():
     # starts round the paper's zone whose fewest steps a judged path achieves: claiming that count impossible
     # would contradict the path. The window argument applies to each (checked), so the search must end on a

@@ -28,7 +28,9 @@ neighbourhood reachable at all, and in how few steps, each answer with a certifi
   slack) / L) exceeds the target (d is 1-Lipschitz along clear segments, so the exact d is used only where
   the box's disc is clear of the zones, the straight distance elsewhere), proves that no shorter path exists
   or finds one, within its budget; the bound reported is what was proven. A box one of whose trajectories may
-  have reached the neighbourhood is never refuted.
+  have reached the neighbourhood is never refuted. Where the search leaves the count above its bound, the
+  wrap bound (:mod:`nogo.planners.wrap`: the few steps that must go round a zone cannot hug it) may prove
+  that no path of one step fewer exists.
 
 The relaxations are sound because the exact planner ignores bounds and headings (it can only be shorter)
 and ``slack`` covers the judge's tolerance of 1e-6 per zone.
@@ -84,7 +86,7 @@ class VehicleConfig:
     wrap_work: int = 10_000_000
     """Most boxes the wrap bound (:mod:`nogo.planners.wrap`) may examine for a start whose step count the
     search left one or more above its bound (about 5 microseconds each; the paper grid's hardest proof took
-    7.6 million); 0: not tried."""
+    7.6 million, 27 s); 0: not tried."""
     tries: int = 8
     """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for each
     step fewer than the path found, before the search over boxes; 0: none."""

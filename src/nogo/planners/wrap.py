@@ -37,9 +37,10 @@ D), step length L, turn limit a:
    which is what lets the search resolve a margin of a few hundredths of a length unit in five dimensions.
    A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it.
 
-So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 6
-of the 7 starts one step above their length bound that the search left open (the seventh needs its start
-heading too, which the window does not see).
+So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 4
+of the 7 starts one step above their length bound that the search left open (0.2 to 7.6 million boxes, 1 to 27
+s); two more would need a window of 5 steps, whose seven dimensions are beyond the budget, and the last its
+start heading too, which the window does not see.
 """
 
 from __future__ import annotations
@@ -54,9 +55,12 @@ from nogo.scenario import Scenario, Zone
 
 TWO_PI = 2 * math.pi
 WINDOWS = (3,)
-"""Window sizes tried, fewest links first (three suffice where the wrap is short)."""
+"""Window sizes tried. Three steps capture the loss where the wrap is short; five capture more (two of the
+paper grid's starts need them) but took more than 60 million boxes, beyond any budget worth spending."""
 EXTENT = 200.0
 """How far beyond the zone's edge the crossing radius ranges (checked: farther, the path is too long)."""
+CHUNK = 100_000
+"""Boxes bounded at once (numpy arrays of a few hundred bytes each, several dozen of them)."""
 SAMPLES = np.linspace(0.0, 1.0, 5)
 """Points along each link tested for certainly lying inside the zone."""
 
@@ -123,10 +127,10 @@ def _unit(lo, hi) -> _IVec:
     return _IVec(c[0], c[1], s[0], s[1])
 
 
-def _normal(lo, hi) -> _IVec:
-    """d/dpsi of the unit vector: (-sin, cos) at angles in [lo, hi]."""
+def _unit_and_normal(lo, hi) -> tuple[_IVec, _IVec]:
+    """The unit vectors at angles in [lo, hi] and their derivatives d/dpsi, (-sin, cos)."""
     c, s = _icos(lo, hi), _isin(lo, hi)
-    return _IVec(-s[1], -s[0], c[0], c[1])
+    return _IVec(c[0], c[1], s[0], s[1]), _IVec(-s[1], -s[0], c[0], c[1])
 
 
 def _radii(b: _IVec):
@@ -287,8 +291,12 @@ def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
     hi = np.array([[R + EXTENT, L, w.beta + math.pi] + [w.max_turn] * (m - 1)])
     scale = np.array([EXTENT, L, math.pi] + [2 * w.max_turn] * (m - 1))
     const = (m - w.n) * L - w.goal_radius
-    used = 0
-    while len(lo):
+    used, stack = 0, [(lo, hi)]
+    while stack:  # depth first, CHUNK boxes at a time: the open boxes stay few whatever the budget
+        lo, hi = stack.pop()
+        if len(lo) > CHUNK:
+            stack.append((lo[CHUNK:], hi[CHUNK:]))
+            lo, hi = lo[:CHUNK], hi[:CHUNK]
         used += len(lo)
         if used > budget:
             return None, used
@@ -302,8 +310,9 @@ def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
         for link in before:
             j = column[link]
             psi[link] = (psi[link + 1][0] - hi[:, j], psi[link + 1][1] - lo[:, j])
-        e = {link: _unit(*psi[link]) for link in range(m)}
-        de = {link: _normal(*psi[link]) for link in range(m)}
+        e, de = {}, {}
+        for link in range(m):
+            e[link], de[link] = _unit_and_normal(*psi[link])
         # the vertices' enclosures
         ones, zeros = np.ones(n_box), np.zeros(n_box)
         along = _IVec(ray[0] * ones, ray[0] * ones, ray[1] * ones, ray[1] * ones)
@@ -357,14 +366,14 @@ def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
             return False, used
         lo, hi, contribution = lo[keep], hi[keep], contribution[keep]
         if not len(lo):
-            break
+            continue
         rows = np.arange(len(lo))
         j = np.where(np.isfinite(bound[keep]), np.argmax(contribution, axis=1), np.argmax((hi - lo) / scale, axis=1))
         cut = (lo[rows, j] + hi[rows, j]) / 2
         lo2, hi2 = lo.copy(), hi.copy()
         hi[rows, j] = cut
         lo2[rows, j] = cut
-        lo, hi = np.vstack([lo, lo2]), np.vstack([hi, hi2])
+        stack.append((np.vstack([lo, lo2]), np.vstack([hi, hi2])))
     return True, used
 
 
