@@ -219,7 +219,8 @@ def test_a_search_too_small_says_unknown_never_infeasible():
 
 def test_bad_options_are_refused():
     from nogo.errors import NogoError
-    for kwargs in ({"splits": ()}, {"splits": (0,)}, {"max_depth": 0}, {"max_nodes": -1}, {"steps": 0}):
+    for kwargs in ({"splits": ()}, {"splits": (0,)}, {"max_depth": 0}, {"max_nodes": -1}, {"steps": 0},
+                   {"wrap_work": -1}, {"wrap_work": 2.5}):
         with pytest.raises(NogoError):
             VehicleConfig(**kwargs)
 
