@@ -31,7 +31,8 @@ D), step length L, turn limit a:
    point of the link certainly inside D). The lower bound is the mean value form F(x) >= F(c) + sum_j
    min(dF/dx_j) (x_j - c_j) about the box's centre c, the partial derivatives enclosed over the box in
    interval arithmetic from the directions in which geodesics from s and to g meet v_0 and v_m (|grad geo| =
-   1; geo is C^1 off D, and F extends through D with the wrap formula, its gradient there R / r); along a
+   1; geo is C^1 off D but where both ways round are as short, and there both directions are enclosed; F
+   extends through D with the wrap formula, its gradient there R / r); along a
    parameter in which F is monotone over the box the expansion point moves to the box's low face. Near the
    optimum the enclosures shrink with the box, so the bound's error is of the second order in its width,
    which is what lets the search resolve a margin of a few hundredths of a length unit in five dimensions.
@@ -56,7 +57,7 @@ from nogo.scenario import Scenario, Zone
 TWO_PI = 2 * math.pi
 WINDOWS = (3,)
 """Window sizes tried. Three steps capture the loss where the wrap is short; five capture more (two of the
-paper grid's starts need them) but took more than 60 million boxes, beyond any budget worth spending."""
+paper grid's starts need them), but in seven dimensions one did not end within 9 minutes (60 million boxes)."""
 EXTENT = 200.0
 """How far beyond the zone's edge the crossing radius ranges (checked: farther, the path is too long)."""
 CHUNK = 100_000
