@@ -39,6 +39,7 @@ and ``slack`` covers the judge's tolerance of 1e-6 per zone.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -120,32 +121,35 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
         lower = steps_lower_bound(scenario, starts)
         plans = []
         for i, (start, heading, path) in enumerate(zip(starts, headings, paths)):
-            s = with_start_unchecked(scenario, start, heading)
-            low = lower[i]
-            closed = path.success and (path.details["steps"] <= low or self.config.classes_only)
-            if math.isfinite(low) and not closed:
-                low = max(low, heading_steps_bound(scenario, start, heading))  # needed: count the turn too
-            if not path.success and low > n_steps:  # the bound alone: more steps than allowed, or none
-                proof = "unreachable" if math.isinf(low) else "steps"
-                plans.append(_no_path(self.method, path, "infeasible", _whole(low), proof))
-                continue
-            if path.success:
-                path, lower_i = self._fewest(s, path, int(low))
-                plans.append(_certificate(self.method, path, "feasible", lower_i))
-                continue
-            verdict, found = prove_infeasible(s, self.config, n_steps)
-            proof = "reachable_set" if verdict == "infeasible" else None
-            if verdict == "unknown":  # no proof for any number of steps: perhaps one within the steps allowed
-                found, proven, _ = search_shorter(s, self.config, n_steps, int(low))
-                low = max(low, proven)  # what the search proved stands, whatever the class
-                if proven > n_steps:
-                    verdict, proof = "infeasible", "steps"
-            if found is not None:
-                found, lower_i = self._fewest(s, found, int(low))
-                plans.append(_certificate(self.method, found, "feasible", lower_i))
-            else:
-                plans.append(_no_path(self.method, path, verdict, _whole(low), proof))
+            t0 = time.perf_counter()
+            answer = self._one(with_start_unchecked(scenario, start, heading), path, lower[i], n_steps)
+            # the time of this start's pursuit and of its proofs (the path's own is pursuit's alone)
+            plans.append(replace(answer, compute_seconds=path.compute_seconds + time.perf_counter() - t0))
         return plans
+
+    def _one(self, s: Scenario, path: Plan, low: float, n_steps: int) -> Plan:
+        """The answer for one start (``s.start`` headed ``s.start_heading``) from pursuit's ``path`` and the
+        length bound ``low``."""
+        closed = path.success and (path.details["steps"] <= low or self.config.classes_only)
+        if math.isfinite(low) and not closed:
+            low = max(low, heading_steps_bound(s, s.start, s.start_heading))  # needed: count the turn too
+        if not path.success and low > n_steps:  # the bound alone: more steps than allowed, or none
+            proof = "unreachable" if math.isinf(low) else "steps"
+            return _no_path(self.method, path, "infeasible", _whole(low), proof)
+        if path.success:
+            path, lower = self._fewest(s, path, int(low))
+            return _certificate(self.method, path, "feasible", lower)
+        verdict, found = prove_infeasible(s, self.config, n_steps)
+        proof = "reachable_set" if verdict == "infeasible" else None
+        if verdict == "unknown":  # no proof for any number of steps: perhaps one within the steps allowed
+            found, proven, _ = search_shorter(s, self.config, n_steps, int(low))
+            low = max(low, proven)  # what the search proved stands, whatever the class
+            if proven > n_steps:
+                verdict, proof = "infeasible", "steps"
+        if found is not None:
+            found, lower = self._fewest(s, found, int(low))
+            return _certificate(self.method, found, "feasible", lower)
+        return _no_path(self.method, path, verdict, _whole(low), proof)
 
     def _fewest(self, scenario: Scenario, path: Plan, lower: int) -> tuple[Plan, int]:
         """Lower the step count of ``path`` or prove it optimal, within the budget: first by optimising the
