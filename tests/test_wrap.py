@@ -20,12 +20,16 @@ def _outside(rng, n, low=R + 1.0, high=560.0):
 
 
 def test_geo_is_the_exact_planners_length_round_one_zone():
+    # the closed form both use (round_length), and the exact planner's route built from its tangent points and
+    # drawn as a judged polyline round the zone (circumscribed, so a little longer: 1e-4 rad between samples)
     rng = np.random.default_rng(3)
     p, q = _outside(rng, 60), _outside(rng, 60)
     ours = geo(p, q, R)
     for i in range(len(p)):
         s = Scenario(start=tuple(p[i]), goal=tuple(q[i]), zones=(Zone((0.0, 0.0), R),))
         assert ours[i] == pytest.approx(exact_lengths(s, p[i:i + 1])[0], rel=1e-9, abs=1e-7)
+        drawn = plan(s, "exact", arc_step=1e-3)
+        assert drawn.success and ours[i] <= drawn.length + 1e-7 and drawn.length == pytest.approx(ours[i], rel=1e-6)
 
 
 def test_interval_cosine_holds_every_value():
@@ -61,16 +65,17 @@ def test_the_gradient_enclosure_holds_the_derivative_of_geo():
     for view in (np.array([420.0, 220.0]), np.array([-200.0, -400.0]), np.array([0.0, 250.0])):
         lo, hi = _boxes(rng, view, 150)
         enc = _gradient(view, R, _IVec(lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]))
-        for i in range(len(lo)):
-            pts = lo[i] + rng.uniform(0, 1, (12, 2)) * (hi[i] - lo[i])
-            pts = pts[np.linalg.norm(pts, axis=1) > R / 2 + 1]
-            pts = pts[np.linalg.norm(pts - view, axis=1) > 1e-3]
-            for p in pts:
-                h = 1e-6 * max(1.0, np.linalg.norm(p))
-                grad = [(geo(view[None], (p + h * e)[None], R)[0] - geo(view[None], (p - h * e)[None], R)[0]) / (2 * h)
-                        for e in np.eye(2)]
-                assert enc.xlo[i] - 1e-5 <= grad[0] <= enc.xhi[i] + 1e-5, (view, lo[i], hi[i], p)
-                assert enc.ylo[i] - 1e-5 <= grad[1] <= enc.yhi[i] + 1e-5, (view, lo[i], hi[i], p)
+        box = np.repeat(np.arange(len(lo)), 12)  # 12 random points in each box, all at once
+        pts = lo[box] + rng.uniform(0, 1, (len(box), 2)) * (hi[box] - lo[box])
+        keep = (np.linalg.norm(pts, axis=1) > R / 2 + 1) & (np.linalg.norm(pts - view, axis=1) > 1e-3)
+        box, pts = box[keep], pts[keep]
+        h = 1e-6 * np.maximum(1.0, np.linalg.norm(pts, axis=1))[:, None]
+        views = np.broadcast_to(view, pts.shape)
+        grad = [(geo(views, pts + h * e, R) - geo(views, pts - h * e, R)) / (2 * h[:, 0]) for e in np.eye(2)]
+        bad_x = (grad[0] < enc.xlo[box] - 1e-5) | (grad[0] > enc.xhi[box] + 1e-5)
+        bad_y = (grad[1] < enc.ylo[box] - 1e-5) | (grad[1] > enc.yhi[box] + 1e-5)
+        assert not (bad_x | bad_y).any(), (view, lo[box][bad_x | bad_y][:3], pts[bad_x | bad_y][:3])
+        assert len(pts) > 5000
 
 
 @pytest.mark.slow  # about 5 s

@@ -218,9 +218,17 @@ def _single_zone_lengths(starts: np.ndarray, goal: np.ndarray, center: np.ndarra
     d_s, d_g = np.linalg.norm(u, axis=1), float(np.linalg.norm(v))
     theta = np.arctan2(np.abs(u[:, 0] * v[1] - u[:, 1] * v[0]), u @ v)
     with np.errstate(invalid="ignore", divide="ignore"):
-        around = (np.sqrt(d_s**2 - r * r) + math.sqrt(d_g**2 - r * r)
-                  + r * (theta - np.arccos(np.minimum(r / d_s, 1.0)) - math.acos(min(r / d_g, 1.0))))
+        around = round_length(d_s, d_g, theta, r)
     return np.where(blocked, around, np.linalg.norm(starts - goal, axis=1))
+
+
+def round_length(d_p, d_q, angle, r: float):
+    """The length from two points at distances d_p, d_q from a circle's centre, ``angle`` apart as seen from
+    it, along the tangents to the circle and the arc between the tangent points: the shortest path round it
+    where the straight line is blocked (an arc of ``angle`` less both tangents' angles; <= 0 where the line is
+    clear). A distance below r counts as r (no tangent), which extends it continuously inside the circle."""
+    return (np.sqrt(np.maximum(d_p * d_p - r * r, 0.0)) + np.sqrt(np.maximum(d_q * d_q - r * r, 0.0))
+            + r * (angle - np.arccos(np.minimum(r / d_p, 1.0)) - np.arccos(np.minimum(r / d_q, 1.0))))
 
 
 def _single_zone_route(scenario: Scenario) -> Route:

@@ -51,10 +51,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nogo.geometry import ZONE_TOLERANCE
+from nogo.geometry import ZONE_TOLERANCE, segment_point_distance
+from nogo.planners.exact import round_length
 from nogo.scenario import Scenario, Zone
 
 TWO_PI = 2 * math.pi
+ORIGIN = np.zeros((1, 2))
 WINDOWS = (3,)
 """Window sizes tried. Three steps capture the loss where the wrap is short; five capture more (two of the
 paper grid's starts need them), but in seven dimensions one did not end within 9 minutes (60 million boxes)."""
@@ -154,18 +156,19 @@ def _angles(view, b: _IVec):
 
 # ---- the shortest length round one disc at the origin -----------------------------------------------------
 
+def _clear(p: np.ndarray, q: np.ndarray, radius: float) -> np.ndarray:
+    """Whether each segment p -> q (N, 2) stays at least ``radius`` from the origin."""
+    return segment_point_distance(p, q, ORIGIN)[:, 0] >= radius
+
+
 def geo(p: np.ndarray, q: np.ndarray, radius: float) -> np.ndarray:
     """Shortest length from p to q (N, 2) round the disc of ``radius`` at the origin: the segment where it is
-    clear, else the tangents and the arc between them (the shorter way). Inside the disc the same formula
-    with the radius reached (its extension, continuous, with gradient radius / r times the unit)."""
-    d = q - p
-    t = np.clip(-(p * d).sum(1) / np.maximum((d * d).sum(1), 1e-300), 0.0, 1.0)
-    clear = np.linalg.norm(p + t[:, None] * d, axis=1) >= radius
+    clear, else the tangents and the arc between them (the shorter way, :func:`round_length`). Inside the
+    disc the same formula with the radius reached (its extension, continuous, with gradient radius / r times
+    the unit)."""
     rp, rq = np.linalg.norm(p, axis=1), np.linalg.norm(q, axis=1)
     ang = np.arccos(np.clip((p * q).sum(1) / np.maximum(rp * rq, 1e-300), -1.0, 1.0))
-    wrap = (np.sqrt(np.maximum(rp * rp - radius**2, 0.0)) + np.sqrt(np.maximum(rq * rq - radius**2, 0.0))
-            + radius * (ang - np.arccos(np.minimum(1.0, radius / rp)) - np.arccos(np.minimum(1.0, radius / rq))))
-    return np.where(clear, np.linalg.norm(d, axis=1), wrap)
+    return np.where(_clear(p, q, radius), np.linalg.norm(q - p, axis=1), round_length(rp, rq, ang, radius))
 
 
 def _gradient(view, radius: float, b: _IVec) -> _IVec:
@@ -240,8 +243,7 @@ def _round_trip(s: np.ndarray, g: np.ndarray, radius: float, sign: int) -> tuple
     ps, pg = math.atan2(s[1], s[0]), math.atan2(g[1], g[0])
     sweep = (sign * (pg - ps)) % TWO_PI
     arc = sweep - math.acos(radius / rs) - math.acos(radius / rg)
-    length = math.sqrt(rs * rs - radius**2) + math.sqrt(rg * rg - radius**2) + radius * arc
-    return length, arc, sign * ps + math.acos(radius / rs)
+    return float(round_length(rs, rg, sweep, radius)), arc, sign * ps + math.acos(radius / rs)
 
 
 def _window(scenario: Scenario, start, zone: Zone, n: int, m: int) -> _Window | None:
@@ -399,9 +401,7 @@ def _value(w: _Window, params: np.ndarray, column: dict, const: float, clear: bo
         geo(vert[m], np.broadcast_to(w.goal, (n, 2)), w.radius) + const
     if clear:
         for link in range(m):
-            p, d = vert[link], vert[link + 1] - vert[link]
-            t = np.clip(-(p * d).sum(1) / (d * d).sum(1), 0.0, 1.0)
-            f = np.where(np.linalg.norm(p + t[:, None] * d, axis=1) >= w.radius, f, np.inf)
+            f = np.where(_clear(vert[link], vert[link + 1], w.radius), f, np.inf)
     return f
 
 
