@@ -8,7 +8,7 @@ import pytest
 
 from nogo.planners import plan
 from nogo.planners.exact import exact_lengths
-from nogo.planners.wrap import _IVec, _gradient, _icos, _window, geo, wrap_refutes
+from nogo.planners.wrap import _IVec, _bounds, _gradient, _icos, _value, _window, geo, wrap_refutes
 from nogo.scenario import Scenario, Zone
 
 R = 240.0
@@ -76,6 +76,29 @@ def test_the_gradient_enclosure_holds_the_derivative_of_geo():
         bad_y = (grad[1] < enc.ylo[box] - 1e-5) | (grad[1] > enc.yhi[box] + 1e-5)
         assert not (bad_x | bad_y).any(), (view, lo[box][bad_x | bad_y][:3], pts[bad_x | bad_y][:3])
         assert len(pts) > 5000
+
+
+def test_the_bound_over_a_box_holds_at_every_window_in_it():
+    # the lower bound of F over a box (mean value form about Baumann's point) against F itself at random
+    # windows in the box, for boxes of every size from the whole parameter range down to a thousandth of it
+    rng = np.random.default_rng(11)
+    for start, n in [((420.0, 220.0), 17), ((300.0, 320.0), 18), ((-80.0, 360.0), 15)]:
+        s = Scenario(start=start)
+        w = _window(s, start, s.zones[0], n, 3)
+        root_lo = np.array([w.radius, 0.0, w.beta, -w.max_turn, -w.max_turn])
+        span = np.array([200.0, w.length, math.pi, 2 * w.max_turn, 2 * w.max_turn])
+        frac = np.exp(rng.uniform(math.log(1e-3), 0.0, (3000, 1))) * rng.uniform(0.2, 1.0, (3000, 5))
+        lo = root_lo + rng.uniform(0, 1, (3000, 5)) * (1 - frac) * span
+        hi = lo + frac * span
+        bound, _, _ = _bounds(w, lo, hi)
+        box = np.repeat(np.flatnonzero(np.isfinite(bound)), 8 + 32)
+        assert len(box) > 40 * 1500
+        corners = np.array(np.meshgrid(*[[0.0, 1.0]] * 5)).reshape(5, -1).T  # F is least at a corner of most
+        where = np.vstack([rng.uniform(0, 1, (8, 5)), corners])                # small boxes
+        x = lo[box] + np.tile(where, (len(box) // 40, 1)) * (hi[box] - lo[box])
+        f = _value(w, x)
+        assert (f >= bound[box] - 1e-9).all(), (start, (bound[box] - f).max())
+        assert (bound[np.isfinite(bound)] > -np.inf).all() and (bound[np.isfinite(bound)] > 0).any()
 
 
 @pytest.mark.slow  # about 5 s

@@ -28,19 +28,21 @@ D), step length L, turn limit a:
    and bound over boxes of its parameters (rho in [R, R + EXTENT], u in [0, L], psi, the m - 1 turns in
    [-a, a]; beyond R + EXTENT the path through the crossing is longer than n L, checked): a box is refuted
    when a lower bound of F over it is positive, or when some link of it enters D for every window in it (a
-   point of the link certainly inside D). The lower bound is the mean value form F(x) >= F(c) + sum_j
-   min(dF/dx_j) (x_j - c_j) about the box's centre c, the partial derivatives enclosed over the box in
+   point of the link certainly inside D). The lower bound is the mean value form F(x) >= F(p) + sum_j
+   min(dF/dx_j (x_j - p_j)) about a point p of the box, the partial derivatives enclosed over the box in
    interval arithmetic from the directions in which geodesics from s and to g meet v_0 and v_m (|grad geo| =
    1; geo is C^1 off D but where both ways round are as short, and there both directions are enclosed; F
-   extends through D with the wrap formula, its gradient there R / r); along a
-   parameter in which F is monotone over the box the expansion point moves to the box's low face. Near the
+   extends through D with the wrap formula, its gradient there R / r). With dF/dx_j in [a_j, b_j], a_j <= 0
+   <= b_j, the point is Baumann's, p_j = lo_j + (-a_j) (hi_j - lo_j) / (b_j - a_j), which maximises the
+   linear part's minimum b_j (lo_j - p_j) (the low face where F rises over the box, the high one where it
+   falls; against the centre it halves the boxes of the slowest proof). Near the
    optimum the enclosures shrink with the box, so the bound's error is of the second order in its width,
    which is what lets the search resolve a margin of a few hundredths of a length unit in five dimensions.
    A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it.
 
 So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 4
-of the 7 starts one step above their length bound that the search left open (0.2 to 7.6 million boxes, 1 to 27
-s); two more would need a window of 5 steps, whose seven dimensions are beyond the budget, and the last its
+of the 7 starts one step above their length bound that the search left open (0.14 to 3.9 million boxes, 1 to
+20 s); two more would need a window of 5 steps, whose seven dimensions are beyond the budget, and the last its
 start heading too, which the window does not see.
 """
 
@@ -235,6 +237,18 @@ class _Window:
     def ray(self) -> np.ndarray:
         return np.array([math.cos(self.beta), math.sin(self.beta)])
 
+    @property
+    def column(self) -> dict[int, int]:
+        """The parameter (column) of each link's turn: 3, 4, ... for the links after the crossing one, then
+        those before it."""
+        after, before = _links(self.m)
+        return {link: 3 + k for k, link in enumerate(after + before)}
+
+    @property
+    def const(self) -> float:
+        """F's constant part, (m - n) L - r_G."""
+        return (self.m - self.n) * self.length - self.goal_radius
+
 
 def _round_trip(s: np.ndarray, g: np.ndarray, radius: float, sign: int) -> tuple[float, float, float]:
     """The length from s to g round the disc the way ``sign`` (+1 anticlockwise) with the tangent lines and
@@ -286,14 +300,10 @@ def _window(scenario: Scenario, start, zone: Zone, n: int, m: int) -> _Window | 
 def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
     """Branch and bound over the window's parameters: (True, boxes) proven, (False, boxes) where a window clear
     of the zone has F <= 0 (the bound cannot show it), (None, boxes) out of budget."""
-    m, h, L, R = w.m, w.h, w.length, w.radius
-    ray = w.ray
-    after, before = list(range(h + 1, m)), list(range(h - 1, -1, -1))
-    column = {link: 3 + k for k, link in enumerate(after + before)}
+    m, L, R = w.m, w.length, w.radius
     lo = np.array([[R, 0.0, w.beta] + [-w.max_turn] * (m - 1)])
     hi = np.array([[R + EXTENT, L, w.beta + math.pi] + [w.max_turn] * (m - 1)])
     scale = np.array([EXTENT, L, math.pi] + [2 * w.max_turn] * (m - 1))
-    const = (m - w.n) * L - w.goal_radius
     used, stack = 0, [(lo, hi)]
     while stack:  # depth first, CHUNK boxes at a time: the open boxes stay few whatever the budget
         lo, hi = stack.pop()
@@ -303,69 +313,9 @@ def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
         used += len(lo)
         if used > budget:
             return None, used
-        c = (lo + hi) / 2
-        n_box = len(lo)
-        # headings: intervals and the centre's
-        psi = {h: (lo[:, 2], hi[:, 2])}
-        for link in after:
-            j = column[link]
-            psi[link] = (psi[link - 1][0] + lo[:, j], psi[link - 1][1] + hi[:, j])
-        for link in before:
-            j = column[link]
-            psi[link] = (psi[link + 1][0] - hi[:, j], psi[link + 1][1] - lo[:, j])
-        e, de = {}, {}
-        for link in range(m):
-            e[link], de[link] = _unit_and_normal(*psi[link])
-        # the vertices' enclosures
-        ones, zeros = np.ones(n_box), np.zeros(n_box)
-        along = _IVec(ray[0] * ones, ray[0] * ones, ray[1] * ones, ray[1] * ones)
-        cross = along.times(lo[:, 0], hi[:, 0])
-        vert = [None] * (m + 1)
-        vert[h] = cross - e[h].times(lo[:, 1], hi[:, 1])
-        for link in range(h, m):
-            vert[link + 1] = vert[link] + e[link].scaled(L) if link > h else cross + e[h].times(L - hi[:, 1], L - lo[:, 1])
-        for link in range(h - 1, -1, -1):
-            vert[link] = vert[link + 1] - e[link].scaled(L)
-        # a link certainly inside the zone somewhere: every window in the box enters it
-        inside = np.zeros(n_box, dtype=bool)
-        for link in range(m):
-            for t in SAMPLES:
-                point = (cross + e[h].times(t * L - hi[:, 1], t * L - lo[:, 1]) if link == h
-                         else vert[link] + e[link].scaled(t * L))
-                inside |= np.hypot(np.maximum(-point.xlo, point.xhi), np.maximum(-point.ylo, point.yhi)) < R
-        # F's partial derivatives, enclosed: grad geo at v_0 (from the start) and at v_m (to the goal)
-        g0 = _gradient(w.start, R, vert[0])
-        gm = _gradient(w.goal, R, vert[m])
-        zero = _IVec(zeros, zeros, zeros, zeros)
-
-        def total(vecs):
-            out = zero
-            for v in vecs:
-                out = out + v
-            return out
-
-        columns = [(along, along), (zero - e[h], zero - e[h]),
-                   (zero - de[h].times(lo[:, 1], hi[:, 1]) - total(de[q] for q in range(h)).scaled(L),
-                    de[h].times(L - hi[:, 1], L - lo[:, 1]) + total(de[q] for q in range(h + 1, m)).scaled(L))]
-        for link in after:
-            columns.append((zero, total(de[q] for q in range(link, m)).scaled(L)))
-        for link in before:
-            columns.append((total(de[q] for q in range(link + 1)).scaled(L), zero))
-        half = (hi - lo) / 2
-        contribution = np.empty_like(lo)
-        point = c.copy()
-        for j, (j0, jm) in enumerate(columns):
-            a, b = g0.dot(j0), gm.dot(jm)
-            d_lo, d_hi = a[0] + b[0], a[1] + b[1]
-            rising, falling = d_lo >= 0, d_hi <= 0  # monotone: expand about the low face instead
-            contribution[:, j] = np.maximum(np.abs(d_lo), np.abs(d_hi)) * half[:, j]
-            point[:, j] = np.where(rising, lo[:, j], np.where(falling, hi[:, j], c[:, j]))
-        monotone = point != c
-        bound = _value(w, point, column, const) - np.where(monotone, 0.0, contribution).sum(1)
-        inner = (_radii(vert[0])[0] < R / 2) | (_radii(vert[m])[0] < R / 2)  # the extension's gradient bound
-        bound = np.where(inner, -np.inf, bound)
+        bound, inside, contribution = _bounds(w, lo, hi)
         keep = (bound <= 0) & ~inside
-        if np.any(_value(w, c[keep], column, const, clear=True) <= 0):  # (elsewhere F(c) >= bound > 0)
+        if np.any(_value(w, ((lo + hi) / 2)[keep], clear=True) <= 0):  # (elsewhere F(c) >= bound > 0)
             return False, used
         lo, hi, contribution = lo[keep], hi[keep], contribution[keep]
         if not len(lo):
@@ -380,10 +330,94 @@ def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
     return True, used
 
 
-def _value(w: _Window, params: np.ndarray, column: dict, const: float, clear: bool = False) -> np.ndarray:
+def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For boxes [lo, hi] of the window's parameters: a lower bound of F over each (-inf where none is
+    computed), whether every window in it enters the zone, and each parameter's share of the bound's slack
+    (where to split)."""
+    m, h, L, R = w.m, w.h, w.length, w.radius
+    ray = w.ray
+    after, before = _links(m)
+    column = w.column
+    c = (lo + hi) / 2
+    n_box = len(lo)
+    # the headings' intervals
+    psi = {h: (lo[:, 2], hi[:, 2])}
+    for link in after:
+        j = column[link]
+        psi[link] = (psi[link - 1][0] + lo[:, j], psi[link - 1][1] + hi[:, j])
+    for link in before:
+        j = column[link]
+        psi[link] = (psi[link + 1][0] - hi[:, j], psi[link + 1][1] - lo[:, j])
+    e, de = {}, {}
+    for link in range(m):
+        e[link], de[link] = _unit_and_normal(*psi[link])
+    # the vertices' enclosures
+    ones, zeros = np.ones(n_box), np.zeros(n_box)
+    along = _IVec(ray[0] * ones, ray[0] * ones, ray[1] * ones, ray[1] * ones)
+    cross = along.times(lo[:, 0], hi[:, 0])
+    vert = [None] * (m + 1)
+    vert[h] = cross - e[h].times(lo[:, 1], hi[:, 1])
+    for link in range(h, m):
+        vert[link + 1] = vert[link] + e[link].scaled(L) if link > h else cross + e[h].times(L - hi[:, 1], L - lo[:, 1])
+    for link in range(h - 1, -1, -1):
+        vert[link] = vert[link + 1] - e[link].scaled(L)
+    # a link certainly inside the zone somewhere: every window in the box enters it
+    inside = np.zeros(n_box, dtype=bool)
+    for link in range(m):
+        for t in SAMPLES:
+            point = (cross + e[h].times(t * L - hi[:, 1], t * L - lo[:, 1]) if link == h
+                     else vert[link] + e[link].scaled(t * L))
+            inside |= np.hypot(np.maximum(-point.xlo, point.xhi), np.maximum(-point.ylo, point.yhi)) < R
+    # F's partial derivatives, enclosed: grad geo at v_0 (from the start) and at v_m (to the goal)
+    g0 = _gradient(w.start, R, vert[0])
+    gm = _gradient(w.goal, R, vert[m])
+    zero = _IVec(zeros, zeros, zeros, zeros)
+
+    def total(vecs):
+        out = zero
+        for v in vecs:
+            out = out + v
+        return out
+
+    columns = [(along, along), (zero - e[h], zero - e[h]),
+               (zero - de[h].times(lo[:, 1], hi[:, 1]) - total(de[q] for q in range(h)).scaled(L),
+                de[h].times(L - hi[:, 1], L - lo[:, 1]) + total(de[q] for q in range(h + 1, m)).scaled(L))]
+    for link in after:
+        columns.append((zero, total(de[q] for q in range(link, m)).scaled(L)))
+    for link in before:
+        columns.append((total(de[q] for q in range(link + 1)).scaled(L), zero))
+    width = hi - lo
+    contribution = np.empty_like(lo)
+    loss = np.empty_like(lo)
+    point = c.copy()
+    for j, (j0, jm) in enumerate(columns):
+        a, b = g0.dot(j0), gm.dot(jm)
+        d_lo, d_hi = np.minimum(a[0] + b[0], 0.0), np.maximum(a[1] + b[1], 0.0)
+        contribution[:, j] = np.maximum(-d_lo, d_hi) * width[:, j] / 2
+        # the expansion point that maximises the bound's linear part (Baumann): min over the box of
+        # D (x - p) for D in [d_lo, d_hi] is d_hi (lo - p) = d_lo (hi - p) there; the low face where F rises
+        span = d_hi - d_lo
+        ok = span > 0
+        t = np.where(ok, -d_lo / np.where(ok, span, 1.0), 0.5)
+        point[:, j] = lo[:, j] + t * width[:, j]
+        loss[:, j] = np.where(ok, d_hi * t * width[:, j], 0.0)
+    bound = _value(w, point) - loss.sum(1)
+    inner = (_radii(vert[0])[0] < R / 2) | (_radii(vert[m])[0] < R / 2)  # the extension's gradient bound
+    bound = np.where(inner, -np.inf, bound)
+    return bound, inside, contribution
+
+
+def _links(m: int) -> tuple[list[int], list[int]]:
+    """The window's links after the crossing one and before it (in the order their turns are parameters
+    3, 4, ...)."""
+    h = m // 2
+    return list(range(h + 1, m)), list(range(h - 1, -1, -1))
+
+
+def _value(w: _Window, params: np.ndarray, clear: bool = False) -> np.ndarray:
     """F at windows given by their parameters; with ``clear``, +inf where a link enters the zone (so that only
     real windows can end the proof)."""
-    m, h, L = w.m, w.h, w.length
+    m, h, L, column = w.m, w.h, w.length, w.column
     psi = {h: params[:, 2]}
     for link in range(h + 1, m):
         psi[link] = psi[link - 1] + params[:, column[link]]
@@ -398,7 +432,7 @@ def _value(w: _Window, params: np.ndarray, column: dict, const: float, clear: bo
         vert[link] = vert[link + 1] - L * e[link]
     n = len(params)
     f = geo(np.broadcast_to(w.start, (n, 2)), vert[0], w.radius) + \
-        geo(vert[m], np.broadcast_to(w.goal, (n, 2)), w.radius) + const
+        geo(vert[m], np.broadcast_to(w.goal, (n, 2)), w.radius) + w.const
     if clear:
         for link in range(m):
             f = np.where(_clear(vert[link], vert[link + 1], w.radius), f, np.inf)
