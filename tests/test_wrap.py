@@ -8,7 +8,8 @@ import pytest
 
 from nogo.planners import plan
 from nogo.planners.exact import exact_lengths
-from nogo.planners.wrap import _IVec, _bounds, _gradient, _icos, _value, _window, geo, wrap_refutes
+from nogo.planners.wrap import (_IVec, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos, _value,
+                                _window, geo, wrap_refutes)
 from nogo.scenario import Scenario, Zone
 
 R = 240.0
@@ -78,27 +79,62 @@ def test_the_gradient_enclosure_holds_the_derivative_of_geo():
         assert len(pts) > 5000
 
 
-def test_the_bound_over_a_box_holds_at_every_window_in_it():
-    # the lower bound of F over a box (mean value form about Baumann's point) against F itself at random
-    # windows in the box, for boxes of every size from the whole parameter range down to a thousandth of it
+def test_the_bound_over_a_box_holds_at_every_clear_window_in_it():
+    # the lower bound of F over a box (the mean value forms of F and of its Lagrangian) against F itself at
+    # random windows clear of the zone in the box and its corners, for boxes of every size from the whole
+    # parameter range down to a thousandth of it, many of them astride the zone's edge; and a box said to
+    # hold only windows entering the zone holds no clear one
     rng = np.random.default_rng(11)
-    for start, n in [((420.0, 220.0), 17), ((300.0, 320.0), 18), ((-80.0, 360.0), 15)]:
+    for start, n in [((420.0, 220.0), 17), ((300.0, 320.0), 18), ((-80.0, 360.0), 15), ((180.0, 380.0), 19)]:
         s = Scenario(start=start)
-        w = _window(s, start, s.zones[0], n, 3)
-        root_lo = np.array([w.radius, 0.0, w.beta, -w.max_turn, -w.max_turn])
-        span = np.array([200.0, w.length, math.pi, 2 * w.max_turn, 2 * w.max_turn])
-        frac = np.exp(rng.uniform(math.log(1e-3), 0.0, (3000, 1))) * rng.uniform(0.2, 1.0, (3000, 5))
-        lo = root_lo + rng.uniform(0, 1, (3000, 5)) * (1 - frac) * span
+        for m in (3, 5):
+            w = _window(s, start, s.zones[0], n, m)
+            k = m + 2
+            root_lo = np.array([w.radius, 0.0, w.beta] + [-w.max_turn] * (m - 1))
+            span = np.array([200.0, w.length, math.pi] + [2 * w.max_turn] * (m - 1))
+            frac = np.exp(rng.uniform(math.log(1e-3), 0.0, (3000, 1))) * rng.uniform(0.2, 1.0, (3000, k))
+            near = rng.uniform(0, 1, (3000, k)) * (1 - frac)
+            near[:1500, 0] = rng.uniform(0, 0.05, 1500)  # crossing near the zone's edge
+            lo = root_lo + near * span
+            hi = lo + frac * span
+            bound, inside, _ = _bounds(w, lo, hi)
+            corners = np.array(np.meshgrid(*[[0.0, 1.0]] * k)).reshape(k, -1).T  # F is least at a corner of
+            where = np.vstack([rng.uniform(0, 1, (16, k)), corners[rng.permutation(len(corners))[:16]]])  # most
+            box = np.repeat(np.arange(len(lo)), len(where))                       # small boxes
+            x = lo[box] + np.tile(where, (len(lo), 1)) * (hi[box] - lo[box])
+            f = _value(w, x, clear=True)
+            real = np.isfinite(f)
+            assert real.sum() > 10_000 and (real & np.isfinite(bound[box]) & (bound[box] > -5.0)).sum() > 1000
+            assert (f[real] >= bound[box][real] - 1e-9).all(), (start, m, (bound[box][real] - f[real]).max())
+            assert not (inside[box] & real).any() and inside.sum() > 100, (start, m)
+
+
+def test_the_clearance_gradient_enclosure_holds_its_derivative():
+    # dc_j / dx_k for the point a fraction t_j along each link, against central differences at random points
+    # of boxes of every size, for windows of 3 and 5 links (every link before, at and after the crossing one)
+    rng = np.random.default_rng(3)
+    s = Scenario(start=(180.0, 380.0))
+    for m in (3, 5):
+        w = _window(s, s.start, s.zones[0], 19, m)
+        k = m + 2
+        root_lo = np.array([w.radius, 0.0, w.beta] + [-w.max_turn] * (m - 1))
+        span = np.array([200.0, w.length, math.pi] + [2 * w.max_turn] * (m - 1))
+        frac = np.exp(rng.uniform(math.log(1e-3), 0.0, (600, 1))) * rng.uniform(0.2, 1.0, (600, k))
+        lo = root_lo + rng.uniform(0, 1, (600, k)) * (1 - frac) * span
         hi = lo + frac * span
-        bound, _, _ = _bounds(w, lo, hi)
-        box = np.repeat(np.flatnonzero(np.isfinite(bound)), 8 + 32)
-        assert len(box) > 40 * 1500
-        corners = np.array(np.meshgrid(*[[0.0, 1.0]] * 5)).reshape(5, -1).T  # F is least at a corner of most
-        where = np.vstack([rng.uniform(0, 1, (8, 5)), corners])                # small boxes
-        x = lo[box] + np.tile(where, (len(box) // 40, 1)) * (hi[box] - lo[box])
-        f = _value(w, x)
-        assert (f >= bound[box] - 1e-9).all(), (start, (bound[box] - f).max())
-        assert (bound[np.isfinite(bound)] > -np.inf).all() and (bound[np.isfinite(bound)] > 0).any()
+        fractions = rng.uniform(0, 1, (600, m))
+        enc = _clearance_columns(w, fractions, _chain(w, lo, hi), lo, hi)
+        box = np.repeat(np.arange(600), 10)
+        x = lo[box] + rng.uniform(0, 1, (len(box), k)) * (hi[box] - lo[box])
+        t = fractions[box]
+        for col in range(k):
+            step = np.zeros(k)
+            step[col] = 1e-6 * span[col]
+            diff = (_clearances(w, x + step, t) - _clearances(w, x - step, t)) / (2 * step[col])
+            for j in range(m):
+                d_lo, d_hi = enc[j][col]
+                bad = (diff[:, j] < d_lo[box] - 1e-5) | (diff[:, j] > d_hi[box] + 1e-5)
+                assert not bad.any(), (m, j, col)
 
 
 @pytest.mark.slow  # about 5 s

@@ -27,23 +27,33 @@ D), step length L, turn limit a:
 3. *The proof.* F = geo(s, v_0) + geo(v_m, g) - r_G + (m - n) L > 0 for every such window, shown by branch
    and bound over boxes of its parameters (rho in [R, R + EXTENT], u in [0, L], psi, the m - 1 turns in
    [-a, a]; beyond R + EXTENT the path through the crossing is longer than n L, checked): a box is refuted
-   when a lower bound of F over it is positive, or when some link of it enters D for every window in it (a
-   point of the link certainly inside D). The lower bound is the mean value form F(x) >= F(p) + sum_j
-   min(dF/dx_j (x_j - p_j)) about a point p of the box, the partial derivatives enclosed over the box in
-   interval arithmetic from the directions in which geodesics from s and to g meet v_0 and v_m (|grad geo| =
-   1; geo is C^1 off D but where both ways round are as short, and there both directions are enclosed; F
-   extends through D with the wrap formula, its gradient there R / r). With dF/dx_j in [a_j, b_j], a_j <= 0
-   <= b_j, the point is Baumann's, p_j = lo_j + (-a_j) (hi_j - lo_j) / (b_j - a_j), which maximises the
-   linear part's minimum b_j (lo_j - p_j) (the low face where F rises over the box, the high one where it
-   falls; against the centre it halves the boxes of the slowest proof). Near the
-   optimum the enclosures shrink with the box, so the bound's error is of the second order in its width,
-   which is what lets the search resolve a margin of a few hundredths of a length unit in five dimensions.
+   when a lower bound of F over its windows clear of D is positive, or when some link of it enters D for
+   every window in it. The lower bound is the mean value form F(x) >= F(p) + sum_j min(dF/dx_j (x_j - p_j))
+   about a point p of the box, the partial derivatives enclosed over the box in interval arithmetic from the
+   directions in which geodesics from s and to g meet v_0 and v_m (|grad geo| = 1; geo is C^1 off D but
+   where both ways round are as short, and there both directions are enclosed; F extends through D with the
+   wrap formula, its gradient there R / r). With dF/dx_j in [a_j, b_j], a_j <= 0 <= b_j, the point is
+   Baumann's, p_j = lo_j + (-a_j) (hi_j - lo_j) / (b_j - a_j), which maximises the linear part's minimum
+   b_j (lo_j - p_j) (the low face where F rises over the box, the high one where it falls). Near the optimum
+   the enclosures shrink with the box, so the bound's error is of the second order in its width.
+4. *The zone's edge.* The least F lies on D's edge (the window hugs the zone), where F falls into D, so the
+   boxes astride the edge hold windows inside D with F <= 0 and could only be refuted once split finer than
+   their distance from it (87 % of the boxes of the slowest proof had their centre 0.1 to 1 inside D). Two
+   things cut them: (a) the clearance c_j = |w_j| - R of the point w_j a fraction t_j along link j (t_j that
+   of the point nearest O at the box's centre) has its own mean value form, and where its upper bound is
+   negative every window in the box enters D (besides points of the links enclosed directly); (b) for any
+   lambda >= 0, F - lambda . c <= F at every clear window (each c_j >= 0 there), so a positive lower bound of
+   this Lagrangian over the box (the same mean value form) refutes it as well. lambda is fitted per box: F's
+   gradient at the centre by the gradients of the clearances whose edge may cross the box, in least squares,
+   negative ones dropped; at a minimum on the edge that is the Karush-Kuhn-Tucker multiplier, and the
+   Lagrangian is flat to first order there, not falling. With both the boxes of the slowest proof went from
+   3.9 to 0.32 million.
    A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it.
 
 So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 4
-of the 7 starts one step above their length bound that the search left open (0.14 to 3.9 million boxes, 1 to
-20 s); two more would need a window of 5 steps, whose seven dimensions are beyond the budget, and the last its
-start heading too, which the window does not see.
+of the 7 starts one step above their length bound that the search left open (35 thousand to 0.32 million
+boxes, 0.5 to 3 s); two more need a window of 5 steps, (180, 380) one of 23 million boxes (5 minutes, beyond
+the default budget), and the last its start heading too, which the window does not see.
 """
 
 from __future__ import annotations
@@ -330,18 +340,24 @@ def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
     return True, used
 
 
-def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For boxes [lo, hi] of the window's parameters: a lower bound of F over each (-inf where none is
-    computed), whether every window in it enters the zone, and each parameter's share of the bound's slack
-    (where to split)."""
-    m, h, L, R = w.m, w.h, w.length, w.radius
-    ray = w.ray
+@dataclass
+class _Chain:
+    """Enclosures over boxes of window parameters: each link's direction e_j and its derivative de_j (by
+    link), the vertices v_0 ... v_m, the crossing point X = rho * ray and the ray's direction (constant)."""
+
+    e: dict
+    de: dict
+    vert: list
+    cross: _IVec
+    along: _IVec
+
+
+def _chain(w: _Window, lo: np.ndarray, hi: np.ndarray) -> _Chain:
+    """The window's links and vertices enclosed over the boxes [lo, hi]."""
+    m, h, L, ray = w.m, w.h, w.length, w.ray
     after, before = _links(m)
     column = w.column
-    c = (lo + hi) / 2
-    n_box = len(lo)
-    # the headings' intervals
-    psi = {h: (lo[:, 2], hi[:, 2])}
+    psi = {h: (lo[:, 2], hi[:, 2])}  # the headings' intervals
     for link in after:
         j = column[link]
         psi[link] = (psi[link - 1][0] + lo[:, j], psi[link - 1][1] + hi[:, j])
@@ -351,8 +367,7 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
     e, de = {}, {}
     for link in range(m):
         e[link], de[link] = _unit_and_normal(*psi[link])
-    # the vertices' enclosures
-    ones, zeros = np.ones(n_box), np.zeros(n_box)
+    ones = np.ones(len(lo))
     along = _IVec(ray[0] * ones, ray[0] * ones, ray[1] * ones, ray[1] * ones)
     cross = along.times(lo[:, 0], hi[:, 0])
     vert = [None] * (m + 1)
@@ -361,6 +376,20 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
         vert[link + 1] = vert[link] + e[link].scaled(L) if link > h else cross + e[h].times(L - hi[:, 1], L - lo[:, 1])
     for link in range(h - 1, -1, -1):
         vert[link] = vert[link + 1] - e[link].scaled(L)
+    return _Chain(e, de, vert, cross, along)
+
+
+def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For boxes [lo, hi] of the window's parameters: a lower bound of F over the windows clear of the zone in
+    each (-inf where none is computed), whether every window in it enters the zone, and each parameter's share
+    of the bound's slack (where to split)."""
+    m, h, L, R = w.m, w.h, w.length, w.radius
+    after, before = _links(m)
+    c = (lo + hi) / 2
+    n_box = len(lo)
+    chain = _chain(w, lo, hi)
+    e, de, vert, cross, along = chain.e, chain.de, chain.vert, chain.cross, chain.along
+    zeros = np.zeros(n_box)
     # a link certainly inside the zone somewhere: every window in the box enters it
     inside = np.zeros(n_box, dtype=bool)
     for link in range(m):
@@ -387,21 +416,25 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
     for link in before:
         columns.append((total(de[q] for q in range(link + 1)).scaled(L), zero))
     width = hi - lo
-    contribution = np.empty_like(lo)
-    loss = np.empty_like(lo)
-    point = c.copy()
-    for j, (j0, jm) in enumerate(columns):
+    grad = []
+    for j0, jm in columns:
         a, b = g0.dot(j0), gm.dot(jm)
-        d_lo, d_hi = np.minimum(a[0] + b[0], 0.0), np.maximum(a[1] + b[1], 0.0)
-        contribution[:, j] = np.maximum(-d_lo, d_hi) * width[:, j] / 2
-        # the expansion point that maximises the bound's linear part (Baumann): min over the box of
-        # D (x - p) for D in [d_lo, d_hi] is d_hi (lo - p) = d_lo (hi - p) there; the low face where F rises
-        span = d_hi - d_lo
-        ok = span > 0
-        t = np.where(ok, -d_lo / np.where(ok, span, 1.0), 0.5)
-        point[:, j] = lo[:, j] + t * width[:, j]
-        loss[:, j] = np.where(ok, d_hi * t * width[:, j], 0.0)
-    bound = _value(w, point) - loss.sum(1)
+        grad.append((a[0] + b[0], a[1] + b[1]))
+    contribution = np.column_stack([np.maximum(-d_lo, d_hi) for d_lo, d_hi in grad]) * width / 2
+    point, loss = _baumann(grad, lo, hi)
+    bound = _value(w, point) - loss
+    # the links' clearances c_j = |w_j| - R at the point w_j of each closest to the zone at the box's centre
+    fractions = _closest_fractions(w, c)
+    at_centre = _clearances(w, c, fractions)
+    dc = _clearance_columns(w, fractions, chain, lo, hi)
+    for j in range(m):  # every window in the box has w_j inside the zone
+        inside |= at_centre[:, j] + sum(np.maximum(-d_lo, d_hi) * width[:, k] / 2
+                                        for k, (d_lo, d_hi) in enumerate(dc[j])) < 0
+    lam = _multipliers(grad, dc, at_centre, width)
+    grad_l = [(d_lo - sum(lam[:, j] * dc[j][k][1] for j in range(m)),
+               d_hi - sum(lam[:, j] * dc[j][k][0] for j in range(m))) for k, (d_lo, d_hi) in enumerate(grad)]
+    point, loss = _baumann(grad_l, lo, hi)
+    bound = np.maximum(bound, _value(w, point) - (lam * _clearances(w, point, fractions)).sum(1) - loss)
     inner = (_radii(vert[0])[0] < R / 2) | (_radii(vert[m])[0] < R / 2)  # the extension's gradient bound
     bound = np.where(inner, -np.inf, bound)
     return bound, inside, contribution
@@ -414,9 +447,99 @@ def _links(m: int) -> tuple[list[int], list[int]]:
     return list(range(h + 1, m)), list(range(h - 1, -1, -1))
 
 
-def _value(w: _Window, params: np.ndarray, clear: bool = False) -> np.ndarray:
-    """F at windows given by their parameters; with ``clear``, +inf where a link enters the zone (so that only
-    real windows can end the proof)."""
+def _baumann(grad: list, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mean value form's expansion point p in each box and the most its linear part can take off the
+    value there, given enclosures [a_k, b_k] of the partial derivatives (widened to hold 0): Baumann's point
+    p_k = lo_k + (-a_k) (hi_k - lo_k) / (b_k - a_k), where min over the box of D (x_k - p_k), D in [a_k, b_k],
+    is b_k (lo_k - p_k) = a_k (hi_k - p_k); the low face where the function rises over the box, the high one
+    where it falls."""
+    width = hi - lo
+    point, loss = lo.copy(), np.zeros(len(lo))
+    for k, (d_lo, d_hi) in enumerate(grad):
+        d_lo, d_hi = np.minimum(d_lo, 0.0), np.maximum(d_hi, 0.0)
+        span = d_hi - d_lo
+        ok = span > 0
+        t = np.where(ok, -d_lo / np.where(ok, span, 1.0), 0.5)
+        point[:, k] = lo[:, k] + t * width[:, k]
+        loss += np.where(ok, d_hi * t * width[:, k], 0.0)
+    return point, loss
+
+
+def _closest_fractions(w: _Window, params: np.ndarray) -> np.ndarray:
+    """For each link of each window (N, m), the fraction along it of its point closest to the zone's centre."""
+    vert = _vertices(w, params)
+    out = []
+    for j in range(w.m):
+        p, d = vert[j], vert[j + 1] - vert[j]
+        out.append(np.clip(-(p * d).sum(1) / (d * d).sum(1), 0.0, 1.0))
+    return np.column_stack(out)
+
+
+def _clearance_columns(w: _Window, fractions: np.ndarray, chain: _Chain, lo: np.ndarray,
+                       hi: np.ndarray) -> list[list[tuple]]:
+    """Enclosures over the boxes of the partial derivatives of c_j = |w_j| - R, w_j the point a fraction t_j
+    along link j: dc_j / dx_k = (w_j / |w_j|) . dw_j / dx_k, [j][k] -> (lo, hi). With the crossing point X on
+    the ray and the crossing link's heading psi_h, w_h = X + (t L - u) e_h; after it w_j = X + (L - u) e_h +
+    L sum_{h<q<j} e_q + t L e_j; before it w_j = X - u e_h - L sum_{j<q<h} e_q - (1 - t) L e_j. A turn of a
+    link a after the crossing one turns the links from a on, of a link b before it those up to b."""
+    m, h, L = w.m, w.h, w.length
+    e, de, vert, cross, along = chain.e, chain.de, chain.vert, chain.cross, chain.along
+    zero = _IVec(*([np.zeros(len(lo))] * 4))
+
+    def legs(qs):
+        out = zero
+        for q in qs:
+            out = out + de[q].scaled(L)
+        return out
+
+    out = []
+    for j in range(m):
+        t = fractions[:, j]
+        if j == h:
+            wj = cross + e[h].times(t * L - hi[:, 1], t * L - lo[:, 1])
+            d_psi = de[h].times(t * L - hi[:, 1], t * L - lo[:, 1])
+        elif j > h:
+            wj = vert[j] + e[j].times(t * L, t * L)
+            d_psi = de[h].times(L - hi[:, 1], L - lo[:, 1]) + legs(range(h + 1, j)) + de[j].times(t * L, t * L)
+        else:
+            wj = vert[j] + e[j].times(t * L, t * L)
+            d_psi = zero - de[h].times(lo[:, 1], hi[:, 1]) - legs(range(j + 1, h)) - \
+                de[j].times((1 - t) * L, (1 - t) * L)
+        cols = [along, zero - e[h], d_psi] + [zero] * (m - 1)
+        for link, k in w.column.items():
+            if h < link <= j:
+                cols[k] = legs(range(link, j)) + de[j].times(t * L, t * L)
+            elif j <= link < h:
+                cols[k] = legs(range(j + 1, link + 1)) + de[j].times((1 - t) * L, (1 - t) * L)
+        unit = _unit(*_angles((0.0, 0.0), wj)[:2])
+        out.append([unit.dot(col) for col in cols])
+    return out
+
+
+def _multipliers(grad: list, dc: list, at_centre: np.ndarray, width: np.ndarray) -> np.ndarray:
+    """Lagrange multipliers lambda >= 0 (N, m) for the links whose zone edge may cross the box: the least
+    squares fit of F's gradient at the box's centre by the clearances' gradients (midpoints of the
+    enclosures, in units of the box's widths), negative ones dropped (three passes). Any lambda >= 0 gives a
+    valid bound; these make F - lambda . c flat to first order at a minimum of F on the zone's edge (the
+    Karush-Kuhn-Tucker multipliers)."""
+    m = len(dc)
+    g_f = np.column_stack([(a + b) / 2 for a, b in grad]) * width
+    g_c = np.stack([np.column_stack([(a + b) / 2 for a, b in dc[j]]) * width for j in range(m)], axis=1)
+    near = np.abs(at_centre) <= np.abs(g_c).sum(2)  # twice the clearance's linear change over the box
+    gram, rhs = np.einsum("nik,njk->nij", g_c, g_c), np.einsum("nik,nk->ni", g_c, g_f)
+    eye = np.eye(m)
+    ridge = 1e-9 * (np.trace(gram, axis1=1, axis2=2) + 1e-300)[:, None, None] * eye  # two links may share a point
+    lam = np.zeros_like(at_centre)
+    for _ in range(3):
+        pair = near[:, :, None] & near[:, None, :]
+        system = np.where(pair, gram, 0.0) + np.where(near, 0.0, 1.0)[:, :, None] * eye + ridge
+        lam = np.linalg.solve(system, np.where(near, rhs, 0.0)[..., None])[..., 0]
+        near &= lam >= 0
+    return np.where(near & np.isfinite(lam), np.maximum(lam, 0.0), 0.0)
+
+
+def _vertices(w: _Window, params: np.ndarray) -> list[np.ndarray]:
+    """The windows' vertices v_0 ... v_m (each (N, 2)) for their parameters."""
     m, h, L, column = w.m, w.h, w.length, w.column
     psi = {h: params[:, 2]}
     for link in range(h + 1, m):
@@ -430,13 +553,28 @@ def _value(w: _Window, params: np.ndarray, clear: bool = False) -> np.ndarray:
         vert[link + 1] = vert[link] + L * e[link]
     for link in range(h - 1, -1, -1):
         vert[link] = vert[link + 1] - L * e[link]
+    return vert
+
+
+def _value(w: _Window, params: np.ndarray, clear: bool = False) -> np.ndarray:
+    """F at windows given by their parameters; with ``clear``, +inf where a link enters the zone (so that only
+    real windows can end the proof)."""
+    vert = _vertices(w, params)
     n = len(params)
     f = geo(np.broadcast_to(w.start, (n, 2)), vert[0], w.radius) + \
-        geo(vert[m], np.broadcast_to(w.goal, (n, 2)), w.radius) + w.const
+        geo(vert[w.m], np.broadcast_to(w.goal, (n, 2)), w.radius) + w.const
     if clear:
-        for link in range(m):
+        for link in range(w.m):
             f = np.where(_clear(vert[link], vert[link + 1], w.radius), f, np.inf)
     return f
+
+
+def _clearances(w: _Window, params: np.ndarray, fractions: np.ndarray) -> np.ndarray:
+    """c_j = |w_j| - R, w_j the point a fraction t_j along link j, for windows given by their parameters
+    (fractions and result (N, m))."""
+    vert = _vertices(w, params)
+    return np.column_stack([np.linalg.norm(vert[j] + fractions[:, j:j + 1] * (vert[j + 1] - vert[j]), axis=1)
+                            for j in range(w.m)]) - w.radius
 
 
 def wrap_refutes(scenario: Scenario, start, n_steps: int, budget: int) -> tuple[bool, int]:
