@@ -85,9 +85,10 @@ def test_the_bound_over_a_box_holds_at_every_clear_window_in_it():
     # parameter range down to a thousandth of it, many of them astride the zone's edge; and a box said to
     # hold only windows entering the zone holds no clear one
     rng = np.random.default_rng(11)
-    for start, n in [((420.0, 220.0), 17), ((300.0, 320.0), 18), ((-80.0, 360.0), 15), ((180.0, 380.0), 19)]:
+    for start, n, sizes in [((420.0, 220.0), 17, (3, 5)), ((300.0, 320.0), 18, (2, 3)), ((-80.0, 360.0), 15, (1, 3)),
+                            ((180.0, 380.0), 19, (4, 5))]:
         s = Scenario(start=start)
-        for m in (3, 5):
+        for m in sizes:
             w = _window(s, start, s.zones[0], n, m)
             k = m + 2
             root_lo = np.array([w.radius, 0.0, w.beta] + [-w.max_turn] * (m - 1))
@@ -137,7 +138,7 @@ def test_the_clearance_gradient_enclosure_holds_its_derivative():
                 assert not bad.any(), (m, j, col)
 
 
-@pytest.mark.slow  # about 5 s
+@pytest.mark.slow  # about 7 s
 def test_it_never_refutes_a_step_count_that_a_path_achieves():
     # starts round the paper's zone whose fewest steps a judged path achieves: claiming that count impossible
     # would contradict the path. The window argument applies to each (checked), so the search must end on a
@@ -149,11 +150,12 @@ def test_it_never_refutes_a_step_count_that_a_path_achieves():
         p = plan(s.with_start(*start), "vehicle", wrap_work=0)
         steps = p.details["steps"]
         assert p.success
-        applied += _window(s, start, s.zones[0], steps, 3) is not None
-        proven, used = wrap_refutes(s, start, steps, 3_000_000)
-        assert not proven, start
-        assert used < 3_000_000, start
-    assert applied >= 6
+        for m in (3, 5):
+            applied += _window(s, start, s.zones[0], steps, m) is not None
+            proven, used = wrap_refutes(s, start, steps, 3_000_000, (m,))
+            assert not proven, (start, m)
+            assert used < 3_000_000, (start, m)
+    assert applied >= 12
 
 
 def test_it_proves_a_step_count_the_search_leaves_open():

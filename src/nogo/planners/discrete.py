@@ -51,7 +51,7 @@ from nogo.planners.base import ConfiguredPlanner
 from nogo.planners.dubins import turn_limited_route
 from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
 from nogo.planners.pursuit import PursuitPlanner
-from nogo.planners.wrap import wrap_refutes
+from nogo.planners.wrap import WINDOWS, wrap_refutes
 from nogo.result import EVENTS, Plan, judge_path
 from nogo.scenario import Scenario, Zone, check_steps, replace_unchecked, with_start_unchecked
 from nogo.vehicle import initial_heading, initial_headings, step_vehicle
@@ -86,8 +86,12 @@ class VehicleConfig:
     ``max_nodes`` alone."""
     wrap_work: int = 10_000_000
     """Most boxes the wrap bound (:mod:`nogo.planners.wrap`) may examine for a start whose step count the
-    search left one or more above its bound (about 5 microseconds each; the paper grid's hardest proof took
-    7.6 million, 27 s); 0: not tried."""
+    search left one or more above its bound, all its windows together (about 10 microseconds each; the paper
+    grid's hardest proof with 3 links took 0.32 million, 3 s); 0: not tried."""
+    wrap_windows: tuple[int, ...] = WINDOWS
+    """Links in the wrap bound's windows, tried in turn: each more proves more (5 links prove (180, 380) on
+    the paper grid, which 3 cannot) but costs far more boxes (that proof took 23 million, 5 minutes; give
+    ``wrap_work`` enough)."""
     tries: int = 8
     """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for each
     step fewer than the path found, before the search over boxes; 0: none."""
@@ -105,6 +109,10 @@ class VehicleConfig:
         for name in ("max_depth", "max_nodes", "max_work"):
             check_whole(name, getattr(self, name))
         check_whole("wrap_work", self.wrap_work, low=0)
+        if not self.wrap_windows:
+            raise NogoError("wrap_windows must name at least one number of links")
+        for m in self.wrap_windows:
+            check_whole("wrap_windows", m, low=1, high=9)
         check_whole("tries", self.tries, low=0)
         if not isinstance(self.classes_only, bool):
             raise NogoError(f"classes_only must be True or False, got {self.classes_only!r}")
@@ -169,7 +177,8 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
             budget -= used
             if better is None:
                 if proven < steps and self.config.wrap_work and \
-                        wrap_refutes(scenario, scenario.start, steps - 1, self.config.wrap_work)[0]:
+                        wrap_refutes(scenario, scenario.start, steps - 1, self.config.wrap_work,
+                                     self.config.wrap_windows)[0]:
                     return path, steps  # the wrap bound: no path of steps - 1 (module wrap)
                 return path, max(lower, proven)
             path, steps = better, better.details["steps"]

@@ -70,8 +70,9 @@ from nogo.scenario import Scenario, Zone
 TWO_PI = 2 * math.pi
 ORIGIN = np.zeros((1, 2))
 WINDOWS = (3,)
-"""Window sizes tried. Three steps capture the loss where the wrap is short; five capture more (two of the
-paper grid's starts need them), but in seven dimensions one did not end within 9 minutes (60 million boxes)."""
+"""Window sizes (links) tried by default (``VehicleConfig.wrap_windows``). Three links capture the loss where
+the wrap is short; five capture more (two of the paper grid's starts need them), but in seven dimensions a
+proof takes tens of millions of boxes (23 million, 5 minutes, for (180, 380))."""
 EXTENT = 200.0
 """How far beyond the zone's edge the crossing radius ranges (checked: farther, the path is too long)."""
 CHUNK = 100_000
@@ -577,11 +578,13 @@ def _clearances(w: _Window, params: np.ndarray, fractions: np.ndarray) -> np.nda
                             for j in range(w.m)]) - w.radius
 
 
-def wrap_refutes(scenario: Scenario, start, n_steps: int, budget: int) -> tuple[bool, int]:
+def wrap_refutes(scenario: Scenario, start, n_steps: int, budget: int,
+                 windows: tuple[int, ...] = WINDOWS) -> tuple[bool, int]:
     """Whether no path of at most ``n_steps`` steps from ``start`` reaches the neighbourhood, proven by a
-    window round one of the zones (module docstring), and the boxes examined (at most about ``budget``)."""
+    window of one of the sizes ``windows`` (links) round one of the zones (module docstring), and the boxes
+    examined (at most about ``budget``, all windows together)."""
     used = 0
-    for m in WINDOWS:
+    for m in windows:
         for zone in scenario.zones:
             w = _window(scenario, start, zone, n_steps, m)
             if w is None or used >= budget:
