@@ -47,7 +47,9 @@ D), step length L, turn limit a:
    gradient at the centre by the gradients of the clearances whose edge may cross the box, in least squares,
    negative ones dropped; at a minimum on the edge that is the Karush-Kuhn-Tucker multiplier, and the
    Lagrangian is flat to first order there, not falling. With both the boxes of the slowest proof went from
-   3.9 to 0.32 million.
+   3.9 to 0.32 million. A window of m >= 4 links is also bounded by its inner window of m - 2 (without the
+   first and the last link; geo(s, v_1) <= geo(s, v_0) + L where link 0 is clear, and so at the end), whose
+   shorter chain has the tighter bound over large boxes.
    A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it.
 
 So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 4
@@ -59,7 +61,7 @@ the default budget), and the last its start heading too, which the window does n
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -431,13 +433,24 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
     for j in range(m):  # every window in the box has w_j inside the zone
         inside |= at_centre[:, j] + sum(np.maximum(-d_lo, d_hi) * width[:, k] / 2
                                         for k, (d_lo, d_hi) in enumerate(dc[j])) < 0
-    lam = _multipliers(grad, dc, at_centre, width)
-    grad_l = [(d_lo - sum(lam[:, j] * dc[j][k][1] for j in range(m)),
-               d_hi - sum(lam[:, j] * dc[j][k][0] for j in range(m))) for k, (d_lo, d_hi) in enumerate(grad)]
-    point, loss = _baumann(grad_l, lo, hi)
-    bound = np.maximum(bound, _value(w, point) - (lam * _clearances(w, point, fractions)).sum(1) - loss)
     inner = (_radii(vert[0])[0] < R / 2) | (_radii(vert[m])[0] < R / 2)  # the extension's gradient bound
     bound = np.where(inner, -np.inf, bound)
+    # the Lagrangian, for the boxes left open
+    rows = np.flatnonzero((bound <= 0) & ~inside & ~inner)
+    grad, dc = [(a[rows], b[rows]) for a, b in grad], [[(a[rows], b[rows]) for a, b in col] for col in dc]
+    lam = _multipliers(grad, dc, at_centre[rows], width[rows])
+    grad_l = [(d_lo - sum(lam[:, j] * dc[j][k][1] for j in range(m)),
+               d_hi - sum(lam[:, j] * dc[j][k][0] for j in range(m))) for k, (d_lo, d_hi) in enumerate(grad)]
+    point, loss = _baumann(grad_l, lo[rows], hi[rows])
+    lagrangian = _value(w, point) - (lam * _clearances(w, point, fractions[rows])).sum(1) - loss
+    bound[rows] = np.maximum(bound[rows], lagrangian)
+    if m >= 4:  # the inner window, without the first and the last link: F >= its F at clear windows
+        rows = np.flatnonzero((bound <= 0) & ~inside & ~inner)
+        sub = [0, 1, 2] + [w.column[link] for link in range(h + 1, m - 1)] + \
+            [w.column[link] for link in range(h - 1, 0, -1)]
+        inner_bound, inner_inside, _ = _bounds(replace(w, m=m - 2), lo[rows][:, sub], hi[rows][:, sub])
+        bound[rows] = np.maximum(bound[rows], inner_bound)
+        inside[rows] |= inner_inside
     return bound, inside, contribution
 
 
