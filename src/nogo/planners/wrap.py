@@ -54,8 +54,9 @@ D), step length L, turn limit a:
 
 So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 4
 of the 7 starts one step above their length bound that the search left open (35 thousand to 0.32 million
-boxes, 0.5 to 3 s); two more need a window of 5 steps, (180, 380) one of 23 million boxes (5 minutes, beyond
-the default budget), and the last its start heading too, which the window does not see.
+boxes, 0.4 to 2.4 s); two more need a window of 5 steps, beyond the default budget: (180, 380) 12.4 million
+boxes (3 minutes), (360, 460) 39.8 million (9 minutes); the last needs its start heading too, which the window
+does not see.
 """
 
 from __future__ import annotations
@@ -74,7 +75,8 @@ ORIGIN = np.zeros((1, 2))
 WINDOWS = (3,)
 """Window sizes (links) tried by default (``VehicleConfig.wrap_windows``). Three links capture the loss where
 the wrap is short; five capture more (two of the paper grid's starts need them), but in seven dimensions a
-proof takes tens of millions of boxes (23 million, 5 minutes, for (180, 380))."""
+proof takes millions of boxes (12.4 million, 3 minutes, for (180, 380); 39.8 million, 9 minutes, for
+(360, 460))."""
 EXTENT = 200.0
 """How far beyond the zone's edge the crossing radius ranges (checked: farther, the path is too long)."""
 CHUNK = 100_000
