@@ -221,7 +221,8 @@ def test_bad_options_are_refused():
     from nogo.errors import NogoError
     for kwargs in ({"splits": ()}, {"splits": (0,)}, {"max_depth": 0}, {"max_nodes": -1}, {"steps": 0},
                    {"wrap_work": -1}, {"wrap_work": 2.5}, {"wrap_windows": ()}, {"wrap_windows": (3, 0)},
-                   {"wrap_windows": (12,)}, {"wrap_windows": (3.0,)}):
+                   {"wrap_windows": (12,)}, {"wrap_windows": (3.0,)},
+                   {"wrap_windows": 5}, {"splits": 4}):
         with pytest.raises(NogoError, match=next(iter(kwargs))):
             VehicleConfig(**kwargs)
 

@@ -102,17 +102,15 @@ class VehicleConfig:
 
     def __post_init__(self) -> None:
         check_steps(self.steps)
-        if not self.splits:
-            raise NogoError("splits must name at least one number of pieces")
-        for k in self.splits:
-            check_whole("splits", k)
+        for name, high in (("splits", None), ("wrap_windows", 9)):
+            values = getattr(self, name)
+            if not isinstance(values, (tuple, list)) or not values:
+                raise NogoError(f"{name} must name at least one whole number, got {values!r}")
+            for k in values:
+                check_whole(name, k, high=high)
         for name in ("max_depth", "max_nodes", "max_work"):
             check_whole(name, getattr(self, name))
         check_whole("wrap_work", self.wrap_work, low=0)
-        if not self.wrap_windows:
-            raise NogoError("wrap_windows must name at least one number of links")
-        for m in self.wrap_windows:
-            check_whole("wrap_windows", m, low=1, high=9)
         check_whole("tries", self.tries, low=0)
         if not isinstance(self.classes_only, bool):
             raise NogoError(f"classes_only must be True or False, got {self.classes_only!r}")
