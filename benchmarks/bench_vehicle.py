@@ -7,6 +7,8 @@ the whole grid in at most 60 s on this 2-core machine. Pursuit's own figures are
 ``--random N --seed S``: N random layouts instead (1-3 zones of radius 40-200, start and goal anywhere in
 the bounds, turn limits 17-69 degrees, a random start heading, 40 steps allowed), one start each: the
 classes, the proofs, how many step counts are proven and how far the others are from their bound.
+
+``--wrap-windows 3 5 --wrap-work 60000000``: the grid with the wrap bound's 5-link windows as well (minutes).
 """
 
 from __future__ import annotations
@@ -31,7 +33,12 @@ def main() -> None:
                     help="switch the heading-aware step bound off (what it adds, side by side)")
     ap.add_argument("--random", type=int, default=0, help="this many random layouts instead of the grid")
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--wrap-windows", type=int, nargs="+", default=None,
+                    help="the wrap bound's window sizes (default: the library's)")
+    ap.add_argument("--wrap-work", type=int, default=None, help="the wrap bound's budget, boxes")
     args = ap.parse_args()
+    wrap = {k: v for k, v in (("wrap_windows", args.wrap_windows and tuple(args.wrap_windows)),
+                              ("wrap_work", args.wrap_work)) if v is not None}
     if args.without_heading_bound:
         discrete.heading_steps_bound = lambda *a: 0
     if args.random:
@@ -45,7 +52,7 @@ def main() -> None:
     for heading in (args.heading or [None]):
         heads = None if heading is None else np.full(len(starts), heading)
         t0 = time.perf_counter()
-        plans = plan_many(s, starts, "vehicle", headings=heads, steps=2 * s.max_steps)
+        plans = plan_many(s, starts, "vehicle", headings=heads, steps=2 * s.max_steps, **wrap)
         seconds = time.perf_counter() - t0
         pursuit = plan_many(s, starts, "pursuit", headings=heads, steps=2 * s.max_steps)
         c = Counter(p.details["class"] for p in plans)
