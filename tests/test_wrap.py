@@ -9,7 +9,7 @@ import pytest
 from nogo.planners import plan
 from nogo.planners.exact import exact_lengths
 from nogo.planners.wrap import (_IVec, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos, _value,
-                                _window, geo, wrap_refutes)
+                                _vertices, _window, geo, wrap_refutes)
 from nogo.scenario import Scenario, Zone
 
 R = 240.0
@@ -91,8 +91,8 @@ def test_the_bound_over_a_box_holds_at_every_clear_window_in_it():
         for m in sizes:
             w = _window(s, start, s.zones[0], n, m)
             k = m + 2
-            root_lo = np.array([w.radius, 0.0, w.beta] + [-w.max_turn] * (m - 1))
-            span = np.array([200.0, w.length, math.pi] + [2 * w.max_turn] * (m - 1))
+            root_lo, root_hi = w.root
+            span = root_hi - root_lo
             frac = np.exp(rng.uniform(math.log(1e-3), 0.0, (3000, 1))) * rng.uniform(0.2, 1.0, (3000, k))
             near = rng.uniform(0, 1, (3000, k)) * (1 - frac)
             near[:1500, 0] = rng.uniform(0, 0.05, 1500)  # crossing near the zone's edge
@@ -118,8 +118,8 @@ def test_the_clearance_gradient_enclosure_holds_its_derivative():
     for m in (3, 5):
         w = _window(s, s.start, s.zones[0], 19, m)
         k = m + 2
-        root_lo = np.array([w.radius, 0.0, w.beta] + [-w.max_turn] * (m - 1))
-        span = np.array([200.0, w.length, math.pi] + [2 * w.max_turn] * (m - 1))
+        root_lo, root_hi = w.root
+        span = root_hi - root_lo
         frac = np.exp(rng.uniform(math.log(1e-3), 0.0, (600, 1))) * rng.uniform(0.2, 1.0, (600, k))
         lo = root_lo + rng.uniform(0, 1, (600, k)) * (1 - frac) * span
         hi = lo + frac * span
@@ -131,7 +131,8 @@ def test_the_clearance_gradient_enclosure_holds_its_derivative():
         for col in range(k):
             step = np.zeros(k)
             step[col] = 1e-6 * span[col]
-            diff = (_clearances(w, x + step, t) - _clearances(w, x - step, t)) / (2 * step[col])
+            up, down = _clearances(w, _vertices(w, x + step), t), _clearances(w, _vertices(w, x - step), t)
+            diff = (up - down) / (2 * step[col])
             for j in range(m):
                 d_lo, d_hi = enc[j][col]
                 bad = (diff[:, j] < d_lo[box] - 1e-5) | (diff[:, j] > d_hi[box] + 1e-5)

@@ -141,6 +141,14 @@ class _IVec:
                      np.where(where, np.maximum(self.yhi, o.yhi), self.yhi))
 
 
+def _total(vecs, n: int) -> _IVec:
+    """The sum of interval vectors (over ``n`` boxes; the zero vector for none)."""
+    out = _IVec(*([np.zeros(n)] * 4))
+    for v in vecs:
+        out = out + v
+    return out
+
+
 def _unit(lo, hi) -> _IVec:
     """The unit vectors at angles in [lo, hi]."""
     c, s = _icos(lo, hi), _isin(lo, hi)
@@ -260,6 +268,13 @@ class _Window:
         return {link: 3 + k for k, link in enumerate(after + before)}
 
     @property
+    def root(self) -> tuple[np.ndarray, np.ndarray]:
+        """The parameters' ranges (lo, hi), each (m + 2,): rho, u, psi, then the turns."""
+        lo = np.array([self.radius, 0.0, self.beta] + [-self.max_turn] * (self.m - 1))
+        hi = np.array([self.radius + EXTENT, self.length, self.beta + math.pi] + [self.max_turn] * (self.m - 1))
+        return lo, hi
+
+    @property
     def const(self) -> float:
         """F's constant part, (m - n) L - r_G."""
         return (self.m - self.n) * self.length - self.goal_radius
@@ -315,11 +330,9 @@ def _window(scenario: Scenario, start, zone: Zone, n: int, m: int) -> _Window | 
 def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
     """Branch and bound over the window's parameters: (True, boxes) proven, (False, boxes) where a window clear
     of the zone has F <= 0 (the bound cannot show it), (None, boxes) out of budget."""
-    m, L, R = w.m, w.length, w.radius
-    lo = np.array([[R, 0.0, w.beta] + [-w.max_turn] * (m - 1)])
-    hi = np.array([[R + EXTENT, L, w.beta + math.pi] + [w.max_turn] * (m - 1)])
-    scale = np.array([EXTENT, L, math.pi] + [2 * w.max_turn] * (m - 1))
-    used, stack = 0, [(lo, hi)]
+    lo, hi = w.root
+    scale = hi - lo
+    used, stack = 0, [(lo[None], hi[None])]
     while stack:  # depth first, CHUNK boxes at a time: the open boxes stay few whatever the budget
         lo, hi = stack.pop()
         if len(lo) > CHUNK:
@@ -408,10 +421,7 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
     zero = _IVec(zeros, zeros, zeros, zeros)
 
     def total(vecs):
-        out = zero
-        for v in vecs:
-            out = out + v
-        return out
+        return _total(vecs, n_box)
 
     columns = [(along, along), (zero - e[h], zero - e[h]),
                (zero - de[h].times(lo[:, 1], hi[:, 1]) - total(de[q] for q in range(h)).scaled(L),
@@ -429,25 +439,27 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
     point, loss = _baumann(grad, lo, hi)
     bound = _value(w, point) - loss
     # the links' clearances c_j = |w_j| - R at the point w_j of each closest to the zone at the box's centre
-    fractions = _closest_fractions(w, c)
-    at_centre = _clearances(w, c, fractions)
+    centre = _vertices(w, c)
+    fractions = _closest_fractions(centre)
+    at_centre = _clearances(w, centre, fractions)
     dc = _clearance_columns(w, fractions, chain, lo, hi)
     for j in range(m):  # every window in the box has w_j inside the zone
         inside |= at_centre[:, j] + sum(np.maximum(-d_lo, d_hi) * width[:, k] / 2
                                         for k, (d_lo, d_hi) in enumerate(dc[j])) < 0
-    inner = (_radii(vert[0])[0] < R / 2) | (_radii(vert[m])[0] < R / 2)  # the extension's gradient bound
-    bound = np.where(inner, -np.inf, bound)
+    deep = (_radii(vert[0])[0] < R / 2) | (_radii(vert[m])[0] < R / 2)  # the extension's gradient bound
+    bound = np.where(deep, -np.inf, bound)
     # the Lagrangian, for the boxes left open
-    rows = np.flatnonzero((bound <= 0) & ~inside & ~inner)
+    rows = np.flatnonzero((bound <= 0) & ~inside & ~deep)
     grad, dc = [(a[rows], b[rows]) for a, b in grad], [[(a[rows], b[rows]) for a, b in col] for col in dc]
     lam = _multipliers(grad, dc, at_centre[rows], width[rows])
     grad_l = [(d_lo - sum(lam[:, j] * dc[j][k][1] for j in range(m)),
                d_hi - sum(lam[:, j] * dc[j][k][0] for j in range(m))) for k, (d_lo, d_hi) in enumerate(grad)]
     point, loss = _baumann(grad_l, lo[rows], hi[rows])
-    lagrangian = _value(w, point) - (lam * _clearances(w, point, fractions[rows])).sum(1) - loss
+    vert_l = _vertices(w, point)
+    lagrangian = _f(w, vert_l) - (lam * _clearances(w, vert_l, fractions[rows])).sum(1) - loss
     bound[rows] = np.maximum(bound[rows], lagrangian)
     if m >= 4:  # the inner window, without the first and the last link: F >= its F at clear windows
-        rows = np.flatnonzero((bound <= 0) & ~inside & ~inner)
+        rows = np.flatnonzero((bound <= 0) & ~inside & ~deep)
         sub = [0, 1, 2] + [w.column[link] for link in range(h + 1, m - 1)] + \
             [w.column[link] for link in range(h - 1, 0, -1)]
         inner_bound, inner_inside, _ = _bounds(replace(w, m=m - 2), lo[rows][:, sub], hi[rows][:, sub])
@@ -481,11 +493,11 @@ def _baumann(grad: list, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np
     return point, loss
 
 
-def _closest_fractions(w: _Window, params: np.ndarray) -> np.ndarray:
-    """For each link of each window (N, m), the fraction along it of its point closest to the zone's centre."""
-    vert = _vertices(w, params)
+def _closest_fractions(vert: list[np.ndarray]) -> np.ndarray:
+    """For each link of each window (N, m), given its vertices, the fraction along it of its point closest to
+    the zone's centre."""
     out = []
-    for j in range(w.m):
+    for j in range(len(vert) - 1):
         p, d = vert[j], vert[j + 1] - vert[j]
         out.append(np.clip(-(p * d).sum(1) / (d * d).sum(1), 0.0, 1.0))
     return np.column_stack(out)
@@ -500,13 +512,10 @@ def _clearance_columns(w: _Window, fractions: np.ndarray, chain: _Chain, lo: np.
     link a after the crossing one turns the links from a on, of a link b before it those up to b."""
     m, h, L = w.m, w.h, w.length
     e, de, vert, cross, along = chain.e, chain.de, chain.vert, chain.cross, chain.along
-    zero = _IVec(*([np.zeros(len(lo))] * 4))
+    zero = _total((), len(lo))
 
     def legs(qs):
-        out = zero
-        for q in qs:
-            out = out + de[q].scaled(L)
-        return out
+        return _total((de[q] for q in qs), len(lo)).scaled(L)
 
     out = []
     for j in range(m):
@@ -576,19 +585,23 @@ def _value(w: _Window, params: np.ndarray, clear: bool = False) -> np.ndarray:
     """F at windows given by their parameters; with ``clear``, +inf where a link enters the zone (so that only
     real windows can end the proof)."""
     vert = _vertices(w, params)
-    n = len(params)
-    f = geo(np.broadcast_to(w.start, (n, 2)), vert[0], w.radius) + \
-        geo(vert[w.m], np.broadcast_to(w.goal, (n, 2)), w.radius) + w.const
+    f = _f(w, vert)
     if clear:
         for link in range(w.m):
             f = np.where(_clear(vert[link], vert[link + 1], w.radius), f, np.inf)
     return f
 
 
-def _clearances(w: _Window, params: np.ndarray, fractions: np.ndarray) -> np.ndarray:
-    """c_j = |w_j| - R, w_j the point a fraction t_j along link j, for windows given by their parameters
+def _f(w: _Window, vert: list[np.ndarray]) -> np.ndarray:
+    """F at windows given by their vertices."""
+    n = len(vert[0])
+    return geo(np.broadcast_to(w.start, (n, 2)), vert[0], w.radius) + \
+        geo(vert[w.m], np.broadcast_to(w.goal, (n, 2)), w.radius) + w.const
+
+
+def _clearances(w: _Window, vert: list[np.ndarray], fractions: np.ndarray) -> np.ndarray:
+    """c_j = |w_j| - R, w_j the point a fraction t_j along link j, for windows given by their vertices
     (fractions and result (N, m))."""
-    vert = _vertices(w, params)
     return np.column_stack([np.linalg.norm(vert[j] + fractions[:, j:j + 1] * (vert[j + 1] - vert[j]), axis=1)
                             for j in range(w.m)]) - w.radius
 
