@@ -65,7 +65,7 @@ def test_the_gradient_enclosure_holds_the_derivative_of_geo():
     rng = np.random.default_rng(5)
     for view in (np.array([420.0, 220.0]), np.array([-200.0, -400.0]), np.array([0.0, 250.0])):
         lo, hi = _boxes(rng, view, 150)
-        enc = _gradient(view, R, _IVec(lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]))
+        enc, (spin_lo, spin_hi) = _gradient(view, R, _IVec(lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]))
         box = np.repeat(np.arange(len(lo)), 12)  # 12 random points in each box, all at once
         pts = lo[box] + rng.uniform(0, 1, (len(box), 2)) * (hi[box] - lo[box])
         keep = (np.linalg.norm(pts, axis=1) > R / 2 + 1) & (np.linalg.norm(pts - view, axis=1) > 1e-3)
@@ -77,6 +77,17 @@ def test_the_gradient_enclosure_holds_the_derivative_of_geo():
         bad_y = (grad[1] < enc.ylo[box] - 1e-5) | (grad[1] > enc.yhi[box] + 1e-5)
         assert not (bad_x | bad_y).any(), (view, lo[box][bad_x | bad_y][:3], pts[bad_x | bad_y][:3])
         assert len(pts) > 5000
+        # turning the point about the zone's centre: +R / -R round it, the line's distance from O straight
+        a = 1e-6
+        turned = [pts @ np.array([[math.cos(t), math.sin(t)], [-math.sin(t), math.cos(t)]]) for t in (a, -a)]
+        spin = (geo(views, turned[0], R) - geo(views, turned[1], R)) / (2 * a)
+        behind = (np.arctan2(pts[:, 1], pts[:, 0]) - math.atan2(-view[1], -view[0]) + math.pi) % (2 * math.pi)
+        kink = np.abs(behind - math.pi) < 1e-3  # both ways as long, where arccos is ill-conditioned
+        bad = ((spin < spin_lo[box] - 1e-4) | (spin > spin_hi[box] + 1e-4)) & ~kink
+        assert not bad.any(), (view, lo[box][bad][:3], spin[bad][:3], spin_lo[box][bad][:3], spin_hi[box][bad][:3])
+        exact = spin_lo == spin_hi
+        assert exact.sum() > 50 and (np.abs(spin_lo[exact]) == R).all()  # exactly +-R where one way wraps
+        assert np.median(spin_hi - spin_lo) < 0.5 * R  # and not everywhere the widest
 
 
 def test_the_bound_over_a_box_holds_at_every_clear_window_in_it():
@@ -95,7 +106,7 @@ def test_the_bound_over_a_box_holds_at_every_clear_window_in_it():
             span = root_hi - root_lo
             frac = np.exp(rng.uniform(math.log(1e-3), 0.0, (3000, 1))) * rng.uniform(0.2, 1.0, (3000, k))
             near = rng.uniform(0, 1, (3000, k)) * (1 - frac)
-            near[:1500, 0] = rng.uniform(0, 0.05, 1500)  # crossing near the zone's edge
+            near[:1500, 1] = rng.uniform(0, 0.05, 1500)  # the crossing link ending near the zone's edge
             lo = root_lo + near * span
             hi = lo + frac * span
             bound, inside, _ = _bounds(w, lo, hi)

@@ -15,27 +15,40 @@ D), step length L, turn limit a:
 1. *One side.* Let geo(p, q) be the shortest length from p to q round D. A path reaching G winds round D one
    way or the other; if the other way's shortest length to g, less r_G, exceeds n L, no path of n steps
    goes that way (nor any winding round D more than once). So a path of at most n steps goes the short way,
-   and, in the frame where that way is anticlockwise, it crosses the ray from O at the middle angle beta of
-   the exact path's arc along D (it starts on one side and ends on the other; beta is outside G's angular
-   span), at some link i, moving anticlockwise across it.
+   and, in the frame where that way is anticlockwise, it crosses the ray from O at the angle beta (the
+   middle of the exact path's arc along D, for an even m a half sector on, below) at some link i, moving
+   anticlockwise across it (it starts on one side and ends on the other; beta is outside G's angular span,
+   checked).
 2. *The window.* Take the m links i - h, ..., i - h + m - 1 round it (h = m // 2; they exist when the ray is
    farther than h L from the start and than (m - h) L + r_G from g, checked). Their ends v_0 and v_m split the
    path into a part from the start to v_0 of (i - h) steps and a part from v_m to G of the steps left, so
    geo(s, v_0) + m L + geo(v_m, g) - r_G <= n L (geo(v, G) >= geo(v, g) - r_G as G is clear of D). The
    window is m links of length L, each clear of D, each turned by at most a from the one before, the h-th
-   crossing the ray at radius rho, a distance u along itself, heading psi in [beta, beta + pi].
+   crossing the ray. Its parameters: the polar angle theta and the radius r of the crossing link's end
+   v_{h+1}, that link's heading less theta + pi / 2 (psi, 0 along the circle through v_{h+1}), and the turns.
+   A link clear of D turns by at most the sector 2 atan(L / (2 R)) about O, so theta is in [beta, beta +
+   sector]; the link crosses anticlockwise, so psi is in [-pi / 2 - sector, pi / 2]. The ray's half sector on
+   for an even m centres the window on the arc's middle on average.
 3. *The proof.* F = geo(s, v_0) + geo(v_m, g) - r_G + (m - n) L > 0 for every such window, shown by branch
-   and bound over boxes of its parameters (rho in [R, R + EXTENT], u in [0, L], psi, the m - 1 turns in
-   [-a, a]; beyond R + EXTENT the path through the crossing is longer than n L, checked): a box is refuted
-   when a lower bound of F over its windows clear of D is positive, or when some link of it enters D for
-   every window in it. The lower bound is the mean value form F(x) >= F(p) + sum_j min(dF/dx_j (x_j - p_j))
+   and bound over boxes of its parameters (r in [R, R + EXTENT + L], the turns in [-a, a]; a crossing beyond
+   R + EXTENT makes the path longer than n L, checked): a box is refuted when a lower bound of F over its
+   windows clear of D is positive, or when some link of it enters D for every window in it. The lower bound
+   is the mean value form F(x) >= F(p) + sum_j min(dF/dx_j (x_j - p_j))
    about a point p of the box, the partial derivatives enclosed over the box in interval arithmetic from the
    directions in which geodesics from s and to g meet v_0 and v_m (|grad geo| = 1; geo is C^1 off D but
    where both ways round are as short, and there both directions are enclosed; F extends through D with the
    wrap formula, its gradient there R / r). With dF/dx_j in [a_j, b_j], a_j <= 0 <= b_j, the point is
    Baumann's, p_j = lo_j + (-a_j) (hi_j - lo_j) / (b_j - a_j), which maximises the linear part's minimum
    b_j (lo_j - p_j) (the low face where F rises over the box, the high one where it falls). Near the optimum
-   the enclosures shrink with the box, so the bound's error is of the second order in its width.
+   the enclosures shrink with the box, so the bound's error is of the second order in its width. In theta the
+   whole window turns about O: geo(s, v_0) changes by R d theta where v_0 is reached round D (the angle
+   from s grows) and geo(v_m, g) by -R d theta, so where both wrap dF / dtheta is exactly 0 and the search
+   never splits theta; elsewhere it is the signed distance from O of the line on which each geodesic meets
+   the vertex, enclosed from that line's direction (not from the gradient and the vertex apart, whose
+   product would be wider by the vertex's box). Parametrised by the crossing point on the ray, as until
+   2026-12-18, the windows F does not tell apart (turned copies) lay along a curve across the box grid, all
+   of which had to be split: (180, 380) with 4 links took 4.1 million boxes; with theta 2.2 million, with the
+   ray's half sector 1.0, with the lines' distances 0.59.
 4. *The zone's edge.* The least F lies on D's edge (the window hugs the zone), where F falls into D, so the
    boxes astride the edge hold windows inside D with F <= 0 and could only be refuted once split finer than
    their distance from it (87 % of the boxes of the slowest proof had their centre 0.1 to 1 inside D). Two
@@ -52,11 +65,10 @@ D), step length L, turn limit a:
    shorter chain has the tighter bound over large boxes.
    A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it.
 
-So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 4
-of the 7 starts one step above their length bound that the search left open (35 thousand to 0.32 million
-boxes, 0.4 to 2.4 s); two more need a window of 5 steps, beyond the default budget: (180, 380) 12.4 million
-boxes (3 minutes), (360, 460) 39.8 million (9 minutes); the last needs its start heading too, which the window
-does not see.
+So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 6
+of the 7 starts one step above their length bound that the search left open: four with 3 links (539 to
+0.18 million boxes, up to 1.3 s), (180, 380) and (360, 460) with 4 (0.59 and 2.2 million boxes, 7 and 23 s);
+the last, (40, 320), needs its start heading too, which the window does not see.
 """
 
 from __future__ import annotations
@@ -196,10 +208,14 @@ def geo(p: np.ndarray, q: np.ndarray, radius: float) -> np.ndarray:
     return np.where(_clear(p, q, radius), np.linalg.norm(q - p, axis=1), round_length(rp, rq, ang, radius))
 
 
-def _gradient(view, radius: float, b: _IVec) -> _IVec:
-    """An enclosure of the gradient of v -> geo(view, v) over the boxes of v: the unit direction in which the
+def _gradient(view, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.ndarray, np.ndarray]]:
+    """Enclosures over the boxes of v of the gradient of v -> geo(view, v), the unit direction in which the
     shortest path from ``view`` arrives at v, straight (from view) or after the tangent point behind v on
-    either way round, each included unless excluded for the whole box."""
+    either way round, each included unless excluded for the whole box; and of the derivative of geo(view, v)
+    as v turns about the origin (d/da at a = 0 of geo(view, rot(a) v), (lo, hi)): the gradient's component
+    along J v, which is the signed distance from the origin of the line on which the path arrives, so +radius
+    (-radius) round the disc anticlockwise (clockwise), where geo = ... + radius * (the angle from view to v),
+    inside the disc too, whatever the direction's enclosure."""
     rv = math.hypot(*view)
     half, tangent = math.asin(radius / rv), math.sqrt(rv * rv - radius * radius)
     alo, ahi, unknown = _angles(view, b)
@@ -231,7 +247,15 @@ def _gradient(view, radius: float, b: _IVec) -> _IVec:
                 np.where(whole, -1.0, out.ylo), np.where(whole, 1.0, out.yhi))
     # inside the disc the extension's gradient is radius / r times the unit: a factor in [1, radius / r_least]
     raw = _radii(b)[0]
-    return out.times(np.ones_like(raw), np.where(raw < radius, radius / np.maximum(raw, radius / 2), 1.0))
+    out = out.times(np.ones_like(raw), np.where(raw < radius, radius / np.maximum(raw, radius / 2), 1.0))
+    # turning v: straight from view, the signed distance of the line view -> v from the origin, view x v /
+    # |v - view| = -|view| sin(angle of v - view less that of -view); round the disc +radius or -radius
+    s_lo, s_hi = _isin(alo - math.atan2(-view[1], -view[0]), ahi - math.atan2(-view[1], -view[0]))
+    spin_lo, spin_hi = np.where(blocked, np.inf, -rv * s_hi), np.where(blocked, -np.inf, -rv * s_lo)
+    for way, sign in ((ccw, 1.0), (cw, -1.0)):
+        spin_lo = np.where(way, np.minimum(spin_lo, sign * radius), spin_lo)
+        spin_hi = np.where(way, np.maximum(spin_hi, sign * radius), spin_hi)
+    return out, (spin_lo, spin_hi)
 
 
 # ---- the window ---------------------------------------------------------------------------------------------
@@ -257,8 +281,10 @@ class _Window:
         return self.m // 2
 
     @property
-    def ray(self) -> np.ndarray:
-        return np.array([math.cos(self.beta), math.sin(self.beta)])
+    def sector(self) -> float:
+        """The most a link clear of the zone turns about its centre, 2 atan(L / (2 R)): the end of the link
+        that crosses the ray lies within this angle past it."""
+        return 2 * math.atan(self.length / (2 * self.radius))
 
     @property
     def column(self) -> dict[int, int]:
@@ -269,9 +295,12 @@ class _Window:
 
     @property
     def root(self) -> tuple[np.ndarray, np.ndarray]:
-        """The parameters' ranges (lo, hi), each (m + 2,): rho, u, psi, then the turns."""
-        lo = np.array([self.radius, 0.0, self.beta] + [-self.max_turn] * (self.m - 1))
-        hi = np.array([self.radius + EXTENT, self.length, self.beta + math.pi] + [self.max_turn] * (self.m - 1))
+        """The parameters' ranges (lo, hi), each (m + 2,): the polar angle theta and radius r of the crossing
+        link's end (vertex h + 1), that link's heading psi less theta + pi / 2 (0: along the circle through
+        it, anticlockwise), then the turns."""
+        lo = np.array([self.beta, self.radius, -math.pi / 2 - self.sector] + [-self.max_turn] * (self.m - 1))
+        hi = np.array([self.beta + self.sector, self.radius + EXTENT + self.length, math.pi / 2] +
+                      [self.max_turn] * (self.m - 1))
         return lo, hi
 
     @property
@@ -307,7 +336,8 @@ def _window(scenario: Scenario, start, zone: Zone, n: int, m: int) -> _Window | 
         return None  # the short way is clear of the zone, or the other way is short enough to take
     if sign < 0:  # mirror: the short way anticlockwise
         s, g = s * np.array([1.0, -1.0]), g * np.array([1.0, -1.0])
-    beta = t0 + arc / 2
+    h = m // 2
+    beta = t0 + arc / 2 + (h + 0.5 - m / 2) * 2 * math.atan(L / (2 * radius))  # (_Window.sector)
     ray = np.array([math.cos(beta), math.sin(beta)])
     goal_angle = math.atan2(s[1], s[0]) + (math.atan2(g[1], g[0]) - math.atan2(s[1], s[0])) % TWO_PI
     if beta >= goal_angle - math.asin(goal_radius / rg):
@@ -316,7 +346,6 @@ def _window(scenario: Scenario, start, zone: Zone, n: int, m: int) -> _Window | 
     def to_ray(p):
         return float(np.linalg.norm(p - max(radius, float(p @ ray)) * ray))
 
-    h = m // 2
     if to_ray(s) <= h * L or to_ray(g) - goal_radius <= (m - h) * L:
         return None  # the window would not fit between the start, the ray and the neighbourhood
     far = radius + EXTENT
@@ -361,21 +390,21 @@ def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
 @dataclass
 class _Chain:
     """Enclosures over boxes of window parameters: each link's direction e_j and its derivative de_j (by
-    link), the vertices v_0 ... v_m, the crossing point X = rho * ray and the ray's direction (constant)."""
+    link), the vertices v_0 ... v_m and the outward unit n at the crossing link's end (the derivative of
+    every vertex in r)."""
 
     e: dict
     de: dict
     vert: list
-    cross: _IVec
-    along: _IVec
+    normal: _IVec
 
 
 def _chain(w: _Window, lo: np.ndarray, hi: np.ndarray) -> _Chain:
     """The window's links and vertices enclosed over the boxes [lo, hi]."""
-    m, h, L, ray = w.m, w.h, w.length, w.ray
+    m, h, L = w.m, w.h, w.length
     after, before = _links(m)
     column = w.column
-    psi = {h: (lo[:, 2], hi[:, 2])}  # the headings' intervals
+    psi = {h: (lo[:, 0] + lo[:, 2] + math.pi / 2, hi[:, 0] + hi[:, 2] + math.pi / 2)}  # the headings' intervals
     for link in after:
         j = column[link]
         psi[link] = (psi[link - 1][0] + lo[:, j], psi[link - 1][1] + hi[:, j])
@@ -385,16 +414,14 @@ def _chain(w: _Window, lo: np.ndarray, hi: np.ndarray) -> _Chain:
     e, de = {}, {}
     for link in range(m):
         e[link], de[link] = _unit_and_normal(*psi[link])
-    ones = np.ones(len(lo))
-    along = _IVec(ray[0] * ones, ray[0] * ones, ray[1] * ones, ray[1] * ones)
-    cross = along.times(lo[:, 0], hi[:, 0])
+    normal = _unit(lo[:, 0], hi[:, 0])
     vert = [None] * (m + 1)
-    vert[h] = cross - e[h].times(lo[:, 1], hi[:, 1])
-    for link in range(h, m):
-        vert[link + 1] = vert[link] + e[link].scaled(L) if link > h else cross + e[h].times(L - hi[:, 1], L - lo[:, 1])
-    for link in range(h - 1, -1, -1):
+    vert[h + 1] = normal.times(lo[:, 1], hi[:, 1])
+    for link in range(h + 1, m):
+        vert[link + 1] = vert[link] + e[link].scaled(L)
+    for link in range(h, -1, -1):
         vert[link] = vert[link + 1] - e[link].scaled(L)
-    return _Chain(e, de, vert, cross, along)
+    return _Chain(e, de, vert, normal)
 
 
 def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -406,32 +433,31 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
     c = (lo + hi) / 2
     n_box = len(lo)
     chain = _chain(w, lo, hi)
-    e, de, vert, cross, along = chain.e, chain.de, chain.vert, chain.cross, chain.along
+    e, de, vert = chain.e, chain.de, chain.vert
     zeros = np.zeros(n_box)
     # a link certainly inside the zone somewhere: every window in the box enters it
     inside = np.zeros(n_box, dtype=bool)
     for link in range(m):
-        for t in SAMPLES:
-            point = (cross + e[h].times(t * L - hi[:, 1], t * L - lo[:, 1]) if link == h
-                     else vert[link] + e[link].scaled(t * L))
+        for t in SAMPLES:  # from the vertex nearer the crossing link's end, whose enclosure is tighter
+            point = vert[link] + e[link].scaled(t * L) if link > h else vert[link + 1] - e[link].scaled((1 - t) * L)
             inside |= np.hypot(np.maximum(-point.xlo, point.xhi), np.maximum(-point.ylo, point.yhi)) < R
-    # F's partial derivatives, enclosed: grad geo at v_0 (from the start) and at v_m (to the goal)
-    g0 = _gradient(w.start, R, vert[0])
-    gm = _gradient(w.goal, R, vert[m])
+    # F's partial derivatives, enclosed: grad geo at v_0 (from the start) and at v_m (to the goal); in theta
+    # the window turns about the zone's centre, which moves geo by +R and -R where both wrap: exactly 0
+    g0, spin0 = _gradient(w.start, R, vert[0])
+    gm, spinm = _gradient(w.goal, R, vert[m])
     zero = _IVec(zeros, zeros, zeros, zeros)
 
     def total(vecs):
         return _total(vecs, n_box)
 
-    columns = [(along, along), (zero - e[h], zero - e[h]),
-               (zero - de[h].times(lo[:, 1], hi[:, 1]) - total(de[q] for q in range(h)).scaled(L),
-                de[h].times(L - hi[:, 1], L - lo[:, 1]) + total(de[q] for q in range(h + 1, m)).scaled(L))]
+    columns = [(chain.normal, chain.normal),
+               (zero - total(de[q] for q in range(h + 1)).scaled(L), total(de[q] for q in range(h + 1, m)).scaled(L))]
     for link in after:
         columns.append((zero, total(de[q] for q in range(link, m)).scaled(L)))
     for link in before:
         columns.append((total(de[q] for q in range(link + 1)).scaled(L), zero))
     width = hi - lo
-    grad = []
+    grad = [(spin0[0] + spinm[0], spin0[1] + spinm[1])]
     for j0, jm in columns:
         a, b = g0.dot(j0), gm.dot(jm)
         grad.append((a[0] + b[0], a[1] + b[1]))
@@ -506,12 +532,13 @@ def _closest_fractions(vert: list[np.ndarray]) -> np.ndarray:
 def _clearance_columns(w: _Window, fractions: np.ndarray, chain: _Chain, lo: np.ndarray,
                        hi: np.ndarray) -> list[list[tuple]]:
     """Enclosures over the boxes of the partial derivatives of c_j = |w_j| - R, w_j the point a fraction t_j
-    along link j: dc_j / dx_k = (w_j / |w_j|) . dw_j / dx_k, [j][k] -> (lo, hi). With the crossing point X on
-    the ray and the crossing link's heading psi_h, w_h = X + (t L - u) e_h; after it w_j = X + (L - u) e_h +
-    L sum_{h<q<j} e_q + t L e_j; before it w_j = X - u e_h - L sum_{j<q<h} e_q - (1 - t) L e_j. A turn of a
-    link a after the crossing one turns the links from a on, of a link b before it those up to b."""
+    along link j: dc_j / dx_k = (w_j / |w_j|) . dw_j / dx_k, [j][k] -> (lo, hi). In theta every point turns
+    about the zone's centre, so |w_j| does not change (exactly 0); in r every point moves along n; psi turns
+    the window about the crossing link's end A = v_{h+1}, where w_j - A = L sum_{h<q<j} e_q + t L e_j after
+    it and -L sum_{j<q<=h} e_q - (1 - t) L e_j up to it. A turn of a link a after the crossing one turns the
+    links from a on, of a link b before it those up to b."""
     m, h, L = w.m, w.h, w.length
-    e, de, vert, cross, along = chain.e, chain.de, chain.vert, chain.cross, chain.along
+    e, de, vert = chain.e, chain.de, chain.vert
     zero = _total((), len(lo))
 
     def legs(qs):
@@ -520,24 +547,20 @@ def _clearance_columns(w: _Window, fractions: np.ndarray, chain: _Chain, lo: np.
     out = []
     for j in range(m):
         t = fractions[:, j]
-        if j == h:
-            wj = cross + e[h].times(t * L - hi[:, 1], t * L - lo[:, 1])
-            d_psi = de[h].times(t * L - hi[:, 1], t * L - lo[:, 1])
-        elif j > h:
+        if j > h:
             wj = vert[j] + e[j].times(t * L, t * L)
-            d_psi = de[h].times(L - hi[:, 1], L - lo[:, 1]) + legs(range(h + 1, j)) + de[j].times(t * L, t * L)
+            d_psi = legs(range(h + 1, j)) + de[j].times(t * L, t * L)
         else:
-            wj = vert[j] + e[j].times(t * L, t * L)
-            d_psi = zero - de[h].times(lo[:, 1], hi[:, 1]) - legs(range(j + 1, h)) - \
-                de[j].times((1 - t) * L, (1 - t) * L)
-        cols = [along, zero - e[h], d_psi] + [zero] * (m - 1)
+            wj = vert[j + 1] - e[j].times((1 - t) * L, (1 - t) * L)
+            d_psi = zero - legs(range(j + 1, h + 1)) - de[j].times((1 - t) * L, (1 - t) * L)
+        cols = [chain.normal, d_psi] + [zero] * (m - 1)
         for link, k in w.column.items():
             if h < link <= j:
-                cols[k] = legs(range(link, j)) + de[j].times(t * L, t * L)
+                cols[k - 1] = legs(range(link, j)) + de[j].times(t * L, t * L)
             elif j <= link < h:
-                cols[k] = legs(range(j + 1, link + 1)) + de[j].times((1 - t) * L, (1 - t) * L)
+                cols[k - 1] = legs(range(j + 1, link + 1)) + de[j].times((1 - t) * L, (1 - t) * L)
         unit = _unit(*_angles((0.0, 0.0), wj)[:2])
-        out.append([unit.dot(col) for col in cols])
+        out.append([(np.zeros(len(lo)), np.zeros(len(lo)))] + [unit.dot(col) for col in cols])
     return out
 
 
@@ -566,17 +589,17 @@ def _multipliers(grad: list, dc: list, at_centre: np.ndarray, width: np.ndarray)
 def _vertices(w: _Window, params: np.ndarray) -> list[np.ndarray]:
     """The windows' vertices v_0 ... v_m (each (N, 2)) for their parameters."""
     m, h, L, column = w.m, w.h, w.length, w.column
-    psi = {h: params[:, 2]}
+    psi = {h: params[:, 0] + params[:, 2] + math.pi / 2}
     for link in range(h + 1, m):
         psi[link] = psi[link - 1] + params[:, column[link]]
     for link in range(h - 1, -1, -1):
         psi[link] = psi[link + 1] - params[:, column[link]]
     e = {link: np.column_stack([np.cos(psi[link]), np.sin(psi[link])]) for link in range(m)}
     vert = [None] * (m + 1)
-    vert[h] = params[:, :1] * w.ray - params[:, 1:2] * e[h]
-    for link in range(h, m):
+    vert[h + 1] = params[:, 1:2] * np.column_stack([np.cos(params[:, 0]), np.sin(params[:, 0])])
+    for link in range(h + 1, m):
         vert[link + 1] = vert[link] + L * e[link]
-    for link in range(h - 1, -1, -1):
+    for link in range(h, -1, -1):
         vert[link] = vert[link + 1] - L * e[link]
     return vert
 
