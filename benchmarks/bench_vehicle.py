@@ -8,7 +8,8 @@ the whole grid in at most 60 s on this 2-core machine. Pursuit's own figures are
 the bounds, turn limits 17-69 degrees, a random start heading, 40 steps allowed), one start each: the
 classes, the proofs, how many step counts are proven and how far the others are from their bound.
 
-``--wrap-windows 3 5 --wrap-work 60000000``: the grid with the wrap bound's 5-link windows as well (minutes).
+``--wrap-windows 3``: the grid with the wrap bound's 3-link windows only (the default tries 3, then 4);
+``--wrap-work 0`` leaves the wrap bound out.
 """
 
 from __future__ import annotations

@@ -8,8 +8,9 @@ import pytest
 
 from nogo.planners import plan
 from nogo.planners.exact import exact_lengths
-from nogo.planners.wrap import (_IVec, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos, _value,
+from nogo.planners.wrap import (EXTENT, _IVec, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos, _value,
                                 _vertices, _window, geo, wrap_refutes)
+from nogo.geometry import segment_point_distance
 from nogo.scenario import Scenario, Zone
 
 R = 240.0
@@ -121,6 +122,59 @@ def test_the_bound_over_a_box_holds_at_every_clear_window_in_it():
             assert not (inside[box] & real).any() and inside.sum() > 100, (start, m)
 
 
+def test_every_window_that_crosses_the_ray_is_in_the_parameter_box():
+    # the argument's item 2: random paths of the step vehicle round the zone, clear of it; wherever a link
+    # crosses the ray anticlockwise, the window of m links round it has parameters within the root box, and
+    # the parameters give back its vertices
+    rng = np.random.default_rng(8)
+    s = Scenario(start=(180.0, 380.0))
+    found = 0
+    for m in (1, 2, 3, 4, 5):
+        w = _window(s, s.start, s.zones[0], 19, m)
+        lo, hi = w.root
+        h, L = w.h, w.length
+        for k in range(800):
+            if k % 2:  # hugging the zone from before the ray
+                a0 = w.beta - rng.uniform(0.05, 0.6)
+                p = rng.uniform(R, R + 40) * np.array([math.cos(a0), math.sin(a0)])
+                heading = a0 + math.pi / 2 + rng.normal(0, 0.3)
+                turns = np.clip(rng.normal(L / R, 0.15, 14), -w.max_turn, w.max_turn)
+            else:  # through a point of the ray, at any heading that crosses it anticlockwise, any turns
+                x = rng.uniform(R, R + 150) * np.array([math.cos(w.beta), math.sin(w.beta)])
+                across = w.beta + rng.uniform(0, math.pi)
+                turns = rng.uniform(-w.max_turn, w.max_turn, 14)
+                before = rng.integers(m + 1)
+                heading = across - turns[:before].sum()
+                p = x - rng.uniform(0, L) * np.array([math.cos(across), math.sin(across)])
+                back = heading + np.concatenate([[0.0], np.cumsum(turns[:before])])[:-1]
+                p = p - L * np.column_stack([np.cos(back), np.sin(back)]).sum(0)
+            headings = heading + np.concatenate([[0.0], np.cumsum(turns)])
+            path = p + L * np.vstack([[0, 0], np.cumsum(np.column_stack([np.cos(headings), np.sin(headings)]), 0)])
+            if (segment_point_distance(path[:-1], path[1:], np.zeros((1, 2)))[:, 0] < w.radius).any():
+                continue
+            rel = (np.arctan2(path[:, 1], path[:, 0]) - w.beta + math.pi) % (2 * math.pi) - math.pi
+            for i in range(h, len(path) - 1 - (m - h)):
+                d = path[i + 1] - path[i]
+                across = d @ np.array([-math.sin(w.beta), math.cos(w.beta)])
+                ray = np.array([math.cos(w.beta), math.sin(w.beta)])
+                t = -(ray[0] * path[i][1] - ray[1] * path[i][0]) / (ray[0] * d[1] - ray[1] * d[0]) if across else 0
+                crossing = np.linalg.norm(path[i] + t * d)  # beyond R + EXTENT the length check excludes it
+                if rel[i] < 0 <= rel[i + 1] and across > 0 and crossing <= w.radius + EXTENT:
+                    end = path[i + 1]
+                    theta = w.beta + rel[i + 1]
+                    x = [theta, np.linalg.norm(end), headings[i] - theta - math.pi / 2]
+                    x[2] = (x[2] + math.pi) % (2 * math.pi) - math.pi
+                    window_turns = {link: turns[i - h + link - 1] if link > h else turns[i - h + link]
+                                    for link in w.column}
+                    x += [window_turns[link] for link in sorted(w.column, key=w.column.get)]
+                    x = np.array(x)
+                    assert (lo - 1e-12 <= x).all() and (x <= hi + 1e-12).all(), (m, x, lo, hi)
+                    vert = _vertices(w, x[None])
+                    assert np.allclose(np.vstack(vert), path[i - h:i - h + m + 1], atol=1e-9)
+                    found += 1
+    assert found > 1000
+
+
 def test_the_clearance_gradient_enclosure_holds_its_derivative():
     # dc_j / dx_k for the point a fraction t_j along each link, against central differences at random points
     # of boxes of every size, for windows of 3 and 5 links (every link before, at and after the crossing one)
@@ -150,7 +204,7 @@ def test_the_clearance_gradient_enclosure_holds_its_derivative():
                 assert not bad.any(), (m, j, col)
 
 
-@pytest.mark.slow  # about 7 s
+@pytest.mark.slow  # about 10 s
 def test_it_never_refutes_a_step_count_that_a_path_achieves():
     # starts round the paper's zone whose fewest steps a judged path achieves: claiming that count impossible
     # would contradict the path. The window argument applies to each (checked), so the search must end on a
@@ -162,12 +216,12 @@ def test_it_never_refutes_a_step_count_that_a_path_achieves():
         p = plan(s.with_start(*start), "vehicle", wrap_work=0)
         steps = p.details["steps"]
         assert p.success
-        for m in (3, 5):
+        for m in (3, 4, 5):
             applied += _window(s, start, s.zones[0], steps, m) is not None
             proven, used = wrap_refutes(s, start, steps, 3_000_000, (m,))
             assert not proven, (start, m)
             assert used < 3_000_000, (start, m)
-    assert applied >= 12
+    assert applied >= 18
 
 
 def test_it_proves_a_step_count_the_search_leaves_open():
@@ -180,6 +234,17 @@ def test_it_proves_a_step_count_the_search_leaves_open():
     p = plan(s, "vehicle")
     assert p.details["steps"] == p.details["steps_lower_bound"] == 19 and p.details["optimal"]
     assert wrap_refutes(s, s.start, 18, 3_000_000)[0]
+
+
+@pytest.mark.slow  # about 10 s
+def test_four_links_prove_what_three_cannot():
+    # (180, 380): 18.985 steps of exact free length to the neighbourhood; 3 links round the zone cannot show
+    # that 19 steps are too few (a window of 3 clear links fits), 4 can, and the reference then proves 20
+    s = Scenario(start=(180.0, 380.0))
+    assert not wrap_refutes(s, s.start, 19, 3_000_000, (3,))[0]
+    assert wrap_refutes(s, s.start, 19, 3_000_000, (4,))[0]
+    p = plan(s, "vehicle")
+    assert p.details["steps"] == p.details["steps_lower_bound"] == 20 and p.details["optimal"]
 
 
 def test_it_does_not_apply_where_either_way_round_is_short_enough():

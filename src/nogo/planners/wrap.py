@@ -25,10 +25,11 @@ D), step length L, turn limit a:
    geo(s, v_0) + m L + geo(v_m, g) - r_G <= n L (geo(v, G) >= geo(v, g) - r_G as G is clear of D). The
    window is m links of length L, each clear of D, each turned by at most a from the one before, the h-th
    crossing the ray. Its parameters: the polar angle theta and the radius r of the crossing link's end
-   v_{h+1}, that link's heading less theta + pi / 2 (psi, 0 along the circle through v_{h+1}), and the turns.
-   A link clear of D turns by at most the sector 2 atan(L / (2 R)) about O, so theta is in [beta, beta +
-   sector]; the link crosses anticlockwise, so psi is in [-pi / 2 - sector, pi / 2]. The ray's half sector on
-   for an even m centres the window on the arc's middle on average.
+   v_{h+1}, that link's heading less theta + pi / 2 (psi, 0 along the circle through v_{h+1}, positive
+   inwards), and the turns. A link clear of D turns by at most the sector 2 atan(L / (2 R)) about O, so theta
+   is in [beta, beta + sector]; the polar angle is monotone along a line, so a link that crosses the ray
+   anticlockwise moves anticlockwise all along: psi is in [-pi / 2, pi / 2]. The ray's half sector on for an
+   even m centres the window on the arc's middle on average.
 3. *The proof.* F = geo(s, v_0) + geo(v_m, g) - r_G + (m - n) L > 0 for every such window, shown by branch
    and bound over boxes of its parameters (r in [R, R + EXTENT + L], the turns in [-a, a]; a crossing beyond
    R + EXTENT makes the path longer than n L, checked): a box is refuted when a lower bound of F over its
@@ -84,11 +85,10 @@ from nogo.scenario import Scenario, Zone
 
 TWO_PI = 2 * math.pi
 ORIGIN = np.zeros((1, 2))
-WINDOWS = (3,)
-"""Window sizes (links) tried by default (``VehicleConfig.wrap_windows``). Three links capture the loss where
-the wrap is short; five capture more (two of the paper grid's starts need them), but in seven dimensions a
-proof takes millions of boxes (12.4 million, 3 minutes, for (180, 380); 39.8 million, 9 minutes, for
-(360, 460))."""
+WINDOWS = (3, 4)
+"""Window sizes (links) tried by default, in turn (``VehicleConfig.wrap_windows``). Three links capture the
+loss where the wrap is short and cost least; four capture more (two of the paper grid's starts need them:
+0.59 and 2.2 million boxes, 7 and 23 s); each link more adds a dimension to the search."""
 EXTENT = 200.0
 """How far beyond the zone's edge the crossing radius ranges (checked: farther, the path is too long)."""
 CHUNK = 100_000
@@ -298,7 +298,7 @@ class _Window:
         """The parameters' ranges (lo, hi), each (m + 2,): the polar angle theta and radius r of the crossing
         link's end (vertex h + 1), that link's heading psi less theta + pi / 2 (0: along the circle through
         it, anticlockwise), then the turns."""
-        lo = np.array([self.beta, self.radius, -math.pi / 2 - self.sector] + [-self.max_turn] * (self.m - 1))
+        lo = np.array([self.beta, self.radius, -math.pi / 2] + [-self.max_turn] * (self.m - 1))
         hi = np.array([self.beta + self.sector, self.radius + EXTENT + self.length, math.pi / 2] +
                       [self.max_turn] * (self.m - 1))
         return lo, hi
