@@ -87,7 +87,7 @@ class VehicleConfig:
     wrap_work: int = 10_000_000
     """Most boxes the wrap bound (:mod:`nogo.planners.wrap`) may examine for a start whose step count the
     search left one or more above its bound, all its windows together (about 10 microseconds each; the paper
-    grid's hardest proof, (360, 460) with 4 links, took 2.2 million, 23 s); 0: not tried."""
+    grid's hardest proof, (360, 460) with 4 links, took 2.1 million, 23 s); 0: not tried."""
     wrap_windows: tuple[int, ...] = WINDOWS
     """Links in the wrap bound's windows, tried in turn until one proves: each more proves more (4 links prove
     (180, 380) and (360, 460) on the paper grid, which 3 cannot) but costs more boxes (give ``wrap_work``

@@ -49,7 +49,7 @@ D), step length L, turn limit a:
    product would be wider by the vertex's box). Parametrised by the crossing point on the ray, as until
    2026-12-18, the windows F does not tell apart (turned copies) lay along a curve across the box grid, all
    of which had to be split: (180, 380) with 4 links took 4.1 million boxes; with theta 2.2 million, with the
-   ray's half sector 1.0, with the lines' distances 0.59.
+   ray's half sector 1.0, with the lines' distances 0.59, with psi's range as above 0.56.
 4. *The zone's edge.* The least F lies on D's edge (the window hugs the zone), where F falls into D, so the
    boxes astride the edge hold windows inside D with F <= 0 and could only be refuted once split finer than
    their distance from it (87 % of the boxes of the slowest proof had their centre 0.1 to 1 inside D). Two
@@ -67,8 +67,8 @@ D), step length L, turn limit a:
    A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it.
 
 So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 6
-of the 7 starts one step above their length bound that the search left open: four with 3 links (539 to
-0.18 million boxes, up to 1.3 s), (180, 380) and (360, 460) with 4 (0.59 and 2.2 million boxes, 7 and 23 s);
+of the 7 starts one step above their length bound that the search left open: four with 3 links (17 thousand to
+0.18 million boxes, up to 1.3 s), (180, 380) and (360, 460) with 4 (0.56 and 2.1 million boxes, 6 and 23 s);
 the last, (40, 320), needs its start heading too, which the window does not see.
 """
 
@@ -88,7 +88,7 @@ ORIGIN = np.zeros((1, 2))
 WINDOWS = (3, 4)
 """Window sizes (links) tried by default, in turn (``VehicleConfig.wrap_windows``). Three links capture the
 loss where the wrap is short and cost least; four capture more (two of the paper grid's starts need them:
-0.59 and 2.2 million boxes, 7 and 23 s); each link more adds a dimension to the search."""
+0.56 and 2.1 million boxes, 6 and 23 s); each link more adds a dimension to the search."""
 EXTENT = 200.0
 """How far beyond the zone's edge the crossing radius ranges (checked: farther, the path is too long)."""
 CHUNK = 100_000
