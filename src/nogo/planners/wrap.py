@@ -44,7 +44,7 @@ D), step length L, turn limit a:
    the enclosures shrink with the box, so the bound's error is of the second order in its width. In theta the
    whole window turns about O: geo(s, v_0) changes by R d theta where v_0 is reached round D (the angle
    from s grows) and geo(v_m, g) by -R d theta, so where both wrap dF / dtheta is exactly 0 and the search
-   never splits theta; elsewhere it is the signed distance from O of the line on which each geodesic meets
+   does not split theta there; elsewhere it is the signed distance from O of the line on which each geodesic meets
    the vertex, enclosed from that line's direction (not from the gradient and the vertex apart, whose
    product would be wider by the vertex's box). Parametrised by the crossing point on the ray, as until
    2026-12-18, the windows F does not tell apart (turned copies) lay along a curve across the box grid, all
