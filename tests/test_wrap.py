@@ -8,8 +8,8 @@ import pytest
 
 from nogo.planners import plan
 from nogo.planners.exact import exact_lengths
-from nogo.planners.wrap import (EXTENT, _IVec, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos, _value,
-                                _vertices, _window, geo, wrap_refutes)
+from nogo.planners.wrap import (EXTENT, _IVec, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos,
+                                _value, _vertices, _window, geo, wrap_refutes)
 from nogo.geometry import segment_point_distance
 from nogo.scenario import Scenario, Zone
 

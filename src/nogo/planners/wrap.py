@@ -439,7 +439,8 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
     inside = np.zeros(n_box, dtype=bool)
     for link in range(m):
         for t in SAMPLES:  # from the vertex nearer the crossing link's end, whose enclosure is tighter
-            point = vert[link] + e[link].scaled(t * L) if link > h else vert[link + 1] - e[link].scaled((1 - t) * L)
+            point = (vert[link] + e[link].scaled(t * L) if link > h
+                     else vert[link + 1] - e[link].scaled((1 - t) * L))
             inside |= np.hypot(np.maximum(-point.xlo, point.xhi), np.maximum(-point.ylo, point.yhi)) < R
     # F's partial derivatives, enclosed: grad geo at v_0 (from the start) and at v_m (to the goal); in theta
     # the window turns about the zone's centre, which moves geo by +R and -R where both wrap: exactly 0
@@ -451,7 +452,8 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
         return _total(vecs, n_box)
 
     columns = [(chain.normal, chain.normal),
-               (zero - total(de[q] for q in range(h + 1)).scaled(L), total(de[q] for q in range(h + 1, m)).scaled(L))]
+               (zero - total(de[q] for q in range(h + 1)).scaled(L),
+                total(de[q] for q in range(h + 1, m)).scaled(L))]
     for link in after:
         columns.append((zero, total(de[q] for q in range(link, m)).scaled(L)))
     for link in before:
