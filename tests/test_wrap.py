@@ -9,9 +9,10 @@ import pytest
 from nogo.planners import plan
 from nogo.planners.exact import exact_lengths
 from nogo.planners.wrap import (EXTENT, _IVec, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos,
-                                _value, _vertices, _window, geo, wrap_refutes)
+                                _point, _search, _value, _vertices, _window, geo, wrap_refutes)
 from nogo.geometry import segment_point_distance
 from nogo.scenario import Scenario, Zone
+from nogo.vehicle import initial_heading
 
 R = 240.0
 
@@ -32,6 +33,21 @@ def test_geo_is_the_exact_planners_length_round_one_zone():
         assert ours[i] == pytest.approx(exact_lengths(s, p[i:i + 1])[0], rel=1e-9, abs=1e-7)
         drawn = plan(s, "exact", arc_step=1e-3)
         assert drawn.success and ours[i] <= drawn.length + 1e-7 and drawn.length == pytest.approx(ours[i], rel=1e-6)
+
+
+def test_geo_is_continuous_into_the_zone():
+    # the extension inside the zone (a point counts as its projection on the edge) meets geo at the edge,
+    # on the side facing the other point (where the segment is clear) as behind it; with one point inside too
+    rng = np.random.default_rng(9)
+    p = _outside(rng, 400, R + 0.5, 600.0)
+    a = rng.uniform(-math.pi, math.pi, 400)
+    edge = R * np.column_stack([np.cos(a), np.sin(a)])
+    for eps in (1e-6, 1e-3):
+        out, inn = geo(p, edge * (1 + eps / R), R), geo(p, edge * (1 - eps / R), R)
+        assert np.abs(out - inn).max() < 3 * eps
+        assert np.abs(geo(edge * (1 - eps / R), p, R) - inn).max() < 1e-9  # symmetric
+    visible = np.linalg.norm(p - edge, axis=1) < np.sqrt((p * p).sum(1) - R * R)
+    assert 50 < visible.sum() < 350  # both sides sampled
 
 
 def test_interval_cosine_holds_every_value():
@@ -66,7 +82,7 @@ def test_the_gradient_enclosure_holds_the_derivative_of_geo():
     rng = np.random.default_rng(5)
     for view in (np.array([420.0, 220.0]), np.array([-200.0, -400.0]), np.array([0.0, 250.0])):
         lo, hi = _boxes(rng, view, 150)
-        enc, (spin_lo, spin_hi) = _gradient(view, R, _IVec(lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]))
+        enc, (spin_lo, spin_hi) = _gradient(_point(view, len(lo)), R, _IVec(lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]))
         box = np.repeat(np.arange(len(lo)), 12)  # 12 random points in each box, all at once
         pts = lo[box] + rng.uniform(0, 1, (len(box), 2)) * (hi[box] - lo[box])
         keep = (np.linalg.norm(pts, axis=1) > R / 2 + 1) & (np.linalg.norm(pts - view, axis=1) > 1e-3)
@@ -91,18 +107,55 @@ def test_the_gradient_enclosure_holds_the_derivative_of_geo():
         assert np.median(spin_hi - spin_lo) < 0.5 * R  # and not everywhere the widest
 
 
+def test_the_gradient_enclosure_holds_for_starts_in_a_box_too():
+    # geo(p, v) with p anywhere in a small box round each view (as the end of a window's first link is) and v
+    # in the boxes: its gradient in v, its turn derivative, and, boxes swapped, its gradient in p
+    rng = np.random.default_rng(6)
+    for view in (np.array([420.0, 220.0]), np.array([0.0, 250.0]), np.array([-30.0, 300.0])):
+        lo, hi = _boxes(rng, view, 120)
+        n = len(lo)
+        size = np.exp(rng.uniform(math.log(0.01), math.log(15.0), n))
+        starts = _IVec(view[0] - size, view[0] + size, view[1] - size, view[1] + size)
+        boxes = _IVec(lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1])
+        enc, (spin_lo, spin_hi) = _gradient(starts, R, boxes)
+        back, _ = _gradient(boxes, R, starts)
+        box = np.repeat(np.arange(n), 12)
+        pts = lo[box] + rng.uniform(0, 1, (len(box), 2)) * (hi[box] - lo[box])
+        ps = view + (2 * rng.uniform(0, 1, (len(box), 2)) - 1) * size[box, None]
+        keep = (np.linalg.norm(pts, axis=1) > R / 2 + 1) & (np.linalg.norm(pts - ps, axis=1) > 1e-3) & \
+            (np.linalg.norm(ps, axis=1) > R + 1e-3)
+        behind = (np.arctan2(pts[:, 1], pts[:, 0]) - np.arctan2(-ps[:, 1], -ps[:, 0]) + math.pi) % (2 * math.pi)
+        keep &= np.abs(behind - math.pi) > 1e-3  # not where both ways are as long (arccos is ill-conditioned)
+        box, pts, ps = box[keep], pts[keep], ps[keep]
+        h = 1e-6 * np.maximum(1.0, np.linalg.norm(pts, axis=1))[:, None]
+        for moved, which, e_lo, e_hi in [(pts, "v", (enc.xlo, enc.ylo), (enc.xhi, enc.yhi)),
+                                         (ps, "p", (back.xlo, back.ylo), (back.xhi, back.yhi))]:
+            for k, e in enumerate(np.eye(2)):
+                up, down = (geo(ps, pts + h * e, R), geo(ps, pts - h * e, R)) if which == "v" else \
+                    (geo(ps + h * e, pts, R), geo(ps - h * e, pts, R))
+                d = (up - down) / (2 * h[:, 0])
+                bad = (d < e_lo[k][box] - 1e-5) | (d > e_hi[k][box] + 1e-5)
+                assert not bad.any(), (view, which, k, pts[bad][:2], ps[bad][:2])
+        a = 1e-6
+        turned = [pts @ np.array([[math.cos(t), math.sin(t)], [-math.sin(t), math.cos(t)]]) for t in (a, -a)]
+        spin = (geo(ps, turned[0], R) - geo(ps, turned[1], R)) / (2 * a)
+        assert not ((spin < spin_lo[box] - 1e-4) | (spin > spin_hi[box] + 1e-4)).any(), view
+        assert len(pts) > 4000 and (spin_lo == spin_hi).sum() > 20
+
+
 def test_the_bound_over_a_box_holds_at_every_clear_window_in_it():
     # the lower bound of F over a box (the mean value forms of F and of its Lagrangian) against F itself at
     # random windows clear of the zone in the box and its corners, for boxes of every size from the whole
     # parameter range down to a thousandth of it, many of them astride the zone's edge; and a box said to
     # hold only windows entering the zone holds no clear one
     rng = np.random.default_rng(11)
-    for start, n, sizes in [((420.0, 220.0), 17, (3, 5)), ((300.0, 320.0), 18, (2, 3)), ((-80.0, 360.0), 15, (1, 3)),
-                            ((180.0, 380.0), 19, (4, 5))]:
+    for start, n, sizes, lead in [((420.0, 220.0), 17, (3, 5), False), ((300.0, 320.0), 18, (2, 3), False),
+                                  ((-80.0, 360.0), 15, (1, 3), False), ((180.0, 380.0), 19, (4, 5), False),
+                                  ((40.0, 320.0), 16, (3, 4), True), ((180.0, 380.0), 19, (2, 3), True)]:
         s = Scenario(start=start)
-        for m in sizes:
-            w = _window(s, start, s.zones[0], n, m)
-            k = m + 2
+        for m in sizes:  # the lead windows count the first link too, from the start's heading at the goal
+            w = _window(s, start, s.zones[0], n, m, initial_heading(s, s.start) if lead else None)
+            k = len(w.root[0])
             root_lo, root_hi = w.root
             span = root_hi - root_lo
             frac = np.exp(rng.uniform(math.log(1e-3), 0.0, (3000, 1))) * rng.uniform(0.2, 1.0, (3000, k))
@@ -236,15 +289,34 @@ def test_it_proves_a_step_count_the_search_leaves_open():
     assert wrap_refutes(s, s.start, 18, 3_000_000)[0]
 
 
-@pytest.mark.slow  # about 10 s
-def test_four_links_prove_what_three_cannot():
+def _proves(s, n, m, heading=None):
+    w = _window(s, s.start, s.zones[0], n, m, heading)
+    return _search(w, 5_000_000)[0]
+
+
+@pytest.mark.slow  # about 5 s
+def test_four_links_or_the_first_link_prove_what_three_cannot():
     # (180, 380): 18.985 steps of exact free length to the neighbourhood; 3 links round the zone cannot show
-    # that 19 steps are too few (a window of 3 clear links fits), 4 can, and the reference then proves 20
+    # that 19 steps are too few (a window of 3 clear links fits), 4 can, and so can 3 with the first link
+    # (headed at the goal it cannot turn onto the free path: it loses 0.16); the reference then proves 20
     s = Scenario(start=(180.0, 380.0))
-    assert not wrap_refutes(s, s.start, 19, 3_000_000, (3,))[0]
-    assert wrap_refutes(s, s.start, 19, 3_000_000, (4,))[0]
+    heading = initial_heading(s, s.start)
+    assert _proves(s, 19, 3) is False and _proves(s, 19, 4) and _proves(s, 19, 3, heading)
     p = plan(s, "vehicle")
     assert p.details["steps"] == p.details["steps_lower_bound"] == 20 and p.details["optimal"]
+
+
+@pytest.mark.slow  # about 35 s
+def test_the_first_link_proves_where_the_start_heading_costs_the_step():
+    # (40, 320), headed at the goal, points into the zone: 15.97 steps of free length, and no window round
+    # the zone alone shows 16 too few; with the first link (it must turn 37 degrees, 30 at most) 4 links do
+    s = Scenario(start=(40.0, 320.0))
+    heading = initial_heading(s, s.start)
+    assert _proves(s, 16, 3) is False and _proves(s, 16, 4) is False and _proves(s, 16, 3, heading) is False
+    p = plan(s, "vehicle")  # so the proof is the window of 4 links with the first link
+    assert p.details["steps"] == p.details["steps_lower_bound"] == 17 and p.details["optimal"]
+    # straight at the free path's first leg the first link loses nothing: no such window
+    assert _window(s, s.start, s.zones[0], 16, 4, heading - 0.6) is None
 
 
 def test_it_does_not_apply_where_either_way_round_is_short_enough():

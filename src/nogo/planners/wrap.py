@@ -82,6 +82,7 @@ import numpy as np
 from nogo.geometry import ZONE_TOLERANCE, segment_point_distance
 from nogo.planners.exact import round_length
 from nogo.scenario import Scenario, Zone
+from nogo.vehicle import initial_heading
 
 TWO_PI = 2 * math.pi
 ORIGIN = np.zeros((1, 2))
@@ -200,62 +201,92 @@ def _clear(p: np.ndarray, q: np.ndarray, radius: float) -> np.ndarray:
 
 def geo(p: np.ndarray, q: np.ndarray, radius: float) -> np.ndarray:
     """Shortest length from p to q (N, 2) round the disc of ``radius`` at the origin: the segment where it is
-    clear, else the tangents and the arc between them (the shorter way, :func:`round_length`). Inside the
-    disc the same formula with the radius reached (its extension, continuous, with gradient radius / r times
-    the unit)."""
+    clear, else the tangents and the arc between them (the shorter way, :func:`round_length`); the segment is
+    clear exactly where that arc would be <= 0. A point inside the disc counts as its radial projection on the
+    edge: an extension that is continuous (until 2026-12-18 the arc's formula was used inside on the side
+    facing the other point too, which jumps below the segment's length at the edge there) and whose gradient
+    is the projection's, radius / r times the tangential part."""
     rp, rq = np.linalg.norm(p, axis=1), np.linalg.norm(q, axis=1)
-    ang = np.arccos(np.clip((p * q).sum(1) / np.maximum(rp * rq, 1e-300), -1.0, 1.0))
-    return np.where(_clear(p, q, radius), np.linalg.norm(q - p, axis=1), round_length(rp, rq, ang, radius))
+    p = p * np.maximum(radius / np.maximum(rp, 1e-300), 1.0)[:, None]
+    q = q * np.maximum(radius / np.maximum(rq, 1e-300), 1.0)[:, None]
+    rp, rq = np.maximum(rp, radius), np.maximum(rq, radius)
+    ang = np.arccos(np.clip((p * q).sum(1) / (rp * rq), -1.0, 1.0))
+    clear = ang <= np.arccos(radius / rp) + np.arccos(radius / rq)
+    return np.where(clear, np.linalg.norm(q - p, axis=1), round_length(rp, rq, ang, radius))
 
 
-def _gradient(view, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.ndarray, np.ndarray]]:
-    """Enclosures over the boxes of v of the gradient of v -> geo(view, v), the unit direction in which the
-    shortest path from ``view`` arrives at v, straight (from view) or after the tangent point behind v on
-    either way round, each included unless excluded for the whole box; and of the derivative of geo(view, v)
-    as v turns about the origin (d/da at a = 0 of geo(view, rot(a) v), (lo, hi)): the gradient's component
-    along J v, which is the signed distance from the origin of the line on which the path arrives, so +radius
-    (-radius) round the disc anticlockwise (clockwise), where geo = ... + radius * (the angle from view to v),
-    inside the disc too, whatever the direction's enclosure."""
-    rv = math.hypot(*view)
-    half, tangent = math.asin(radius / rv), math.sqrt(rv * rv - radius * radius)
-    alo, ahi, unknown = _angles(view, b)
-    rel_lo = (alo - math.atan2(-view[1], -view[0]) + math.pi) % TWO_PI - math.pi
-    rel_hi = rel_lo + (ahi - alo)
-    in_cone = ~unknown & (rel_lo > -half) & (rel_hi < half)
-    out_cone = ~unknown & (((rel_lo >= half) & (rel_hi <= TWO_PI - half)) | (rel_hi <= -half))
-    near = np.hypot(np.clip(view[0], b.xlo, b.xhi) - view[0], np.clip(view[1], b.ylo, b.yhi) - view[1])
-    far = np.hypot(np.maximum(np.abs(b.xlo - view[0]), np.abs(b.xhi - view[0])),
-                   np.maximum(np.abs(b.ylo - view[1]), np.abs(b.yhi - view[1])))
-    blocked = in_cone & (near >= tangent)      # every segment from view meets the disc
-    clear = out_cone | (far <= rv - radius)    # none does
+def _gradient(view: _IVec, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.ndarray, np.ndarray]]:
+    """Enclosures over the boxes of v, and of the start p in the boxes ``view``, of the gradient of v ->
+    geo(p, v), the unit direction in which the shortest path from p arrives at v, straight (from p) or after
+    the tangent point behind v on either way round, each included unless excluded for the whole box; and of
+    the derivative of geo(p, v) as v turns about the origin (d/da at a = 0 of geo(p, rot(a) v), (lo, hi)): the
+    gradient's component along J v, which is the signed distance from the origin of the line on which the path
+    arrives, so +radius (-radius) round the disc anticlockwise (clockwise), where geo = ... + radius * (the
+    angle from p to v), inside the disc too, whatever the direction's enclosure. geo is symmetric, so with the
+    boxes swapped this also encloses its gradient in p (the direction in which the path from v arrives at p).
+    Where a start may lie in the disc, neither way nor the straight line is excluded."""
+    rv_lo, rv_hi = _radii(view)
+    outside = rv_lo > radius
+    rv_in = np.maximum(rv_lo, radius)
+    half_min, half_max = np.arcsin(radius / np.maximum(rv_hi, radius)), np.arcsin(radius / rv_in)
+    tangent = np.sqrt(np.maximum(rv_hi * rv_hi - radius * radius, 0.0))
+    diff = b - view  # every direction from a start to a point of b
+    alo, ahi, unknown = _angles((0.0, 0.0), diff)
+    do_lo, do_hi, _ = _angles((0.0, 0.0), _IVec(-view.xhi, -view.xlo, -view.yhi, -view.ylo))  # to the origin
+    rel_lo = (alo - do_hi + math.pi) % TWO_PI - math.pi
+    rel_hi = rel_lo + (ahi - alo) + (do_hi - do_lo)
+    in_cone = outside & ~unknown & (rel_lo > -half_min) & (rel_hi < half_min)
+    out_cone = outside & ~unknown & (((rel_lo >= half_max) & (rel_hi <= TWO_PI - half_max)) | (rel_hi <= -half_max))
+    near, far = _radii(diff)
     plo, phi, punknown = _angles((0.0, 0.0), b)
+    vp_lo, vp_hi, _ = _angles((0.0, 0.0), view)
+    th_lo = (plo - vp_hi) % TWO_PI
+    th_hi = th_lo + (phi - plo) + (vp_hi - vp_lo)
     rlo, rhi = _radii(b)
-    ac_lo, ac_hi = np.arccos(radius / np.maximum(rlo, radius)), np.arccos(radius / np.maximum(rhi, radius))
-    th_lo = (plo - math.atan2(view[1], view[0])) % TWO_PI
-    th_hi = th_lo + (phi - plo)
+    inner = rlo < radius  # points inside count as their projections, hidden where their angle is larger
+    seen = np.arccos(radius / np.maximum(rv_hi, radius))
+    hidden = outside & ~punknown & (th_lo > seen) & (th_hi < TWO_PI - seen)
+    blocked = in_cone & (near >= tangent) & (~inner | hidden)  # every start meets the disc on the way
+    clear = out_cone | (outside & (far <= rv_lo - radius))     # none does (so no point inside)
     ccw = ~clear & (punknown | (th_lo < math.pi) | (th_hi > TWO_PI))  # the anticlockwise way may be shorter
     cw = ~clear & (punknown | (th_hi > math.pi))
+    ac_lo, ac_hi = np.arccos(radius / np.maximum(rlo, radius)), np.arccos(radius / np.maximum(rhi, radius))
     a_ccw = _unit(plo - ac_hi + math.pi / 2, phi - ac_lo + math.pi / 2)  # leaving the tangent point behind v
     a_cw = _unit(plo + ac_lo - math.pi / 2, phi + ac_hi - math.pi / 2)
-    first = _unit(alo, ahi)  # straight from view; where every segment is blocked, a way round that applies
+    first = _unit(alo, ahi)  # straight from a start; where every segment is blocked, a way round that applies
     for way, use in ((a_cw, blocked & ~ccw), (a_ccw, blocked & ccw)):
         first = _IVec(*(np.where(use, a, b) for a, b in zip((way.xlo, way.xhi, way.ylo, way.yhi),
                                                              (first.xlo, first.xhi, first.ylo, first.yhi))))
     out = first.hull(a_ccw, ccw).hull(a_cw, cw)
+    # straight to a point's projection on the edge, R (cos, sin)(theta): the direction u' there, of which the
+    # gradient keeps the part along the edge, (u' . e_theta) e_theta, e_theta at theta + pi / 2
+    edge = _unit(plo, phi).scaled(radius)
+    ulo, uhi, _ = _angles((0.0, 0.0), edge - view)
+    along_lo, along_hi = _icos(ulo - phi - math.pi / 2, uhi - plo - math.pi / 2)
+    projected = inner & ~blocked
+    out = out.hull(_unit(plo + math.pi / 2, phi + math.pi / 2).times(along_lo, along_hi), projected)
     whole = punknown & ~clear
     out = _IVec(np.where(whole, -1.0, out.xlo), np.where(whole, 1.0, out.xhi),
                 np.where(whole, -1.0, out.ylo), np.where(whole, 1.0, out.yhi))
     # inside the disc the extension's gradient is radius / r times the unit: a factor in [1, radius / r_least]
-    raw = _radii(b)[0]
-    out = out.times(np.ones_like(raw), np.where(raw < radius, radius / np.maximum(raw, radius / 2), 1.0))
-    # turning v: straight from view, the signed distance of the line view -> v from the origin, view x v /
-    # |v - view| = -|view| sin(angle of v - view less that of -view); round the disc +radius or -radius
-    s_lo, s_hi = _isin(alo - math.atan2(-view[1], -view[0]), ahi - math.atan2(-view[1], -view[0]))
-    spin_lo, spin_hi = np.where(blocked, np.inf, -rv * s_hi), np.where(blocked, -np.inf, -rv * s_lo)
+    out = out.times(np.ones_like(rlo), np.where(rlo < radius, radius / np.maximum(rlo, radius / 2), 1.0))
+    # turning v: straight from p, the signed distance of the line p -> v from the origin, p x v / |v - p| =
+    # -|p| sin(angle of v - p less that of -p); round the disc +radius or -radius
+    s_lo, s_hi = _isin(alo - do_hi, ahi - do_lo)
+    straight_lo, straight_hi = _imul(-rv_hi, -rv_lo, s_lo, s_hi)
+    spin_lo, spin_hi = np.where(blocked, np.inf, straight_lo), np.where(blocked, -np.inf, straight_hi)
     for way, sign in ((ccw, 1.0), (cw, -1.0)):
         spin_lo = np.where(way, np.minimum(spin_lo, sign * radius), spin_lo)
         spin_hi = np.where(way, np.maximum(spin_hi, sign * radius), spin_hi)
+    spin_lo = np.where(projected, np.minimum(spin_lo, radius * along_lo), spin_lo)  # R (u' . e_theta)
+    spin_hi = np.where(projected, np.maximum(spin_hi, radius * along_hi), spin_hi)
     return out, (spin_lo, spin_hi)
+
+
+def _point(p, n: int) -> _IVec:
+    """The point p as n degenerate boxes."""
+    x, y = np.full(n, float(p[0])), np.full(n, float(p[1]))
+    return _IVec(x, x, y, y)
 
 
 # ---- the window ---------------------------------------------------------------------------------------------
@@ -274,6 +305,9 @@ class _Window:
     m: int
     max_turn: float
     beta: float
+    lead: float | None = None
+    """The start heading (this frame), where the window counts the path's first link too: its turn is the
+    last parameter and F's part from the start is L + geo(v_1, v_0) (item 5); None: geo(s, v_0)."""
 
     @property
     def h(self) -> int:
@@ -298,10 +332,15 @@ class _Window:
         """The parameters' ranges (lo, hi), each (m + 2,): the polar angle theta and radius r of the crossing
         link's end (vertex h + 1), that link's heading psi less theta + pi / 2 (0: along the circle through
         it, anticlockwise), then the turns."""
-        lo = np.array([self.beta, self.radius, -math.pi / 2] + [-self.max_turn] * (self.m - 1))
+        turns = self.m - 1 + (self.lead is not None)
+        lo = np.array([self.beta, self.radius, -math.pi / 2] + [-self.max_turn] * turns)
         hi = np.array([self.beta + self.sector, self.radius + EXTENT + self.length, math.pi / 2] +
-                      [self.max_turn] * (self.m - 1))
+                      [self.max_turn] * turns)
         return lo, hi
+
+    def first_ends(self, turns: np.ndarray) -> np.ndarray:
+        """The ends of the path's first link (N, 2) after its turns (lead windows)."""
+        return self.start + self.length * np.column_stack([np.cos(self.lead + turns), np.sin(self.lead + turns)])
 
     @property
     def const(self) -> float:
@@ -319,9 +358,11 @@ def _round_trip(s: np.ndarray, g: np.ndarray, radius: float, sign: int) -> tuple
     return float(round_length(rs, rg, sweep, radius)), arc, sign * ps + math.acos(radius / rs)
 
 
-def _window(scenario: Scenario, start, zone: Zone, n: int, m: int) -> _Window | None:
+def _window(scenario: Scenario, start, zone: Zone, n: int, m: int, heading: float | None = None) -> _Window | None:
     """The window problem of ``m`` links round ``zone`` for paths of at most ``n`` steps, or None where the
-    argument does not apply (the module docstring's conditions)."""
+    argument does not apply (the module docstring's conditions); with ``heading``, the start's, the window
+    that counts the first link too (None also where that link might be in the window, or where it can turn
+    onto the free path's first leg and so need lose nothing)."""
     radius = zone.radius - 10 * ZONE_TOLERANCE
     goal_radius = scenario.goal_radius + 10 * ZONE_TOLERANCE
     L = scenario.step_length
@@ -353,7 +394,15 @@ def _window(scenario: Scenario, start, zone: Zone, n: int, m: int) -> _Window | 
     slope = (far - ray @ s) / np.linalg.norm(x - s) + (far - ray @ g) / np.linalg.norm(x - g)
     if np.linalg.norm(x - s) + np.linalg.norm(x - g) - goal_radius <= n * L or slope < 0:
         return None  # crossings beyond EXTENT are not shown too long (convex in rho, rising there)
-    return _Window(s, g, radius, L, goal_radius, n, m, scenario.max_turn, beta)
+    if heading is None:
+        return _Window(s, g, radius, L, goal_radius, n, m, scenario.max_turn, beta)
+    lead = -heading if sign < 0 else heading
+    tangent = math.atan2(s[1], s[0]) + math.acos(radius / rs)  # where the free path meets D
+    to_tangent = radius * np.array([math.cos(tangent), math.sin(tangent)]) - s
+    turn = (math.atan2(to_tangent[1], to_tangent[0]) - lead + math.pi) % TWO_PI - math.pi
+    if to_ray(s) <= (h + 1) * L or abs(turn) <= scenario.max_turn:
+        return None  # the first link might be in the window, or it can turn onto the free path: nothing to add
+    return _Window(s, g, radius, L, goal_radius, n, m, scenario.max_turn, beta, lead)
 
 
 def _search(w: _Window, budget: int) -> tuple[bool | None, int]:
@@ -444,8 +493,15 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
             inside |= np.hypot(np.maximum(-point.xlo, point.xhi), np.maximum(-point.ylo, point.yhi)) < R
     # F's partial derivatives, enclosed: grad geo at v_0 (from the start) and at v_m (to the goal); in theta
     # the window turns about the zone's centre, which moves geo by +R and -R where both wrap: exactly 0
-    g0, spin0 = _gradient(w.start, R, vert[0])
-    gm, spinm = _gradient(w.goal, R, vert[m])
+    if w.lead is None:
+        start = _point(w.start, n_box)
+    else:  # from the first link's end, whose turn moves it along its arc of radius L round the start
+        k = m + 2
+        e_first, de_first = _unit_and_normal(w.lead + lo[:, k], w.lead + hi[:, k])
+        start = _point(w.start, n_box) + e_first.scaled(L)
+        g_first = _gradient(vert[0], R, start)[0]  # geo's gradient in its start: the path from v_0 arriving
+    g0, spin0 = _gradient(start, R, vert[0])
+    gm, spinm = _gradient(_point(w.goal, n_box), R, vert[m])
     zero = _IVec(zeros, zeros, zeros, zeros)
 
     def total(vecs):
@@ -463,9 +519,11 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
     for j0, jm in columns:
         a, b = g0.dot(j0), gm.dot(jm)
         grad.append((a[0] + b[0], a[1] + b[1]))
+    if w.lead is not None:
+        grad.append(g_first.dot(de_first.scaled(L)))
     contribution = np.column_stack([np.maximum(-d_lo, d_hi) for d_lo, d_hi in grad]) * width / 2
     point, loss = _baumann(grad, lo, hi)
-    bound = _value(w, point) - loss
+    bound = _value(w, point) - loss  # (F at Baumann's point: the lead's turn in it too)
     # the links' clearances c_j = |w_j| - R at the point w_j of each closest to the zone at the box's centre
     centre = _vertices(w, c)
     fractions = _closest_fractions(centre)
@@ -474,7 +532,8 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
     for j in range(m):  # every window in the box has w_j inside the zone
         inside |= at_centre[:, j] + sum(np.maximum(-d_lo, d_hi) * width[:, k] / 2
                                         for k, (d_lo, d_hi) in enumerate(dc[j])) < 0
-    deep = (_radii(vert[0])[0] < R / 2) | (_radii(vert[m])[0] < R / 2)  # the extension's gradient bound
+    deep = (_radii(vert[0])[0] < R / 2) | (_radii(vert[m])[0] < R / 2) | \
+        (_radii(start)[0] < R / 2)  # the extension's gradient bound
     bound = np.where(deep, -np.inf, bound)
     # the Lagrangian, for the boxes left open
     rows = np.flatnonzero((bound <= 0) & ~inside & ~deep)
@@ -484,12 +543,12 @@ def _bounds(w: _Window, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.
                d_hi - sum(lam[:, j] * dc[j][k][0] for j in range(m))) for k, (d_lo, d_hi) in enumerate(grad)]
     point, loss = _baumann(grad_l, lo[rows], hi[rows])
     vert_l = _vertices(w, point)
-    lagrangian = _f(w, vert_l) - (lam * _clearances(w, vert_l, fractions[rows])).sum(1) - loss
+    lagrangian = _f(w, point, vert_l) - (lam * _clearances(w, vert_l, fractions[rows])).sum(1) - loss
     bound[rows] = np.maximum(bound[rows], lagrangian)
     if m >= 4:  # the inner window, without the first and the last link: F >= its F at clear windows
         rows = np.flatnonzero((bound <= 0) & ~inside & ~deep)
         sub = [0, 1, 2] + [w.column[link] for link in range(h + 1, m - 1)] + \
-            [w.column[link] for link in range(h - 1, 0, -1)]
+            [w.column[link] for link in range(h - 1, 0, -1)] + ([m + 2] if w.lead is not None else [])
         inner_bound, inner_inside, _ = _bounds(replace(w, m=m - 2), lo[rows][:, sub], hi[rows][:, sub])
         bound[rows] = np.maximum(bound[rows], inner_bound)
         inside[rows] |= inner_inside
@@ -562,7 +621,8 @@ def _clearance_columns(w: _Window, fractions: np.ndarray, chain: _Chain, lo: np.
             elif j <= link < h:
                 cols[k - 1] = legs(range(j + 1, link + 1)) + de[j].times((1 - t) * L, (1 - t) * L)
         unit = _unit(*_angles((0.0, 0.0), wj)[:2])
-        out.append([(np.zeros(len(lo)), np.zeros(len(lo)))] + [unit.dot(col) for col in cols])
+        none = [(np.zeros(len(lo)), np.zeros(len(lo)))]
+        out.append(none + [unit.dot(col) for col in cols] + none * (w.lead is not None))  # (the lead: 0)
     return out
 
 
@@ -610,18 +670,21 @@ def _value(w: _Window, params: np.ndarray, clear: bool = False) -> np.ndarray:
     """F at windows given by their parameters; with ``clear``, +inf where a link enters the zone (so that only
     real windows can end the proof)."""
     vert = _vertices(w, params)
-    f = _f(w, vert)
+    f = _f(w, params, vert)
     if clear:
         for link in range(w.m):
             f = np.where(_clear(vert[link], vert[link + 1], w.radius), f, np.inf)
     return f
 
 
-def _f(w: _Window, vert: list[np.ndarray]) -> np.ndarray:
-    """F at windows given by their vertices."""
+def _f(w: _Window, params: np.ndarray, vert: list[np.ndarray]) -> np.ndarray:
+    """F at windows given by their parameters and vertices."""
     n = len(vert[0])
-    return geo(np.broadcast_to(w.start, (n, 2)), vert[0], w.radius) + \
-        geo(vert[w.m], np.broadcast_to(w.goal, (n, 2)), w.radius) + w.const
+    if w.lead is None:
+        start = geo(np.broadcast_to(w.start, (n, 2)), vert[0], w.radius)
+    else:
+        start = w.length + geo(w.first_ends(params[:, w.m + 2]), vert[0], w.radius)
+    return start + geo(vert[w.m], np.broadcast_to(w.goal, (n, 2)), w.radius) + w.const
 
 
 def _clearances(w: _Window, vert: list[np.ndarray], fractions: np.ndarray) -> np.ndarray:
@@ -636,14 +699,20 @@ def wrap_refutes(scenario: Scenario, start, n_steps: int, budget: int,
     """Whether no path of at most ``n_steps`` steps from ``start`` reaches the neighbourhood, proven by a
     window of one of the sizes ``windows`` (links) round one of the zones (module docstring), and the boxes
     examined (at most about ``budget``, all windows together)."""
-    used = 0
-    for m in windows:
-        for zone in scenario.zones:
-            w = _window(scenario, start, zone, n_steps, m)
-            if w is None or used >= budget:
-                continue
-            proven, k = _search(w, budget - used)
-            used += k
-            if proven:
-                return True, used
+    used, cannot = 0, []
+    heading = initial_heading(scenario, np.asarray(start, dtype=float))
+    for lead in (None, heading):  # with the first link too where the windows alone cannot show it
+        for m in windows:
+            for zone in scenario.zones:
+                if lead is not None and (m, zone) not in cannot:
+                    continue
+                w = _window(scenario, start, zone, n_steps, m, lead)
+                if w is None or used >= budget:
+                    continue
+                proven, k = _search(w, budget - used)
+                used += k
+                if proven:
+                    return True, used
+                if proven is False:
+                    cannot.append((m, zone))
     return False, used
