@@ -115,8 +115,8 @@ def _isin(lo, hi):
 
 
 def _imul(alo, ahi, blo, bhi):
-    p = np.stack([alo * blo, alo * bhi, ahi * blo, ahi * bhi])
-    return p.min(0), p.max(0)
+    p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
+    return np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)), np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
 
 
 @dataclass
@@ -186,10 +186,19 @@ def _angles(view, b: _IVec):
     ref = np.arctan2((b.ylo + b.yhi) / 2 - view[1], (b.xlo + b.xhi) / 2 - view[0])
     rel = [(np.arctan2(y - view[1], x - view[0]) - ref + math.pi) % TWO_PI - math.pi
            for x in (b.xlo, b.xhi) for y in (b.ylo, b.yhi)]
-    lo, hi = ref + np.min(rel, axis=0), ref + np.max(rel, axis=0)
+    lo = ref + np.minimum(np.minimum(rel[0], rel[1]), np.minimum(rel[2], rel[3]))
+    hi = ref + np.maximum(np.maximum(rel[0], rel[1]), np.maximum(rel[2], rel[3]))
     holds = (b.xlo <= view[0]) & (view[0] <= b.xhi) & (b.ylo <= view[1]) & (view[1] <= b.yhi)
     unknown = holds | (hi - lo >= math.pi)
     return np.where(unknown, -math.pi, lo), np.where(unknown, math.pi, hi), unknown
+
+
+def _polar(b: _IVec):
+    """:func:`_angles` from the origin, one arctangent where the boxes are points."""
+    if (b.xlo == b.xhi).all() and (b.ylo == b.yhi).all():
+        angle = np.arctan2(b.ylo, b.xlo)
+        return angle, angle, (b.xlo == 0) & (b.ylo == 0)
+    return _angles((0.0, 0.0), b)
 
 
 # ---- the shortest length round one disc at the origin -----------------------------------------------------
@@ -232,14 +241,14 @@ def _gradient(view: _IVec, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.nda
     tangent = np.sqrt(np.maximum(rv_hi * rv_hi - radius * radius, 0.0))
     diff = b - view  # every direction from a start to a point of b
     alo, ahi, unknown = _angles((0.0, 0.0), diff)
-    do_lo, do_hi, _ = _angles((0.0, 0.0), _IVec(-view.xhi, -view.xlo, -view.yhi, -view.ylo))  # to the origin
+    do_lo, do_hi, _ = _polar(_IVec(-view.xhi, -view.xlo, -view.yhi, -view.ylo))  # to the origin
     rel_lo = (alo - do_hi + math.pi) % TWO_PI - math.pi
     rel_hi = rel_lo + (ahi - alo) + (do_hi - do_lo)
     in_cone = outside & ~unknown & (rel_lo > -half_min) & (rel_hi < half_min)
     out_cone = outside & ~unknown & (((rel_lo >= half_max) & (rel_hi <= TWO_PI - half_max)) | (rel_hi <= -half_max))
     near, far = _radii(diff)
     plo, phi, punknown = _angles((0.0, 0.0), b)
-    vp_lo, vp_hi, _ = _angles((0.0, 0.0), view)
+    vp_lo, vp_hi, _ = _polar(view)
     th_lo = (plo - vp_hi) % TWO_PI
     th_hi = th_lo + (phi - plo) + (vp_hi - vp_lo)
     rlo, rhi = _radii(b)
@@ -260,10 +269,13 @@ def _gradient(view: _IVec, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.nda
     out = first.hull(a_ccw, ccw).hull(a_cw, cw)
     # straight to a point's projection on the edge, R (cos, sin)(theta): the direction u' there, of which the
     # gradient keeps the part along the edge, (u' . e_theta) e_theta, e_theta at theta + pi / 2
-    edge = _unit(plo, phi).scaled(radius)
-    ulo, uhi, _ = _angles((0.0, 0.0), edge - view)
-    along_lo, along_hi = _icos(ulo - phi - math.pi / 2, uhi - plo - math.pi / 2)
     projected = inner & ~blocked
+    along_lo, along_hi = np.zeros_like(rlo), np.zeros_like(rlo)
+    if projected.any():
+        k = np.flatnonzero(projected)
+        edge = _unit(plo[k], phi[k]).scaled(radius)
+        ulo, uhi, _ = _angles((0.0, 0.0), edge - _IVec(view.xlo[k], view.xhi[k], view.ylo[k], view.yhi[k]))
+        along_lo[k], along_hi[k] = _icos(ulo - phi[k] - math.pi / 2, uhi - plo[k] - math.pi / 2)
     out = out.hull(_unit(plo + math.pi / 2, phi + math.pi / 2).times(along_lo, along_hi), projected)
     whole = punknown & ~clear
     out = _IVec(np.where(whole, -1.0, out.xlo), np.where(whole, 1.0, out.xhi),
@@ -698,21 +710,18 @@ def wrap_refutes(scenario: Scenario, start, n_steps: int, budget: int,
                  windows: tuple[int, ...] = WINDOWS) -> tuple[bool, int]:
     """Whether no path of at most ``n_steps`` steps from ``start`` reaches the neighbourhood, proven by a
     window of one of the sizes ``windows`` (links) round one of the zones (module docstring), and the boxes
-    examined (at most about ``budget``, all windows together)."""
-    used, cannot = 0, []
+    examined (at most about ``budget``, all windows together). Each size alone first, then, where it cannot
+    show it, with the path's first link from the start heading (the scenario's rule at ``start``)."""
+    used = 0
     heading = initial_heading(scenario, np.asarray(start, dtype=float))
-    for lead in (None, heading):  # with the first link too where the windows alone cannot show it
-        for m in windows:
-            for zone in scenario.zones:
-                if lead is not None and (m, zone) not in cannot:
-                    continue
+    for m in windows:
+        for zone in scenario.zones:
+            for lead in (None, heading):  # with the first link too where the window alone cannot show it
                 w = _window(scenario, start, zone, n_steps, m, lead)
                 if w is None or used >= budget:
-                    continue
+                    break
                 proven, k = _search(w, budget - used)
                 used += k
-                if proven:
-                    return True, used
-                if proven is False:
-                    cannot.append((m, zone))
+                if proven or proven is None:  # proven, or out of budget
+                    return bool(proven), used
     return False, used
