@@ -103,11 +103,9 @@ SAMPLES = np.linspace(0.0, 1.0, 5)
 def _icos(lo, hi):
     """cos over [lo, hi] (arrays of intervals)."""
     a, b = np.cos(lo), np.cos(hi)
-    out_lo, out_hi = np.minimum(a, b), np.maximum(a, b)
-    full = hi - lo >= TWO_PI
-    has_max = np.floor(hi / TWO_PI) * TWO_PI >= lo
+    has_max = np.floor(hi / TWO_PI) * TWO_PI >= lo  # a multiple of 2 pi inside (always over 2 pi or more)
     has_min = np.floor((hi - math.pi) / TWO_PI) * TWO_PI + math.pi >= lo
-    return np.where(has_min | full, -1.0, out_lo), np.where(has_max | full, 1.0, out_hi)
+    return np.where(has_min, -1.0, np.minimum(a, b)), np.where(has_max, 1.0, np.maximum(a, b))
 
 
 def _isin(lo, hi):
@@ -182,13 +180,21 @@ def _radii(b: _IVec):
 
 def _angles(view, b: _IVec):
     """The angles of the boxes seen from ``view``: (lo, hi), and where unknown (the box may hold the point, or
-    spans pi or more) the whole circle."""
-    ref = np.arctan2((b.ylo + b.yhi) / 2 - view[1], (b.xlo + b.xhi) / 2 - view[0])
-    rel = [(np.arctan2(y - view[1], x - view[0]) - ref + math.pi) % TWO_PI - math.pi
-           for x in (b.xlo, b.xhi) for y in (b.ylo, b.yhi)]
-    lo = ref + np.minimum(np.minimum(rel[0], rel[1]), np.minimum(rel[2], rel[3]))
-    hi = ref + np.maximum(np.maximum(rel[0], rel[1]), np.maximum(rel[2], rel[3]))
-    holds = (b.xlo <= view[0]) & (view[0] <= b.xhi) & (b.ylo <= view[1]) & (view[1] <= b.yhi)
+    spans pi or more) the whole circle. The extreme directions pass through two corners, picked by where the
+    box lies: above or below the point (then the corners at the larger and the smaller x), else right or left
+    of it (the corners at the nearer x), so two arctangents a box."""
+    x0, x1, y0, y1 = b.xlo - view[0], b.xhi - view[0], b.ylo - view[1], b.yhi - view[1]
+    above, below, right = y0 > 0, y1 < 0, x0 > 0
+    # the clockwise-most corner (lo) and the anticlockwise-most (hi)
+    lo_x = np.where(above, x1, np.where(below, x0, np.where(right, x0, x1)))
+    lo_y = np.where(above, np.where(x1 >= 0, y0, y1), np.where(below, np.where(x0 <= 0, y1, y0),
+                                                                np.where(right, y0, y1)))
+    hi_x = np.where(above, x0, np.where(below, x1, np.where(right, x0, x1)))
+    hi_y = np.where(above, np.where(x0 <= 0, y0, y1), np.where(below, np.where(x1 >= 0, y1, y0),
+                                                                np.where(right, y1, y0)))
+    lo, hi = np.arctan2(lo_y, lo_x), np.arctan2(hi_y, hi_x)
+    hi = lo + (hi - lo) % TWO_PI
+    holds = ~(above | below | right | (x1 < 0))
     unknown = holds | (hi - lo >= math.pi)
     return np.where(unknown, -math.pi, lo), np.where(unknown, math.pi, hi), unknown
 
