@@ -8,8 +8,8 @@ import pytest
 
 from nogo.planners import plan
 from nogo.planners.exact import exact_lengths
-from nogo.planners.wrap import (EXTENT, _IVec, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos,
-                                _point, _search, _value, _vertices, _window, geo, wrap_refutes)
+from nogo.planners.wrap import (EXTENT, _angles, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos,
+                                _IVec, _point, _search, _value, _vertices, _window, geo, wrap_refutes)
 from nogo.geometry import segment_point_distance
 from nogo.scenario import Scenario, Zone
 from nogo.vehicle import initial_heading
@@ -48,6 +48,30 @@ def test_geo_is_continuous_into_the_zone():
         assert np.abs(geo(edge * (1 - eps / R), p, R) - inn).max() < 1e-9  # symmetric
     visible = np.linalg.norm(p - edge, axis=1) < np.sqrt((p * p).sum(1) - R * R)
     assert 50 < visible.sum() < 350  # both sides sampled
+
+
+def test_box_angles_hold_every_direction_and_are_attained():
+    # the angles of boxes seen from a point, from the two corners picked by where the box lies, against
+    # points all round each box's edge; the ends are corners' directions; unknown only where the box holds
+    # the point or spans pi or more
+    rng = np.random.default_rng(2)
+    view = (3.0, -7.0)
+    c = rng.uniform(-100, 100, (20000, 2))
+    half = np.exp(rng.uniform(-5, 4, (20000, 2)))
+    b = _IVec(c[:, 0] - half[:, 0], c[:, 0] + half[:, 0], c[:, 1] - half[:, 1], c[:, 1] + half[:, 1])
+    lo, hi, unknown = _angles(view, b)
+    t = np.linspace(0, 1, 41)[:, None]
+    edge = [(b.xlo + t * (b.xhi - b.xlo), b.ylo + 0 * t), (b.xlo + t * (b.xhi - b.xlo), b.yhi + 0 * t),
+            (b.xlo + 0 * t, b.ylo + t * (b.yhi - b.ylo)), (b.xhi + 0 * t, b.ylo + t * (b.yhi - b.ylo))]
+    for x, y in edge:
+        ahead = (np.arctan2(y - view[1], x - view[0]) - lo) % (2 * math.pi)
+        assert (unknown | (ahead <= hi - lo + 1e-12) | (ahead >= 2 * math.pi - 1e-12)).all()
+    corners = [np.arctan2(y - view[1], x - view[0]) for x in (b.xlo, b.xhi) for y in (b.ylo, b.yhi)]
+    for end in (lo, hi):
+        gap = np.min([np.abs((end - a + math.pi) % (2 * math.pi) - math.pi) for a in corners], axis=0)
+        assert (unknown | (gap < 1e-12)).all()
+    holds = (b.xlo <= view[0]) & (view[0] <= b.xhi) & (b.ylo <= view[1]) & (view[1] <= b.yhi)
+    assert (unknown == (holds | (hi - lo >= math.pi))).all() and 10 < unknown.sum() < 1000
 
 
 def test_interval_cosine_holds_every_value():
