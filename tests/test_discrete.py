@@ -281,10 +281,11 @@ def test_the_turn_optimisations_gradients_match_finite_differences():
 def test_the_finest_split_closes_a_bound_the_coarser_ones_leave_open():
     """From (200, 220) heading at the goal the best path found has 17 steps and the bounds give 16; only the
     round with 32 pieces a turn refutes every 16-step sequence (its boxes are narrow enough at the depth its
-    node limit allows), so with the rounds 4-16 alone the count stays undecided."""
+    node limit allows), so with the rounds 4-16 alone the count stays undecided (the wrap bound, left out
+    here, proves it as well: its windows with the first link)."""
     s = Scenario(start=(200.0, 220.0))
-    coarse = plan(s, "vehicle", splits=(4, 8, 16))
+    coarse = plan(s, "vehicle", splits=(4, 8, 16), wrap_work=0)
     assert coarse.success and (coarse.details["steps"], coarse.details["steps_lower_bound"]) == (17, 16)
-    p = plan(s, "vehicle")
+    p = plan(s, "vehicle", wrap_work=0)
     assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 17
     assert judge_path(s, p.points, stop_at_goal=True).success and len(p.points) == 18

@@ -87,10 +87,11 @@ class VehicleConfig:
     wrap_work: int = 10_000_000
     """Most boxes the wrap bound (:mod:`nogo.planners.wrap`) may examine for a start whose step count the
     search left one or more above its bound, all its windows together (about 10 microseconds each; the paper
-    grid's hardest proof, (360, 460) with 4 links, took 2.1 million, 23 s); 0: not tried."""
+    grid's hardest proof, (360, 460) with 4 links, took 2.1 million, 20 s); 0: not tried."""
     wrap_windows: tuple[int, ...] = WINDOWS
-    """Links in the wrap bound's windows, tried in turn until one proves: each more proves more (4 links prove
-    (180, 380) and (360, 460) on the paper grid, which 3 cannot) but costs more boxes (give ``wrap_work``
+    """Links in the wrap bound's windows, tried in turn until one proves (each alone, then with the path's
+    first link where the start heading keeps it off the free path): each more proves more (4 links prove
+    (360, 460) and (40, 320) on the paper grid, which 3 cannot) but costs more boxes (give ``wrap_work``
     enough for windows of 5 or more)."""
     tries: int = 8
     """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for each

@@ -64,12 +64,22 @@ D), step length L, turn limit a:
    3.9 to 0.32 million. A window of m >= 4 links is also bounded by its inner window of m - 2 (without the
    first and the last link; geo(s, v_1) <= geo(s, v_0) + L where link 0 is clear, and so at the end), whose
    shorter chain has the tighter bound over large boxes.
-   A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it.
+   A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it. geo
+   inside D counts a point as its projection on the edge, so F is continuous, as the mean value form needs
+   (the arc's formula, used there until 2026-12-18, falls below the segment's length at the edge on the side
+   a start sees).
+5. *The first link.* The window ignores the start heading. Where the path's first link cannot turn onto the
+   free path's first leg (the start heads more than a off it), the window that counts it is tried too, once
+   the window alone cannot show it: the first link's turn d_0 in [-a, a] is one more parameter, and the part
+   from the start is L + geo(v_1, v_0), v_1 = s + L (cos, sin)(heading + d_0), the window's first vertex
+   being the path's second or later (the ray is farther than (h + 1) L from the start, checked). Its
+   gradient in d_0 encloses the direction in which the path from v_0 arrives at v_1, and the enclosures of
+   geo's gradients allow both ends in boxes.
 
-So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of 6
-of the 7 starts one step above their length bound that the search left open: four with 3 links (17 thousand to
-0.18 million boxes, up to 1.3 s), (180, 380) and (360, 460) with 4 (0.56 and 2.1 million boxes, 6 and 23 s);
-the last, (40, 320), needs its start heading too, which the window does not see.
+So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of all
+7 starts one step above their length bound that the search left open: four with 3 links (17 thousand to 0.17
+million boxes, up to 1.2 s); (180, 380) with 3 links and the first link (70 thousand, 0.9 s); (360, 460) with 4
+links (2.1 million, 20 s); (40, 320), headed into the zone, with 4 links and the first link (1.8 million, 21 s).
 """
 
 from __future__ import annotations
@@ -87,9 +97,10 @@ from nogo.vehicle import initial_heading
 TWO_PI = 2 * math.pi
 ORIGIN = np.zeros((1, 2))
 WINDOWS = (3, 4)
-"""Window sizes (links) tried by default, in turn (``VehicleConfig.wrap_windows``). Three links capture the
-loss where the wrap is short and cost least; four capture more (two of the paper grid's starts need them:
-0.56 and 2.1 million boxes, 6 and 23 s); each link more adds a dimension to the search."""
+"""Window sizes (links) tried by default, in turn (``VehicleConfig.wrap_windows``), each alone and then with
+the first link. Three links capture the loss where the wrap is short and cost least; four capture more (two of
+the paper grid's starts need them: 2.1 and 1.8 million boxes, 20 and 21 s); each link more adds a dimension
+to the search."""
 EXTENT = 200.0
 """How far beyond the zone's edge the crossing radius ranges (checked: farther, the path is too long)."""
 CHUNK = 100_000
