@@ -135,8 +135,9 @@ def test_the_gradient_enclosure_holds_for_starts_in_a_box_too():
     # geo(p, v) with p anywhere in a small box round each view (as the end of a window's first link is) and v
     # in the boxes: its gradient in v, its turn derivative, and, boxes swapped, its gradient in p
     rng = np.random.default_rng(6)
-    for view in (np.array([420.0, 220.0]), np.array([0.0, 250.0]), np.array([-30.0, 300.0])):
-        lo, hi = _boxes(rng, view, 120)
+    for view in (np.array([420.0, 220.0]), np.array([0.0, 250.0]), np.array([-30.0, 300.0]), np.array([170.0, 172.0])):
+        lo, hi = _boxes(rng, view, 120)  # the last view's boxes reach into the zone (a start counts as its
+                                         # projection on the edge there)
         n = len(lo)
         size = np.exp(rng.uniform(math.log(0.01), math.log(15.0), n))
         starts = _IVec(view[0] - size, view[0] + size, view[1] - size, view[1] + size)
@@ -147,7 +148,7 @@ def test_the_gradient_enclosure_holds_for_starts_in_a_box_too():
         pts = lo[box] + rng.uniform(0, 1, (len(box), 2)) * (hi[box] - lo[box])
         ps = view + (2 * rng.uniform(0, 1, (len(box), 2)) - 1) * size[box, None]
         keep = (np.linalg.norm(pts, axis=1) > R / 2 + 1) & (np.linalg.norm(pts - ps, axis=1) > 1e-3) & \
-            (np.linalg.norm(ps, axis=1) > R + 1e-3)
+            (np.linalg.norm(ps, axis=1) > R / 2 + 1)
         behind = (np.arctan2(pts[:, 1], pts[:, 0]) - np.arctan2(-ps[:, 1], -ps[:, 0]) + math.pi) % (2 * math.pi)
         keep &= np.abs(behind - math.pi) > 1e-3  # not where both ways are as long (arccos is ill-conditioned)
         box, pts, ps = box[keep], pts[keep], ps[keep]

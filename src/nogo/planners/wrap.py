@@ -250,8 +250,13 @@ def _gradient(view: _IVec, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.nda
     arrives, so +radius (-radius) round the disc anticlockwise (clockwise), where geo = ... + radius * (the
     angle from p to v), inside the disc too, whatever the direction's enclosure. geo is symmetric, so with the
     boxes swapped this also encloses its gradient in p (the direction in which the path from v arrives at p).
-    Where a start may lie in the disc, neither way nor the straight line is excluded."""
+    Where a start may lie in the disc, neither way nor the straight line is excluded, and its box is widened
+    to hold its projection on the edge, from which the straight line then starts."""
     rv_lo, rv_hi = _radii(view)
+    if (rv_lo < radius).any():
+        vlo, vhi, _ = _polar(view)
+        view = view.hull(_unit(vlo, vhi).scaled(radius), rv_lo < radius)
+        rv_lo, rv_hi = _radii(view)
     outside = rv_lo > radius
     rv_in = np.maximum(rv_lo, radius)
     half_min, half_max = np.arcsin(radius / np.maximum(rv_hi, radius)), np.arcsin(radius / rv_in)
