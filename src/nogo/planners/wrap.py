@@ -155,6 +155,11 @@ class _IVec:
         a, b = _imul(self.xlo, self.xhi, o.xlo, o.xhi), _imul(self.ylo, self.yhi, o.ylo, o.yhi)
         return a[0] + b[0], a[1] + b[1]
 
+    def replaced(self, o: _IVec, where) -> _IVec:
+        """``o`` where ``where``, else self."""
+        return _IVec(np.where(where, o.xlo, self.xlo), np.where(where, o.xhi, self.xhi),
+                     np.where(where, o.ylo, self.ylo), np.where(where, o.yhi, self.yhi))
+
     def hull(self, o: _IVec, where) -> _IVec:
         """The hull with ``o`` where ``where``, else self."""
         return _IVec(np.where(where, np.minimum(self.xlo, o.xlo), self.xlo),
@@ -210,14 +215,6 @@ def _angles(view, b: _IVec):
     return np.where(unknown, -math.pi, lo), np.where(unknown, math.pi, hi), unknown
 
 
-def _polar(b: _IVec):
-    """:func:`_angles` from the origin, one arctangent where the boxes are points."""
-    if (b.xlo == b.xhi).all() and (b.ylo == b.yhi).all():
-        angle = np.arctan2(b.ylo, b.xlo)
-        return angle, angle, (b.xlo == 0) & (b.ylo == 0)
-    return _angles((0.0, 0.0), b)
-
-
 # ---- the shortest length round one disc at the origin -----------------------------------------------------
 
 def _clear(p: np.ndarray, q: np.ndarray, radius: float) -> np.ndarray:
@@ -254,7 +251,7 @@ def _gradient(view: _IVec, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.nda
     to hold its projection on the edge, from which the straight line then starts."""
     rv_lo, rv_hi = _radii(view)
     if (rv_lo < radius).any():
-        vlo, vhi, _ = _polar(view)
+        vlo, vhi, _ = _angles((0.0, 0.0), view)
         view = view.hull(_unit(vlo, vhi).scaled(radius), rv_lo < radius)
         rv_lo, rv_hi = _radii(view)
     outside = rv_lo > radius
@@ -263,14 +260,15 @@ def _gradient(view: _IVec, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.nda
     tangent = np.sqrt(np.maximum(rv_hi * rv_hi - radius * radius, 0.0))
     diff = b - view  # every direction from a start to a point of b
     alo, ahi, unknown = _angles((0.0, 0.0), diff)
-    do_lo, do_hi, _ = _polar(_IVec(-view.xhi, -view.xlo, -view.yhi, -view.ylo))  # to the origin
+    do_lo, do_hi, _ = _angles((0.0, 0.0), _IVec(-view.xhi, -view.xlo, -view.yhi, -view.ylo))  # to the origin
     rel_lo = (alo - do_hi + math.pi) % TWO_PI - math.pi
     rel_hi = rel_lo + (ahi - alo) + (do_hi - do_lo)
     in_cone = outside & ~unknown & (rel_lo > -half_min) & (rel_hi < half_min)
-    out_cone = outside & ~unknown & (((rel_lo >= half_max) & (rel_hi <= TWO_PI - half_max)) | (rel_hi <= -half_max))
+    out_cone = outside & ~unknown & (((rel_lo >= half_max) & (rel_hi <= TWO_PI - half_max)) |
+                                     (rel_hi <= -half_max))
     near, far = _radii(diff)
     plo, phi, punknown = _angles((0.0, 0.0), b)
-    vp_lo, vp_hi, _ = _polar(view)
+    vp_lo, vp_hi, _ = _angles((0.0, 0.0), view)
     th_lo = (plo - vp_hi) % TWO_PI
     th_hi = th_lo + (phi - plo) + (vp_hi - vp_lo)
     rlo, rhi = _radii(b)
@@ -286,8 +284,7 @@ def _gradient(view: _IVec, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.nda
     a_cw = _unit(plo + ac_lo - math.pi / 2, phi + ac_hi - math.pi / 2)
     first = _unit(alo, ahi)  # straight from a start; where every segment is blocked, a way round that applies
     for way, use in ((a_cw, blocked & ~ccw), (a_ccw, blocked & ccw)):
-        first = _IVec(*(np.where(use, a, b) for a, b in zip((way.xlo, way.xhi, way.ylo, way.yhi),
-                                                             (first.xlo, first.xhi, first.ylo, first.yhi))))
+        first = first.replaced(way, use)
     out = first.hull(a_ccw, ccw).hull(a_cw, cw)
     # straight to a point's projection on the edge, R (cos, sin)(theta): the direction u' there, of which the
     # gradient keeps the part along the edge, (u' . e_theta) e_theta, e_theta at theta + pi / 2
@@ -300,8 +297,8 @@ def _gradient(view: _IVec, radius: float, b: _IVec) -> tuple[_IVec, tuple[np.nda
         along_lo[k], along_hi[k] = _icos(ulo - phi[k] - math.pi / 2, uhi - plo[k] - math.pi / 2)
     out = out.hull(_unit(plo + math.pi / 2, phi + math.pi / 2).times(along_lo, along_hi), projected)
     whole = punknown & ~clear
-    out = _IVec(np.where(whole, -1.0, out.xlo), np.where(whole, 1.0, out.xhi),
-                np.where(whole, -1.0, out.ylo), np.where(whole, 1.0, out.yhi))
+    ones = np.ones_like(rlo)
+    out = out.replaced(_IVec(-ones, ones, -ones, ones), whole)
     # inside the disc the extension's gradient is radius / r times the unit: a factor in [1, radius / r_least]
     out = out.times(np.ones_like(rlo), np.where(rlo < radius, radius / np.maximum(rlo, radius / 2), 1.0))
     # turning v: straight from p, the signed distance of the line p -> v from the origin, p x v / |v - p| =
@@ -350,9 +347,8 @@ class _Window:
 
     @property
     def sector(self) -> float:
-        """The most a link clear of the zone turns about its centre, 2 atan(L / (2 R)): the end of the link
-        that crosses the ray lies within this angle past it."""
-        return 2 * math.atan(self.length / (2 * self.radius))
+        """The most a link clear of the zone turns about its centre (:func:`_sector`)."""
+        return _sector(self.length, self.radius)
 
     @property
     def column(self) -> dict[int, int]:
@@ -380,6 +376,12 @@ class _Window:
     def const(self) -> float:
         """F's constant part, (m - n) L - r_G."""
         return (self.m - self.n) * self.length - self.goal_radius
+
+
+def _sector(length: float, radius: float) -> float:
+    """The most a link of ``length`` clear of a disc of ``radius`` turns about its centre, 2 atan(L / (2 R)):
+    the end of the link that crosses the ray lies within this angle past it."""
+    return 2 * math.atan(length / (2 * radius))
 
 
 def _round_trip(s: np.ndarray, g: np.ndarray, radius: float, sign: int) -> tuple[float, float, float]:
@@ -412,7 +414,7 @@ def _window(scenario: Scenario, start, zone: Zone, n: int, m: int, heading: floa
     if sign < 0:  # mirror: the short way anticlockwise
         s, g = s * np.array([1.0, -1.0]), g * np.array([1.0, -1.0])
     h = m // 2
-    beta = t0 + arc / 2 + (h + 0.5 - m / 2) * 2 * math.atan(L / (2 * radius))  # (_Window.sector)
+    beta = t0 + arc / 2 + (h + 0.5 - m / 2) * _sector(L, radius)
     ray = np.array([math.cos(beta), math.sin(beta)])
     goal_angle = math.atan2(s[1], s[0]) + (math.atan2(g[1], g[0]) - math.atan2(s[1], s[0])) % TWO_PI
     if beta >= goal_angle - math.asin(goal_radius / rg):
@@ -431,8 +433,7 @@ def _window(scenario: Scenario, start, zone: Zone, n: int, m: int, heading: floa
     if heading is None:
         return _Window(s, g, radius, L, goal_radius, n, m, scenario.max_turn, beta)
     lead = -heading if sign < 0 else heading
-    tangent = math.atan2(s[1], s[0]) + math.acos(radius / rs)  # where the free path meets D
-    to_tangent = radius * np.array([math.cos(tangent), math.sin(tangent)]) - s
+    to_tangent = radius * np.array([math.cos(t0), math.sin(t0)]) - s  # where the free path meets D
     turn = (math.atan2(to_tangent[1], to_tangent[0]) - lead + math.pi) % TWO_PI - math.pi
     if to_ray(s) <= (h + 1) * L or abs(turn) <= scenario.max_turn:
         return None  # the first link might be in the window, or it can turn onto the free path: nothing to add
