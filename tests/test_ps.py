@@ -8,6 +8,10 @@ pytest.importorskip("casadi")
 
 from nogo.planners import exact_length, plan  # noqa: E402
 from nogo.planners.ps.planner import PSPlanner  # noqa: E402
+from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs  # noqa: E402
+from nogo.planners.ps.lgl import lgl_diff_matrix  # noqa: E402
+from nogo.planners.ps.transcription import interval_rows  # noqa: E402
+from nogo.planners.target import PathTarget  # noqa: E402
 from nogo.solvers.base import CONVERGED  # noqa: E402
 from nogo.result import judge_path, path_plan  # noqa: E402
 from nogo.errors import NogoError, ScenarioError  # noqa: E402
@@ -229,6 +233,36 @@ def test_turn_limited_ps_needs_a_fixed_speed_and_a_wide_enough_zone():
         plan(Scenario(zones=(Zone((0.0, 0.0), 90.0),)), "ps", vehicle="turn-limited")
 
 
+@pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
+@pytest.mark.parametrize("name", ["paper", "three_zones"])
+def test_the_exact_guess_satisfies_the_collocated_dynamics_at_every_node(name, vehicle):
+    """The exact route on its own mesh (interval boundaries at its tangent points, where the curvature jumps)
+    is a solution of the collocated dynamics D P = h/2 V, D V = h/2 U at every node of every interval,
+    the boundary nodes included: each interval's controls there are its own leg's curvature. (They were its
+    neighbour's, so the guess began 0.67 off on the paper case and the turn-limited solve took 39 iterations
+    instead of 24.) Checked with the LGL differentiation matrix, independently of the transcription."""
+    base = dataclasses.replace(builtin_scenario(name), turn_radius=80.0 if name == "three_zones" else None)
+    n_nodes, checked = 8, 0
+    for _, _, s in random_free_poses(base, 3, 12, 450.0):
+        if vehicle == "free":
+            s = dataclasses.replace(s, start_heading=None)
+        (route,) = initial_guesses(s, "exact", PathTarget(vehicle=vehicle)).polylines or (None,)
+        if route is None:
+            continue
+        fractions = initial_mesh(route, max(4, len(mesh_legs(route))))  # as PSPlanner.intervals
+        x, u, tf = guess_on_mesh(route, fractions, n_nodes, s.speed)
+        D = lgl_diff_matrix(n_nodes)
+        for i in range(len(fractions) - 1):
+            xi = x[interval_rows(i, n_nodes)]
+            half_h = tf * (fractions[i + 1] - fractions[i]) / 2
+            scale = half_h * s.speed**2 / min(z.radius for z in s.zones)  # h/2 |U| on the tightest arc
+            # straight legs exactly, arcs spectrally (8 nodes: up to 1e-4 of the interval on a long arc)
+            assert np.abs(D @ xi[:, 0:2] - half_h * xi[:, 2:4]).max() <= 1e-3 * half_h * s.speed
+            assert np.abs(D @ xi[:, 2:4] - half_h * u[i]).max() <= 1e-3 * scale
+        checked += 1
+    assert checked >= 8
+
+
 def test_an_exact_guess_with_more_legs_than_intervals_gets_one_interval_each():
     """From (340, 260) in three_zones the exact path has 5 legs; on a uniform 4-interval mesh the solution
     cut a zone between nodes even after 3 refinements (entered_zone). With an interval per leg it is clear."""
@@ -362,7 +396,8 @@ def test_a_plan_round_the_other_side_of_the_zone_is_replaced_by_the_exact_route(
 def test_a_warm_solve_from_a_plan_that_fails_is_tried_once_more_cold(paper, monkeypatch, status, converged):
     """From a rollout that reached the goal the solver starts with a small barrier parameter; should that solve
     fail, or stop at the acceptable level (short of the optimum), PS solves once more from the same guess with
-    the default (cold) start, keeps the better, and reports it."""
+    the default (cold) start, keeps the better, and reports it (a failure in its phases, a stop at the
+    acceptable level as ``retried_cold``)."""
     import nogo.planners.ps.planner as ps_planner
     real, calls = ps_planner.solve, []
 
@@ -374,5 +409,29 @@ def test_a_warm_solve_from_a_plan_that_fails_is_tried_once_more_cold(paper, monk
     monkeypatch.setattr(ps_planner, "solve", warm_falls_short)
     guess = plan(paper, "exact", to="neighbourhood")
     p = plan(paper, "ps", init=guess)
-    assert calls[0] and not calls[-1] and p.success and p.details["retried_cold"] == status
+    assert calls[0] and not calls[-1] and p.success
+    if converged:
+        assert p.details["retried_cold"] == status
+    else:  # retried where the solve failed, for any guess (below)
+        assert [ph["status"] for ph in p.details["phases"]][:2] == [status, "Solve_Succeeded"]
     assert 0 <= gap(p, paper) < 1e-4
+
+
+@pytest.mark.parametrize("speed, vehicle", [("fixed", "free"), ("max", "free"), ("fixed", "turn-limited")])
+def test_a_failed_warm_solve_is_tried_once_more_cold_for_every_guess(paper, monkeypatch, speed, vehicle):
+    """From the exact guess too (the max-speed model from it can cycle to the iteration limit: (-280, 400)
+    and (460, 0) on the paper grid did), a warm solve that fails is solved once more cold from the same guess,
+    and the two solves are the plan's phases."""
+    import nogo.planners.ps.planner as ps_planner
+    real, calls = ps_planner.solve, []
+
+    def warm_fails(scenario, cfg, fractions, x, u, tf, model, warm, multipliers=None):
+        calls.append(warm)
+        sol = real(scenario, cfg, fractions, x, u, tf, model, warm, multipliers)
+        return dataclasses.replace(sol, converged=False, status="Maximum_Iterations_Exceeded") if warm else sol
+
+    monkeypatch.setattr(ps_planner, "solve", warm_fails)
+    p = plan(paper, "ps", speed=speed, vehicle=vehicle)
+    assert calls == [True, False] and p.success
+    assert [ph["status"] for ph in p.details["phases"]] == ["Maximum_Iterations_Exceeded", "Solve_Succeeded"]
+    assert 0 <= p.length / plan(paper, "exact", vehicle=vehicle).length - 1 < 1e-4

@@ -105,7 +105,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import lru_cache
 
 import casadi as ca
@@ -454,18 +454,9 @@ class ArcSearchSolver:
                         np.concatenate([ubx[free], ubg[ineq]]), lbg)
         x = np.clip(np.asarray(x0, float).ravel(), lbx, ubx)
         x[fixed] = lbx[fixed]
-        kkt, opt, t0 = self._structure(free, eq), self.options, time.perf_counter()
+        kkt, opt = self._structure(free, eq), self.options
         with _blas().limit(limits=BLAS_THREADS, user_api="blas"):
-            first = _Solve(self, prob, kkt, x, p, lam_x0, lam_g0, opt).run()
-            left = opt.max_seconds - (time.perf_counter() - t0)
-            if first.converged or not (opt.warm or opt.warm_multipliers) or left <= 0 or \
-                    first.iterations >= opt.max_iter:
-                return first
-            # a good guess that failed: once more from the same point as from a poor one
-            cold = replace(opt, warm=False, warm_multipliers=False, max_iter=opt.max_iter - first.iterations,
-                           max_seconds=left)
-            second = _Solve(self, prob, kkt, x, p, None, None, cold).run()
-        return replace(second if second.converged else first, iterations=first.iterations + second.iterations)
+            return _Solve(self, prob, kkt, x, p, lam_x0, lam_g0, opt).run()
 
 
 @lru_cache(maxsize=1)

@@ -161,11 +161,9 @@ def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float, roun
     if isinstance(guess, Route):
         tf = guess.length / speed
         times = node_times(fractions, n_nodes, tf)
-        pos, tan, curv = route_states(guess, times * speed)
+        pos, tan, _ = route_states(guess, times * speed)
         x = np.column_stack([pos, speed * tan])
-        acc = speed**2 * curv
-        u = per_interval(acc, len(fractions) - 1, n_nodes)
-        return x, u, tf
+        return x, speed**2 * _interval_curvatures(guess, fractions, n_nodes), tf
     points = guess
     if round_corners > 0:
         pts = _distinct(np.asarray(points, dtype=float))
@@ -192,6 +190,23 @@ def guess_on_mesh(guess, fractions: np.ndarray, n_nodes: int, speed: float, roun
     n_i = len(fractions) - 1
     u = per_interval(acc, n_i, n_nodes)
     return x, np.nan_to_num(u), tf
+
+
+def _interval_curvatures(route: Route, fractions: np.ndarray, n_nodes: int) -> np.ndarray:
+    """The route's curvature vectors at each interval's nodes, shape (n_intervals, n_nodes, 2), an interval's
+    end nodes taking the curvature of the leg inside the interval: the controls belong to their interval, and
+    at a tangent point on an interval boundary (where the mesh puts one) the curvature jumps, so the node
+    shared by two intervals has one control for each side (the leg's own, not its neighbour's, which would
+    leave the collocated dynamics |U| h / 2 off there)."""
+    tau = lgl_nodes(n_nodes)
+    inward = 1e-9 * route.length
+    out = np.empty((len(fractions) - 1, n_nodes, 2))
+    for i in range(len(fractions) - 1):
+        a, b = fractions[i] * route.length, fractions[i + 1] * route.length
+        s = a + (tau + 1) / 2 * (b - a)
+        s = np.clip(s, a + min(inward, (b - a) / 4), b - min(inward, (b - a) / 4))
+        out[i] = route_states(route, s)[2]
+    return out
 
 
 def _distinct(points: np.ndarray) -> np.ndarray:

@@ -7,8 +7,8 @@
    the values of the guess stay its own), so that no interval holds a jump in curvature and two guesses lead
    to the same NLP; ``mesh="guess"`` places it along the guess itself (a straight line's is uniform: another
    NLP, whose optimum is up to 2e-5 longer, as without an exact planner). From the exact route or a rollout
-   that reached the goal the solver starts with a small barrier parameter (from a rollout, once more cold
-   should that fail or stop at the acceptable level). A Plan clear of the zones is first shortened, keeping
+   that reached the goal the solver starts with a small barrier parameter (once more cold should that fail;
+   from a rollout, also should it stop at the acceptable level). A Plan clear of the zones is first shortened, keeping
    its side of every zone; one used as it is (``guess_as_is``, or a failed rollout completed) is traversed
    with the corners a step vehicle makes (turns up to ``max_turn``) rounded, so that the guess's velocity and
    acceleration are continuous there. A local optimiser stays on the side of each zone its guess takes, so a
@@ -103,9 +103,11 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             result = self._solve_refined(scenario, guess, warm, self.intervals(guess, shape), shape, corners)
             if best is None or _better(result, best):
                 best = result
-        if guesses and isinstance(self.config.init, Plan) and warm and best["sol"].status not in SOLVED:
-            # the small barrier parameter did not suit this rollout after all (a failure, or a stop at the
-            # acceptable level short of the optimum): once more from it, cold, and the better kept
+        if guesses and isinstance(self.config.init, Plan) and warm and best["sol"].converged \
+                and best["sol"].status not in SOLVED:
+            # the small barrier parameter did not suit this rollout after all (a stop at the acceptable level
+            # short of the optimum; a failure is solved cold in _solve_mesh): once more from it, cold, and the
+            # better kept
             again = self._solve_refined(scenario, guesses[0], False, self.intervals(guesses[0], shape), shape,
                                         corners)
             extra["retried_cold"] = best["sol"].status
@@ -193,9 +195,10 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                 "penetration": depth, "phases": phases}
 
     def _solve_mesh(self, scenario: Scenario, fractions, x, u, tf, warm: bool):
-        """``max``: one solve. ``fixed``: one solve; should IPOPT fail (rare: a restoration failure on the
-        |V| = speed equalities), the max-speed model from the same guess, whose answer (primal and dual)
-        starts the fixed-speed model again."""
+        """One solve; from a good guess (``warm``) that fails, once more cold. A stop at the acceptable level
+        is continued from its primal-dual point. ``fixed`` (the free vehicle) that still fails (rare: a
+        restoration failure on the |V| = speed equalities): the max-speed model from the same guess, whose
+        answer (primal and dual) starts the fixed-speed model again."""
         cfg, steps = self.config, []
 
         def run(model, x, u, tf, warm, multipliers=None):
@@ -204,6 +207,10 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             return sol
 
         first = run(cfg.speed, x, u, tf, warm)
+        if not first.converged and warm:
+            # the small barrier parameter did not suit this guess (rare: the max-speed model from an exact
+            # guess can cycle to the iteration limit): once more from it, cold
+            first = run(cfg.speed, x, u, tf, False)
         if first.converged and first.status not in SOLVED:  # stopped at its acceptable level: go on from there
             again = run(cfg.speed, first.x, first.u, first.tf, True, first.multipliers)
             if again.status in SOLVED and again.tf <= first.tf * (1 + ACCEPTABLE_SLACK):
