@@ -76,6 +76,20 @@ def test_plan_text_names_what_a_gap_or_a_proof_means(cli):
     assert "infeasible (proven: every turn sequence fails)" in r.stdout
 
 
+def test_plan_text_compares_a_plan_only_with_optima_to_its_own_end(cli):
+    """A rollout stops at the goal's neighbourhood: its gap is to the optimum to the neighbourhood (and in
+    steps to its own vehicle's), never to the time to the goal itself, which it need not reach (that printed
+    -0.3320 % for the 21-step pursuit path); a plan to the goal keeps its gap to the goal."""
+    text = cli("plan", "--method", "pursuit").stdout
+    exact = next(line for line in text.splitlines() if line.strip().startswith("exact optimum"))
+    assert "gap" not in exact and "ends at its neighbourhood" in exact
+    assert "free vehicle to the neighbourhood (r = 50): exact 5.017487 s (gap +4.6340 %)" in text
+    assert "optimum 21 steps (proven): optimal (proven)" in text
+    text = cli("plan", "--method", "exact", "--vehicle", "turn-limited", "--to", "neighbourhood").stdout
+    assert "ends at its neighbourhood" in text and "to the neighbourhood: exact 1003.932556 long" in text
+    assert "exact optimum 1053.497486 long, 5.267487 s (gap +0.0000 %)" in cli("plan", "--method", "exact").stdout
+
+
 def test_plan_text_and_plot(tmp_path, capsys):
     png = tmp_path / "p.png"
     assert main(["plan", "--start", "-500", "300", "--plot", str(png)]) == 0

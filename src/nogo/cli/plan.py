@@ -95,10 +95,14 @@ def own_optimum(scenario: Scenario, target: PathTarget) -> float | None:
 
 def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Plan | None = None,
                 target: PathTarget = PathTarget(), own: float | None = None) -> str:
-    """A few aligned lines for a person: outcome, length, time, gap in travel time to the exact optimum (of
-    the plan's own vehicle and end, where those are not the paper's)."""
+    """A few aligned lines for a person: outcome, length, time, gap in travel time to the free vehicle's exact
+    optimum to the goal (only for a plan that ends there), and to the optimum of the plan's own vehicle and end
+    where those are not the paper's (to the neighbourhood, turn-limited; a rollout's in steps too)."""
     best_time = optimum / scenario.speed
+    to_goal = not method(result.method).stops_at_goal and target.to == "goal"
     gap = (result.travel_time / best_time - 1) * 100 if math.isfinite(optimum) and result.success else math.nan
+    # a plan that stops at the goal's neighbourhood is not compared with the time to the goal itself
+    versus = _gap(gap) if to_goal else " (to the goal; this plan ends at its neighbourhood)"
     lines = [
         f"{result.method} plan on '{scenario.name}' from {list(scenario.start)} to {list(scenario.goal)}"
         + (f" (critic search of {result.details['critic_search']} turns)" if result.details.get("critic_search")
@@ -106,7 +110,7 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
         f"  success       {'yes' if result.success else 'no'} ({result.reason})",
         f"  length        {result.length:.6f}",
         f"  travel time   {result.travel_time:.6f} s",
-        f"  exact optimum {optimum:.6f} long, {best_time:.6f} s{_gap(gap)}" if math.isfinite(optimum)
+        f"  exact optimum {optimum:.6f} long, {best_time:.6f} s{versus}" if math.isfinite(optimum)
         else "  exact optimum none: the goal cannot be reached",
         *_own_line(scenario, result, target, own),
         *_pinned_line(scenario, result, target),
@@ -159,7 +163,7 @@ def _neighbourhood_line(scenario: Scenario, result: Plan) -> list[str]:
         return []
     best = exact_length_to_neighbourhood(scenario) / scenario.speed
     gap = (result.travel_time / best - 1) * 100 if result.success and best > 0 else math.nan
-    return [f"  to the neighbourhood (r = {scenario.goal_radius:g}): exact {best:.6f} s{_gap(gap)}"]
+    return [f"  free vehicle to the neighbourhood (r = {scenario.goal_radius:g}): exact {best:.6f} s{_gap(gap)}"]
 
 
 def _vehicle_lines(result: Plan, reference: Plan | None) -> list[str]:
