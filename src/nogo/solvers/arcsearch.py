@@ -86,12 +86,12 @@ mu_init / distance, or the given ones where larger, from a solution's multiplier
 row whose variables are all fixed (|V|^2 = 1 at a pinned start velocity) gets a unit diagonal in place of its
 empty Jacobian row.
 
-A solve from a good guess (``SolverOptions.warm`` or ``warm_multipliers``) that fails is run once more from
-the same point as from a poor one (mu from 0.1 with no cap, least-squares multipliers), with the iterations
-and time it has left; the result counts both runs' iterations. (Turn-limited PS problems from starts just
-outside the goal's neighbourhood, whose exact path is a short straight line: from mu = 1e-5 and unit bound
-multipliers the monotone rule's second Newton step left theta at 2e-3, where the line search and the
-restoration stalled; as from a poor guess they solve in 3 iterations.)
+A solve from a good guess (``SolverOptions.warm`` or ``warm_multipliers``) that fails returns its failure;
+the PS planner then solves once more from the same point as from a poor one, for every solver alike
+(:meth:`nogo.planners.ps.planner.PSPlanner._solve_mesh`; until 2026-12-21 this solver did it itself).
+(Turn-limited PS problems from starts just outside the goal's neighbourhood, whose exact path is a short
+straight line: from mu = 1e-5 and unit bound multipliers the monotone rule's second Newton step left theta at
+2e-3, where the line search and the restoration stalled; as from a poor guess they solve in 3 iterations.)
 
 Convergence: the scaled optimality error (IPOPT's: stationarity and complementarity divided by the average
 multiplier when that exceeds 100) at most ``tol``, or at most 1000 tol for 15 iterations in a row
