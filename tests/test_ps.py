@@ -8,7 +8,9 @@ pytest.importorskip("casadi")
 
 from nogo.planners import exact_length, plan  # noqa: E402
 from nogo.planners.ps.planner import PSPlanner  # noqa: E402
-from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs  # noqa: E402
+from nogo.planners.ps.config import PSConfig  # noqa: E402
+from nogo.planners.ps.guess import (guess_on_mesh, initial_guesses, initial_mesh, mesh_legs,  # noqa: E402
+                                    node_route)
 from nogo.planners.ps.lgl import lgl_diff_matrix  # noqa: E402
 from nogo.planners.ps.transcription import interval_rows  # noqa: E402
 from nogo.planners.target import PathTarget  # noqa: E402
@@ -235,22 +237,27 @@ def test_turn_limited_ps_needs_a_fixed_speed_and_a_wide_enough_zone():
 
 @pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
 @pytest.mark.parametrize("name", ["paper", "three_zones"])
-def test_the_exact_guess_satisfies_the_collocated_dynamics_at_every_node(name, vehicle):
+def test_the_exact_guess_satisfies_the_collocated_dynamics_and_the_zone_rows_at_every_node(name, vehicle):
     """The exact route on its own mesh (interval boundaries at its tangent points, where the curvature jumps)
     is a solution of the collocated dynamics D P = h/2 V, D V = h/2 U at every node of every interval,
     the boundary nodes included: each interval's controls there are its own leg's curvature. (They were its
     neighbour's, so the guess began 0.67 off on the paper case and the turn-limited solve took 39 iterations
-    instead of 24.) Checked with the LGL differentiation matrix, independently of the transcription."""
+    instead of 24.) Checked with the LGL differentiation matrix, independently of the transcription. And its
+    nodes keep the nodes' radius r (1 + node_margin) from every zone (the route goes round the zones grown so;
+    round the zones themselves its arcs ran inside it)."""
     base = dataclasses.replace(builtin_scenario(name), turn_radius=80.0 if name == "three_zones" else None)
     n_nodes, checked = 8, 0
     for _, _, s in random_free_poses(base, 3, 12, 450.0):
         if vehicle == "free":
             s = dataclasses.replace(s, start_heading=None)
-        (route,) = initial_guesses(s, "exact", PathTarget(vehicle=vehicle)).polylines or (None,)
+        margin = PSConfig().node_margin
+        (route,) = initial_guesses(s, "exact", PathTarget(vehicle=vehicle), margin=margin).polylines or (None,)
         if route is None:
             continue
         fractions = initial_mesh(route, max(4, len(mesh_legs(route))))  # as PSPlanner.intervals
         x, u, tf = guess_on_mesh(route, fractions, n_nodes, s.speed)
+        for z in s.zones:
+            assert np.linalg.norm(x[:, 0:2] - z.center, axis=1).min() >= z.radius * (1 + margin) * (1 - 1e-12)
         D = lgl_diff_matrix(n_nodes)
         for i in range(len(fractions) - 1):
             xi = x[interval_rows(i, n_nodes)]
@@ -261,6 +268,21 @@ def test_the_exact_guess_satisfies_the_collocated_dynamics_at_every_node(name, v
             assert np.abs(D @ xi[:, 2:4] - half_h * u[i]).max() <= 1e-3 * scale
         checked += 1
     assert checked >= 8
+
+
+@pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
+def test_the_node_route_from_a_start_within_the_margin_goes_round_the_zones_themselves(paper, vehicle):
+    """A start closer to the zone's edge than the nodes' margin lies inside the grown zone, where no route
+    starts: the route round the zone itself is the guess (the same as the exact planner's), not an error."""
+    margin = PSConfig().node_margin
+    edge = 240.0 * (1 + margin / 2)
+    s = dataclasses.replace(paper.with_start(edge * math.cos(0.3), edge * math.sin(0.3)),
+                            start_heading=math.pi / 2 + 0.3)  # along the edge, anticlockwise
+    route = node_route(s, PathTarget(vehicle=vehicle), margin)
+    assert route is not None
+    assert route.length == pytest.approx(plan(s, "exact", vehicle=vehicle).length, rel=1e-12)
+    grown = node_route(s.with_start(400.0, 400.0), PathTarget(vehicle=vehicle), margin)
+    assert grown.length > plan(s.with_start(400.0, 400.0), "exact", vehicle=vehicle).length  # grown there
 
 
 def test_an_exact_guess_with_more_legs_than_intervals_gets_one_interval_each():

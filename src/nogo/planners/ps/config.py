@@ -47,8 +47,8 @@ class PSConfig(PathTarget):
     """``max`` model: |U| <= u_max_factor * speed^2 / (smallest radius), four times the acceleration needed to
     follow the tightest zone at full speed, so the bound never decides the answer."""
     clearance: float = 5e-5
-    """Relative margin: nodes keep r (1 + 4 clearance) from a centre, the verified curve r (1 + clearance),
-    and the returned polyline's chords stay within clearance r of the curve."""
+    """Relative margin: nodes keep r (1 + 4 clearance) from a centre (:attr:`node_margin`), the verified curve
+    r (1 + clearance), and the returned polyline's chords stay within clearance r of the curve."""
     max_refinements: int = 3
     """Mesh refinements allowed after a solve that cuts a zone between nodes."""
     max_iter: int = 500
@@ -79,6 +79,11 @@ class PSConfig(PathTarget):
         check_whole("dense", self.dense, low=2)
         if self.vehicle == "turn-limited" and self.speed != "fixed":
             raise NogoError("the turn-limited vehicle keeps its speed: use speed='fixed' with vehicle='turn-limited'")
+
+    @property
+    def node_margin(self) -> float:
+        """How much farther than a zone's radius, relative, the nodes keep from its centre: 4 clearance."""
+        return 4 * self.clearance
 
     def _check_init(self) -> None:
         if not isinstance(self.init, Plan) and self.init not in INITS:

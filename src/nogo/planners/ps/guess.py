@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -36,8 +36,10 @@ class Guesses:
     (a shortened Plan's few corners join segments of very unequal length, where rounding bends the curve)."""
 
 
-def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(), shorten: bool = True) -> Guesses:
-    """The guesses for ``init``. ``exact`` is the exact route of the same vehicle to the same end. A Plan that
+def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(), shorten: bool = True,
+                    margin: float = 0.0) -> Guesses:
+    """The guesses for ``init``. ``exact`` is the exact route of the same vehicle to the same end round the
+    zones grown by ``margin`` (:func:`node_route`). A Plan that
     ends at the goal clear of the zones, or reaches the goal's neighbourhood clear of them (an agent's rollout
     that succeeded), is the guess, shortened (``shorten``, see :func:`_shortened`): its vertices that straight
     segments clear of the zones can skip without passing a zone on the other side are left out, so the guess
@@ -68,11 +70,28 @@ def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(),
                        f"plan ({init.method}) to its {verdict.reason} point, then straight on (a detour each side "
                        "of a zone in the way, best kept)", False, _step_corners(scenario))
     if init == "exact":
-        route, _ = reference_route(scenario, fixed_start_heading(scenario), target.vehicle, target.to)
+        route = node_route(scenario, target, margin)
         return Guesses([route] if route is not None else [], "exact", True)
     if init == "straight":
         return Guesses(*_straight_on(scenario, np.asarray(scenario.start, dtype=float)), False)
     raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {init!r}")
+
+
+def node_route(scenario: Scenario, target: PathTarget, margin: float) -> Route | None:
+    """The exact route of the target's vehicle to its end (with the scenario's fixed start heading) round the
+    zones grown by ``margin`` (relative): the PS nodes keep that much farther from each centre
+    (:attr:`nogo.planners.ps.config.PSConfig.node_margin`), so this route is the continuous answer to the
+    problem the transcription discretises, and as the first guess it meets the nodes' zone rows as well as
+    the dynamics. (Round the zones themselves it follows each edge inside the nodes' radius, and the solvers
+    first pushed the path out and then back: from the exact guess IPOPT took 11.1 iterations on average over
+    the paper grid's spacing-50 starts, 8.8 so.) Where a grown zone holds the start or the goal (a start
+    closer to an edge than the margin), the route round the zones themselves; None where none exists."""
+    heading = fixed_start_heading(scenario)
+    grown = tuple(replace(z, radius=z.radius * (1 + margin)) for z in scenario.zones)
+    if margin > 0 and all(math.dist(p, z.center) >= z.radius for p in (scenario.start, scenario.goal)
+                          for z in grown):
+        scenario = replace(scenario, zones=grown)
+    return reference_route(scenario, heading, target.vehicle, target.to)[0]
 
 
 def _shortened(scenario: Scenario, points: np.ndarray, init: Plan, shorten: bool, target: PathTarget) -> Guesses:

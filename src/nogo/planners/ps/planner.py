@@ -1,22 +1,23 @@
 """The pseudo-spectral planner (``method="ps"``): guess, solve, verify between nodes, refine, report.
 
-1. Initial guess: the exact path (default), a straight line (made into one detour on each side of the first
-   zone it crosses; both are solved and the faster kept) or any Plan (a DDPG rollout), resampled onto the
-   mesh at constant speed. The first mesh puts an interval boundary at each tangent point of the exact route
-   of the same vehicle to the same end, whatever the guess (``mesh="route"``: the mesh is a discretisation,
-   the values of the guess stay its own), so that no interval holds a jump in curvature and two guesses lead
-   to the same NLP; ``mesh="guess"`` places it along the guess itself (a straight line's is uniform: another
-   NLP, whose optimum is up to 2e-5 longer, as without an exact planner). From the exact route or a rollout
-   that reached the goal the solver starts with a small barrier parameter (once more cold should that fail;
-   from a rollout, also should it stop at the acceptable level). A Plan clear of the zones is first shortened, keeping
-   its side of every zone; one used as it is (``guess_as_is``, or a failed rollout completed) is traversed
-   with the corners a step vehicle makes (turns up to ``max_turn``) rounded, so that the guess's velocity and
-   acceleration are continuous there. A local optimiser stays on the side of each zone its guess takes, so a
-   Plan's guess that winds round a zone the other way than the exact route of the same vehicle is replaced by
-   that route, and so is an answer that ends on the other side (the better kept).
+1. Initial guess: the exact path (default; round the zones at the nodes' radius, below), a straight line (made into
+   one detour on each side of the first zone it crosses; both are solved and the faster kept) or any Plan (a DDPG
+   rollout), resampled onto the mesh at constant speed. The first mesh puts an interval boundary at each tangent
+   point of the exact route of the same vehicle to the same end, whatever the guess (``mesh="route"``: the mesh is
+   a discretisation, the values of the guess stay its own), so that no interval holds a jump in curvature and two
+   guesses lead to the same NLP; ``mesh="guess"`` places it along the guess itself (a straight line's is uniform:
+   another NLP, whose optimum is up to 2e-5 longer, as without an exact planner). From the exact route or a rollout
+   that reached the goal the solver starts with a small barrier parameter (once more cold should that fail; from a
+   rollout, also should it stop at the acceptable level). A Plan clear of the zones is first shortened, keeping its
+   side of every zone; one used as it is (``guess_as_is``, or a failed rollout completed) is traversed with the
+   corners a step vehicle makes (turns up to ``max_turn``) rounded, so that the guess's velocity and acceleration
+   are continuous there. A local optimiser stays on the side of each zone its guess takes, so a Plan's guess that
+   winds round a zone the other way than the exact route of the same vehicle is replaced by that route, and so is
+   an answer that ends on the other side (the better kept).
 2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with the configured solver (IPOPT by
    default, or nogo's arc-search / line-search interior-point method). The zones are imposed at the nodes
-   with radius r (1 + 4 clearance).
+   with radius r (1 + 4 clearance) (``node_margin``), the radius the exact guess's route goes round, so that
+   the guess meets those rows as well as the dynamics (:func:`nogo.planners.ps.guess.node_route`).
 3. Verify: the collocating polynomial of every interval is evaluated densely; where it comes closer than
    r (1 + clearance) to a zone's centre, that interval is split in two and the problem solved again from the
    last solution, up to ``max_refinements`` times. The returned polyline samples the polynomial finely
@@ -38,11 +39,11 @@ from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
 from nogo.result import Plan, failed_plan, path_plan
 from nogo.planners.ps.transcription import interval_rows, per_interval
-from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_times
+from nogo.planners.ps.guess import (guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route,
+                                    node_times)
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
 from nogo.geometry import onto_disc, winding_angles
 from nogo.planners.dubins import check_turn_radius
-from nogo.planners.exact import reference_route
 from nogo.shortest.routes import Route, sample_route
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.solvers.base import NLPSolver, SolverOptions, make_solver
@@ -84,7 +85,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             points = np.array([scenario.start, scenario.goal], dtype=float)  # no path to optimise
             return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",
                              iterations=0)
-        start_from = initial_guesses(scenario, self.config.init, self.config, shorten=not self.config.guess_as_is)
+        start_from = initial_guesses(scenario, self.config.init, self.config, shorten=not self.config.guess_as_is,
+                                     margin=self.config.node_margin)
         guesses, how, warm, corners = start_from.polylines, start_from.note, start_from.good, start_from.corners
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
@@ -148,14 +150,15 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         return (fractions, *guess_on_mesh(guess, fractions, self.config.n_nodes, scenario.speed, corners))
 
     def mesh_routes(self, scenario: Scenario) -> tuple[Route | None, Route | None]:
-        """The exact route of the same vehicle to the same end in its two roles: the route the first mesh
+        """The exact route of the same vehicle to the same end, round the zones at the nodes' radius
+        (:func:`nogo.planners.ps.guess.node_route`), in its two roles: the route the first mesh
         follows (``mesh="route"``; None: along the guess itself) and, for a Plan as the guess, the route whose
         side of each zone the global optimum takes (None: not checked). Neither is needed for the exact guess
         (the guess is that route); both are None where no route exists."""
         cfg = self.config
         if isinstance(cfg.init, str) and (cfg.init == "exact" or cfg.mesh == "guess"):
             return None, None
-        route, _ = reference_route(scenario, scenario.start_heading, cfg.vehicle, cfg.to)
+        route = node_route(scenario, cfg, cfg.node_margin)
         return (route if cfg.mesh == "route" else None), (route if isinstance(cfg.init, Plan) else None)
 
     def intervals(self, guess, shape: Route | None = None) -> int:
@@ -312,7 +315,7 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
     scale_x = np.array([R, R, V, V])
     scale_u = V * V / R
     centers = np.array([z.center for z in scenario.zones]) / R
-    radii = np.array([z.radius for z in scenario.zones]) * (1 + 4 * cfg.clearance) / R
+    radii = np.array([z.radius for z in scenario.zones]) * (1 + cfg.node_margin) / R
     u_max = cfg.u_max_factor * V * V / min(z.radius for z in scenario.zones) / scale_u
     curvature = R / scenario.turning_radius if cfg.vehicle == "turn-limited" else 0.0
     p = transcription.parameters(centers, radii, fractions, u_max, curvature, np.asarray(scenario.goal) / R,
