@@ -115,8 +115,8 @@ from scipy.linalg import lapack
 from scipy.sparse.linalg import splu
 from threadpoolctl import ThreadpoolController
 
-from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER,
-                               WARM_SLACK_PUSH, NLPResult, SolverOptions)
+from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER, NLPResult,
+                               SolverOptions)
 
 KAPPA_EPS, TAU_MIN = 10.0, 0.99
 """Barrier problem solved at E_mu <= KAPPA_EPS mu (IPOPT's barrier_tol_factor); the least fraction to the
@@ -125,9 +125,8 @@ MU_COLD, MU_WARM, MU_WARM_MULTIPLIERS = 0.1, 1e-5, 1e-7
 """First barrier parameter from a cold start, a good guess, and a solution's multipliers."""
 PUSH, PUSH_WARM_MULTIPLIERS = 1e-2, 1e-9
 """How far the start is pushed inside its bounds (IPOPT's bound_push / bound_frac), and from a solution with
-its multipliers (which keeps its point). A good guess without multipliers has its variables pushed like a cold
-start and its slacks by :data:`nogo.solvers.base.WARM_SLACK_PUSH` (until 2026-12-21 like a cold start too,
-when the exact guess ran along the zones' edges, inside the nodes' radius)."""
+its multipliers (which keeps its point; a good guess without multipliers is pushed like a cold start, since
+the exact path touches the zones that the nodes must clear by a margin)."""
 REFINEMENTS, REFINE_TOL = 2, 1e-12
 """Iterative refinements of a Schur-complement solve at most, and the residual (relative to the right-hand
 side's largest entry) that ends them."""
@@ -578,14 +577,8 @@ class _Solve:
         if np.any(np.abs(g0 - pr.lbg)[kkt.constant_rows] > opt.tol):  # an equality the fixed variables break
             return NLPResult(self.x, None, None, float(f0), "Infeasible_Problem_Detected", 0, False)
         mu = MU_WARM_MULTIPLIERS if opt.warm_multipliers else (MU_WARM if opt.warm else MU_COLD)
-        w = np.concatenate([self.x[pr.free], g0[pr.ineq]])
-        if opt.warm_multipliers:
-            w = _push_inside(w, pr.low, pr.up, PUSH_WARM_MULTIPLIERS)
-        else:  # from a good guess the slacks closer to their bounds (WARM_SLACK_PUSH), as IPOPT's
-            pushed = _push_inside(w, pr.low, pr.up, PUSH)
-            if opt.warm:
-                pushed[pr.n_free:] = _push_inside(w, pr.low, pr.up, WARM_SLACK_PUSH)[pr.n_free:]
-            w = pushed
+        w = _push_inside(np.concatenate([self.x[pr.free], g0[pr.ineq]]), pr.low, pr.up,
+                         PUSH_WARM_MULTIPLIERS if opt.warm_multipliers else PUSH)
         y = np.zeros(d.ng) if self.lam_g0 is None else np.asarray(self.lam_g0, float).ravel()[:d.ng].copy()
         given = np.concatenate([np.zeros(pr.n_free) if self.lam_x0 is None
                                 else np.asarray(self.lam_x0, float).ravel()[pr.free], y[pr.ineq]])

@@ -33,15 +33,6 @@ and IPOPT needs a median 4 iterations from the exact guess instead of 13, 5 from
 32, with the same answers (BENCHMARKS.md, "NLP solvers" and "The PS planner")."""
 
 
-WARM_SLACK_PUSH = 1e-6
-"""From a good guess (``SolverOptions.warm``) the slacks of the inequality rows start this close to their bounds
-(relative, IPOPT's ``slack_bound_push`` and ``slack_bound_frac``; nogo's solvers the same), not the cold start's
-1e-2: the exact guess meets the zone rows of the nodes it runs along (at the nodes' radius), and slacks pushed
-1e-2 off made the first Newton steps move those nodes out by the push and the later ones back. On the paper
-grid's spacing-50 starts from the exact guess, mean iterations: IPOPT 8.8 -> 8.1 (free vehicle) and 10.6 ->
-9.0 (turn-limited), arcsearch (spacing 100) 5.9 -> 2.4 (BENCHMARKS.md, "NLP solvers")."""
-
-
 @dataclass(frozen=True)
 class NLPResult:
     """The answer of one solve."""

@@ -5,8 +5,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER,
-                               WARM_SLACK_PUSH, NLPResult, SolverOptions)
+from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER, NLPResult,
+                               SolverOptions)
 
 INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
 """IPOPT statuses of a solve stopped by Ctrl-C (CasADi catches the KeyboardInterrupt inside IPOPT and reports
@@ -15,8 +15,7 @@ it so; a pure-SX problem throws no other exception)."""
 
 def ipopt_options(options: SolverOptions) -> dict:
     """From a good guess (an exact path, an earlier solution) a small, monotone barrier parameter keeps the
-    point where it is, and so do slacks started close to their bounds (:data:`WARM_SLACK_PUSH`); from a poor
-    one IPOPT's adaptive strategy does better. With a solution's multipliers,
+    point where it is; from a poor one IPOPT's adaptive strategy does better. With a solution's multipliers,
     a primal-dual warm start. The constraint regularisation at every iteration, as nogo's own solvers do
     (:data:`nogo.solvers.base.JACOBIAN_REGULARIZATION`: the transcription's rows are dependent on straight
     intervals)."""
@@ -25,8 +24,7 @@ def ipopt_options(options: SolverOptions) -> dict:
             "jacobian_regularization_value": JACOBIAN_REGULARIZATION,
             "jacobian_regularization_exponent": JACOBIAN_REGULARIZATION_POWER}
     if options.warm:
-        opts.update(mu_strategy="monotone", mu_init=1e-5, slack_bound_push=WARM_SLACK_PUSH,
-                    slack_bound_frac=WARM_SLACK_PUSH)
+        opts.update(mu_strategy="monotone", mu_init=1e-5)
     else:
         opts.update(mu_strategy="adaptive")
     if options.warm_multipliers:
