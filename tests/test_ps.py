@@ -7,7 +7,7 @@ import pytest
 pytest.importorskip("casadi")
 
 from nogo.planners import exact_length, plan  # noqa: E402
-from nogo.planners.ps.planner import PSPlanner  # noqa: E402
+from nogo.planners.ps.planner import PSPlanner, refine, solve  # noqa: E402
 from nogo.planners.ps.config import PSConfig  # noqa: E402
 from nogo.planners.ps.guess import (guess_on_mesh, initial_guesses, initial_mesh, mesh_legs,  # noqa: E402
                                     node_route)
@@ -268,6 +268,34 @@ def test_the_exact_guess_satisfies_the_collocated_dynamics_and_the_zone_rows_at_
             assert np.abs(D @ xi[:, 2:4] - half_h * u[i]).max() <= 1e-3 * scale
         checked += 1
     assert checked >= 8
+
+
+@pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
+def test_a_refined_mesh_starts_from_the_solution_itself(paper, vehicle):
+    """Splitting intervals keeps the solution: each new interval's states and controls are the old interval's
+    polynomials there, so the refined guess meets the new mesh's collocated dynamics as closely as the
+    solution met the old one's (finite differences of the velocities across the nodes, used before, were
+    off by 1e-2 and more at the tangent points)."""
+    planner = PSPlanner(vehicle=vehicle)
+    s = planner.resolved(paper)
+    (route,) = initial_guesses(s, "exact", planner.config, margin=planner.config.node_margin).polylines
+    fractions, x, u, tf = planner.first_mesh(s, route, planner.intervals(route))
+    sol = solve(s, planner.config, fractions, x, u, tf, "fixed", True)
+    assert sol.converged
+    n, D = planner.config.n_nodes, lgl_diff_matrix(planner.config.n_nodes)
+
+    def worst_residual(fr, xs, us, t):
+        out = 0.0
+        for i in range(len(fr) - 1):
+            xi, half_h = xs[interval_rows(i, n)], t * (fr[i + 1] - fr[i]) / 2
+            out = max(out, np.abs(D @ xi[:, 0:2] - half_h * xi[:, 2:4]).max() / (half_h * s.speed),
+                      np.abs(D @ xi[:, 2:4] - half_h * us[i]).max() / (half_h * s.speed**2 / 240.0))
+        return out
+
+    before = worst_residual(sol.fractions, sol.x, sol.u, sol.tf)
+    fr, xs, us, t = refine(sol, list(range(len(sol.fractions) - 1)), n)  # every interval split
+    assert len(fr) == 2 * len(sol.fractions) - 1 and t == sol.tf
+    assert worst_residual(fr, xs, us, t) <= max(10 * before, 1e-9)
 
 
 @pytest.mark.parametrize("vehicle", ["free", "turn-limited"])

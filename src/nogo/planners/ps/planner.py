@@ -38,9 +38,8 @@ from nogo.planners.base import ConfiguredPlanner, plan_each
 from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
 from nogo.result import Plan, failed_plan, path_plan
-from nogo.planners.ps.transcription import interval_rows, per_interval
-from nogo.planners.ps.guess import (guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route,
-                                    node_times)
+from nogo.planners.ps.transcription import interval_rows
+from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
 from nogo.geometry import onto_disc, winding_angles
 from nogo.planners.dubins import check_turn_radius
@@ -408,29 +407,26 @@ def turn_excess(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tuple[float
 
 
 def refine(sol: Solution, bad: list[int], n_nodes: int):
-    """Split the intervals in ``bad`` at their midpoints; the last solution, interpolated, is the guess."""
+    """Split the intervals in ``bad`` at their midpoints; the last solution, interpolated, is the guess. Each
+    new interval lies inside one old one, whose polynomials give its states and controls (the controls the
+    old interval's own, so that at a boundary each side keeps its own, as in the exact guess): a degree
+    n_nodes - 1 polynomial restricted to a sub-interval is one of the same degree, so the guess meets the new
+    mesh's collocated dynamics wherever the solution met the old one's. (Finite differences of the
+    velocities across all nodes mixed the two sides of every boundary before 2026-12-21.)"""
     f = list(sol.fractions)
     new = sorted(set(f) | {(f[i] + f[i + 1]) / 2 for i in bad})
     fractions = np.array(new)
-    times = node_times(fractions, n_nodes, sol.tf)
-    x = evaluate_states(sol, n_nodes, times)
-    acc = np.gradient(x[:, 2:4], times, axis=0)
-    u = per_interval(acc, len(fractions) - 1, n_nodes)
-    return fractions, x, u, sol.tf
-
-
-def evaluate_states(sol: Solution, n_nodes: int, times: np.ndarray) -> np.ndarray:
-    """The solution's states (polynomial interpolation in each interval) at the given times."""
     tau = lgl_nodes(n_nodes)
-    edges = sol.fractions * sol.tf
-    which = np.clip(np.searchsorted(edges, times, side="right") - 1, 0, len(edges) - 2)
-    out = np.empty((len(times), 4))
-    for i in np.unique(which):
-        sel = which == i
-        a, b = edges[i], edges[i + 1]
-        rows = interval_rows(i, n_nodes)
-        out[sel] = interpolation_matrix(tau, 2 * (times[sel] - a) / (b - a) - 1) @ sol.x[rows]
-    return out
+    x = np.empty(((len(fractions) - 1) * (n_nodes - 1) + 1, 4))
+    u = np.empty((len(fractions) - 1, n_nodes, 2))
+    for k in range(len(fractions) - 1):
+        a, b = fractions[k], fractions[k + 1]
+        i = min(int(np.searchsorted(sol.fractions, (a + b) / 2, side="right")) - 1, len(sol.fractions) - 2)
+        lo, hi = sol.fractions[i], sol.fractions[i + 1]
+        m = interpolation_matrix(tau, 2 * (a + (tau + 1) / 2 * (b - a) - lo) / (hi - lo) - 1)
+        x[interval_rows(k, n_nodes)] = m @ sol.x[interval_rows(i, n_nodes)]
+        u[k] = m @ sol.u[i]
+    return fractions, x, u, sol.tf
 
 
 MAX_POLYLINE_POINTS = 100_000
