@@ -17,7 +17,7 @@ from nogo.planners.target import PathTarget  # noqa: E402
 from nogo.solvers.base import CONVERGED  # noqa: E402
 from nogo.result import judge_path, path_plan  # noqa: E402
 from nogo.errors import NogoError, ScenarioError  # noqa: E402
-from nogo.scenario import Scenario, Zone, builtin_scenario  # noqa: E402
+from nogo.scenario import Scenario, Zone, builtin_scenario, with_start_unchecked  # noqa: E402
 from conftest import BELOW_OPTIMUM, random_free_poses  # noqa: E402
 
 
@@ -311,6 +311,8 @@ def test_the_node_route_from_a_start_within_the_margin_goes_round_the_zones_them
     assert route.length == pytest.approx(plan(s, "exact", vehicle=vehicle).length, rel=1e-12)
     grown = node_route(s.with_start(400.0, 400.0), PathTarget(vehicle=vehicle), margin)
     assert grown.length > plan(s.with_start(400.0, 400.0), "exact", vehicle=vehicle).length  # grown there
+    outside = with_start_unchecked(s, (-700.0, -700.0), None)  # a map's start beyond the bounds: planned, judged
+    assert node_route(outside, PathTarget(vehicle=vehicle), margin).length > 0
 
 
 def test_an_exact_guess_with_more_legs_than_intervals_gets_one_interval_each():

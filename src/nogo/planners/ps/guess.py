@@ -15,7 +15,7 @@ from nogo.planners.target import PathTarget
 from nogo.shortest.routes import Route, route_states
 from nogo.planners.ps.lgl import lgl_nodes
 from nogo.planners.ps.transcription import per_interval
-from nogo.scenario import Scenario
+from nogo.scenario import Scenario, replace_unchecked
 from nogo.vehicle import fixed_start_heading
 
 
@@ -90,7 +90,7 @@ def node_route(scenario: Scenario, target: PathTarget, margin: float) -> Route |
     grown = tuple(replace(z, radius=z.radius * (1 + margin)) for z in scenario.zones)
     if margin > 0 and all(math.dist(p, z.center) >= z.radius for p in (scenario.start, scenario.goal)
                           for z in grown):
-        scenario = replace(scenario, zones=grown)
+        scenario = replace_unchecked(scenario, zones=grown)  # a start outside the bounds is planned, then judged
     return reference_route(scenario, heading, target.vehicle, target.to)[0]
 
 
