@@ -217,9 +217,23 @@ def test_a_search_too_small_says_unknown_never_infeasible():
     assert tiny.details["class"] == "unknown" and tiny.reason == "unknown"
 
 
+def test_the_proof_tries_more_boxes_where_the_first_cap_leaves_it_unknown():
+    """A start heading north-east out of the bounds' corner with 17-degree turns (turning circle 167, beyond
+    the bounds either way; a random layout's): under ``max_nodes`` boxes a depth the proof stops unknown, with
+    ``proof_nodes`` it closes (every turn sequence leaves the bounds), and pursuit's failure stays no proof."""
+    s = Scenario(zones=(Zone((-92.39907070568538, -233.77790554301998), 172.95155401729141),),
+                 start=(373.58527200115, 440.82832623831166), goal=(100.7325158775734, 149.3870209639009),
+                 max_turn=0.3, max_steps=40, start_heading=1.12095502678231)
+    assert not plan(s, "pursuit").success
+    assert plan(s, "vehicle", proof_nodes=300_000).details["class"] == "unknown"  # no second cap
+    proven = plan(s, "vehicle")
+    assert proven.details["class"] == "infeasible" and proven.details["proof"] == "reachable_set"
+
+
 def test_bad_options_are_refused():
     from nogo.errors import NogoError
-    for kwargs in ({"splits": ()}, {"splits": (0,)}, {"max_depth": 0}, {"max_nodes": -1}, {"steps": 0},
+    for kwargs in ({"splits": ()}, {"splits": (0,)}, {"max_depth": 0}, {"max_nodes": -1}, {"proof_nodes": 0},
+                   {"steps": 0},
                    {"wrap_work": -1}, {"wrap_work": 2.5}, {"wrap_windows": ()}, {"wrap_windows": (3, 0)},
                    {"wrap_windows": (12,)}, {"wrap_windows": (3.0,)},
                    {"wrap_windows": 5}, {"splits": 4}):

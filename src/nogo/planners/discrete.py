@@ -74,16 +74,22 @@ class VehicleConfig:
     """Longest path looked for, steps; None: the scenario's ``max_steps``."""
     splits: tuple[int, ...] = (4, 8, 16, 32)
     """Pieces each step's turn range is split into, tried coarse to fine until a proof closes. The finest
-    round goes least deep before ``max_nodes`` stops it, but its boxes are narrowest there, which is what
+    round goes least deep before its box cap stops it, but its boxes are narrowest there, which is what
     closes some bounds: 32 proved 3 of the grid's step counts that 4-16 left open."""
     max_depth: int = 12
     """Steps the infeasibility proof looks ahead."""
     max_nodes: int = 300_000
-    """Largest number of boxes kept at one depth; past it the search stops (the answer stays unknown)."""
+    """Largest number of boxes the search for fewer steps keeps at one depth; past it that round stops."""
+    proof_nodes: int = 1_000_000
+    """Largest number of boxes the infeasibility proof keeps at one depth, where it runs again after
+    ``max_nodes`` left the answer unknown (it runs only where no path turned up); past it the proof stops and
+    the answer stays unknown. More boxes close more of the tight starts beside the bounds: a random layout's
+    start heading out of a corner with 17-degree turns, 16 of the paper grid's 20 (start, heading) pairs
+    that the 16-heading map left undecided (about 1 s more each)."""
     max_work: int = 300_000
     """Most boxes one round of the search for fewer steps (one entry of ``splits``) may examine; its rounds
     together are bounded by this times their number. The infeasibility proof is bounded by ``max_depth`` and
-    ``max_nodes`` alone."""
+    ``proof_nodes`` alone."""
     wrap_work: int = 10_000_000
     """Most boxes the wrap bound (:mod:`nogo.planners.wrap`) may examine for a start whose step count the
     search left one or more above its bound, all its windows together (about 10 microseconds each; the paper
@@ -109,7 +115,7 @@ class VehicleConfig:
                 raise NogoError(f"{name} must name at least one whole number, got {values!r}")
             for k in values:
                 check_whole(name, k, high=high)
-        for name in ("max_depth", "max_nodes", "max_work"):
+        for name in ("max_depth", "max_nodes", "proof_nodes", "max_work"):
             check_whole(name, getattr(self, name))
         check_whole("wrap_work", self.wrap_work, low=0)
         check_whole("tries", self.tries, low=0)
@@ -339,23 +345,26 @@ def _path(scenario: Scenario, pts: np.ndarray, actions: np.ndarray) -> Plan | No
 
 def prove_infeasible(scenario: Scenario, config: VehicleConfig, n_steps: int) -> tuple[str, Plan | None]:
     """('infeasible', None) with a proof, ('feasible', path) where a path of at most ``n_steps`` steps turned
-    up, else ('unknown', None)."""
-    for k in config.splits:
-        boxes = _root(scenario)
-        for depth in range(1, config.max_depth + 1):
-            boxes, reached = _expand(scenario, boxes, k)
-            if reached.any() and depth <= n_steps:  # a path of more steps than allowed proves nothing
-                found = _path(scenario, *_mid_path(scenario, boxes.actions[int(np.argmax(reached))]))
-                if found is not None:
-                    return "feasible", found
-            boxes = boxes.take(~_dead(scenario, boxes))
-            if len(boxes.pos) == 0:
-                return "infeasible", None
-            if len(boxes.pos) * k > config.max_nodes:
-                break
-        found = _replay(scenario, boxes, _spread(boxes, 64), n_steps)
-        if found is not None:
-            return "feasible", found
+    up, else ('unknown', None). Every split first with ``max_nodes`` boxes a depth, then, where that leaves
+    the answer unknown, once more with ``proof_nodes`` (a proof that closes under the smaller cap, as on the
+    paper grid, costs no more: 0.3 s for its 51, 1.3 s with the larger cap alone)."""
+    for cap in sorted({config.max_nodes, max(config.proof_nodes, config.max_nodes)}):
+        for k in config.splits:
+            boxes = _root(scenario)
+            for depth in range(1, config.max_depth + 1):
+                boxes, reached = _expand(scenario, boxes, k)
+                if reached.any() and depth <= n_steps:  # a path of more steps than allowed proves nothing
+                    found = _path(scenario, *_mid_path(scenario, boxes.actions[int(np.argmax(reached))]))
+                    if found is not None:
+                        return "feasible", found
+                boxes = boxes.take(~_dead(scenario, boxes))
+                if len(boxes.pos) == 0:
+                    return "infeasible", None
+                if len(boxes.pos) * k > cap:
+                    break
+            found = _replay(scenario, boxes, _spread(boxes, 64), n_steps)
+            if found is not None:
+                return "feasible", found
     return "unknown", None
 
 
