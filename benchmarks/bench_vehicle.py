@@ -10,17 +10,23 @@ classes, the proofs, how many step counts are proven and how far the others are 
 
 ``--wrap-windows 3``: the grid with the wrap bound's 3-link windows only (the default tries 3, then 4);
 ``--wrap-work 0`` leaves the wrap bound out.
+
+``--workers N``: the grid as ``nogo map --method vehicle`` runs it, in N worker processes (its 21 starts
+inside the goal's neighbourhood, trivially feasible, are left out of the counts as above); default: one
+process, no pool.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import dataclass
 from collections import Counter
 
 import numpy as np
 
-from nogo.maps.feasibility import grid_starts
+from nogo.maps.executor import LocalExecutor
+from nogo.maps.feasibility import MapSpec, grid_starts, run_map
 from nogo.errors import ScenarioError
 from nogo.planners import discrete, plan, plan_many
 from nogo.scenario import Scenario, scenario_from_dict
@@ -37,6 +43,7 @@ def main() -> None:
     ap.add_argument("--wrap-windows", type=int, nargs="+", default=None,
                     help="the wrap bound's window sizes (default: the library's)")
     ap.add_argument("--wrap-work", type=int, default=None, help="the wrap bound's budget, boxes")
+    ap.add_argument("--workers", type=int, default=0, help="worker processes, as nogo map runs the grid")
     args = ap.parse_args()
     wrap = {k: v for k, v in (("wrap_windows", args.wrap_windows and tuple(args.wrap_windows)),
                               ("wrap_work", args.wrap_work)) if v is not None}
@@ -53,7 +60,10 @@ def main() -> None:
     for heading in (args.heading or [None]):
         heads = None if heading is None else np.full(len(starts), heading)
         t0 = time.perf_counter()
-        plans = plan_many(s, starts, "vehicle", headings=heads, steps=2 * s.max_steps, **wrap)
+        if args.workers:
+            plans = _map_plans(s, starts, heading, wrap, args.workers)
+        else:
+            plans = plan_many(s, starts, "vehicle", headings=heads, steps=2 * s.max_steps, **wrap)
         seconds = time.perf_counter() - t0
         pursuit = plan_many(s, starts, "pursuit", headings=heads, steps=2 * s.max_steps)
         c = Counter(p.details["class"] for p in plans)
@@ -63,6 +73,24 @@ def main() -> None:
         name = "goal" if heading is None else f"{heading:.3f}"
         print(f"{name:>8} {len(starts):>6} {c['feasible']:>8} {c['infeasible']:>10} {c['unknown']:>7} {optimal:>7} "
               f"{sum(q.success for q in pursuit):>10} {pursuit_lb:>11} {seconds:>7.1f}")
+
+
+@dataclass(frozen=True)
+class _Answer:
+    """What the summary reads of a plan, from a map's row."""
+
+    success: bool
+    details: dict
+
+
+def _map_plans(s: Scenario, starts: np.ndarray, heading, wrap: dict, workers: int) -> list[_Answer]:
+    """The grid through the map runner in ``workers`` processes, as ``nogo map --method vehicle`` (steps:
+    twice the scenario's), answers in the order of ``starts``."""
+    with LocalExecutor(workers) as pool:
+        result = run_map(s, MapSpec("vehicle", heading=heading, options=wrap), executor=pool)
+    rows = {(r.x, r.y): r for r in result.rows}
+    return [_Answer(r.success, {"class": r.class_, "steps": r.steps, "steps_lower_bound": r.steps_lower_bound})
+            for r in (rows[(float(x), float(y))] for x, y in starts)]
 
 
 def random_layouts(n: int, seed: int) -> None:
