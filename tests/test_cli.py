@@ -90,6 +90,15 @@ def test_plan_text_compares_a_plan_only_with_optima_to_its_own_end(cli):
     assert "exact optimum 1053.497486 long, 5.267487 s (gap +0.0000 %)" in cli("plan", "--method", "exact").stdout
 
 
+def test_map_summary_names_what_a_rollouts_gap_is_against(cli, tmp_path):
+    """A rollout's map gap is to the free vehicle's time to the neighbourhood (its own vehicle's optimum is in
+    steps): the summary says so; an exact map's gap is its own."""
+    r = cli("map", "--method", "pursuit", "--spacing", "250", "--out", str(tmp_path / "p"))
+    assert r.returncode == 0 and "median gap to the free vehicle's exact time to the neighbourhood" in r.stdout
+    r = cli("map", "--method", "exact", "--spacing", "250", "--out", str(tmp_path / "e"))
+    assert r.returncode == 0 and "median gap 0.000 %, worst 0.000 %" in r.stdout
+
+
 def test_plan_text_and_plot(tmp_path, capsys):
     png = tmp_path / "p.png"
     assert main(["plan", "--start", "-500", "300", "--plot", str(png)]) == 0

@@ -12,6 +12,7 @@ from nogo.cli.common import (EXIT_INTERRUPTED, add_method_options, add_scenario_
 from nogo.errors import NogoError
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
+from nogo.planners.base import method
 from nogo.maps.headings import (HeadingSummary, heading_folder, reference_folder, run_heading_maps,
                                 write_summary)
 from nogo.scenario import Scenario
@@ -118,8 +119,10 @@ def summary(result: MapResult) -> str:
     optimal = sum(r.success and r.steps == r.steps_lower_bound for r in result.rows)
     proof = (f"feasible {classes['feasible']}, infeasible (proven) {classes['infeasible']}, unknown "
              f"{classes['unknown']}; fewest steps proven for {optimal}, ") if any(r.class_ for r in result.rows) else ""
+    # a rollout's gap is to the free vehicle's time to the neighbourhood; its own vehicle's is in steps, above
+    to = " to the free vehicle's exact time to the neighbourhood" if method(result.spec.method).stops_at_goal else ""
     return (f"{result.spec.method} map of {len(result.rows)} starts: {proof}success {result.success_rate * 100:.1f} %, "
-            + (f"median gap {gaps[len(gaps) // 2] * 100:.3f} %, worst {gaps[-1] * 100:.3f} %, " if gaps else "")
+            + (f"median gap{to} {gaps[len(gaps) // 2] * 100:.3f} %, worst {gaps[-1] * 100:.3f} %, " if gaps else "")
             + f"{result.seconds:.2f} s")
 
 
