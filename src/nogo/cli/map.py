@@ -12,9 +12,9 @@ from nogo.cli.common import (EXIT_INTERRUPTED, add_method_options, add_scenario_
 from nogo.errors import NogoError
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
-from nogo.planners.base import method
 from nogo.maps.headings import (HeadingSummary, heading_folder, reference_folder, run_heading_maps,
                                 write_summary)
+from nogo.planners.base import method
 from nogo.scenario import Scenario
 
 

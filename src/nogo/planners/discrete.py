@@ -85,7 +85,7 @@ class VehicleConfig:
     ``max_nodes`` left the answer unknown (it runs only where no path turned up); past it the proof stops and
     the answer stays unknown. More boxes close more of the tight starts beside the bounds: a random layout's
     start heading out of a corner with 17-degree turns, 16 of the paper grid's 20 (start, heading) pairs
-    that the 16-heading map left undecided (about 1 s more each)."""
+    that the 16-heading map left undecided (28.8 s for the 20 against 25.2 s)."""
     max_work: int = 300_000
     """Most boxes one round of the search for fewer steps (one entry of ``splits``) may examine; its rounds
     together are bounded by this times their number. The infeasibility proof is bounded by ``max_depth`` and
@@ -345,27 +345,43 @@ def _path(scenario: Scenario, pts: np.ndarray, actions: np.ndarray) -> Plan | No
 
 def prove_infeasible(scenario: Scenario, config: VehicleConfig, n_steps: int) -> tuple[str, Plan | None]:
     """('infeasible', None) with a proof, ('feasible', path) where a path of at most ``n_steps`` steps turned
-    up, else ('unknown', None). Every split first with ``max_nodes`` boxes a depth, then, where that leaves
-    the answer unknown, once more with ``proof_nodes`` (a proof that closes under the smaller cap, as on the
-    paper grid, costs no more: 0.3 s for its 51, 1.3 s with the larger cap alone)."""
-    for cap in sorted({config.max_nodes, max(config.proof_nodes, config.max_nodes)}):
-        for k in config.splits:
-            boxes = _root(scenario)
-            for depth in range(1, config.max_depth + 1):
-                boxes, reached = _expand(scenario, boxes, k)
-                if reached.any() and depth <= n_steps:  # a path of more steps than allowed proves nothing
-                    found = _path(scenario, *_mid_path(scenario, boxes.actions[int(np.argmax(reached))]))
-                    if found is not None:
-                        return "feasible", found
-                boxes = boxes.take(~_dead(scenario, boxes))
-                if len(boxes.pos) == 0:
-                    return "infeasible", None
-                if len(boxes.pos) * k > cap:
-                    break
-            found = _replay(scenario, boxes, _spread(boxes, 64), n_steps)
-            if found is not None:
-                return "feasible", found
+    up, else ('unknown', None). Every split first with ``max_nodes`` boxes a depth; where that leaves the
+    answer unknown, the splits the cap stopped short of ``max_depth`` go on from where they stopped with
+    ``proof_nodes`` (a proof that closes under the smaller cap, as on the paper grid, costs no more: 0.3 s for
+    its 51, 1.3 s with the larger cap alone)."""
+    pending = [(k, _root(scenario), 0) for k in config.splits]
+    caps = (config.max_nodes,) + ((config.proof_nodes,) if config.proof_nodes > config.max_nodes else ())
+    for cap in caps:
+        stopped = []
+        for k, boxes, depth in pending:
+            if len(boxes.pos) * k > cap:  # a split as wide at the depth where the smaller cap stopped it
+                continue
+            verdict, found, boxes, depth = _deepen(scenario, config, n_steps, k, boxes, depth, cap)
+            if verdict != "unknown":
+                return verdict, found
+            if depth < config.max_depth:
+                stopped.append((k, boxes, depth))
+        pending = stopped
     return "unknown", None
+
+
+def _deepen(scenario: Scenario, config: VehicleConfig, n_steps: int, k: int, boxes: _Boxes, depth: int,
+            cap: int) -> tuple[str, Plan | None, _Boxes, int]:
+    """The proof's boxes of one split (``k`` pieces a turn) from ``depth`` on, until they all fail
+    (infeasible), a path turns up (feasible), ``max_depth`` is reached or more than ``cap`` are kept (unknown,
+    with the boxes and the depth reached)."""
+    while depth < config.max_depth and len(boxes.pos) * k <= cap:
+        depth += 1
+        boxes, reached = _expand(scenario, boxes, k)
+        if reached.any() and depth <= n_steps:  # a path of more steps than allowed proves nothing
+            found = _path(scenario, *_mid_path(scenario, boxes.actions[int(np.argmax(reached))]))
+            if found is not None:
+                return "feasible", found, boxes, depth
+        boxes = boxes.take(~_dead(scenario, boxes))
+        if len(boxes.pos) == 0:
+            return "infeasible", None, boxes, depth
+    found = _replay(scenario, boxes, _spread(boxes, 64), n_steps)
+    return ("feasible", found, boxes, depth) if found is not None else ("unknown", None, boxes, depth)
 
 
 def _spread(boxes: _Boxes, n: int) -> np.ndarray:
