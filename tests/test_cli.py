@@ -115,6 +115,23 @@ def test_plan_with_a_scenario_file(tmp_path, capsys):
     assert out["scenario"] == "straight" and abs(out["length"] - 700.0) < 1e-9
 
 
+def test_plan_keeps_to_bounds_that_cut_a_zone_and_says_what_it_cannot_prove(tmp_path, cli):
+    """A zone over the top bound: the free exact path goes under it (the way over leaves the bounds); the
+    turn-limited one too, printed as the shortest found, not proven (JSON: own_exact_proven false)."""
+    f = tmp_path / "top.toml"
+    f.write_text('start = [-400.0, 500.0]\ngoal = [400.0, 500.0]\nstart_heading = 0.0\n'
+                 '[[zones]]\ncenter = [0.0, 450.0]\nradius = 240.0\n')
+    r = cli("plan", "--scenario", str(f))
+    assert r.returncode == 0 and "success       yes (reached)" in r.stdout and "exact optimum 1013.56" in r.stdout
+    r = cli("plan", "--scenario", str(f), "--vehicle", "turn-limited")
+    assert r.returncode == 0 and "success       yes (reached)" in r.stdout
+    assert "turn-limited vehicle to the goal: shortest found (not proven) 1021.93" in r.stdout
+    out = json.loads(cli("plan", "--scenario", str(f), "--vehicle", "turn-limited", "--json").stdout)
+    assert out["own_exact_proven"] is False and out["own_exact_length"] == pytest.approx(out["length"])
+    out = json.loads(cli("plan", "--vehicle", "turn-limited", "--json").stdout)
+    assert out["own_exact_proven"] is True
+
+
 def test_heatmap(tmp_path):
     png = tmp_path / "h.png"
     assert main(["heatmap", "--out", str(png)]) == 0

@@ -1,6 +1,7 @@
 """The step vehicle's reference: classes with proofs, fewest steps with bounds, against hand-made cases and
 a brute force over turn sequences written here from the paper's equations."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -303,3 +304,36 @@ def test_the_finest_split_closes_a_bound_the_coarser_ones_leave_open():
     p = plan(s, "vehicle", wrap_work=0)
     assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 17
     assert judge_path(s, p.points, stop_at_goal=True).success and len(p.points) == 18
+
+
+def test_bounds_that_cut_a_zone_raise_the_bound_and_agree_with_the_brute_force():
+    """A zone over the top bound between start and goal: the free vehicle's way over it leaves the bounds, so
+    the step bound is the box's exact length (20 steps, not the plane's 17), which the reference's path meets
+    (proven); from starts round the zone, some near the bounds, the bounds never exceed a judged path or the
+    brute force (which keeps to the bounds)."""
+    s = Scenario(start=(-400.0, 500.0), goal=(400.0, 500.0), zones=(Zone((0.0, 450.0), 240.0),), max_steps=40)
+    plane = dataclasses.replace(s, bounds=((-1e4, 1e4), (-1e4, 1e4)))
+    assert steps_lower_bound(s, np.array([s.start]))[0] == 20 and steps_lower_bound(plane, np.array([s.start]))[0] == 17
+    p = plan(s, "vehicle")
+    assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 20
+    rng = np.random.default_rng(4)
+    starts = []
+    while len(starts) < 12:  # left of the zone, some near the top bound; below it
+        q = np.array([rng.uniform(-520, -250), rng.uniform(150, 595)]) if len(starts) % 2 else \
+            np.array([0.0, 450.0]) + rng.uniform(245, 330) * np.array([math.cos(a := rng.uniform(3.3, 6.1)), math.sin(a)])
+        if math.dist(q, (0.0, 450.0)) > 245:
+            starts.append(q)
+    starts = np.array(starts)
+    plans = plan_many(s, starts, "vehicle", steps=40)
+    heads = np.arctan2(s.goal[1] - starts[:, 1], s.goal[0] - starts[:, 0])
+    found = 0
+    for start, heading, q in zip(starts, heads, plans):
+        brute = _brute_force(s, start, heading, np.linspace(-s.max_turn, s.max_turn, 5), 4, 40)
+        if q.success:  # a judged path in the bounds: the bound is never above it
+            assert judge_path(s, q.points).success and q.details["steps_lower_bound"] <= q.details["steps"]
+        if q.details["class"] == "infeasible":
+            assert brute is None, start
+        if brute is not None:
+            found += 1
+            assert q.details["steps_lower_bound"] <= brute, start
+    assert found >= 5

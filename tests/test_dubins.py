@@ -230,3 +230,26 @@ def test_walled_in_turn_is_unreachable():
 def test_reference_route_free_neighbourhood_is_the_cut_goal_route(paper):
     route, exact = reference_route(paper, to="neighbourhood")
     assert exact and route.length == pytest.approx(nogo.plan(paper, "exact").length - 50.0, abs=1e-9)
+
+
+def test_bounds_that_the_planes_path_would_leave():
+    """A zone over the top bound between start and goal: the plane's turn-limited path goes over it, out of
+    the bounds; the answer goes under it, keeps to them (judged) and is not claimed the shortest (the
+    turn-limited PS finds the same length, tests/test_ps.py). Where the plane's path keeps to
+    the bounds it is the answer and proven; walled in by zones and bounds, none exists."""
+    from nogo.shortest.visibility import route_in_box
+    s = Scenario(start=(-400.0, 500.0), goal=(400.0, 500.0), zones=(Zone((0.0, 450.0), 240.0),), start_heading=0.0)
+    plane, plane_exact = turn_limited_route(dataclasses.replace(s, bounds=((-1e4, 1e4), (-1e4, 1e4))), 0.0)
+    assert plane_exact and not route_in_box(plane, s.bounds)
+    route, exact = turn_limited_route(s, 0.0)
+    assert not exact and route_in_box(route, s.bounds) and route.length > plane.length
+    p = nogo.plan(s, "exact", vehicle="turn-limited")
+    assert p.success and not p.details["exact"] and p.length == pytest.approx(route.length, rel=1e-12)
+    low = dataclasses.replace(s, start=(-400.0, 300.0), goal=(400.0, 300.0))  # the plane's way is under it
+    route, exact = turn_limited_route(low, 0.0)
+    assert exact and route.length == pytest.approx(turn_limited_route(dataclasses.replace(
+        low, bounds=((-1e4, 1e4), (-1e4, 1e4))), 0.0)[0].length, rel=1e-12)
+    wall = Scenario(start=(0.0, 500.0), goal=(0.0, -500.0), start_heading=0.0,
+                    zones=tuple(Zone((x, 0.0), 220.0) for x in (-400.0, 0.0, 400.0)))
+    assert turn_limited_route(wall, 0.0) == (None, True)
+    assert nogo.plan(wall, "exact", vehicle="turn-limited").reason == "unreachable"

@@ -225,13 +225,17 @@ def test_every_path_is_clear_and_ends_at_the_goal(x, y):
 
 def polygon_graph_length(s: Scenario, n: int = 200) -> float:
     """Independent answer for several zones: Dijkstra over start, goal and the corners of each zone's
-    circumscribed n-gon, joined where the segment enters no zone. An upper bound that tends to the optimum."""
+    circumscribed n-gon that lie in the bounds, joined where the segment enters no zone (a segment between
+    points of the box stays in it). An upper bound that tends to the optimum."""
     from scipy.sparse.csgraph import dijkstra
 
     from nogo.geometry import first_disc_entry
     a = np.arange(n) * 2 * np.pi / n
     ring = np.column_stack([np.cos(a), np.sin(a)]) / math.cos(math.pi / n)
-    pts = np.vstack([s.start, s.goal] + [np.asarray(z.center) + z.radius * (1 + 1e-9) * ring for z in s.zones])
+    corners = np.vstack([np.asarray(z.center) + z.radius * (1 + 1e-9) * ring for z in s.zones])
+    (x0, x1), (y0, y1) = s.bounds
+    corners = corners[(corners[:, 0] >= x0) & (corners[:, 0] <= x1) & (corners[:, 1] >= y0) & (corners[:, 1] <= y1)]
+    pts = np.vstack([s.start, s.goal, corners])
     i, j = np.triu_indices(len(pts), 1)
     centers = np.array([z.center for z in s.zones])
     radii = np.array([z.radius for z in s.zones])
@@ -260,3 +264,56 @@ def test_random_several_zone_cases_against_a_polygon_visibility_graph():
         assert p.length <= ref + 1e-6
         assert ref == pytest.approx(p.length, rel=2e-4)
         checked += 1
+
+
+def test_zones_cut_by_the_bounds_against_a_polygon_visibility_graph():
+    """Zones that reach beyond the bounds: the exact path keeps to them (the other way round a zone where
+    the plane's shortest would leave them), as the independent polygon graph of the box finds, one zone and
+    several; a start walled in by zones and bounds is unreachable for both."""
+    rng = np.random.default_rng(5)
+    box = ((-400.0, 400.0), (-400.0, 400.0))
+    checked = cut = 0
+    while checked < 16:
+        n = 1 + checked % 3  # the first zone on the top side, between start and goal near it
+        cy = float(rng.uniform(250, 370))  # start and goal above its centre: the plane's way is over the top
+        zones = (Zone((float(rng.uniform(-100, 100)), cy), float(rng.uniform(150, 220))),)
+        zones += tuple(Zone(tuple(rng.uniform(-400, 400, 2)), float(rng.uniform(60, 150))) for _ in range(n - 1))
+        start = (float(rng.uniform(-395, -300)), float(rng.uniform(cy, 395)))
+        goal = (float(rng.uniform(300, 395)), float(rng.uniform(cy, 395)))
+        try:
+            s = Scenario(start=start, goal=goal, zones=zones, bounds=box)
+        except ValueError:
+            continue
+        p = plan(s, "exact")
+        ref = polygon_graph_length(s, 400)
+        if not math.isfinite(ref):
+            assert p.reason == "unreachable" and exact_lengths(s, np.array([start]))[0] == math.inf
+            continue
+        plane = Scenario(start=start, goal=goal, zones=zones, bounds=((-2000.0, 2000.0), (-2000.0, 2000.0)))
+        cut += exact_length(s) > exact_length(plane) + 1e-6
+        assert p.success and judge_path(s, p.points, stop_at_goal=False).success
+        assert p.length <= ref + 1e-6
+        assert ref == pytest.approx(p.length, rel=2e-4)
+        assert exact_length(s) == pytest.approx(p.length, rel=1e-12)
+        assert exact_lengths(s, np.array([start]))[0] == pytest.approx(p.length, rel=1e-12)
+        checked += 1
+    assert cut >= 12  # the bounds made a difference on most
+    wall = Scenario(start=(0.0, 500.0), goal=(0.0, -500.0), zones=tuple(Zone((x, 0.0), 220.0) for x in (-400.0, 0.0, 400.0)))
+    assert not math.isfinite(polygon_graph_length(wall)) and plan(wall, "exact").reason == "unreachable"
+    assert exact_length(wall) == math.inf
+
+
+def test_a_zone_over_the_top_bound_is_gone_round_below():
+    """The plane's shortest path goes over the zone, out of the bounds; the exact path goes under it: the
+    tangents and the arc of the other side (the complement of the angle the plane's path turns through); the
+    PS planner agrees (tests/test_ps.py)."""
+    s = Scenario(start=(-400.0, 500.0), goal=(400.0, 500.0), zones=(Zone((0.0, 450.0), 240.0),))
+    d, r = math.hypot(400, 50), 240.0
+    over = 2 * math.atan2(50, 400) + math.pi - 2 * math.atan2(50, 400)  # the angle start-centre-goal, above
+    under = 2 * math.pi - (math.pi - 2 * math.atan2(50, 400))
+    assert over > 0
+    expected = 2 * math.sqrt(d * d - r * r) + r * (under - 2 * math.acos(r / d))
+    p = plan(s, "exact")
+    assert p.success and p.length == pytest.approx(expected, rel=1e-12)
+    assert p.points[:, 1].min() < 450 - r + 1  # below the zone
+    assert exact_lengths(s, np.array([s.start]))[0] == pytest.approx(expected, rel=1e-12)

@@ -487,3 +487,17 @@ def test_a_failed_warm_solve_is_tried_once_more_cold_for_every_guess(paper, monk
     assert calls == [True, False] and p.success
     assert [ph["status"] for ph in p.details["phases"]] == ["Maximum_Iterations_Exceeded", "Solve_Succeeded"]
     assert 0 <= p.length / plan(paper, "exact", vehicle=vehicle).length - 1 < 1e-4
+
+
+@pytest.mark.parametrize("vehicle", ["free", "turn-limited"])
+def test_bounds_that_cut_a_zone_agree_with_the_exact_planner(vehicle):
+    """A zone over the top bound between start and goal: the PS nodes keep to the bounds, and PS lands on the
+    exact planner's path under the zone (the plane's way over it leaves them), for both vehicles (the
+    turn-limited exact path there is the shortest found, not proven)."""
+    s = Scenario(start=(-400.0, 500.0), goal=(400.0, 500.0), zones=(Zone((0.0, 450.0), 240.0),),
+                 start_heading=0.0 if vehicle == "turn-limited" else None)
+    exact = plan(s, "exact", vehicle=vehicle)
+    ps = plan(s, "ps", vehicle=vehicle)
+    assert exact.success and ps.success and judge_path(s, ps.points, stop_at_goal=False).success
+    assert abs(ps.length / exact.length - 1) < 5e-4
+    assert ps.length > plan(dataclasses.replace(s, bounds=((-1e4, 1e4), (-1e4, 1e4))), "exact", vehicle=vehicle).length

@@ -53,7 +53,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     result = plan(scenario, method=args.method, **options)
     optimum = exact_length(scenario)
     stepped = method(args.method).stops_at_goal
-    own = None if stepped else own_optimum(scenario, target)
+    own_plan = None if stepped else own_optimum(scenario, target)
+    own = None if own_plan is None else own_plan.length
     reference = own_reference(scenario, result)
     if args.json:
         out = result.to_dict()
@@ -61,13 +62,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         out["vehicle"] = "step" if stepped else target.vehicle
         out["to"] = "neighbourhood" if stepped else target.to
         out["exact_length"] = optimum if math.isfinite(optimum) else None
-        if own is not None:
+        if own_plan is not None:
             out["own_exact_length"] = own if math.isfinite(own) else None
+            out["own_exact_proven"] = bool(own_plan.details.get("exact", True))
         if reference is not None:
             out["vehicle_reference"] = {k: reference.details[k] for k in ("class", "steps", "steps_lower_bound")}
         print(json.dumps(out))
     else:
-        print(format_plan(scenario, result, optimum, reference, target, own))
+        print(format_plan(scenario, result, optimum, reference, target, own_plan))
     if args.plot:
         from nogo.plots import plot_plans, save_figure
         written = save_figure(plot_plans(scenario, [result]), args.plot)
@@ -85,16 +87,16 @@ def own_reference(scenario: Scenario, result: Plan, **options) -> Plan | None:
     return plan(scenario, "vehicle", steps=max(scenario.max_steps, steps), **options)
 
 
-def own_optimum(scenario: Scenario, target: PathTarget) -> float | None:
-    """The exact shortest length of the target's vehicle to its end; None for the paper's default (the
-    exact optimum line covers it)."""
+def own_optimum(scenario: Scenario, target: PathTarget) -> Plan | None:
+    """The exact planner's path for the target's vehicle to its end (``details["exact"]``: whether it is
+    proven the shortest); None for the paper's default (the exact optimum line covers it)."""
     if target.is_default:
         return None
-    return plan(scenario, "exact", vehicle=target.vehicle, to=target.to).length
+    return plan(scenario, "exact", vehicle=target.vehicle, to=target.to)
 
 
 def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Plan | None = None,
-                target: PathTarget = PathTarget(), own: float | None = None) -> str:
+                target: PathTarget = PathTarget(), own: Plan | None = None) -> str:
     """A few aligned lines for a person: outcome, length, time, gap in travel time to the free vehicle's exact
     optimum to the goal (only for a plan that ends there), and to the optimum of the plan's own vehicle and end
     where those are not the paper's (to the neighbourhood, turn-limited; a rollout's in steps too)."""
@@ -137,15 +139,19 @@ def _gap(gap: float) -> str:
     return f" (gap {gap:+.4f} %)" if math.isfinite(gap) else ""
 
 
-def _own_line(scenario: Scenario, result: Plan, target: PathTarget, own: float | None) -> list[str]:
-    """The exact optimum of the plan's own vehicle and end (turn-limited, or to the neighbourhood)."""
+def _own_line(scenario: Scenario, result: Plan, target: PathTarget, own: Plan | None) -> list[str]:
+    """The exact optimum of the plan's own vehicle and end (turn-limited, or to the neighbourhood); where the
+    exact planner cannot prove its path the shortest (a zone reaching into the neighbourhood, bounds that its
+    path would leave), the shortest it found, so named."""
     if own is None:
         return []
     what = f"{target.vehicle} vehicle to the {target.to}"
-    if not math.isfinite(own):
-        return [f"  {what}: exact none (no clear path)"]
-    gap = (result.length / own - 1) * 100 if result.success else math.nan
-    return [f"  {what}: exact {own:.6f} long, {own / scenario.speed:.6f} s{_gap(gap)}"]
+    proven = own.details.get("exact", True)
+    if not math.isfinite(own.length):
+        return [f"  {what}: exact none (no clear path)" if proven else f"  {what}: none found (not proven none)"]
+    gap = (result.length / own.length - 1) * 100 if result.success else math.nan
+    label = "exact" if proven else "shortest found (not proven)"
+    return [f"  {what}: {label} {own.length:.6f} long, {own.length / scenario.speed:.6f} s{_gap(gap)}"]
 
 
 def _agent_line(result: Plan) -> list[str]:

@@ -54,6 +54,7 @@ from nogo.planners.pursuit import PursuitPlanner
 from nogo.planners.wrap import WINDOWS, wrap_refutes
 from nogo.result import EVENTS, Plan, judge_path
 from nogo.scenario import Scenario, Zone, check_steps, replace_unchecked, with_start_unchecked
+from nogo.shortest.visibility import PLANE, cutting_bounds
 from nogo.vehicle import initial_heading, initial_headings, step_vehicle
 
 CLASSES = ("feasible", "infeasible", "unknown")
@@ -210,7 +211,8 @@ def heading_steps_bound(scenario: Scenario, start, heading: float) -> int:
     exact where no zone reaches into the disc, and the smoothed path is clear only of the zones the half step
     behind the start misses; so the zones that fail any of the three are left out, which can only shorten D
     (with none left, D is the open plane's turn-limited length: the heading's cost alone). The proof rests on
-    that planner's optimality. Where the heading is far from the free path's first leg, it is much tighter
+    that planner's optimality. The bounds are left out too (the smoothed path and the half step behind may
+leave them): the plane's length is the shorter. Where the heading is far from the free path's first leg, it is much tighter
     than :func:`steps_lower_bound`."""
     length, turn = scenario.step_length, scenario.max_turn
     rho = length / 2 / math.tan(turn / 2)
@@ -223,7 +225,7 @@ def heading_steps_bound(scenario: Scenario, start, heading: float) -> int:
                   if z.radius - delta >= rho and math.dist(z.center, scenario.goal) > z.radius - delta + reach
                   and segment_point_distance(back, start, np.array([z.center], dtype=float))[0, 0] >= z.radius)
     relaxed = replace_unchecked(scenario, start=(float(back[0]), float(back[1])), start_heading=float(heading),
-                                zones=zones, goal_radius=reach, turn_radius=rho)
+                                zones=zones, goal_radius=reach, turn_radius=rho, bounds=PLANE)
     route, exact = turn_limited_route(relaxed, float(heading), "neighbourhood")
     if route is None or not exact:
         return 0  # "no route" from that planner is not a proof
@@ -514,13 +516,22 @@ class _TurnProblem:
 def _steps_needed(scenario: Scenario, boxes: _Boxes) -> np.ndarray:
     """Steps every trajectory of each box still needs: the length bound at the mid point less rho (the exact
     one only where the box's disc is clear of every zone, since it is 1-Lipschitz only along clear segments;
-    the straight distance to the neighbourhood elsewhere)."""
+    the straight distance to the neighbourhood elsewhere). Bounds that cut a zone's circle make the exact
+    length that of the box, 1-Lipschitz along segments in it: where the disc leaves the box, the plane's."""
     clear = np.ones(len(boxes.pos), dtype=bool)
     for z in scenario.zones:
         clear &= np.linalg.norm(boxes.pos - np.asarray(z.center), axis=1) - boxes.rho > z.radius
     goal = np.asarray(scenario.goal, dtype=float)
     straight = np.maximum(np.linalg.norm(boxes.pos - goal, axis=1) - scenario.goal_radius, 0.0)
-    d = np.where(clear, _length_bound(scenario, boxes.pos), straight) - boxes.rho - _slack(scenario)
+    exact = _length_bound(scenario, boxes.pos)
+    bounds = cutting_bounds(scenario)
+    if bounds is not None:
+        (x0, x1), (y0, y1) = bounds
+        x, y, r = boxes.pos[:, 0], boxes.pos[:, 1], boxes.rho
+        out = (x - r < x0) | (x + r > x1) | (y - r < y0) | (y + r > y1)
+        if out.any():
+            exact[out] = _length_bound(replace_unchecked(scenario, bounds=PLANE), boxes.pos[out])
+    d = np.where(clear, exact, straight) - boxes.rho - _slack(scenario)
     return np.maximum(np.ceil(d / scenario.step_length - 1e-9), 0.0).astype(int)
 
 

@@ -27,6 +27,10 @@ an arc of this kind, so this is exact when no zone reaches into the disc; otherw
 plan's details (the answer is a judged path, but may not be the shortest). Arcs and straights are tested for
 clearance with the judge's tolerance; a zone whose radius is below rho is refused (the path could no longer
 follow its edge), naming both fields.
+
+Bounds that cut a zone's circle: the plane's shortest path is the answer where it keeps to them (it is then
+the shortest of the box too). Where it does not, the candidates that keep to the box, on the box's graph, and
+``exact`` is False: a shortest path in a box may run along its side, which no family above has.
 """
 
 from __future__ import annotations
@@ -38,7 +42,8 @@ from nogo.errors import ScenarioError
 from nogo.geometry import ZONE_TOLERANCE
 from nogo.shortest.goal_graph import goal_graph
 from nogo.shortest.routes import TWO_PI, Leg, Route, angle_of, chord_clear, compact, cut_route, first_arc_entry, sweep_angle
-from nogo.scenario import Scenario, Zone
+from nogo.shortest.visibility import PLANE, cutting_bounds, route_in_box
+from nogo.scenario import Scenario, Zone, replace_unchecked
 
 
 
@@ -54,13 +59,28 @@ def check_turn_radius(scenario: Scenario) -> float:
 
 def turn_limited_route(scenario: Scenario, heading: float, to: str = "goal") -> tuple[Route | None, bool]:
     """The shortest turn-limited route from the scenario's start with ``heading`` (radians), to the goal or to
-    its neighbourhood, and whether it is exact (see the module's note); (None, True) where none is clear."""
+    its neighbourhood, and whether it is exact (see the module's note); (None, True) where none is clear,
+    (None, False) where none that keeps to the bounds was found."""
+    bounds = cutting_bounds(scenario)
+    if bounds is None:
+        return _route(scenario, heading, to, lambda route: True)
+    route, exact = _route(replace_unchecked(scenario, bounds=PLANE), heading, to, lambda route: True)
+    if route is None or route_in_box(route, bounds):
+        return route, exact
+    route, _ = _route(scenario, heading, to, lambda route: route_in_box(route, bounds))
+    if route is None and not np.isfinite(goal_graph(scenario).lengths([scenario.start])[0]):
+        return None, True  # not even the free vehicle reaches the goal in the box
+    return route, False
+
+
+def _route(scenario: Scenario, heading: float, to: str, keep) -> tuple[Route | None, bool]:
+    """:func:`turn_limited_route` among the candidates ``keep`` passes, on the scenario's graph."""
     rho = check_turn_radius(scenario)
     start, goal = scenario.start, scenario.goal
     zones = scenario.zones
     n = len(zones)
     pieces: list[Route] = []
-    graph = goal_graph(goal, zones)
+    graph = goal_graph(scenario)
     dist, toward = graph.directed
     for o1 in (1.0, -1.0):
         c1 = _turning_centre(start, heading, rho, o1)
@@ -107,14 +127,15 @@ def turn_limited_route(scenario: Scenario, heading: float, to: str = "goal") -> 
                 pieces.append(Route((Leg(n, start, a0, o1 * s1, rho * s1), Leg(n + 1, q, a2, -o1 * s2, rho * s2)),
                                     rho * (s1 + s2), zones + (circle, Zone(c2, rho))))
     if to == "goal":
+        pieces = [p for p in pieces if keep(p)]
         if not pieces:
             return None, True
         return compact(min(pieces, key=lambda p: p.length)), True
-    return _to_neighbourhood(scenario, rho, heading, pieces)
+    return _to_neighbourhood(scenario, rho, heading, pieces, keep)
 
 
 def _to_neighbourhood(scenario: Scenario, rho: float, heading: float,
-                      pieces: list[Route]) -> tuple[Route | None, bool]:
+                      pieces: list[Route], keep) -> tuple[Route | None, bool]:
     goal, r, zones, start = scenario.goal, scenario.goal_radius, scenario.zones, scenario.start
     exact = all(math.dist(goal, z.center) - z.radius >= r for z in scenario.zones)
     n = len(zones)
@@ -135,6 +156,7 @@ def _to_neighbourhood(scenario: Scenario, rho: float, heading: float,
         cc = _cc_into_disc(scenario, rho, o1, c1, a0)
         if cc is not None:
             candidates.append(cc)
+    candidates = [c for c in candidates if keep(c)]
     if not candidates:
         return None, exact
     return compact(min(candidates, key=lambda p: p.length)), exact

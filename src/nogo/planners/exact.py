@@ -8,7 +8,11 @@ circle; its start-free part is solved once per goal and zones (:mod:`nogo.shorte
 start joins it by its own tangents. Tangent points and arcs inside another zone are left out, so
 overlapping zones are handled; a start or goal walled in gives ``reason="unreachable"``.
 
-Bounds are not obstacles here: a shortest path that leaves the bounds is judged ``out_of_bounds``.
+The bounds are an obstacle as the zones are: where they cut a zone's circle, the graph leaves out the
+circle's stretches outside them (a path that keeps to a box is still tangents and zone arcs, see
+:mod:`nogo.shortest.visibility`), and the one-zone closed form serves only a circle inside them. (Until
+2026-12-21 they were not, and a shortest path of the plane that left them was printed as the exact optimum
+and judged ``out_of_bounds``, where one the other way round existed.)
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, onto_disc
 from nogo.planners.base import ConfiguredPlanner
 from nogo.shortest.routes import TWO_PI, Leg, Route, chord_clear, cut_route, sample_route, tangent_angle
 from nogo.planners.dubins import turn_limited_route
-from nogo.shortest.goal_graph import goal_graph
+from nogo.shortest.goal_graph import closed_form, goal_graph
 from nogo.planners.target import PathTarget
 from nogo.result import Plan, failed_plan, judge_paths, path_plan
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
@@ -54,7 +58,7 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
         several, the visibility graph per start; the turn-limited vehicle or the neighbourhood, per start."""
         if not self.config.is_default:
             return self._reference_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)), headings)
-        if len(scenario.zones) == 1:
+        if closed_form(scenario):
             return self._single_zone_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
         return self._graph_plans(scenario, np.atleast_2d(np.asarray(starts, dtype=float)))
 
@@ -66,7 +70,7 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
         if route is None:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0)
         points, times = sample_route(route, scenario.speed, self.config.arc_step)
-        if len(scenario.zones) > 1 and not judge_paths(scenario, [points], stop_at_goal=False)[0].success:
+        if not closed_form(scenario) and not judge_paths(scenario, [points], stop_at_goal=False)[0].success:
             return self._graph_plans(scenario, np.array([scenario.start], dtype=float))[0]
         return path_plan(self.method, points, times, time.perf_counter() - t0, length=route.length,
                          n_arcs=sum(1 for leg in route.legs if leg.zone >= 0))
@@ -88,8 +92,9 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
             details = {"vehicle": cfg.vehicle, "to": cfg.to, "exact": exact}
             if turn_limited:
                 details.update(initial_heading=float(heading), turn_radius=scenario.turning_radius)
-            if route is None:
-                plans.append(failed_plan(self.method, s, "unreachable", time.perf_counter() - t0, **details))
+            if route is None:  # no route, or (not exact) none found in the bounds
+                plans.append(failed_plan(self.method, s, "unreachable" if exact else "unknown",
+                                         time.perf_counter() - t0, **details))
                 continue
             points, times = sample_route(route, scenario.speed, cfg.arc_step)
             if cfg.to == "neighbourhood" and len(points) > 1:
@@ -153,7 +158,7 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
         """Several zones: every start's route from one join of the goal's graph, sampled, judged as a batch;
         a corner of one zone's polygon may graze a neighbouring zone, so those are sampled finer and again."""
         t0 = time.perf_counter()
-        routes = goal_graph(scenario.goal, scenario.zones).routes(starts)
+        routes = goal_graph(scenario).routes(starts)
         per = (time.perf_counter() - t0) / max(len(starts), 1)
         plans: list[Plan | None] = [None] * len(starts)
         todo = [k for k, r in enumerate(routes) if r is not None]
@@ -184,9 +189,9 @@ def shortest_route(scenario: Scenario) -> Route | None:
     if all(chord_clear(start, goal, z.center, z.radius - ZONE_TOLERANCE) for z in scenario.zones):
         d = math.dist(start, goal)
         return Route((Leg(-1, start, start, goal, d),), d, scenario.zones)
-    if len(scenario.zones) == 1:
+    if closed_form(scenario):
         return _single_zone_route(scenario)
-    return goal_graph(scenario.goal, scenario.zones).route(start)
+    return goal_graph(scenario).route(start)
 
 
 def exact_length(scenario: Scenario) -> float:
@@ -202,11 +207,11 @@ def exact_lengths(scenario: Scenario, starts: np.ndarray) -> np.ndarray:
     centers = np.array([z.center for z in scenario.zones])
     radii = np.array([z.radius for z in scenario.zones])
     inside = (np.linalg.norm(starts[:, None, :] - centers[None], axis=-1) <= radii[None]).any(axis=1)
-    if len(scenario.zones) == 1:
+    if closed_form(scenario):
         lengths = _single_zone_lengths(starts, np.asarray(scenario.goal, float), centers[0], radii[0])
     else:
         lengths = np.full(len(starts), np.nan)
-        lengths[~inside] = goal_graph(scenario.goal, scenario.zones).lengths(starts[~inside])
+        lengths[~inside] = goal_graph(scenario).lengths(starts[~inside])
     return np.where(inside, np.nan, lengths)
 
 
@@ -279,7 +284,7 @@ def exact_lengths_to_neighbourhood(scenario: Scenario, starts: np.ndarray) -> np
     starts = check_starts(starts)
     lengths = exact_lengths(scenario, starts)
     r = scenario.goal_radius
-    if len(scenario.zones) == 1:
+    if closed_form(scenario):
         z = scenario.zones[0]
         last_leg = math.sqrt(max(math.dist(scenario.goal, z.center) ** 2 - z.radius**2, 0.0))
         if last_leg >= r:

@@ -5,7 +5,7 @@ the clear arcs between neighbouring points of a circle) does not depend on the s
 backwards from the goal, for the distance D(N) of every node N. A start p then joins it by itself: straight to
 the goal where that is clear, or along a clear tangent to a circle, touching it at T on side s, round the
 circle in the direction s to the first node N met (an arc that meets a covered stretch of the circle first is
-no way), and on from N: |p - T| + r * arc(T, N) + D(N), the least over circles and sides. A shortest path
+no way: one inside another zone or outside the bounds, see :mod:`nogo.shortest.visibility`), and on from N: |p - T| + r * arc(T, N) + D(N), the least over circles and sides. A shortest path
 never turns back along a circle, so this is the graph's answer with the start in it
 (:func:`nogo.shortest.visibility.graph_route`, which the tests hold it to), vectorised over the starts.
 """
@@ -21,7 +21,8 @@ import numpy as np
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
 from nogo.scenario import Scenario
 from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
-from nogo.shortest.visibility import arc_blocked, bitangents, blocked_intervals, dijkstra, free_nodes
+from nogo.shortest.visibility import (arc_blocked, bitangents, blocked_intervals, cutting_bounds, dijkstra, free_nodes,
+                                     in_box)
 
 
 @dataclass(frozen=True)
@@ -40,8 +41,10 @@ class _Join:
 class GoalGraph:
     """The start-free visibility graph of a goal and its zones, solved backwards from the goal."""
 
-    def __init__(self, goal, zones):
+    def __init__(self, goal, zones, bounds=None):
         self.goal, self.zones = (float(goal[0]), float(goal[1])), tuple(zones)
+        self.bounds = bounds
+        """The closed box the paths keep to, ((x_min, x_max), (y_min, y_max)); None: the whole plane."""
         nodes: list[tuple[float, float, int]] = [(*self.goal, -1)]
         segments: list[tuple[int, int]] = []
 
@@ -56,7 +59,7 @@ class GoalGraph:
             for j in range(i + 1, len(self.zones)):
                 for p, q in bitangents(self.zones[i], self.zones[j]):
                     segments.append((add(*p, i), add(*q, j)))
-        free = free_nodes(nodes, self.zones)
+        free = free_nodes(nodes, self.zones, bounds)
         edges: list[list[tuple[int, float, int, float]]] = [[] for _ in nodes]
         seg = [(a, b) for a, b in segments if free[a] and free[b]]
         if seg:
@@ -78,7 +81,7 @@ class GoalGraph:
         on = [k for k, n in enumerate(nodes) if n[2] == i and free[k]]
         ang = {k: math.atan2(nodes[k][1] - z.center[1], nodes[k][0] - z.center[0]) % TWO_PI for k in on}
         on.sort(key=ang.get)
-        blocked = blocked_intervals(i, self.zones)
+        blocked = blocked_intervals(i, self.zones, self.bounds)
         for k, a in enumerate(on if len(on) > 1 else []):
             b = on[(k + 1) % len(on)]
             turn = (ang[b] - ang[a]) % TWO_PI
@@ -157,7 +160,7 @@ class GoalGraph:
             for side in (1.0, -1.0):
                 a = np.arctan2(u[:, 1], u[:, 0]) + side * np.arccos(r / d)
                 t = c + r * np.column_stack([np.cos(a), np.sin(a)])
-                ok = _clear(starts, t, centers, radii) & _free(t, centers, radii)
+                ok = _clear(starts, t, centers, radii) & _free(t, centers, radii) & in_box(t, self.bounds)
                 node, arc = self.first_nodes(i, a, side)
                 ok &= node >= 0
                 length = np.where(ok, np.linalg.norm(starts - t, axis=1) + r * arc
@@ -234,10 +237,20 @@ def _solve(edges):
     return np.array(dist), toward
 
 
+def goal_graph(scenario: Scenario) -> GoalGraph:
+    """The graph of the scenario's goal, zones and bounds, built once (scenarios that differ only in start
+    share it)."""
+    return _goal_graph(tuple(scenario.goal), tuple(scenario.zones), cutting_bounds(scenario))
+
+
 @lru_cache(maxsize=64)
-def goal_graph(goal, zones) -> GoalGraph:
-    """The graph of a goal and its zones, built once (scenarios that differ only in start share it)."""
-    return GoalGraph(goal, zones)
+def _goal_graph(goal, zones, bounds) -> GoalGraph:
+    return GoalGraph(goal, zones, bounds)
+
+
+def closed_form(scenario: Scenario) -> bool:
+    """Whether the one-zone closed forms answer for the scenario: one zone, its circle inside the bounds."""
+    return len(scenario.zones) == 1 and cutting_bounds(scenario) is None
 
 
 def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:
@@ -246,8 +259,8 @@ def first_leg_headings(scenario: Scenario, positions: np.ndarray) -> np.ndarray:
     least as wide as the turn), and what ``start_heading = "auto"`` means. Straight at the goal where the goal
     cannot be reached."""
     goal = np.asarray(scenario.goal, dtype=float)
-    if len(scenario.zones) > 1:
-        target = goal_graph(scenario.goal, scenario.zones).first_targets(positions)
+    if not closed_form(scenario):
+        target = goal_graph(scenario).first_targets(positions)
         return np.arctan2(target[:, 1] - positions[:, 1], target[:, 0] - positions[:, 0])
     z = scenario.zones[0]
     c, r = np.asarray(z.center, dtype=float), z.radius

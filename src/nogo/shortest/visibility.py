@@ -1,6 +1,13 @@
 """Several zones: Dijkstra on the tangent visibility graph (tangent points of start and goal on every circle
 and of every bitangent; clear tangent segments and clear arcs between neighbouring points on a circle).
-Tangent points and arcs inside another zone are left out, so overlapping zones are handled."""
+Tangent points and arcs inside another zone are left out, so overlapping zones are handled.
+
+The bounds (a closed box) are an obstacle too, and their outside is left out the same way: the stretches of a
+circle beyond them are covered, and a tangent point there is not a node. That is all the box needs. The free
+region is the box less the zones; a shortest path bends only where that region is locally non-convex, which
+is on the zones' edges: the box's sides are convex from inside, and where a circle crosses a side the region's
+corner is narrower than a half-turn. So the path is still tangents and zone arcs, and a straight segment
+between two points of the box stays in it."""
 
 from __future__ import annotations
 
@@ -15,7 +22,7 @@ from nogo.scenario import Scenario
 
 
 def graph_route(scenario: Scenario) -> Route | None:
-    zones = scenario.zones
+    zones, bounds = scenario.zones, cutting_bounds(scenario)
     nodes: list[tuple[float, float, int]] = [(*scenario.start, -1), (*scenario.goal, -1)]
     segments: list[tuple[int, int]] = []
 
@@ -32,7 +39,7 @@ def graph_route(scenario: Scenario) -> Route | None:
         for j in range(i + 1, len(zones)):
             for p, q in bitangents(zones[i], zones[j]):
                 segments.append((add(*p, i), add(*q, j)))
-    free = free_nodes(nodes, zones)
+    free = free_nodes(nodes, zones, bounds)
     edges: list[list[tuple[int, float, int, float]]] = [[] for _ in nodes]
     seg = [(a, b) for a, b in segments if free[a] and free[b]]
     if seg:
@@ -43,7 +50,7 @@ def graph_route(scenario: Scenario) -> Route | None:
                 d = math.dist(nodes[a][:2], nodes[b][:2])
                 edges[a].append((b, d, -1, 0.0))
                 edges[b].append((a, d, -1, 0.0))
-    _add_arcs(nodes, free, zones, edges)
+    _add_arcs(nodes, free, zones, bounds, edges)
     return _dijkstra_route(nodes, edges, zones)
 
 
@@ -66,22 +73,46 @@ def bitangents(z1, z2):
     return out
 
 
-def free_nodes(nodes, zones) -> list[bool]:
+def free_nodes(nodes, zones, bounds=None) -> list[bool]:
+    """Whether each node (x, y, zone) is clear of every zone (with the judge's tolerance) and, a tangent point
+    (zone >= 0), inside the closed box ``bounds`` (None: no box; the start and goal are the path's ends)."""
     pts = np.array([n[:2] for n in nodes])
     centers = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
     radii = np.array([z.radius for z in zones]) - ZONE_TOLERANCE
-    return list(~(np.linalg.norm(pts[:, None] - centers[None], axis=-1) < radii[None]).any(axis=1))
+    free = ~(np.linalg.norm(pts[:, None] - centers[None], axis=-1) < radii[None]).any(axis=1)
+    return list(free & (in_box(pts, bounds) | (np.array([n[2] for n in nodes]) < 0)))
 
 
-def _add_arcs(nodes, free, zones, edges) -> None:
-    """Connect neighbouring nodes on each circle by the arc between them, where no other zone covers it."""
+def in_box(points, bounds) -> np.ndarray:
+    """Whether each point (N, 2) lies in the closed box ``bounds`` ((x_min, x_max), (y_min, y_max)); all
+    True for None."""
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    if bounds is None:
+        return np.ones(len(points), dtype=bool)
+    (x0, x1), (y0, y1) = bounds
+    return (points[:, 0] >= x0) & (points[:, 0] <= x1) & (points[:, 1] >= y0) & (points[:, 1] <= y1)
+
+
+def cutting_bounds(scenario: Scenario):
+    """The scenario's bounds where they cut a zone's circle, else None: round circles inside the box, a path
+    between two points of it stays in it (tangents and arcs), so the box plays no part and the plane's graph
+    is the answer, to the bit."""
+    (x0, x1), (y0, y1) = bounds = tuple(tuple(map(float, b)) for b in scenario.bounds)
+    inside = all(z.center[0] - z.radius >= x0 and z.center[0] + z.radius <= x1 and z.center[1] - z.radius >= y0
+                 and z.center[1] + z.radius <= y1 for z in scenario.zones)
+    return None if inside else bounds
+
+
+def _add_arcs(nodes, free, zones, bounds, edges) -> None:
+    """Connect neighbouring nodes on each circle by the arc between them, where no other zone covers it and
+    it stays in the box."""
     for i, z in enumerate(zones):
         on = [k for k, n in enumerate(nodes) if n[2] == i and free[k]]
         if len(on) < 2:
             continue
         ang = {k: math.atan2(nodes[k][1] - z.center[1], nodes[k][0] - z.center[0]) % TWO_PI for k in on}
         on.sort(key=ang.get)
-        blocked = blocked_intervals(i, zones)
+        blocked = blocked_intervals(i, zones, bounds)
         for k, a in enumerate(on):
             b = on[(k + 1) % len(on)]
             turn = (ang[b] - ang[a]) % TWO_PI
@@ -91,9 +122,11 @@ def _add_arcs(nodes, free, zones, edges) -> None:
             edges[b].append((a, z.radius * turn, i, -turn))
 
 
-def blocked_intervals(i: int, zones) -> list[tuple[float, float]]:
-    """Angular intervals (start, width) of circle i that lie inside another zone."""
-    zi, out = zones[i], []
+def blocked_intervals(i: int, zones, bounds=None) -> list[tuple[float, float]]:
+    """Angular intervals (start, width) of circle i that lie inside another zone or outside the box
+    ``bounds`` (None: no box)."""
+    zi = zones[i]
+    out = [] if bounds is None else box_intervals(zi, bounds)
     for j, zj in enumerate(zones):
         if j == i:
             continue
@@ -104,6 +137,40 @@ def blocked_intervals(i: int, zones) -> list[tuple[float, float]]:
             return [(0.0, TWO_PI)]
         half = math.acos((d * d + zi.radius**2 - zj.radius**2) / (2 * d * zi.radius))
         toward = math.atan2(zj.center[1] - zi.center[1], zj.center[0] - zi.center[0])
+        out.append(((toward - half) % TWO_PI, 2 * half))
+    return out
+
+
+PLANE = ((-math.inf, math.inf), (-math.inf, math.inf))
+"""Bounds that bound nothing (a scenario made with them has the whole plane)."""
+
+
+def route_in_box(route: Route, bounds) -> bool:
+    """Whether every leg of the route keeps to the closed box: a straight leg's ends are in it, an arc meets
+    none of its circle's stretches outside it (:func:`box_intervals`)."""
+    for leg in route.legs:
+        if leg.zone < 0:
+            if not in_box(np.array([leg.a, leg.b]), bounds).all():
+                return False
+            continue
+        start, turn = (leg.a, leg.b) if leg.b >= 0 else (leg.a + leg.b, -leg.b)
+        if arc_blocked(start % TWO_PI, turn, box_intervals(route.zones[leg.zone], bounds)):
+            return False
+    return True
+
+
+def box_intervals(zone, bounds) -> list[tuple[float, float]]:
+    """Angular intervals (start, width) of the zone's circle outside the closed box: beyond x_max where
+    cos a > (x_max - c_x) / r, and so on for each side."""
+    (x0, x1), (y0, y1) = bounds
+    (cx, cy), r = zone.center, zone.radius
+    out = []
+    for toward, room in ((0.0, x1 - cx), (math.pi, cx - x0), (math.pi / 2, y1 - cy), (-math.pi / 2, cy - y0)):
+        if room >= r:
+            continue
+        if room <= -r:
+            return [(0.0, TWO_PI)]
+        half = math.acos(room / r)
         out.append(((toward - half) % TWO_PI, 2 * half))
     return out
 
