@@ -313,3 +313,10 @@ def test_plan_and_map_with_the_vehicle_reference(tmp_path, capsys):
     assert "infeasible (proven)" in capsys.readouterr().out
     header = (tmp_path / "v" / "map.csv").read_text().splitlines()[0]
     assert header.endswith("steps,steps_lower_bound,class") and (tmp_path / "v" / "classes.png").is_file()
+
+
+def test_a_gap_that_rounds_to_zero_prints_as_zero():
+    from nogo.cli.common import percent
+    assert percent(-3.5e-9, 3) == "0.000" and percent(-3.5e-9, 4, sign=True) == "+0.0000"
+    assert percent(0.04634, 4, sign=True) == "+4.6340" and percent(-0.01, 2, sign=True) == "-1.00"
+    assert percent(-0.0000051, 3) == "-0.001"

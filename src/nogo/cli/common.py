@@ -47,6 +47,13 @@ def positive_int(text: str) -> int:
     return value
 
 
+def percent(fraction: float, digits: int, sign: bool = False) -> str:
+    """``fraction`` in per cent with ``digits`` decimals ("+" where ``sign``); a value that rounds to zero
+    prints as 0, not "-0.000" (a solver's answer a tolerance's width below an optimum)."""
+    value = round(fraction * 100, digits) + 0.0  # -0.0 + 0.0 is 0.0
+    return f"{value:+.{digits}f}" if sign else f"{value:.{digits}f}"
+
+
 def image_path(text: str) -> Path:
     """An output image: a file name with a suffix matplotlib can write."""
     if text.endswith(("/", "\\")) or Path(text).is_dir():

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from nogo.cli.common import (EXIT_INTERRUPTED, add_method_options, add_scenario_args, heading_arg,
-                             load_cli_scenario, method_options, positive_int)
+                             load_cli_scenario, method_options, percent, positive_int)
 from nogo.errors import NogoError
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
@@ -122,7 +122,7 @@ def summary(result: MapResult) -> str:
     # a rollout's gap is to the free vehicle's time to the neighbourhood; its own vehicle's is in steps, above
     to = " to the free vehicle's exact time to the neighbourhood" if method(result.spec.method).stops_at_goal else ""
     return (f"{result.spec.method} map of {len(result.rows)} starts: {proof}success {result.success_rate * 100:.1f} %, "
-            + (f"median gap{to} {gaps[len(gaps) // 2] * 100:.3f} %, worst {gaps[-1] * 100:.3f} %, " if gaps else "")
+            + (f"median gap{to} {percent(gaps[len(gaps) // 2], 3)} %, worst {percent(gaps[-1], 3)} %, " if gaps else "")
             + f"{result.seconds:.2f} s")
 
 

@@ -8,7 +8,7 @@ import json
 import math
 
 from nogo.cli.common import (add_method_options, add_scenario_args, heading_arg, image_path, load_cli_scenario,
-                             method_options)
+                             method_options, percent)
 from nogo.errors import NogoError
 from nogo.maps.feasibility import GOAL_HEADING
 from nogo.planners import exact_length, plan
@@ -136,7 +136,7 @@ def _pinned_line(scenario: Scenario, result: Plan, target: PathTarget) -> list[s
 
 def _gap(gap: float) -> str:
     """" (gap +x.xxxx %)", or nothing where there is no path to compare."""
-    return f" (gap {gap:+.4f} %)" if math.isfinite(gap) else ""
+    return f" (gap {percent(gap / 100, 4, sign=True)} %)" if math.isfinite(gap) else ""
 
 
 def _own_line(scenario: Scenario, result: Plan, target: PathTarget, own: Plan | None) -> list[str]:
