@@ -187,6 +187,8 @@ def test_bad_options_are_clear_errors():
         PSPlanner(max_iter=-1)
     with pytest.raises(NogoError, match="mesh must be one of 'route', 'guess', got 'tangent'"):
         PSPlanner(mesh="tangent")
+    with pytest.raises(NogoError, match=r"clearance must be a finite number in \(0, 0.01\], got 2"):
+        PSPlanner(clearance=2.0)  # nodes 9 radii out: every path "infeasible"
 
 
 def test_start_at_the_goal_is_a_trivial_success(paper):

@@ -14,6 +14,8 @@ from nogo.solvers import SOLVERS
 SPEED_MODELS = ("fixed", "max")
 INITS = ("exact", "straight")
 MESHES = ("route", "guess")
+CLEARANCE_MAX = 0.01
+"""The largest clearance (see :attr:`PSConfig.clearance`)."""
 
 
 @dataclass(frozen=True)
@@ -47,8 +49,9 @@ class PSConfig(PathTarget):
     """``max`` model: |U| <= u_max_factor * speed^2 / (smallest radius), four times the acceleration needed to
     follow the tightest zone at full speed, so the bound never decides the answer."""
     clearance: float = 5e-5
-    """Relative margin: nodes keep r (1 + 4 clearance) from a centre (:attr:`node_margin`), the verified curve
-    r (1 + clearance), and the returned polyline's chords stay within clearance r of the curve."""
+    """Relative margin, in (0, 0.01]: nodes keep r (1 + 4 clearance) from a centre (:attr:`node_margin`), the
+    verified curve r (1 + clearance), and the returned polyline's chords stay within clearance r of the curve
+    (a tolerance of the verification, not a safety distance: at 0.01 the nodes already keep 4 % farther out)."""
     max_refinements: int = 3
     """Mesh refinements allowed after a solve that cuts a zone between nodes."""
     max_iter: int = 500
@@ -72,8 +75,9 @@ class PSConfig(PathTarget):
         if not isinstance(self.n_intervals, int) or not isinstance(self.n_nodes, int) or self.n_intervals < 1 \
                 or self.n_nodes < 3:
             raise NogoError("the mesh needs at least 1 interval and 3 nodes per interval")
-        for name in ("u_max_factor", "clearance", "max_seconds", "tol"):
+        for name in ("u_max_factor", "max_seconds", "tol"):
             check_number(name, getattr(self, name))
+        check_number("clearance", self.clearance, high=CLEARANCE_MAX)
         check_whole("max_refinements", self.max_refinements, low=0)
         check_whole("max_iter", self.max_iter)
         check_whole("dense", self.dense, low=2)
