@@ -503,3 +503,30 @@ def test_bounds_that_cut_a_zone_agree_with_the_exact_planner(vehicle):
     assert exact.success and ps.success and judge_path(s, ps.points, stop_at_goal=False).success
     assert abs(ps.length / exact.length - 1) < 5e-4
     assert ps.length > plan(dataclasses.replace(s, bounds=((-1e4, 1e4), (-1e4, 1e4))), "exact", vehicle=vehicle).length
+
+
+def test_a_start_heading_pinned_away_from_the_path_is_refined_until_clear():
+    """The free vehicle headed north-east from (376, 223), its path south-west round the zone: the first
+    interval turns sharply, cuts the zone, and is halved until it does not (4-5 refinements; with 3 it
+    failed, entered_zone). The answer is judged and no shorter than the free vehicle's exact path, which turns
+    at once (the gap is the turn's cost)."""
+    s = dataclasses.replace(builtin_scenario("paper"), start=(376.0, 223.0), start_heading=0.79)
+    p = plan(s, "ps")
+    assert p.success and judge_path(s, p.points, stop_at_goal=False).success
+    assert p.details["refinements"] > 3
+    assert 1 < p.length / plan(s, "exact").length < 1.05
+
+
+@pytest.mark.parametrize("name, start, heading, was", [
+    ("paper", (-580.0, 577.0), -math.pi, "out_of_bounds"),  # 20 from the corner, headed out of the bounds
+    ("goal_behind", (275.0, -133.0), 2.356, "entered_zone"),  # the curve check clear, the polyline not
+])
+def test_a_polyline_the_judge_fails_is_refined_where_it_fails(name, start, heading, was):
+    """The nodes keep to the bounds and the zones, and the curve check samples each interval; the judge,
+    which decides the plan, tests the returned polyline's segments. Where it finds a cut (the curve leaving
+    the bounds between nodes, or coming closer between the curve check's samples than they show), that
+    interval is refined: these failed before (``was``) and are judged clear now."""
+    s = dataclasses.replace(builtin_scenario(name), start=start, start_heading=heading)
+    p = plan(s, "ps")
+    assert p.success and judge_path(s, p.points, stop_at_goal=False).success, was
+    assert p.details["refinements"] >= 1

@@ -19,9 +19,11 @@
    with radius r (1 + 4 clearance) (``node_margin``), the radius the exact guess's route goes round, so that
    the guess meets those rows as well as the dynamics (:func:`nogo.planners.ps.guess.node_route`).
 3. Verify: the collocating polynomial of every interval is evaluated densely; where it comes closer than
-   r (1 + clearance) to a zone's centre, that interval is split in two and the problem solved again from the
-   last solution, up to ``max_refinements`` times. The returned polyline samples the polynomial finely
-   enough that its chords stay within clearance r of it, so it clears the zone too.
+   r (1 + clearance) to a zone's centre or leaves the bounds, that interval is split in two and the problem
+   solved again from the last solution, up to ``max_refinements`` times. The returned polyline samples the
+   polynomial finely enough that its chords stay within clearance r of it, so it clears the zone too; and
+   where the judge's segment test still finds it entering a zone or leaving the bounds (a closest approach
+   between the dense samples), the interval there is refined the same way (:func:`judged_cut`).
 4. The solver's status becomes the Plan's reason (``solver_failed: <status>``); nothing raises.
 """
 
@@ -37,7 +39,7 @@ import numpy as np
 from nogo.planners.base import ConfiguredPlanner, plan_each
 from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
-from nogo.result import Plan, failed_plan, path_plan
+from nogo.result import Plan, failed_plan, judge_path, path_plan
 from nogo.planners.ps.transcription import interval_rows
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
@@ -177,6 +179,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         fractions, x, u, tf = self.first_mesh(scenario, guess, n_intervals, shape, corners)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
         while True:
+            polyline = None
             sol, steps = self._solve_mesh(scenario, fractions, x, u, tf, warm)
             phases.extend(steps)
             iterations += sum(st[2] for st in steps)
@@ -186,6 +189,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             depth, bad = check_between_nodes(scenario, sol, cfg)
             if cfg.vehicle == "turn-limited":
                 bad = sorted(set(bad) | set(turn_excess(scenario, sol, cfg)[1]))
+            if not bad:
+                bad, polyline = judged_cut(scenario, sol, cfg)
             if not bad or refinements >= cfg.max_refinements:
                 break
             refinements += 1
@@ -194,7 +199,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         if not sol.converged:
             depth = math.nan
         return {"sol": sol, "iterations": iterations, "solve_seconds": seconds, "refinements": refinements,
-                "penetration": depth, "phases": phases}
+                "penetration": depth, "phases": phases, "polyline": polyline}
 
     def _solve_mesh(self, scenario: Scenario, fractions, x, u, tf, warm: bool):
         """One solve; from a good guess (``warm``) that fails, once more cold. A stop at the acceptable level
@@ -238,7 +243,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                               for m, st, it, sec in best["phases"]]}
         if not sol.converged:
             return failed_plan(self.method, scenario, f"solver_failed: {sol.status}", **details)
-        points, times = sample_solution(sol, cfg.n_nodes, scenario, cfg.clearance)
+        points, times = best["polyline"] or sample_solution(sol, cfg.n_nodes, scenario, cfg.clearance)
         if cfg.to == "neighbourhood":
             points[-1] = onto_disc(points[-1], scenario.goal, scenario.goal_radius)
         length = quadrature_length(sol, cfg.n_nodes)
@@ -366,15 +371,37 @@ def interval_polynomials(sol: Solution, n_nodes: int, n_points: int):
 
 def check_between_nodes(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tuple[float, list[int]]:
     """Deepest entry of the continuous path into any zone (r - closest distance, length units; <= 0 when
-    clear) and the intervals whose curve comes closer than r (1 + clearance)."""
+    clear) and the intervals whose curve comes closer than r (1 + clearance) or leaves the bounds (the nodes
+    keep to both; a curve that turns sharply between them, as a free vehicle's whose start heading is pinned
+    towards a side of the bounds, may not)."""
     depth, bad = -math.inf, []
+    (x0, x1), (y0, y1) = scenario.bounds
     for i, (_, pos) in enumerate(interval_polynomials(sol, cfg.n_nodes, cfg.dense)):
         for z in scenario.zones:
             dist = np.linalg.norm(pos - np.asarray(z.center), axis=1).min()
             depth = max(depth, z.radius - dist)
             if dist < z.radius * (1 + cfg.clearance) and i not in bad:
                 bad.append(i)
+        if i not in bad and ((pos[:, 0] < x0) | (pos[:, 0] > x1) | (pos[:, 1] < y0) | (pos[:, 1] > y1)).any():
+            bad.append(i)
     return depth, bad
+
+
+def judged_cut(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tuple[list[int], tuple]:
+    """The interval (as a list of one, or none) where the polyline the plan returns
+    (:func:`sample_solution`, returned too) first enters a zone or leaves the bounds by the judge's segment
+    test. The curve
+    check above samples each interval at ``dense`` points and can miss a closest approach between them (by
+    up to h^2 kappa / 8 for samples h apart: hundredths of a length unit on a long interval), and the
+    polyline's spacing rests on it; the judge decides the plan, so the refinement asks it too."""
+    points, times = sample_solution(sol, cfg.n_nodes, scenario, cfg.clearance)
+    verdict = judge_path(scenario, points, stop_at_goal=False)
+    if verdict.reason not in ("entered_zone", "out_of_bounds") or verdict.segment < 0:
+        return [], (points, times)
+    k = min(verdict.segment, len(times) - 2)
+    middle = (times[k] + times[k + 1]) / 2
+    return [int(np.clip(np.searchsorted(sol.tf * sol.fractions, middle) - 1, 0, len(sol.fractions) - 2))], \
+        (points, times)
 
 
 SOLVED = ("Solve_Succeeded",)
