@@ -212,8 +212,8 @@ def heading_steps_bound(scenario: Scenario, start, heading: float) -> int:
     behind the start misses; so the zones that fail any of the three are left out, which can only shorten D
     (with none left, D is the open plane's turn-limited length: the heading's cost alone). The proof rests on
     that planner's optimality. The bounds are left out too (the smoothed path and the half step behind may
-leave them): the plane's length is the shorter. Where the heading is far from the free path's first leg, it is much tighter
-    than :func:`steps_lower_bound`."""
+    leave them): the plane's length is the shorter. Where the heading is far from the free path's first leg,
+    it is much tighter than :func:`steps_lower_bound`."""
     length, turn = scenario.step_length, scenario.max_turn
     rho = length / 2 / math.tan(turn / 2)
     delta = length / 2 * math.tan(turn / 4) + 10 * ZONE_TOLERANCE
