@@ -46,6 +46,7 @@ from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_node
 from nogo.geometry import onto_disc, winding_angles
 from nogo.planners.dubins import check_turn_radius
 from nogo.shortest.routes import Route, sample_route
+from nogo.shortest.visibility import in_box
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.solvers.base import NLPSolver, SolverOptions, make_solver
 from nogo.vehicle import fixed_start_heading, initial_heading
@@ -375,16 +376,22 @@ def check_between_nodes(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tup
     keep to both; a curve that turns sharply between them, as a free vehicle's whose start heading is pinned
     towards a side of the bounds, may not)."""
     depth, bad = -math.inf, []
-    (x0, x1), (y0, y1) = scenario.bounds
+    box = _start_in_bounds(scenario)  # from a start outside them no refinement brings the path inside
     for i, (_, pos) in enumerate(interval_polynomials(sol, cfg.n_nodes, cfg.dense)):
         for z in scenario.zones:
             dist = np.linalg.norm(pos - np.asarray(z.center), axis=1).min()
             depth = max(depth, z.radius - dist)
             if dist < z.radius * (1 + cfg.clearance) and i not in bad:
                 bad.append(i)
-        if i not in bad and ((pos[:, 0] < x0) | (pos[:, 0] > x1) | (pos[:, 1] < y0) | (pos[:, 1] > y1)).any():
+        if box and i not in bad and not in_box(pos, scenario.bounds).all():
             bad.append(i)
     return depth, bad
+
+
+def _start_in_bounds(scenario: Scenario) -> bool:
+    """Whether the start lies in the closed bounds (a map plans starts beyond them, which the judge then fails
+    at the start whatever the path)."""
+    return bool(in_box(np.array([scenario.start]), scenario.bounds)[0])
 
 
 def judged_cut(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tuple[list[int], tuple]:
@@ -396,7 +403,8 @@ def judged_cut(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tuple[list[i
     polyline's spacing rests on it; the judge decides the plan, so the refinement asks it too."""
     points, times = sample_solution(sol, cfg.n_nodes, scenario, cfg.clearance)
     verdict = judge_path(scenario, points, stop_at_goal=False)
-    if verdict.reason not in ("entered_zone", "out_of_bounds") or verdict.segment < 0:
+    if verdict.reason not in ("entered_zone", "out_of_bounds") or verdict.segment < 0 \
+            or (verdict.reason == "out_of_bounds" and not _start_in_bounds(scenario)):
         return [], (points, times)
     k = min(verdict.segment, len(times) - 2)
     middle = (times[k] + times[k + 1]) / 2
