@@ -54,6 +54,7 @@ from nogo.planners.pursuit import PursuitPlanner
 from nogo.planners.wrap import WINDOWS, wrap_refutes
 from nogo.result import EVENTS, Plan, judge_path
 from nogo.scenario import Scenario, Zone, check_steps, replace_unchecked, with_start_unchecked
+from nogo.shortest.goal_graph import closed_form
 from nogo.shortest.visibility import PLANE, cutting_bounds
 from nogo.vehicle import initial_heading, initial_headings, step_vehicle
 
@@ -238,15 +239,16 @@ def _slack(scenario: Scenario) -> float:
 
 
 def _length_bound(scenario: Scenario, points: np.ndarray) -> np.ndarray:
-    """A lower bound of the length of any clear path from each point to the neighbourhood: one zone, the exact
-    length to it; several, the exact length to the goal less goal_radius (where no zone reaches into the
-    neighbourhood); else the straight distance; inf where the goal cannot be reached."""
+    """A lower bound of the length of any clear path from each point to the neighbourhood: one zone (inside the
+    bounds), the exact length to it; several (or bounds that cut the zone), the exact length to the goal less
+    goal_radius (where no zone reaches into the neighbourhood); else the straight distance; inf where the goal
+    cannot be reached."""
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     if len(points) == 0:
         return np.zeros(0)
     goal = np.asarray(scenario.goal, dtype=float)
     straight = np.maximum(np.linalg.norm(points - goal, axis=1) - scenario.goal_radius, 0.0)
-    if len(scenario.zones) != 1:
+    if not closed_form(scenario):  # several zones, or one the bounds cut: the graph, vectorised
         if any(math.dist(scenario.goal, z.center) <= z.radius + scenario.goal_radius for z in scenario.zones):
             return straight  # a zone reaches into the neighbourhood: the step below would not be clear
         # a clear path to the neighbourhood, then straight on inside it to the goal, is a path to the goal
