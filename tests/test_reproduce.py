@@ -208,3 +208,12 @@ def test_interleaved_medians_call_each_in_turn_every_round():
     medians = interleaved_medians(calls, 3)
     assert order == ["a", "b"] + ["a", "a", "b"] * 3  # one untimed call each, then the rounds
     assert set(medians) == {"a", "b"} and all(m >= 0 for m in medians.values())
+
+
+def test_the_table_names_an_own_optimum_that_is_not_proven():
+    """A turn-limited exact path the bounds made leave the plane's (not proven the shortest) is named so in the
+    report's column, not "exact"."""
+    from nogo.report.render import _own
+    row = {"own_vehicle": "turn-limited", "own_gap": 8e-5, "own_exact_proven": False}
+    assert _own(row) == "+0.008 % (turn-limited vehicle, shortest found, not proven)"
+    assert _own({**row, "own_exact_proven": True}) == "+0.008 % (turn-limited vehicle, exact)"

@@ -41,8 +41,9 @@ def _fmt(v, spec: str, unit: str = "") -> str:
 def _own(r: dict[str, Any]) -> str:
     """The gap to the optimum of the method's own vehicle, in words."""
     if r["own_vehicle"] != "step":
+        reference = "exact" if r.get("own_exact_proven", True) else "shortest found, not proven"
         return _fmt(None if r["own_gap"] is None else r["own_gap"] * 100, "+.3f",
-                    f" % ({r['own_vehicle']} vehicle, exact)")
+                    f" % ({r['own_vehicle']} vehicle, {reference})")
     if r["steps"] is None:
         return "-"
     if r["optimal_proven"]:

@@ -221,13 +221,16 @@ def _example_starts(s: Scenario) -> np.ndarray:
     return np.vstack([[s.start], sample_starts(s, np.random.default_rng(0), 7)])
 
 
-def _own_vehicle(p: Plan, ref: Plan, rollout: bool, own_best: dict[str, float]) -> dict[str, Any]:
+def _own_vehicle(p: Plan, ref: Plan, rollout: bool, own_best: dict[str, float],
+                 own_proven: dict[str, bool]) -> dict[str, Any]:
     """How a plan compares with the optimum of the vehicle it drives: a continuous path with the exact time
-    of its own vehicle (``own_best``, by vehicle), a rollout with the step vehicle's fewest steps."""
+    of its own vehicle (``own_best``, by vehicle; ``own_proven``: whether that is proven the shortest), a
+    rollout with the step vehicle's fewest steps."""
     if not rollout:
         vehicle = p.details.get("vehicle", "free")
         return {"own_vehicle": vehicle, "own_optimum_steps": None, "steps": None, "steps_gap": None,
                 "optimal_proven": None, "own_exact_time": own_best[vehicle],
+                "own_exact_proven": own_proven[vehicle],
                 "own_gap": p.travel_time / own_best[vehicle] - 1 if p.success else None}
     optimum = ref.details["steps"] if ref.details["steps"] == ref.details["steps_lower_bound"] else None
     steps = p.details["steps"] if p.success else None
@@ -514,6 +517,9 @@ def comparison_table(s: Scenario, plans: dict[str, Plan], maps: dict[str, MapRes
     optima = optima or {}
     own_best = {"free": best, "turn-limited": plans["exact turn-limited"].travel_time
                 if "exact turn-limited" in plans else math.nan}
+    # the turn-limited exact path is not proven where the bounds made it leave the plane's (nogo.planners.dubins)
+    own_proven = {"free": True, "turn-limited": bool(plans["exact turn-limited"].details.get("exact", True))
+                  if "exact turn-limited" in plans else True}
     feasible = {(r.ix, r.iy) for r in maps["vehicle"].rows if r.class_ == "feasible"}
     rows = []
     for label, p in plans.items():
@@ -521,7 +527,7 @@ def comparison_table(s: Scenario, plans: dict[str, Plan], maps: dict[str, MapRes
         ref = best_nbhd if rollout else best
         m = maps.get(MAP_OF.get(label, ""))
         per_path = statistics.median(r.compute_seconds for r in m.rows) if m else p.compute_seconds
-        own = _own_vehicle(p, optima.get(label, plans["vehicle optimum"]), rollout, own_best)
+        own = _own_vehicle(p, optima.get(label, plans["vehicle optimum"]), rollout, own_best, own_proven)
         reached = {(r.ix, r.iy) for r in m.rows if r.success} if m else set()
         share = len(reached & feasible) / len(feasible) if rollout and m and label not in optima else None
         rows.append({
