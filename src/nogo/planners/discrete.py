@@ -55,7 +55,7 @@ from nogo.planners.wrap import WINDOWS, wrap_refutes
 from nogo.result import EVENTS, Plan, judge_path
 from nogo.scenario import Scenario, Zone, check_steps, replace_unchecked, with_start_unchecked
 from nogo.shortest.goal_graph import closed_form
-from nogo.shortest.visibility import PLANE, cutting_bounds
+from nogo.shortest.visibility import PLANE, cutting_bounds, in_box
 from nogo.vehicle import initial_heading, initial_headings, step_vehicle
 
 CLASSES = ("feasible", "infeasible", "unknown")
@@ -528,9 +528,8 @@ def _steps_needed(scenario: Scenario, boxes: _Boxes) -> np.ndarray:
     exact = _length_bound(scenario, boxes.pos)
     bounds = cutting_bounds(scenario)
     if bounds is not None:
-        (x0, x1), (y0, y1) = bounds
-        x, y, r = boxes.pos[:, 0], boxes.pos[:, 1], boxes.rho
-        out = (x - r < x0) | (x + r > x1) | (y - r < y0) | (y + r > y1)
+        r = boxes.rho[:, None]
+        out = ~(in_box(boxes.pos - r, bounds) & in_box(boxes.pos + r, bounds))  # the disc's square leaves the box
         if out.any():
             exact[out] = _length_bound(replace_unchecked(scenario, bounds=PLANE), boxes.pos[out])
     d = np.where(clear, exact, straight) - boxes.rho - _slack(scenario)

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from nogo.geometry import ZONE_TOLERANCE
+from nogo.geometry import ZONE_TOLERANCE, box_corners
 from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
 from nogo.scenario import Scenario
 
@@ -89,8 +89,8 @@ def in_box(points, bounds) -> np.ndarray:
     points = np.atleast_2d(np.asarray(points, dtype=float))
     if bounds is None:
         return np.ones(len(points), dtype=bool)
-    (x0, x1), (y0, y1) = bounds
-    return (points[:, 0] >= x0) & (points[:, 0] <= x1) & (points[:, 1] >= y0) & (points[:, 1] <= y1)
+    lo, hi = box_corners(bounds)
+    return ((points >= lo) & (points <= hi)).all(axis=1)
 
 
 def cutting_bounds(scenario: Scenario):
