@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-fast bench clean
+.PHONY: install demo test test-fast lint docs bench clean
 
 install: $(STAMP)
 
@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet torch==2.13.0
-	$(BIN)/pip install --quiet -e '.[rl,ps,dev]'
+	$(BIN)/pip install --quiet -e '.[rl,ps,dev,docs]'
 	touch $(STAMP)
 
 demo: install
@@ -20,6 +20,12 @@ demo: install
 
 test: install
 	$(BIN)/python -m pytest -q
+
+lint: install  # ruff over the source, the tests and the benchmarks (what CI runs)
+	$(BIN)/ruff check src tests benchmarks
+
+docs: install  # the documentation site into site/ (CI builds it with --strict)
+	$(BIN)/mkdocs build --strict --site-dir site
 
 test-fast: install  # the suite without the tests marked slow (under a minute)
 	$(BIN)/python -m pytest -q -m "not slow"

@@ -66,7 +66,7 @@ def main() -> None:
     s = builtin_scenario(args.scenario)
     vehicle, goal_map = vehicle_maps(s, args.headings, Path(args.out) / s.name)
     starts, headings = [], []
-    for h, m in zip(grid_headings(args.headings), vehicle.maps):
+    for h, m in zip(grid_headings(args.headings), vehicle.maps, strict=False):
         pts = [(r.x, r.y) for r in m.rows if r.class_ == "feasible"]
         starts += pts
         headings += [h] * len(pts)
@@ -88,7 +88,7 @@ def main() -> None:
     cs = args.critic_search
     print(f"{'steps':>6} {'eval':>6} {'time':>5} | actor: {'pairs':>6} {'goal':>6} {'random':>6} | "
           f"critic {cs}: {'pairs':>6} {'goal':>6} {'random':>6}")
-    for (steps, policy), ev in zip(keep.kept, keep.history):
+    for (steps, policy), ev in zip(keep.kept, keep.history, strict=False):
         shares = []
         for k in (0, cs):
             p = dataclasses.replace(policy, critic_search=k)

@@ -61,7 +61,7 @@ def main() -> None:
                       f"{ps_ms / full:8.0f}")
     print(f"over {args.rounds} rounds (median, range):")
     for (path, k), v in rows.items():
-        roll, full, ps_ms = (np.array(c) for c in zip(*v))
+        roll, full, ps_ms = (np.array(c) for c in zip(*v, strict=False))
         spread = [(roll, "rollout ms", ".3f"), (ps_ms / roll, "PS/rollout", ".0f"), (full, "plan ms", ".3f"),
                   (ps_ms / full, "PS/plan", ".0f")]
         print(f"{path[-28:]:28} critic {k}: " + ", ".join(

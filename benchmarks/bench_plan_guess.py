@@ -21,10 +21,10 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.planners import plan
+from nogo.planners.dubins import check_turn_radius
 from nogo.planners.ps.config import PSConfig
 from nogo.planners.ps.planner import PSPlanner
 from nogo.planners.pursuit import PursuitPlanner
-from nogo.planners.dubins import check_turn_radius
 from nogo.scenario import builtin_scenario, with_start_unchecked
 from nogo.vehicle import initial_headings
 
@@ -64,7 +64,7 @@ def main() -> None:
         for vehicle in vehicles:
             for as_is in (False, True):
                 ms, its, gaps, solved, n = [], [], [], 0, 0
-                for start, heading, rollout in zip(starts, heads, rollouts):
+                for start, heading, rollout in zip(starts, heads, rollouts, strict=False):
                     if not rollout.success:
                         continue
                     n += 1

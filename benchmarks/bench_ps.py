@@ -52,7 +52,7 @@ def grid_rows(spacing: float) -> None:
         plan(s, planner=planner)
         ok, gaps, secs, failures = [], [], [], []
         t0 = time.perf_counter()
-        for start, b in zip(starts, best):
+        for start, b in zip(starts, best, strict=False):
             p = plan(s.with_start(*start), planner=planner)
             ok.append(p.success)
             secs.append(p.compute_seconds)

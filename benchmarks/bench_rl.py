@@ -14,7 +14,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 import torch
 
 from nogo.planners import exact_length, plan, plan_many
@@ -52,7 +51,7 @@ def _row(seed, stage, agent, s) -> None:
     steps = st.env_steps_all_attempts or st.env_steps
     wall = st.wall_seconds_all_attempts or st.wall_seconds
     print(f"{seed:>4} {stage:>5} {st.stopped:>10} {steps:>9} {wall:>7.1f} {max(len(st.attempts), 1):>8} "
-          f"{str(p.success):>7} {p.details['steps']:>5} {p.travel_time:>8.2f} "
+          f"{p.success!s:>7} {p.details['steps']:>5} {p.travel_time:>8.2f} "
           f"{p.details['time_to_neighbourhood']:>9.3f}")
 
 

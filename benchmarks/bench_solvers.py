@@ -96,7 +96,7 @@ def _against_best_ipopt(by_init: dict[str, dict[str, list[Row]]], names: list[st
     for init in inits:
         for name in names:
             rows = by_init[init][name]
-            share = np.mean([r.ok and r.tf <= b * (1 + 1e-6) for r, b in zip(rows, best)])
+            share = np.mean([r.ok and r.tf <= b * (1 + 1e-6) for r, b in zip(rows, best, strict=False)])
             print(f"  {init:8} {name:10} {share * 100:6.1f}%")
 
 
@@ -117,7 +117,7 @@ def _table(init: str, names: list[str], results: dict[str, list[Row]]) -> None:
     apart = []
     for name in names:
         rows = results[name]
-        agree = [p.ok and r.ok and abs(p.tf / r.tf - 1) <= 1e-6 for p, r in zip(rows, ref)]
+        agree = [p.ok and r.ok and abs(p.tf / r.tf - 1) <= 1e-6 for p, r in zip(rows, ref, strict=False)]
         its = [p.iterations for p in rows]
         both = [i for i in range(len(rows)) if rows[i].ok and ref[i].ok]
         it_ratio = statistics.median(its[i] / max(ref[i].iterations, 1) for i in both) if both else float("nan")
@@ -146,7 +146,7 @@ def _table(init: str, names: list[str], results: dict[str, list[Row]]) -> None:
 def _arc_against_line(init: str, arc: list[Row], line: list[Row]) -> None:
     """Where the arc saves iterations: the starts both variants solved, grouped by the line's iterations, each
     group's share of them with fewer, as many and more for the arc."""
-    pairs = [(a.iterations, b.iterations) for a, b in zip(arc, line) if a.ok and b.ok]
+    pairs = [(a.iterations, b.iterations) for a, b in zip(arc, line, strict=False) if a.ok and b.ok]
     if not pairs:
         return
     parts = []
@@ -166,7 +166,8 @@ def _plans(s: Scenario, planner: PSPlanner, starts: np.ndarray, label: str) -> l
     def row(start, p):
         return Row(start, p.success, p.travel_time, p.details.get("iterations", 0), p.compute_seconds,
                    p.details.get("status", p.reason))
-    return [row(tuple(float(v) for v in start), p) for start, p in zip(starts, _solve_all(s, planner, starts, label))]
+    plans = _solve_all(s, planner, starts, label)
+    return [row(tuple(float(v) for v in start), p) for start, p in zip(starts, plans, strict=True)]
 
 
 def _first_nlps(s: Scenario, planner: PSPlanner, starts: np.ndarray, label: str) -> list[Row]:

@@ -1,6 +1,7 @@
 """The turn-limited vehicle: the exact planner (nogo.planners.dubins) against the turn-limited PS planner on
 random poses (start and heading), one zone (paper), three zones (three_zones, whose smallest zone, 90,
-is tighter than the default turn radius 96.6: turn radius 80 there) and two (separate), to the goal and to its neighbourhood.
+is tighter than the default turn radius 96.6: turn radius 80 there) and two (separate), to the goal and to its
+neighbourhood.
 
 Prints, per scenario and end: poses, exact per path (median ms), PS per path (median ms), the relative gap
 PS / exact - 1 (median, max), how many exceed 0.05 %, and PS failures; then the paper case's PS time (median
@@ -17,8 +18,8 @@ import time
 import numpy as np
 
 import nogo
-from nogo.scenario import builtin_scenario, point_is_free, with_start_unchecked
 from nogo.planners.base import make_planner
+from nogo.scenario import builtin_scenario, point_is_free, with_start_unchecked
 
 
 def random_poses(scenario, n: int, rng) -> list[tuple[np.ndarray, float]]:

@@ -20,14 +20,14 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass
 from collections import Counter
+from dataclasses import dataclass
 
 import numpy as np
 
+from nogo.errors import ScenarioError
 from nogo.maps.executor import LocalExecutor
 from nogo.maps.feasibility import MapSpec, grid_starts, run_map
-from nogo.errors import ScenarioError
 from nogo.planners import discrete, plan, plan_many
 from nogo.scenario import Scenario, scenario_from_dict
 

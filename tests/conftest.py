@@ -48,4 +48,4 @@ def interrupt_training_at(monkeypatch, env_steps: int) -> None:
             return True
 
     original = train_module.CallbackList
-    monkeypatch.setattr(train_module, "CallbackList", lambda cbs: original(list(cbs) + [Interrupt()]))
+    monkeypatch.setattr(train_module, "CallbackList", lambda cbs: original([*list(cbs), Interrupt()]))

@@ -77,7 +77,7 @@ def _brute_force(s: Scenario, start, heading, turns, depth: int, n_steps: int):
             new = pos + s.step_length * np.column_stack([np.cos(phi), np.sin(phi)])
             d = new - pos
             discs = [(np.asarray(z.center), z.radius - 1e-6, False) for z in s.zones]
-            for centre, radius, is_goal in discs + [(goal, s.goal_radius, True)]:
+            for centre, radius, is_goal in [*discs, (goal, s.goal_radius, True)]:
                 w = pos - centre
                 t = np.clip(-(d * w).sum(1) / (d * d).sum(1), 0, 1)
                 dist = np.hypot(*(w + t[:, None] * d).T)
@@ -103,14 +103,14 @@ def test_classes_and_bounds_agree_with_a_brute_force():
     heads = np.arctan2(s.goal[1] - starts[:, 1], s.goal[0] - starts[:, 0])
     turns = np.linspace(-s.max_turn, s.max_turn, 7)
     classes = set()
-    for start, heading, p in zip(starts, heads, plans):
+    for start, heading, p in zip(starts, heads, plans, strict=False):
         brute = _brute_force(s, start, heading, turns, 4, 48)
         classes.add(p.details["class"])
         if p.details["class"] == "infeasible":
             assert brute is None, start
         if brute is not None:
             assert p.details["steps_lower_bound"] <= brute, start
-            assert p.success and p.details["steps"] <= brute or p.details["steps"] - brute <= 2
+            assert (p.success and p.details["steps"] <= brute) or p.details["steps"] - brute <= 2
         if p.success:
             assert p.details["steps_lower_bound"] <= p.details["steps"]
     assert classes == {"feasible", "infeasible"}
@@ -158,7 +158,7 @@ def test_several_zones_agree_with_the_brute_force():
     heads = np.arctan2(s.goal[1] - starts[:, 1], s.goal[0] - starts[:, 0])
     turns = np.linspace(-s.max_turn, s.max_turn, 5)
     found = 0
-    for start, heading, p in zip(starts, heads, plans):
+    for start, heading, p in zip(starts, heads, plans, strict=False):
         brute = _brute_force(s, start, heading, turns, 4, 48)
         if p.details["class"] == "infeasible":
             assert brute is None, start
@@ -320,14 +320,15 @@ def test_bounds_that_cut_a_zone_raise_the_bound_and_agree_with_the_brute_force()
     starts = []
     while len(starts) < 12:  # left of the zone, some near the top bound; below it
         q = np.array([rng.uniform(-520, -250), rng.uniform(150, 595)]) if len(starts) % 2 else \
-            np.array([0.0, 450.0]) + rng.uniform(245, 330) * np.array([math.cos(a := rng.uniform(3.3, 6.1)), math.sin(a)])
+            np.array([0.0, 450.0]) \
+            + rng.uniform(245, 330) * np.array([math.cos(a := rng.uniform(3.3, 6.1)), math.sin(a)])
         if math.dist(q, (0.0, 450.0)) > 245:
             starts.append(q)
     starts = np.array(starts)
     plans = plan_many(s, starts, "vehicle", steps=40)
     heads = np.arctan2(s.goal[1] - starts[:, 1], s.goal[0] - starts[:, 0])
     found = 0
-    for start, heading, q in zip(starts, heads, plans):
+    for start, heading, q in zip(starts, heads, plans, strict=False):
         brute = _brute_force(s, start, heading, np.linspace(-s.max_turn, s.max_turn, 5), 4, 40)
         if q.success:  # a judged path in the bounds: the bound is never above it
             assert judge_path(s, q.points).success and q.details["steps_lower_bound"] <= q.details["steps"]

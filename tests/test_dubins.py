@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 import nogo
+from conftest import random_free_poses
 from nogo.errors import ScenarioError
 from nogo.planners.dubins import turn_limited_route
 from nogo.planners.exact import reference_route
+from nogo.scenario import Scenario, Zone, builtin_scenario, point_is_free, with_start_unchecked
 from nogo.shortest.goal_graph import first_leg_headings
 from nogo.shortest.routes import chord_clear, route_states
-from nogo.scenario import Scenario, Zone, builtin_scenario, point_is_free, with_start_unchecked
-from conftest import random_free_poses
 
 RHO = 50 / (2 * math.sin(math.radians(15)))
 FAR = (Zone((1e5, 1e5), 100.0),)  # a zone nowhere near: the plane is open
@@ -124,7 +124,7 @@ def test_no_turn_needed_gives_the_free_length(name):
     starts = [p for p in rng.uniform([x0, y0], [x1, y1], size=(60, 2)) if point_is_free(s, tuple(p))][:25]
     headings = first_leg_headings(s, np.array(starts))
     free = nogo.plan_many(s, starts, "exact")
-    for p, h, f in zip(starts, headings, free):
+    for p, h, f in zip(starts, headings, free, strict=False):
         sc = with_start_unchecked(s, p, h)
         route, _ = turn_limited_route(sc, float(h), "goal")
         assert route is not None and route.length == pytest.approx(f.length, rel=1e-9, abs=1e-6)

@@ -135,7 +135,7 @@ def test_seeding_gives_identical_episodes():
         return out
 
     a, b, c = episode(5), episode(5), episode(6)
-    assert all(np.array_equal(x, y) for x, y in zip(a, b)) and len(a) == len(b)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=False)) and len(a) == len(b)
     assert not np.array_equal(a[0], c[0])
 
 

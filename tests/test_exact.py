@@ -6,13 +6,12 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from nogo.geometry import max_penetration, polyline_length
-from nogo.result import judge_path
-from nogo.planners import exact_length, exact_lengths, plan
-from nogo.shortest.routes import chord_clear
-from nogo.scenario import Scenario, Zone
-
 from conftest import two_zone_row
+from nogo.geometry import max_penetration, polyline_length
+from nogo.planners import exact_length, exact_lengths, plan
+from nogo.result import judge_path
+from nogo.scenario import Scenario, Zone
+from nogo.shortest.routes import chord_clear
 
 
 def paper_length_by_hand() -> float:
@@ -103,13 +102,14 @@ def test_the_goal_graph_equals_the_graph_with_the_start_in_it():
     checked = 0
     for _ in range(25):
         zones = tuple(Zone((float(x), float(y)), float(r)) for x, y, r in
-                      zip(rng.uniform(-400, 400, 4), rng.uniform(-400, 400, 4), rng.uniform(40, 200, 4)))
+                      zip(rng.uniform(-400, 400, 4), rng.uniform(-400, 400, 4), rng.uniform(40, 200, 4), strict=False))
         goal = tuple(float(v) for v in rng.uniform(-550, 550, 2))
         if any(math.dist(goal, z.center) <= z.radius for z in zones):
             continue
         graph = GoalGraph(goal, zones)
-        pts = np.array([p for p in rng.uniform(-600, 600, (20, 2)) if all(math.dist(p, z.center) > z.radius for z in zones)])
-        for p, length in zip(pts, graph.lengths(pts)):
+        pts = np.array([p for p in rng.uniform(-600, 600, (20, 2))
+                        if all(math.dist(p, z.center) > z.radius for z in zones)])
+        for p, length in zip(pts, graph.lengths(pts), strict=False):
             s = Scenario(start=tuple(p), goal=goal, zones=zones, bounds=((-700.0, 700.0), (-700.0, 700.0)))
             ref = graph_route(s)
             straight = all(chord_clear(p, goal, z.center, z.radius - 1e-6) for z in zones)
@@ -125,14 +125,14 @@ def test_the_goal_graph_equals_the_graph_with_the_start_in_it():
 
 
 def test_a_far_zone_changes_nothing(paper):
-    extra = Scenario(zones=paper.zones + (Zone((550.0, -550.0), 30.0),))
+    extra = Scenario(zones=(*paper.zones, Zone((550.0, -550.0), 30.0)))
     assert exact_length(extra) == pytest.approx(exact_length(paper), abs=1e-9)
 
 
 def test_a_third_zone_on_the_bitangent_forces_a_longer_way():
     base = two_zone_row()
     blocked = Scenario(start=base.start, goal=base.goal, bounds=base.bounds,
-                       zones=base.zones + (Zone((0.0, 100.0), 60.0), Zone((0.0, -100.0), 60.0)))
+                       zones=(*base.zones, Zone((0.0, 100.0), 60.0), Zone((0.0, -100.0), 60.0)))
     p = plan(blocked, "exact")
     assert p.success and p.length > exact_length(base) + 1.0
     assert judge_path(blocked, p.points, stop_at_goal=False).success
@@ -154,7 +154,7 @@ def test_overlapping_zones_are_gone_round_as_one_blob():
     hull = ConvexHull(pts)
     ring = list(np.roll(hull.vertices, -list(hull.vertices).index(0)))
     j = ring.index(1)
-    ref = min(polyline_length(pts[ring[: j + 1]]), polyline_length(pts[ring[j:] + [ring[0]]]))
+    ref = min(polyline_length(pts[ring[: j + 1]]), polyline_length(pts[[*ring[j:], ring[0]]]))
     assert p.length == pytest.approx(ref, rel=1e-6)
 
 
@@ -171,7 +171,7 @@ def test_vectorised_lengths_equal_one_by_one(paper):
     xs = np.arange(-500.0, 501.0, 100.0)
     starts = np.array([(x, y) for x in xs for y in xs])
     lengths = exact_lengths(paper, starts)
-    for s, length in zip(starts, lengths):
+    for s, length in zip(starts, lengths, strict=False):
         if np.linalg.norm(s) <= 240:
             assert np.isnan(length)
         else:
@@ -298,7 +298,8 @@ def test_zones_cut_by_the_bounds_against_a_polygon_visibility_graph():
         assert exact_lengths(s, np.array([start]))[0] == pytest.approx(p.length, rel=1e-12)
         checked += 1
     assert cut >= 12  # the bounds made a difference on most
-    wall = Scenario(start=(0.0, 500.0), goal=(0.0, -500.0), zones=tuple(Zone((x, 0.0), 220.0) for x in (-400.0, 0.0, 400.0)))
+    wall = Scenario(start=(0.0, 500.0), goal=(0.0, -500.0),
+                    zones=tuple(Zone((x, 0.0), 220.0) for x in (-400.0, 0.0, 400.0)))
     assert not math.isfinite(polygon_graph_length(wall)) and plan(wall, "exact").reason == "unreachable"
     assert exact_length(wall) == math.inf
 

@@ -4,6 +4,7 @@ one line and exit code 2, and no path reported successful that this file's own s
 import contextlib
 import functools
 import io
+import itertools
 import json
 import math
 import tempfile
@@ -34,12 +35,14 @@ coordinate = st.floats(-650, 650)
 plausible = st.fixed_dictionaries(
     {"zones": st.lists(st.fixed_dictionaries({"center": st.lists(coordinate, min_size=2, max_size=2),
                                               "radius": st.floats(1e-3, 400)}), min_size=1, max_size=4)},
-    optional={"start": st.lists(coordinate, min_size=2, max_size=2), "goal": st.lists(coordinate, min_size=2, max_size=2),
+    optional={"start": st.lists(coordinate, min_size=2, max_size=2),
+              "goal": st.lists(coordinate, min_size=2, max_size=2),
               "goal_radius": st.floats(1e-3, 200), "max_turn": st.floats(0.01, 3.2), "speed": st.floats(1, 1000),
               "start_heading": st.floats(-10, 10), "max_steps": st.integers(1, 200)})
 documents = st.one_of(documents, plausible, plausible, plausible)
 flags = st.lists(st.one_of(
-    st.tuples(st.just("--method"), st.sampled_from(["exact", "pursuit", "ddpg", "magic"])),  # ps, vehicle: budgeted below
+    # ps, vehicle: budgeted below
+    st.tuples(st.just("--method"), st.sampled_from(["exact", "pursuit", "ddpg", "magic"])),
     st.tuples(st.just("--start"), st.text(max_size=5), st.text(max_size=5)),
     st.tuples(st.just("--start"), numbers.map(str), numbers.map(str)),
     st.tuples(st.just("--start"), coordinate.map(str), coordinate.map(str)),
@@ -102,19 +105,19 @@ def check_path(scenario, out: dict, rollout: bool) -> None:
     there: the first event decides), and it does reach it."""
     pts = out["points"]
     if rollout:
-        for k, (p, q) in enumerate(zip(pts, pts[1:])):
+        for k, (p, q) in enumerate(itertools.pairwise(pts)):
             t = first_touch(p, q, scenario.goal, scenario.goal_radius)
             if t is not None:
-                pts = pts[:k + 1] + [[p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]]
+                pts = [*pts[:k + 1], [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]]
                 break
     (x0, x1), (y0, y1) = scenario.bounds
     slack = 1e-6 + 1e-12 * max(abs(v) for p in pts for v in p)
-    for p, q in zip(pts, pts[1:]):
+    for p, q in itertools.pairwise(pts):
         for z in scenario.zones:
             assert segment_distance(p, q, z.center) >= z.radius - slack, (p, q, z)
     for p in pts:
         assert x0 - slack <= p[0] <= x1 + slack and y0 - slack <= p[1] <= y1 + slack
-    near = min(segment_distance(p, q, scenario.goal) for p, q in zip(pts, pts[1:] or [pts[0]]))
+    near = min(segment_distance(p, q, scenario.goal) for p, q in zip(pts, pts[1:] or [pts[0]], strict=False))
     assert near <= scenario.goal_radius + slack
 
 
@@ -129,14 +132,14 @@ bounded: for ``--method vehicle`` and for the reference the CLI plans beside a r
 def test_nogo_plan_never_lies_and_never_crashes(doc, method, flag_groups):
     vehicle = [f for k, v in VEHICLE_BUDGET.items() for f in (f"--{k.replace('_', '-')}", str(v))]
     budget = {"ps": ["--max-seconds", "1", "--max-iter", "300"], "vehicle": vehicle}
-    argv = ["plan", "--method", method] + budget.get(method, [])
+    argv = ["plan", "--method", method, *budget.get(method, [])]
     for group in flag_groups:
         argv.extend(group)
     reference = functools.partial(plan_cli.own_reference, **VEHICLE_BUDGET)
     with tempfile.TemporaryDirectory() as tmp, mock.patch.object(plan_cli, "own_reference", reference):
         path = Path(tmp) / "s.toml"
         path.write_text(toml(doc), encoding="utf-8")
-        code, out, err = run(argv + ["--scenario", str(path), "--json"])
+        code, out, err = run([*argv, "--scenario", str(path), "--json"])
         assert "Traceback" not in err
         assert code in (0, 2), (code, err)
         event(f"exit {code}")

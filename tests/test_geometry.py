@@ -3,8 +3,16 @@ import math
 import numpy as np
 import pytest
 
-from nogo.geometry import (first_bounds_exit, first_disc_entry, max_penetration, polyline_length,
-                           segment_point_distance, shortcut_polyline, winding_angles, wrap_angle)
+from nogo.geometry import (
+    first_bounds_exit,
+    first_disc_entry,
+    max_penetration,
+    polyline_length,
+    segment_point_distance,
+    shortcut_polyline,
+    winding_angles,
+    wrap_angle,
+)
 
 
 def entry(p0, p1, c=(0.0, 0.0), r=1.0, inclusive=False):

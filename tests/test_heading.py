@@ -13,11 +13,9 @@ from nogo.cli import main
 from nogo.errors import NogoError, ScenarioError
 from nogo.maps.feasibility import MapSpec, run_map
 from nogo.maps.headings import MAX_HEADINGS, grid_headings, run_heading_maps, write_summary
-from nogo.scenario import (AUTO_HEADING, Scenario, builtin_scenario, load_scenario, point_is_free,
-                           scenario_from_dict)
+from nogo.scenario import AUTO_HEADING, Scenario, builtin_scenario, load_scenario, point_is_free, scenario_from_dict
 from nogo.shortest.visibility import graph_route
 from nogo.vehicle import fixed_start_heading, initial_heading, initial_headings
-
 
 BESIDE_THE_ZONE = [(180.0, 170.0), (200.0, 150.0), (160.0, 200.0), (240.0, 60.0), (100.0, 230.0)]
 """Paper starts beside the zone's north-east edge: heading at the goal they face into the zone."""
@@ -39,7 +37,7 @@ def test_auto_heads_along_the_first_leg_of_the_shortest_path(name):
     starts = _free_starts(s, 40, seed=3)
     headings = initial_headings(s, starts)
     blocked = 0
-    for p, h, path in zip(starts, headings, nogo.plan_many(s, starts, "exact")):
+    for p, h, path in zip(starts, headings, nogo.plan_many(s, starts, "exact"), strict=False):
         assert -math.pi <= h < math.pi and initial_heading(s, p) == h
         first = np.asarray(path.points[1]) - p
         assert abs(math.remainder(h - math.atan2(first[1], first[0]), 2 * math.pi)) < 1e-9
@@ -79,13 +77,13 @@ def test_the_turn_limited_optimum_from_auto_is_the_free_optimum(name):
     starts = _free_starts(s, 15, seed=5)
     free = nogo.plan_many(s, starts, "exact")
     turn = nogo.plan_many(s, starts, "exact", vehicle="turn-limited")
-    for f, t in zip(free, turn):
+    for f, t in zip(free, turn, strict=False):
         assert t.success == f.success
         if f.success:
             assert t.length == pytest.approx(f.length, rel=1e-9)
     # and not by accident: heading at the goal, the turn-limited paths are longer where the line is blocked
     at_goal = nogo.plan_many(dataclasses.replace(s, start_heading=None), starts, "exact", vehicle="turn-limited")
-    assert any(g.success and g.length > f.length + 1e-3 for g, f in zip(at_goal, free))
+    assert any(g.success and g.length > f.length + 1e-3 for g, f in zip(at_goal, free, strict=False))
 
 
 def test_ps_from_auto_pins_that_heading_and_finds_the_free_optimum():
@@ -107,7 +105,7 @@ def test_auto_turns_proven_infeasible_starts_feasible():
     starts = np.array(BESIDE_THE_ZONE)
     at_goal = nogo.plan_many(s, starts, "vehicle")
     auto = nogo.plan_many(dataclasses.replace(s, start_heading=AUTO_HEADING), starts, "vehicle")
-    for g, a in zip(at_goal, auto):
+    for g, a in zip(at_goal, auto, strict=False):
         assert g.details["class"] == "infeasible"
         assert a.details["class"] == "feasible" and a.success and a.details["optimal"]
         rollout = nogo.plan(dataclasses.replace(s, start=tuple(a.points[0]), start_heading=AUTO_HEADING),
@@ -171,11 +169,11 @@ def test_classes_only_decides_the_same_classes_faster():
     """The vehicle reference without the search for fewer steps: same class and a judged path where
     feasible, its steps never below the proven fewest; starts headed into and away from the zone."""
     s = Scenario()
-    starts = np.array(BESIDE_THE_ZONE + [(100.0, 230.0), (-300.0, 300.0), (300.0, -300.0), (-450.0, 0.0)])
+    starts = np.array([*BESIDE_THE_ZONE, (100.0, 230.0), (-300.0, 300.0), (300.0, -300.0), (-450.0, 0.0)])
     headings = np.where(np.arange(len(starts)) < len(BESIDE_THE_ZONE), initial_headings(s, starts), 0.0)
     full = nogo.plan_many(s, starts, "vehicle", headings=headings)
     quick = nogo.plan_many(s, starts, "vehicle", headings=headings, classes_only=True)
-    for f, q in zip(full, quick):
+    for f, q in zip(full, quick, strict=False):
         assert q.details["class"] == f.details["class"]
         if f.success:
             assert q.success and q.details["steps"] >= f.details["steps"]
@@ -190,7 +188,7 @@ def test_heading_maps_against_the_vehicle_at_each_heading(tmp_path):
     maps = run_heading_maps(s, spec, 4, tmp_path / "h")
     assert sum(x.infeasible for x in maps.summaries) > 0 and sum(x.feasible for x in maps.summaries) > 0
     assert [m.spec.heading for m in maps.maps] == list(grid_headings(4))
-    for k, (result, reference, summary) in enumerate(zip(maps.maps, maps.references, maps.summaries)):
+    for k, (result, reference, summary) in enumerate(zip(maps.maps, maps.references, maps.summaries, strict=False)):
         alone = run_map(s, dataclasses.replace(spec, heading=float(maps.headings[k])))
         assert [r.success for r in result.rows] == [r.success for r in alone.rows]
         assert reference.spec.method == "vehicle" and reference.spec.options == {"classes_only": True}
@@ -204,7 +202,7 @@ def test_heading_maps_against_the_vehicle_at_each_heading(tmp_path):
         run_heading_maps(s, dataclasses.replace(spec, heading=0.0), 4)
     # the vehicle's own map over headings is its own reference
     own = run_heading_maps(s, MapSpec("vehicle", extent=500.0, spacing=250.0, options={"classes_only": True}), 2)
-    assert all(m is r for m, r in zip(own.maps, own.references))
+    assert all(m is r for m, r in zip(own.maps, own.references, strict=False))
 
 
 @pytest.mark.slow

@@ -93,9 +93,9 @@ def test_no_import_cycle():
         state[n] = 1
         for m in edges[n]:
             if state.get(m) == 1:
-                raise AssertionError("import cycle: " + " -> ".join(path[path.index(m):] + [m]))
+                raise AssertionError("import cycle: " + " -> ".join([*path[path.index(m):], m]))
             if m not in state:
-                visit(m, path + [m])
+                visit(m, [*path, m])
         state[n] = 2
 
     for n in edges:
@@ -138,5 +138,5 @@ def test_every_module_imports_alone():
     with ThreadPoolExecutor(2) as pool:
         runs = pool.map(lambda name: subprocess.run([sys.executable, "-c", code, name], capture_output=True,
                                                     text=True), names)
-        for name, r in zip(names, runs):
+        for name, r in zip(names, runs, strict=False):
             assert r.returncode == 0, f"{name}: {r.stderr[-500:]}"

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import nogo
-
 from nogo.errors import NogoError
 from nogo.maps.executor import LocalExecutor, SerialExecutor
 from nogo.maps.feasibility import MapSpec, grid_starts, read_table, run_map
@@ -22,7 +21,8 @@ def table(result):
 
 def same_tables(a, b) -> bool:
     return all(x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
-               for ra, rb in zip(table(a), table(b)) for x, y in zip(ra, rb)) and len(a.rows) == len(b.rows)
+               for ra, rb in zip(table(a), table(b), strict=False) for x, y in zip(ra, rb, strict=False)) \
+        and len(a.rows) == len(b.rows)
 
 
 @pytest.fixture(scope="module")
@@ -173,8 +173,8 @@ def test_a_torn_last_row_is_dropped_and_a_malformed_row_refused(tmp_path):
 
 
 def test_a_second_run_into_a_locked_folder_is_refused(tmp_path):
-    from nogo.maps.folder import MapFolder
     from nogo.maps.feasibility import map_settings
+    from nogo.maps.folder import MapFolder
     spec = MapSpec("exact", **COARSE)
     with MapFolder(tmp_path / "m", map_settings(Scenario(), spec)):
         with pytest.raises(NogoError, match=r"being written by process \d+"):
@@ -185,7 +185,7 @@ def test_a_second_run_into_a_locked_folder_is_refused(tmp_path):
 def test_folders_that_are_not_this_maps_are_refused(tmp_path):
     (tmp_path / "a").mkdir()
     (tmp_path / "a" / "map.csv").write_text("ix,iy\n1,2\n")
-    with pytest.raises(NogoError, match="no map.json"):
+    with pytest.raises(NogoError, match=r"no map.json"):
         run_map(Scenario(), MapSpec("exact", **COARSE), tmp_path / "a")
     run_map(Scenario(), MapSpec("exact", **COARSE), tmp_path / "b")
     (tmp_path / "b" / "map.json").write_text("{not json")
@@ -237,11 +237,11 @@ def test_a_ray_cluster_that_does_not_answer_times_out(monkeypatch):
     monkeypatch.setattr(ray, "is_initialized", lambda: False)
     monkeypatch.setattr(ray, "init", lambda **kwargs: time.sleep(30))
     t0 = time.perf_counter()
-    with pytest.raises(NogoError, match="no Ray cluster answered at ray-head.invalid:6379 within 0.5 s"):
+    with pytest.raises(NogoError, match=r"no Ray cluster answered at ray-head.invalid:6379 within 0.5 s"):
         RayExecutor(address="ray-head.invalid:6379", connect_timeout_s=0.5)
     assert time.perf_counter() - t0 < 5
     monkeypatch.setattr(ray, "init", lambda **kwargs: (_ for _ in ()).throw(ConnectionError("refused")))
-    with pytest.raises(NogoError, match="cannot start or reach Ray.*refused"):
+    with pytest.raises(NogoError, match=r"cannot start or reach Ray.*refused"):
         RayExecutor(address="ray-head.invalid:6379", connect_timeout_s=5)
 
 

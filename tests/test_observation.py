@@ -77,7 +77,7 @@ def random_policy(n_inputs: int, seed: int, observation: str) -> NumpyPolicy:
     rng = np.random.default_rng(seed)
     sizes = [n_inputs, 16, 16, 1]
     layers = tuple((rng.normal(0, 1.5, (o, i)), rng.normal(0, 0.3, o), act)
-                   for i, o, act in zip(sizes, sizes[1:], ["ReLU", "ReLU", "Tanh"]))
+                   for i, o, act in zip(sizes, sizes[1:], ["ReLU", "ReLU", "Tanh"], strict=False))
     return NumpyPolicy(layers, -math.radians(30), math.radians(30), observation)
 
 
@@ -124,5 +124,5 @@ def test_bad_observation_and_mismatched_inputs():
     old = {k: v for k, v in TrainConfig().__dict__.items() if k != "observation"}
     assert config_from_dict(old).observation == "state"  # agent files from before the field
     pol = random_policy(n_observations(builtin_scenario("three_zones"), "zones"), 0, "zones")
-    with pytest.raises(NogoError, match="takes 15 inputs.*has 9"):
+    with pytest.raises(NogoError, match=r"takes 15 inputs.*has 9"):
         compiled_rollout(pol, Scenario(), np.array([[400.0, 400.0]]), None, 24)

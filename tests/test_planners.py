@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from nogo.result import judge_path
-from nogo.planners import METHODS, exact_length, plan
-from nogo.scenario import Scenario, Zone
 from conftest import BELOW_OPTIMUM
+from nogo.planners import METHODS, exact_length, plan
+from nogo.result import judge_path
+from nogo.scenario import Scenario, Zone
 
 SCENARIOS = {
     "paper": Scenario(),
@@ -80,7 +80,7 @@ def test_bad_planner_options_are_refused(method, options):
     from nogo.errors import NogoError
     if method == "ddpg":
         pytest.importorskip("stable_baselines3")
-    with pytest.raises(NogoError, match="steps|arc_stepp"):
+    with pytest.raises(NogoError, match=r"steps|arc_stepp"):
         plan(Scenario(), method, **options)
 
 

@@ -6,19 +6,18 @@ import pytest
 
 pytest.importorskip("casadi")
 
-from nogo.planners import exact_length, plan  # noqa: E402
-from nogo.planners.ps.planner import PSPlanner, refine, solve  # noqa: E402
-from nogo.planners.ps.config import PSConfig  # noqa: E402
-from nogo.planners.ps.guess import (guess_on_mesh, initial_guesses, initial_mesh, mesh_legs,  # noqa: E402
-                                    node_route)
-from nogo.planners.ps.lgl import lgl_diff_matrix  # noqa: E402
-from nogo.planners.ps.transcription import interval_rows  # noqa: E402
-from nogo.planners.target import PathTarget  # noqa: E402
-from nogo.solvers.base import CONVERGED  # noqa: E402
-from nogo.result import judge_path, path_plan  # noqa: E402
-from nogo.errors import NogoError, ScenarioError  # noqa: E402
-from nogo.scenario import Scenario, Zone, builtin_scenario, with_start_unchecked  # noqa: E402
-from conftest import BELOW_OPTIMUM, random_free_poses  # noqa: E402
+from conftest import BELOW_OPTIMUM, random_free_poses
+from nogo.errors import NogoError, ScenarioError
+from nogo.planners import exact_length, plan
+from nogo.planners.ps.config import PSConfig
+from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route
+from nogo.planners.ps.lgl import lgl_diff_matrix
+from nogo.planners.ps.planner import PSPlanner, refine, solve
+from nogo.planners.ps.transcription import interval_rows
+from nogo.planners.target import PathTarget
+from nogo.result import judge_path, path_plan
+from nogo.scenario import Scenario, Zone, builtin_scenario, with_start_unchecked
+from nogo.solvers.base import CONVERGED
 
 
 def gap(p, scenario) -> float:
@@ -441,7 +440,7 @@ def test_a_plan_round_the_other_side_of_the_zone_is_replaced_by_the_exact_route(
     # without that check the guess on the other side leads to a longer path
     import nogo.planners.ps.planner as ps_planner
     monkeypatch.setattr(ps_planner, "_same_sides", lambda *args: True)
-    wrong = [side for side, h in how.items() if h][0]
+    wrong = next(side for side, h in how.items() if h)
     stuck = plan(s, "ps", init=guess(wrong), vehicle=vehicle)
     assert stuck.success and stuck.length > best.length * 1.005
 

@@ -187,7 +187,6 @@ def test_an_interrupted_training_stops_the_reproduction_and_is_not_reused(tmp_pa
     """Ctrl-C in either of the two trainings (side by side in two processes) stops the pipeline; the
     checkpoints it leaves are not taken for trained agents by the next run."""
     from conftest import interrupt_training_at
-
     from nogo.report.reproduce import _trained
     interrupt_training_at(monkeypatch, 150)
     with pytest.raises(KeyboardInterrupt):

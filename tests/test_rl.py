@@ -7,19 +7,26 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from nogo.envs import NoGoEnv  # noqa: E402
-from nogo.errors import NogoError  # noqa: E402
-from nogo.planners import plan  # noqa: E402
-from nogo.rl.agent import load_agent, read_info  # noqa: E402
-from nogo.rl.config import (ADDED_LATER, SPECIALISED_STAGE1, Evaluation, TrainConfig, config_from_dict,  # noqa: E402
-                             attempt_seed, specialised_stage2)
-from nogo.rl.policy import NumpyPolicy  # noqa: E402
-from nogo.rl.rollout import compiled_rollout, reference_return, rollout, to_plans  # noqa: E402
-from nogo.rl.train import fewest_steps, met, resume, train  # noqa: E402
-from nogo.rl.vec_env import NoGoVecEnv  # noqa: E402
-from nogo.scenario import Scenario, builtin_scenario  # noqa: E402
-from nogo.geometry import wrap_angle  # noqa: E402
-from nogo.vehicle import sample_starts, scale_observation, step_vehicle  # noqa: E402
+from nogo.envs import NoGoEnv
+from nogo.errors import NogoError
+from nogo.geometry import wrap_angle
+from nogo.planners import plan
+from nogo.rl.agent import load_agent, read_info
+from nogo.rl.config import (
+    ADDED_LATER,
+    SPECIALISED_STAGE1,
+    Evaluation,
+    TrainConfig,
+    attempt_seed,
+    config_from_dict,
+    specialised_stage2,
+)
+from nogo.rl.policy import NumpyPolicy
+from nogo.rl.rollout import compiled_rollout, reference_return, rollout, to_plans
+from nogo.rl.train import fewest_steps, met, resume, train
+from nogo.rl.vec_env import NoGoVecEnv
+from nogo.scenario import Scenario, builtin_scenario
+from nogo.vehicle import sample_starts, scale_observation, step_vehicle
 
 TINY = dict(budget_steps=480, learning_starts=160, eval_every=160, buffer_size=5000, batch_size=64)
 
@@ -49,9 +56,9 @@ def test_train_saves_an_agent_with_its_settings(tiny_agent):
 @pytest.mark.slow  # trains twice: about 3 s
 def test_same_seed_same_agent(tiny_agent, tmp_path):
     again = train(Scenario(), TrainConfig(seed=3, **TINY), tmp_path / "again.zip")
-    assert all(np.array_equal(a, b) for a, b in zip(weights(tiny_agent), weights(again)))
+    assert all(np.array_equal(a, b) for a, b in zip(weights(tiny_agent), weights(again), strict=False))
     other = train(Scenario(), TrainConfig(seed=4, **TINY), tmp_path / "other.zip")
-    assert not all(np.array_equal(a, b) for a, b in zip(weights(tiny_agent), weights(other)))
+    assert not all(np.array_equal(a, b) for a, b in zip(weights(tiny_agent), weights(other), strict=False))
 
 
 @pytest.mark.slow  # about 1.5 s
@@ -63,7 +70,7 @@ def test_resume_continues_with_new_noise(tiny_agent, tmp_path):
     assert [s.config.noise_deg for s in resumed.info.stages] == [5.0, 1.0]
     assert resumed.model.action_noise._noises[0]._sigma[0] == pytest.approx(math.radians(1.0) / math.radians(30))
     assert resumed.model.replay_buffer.size() > 480 * 0  # the buffer came back
-    assert not all(np.array_equal(a, b) for a, b in zip(weights(before), weights(resumed)))
+    assert not all(np.array_equal(a, b) for a, b in zip(weights(before), weights(resumed), strict=False))
 
 
 def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch):
@@ -160,7 +167,7 @@ def test_batched_rollout_equals_one_by_one_env_rollouts(tiny_agent):
     starts = np.array([p for p in rng.uniform(-600, 600, (80, 2)) if np.linalg.norm(p) > 250])
     policy = tiny_agent.policy
     batch = to_plans(rollout(policy, s, starts), s)
-    for start, p in zip(starts, batch):
+    for start, p in zip(starts, batch, strict=False):
         env = NoGoEnv(s)
         obs, _ = env.reset(options={"start": tuple(start)})
         pts, rewards, event = [obs[:2]], [], None
@@ -250,7 +257,7 @@ def test_no_rollout_beats_the_exact_time_to_the_neighbourhood(tiny_agent):
     xs = np.arange(-500.0, 501.0, 100.0)
     starts = np.array([(x, y) for x in xs for y in xs if np.hypot(x, y) > 240])
     plans = plan_many(s, starts, "ddpg", agent=tiny_agent)
-    reached = [(st, p) for st, p in zip(starts, plans) if p.success]
+    reached = [(st, p) for st, p in zip(starts, plans, strict=False) if p.success]
     assert len(reached) >= 3  # starts near the goal, heading at it, get there
     for st, p in reached:
         best = exact_length_to_neighbourhood(s.with_start(*st)) / s.speed
@@ -267,7 +274,7 @@ def test_an_attempt_that_never_reaches_the_goal_restarts_with_a_new_seed(tmp_pat
     assert [a.stopped for a in stage.attempts] == ["gave_up", "gave_up", "budget"]
     assert stage.env_steps_all_attempts == 480 and agent.info.config["seed"] == seeds[-1]
     again = train(Scenario(), cfg, tmp_path / "r2.zip")
-    assert all(np.array_equal(a, b) for a, b in zip(weights(agent), weights(again)))
+    assert all(np.array_equal(a, b) for a, b in zip(weights(agent), weights(again), strict=False))
 
 
 @pytest.mark.slow  # about 1.5 s
@@ -301,7 +308,7 @@ def test_evaluations_roll_out_with_the_critic_search_asked(tiny_agent):
         assert (ev.success, ev.mean_return) == (r.success.mean(), r.returns.mean())
         paths[k] = r.trajectories.positions
     assert not np.array_equal(paths[0], paths[5])  # the search changed some turns: the check can tell
-    with pytest.raises(NogoError, match="eval_critic_search must be 0 .* got 1"):
+    with pytest.raises(NogoError, match=r"eval_critic_search must be 0 .* got 1"):
         TrainConfig(eval_critic_search=1)
     with pytest.raises(NogoError, match="eval_critic_search applies to ddpg and td3"):
         TrainConfig(algo="sac", eval_critic_search=9)

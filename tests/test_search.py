@@ -9,13 +9,13 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-import torch as th  # noqa: E402
-from stable_baselines3.common.logger import configure  # noqa: E402
+import torch as th
+from stable_baselines3.common.logger import configure
 
-from nogo.errors import NogoError  # noqa: E402
-from nogo.rl.config import TrainConfig  # noqa: E402
-from nogo.rl.train import make_env, make_model  # noqa: E402
-from nogo.scenario import Scenario  # noqa: E402
+from nogo.errors import NogoError
+from nogo.rl.config import TrainConfig
+from nogo.rl.train import make_env, make_model
+from nogo.scenario import Scenario
 
 
 def two_modes(obs, actions):

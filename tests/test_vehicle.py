@@ -23,7 +23,7 @@ def env_episode(s, start, heading, actions):
     obs, _ = env.reset(options={"start": tuple(start), "heading": heading})
     pts, event = [obs[:2]], "timeout"
     for a in actions:
-        obs, _, term, trunc, info = env.step(np.array([a]))
+        obs, _, term, _trunc, info = env.step(np.array([a]))
         pts.append(obs[:2])
         if term:
             event = info["event"]
@@ -82,7 +82,7 @@ def test_env_vec_env_and_drive_give_the_same_trajectory_and_first_event(state):
 def test_pursuit_paths_replay_in_the_env():
     s = Scenario()
     starts = np.array([(400.0, 400.0), (-500.0, 300.0), (260.0, 100.0), (100.0, -450.0)])
-    for start, p in zip(starts, plan_many(s, starts, "pursuit", steps=48)):
+    for start, p in zip(starts, plan_many(s, starts, "pursuit", steps=48), strict=False):
         pts, event = env_episode(s, start, None, p.details["actions"])
         assert np.array_equal(pts, p.points) and event == p.reason
 

@@ -6,11 +6,27 @@ import math
 import numpy as np
 import pytest
 
+from nogo.geometry import segment_point_distance
 from nogo.planners import plan
 from nogo.planners.exact import exact_lengths
-from nogo.planners.wrap import (EXTENT, _angles, _bounds, _chain, _clearance_columns, _clearances, _gradient, _icos,
-                                _IVec, _point, _search, _value, _vertices, _window, geo, wrap_refutes)
-from nogo.geometry import segment_point_distance
+from nogo.planners.wrap import (
+    EXTENT,
+    _angles,
+    _bounds,
+    _chain,
+    _clearance_columns,
+    _clearances,
+    _gradient,
+    _icos,
+    _IVec,
+    _point,
+    _search,
+    _value,
+    _vertices,
+    _window,
+    geo,
+    wrap_refutes,
+)
 from nogo.scenario import Scenario, Zone
 from nogo.vehicle import initial_heading
 
@@ -79,7 +95,7 @@ def test_interval_cosine_holds_every_value():
     lo = rng.uniform(-10, 10, 500)
     hi = lo + rng.uniform(0, 4, 500)
     clo, chi = _icos(lo, hi)
-    for a, b, c0, c1 in zip(lo, hi, clo, chi):
+    for a, b, c0, c1 in zip(lo, hi, clo, chi, strict=False):
         v = np.cos(np.linspace(a, b, 400))
         assert c0 <= v.min() + 1e-12 and v.max() - 1e-12 <= c1
 
@@ -153,7 +169,7 @@ def test_the_gradient_enclosure_holds_for_starts_in_a_box_too():
         keep &= np.abs(behind - math.pi) > 1e-3  # not where both ways are as long (arccos is ill-conditioned)
         box, pts, ps = box[keep], pts[keep], ps[keep]
         h = 1e-6 * np.maximum(1.0, np.linalg.norm(pts, axis=1))[:, None]
-        for moved, which, e_lo, e_hi in [(pts, "v", (enc.xlo, enc.ylo), (enc.xhi, enc.yhi)),
+        for _moved, which, e_lo, e_hi in [(pts, "v", (enc.xlo, enc.ylo), (enc.xhi, enc.yhi)),
                                          (ps, "p", (back.xlo, back.ylo), (back.xhi, back.yhi))]:
             for k, e in enumerate(np.eye(2)):
                 up, down = (geo(ps, pts + h * e, R), geo(ps, pts - h * e, R)) if which == "v" else \

@@ -7,6 +7,8 @@ from nogo.result import Plan, Verdict, judge_path, judge_plan
 from nogo.scenario import Scenario, Zone, builtin_scenario, load_scenario, scenario_from_dict
 from nogo.version import __version__
 
-__all__ = ["NogoError", "ScenarioError", "Plan", "Verdict", "judge_path", "judge_plan", "plan", "plan_many",
-           "make_planner", "METHODS", "exact_length", "exact_lengths", "Scenario", "Zone", "builtin_scenario",
-           "load_scenario", "scenario_from_dict", "__version__"]
+__all__ = [
+    "METHODS", "NogoError", "Plan", "Scenario", "ScenarioError", "Verdict", "Zone", "__version__",
+    "builtin_scenario", "exact_length", "exact_lengths", "judge_path", "judge_plan", "load_scenario",
+    "make_planner", "plan", "plan_many", "scenario_from_dict"
+]

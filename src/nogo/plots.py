@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -174,7 +174,7 @@ def plot_heading_panels(scenario: Scenario, maps) -> Figure:
     cols = int(np.ceil(np.sqrt(n)))
     rows = int(np.ceil(n / cols))
     fig = Figure(figsize=(2.6 * cols, 2.6 * rows + 0.4), layout="constrained")
-    for k, (result, reference, summary) in enumerate(zip(maps.maps, maps.references, maps.summaries)):
+    for k, (result, reference, summary) in enumerate(zip(maps.maps, maps.references, maps.summaries, strict=False)):
         ax = fig.add_subplot(rows, cols, k + 1)
         grid = result.grid("success")
         for r in reference.rows:

@@ -3,12 +3,12 @@ scenario on its segments (:func:`judge_path`, batched in :func:`judge_plans`).""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -114,7 +114,7 @@ def judge_paths(scenario: Scenario, paths: Sequence[np.ndarray], stop_at_goal: b
             raise ValueError(f"points must have shape (n, 2), got {pts.shape}")
         polylines.append(np.vstack([pts, pts]) if len(pts) == 1 else pts)
     finite = [bool(np.isfinite(p).all()) for p in polylines]
-    judged = [p for p, ok in zip(polylines, finite) if ok]
+    judged = [p for p, ok in zip(polylines, finite, strict=False) if ok]
     verdicts: list[Verdict] = []
     if len(judged) == 1:  # one path (nogo.plan): its segments as they are
         pts = judged[0]
@@ -129,7 +129,7 @@ def judge_paths(scenario: Scenario, paths: Sequence[np.ndarray], stop_at_goal: b
         offsets = np.cumsum([0] + [len(p) - 1 for p in judged])
         order = np.where(code >= 0, np.arange(len(code)), len(code))
         firsts = np.minimum.reduceat(order, offsets[:-1])
-        for pts, off, first in zip(judged, offsets, firsts):
+        for pts, off, first in zip(judged, offsets, firsts, strict=False):
             verdicts.append(_verdict(scenario, pts, stop_at_goal, p0, p1, code, t, int(off), int(first)))
     out = iter(verdicts)
     return [next(out) if ok else Verdict(False, "not_reached", -1, None) for ok in finite]
@@ -172,7 +172,7 @@ def judge_arrays(scenario: Scenario, with_goal: bool = True) -> tuple:
     discs' centres, radii and limits (the zones at ``radius - ZONE_TOLERANCE``, open, then, ``with_goal``, the
     goal's neighbourhood of ``goal_radius``, closed), the number of zones, and the corners of the bounds."""
     zones = [(z.center, z.radius - ZONE_TOLERANCE) for z in scenario.zones]
-    discs = zones + [(scenario.goal, scenario.goal_radius)] if with_goal else zones
+    discs = [*zones, (scenario.goal, scenario.goal_radius)] if with_goal else zones
     centers = np.array([c for c, _ in discs], dtype=float).reshape(-1, 2)
     radii = np.array([r for _, r in discs], dtype=float)
     limit = disc_limits(radii, np.arange(len(discs)) >= len(zones))
@@ -195,7 +195,7 @@ def judge_plan(scenario: Scenario, plan: Plan, stop_at_goal: bool = False) -> Pl
 def judge_plans(scenario: Scenario, plans: Sequence[Plan], stop_at_goal: bool = False) -> list[Plan]:
     """:func:`judge_plan` for many plans (of one scenario but any starts), judged in one batch."""
     verdicts = judge_paths(scenario, [p.points for p in plans], stop_at_goal)
-    return [_apply_verdict(p, v) for p, v in zip(plans, verdicts)]
+    return [_apply_verdict(p, v) for p, v in zip(plans, verdicts, strict=False)]
 
 
 def _apply_verdict(plan: Plan, verdict: Verdict) -> Plan:

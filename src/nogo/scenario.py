@@ -11,7 +11,7 @@ import difflib
 import math
 import tomllib
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -130,7 +130,7 @@ def builtin_scenario(name: str = "paper") -> Scenario:
     return _builtin(name)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _builtin(name: str) -> Scenario:
     return load_scenario(BUILTIN_FOLDER / f"{name}.toml")
 
@@ -296,7 +296,7 @@ def _validate(s: Scenario) -> None:
         for v in getattr(s, key):
             _finite(key, v)
             _within(key, v)
-    for axis, (lo, hi) in zip("xy", s.bounds):
+    for axis, (lo, hi) in zip("xy", s.bounds, strict=False):
         _finite("bounds", lo)
         _finite("bounds", hi)
         _within("bounds", lo)
@@ -382,5 +382,8 @@ def replace_unchecked(scenario: Scenario, **changes: Any) -> Scenario:
     return s
 
 
-__all__ = ["Zone", "Scenario", "Point", "AUTO_HEADING", "MAX_MAGNITUDE", "MIN_RADIUS", "MAX_STEPS", "builtin_scenario", "builtin_names", "load_scenario", "scenario_from_dict", "point_is_free",
-           "with_start_unchecked", "replace_unchecked", "check_starts", "check_steps"]
+__all__ = [
+    "AUTO_HEADING", "MAX_MAGNITUDE", "MAX_STEPS", "MIN_RADIUS", "Point", "Scenario", "Zone", "builtin_names",
+    "builtin_scenario", "check_starts", "check_steps", "load_scenario", "point_is_free", "replace_unchecked",
+    "scenario_from_dict", "with_start_unchecked"
+]

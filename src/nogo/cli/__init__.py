@@ -11,7 +11,7 @@ import functools
 import signal
 import sys
 import threading
-from typing import Sequence
+from collections.abc import Sequence
 
 from nogo.cli import map as map_cli
 from nogo.cli import plan as plan_cli

@@ -10,12 +10,14 @@ import argparse
 import ast
 import dataclasses
 import inspect
+import itertools
 import sys
 import textwrap
 import typing
-from functools import lru_cache
+from collections.abc import Iterable
+from functools import cache
 from pathlib import Path
-from typing import Any, Iterable, Literal, Union
+from typing import Any, Literal, Union
 
 from nogo.errors import NogoError
 from nogo.maps.feasibility import GOAL_HEADING
@@ -82,7 +84,7 @@ def load_cli_scenario(args: argparse.Namespace) -> Scenario:
 # ---- flags from config dataclasses ------------------------------------------------------------------------
 
 
-@lru_cache(maxsize=None)
+@cache
 def field_docs(cls: type) -> dict[str, str]:
     """The docstring under each field of a dataclass (the string literal that follows its annotation),
     its base dataclasses' included."""
@@ -90,7 +92,7 @@ def field_docs(cls: type) -> dict[str, str]:
     for klass in reversed([k for k in cls.__mro__ if dataclasses.is_dataclass(k)]):
         tree = ast.parse(textwrap.dedent(inspect.getsource(klass)))
         body = tree.body[0].body
-        for node, after in zip(body, body[1:]):
+        for node, after in itertools.pairwise(body):
             if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) \
                     and isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant) \
                     and isinstance(after.value.value, str):
@@ -206,7 +208,7 @@ def add_method_options(p: argparse.ArgumentParser) -> None:
     families: dict[str, list[str]] = {}
     for name, m in METHODS.items():
         families.setdefault(m.config, []).append(name)
-    for config, names in families.items():
+    for _config, names in families.items():
         cls = METHODS[names[0]].config_class()
         group = p.add_argument_group(f"options of --method {' | '.join(names)}")
         add_flags(group, config_flags(cls), field_docs(cls), seen)

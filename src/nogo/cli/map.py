@@ -7,13 +7,20 @@ import math
 import sys
 from pathlib import Path
 
-from nogo.cli.common import (EXIT_INTERRUPTED, add_method_options, add_scenario_args, heading_arg,
-                             load_cli_scenario, method_options, percent, positive_int)
+from nogo.cli.common import (
+    EXIT_INTERRUPTED,
+    add_method_options,
+    add_scenario_args,
+    heading_arg,
+    load_cli_scenario,
+    method_options,
+    percent,
+    positive_int,
+)
 from nogo.errors import NogoError
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
-from nogo.maps.headings import (HeadingSummary, heading_folder, reference_folder, run_heading_maps,
-                                write_summary)
+from nogo.maps.headings import HeadingSummary, heading_folder, reference_folder, run_heading_maps, write_summary
 from nogo.planners.base import method
 from nogo.scenario import Scenario
 
@@ -100,7 +107,7 @@ def _cmd_heading_maps(args: argparse.Namespace, scenario: Scenario, spec: MapSpe
         print(f"\ninterrupted; every heading's map keeps its rows in {folder}: run the same command to resume",
               file=sys.stderr)
         return EXIT_INTERRUPTED
-    for k, (result, reference) in enumerate(zip(maps.maps, maps.references)):
+    for k, (result, reference) in enumerate(zip(maps.maps, maps.references, strict=False)):
         write_map_figures(scenario, result, heading_folder(folder, k))
         if reference is not result:
             write_map_figures(scenario, reference, reference_folder(folder, k, args.reference_out))

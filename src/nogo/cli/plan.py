@@ -7,8 +7,15 @@ import dataclasses
 import json
 import math
 
-from nogo.cli.common import (add_method_options, add_scenario_args, heading_arg, image_path, load_cli_scenario,
-                             method_options, percent)
+from nogo.cli.common import (
+    add_method_options,
+    add_scenario_args,
+    heading_arg,
+    image_path,
+    load_cli_scenario,
+    method_options,
+    percent,
+)
 from nogo.errors import NogoError
 from nogo.maps.feasibility import GOAL_HEADING
 from nogo.planners import exact_length, plan

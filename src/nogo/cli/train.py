@@ -10,8 +10,17 @@ from __future__ import annotations
 import argparse
 import math
 
-from nogo.cli.common import (EXIT_INTERRUPTED, add_flags, add_scenario_args, config_flags, field_docs, given,
-                             image_path, load_cli_scenario, single_threaded_torch)
+from nogo.cli.common import (
+    EXIT_INTERRUPTED,
+    add_flags,
+    add_scenario_args,
+    config_flags,
+    field_docs,
+    given,
+    image_path,
+    load_cli_scenario,
+    single_threaded_torch,
+)
 from nogo.errors import NogoError
 from nogo.planners import plan
 from nogo.planners.base import require

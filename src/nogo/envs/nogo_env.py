@@ -51,7 +51,7 @@ class NoGoEnv(gym.Env):
     The step itself is :meth:`nogo.vehicle.StepVehicle.step`, the one the vec env, rollouts and pursuit use.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": []}  # noqa: RUF012 (Gymnasium reads a class attribute)
 
     def __init__(self, scenario: Scenario | str | dict | None = None, reward: RewardConfig | None = None,
                  random_start: bool = False):

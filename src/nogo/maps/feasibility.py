@@ -13,9 +13,10 @@ import dataclasses
 import hashlib
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,8 @@ from nogo.scenario import AUTO_HEADING, MAX_MAGNITUDE, Scenario, check_steps, sc
 MAX_GRID_POINTS = 1_000_001
 """Largest grid (starts) a map may have: 1001 x 1001."""
 
-__all__ = ["GOAL_HEADING", "MapSpec", "MapResult", "MapRow", "COLUMNS", "grid_starts", "run_map", "read_table", "map_settings"]
+__all__ = ["COLUMNS", "GOAL_HEADING", "MapResult", "MapRow", "MapSpec", "grid_starts", "map_settings", "read_table",
+           "run_map"]
 
 
 GOAL_HEADING = "goal"
@@ -74,7 +76,7 @@ class MapSpec:
         if self.spacing > 2 * self.extent:
             raise NogoError(f"spacing {self.spacing:g} leaves fewer than 2 grid points across [-{self.extent:g}, "
                             f"{self.extent:g}]")
-        n = int(round(2 * self.extent / self.spacing)) + 1
+        n = round(2 * self.extent / self.spacing) + 1
         if n * n > MAX_GRID_POINTS:
             raise NogoError(f"a grid of {n} x {n} starts is larger than {MAX_GRID_POINTS:,}: raise spacing or "
                             "lower extent")
@@ -113,7 +115,7 @@ class MapResult:
 
 def grid_starts(scenario: Scenario, extent: float, spacing: float, center=(0.0, 0.0)):
     """The x values of the grid and its starts outside every zone (and its edge), with their indices."""
-    n = int(round(2 * extent / spacing)) + 1
+    n = round(2 * extent / spacing) + 1
     xs = center[0] + np.linspace(-extent, extent, n)
     gx, gy = np.meshgrid(xs, center[1] + np.linspace(-extent, extent, n))
     pts = np.column_stack([gx.ravel(), gy.ravel()])
@@ -227,7 +229,7 @@ class _PlanJob:
         # every planner starts as the scenario says (nogo.vehicle.initial_headings)
         plans = plan_many(s, starts, self.method, **self.options)
         best = self._optimum(s, starts, plans) / s.speed
-        return [_row(ij, start, p, b) for (start, ij), p, b in zip(chunk, plans, best)]
+        return [_row(ij, start, p, b) for (start, ij), p, b in zip(chunk, plans, best, strict=False)]
 
     def _optimum(self, s: Scenario, starts: np.ndarray, plans: list[Plan]) -> np.ndarray:
         """The exact shortest length of each start's own vehicle: to the neighbourhood for a rollout; for the

@@ -59,7 +59,7 @@ _TYPES = {f.name: f.type for f in fields(MapRow)}
 
 def _parse(record: dict[str, str]) -> MapRow:
     values: dict[str, Any] = {}
-    for name, column in zip(FIELDS, COLUMNS):
+    for name, column in zip(FIELDS, COLUMNS, strict=False):
         text = record[column]
         kind = _TYPES[name]
         if kind == "int":
@@ -99,7 +99,7 @@ def read_table(path: str | Path, drop_torn_end: bool = False) -> list[MapRow]:
         try:
             if len(cells) != len(COLUMNS):
                 raise ValueError(f"{len(cells)} cells, expected {len(COLUMNS)}")
-            rows.append(_parse(dict(zip(COLUMNS, cells))))
+            rows.append(_parse(dict(zip(COLUMNS, cells, strict=False))))
         except ValueError as exc:
             raise NogoError(f"{str(path)!r} line {number} is malformed ({exc}); remove the line or the folder") \
                 from None

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -165,6 +165,7 @@ def write_summary(maps: HeadingMaps, path: str | Path) -> Path:
     return path
 
 
-__all__ = ["grid_headings", "HeadingSummary", "HeadingMaps", "run_heading_maps", "summarise", "write_summary",
-           "heading_folder", "reference_folder",
-           "MAX_HEADINGS", "REFERENCE"]
+__all__ = [
+    "MAX_HEADINGS", "REFERENCE", "HeadingMaps", "HeadingSummary", "grid_headings", "heading_folder",
+    "reference_folder", "run_heading_maps", "summarise", "write_summary"
+]

@@ -74,7 +74,7 @@ class AgentPSPlanner(ConfiguredPlanner, config=AgentPSConfig, method="ddpg+ps"):
         fields = {f.name for f in dataclasses.fields(PSConfig)} - {"init"}
         ps_options = {k: getattr(self.config, k) for k in fields}
         out = []
-        for start, heading, guess in zip(starts, heads, rollouts):
+        for start, heading, guess in zip(starts, heads, rollouts, strict=False):
             # the free vehicle leaves the heading free unless the scenario fixes one; the turn-limited one
             # starts with the agent's heading
             fixed = heading if self.config.vehicle == "turn-limited" or scenario.start_heading is not None else None

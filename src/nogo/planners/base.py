@@ -81,7 +81,8 @@ class Method:
         known = {f.name for f in dataclasses.fields(self.config_class())}
         unknown = sorted(set(options) - known - {"config"})
         if unknown:
-            raise NogoError(f"unknown option {unknown[0]!r} for method {self.name!r}; known: {', '.join(sorted(known))}")
+            raise NogoError(f"unknown option {unknown[0]!r} for method {self.name!r}; "
+                            f"known: {', '.join(sorted(known))}")
         return cls(method=self.name, **options)
 
 

@@ -135,7 +135,7 @@ class VehiclePlanner(ConfiguredPlanner, config=VehicleConfig, method="vehicle", 
         paths = PursuitPlanner(steps=n_steps).plan_many(scenario, starts, headings)
         lower = steps_lower_bound(scenario, starts)
         plans = []
-        for i, (start, heading, path) in enumerate(zip(starts, headings, paths)):
+        for i, (start, heading, path) in enumerate(zip(starts, headings, paths, strict=False)):
             t0 = time.perf_counter()
             answer = self._one(with_start_unchecked(scenario, start, heading), path, lower[i], n_steps)
             # the time of this start's pursuit and of its proofs (the path's own is pursuit's alone)
@@ -231,7 +231,7 @@ def heading_steps_bound(scenario: Scenario, start, heading: float) -> int:
     if route is None or not exact:
         return 0  # "no route" from that planner is not a proof
     d = route.length * (1 - 1e-9) - _slack(scenario)
-    return max(int(math.ceil((d - length / 2) / length - 1e-9)), 0)
+    return max(math.ceil((d - length / 2) / length - 1e-9), 0)
 
 
 def _slack(scenario: Scenario) -> float:
@@ -328,7 +328,7 @@ def _replay(scenario: Scenario, boxes: _Boxes, chosen: np.ndarray, n_steps: int)
     if len(chosen) == 0 or depth >= n_steps:
         return None
     rest = PursuitPlanner(steps=max(n_steps - depth, 1)).plan_many(scenario, boxes.pos[chosen], boxes.phi[chosen])
-    for i, tail in zip(chosen, rest):
+    for i, tail in zip(chosen, rest, strict=False):
         if tail.success:
             head = _mid_path(scenario, boxes.actions[i])
             found = _path(scenario, np.vstack([head[0], tail.points[1:]]),

@@ -36,15 +36,25 @@ the shortest of the box too). Where it does not, the candidates that keep to the
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
 from nogo.errors import ScenarioError
 from nogo.geometry import ZONE_TOLERANCE
-from nogo.shortest.goal_graph import goal_graph
-from nogo.shortest.routes import TWO_PI, Leg, Route, angle_of, chord_clear, compact, cut_route, first_arc_entry, sweep_angle
-from nogo.shortest.visibility import PLANE, cutting_bounds, route_in_box
 from nogo.scenario import Scenario, Zone, replace_unchecked
-
+from nogo.shortest.goal_graph import goal_graph
+from nogo.shortest.routes import (
+    TWO_PI,
+    Leg,
+    Route,
+    angle_of,
+    chord_clear,
+    compact,
+    cut_route,
+    first_arc_entry,
+    sweep_angle,
+)
+from nogo.shortest.visibility import PLANE, cutting_bounds, route_in_box
 
 
 def check_turn_radius(scenario: Scenario) -> float:
@@ -93,7 +103,7 @@ def _route(scenario: Scenario, heading: float, to: str, keep) -> tuple[Route | N
             sweep = sweep_angle(a0, angle_of(p1, c1), o1)
             if _arc_clear(c1, rho, a0, o1 * sweep, zones) and _segment_clear(p1, goal, zones):
                 pieces.append(Route((Leg(n, start, a0, o1 * sweep, rho * sweep), Leg(-1, p1, p1, goal, length)),
-                                    rho * sweep + length, zones + (circle,)))
+                                    rho * sweep + length, (*zones, circle)))
         # CS onto a zone, then the graph
         for i, z in enumerate(zones):
             for o2 in (1.0, -1.0):
@@ -116,7 +126,7 @@ def _route(scenario: Scenario, heading: float, to: str, keep) -> tuple[Route | N
                 legs = [Leg(n, start, a0, o1 * sweep, rho * sweep), Leg(-1, p1, p1, p2, length),
                         Leg(i, p2, theta, o2 * arc, z.radius * arc)]
                 legs += _graph_legs(graph, toward, 2 * node + (0 if o2 > 0 else 1))
-                pieces.append(Route(tuple(legs), rho * sweep + length + z.radius * arc + rest, zones + (circle,)))
+                pieces.append(Route(tuple(legs), rho * sweep + length + z.radius * arc + rest, (*zones, circle)))
         # CC through the goal
         for c2 in _circle_intersections(c1, 2 * rho, goal, rho):
             q = ((c1[0] + c2[0]) / 2, (c1[1] + c2[1]) / 2)
@@ -125,7 +135,7 @@ def _route(scenario: Scenario, heading: float, to: str, keep) -> tuple[Route | N
             s2 = sweep_angle(a2, angle_of(goal, c2), -o1)
             if _arc_clear(c1, rho, a0, o1 * s1, zones) and _arc_clear(c2, rho, a2, -o1 * s2, zones):
                 pieces.append(Route((Leg(n, start, a0, o1 * s1, rho * s1), Leg(n + 1, q, a2, -o1 * s2, rho * s2)),
-                                    rho * (s1 + s2), zones + (circle, Zone(c2, rho))))
+                                    rho * (s1 + s2), (*zones, circle, Zone(c2, rho))))
     if to == "goal":
         pieces = [p for p in pieces if keep(p)]
         if not pieces:
@@ -147,7 +157,7 @@ def _to_neighbourhood(scenario: Scenario, rho: float, heading: float,
     for o1 in (1.0, -1.0):
         c1 = _turning_centre(start, heading, rho, o1)
         a0 = angle_of(start, c1)
-        whole = Route((Leg(n, start, a0, o1 * TWO_PI, TWO_PI * rho),), TWO_PI * rho, zones + (Zone(c1, rho),))
+        whole = Route((Leg(n, start, a0, o1 * TWO_PI, TWO_PI * rho),), TWO_PI * rho, (*zones, Zone(c1, rho)))
         cut = cut_route(whole, goal, r)
         if cut is not None and _arc_clear(c1, rho, a0, cut.legs[0].b, zones):
             candidates.append(cut)
@@ -182,7 +192,7 @@ def _cc_into_disc(scenario: Scenario, rho: float, o1: float, c1, a0) -> Route | 
         if s2 is None or not (_arc_clear(c1, rho, a0, o1 * s1, zones) and _arc_clear(c2, rho, a2, -o1 * s2, zones)):
             return None
         return Route((Leg(n, scenario.start, a0, o1 * s1, rho * s1), Leg(n + 1, q, a2, -o1 * s2, rho * s2)),
-                     rho * (s1 + s2), zones + (Zone(c1, rho), Zone(c2, rho)))
+                     rho * (s1 + s2), (*zones, Zone(c1, rho), Zone(c2, rho)))
 
     def length(s1: float) -> float:
         p = build(s1)
@@ -253,7 +263,7 @@ def _arc_clear(c, rho: float, a0: float, turn: float, zones) -> bool:
     for z in zones:
         limit = z.radius - ZONE_TOLERANCE
         d = math.dist(c, z.center)
-        if d - rho >= limit or d == 0 and rho >= limit:
+        if d - rho >= limit or (d == 0 and rho >= limit):
             continue  # the whole circle keeps out
         ends = [(c[0] + rho * math.cos(a0), c[1] + rho * math.sin(a0)),
                 (c[0] + rho * math.cos(a0 + turn), c[1] + rho * math.sin(a0 + turn))]

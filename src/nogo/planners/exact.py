@@ -17,7 +17,6 @@ and judged ``out_of_bounds``, where one the other way round existed.)
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -27,12 +26,12 @@ import numpy as np
 from nogo.checks import check_number
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, onto_disc
 from nogo.planners.base import ConfiguredPlanner
-from nogo.shortest.routes import TWO_PI, Leg, Route, chord_clear, cut_route, sample_route, tangent_angle
 from nogo.planners.dubins import turn_limited_route
-from nogo.shortest.goal_graph import closed_form, goal_graph
 from nogo.planners.target import PathTarget
 from nogo.result import Plan, failed_plan, judge_paths, path_plan
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
+from nogo.shortest.goal_graph import closed_form, goal_graph
+from nogo.shortest.routes import TWO_PI, Leg, Route, chord_clear, cut_route, sample_route, tangent_angle
 from nogo.vehicle import initial_heading, initial_headings
 
 
@@ -85,7 +84,7 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
         cfg, plans = self.config, []
         turn_limited = cfg.vehicle == "turn-limited"
         heads = initial_headings(scenario, starts) if headings is None else np.asarray(headings, dtype=float)
-        for start, heading in zip(starts, heads):
+        for start, heading in zip(starts, heads, strict=False):
             t0 = time.perf_counter()
             s = with_start_unchecked(scenario, start, float(heading) if turn_limited else None)
             route, exact = reference_route(s, float(heading), cfg.vehicle, cfg.to)
@@ -129,7 +128,7 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
             else:
                 shorter = length < best[5]
                 best = [np.where(shorter[:, None] if x.ndim == 2 else shorter, y, x)
-                        for x, y in zip(best, [a_s, turn, t_s, t_g, l_s, length])]
+                        for x, y in zip(best, [a_s, turn, t_s, t_g, l_s, length], strict=False)]
         a_s, turn, t_s, t_g, l_s, _ = best
         lengths = _single_zone_lengths(starts, goal, c, r)  # the closed form exact_lengths gives, to the bit
         step_n = np.maximum(1, np.ceil(np.abs(turn) / self.config.arc_step)).astype(int)
@@ -170,7 +169,7 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
             sampled = {k: sample_route(routes[k], scenario.speed, step) for k in todo}
             verdicts = judge_paths(scenario, [sampled[k][0] for k in todo], stop_at_goal=False)
             left = []
-            for k, v in zip(todo, verdicts):
+            for k, v in zip(todo, verdicts, strict=False):
                 if v.success or attempt == 2:
                     points, times = sampled[k]
                     plans[k] = path_plan(self.method, points, times, per, length=routes[k].length,
@@ -291,4 +290,4 @@ def exact_lengths_to_neighbourhood(scenario: Scenario, starts: np.ndarray) -> np
             return np.where(np.isnan(lengths), np.nan, np.maximum(lengths - r, 0.0))
     return np.array([np.nan if np.isnan(length) else
                      exact_length_to_neighbourhood(with_start_unchecked(scenario, s, None))
-                     for s, length in zip(starts, lengths)])
+                     for s, length in zip(starts, lengths, strict=False)])

@@ -9,16 +9,15 @@ says no path was found this way. Used as the reference of which starts *can* suc
 
 from __future__ import annotations
 
-
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from nogo.geometry import wrap_angle
-from nogo.shortest.goal_graph import first_leg_headings
 from nogo.planners.base import ConfiguredPlanner
 from nogo.result import EVENTS, Plan
 from nogo.scenario import Scenario, check_steps
+from nogo.shortest.goal_graph import first_leg_headings
 from nogo.vehicle import Trajectories, step_vehicle, trajectory_plans
 
 VARIANTS = [(0, 0.0)] + [(k, side) for k in range(1, 5) for side in (1.0, -1.0)]

@@ -407,7 +407,7 @@ def _window(scenario: Scenario, start, zone: Zone, n: int, m: int, heading: floa
     rs, rg = np.linalg.norm(s), np.linalg.norm(g)
     if rs <= radius or rg <= radius + goal_radius:
         return None
-    ways = sorted([_round_trip(s, g, radius, sign) + (sign,) for sign in (1, -1)])
+    ways = sorted([(*_round_trip(s, g, radius, sign), sign) for sign in (1, -1)])
     (_, arc, t0, sign), (other, _, _, _) = ways
     if arc <= 0 or other - goal_radius <= n * L:
         return None  # the short way is clear of the zone, or the other way is short enough to take

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+
 def sections(results: dict[str, Any]) -> list[tuple[str, list[str]]]:
     """The report's sections: (title, figure keys); the turn-limited one names the scenario's turn radius."""
     rho = results.get("turn_radius")

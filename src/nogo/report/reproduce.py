@@ -17,10 +17,11 @@ import os
 import shutil
 import statistics
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -31,9 +32,19 @@ from nogo.maps.headings import HeadingMaps, run_heading_maps, summarise
 from nogo.planners import exact_length, make_planner, plan, plan_many
 from nogo.planners.base import method
 from nogo.planners.exact import exact_length_to_neighbourhood
-from nogo.plots import (plot_classes, plot_episode, plot_examples, plot_feasibility, plot_gap_map,
-                        plot_heading_panels, plot_heading_summary, plot_overlay, plot_ps_models, plot_reward_heatmap,
-                        save_figure)
+from nogo.plots import (
+    plot_classes,
+    plot_episode,
+    plot_examples,
+    plot_feasibility,
+    plot_gap_map,
+    plot_heading_panels,
+    plot_heading_summary,
+    plot_overlay,
+    plot_ps_models,
+    plot_reward_heatmap,
+    save_figure,
+)
 from nogo.report.render import write_reports
 from nogo.result import Plan, jsonable
 from nogo.rl.agent import AgentInfo, load_agent, read_info

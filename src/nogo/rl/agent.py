@@ -63,8 +63,7 @@ class AgentInfo:
         d["stages"] = [Stage.from_dict(st if "config" in st else _legacy_stage(st, d["config"]))
                        for st in d.get("stages", [])]
         info = cls(**d)
-        info.train_config  # checks the config (an unknown algo, a missing field) now, not at first use
-        info.scenario_
+        _ = info.train_config, info.scenario_  # checks the config (an unknown algo, a missing field) now
         return info
 
 

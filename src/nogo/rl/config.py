@@ -117,7 +117,7 @@ class TrainConfig:
     """Training reward; None: the paper's weights plus a goal bonus w1 / (1 - gamma), a penalty of half that
     for entering a zone, leaving the bounds or running out of steps, all scaled by (1 - gamma) / w1."""
 
-    def __post_init__(self) -> None:
+    def __post_init__(self) -> None:  # noqa: C901 (one check a field)
         if self.agent not in AGENT_KINDS:
             raise NogoError(f"agent must be one of {AGENT_KINDS}, got {self.agent!r}")
         if self.algo not in ALGOS:

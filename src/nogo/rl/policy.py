@@ -62,7 +62,7 @@ class NumpyPolicy:
         if actor is None or not hasattr(actor, "mu"):
             raise NogoError("the agent has no actor network this version can read")
         if hasattr(actor, "latent_pi"):  # SAC: mean of the squashed Gaussian
-            modules = list(actor.latent_pi) + [actor.mu, nn.Tanh()]
+            modules = [*list(actor.latent_pi), actor.mu, nn.Tanh()]
         else:
             modules = list(actor.mu) if isinstance(actor.mu, nn.Sequential) else [actor.mu]
         layers = _read_layers(modules, "actor")

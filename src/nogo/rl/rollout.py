@@ -13,13 +13,13 @@ import numpy as np
 
 from nogo.envs.reward import RewardConfig, step_reward
 from nogo.errors import NogoError
-from nogo.planners.exact import shortest_route
-from nogo.shortest.routes import route_states
 from nogo.geometry import ZONE_TOLERANCE, wrap_angle
+from nogo.planners.exact import shortest_route
 from nogo.result import Plan, judge_arrays, segment_events
+from nogo.rl.observation import OBSERVATIONS, n_observations, observation_params, observe
 from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario
-from nogo.rl.observation import OBSERVATIONS, n_observations, observation_params, observe
+from nogo.shortest.routes import route_states
 from nogo.vehicle import Trajectories, initial_headings, step_vehicle, trajectory_plans
 
 

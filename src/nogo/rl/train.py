@@ -11,8 +11,9 @@ import copy
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
@@ -22,8 +23,7 @@ from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckA
 from nogo.errors import NogoError
 from nogo.planners.base import plan_many
 from nogo.rl.agent import Agent, buffer_path, load_agent, make_info, read_info, save_agent
-from nogo.rl.config import (Attempt, Evaluation, Stage, TrainConfig, algorithm_class, attempt_seed,
-                            next_stage_config)
+from nogo.rl.config import Attempt, Evaluation, Stage, TrainConfig, algorithm_class, attempt_seed, next_stage_config
 from nogo.rl.policy import NumpyPolicy
 from nogo.rl.rollout import reference_return, rollout
 from nogo.rl.vec_env import NoGoVecEnv

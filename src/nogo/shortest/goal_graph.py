@@ -5,7 +5,8 @@ the clear arcs between neighbouring points of a circle) does not depend on the s
 backwards from the goal, for the distance D(N) of every node N. A start p then joins it by itself: straight to
 the goal where that is clear, or along a clear tangent to a circle, touching it at T on side s, round the
 circle in the direction s to the first node N met (an arc that meets a covered stretch of the circle first is
-no way: one inside another zone or outside the bounds, see :mod:`nogo.shortest.visibility`), and on from N: |p - T| + r * arc(T, N) + D(N), the least over circles and sides. A shortest path
+no way: one inside another zone or outside the bounds, see :mod:`nogo.shortest.visibility`), and on from N:
+|p - T| + r * arc(T, N) + D(N), the least over circles and sides. A shortest path
 never turns back along a circle, so this is the graph's answer with the start in it
 (:func:`nogo.shortest.visibility.graph_route`, which the tests hold it to), vectorised over the starts.
 """
@@ -21,8 +22,15 @@ import numpy as np
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
 from nogo.scenario import Scenario
 from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
-from nogo.shortest.visibility import (arc_blocked, bitangents, blocked_intervals, cutting_bounds, dijkstra, free_nodes,
-                                     in_box)
+from nogo.shortest.visibility import (
+    arc_blocked,
+    bitangents,
+    blocked_intervals,
+    cutting_bounds,
+    dijkstra,
+    free_nodes,
+    in_box,
+)
 
 
 @dataclass(frozen=True)
@@ -65,7 +73,7 @@ class GoalGraph:
         if seg:
             p0 = np.array([nodes[a][:2] for a, _ in seg])
             p1 = np.array([nodes[b][:2] for _, b in seg])
-            for (a, b), ok in zip(seg, segment_clear(self.zones, p0, p1)):
+            for (a, b), ok in zip(seg, segment_clear(self.zones, p0, p1), strict=False):
                 if ok:
                     d = math.dist(nodes[a][:2], nodes[b][:2])
                     edges[a].append((b, d, -1, 0.0))
@@ -124,7 +132,8 @@ class GoalGraph:
 
         def sense(k: int, direction) -> float:
             c = self.zones[self.nodes[k][2]].center
-            return math.copysign(1.0, (self.nodes[k][0] - c[0]) * direction[1] - (self.nodes[k][1] - c[1]) * direction[0])
+            dx, dy = self.nodes[k][0] - c[0], self.nodes[k][1] - c[1]
+            return math.copysign(1.0, dx * direction[1] - dy * direction[0])
 
         for a, out in enumerate(self.edges):
             if a == 0:
@@ -206,7 +215,8 @@ class GoalGraph:
         i, t = int(j.zone[k]), (float(j.tangent[k, 0]), float(j.tangent[k, 1]))
         z = self.zones[i]
         a = math.atan2(t[1] - z.center[1], t[0] - z.center[0])
-        legs = [Leg(-1, start, start, t, math.dist(start, t)), Leg(i, t, a, float(j.turn[k]), z.radius * abs(j.turn[k]))]
+        legs = [Leg(-1, start, start, t, math.dist(start, t)),
+                Leg(i, t, a, float(j.turn[k]), z.radius * abs(j.turn[k]))]
         node = int(j.node[k])
         while node != 0:
             b, zone, turn = self.toward[node]

@@ -17,8 +17,8 @@ import math
 import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE, box_corners
-from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
 from nogo.scenario import Scenario
+from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
 
 
 def graph_route(scenario: Scenario) -> Route | None:
@@ -45,7 +45,7 @@ def graph_route(scenario: Scenario) -> Route | None:
     if seg:
         p0 = np.array([nodes[a][:2] for a, _ in seg])
         p1 = np.array([nodes[b][:2] for _, b in seg])
-        for (a, b), ok in zip(seg, segment_clear(zones, p0, p1)):
+        for (a, b), ok in zip(seg, segment_clear(zones, p0, p1), strict=False):
             if ok:
                 d = math.dist(nodes[a][:2], nodes[b][:2])
                 edges[a].append((b, d, -1, 0.0))

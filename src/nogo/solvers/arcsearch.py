@@ -103,6 +103,7 @@ restoration stalled at a stationary point of |c|^2 within the bounds), ``Restora
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass
@@ -115,8 +116,13 @@ from scipy.linalg import lapack
 from scipy.sparse.linalg import splu
 from threadpoolctl import ThreadpoolController
 
-from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER, NLPResult,
-                               SolverOptions)
+from nogo.solvers.base import (
+    CONVERGED,
+    JACOBIAN_REGULARIZATION,
+    JACOBIAN_REGULARIZATION_POWER,
+    NLPResult,
+    SolverOptions,
+)
 
 KAPPA_EPS, TAU_MIN = 10.0, 0.99
 """Barrier problem solved at E_mu <= KAPPA_EPS mu (IPOPT's barrier_tol_factor); the least fraction to the
@@ -187,7 +193,7 @@ class _Buffered:
     def __call__(self, *args) -> np.ndarray:
         if self._eval is None:
             return self._fn(*args).full().ravel()
-        for slot, value in zip(self._args, args):
+        for slot, value in zip(self._args, args, strict=False):
             slot[:] = np.asarray(value, dtype=float).ravel()
         self._eval()
         return self._out.copy()
@@ -274,7 +280,7 @@ class _KKTStructure:
         order = np.argsort(e_row, kind="stable")
         starts = np.searchsorted(e_row[order], np.arange(d.ng + 1))
         pairs = [np.stack(np.meshgrid(order[a:b], order[a:b], indexing="ij")).reshape(2, -1)
-                 for a, b in zip(starts[:-1], starts[1:]) if b > a]
+                 for a, b in itertools.pairwise(starts) if b > a]
         self.pair_a, self.pair_b = np.concatenate(pairs, axis=1) if pairs else np.zeros((2, 0), dtype=np.int64)
         self.pair_row = e_row[self.pair_a]
         self.pair_flat = e_col[self.pair_a] * nw + e_col[self.pair_b]
@@ -703,7 +709,7 @@ class _Solve:
             step = None
             if free:  # the full step (arcsearch: the best of the line's and the arcs' end points), if it
                 # lowers the optimality error against the last FREE_MEMORY accepted ones; else monotone mode
-                refs = (refs + [e0])[-FREE_MEMORY:]
+                refs = ([*refs, e0])[-FREE_MEMORY:]
                 step = self.free_step(ctx, newton, arcs, max(refs))
                 if step is None:
                     free, self.filter = False, []

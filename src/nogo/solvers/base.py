@@ -71,9 +71,9 @@ class SolverOptions:
 def make_solver(name: str, nlp: dict, options: SolverOptions) -> NLPSolver:
     """A solver of ``nlp`` (CasADi's dict of SX ``x``, ``p``, ``f``, ``g``) by name."""
     if name == "ipopt":
-        from nogo.solvers.ipopt import IpoptSolver  # noqa: PLC0415 - each backend loads only when asked for
+        from nogo.solvers.ipopt import IpoptSolver
         return IpoptSolver(nlp, options)
     if name in ("arcsearch", "linesearch"):
-        from nogo.solvers.arcsearch import ArcSearchSolver  # noqa: PLC0415
+        from nogo.solvers.arcsearch import ArcSearchSolver
         return ArcSearchSolver(nlp, options, arc=name == "arcsearch")
     raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {name!r}")

@@ -5,8 +5,13 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from nogo.solvers.base import (CONVERGED, JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER, NLPResult,
-                               SolverOptions)
+from nogo.solvers.base import (
+    CONVERGED,
+    JACOBIAN_REGULARIZATION,
+    JACOBIAN_REGULARIZATION_POWER,
+    NLPResult,
+    SolverOptions,
+)
 
 INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
 """IPOPT statuses of a solve stopped by Ctrl-C (CasADi catches the KeyboardInterrupt inside IPOPT and reports

@@ -7,4 +7,4 @@
 from nogo.planners.ps.config import PSConfig
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
 
-__all__ = ["PSConfig", "lgl_nodes", "lgl_weights", "lgl_diff_matrix", "interpolation_matrix"]
+__all__ = ["PSConfig", "interpolation_matrix", "lgl_diff_matrix", "lgl_nodes", "lgl_weights"]

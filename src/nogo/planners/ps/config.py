@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, Union
+from typing import Literal
 
 from nogo.checks import check_choice, check_number, check_whole
 from nogo.errors import NogoError
@@ -29,7 +29,7 @@ class PSConfig(PathTarget):
     as the guess as many as the exact route has legs."""
     n_nodes: int = 8
     """LGL nodes per interval N_i."""
-    init: Union[Literal["exact", "straight"], Plan] = "exact"
+    init: Literal["exact", "straight"] | Plan = "exact"
     """Initial guess: ``exact``, ``straight`` or a Plan whose points are resampled onto the mesh."""
     mesh: Literal["route", "guess"] = "route"
     """Where the first mesh's interval boundaries go: ``route``, at the tangent points of the exact route of the

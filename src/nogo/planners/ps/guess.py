@@ -9,13 +9,13 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.geometry import first_disc_entry, shortcut_polyline
-from nogo.result import Plan, judge_path
 from nogo.planners.exact import reference_route
-from nogo.planners.target import PathTarget
-from nogo.shortest.routes import Route, route_states
 from nogo.planners.ps.lgl import lgl_nodes
 from nogo.planners.ps.transcription import per_interval
+from nogo.planners.target import PathTarget
+from nogo.result import Plan, judge_path
 from nogo.scenario import Scenario, replace_unchecked
+from nogo.shortest.routes import Route, route_states
 from nogo.vehicle import fixed_start_heading
 
 
@@ -151,7 +151,7 @@ def initial_mesh(guess, n_intervals: int) -> np.ndarray:
         counts[np.argmax(lengths / counts)] += 1
     edges = np.concatenate([[0.0], np.cumsum(lengths)]) / lengths.sum()
     parts = [np.linspace(edges[k], edges[k + 1], counts[k] + 1)[:-1] for k in range(len(lengths))]
-    return np.concatenate(parts + [[1.0]])
+    return np.concatenate([*parts, [1.0]])
 
 
 def mesh_legs(guess) -> np.ndarray | None:

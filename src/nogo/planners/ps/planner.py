@@ -36,18 +36,18 @@ from functools import lru_cache
 
 import numpy as np
 
+from nogo.geometry import onto_disc, winding_angles
 from nogo.planners.base import ConfiguredPlanner, plan_each
+from nogo.planners.dubins import check_turn_radius
 from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
-from nogo.result import Plan, failed_plan, judge_path, path_plan
-from nogo.planners.ps.transcription import interval_rows
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
-from nogo.geometry import onto_disc, winding_angles
-from nogo.planners.dubins import check_turn_radius
+from nogo.planners.ps.transcription import interval_rows
+from nogo.result import Plan, failed_plan, judge_path, path_plan
+from nogo.scenario import Scenario, with_start_unchecked
 from nogo.shortest.routes import Route, sample_route
 from nogo.shortest.visibility import in_box
-from nogo.scenario import Scenario, with_start_unchecked
 from nogo.solvers.base import NLPSolver, SolverOptions, make_solver
 from nogo.vehicle import fixed_start_heading, initial_heading
 
@@ -491,7 +491,7 @@ def sample_solution(sol: Solution, n_nodes: int, scenario: Scenario, clearance: 
         arc = float(np.linalg.norm(np.diff(pos, axis=0), axis=1).sum())
         k_max = 2.0 * float(kappa.max())  # curvature may peak between the dense samples
         ds = math.sqrt(4.0 * gap / k_max) if k_max > 0 else arc
-        n = min(max(n_nodes, int(math.ceil(arc / max(ds, 1e-300))) + 1), cap)
+        n = min(max(n_nodes, math.ceil(arc / max(ds, 1e-300)) + 1), cap)
         (t, p), = interval_polynomials(_one_interval(sol, i, n_nodes), n_nodes, n)
         pts.append(p[1:])
         times.append(t[1:])

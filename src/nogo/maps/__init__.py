@@ -1,0 +1,1 @@
+"""Feasibility maps: the grid of starts, the runner that plans and judges them, its folders and executors."""

@@ -1,0 +1,1 @@
+"""The reproduction of the paper: the pipeline that runs it and the renderer of its report."""

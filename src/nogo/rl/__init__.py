@@ -1,0 +1,1 @@
+"""Reinforcement learning: configs, observations, the vec env, rollouts, agent files and training."""

@@ -1,0 +1,42 @@
+"""The project speaks of itself only: no dates, diary words or issue numbers in the source, the docs or the
+README (git keeps the history), and every package of the source is a regular package that ships its types."""
+
+import re
+from pathlib import Path
+
+import nogo
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = Path(nogo.__file__).parent
+DIARY = re.compile(r"\b20\d\d-\d\d-\d\d\b|\bissues? #?\d+|\bsessions?\b|\btoday\b|\byesterday\b|\buntil 20\d\d|"
+                   r"BENCHMARKS\.md", re.IGNORECASE)
+"""A date, an issue number, a session, a day, or a citation of the benchmark table for a figure."""
+
+
+def texts() -> list[Path]:
+    files = [*SRC.rglob("*.py"), *SRC.rglob("*.toml"), ROOT / "README.md"]
+    docs = ROOT / "docs"
+    if docs.is_dir():
+        files += [*docs.rglob("*.md")]
+    return [f for f in files if f.is_file()]
+
+
+def test_no_dates_diary_words_or_issue_numbers():
+    found = [f"{f.relative_to(ROOT) if f.is_relative_to(ROOT) else f}:{i}: {m.group(0)!r}"
+             for f in texts() for i, line in enumerate(f.read_text().splitlines(), 1)
+             for m in [DIARY.search(line)] if m]
+    assert not found, "\n".join(found)
+
+
+def test_the_pattern_finds_what_it_is_for():
+    for line in ("measured on 2026-12-21", "as issue 13 asks", "this session's machine", "BENCHMARKS.md has it",
+                 "until 2026 it was", "today's default"):
+        assert DIARY.search(line), line
+    for line in ("the paper's Fig. 2", "seed 2026", "the step vehicle's 21 steps"):
+        assert not DIARY.search(line), line
+
+
+def test_every_package_is_regular_and_typed():
+    for folder in [SRC, *(p for p in SRC.rglob("*") if p.is_dir() and any(p.glob("*.py")))]:
+        assert (folder / "__init__.py").is_file(), folder
+    assert (SRC / "py.typed").is_file()
