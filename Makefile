@@ -25,7 +25,7 @@ lint: install  # ruff over the source, the tests and the benchmarks (what CI run
 	$(BIN)/ruff check src tests benchmarks
 
 docs: install  # the documentation site into site/ (CI builds it with --strict)
-	$(BIN)/mkdocs build --strict --site-dir site
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
 
 test-fast: install  # the suite without the tests marked slow (under a minute)
 	$(BIN)/python -m pytest -q -m "not slow"

@@ -189,8 +189,8 @@ def test_the_env_follows_gymnasiums_conventions():
     env.step(np.array([0.0]))
 
 
-def test_the_readme_states_the_action_penalty_unit_the_env_uses():
+def test_the_docs_state_the_action_penalty_unit_the_env_uses():
     from pathlib import Path
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    readme = (Path(__file__).parents[1] / "docs" / "judge.md").read_text()
     assert RewardConfig().action_unit == "deg"
     assert "the action penalty w3 |A|² takes A in degrees" in readme and "position, A in radians" not in readme

@@ -2,19 +2,7 @@
 ``td3+ps``, ``sac+ps``): the combination the paper proposes as future work ("use the feasible paths as the
 initial paths and optimize the paths using a numerical optimization method").
 
-The agent's deterministic rollout (a failed or unfinished one too) is resampled onto the PS mesh and the PS
-planner solves from it, for the free or the turn-limited vehicle, verified between nodes like every PS path.
-The plan is PS's; ``details`` keep the agent's own path (``agent_points``), its outcome and its time (PS
-places its mesh along the exact route of the same vehicle, shortens a rollout that reached the goal (its
-vertices that clear straight segments can skip on the same side of every zone are left out; with
-``guess_as_is`` it is kept and traversed with its corners rounded), starts it with a small barrier parameter
-(cold should that fall short), completes a failed one like the straight guess (see
-:func:`nogo.planners.ps.guess.initial_guesses`), solves once more on a finer mesh if its curve still cuts a
-zone (``details["retried_with_intervals"]``), and solves from the exact route of the same vehicle where the
-rollout or the answer passes a zone on the other side (``details["other_side"]``, ``details["from_route"]``):
-a local optimiser would stay there). The optimiser is the PS planner with its own options, so a different
-solver of the same transcription slots in.
-"""
+The derivation: the docs site, `planners/agent-ps.md`."""
 
 from __future__ import annotations
 

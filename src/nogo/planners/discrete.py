@@ -1,40 +1,7 @@
 """The step vehicle's own reference (``method="vehicle"``): from each start and heading, is the goal's
 neighbourhood reachable at all, and in how few steps, each answer with a certificate.
 
-- **Feasible** needs a path: a judged rollout of the vehicle (the pursuit controller's, or one found by the
-  search below), one point a step.
-- **Infeasible** needs a proof, of one of three kinds (``details["proof"]``). ``"unreachable"``: no clear
-  path to the neighbourhood exists even for the free vehicle (the zones close it off; ``steps_lower_bound``
-  is then None). ``"steps"``: the lower bound on the steps below (``steps_lower_bound``) exceeds the steps
-  allowed (``VehicleConfig.steps``, else the scenario's ``max_steps``), so no path within them exists; the
-  bound is the length bound alone or, where the reachable set below proves nothing for any number of steps,
-  the one the search for fewer steps proves with the steps allowed as its target (every box refuted).
-  ``"reachable_set"``: the turn sequences of the next k steps are covered by boxes (each step's turn range
-  [-max_turn, max_turn] split into pieces); for a box, every trajectory in it stays within rho_j of the
-  trajectory of the box's mid turns at step j, where rho_j = L sum_{i <= j} min(h_i, 2) and h_i is the half
-  width of the heading interval after step i (|e^{i phi} - e^{i phi_mid}| <= |phi - phi_mid|). A box is dead
-  at step j when its whole disc lies inside a zone (its trajectories entered it) or outside the bounds, and
-  no trajectory in it can have reached the neighbourhood before: the mid trajectory's segment of each step
-  i <= j stays farther than goal_radius + rho_i from the goal (every segment of the box lies pointwise
-  within rho_i of it, its ends within rho_{i-1} <= rho_i and rho_i). When every box of some depth is dead,
-  no turn sequence succeeds: the start is infeasible.
-- **Unknown** where neither was found within the search's budget; never "infeasible".
-- **Fewest steps**: the lower bound ceil((d - slack) / L), d the exact free-vehicle length to the
-  neighbourhood (no path of k steps of length L is shorter than d), raised where the start heading costs
-  steps by :func:`heading_steps_bound` (the turn-limited vehicle's exact length, after smoothing the
-  polyline), computed only where the path found is above the first bound (not with ``classes_only``, which
-  does not search for fewer steps) or none was found; where a path of that many steps exists the count is
-  proven optimal. Otherwise a search over boxes, pruned where j + ceil((d(p_j) - rho_j -
-  slack) / L) exceeds the target (d is 1-Lipschitz along clear segments, so the exact d is used only where
-  the box's disc is clear of the zones, the straight distance elsewhere), proves that no shorter path exists
-  or finds one, within its budget; the bound reported is what was proven. A box one of whose trajectories may
-  have reached the neighbourhood is never refuted. Where the search leaves the count above its bound, the
-  wrap bound (:mod:`nogo.planners.wrap`: the few steps that must go round a zone cannot hug it) may prove
-  that no path of one step fewer exists.
-
-The relaxations are sound because the exact planner ignores bounds and headings (it can only be shorter)
-and ``slack`` covers the judge's tolerance of 1e-6 per zone.
-"""
+The derivation: the docs site, `derivations/step-reference.md`."""
 
 from __future__ import annotations
 

@@ -1,37 +1,7 @@
 """The exact shortest path of the turn-limited vehicle (a Dubins car: given start heading, curvature at most
 1 / rho, free final heading) to the goal or to its neighbourhood, around circular zones of radius >= rho.
 
-A vehicle at p heading phi has two turning circles, centres c = p + o rho n(phi), o = +1 (left,
-counter-clockwise) or -1 (right), n the left normal. A directed line leaving circle (c1, r1, o1) tangentially
-and arriving tangentially on circle (c2, r2, o2) has direction theta = atan2(w) - asin(k / |w|), w = c2 - c1,
-k = o2 r2 - o1 r1 (none when |k| > |w|), length sqrt(|w|^2 - k^2), tangent points c_i - o_i r_i n(theta)
-(a point is a circle of radius 0).
-
-Without zones the shortest path to a point with free final heading is CS or CC (Bui, Boissonnat, Soueres &
-Laumond, 1994). Among zones whose radius is at least rho the vehicle can follow their edges, so after its first
-turn and the straight that leaves it, the rest of a shortest path is the free vehicle's: tangents and zone arcs
-(the goal's visibility graph, :mod:`nogo.shortest.goal_graph`, in its directed form, since the vehicle arrives
-on a zone's circle in one direction and cannot turn back). The candidates, the shortest clear one of which is
-returned, are therefore, for each turning circle:
-
-- CS: arc, then the tangent straight to the goal;
-- CSZ...: arc, the tangent straight to a zone's circle in either direction, round it to the graph's first
-  node there, and on by the graph (Jha, Chen & Shima, Automatica 2020, for one circle);
-- CC: arc, then an arc of the opposite circle through the goal, whose centre lies at 2 rho from the first
-  centre and rho from the goal (the goal within the turning circles).
-
-To the neighbourhood (the disc of ``goal_radius``), each candidate is cut where it first enters the disc,
-and two more families join: a single arc of a turning circle into the disc, and CC into the disc (switch angle
-minimised over a sampled and refined range). A shortest path to the disc ends straight towards the goal or on
-an arc of this kind, so this is exact when no zone reaches into the disc; otherwise ``exact`` is False in the
-plan's details (the answer is a judged path, but may not be the shortest). Arcs and straights are tested for
-clearance with the judge's tolerance; a zone whose radius is below rho is refused (the path could no longer
-follow its edge), naming both fields.
-
-Bounds that cut a zone's circle: the plane's shortest path is the answer where it keeps to them (it is then
-the shortest of the box too). Where it does not, the candidates that keep to the box, on the box's graph, and
-``exact`` is False: a shortest path in a box may run along its side, which no family above has.
-"""
+The derivation: the docs site, `derivations/turn-limited.md`."""
 
 from __future__ import annotations
 

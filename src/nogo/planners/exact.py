@@ -1,19 +1,6 @@
 """The exact planner: the true shortest path around circular zones for a vehicle with free heading.
 
-One zone: the straight line when it is clear, else tangent - arc - tangent on the shorter side (length
-sqrt(d_S^2 - r^2) + sqrt(d_G^2 - r^2) + r (theta - acos(r/d_S) - acos(r/d_G))). Several zones: the tangent
-visibility graph, whose nodes are the tangent points of start and goal on every circle and of every
-bitangent, and whose edges are the clear tangent segments and the clear arcs between neighbouring nodes on a
-circle; its start-free part is solved once per goal and zones (:mod:`nogo.shortest.goal_graph`) and each
-start joins it by its own tangents. Tangent points and arcs inside another zone are left out, so
-overlapping zones are handled; a start or goal walled in gives ``reason="unreachable"``.
-
-The bounds are an obstacle as the zones are: where they cut a zone's circle, the graph leaves out the
-circle's stretches outside them (a path that keeps to a box is still tangents and zone arcs, see
-:mod:`nogo.shortest.visibility`), and the one-zone closed form serves only a circle inside them. (Until
-2026-12-21 they were not, and a shortest path of the plane that left them was printed as the exact optimum
-and judged ``out_of_bounds``, where one the other way round existed.)
-"""
+The derivation: the docs site, `derivations/exact.md`."""
 
 from __future__ import annotations
 

@@ -32,8 +32,7 @@ class AgentConfig:
     """At each step, the turn the agent's critic values most among the actor's own and this many evenly
     spread over the range (both limits among them); 0: the actor alone, as the paper plans. The critic
     often knows which way round a zone, or back from a bound, pays where the actor's smooth output is still
-    on the wrong side (BENCHMARKS.md: heading-general agents from 96.9-98.2 % to 98.7-99.6 % of the
-    vehicle-feasible (start, heading) pairs with 9). It costs ten critic evaluations a step and can cost a step
+    on the wrong side. It costs ten critic evaluations a step and can cost a step
     where the actor was already at the optimum (the specialised agent: 22 steps with it, 21 without)."""
 
     def __post_init__(self) -> None:

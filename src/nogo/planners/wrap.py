@@ -1,86 +1,7 @@
 """The wrap bound: no path of the step vehicle of at most n steps reaches the goal's neighbourhood, proven
 from the few steps that must go round one zone (:func:`wrap_refutes`).
 
-Where the exact free path to the neighbourhood wraps a zone and is only a fraction of a step shorter than n
-steps, a path of n steps has almost no length to spare, and the step vehicle cannot hug the zone's edge: a
-chord of length L round a circle of radius R is longer than the arc it spans. That loss, about
-L^2 / (12 R) per radian wrapped, is what the bound counts. The search over turn sequences
-(:func:`nogo.planners.discrete.search_shorter`) cannot see it: it needs positions to a tenth of a length unit
-after 15-20 steps.
-
-The argument, for one zone D (centre O, radius R less the judge's tolerance; the other zones and the
-scenario's bounds are left out, which only admits more paths), goal g, neighbourhood G (radius r_G, clear of
-D), step length L, turn limit a:
-
-1. *One side.* Let geo(p, q) be the shortest length from p to q round D. A path reaching G winds round D one
-   way or the other; if the other way's shortest length to g, less r_G, exceeds n L, no path of n steps
-   goes that way (nor any winding round D more than once). So a path of at most n steps goes the short way,
-   and, in the frame where that way is anticlockwise, it crosses the ray from O at the angle beta (the
-   middle of the exact path's arc along D, for an even m a half sector on, below) at some link i, moving
-   anticlockwise across it (it starts on one side and ends on the other; beta is outside G's angular span,
-   checked).
-2. *The window.* Take the m links i - h, ..., i - h + m - 1 round it (h = m // 2; they exist when the ray is
-   farther than h L from the start and than (m - h) L + r_G from g, checked). Their ends v_0 and v_m split the
-   path into a part from the start to v_0 of (i - h) steps and a part from v_m to G of the steps left, so
-   geo(s, v_0) + m L + geo(v_m, g) - r_G <= n L (geo(v, G) >= geo(v, g) - r_G as G is clear of D). The
-   window is m links of length L, each clear of D, each turned by at most a from the one before, the h-th
-   crossing the ray. Its parameters: the polar angle theta and the radius r of the crossing link's end
-   v_{h+1}, that link's heading less theta + pi / 2 (psi, 0 along the circle through v_{h+1}, positive
-   inwards), and the turns. A link clear of D turns by at most the sector 2 atan(L / (2 R)) about O, so theta
-   is in [beta, beta + sector]; the polar angle is monotone along a line, so a link that crosses the ray
-   anticlockwise moves anticlockwise all along: psi is in [-pi / 2, pi / 2]. The ray's half sector on for an
-   even m centres the window on the arc's middle on average.
-3. *The proof.* F = geo(s, v_0) + geo(v_m, g) - r_G + (m - n) L > 0 for every such window, shown by branch
-   and bound over boxes of its parameters (r in [R, R + EXTENT + L], the turns in [-a, a]; a crossing beyond
-   R + EXTENT makes the path longer than n L, checked): a box is refuted when a lower bound of F over its
-   windows clear of D is positive, or when some link of it enters D for every window in it. The lower bound
-   is the mean value form F(x) >= F(p) + sum_j min(dF/dx_j (x_j - p_j))
-   about a point p of the box, the partial derivatives enclosed over the box in interval arithmetic from the
-   directions in which geodesics from s and to g meet v_0 and v_m (|grad geo| = 1; geo is C^1 off D but
-   where both ways round are as short, and there both directions are enclosed; F extends through D with the
-   wrap formula, its gradient there R / r). With dF/dx_j in [a_j, b_j], a_j <= 0 <= b_j, the point is
-   Baumann's, p_j = lo_j + (-a_j) (hi_j - lo_j) / (b_j - a_j), which maximises the linear part's minimum
-   b_j (lo_j - p_j) (the low face where F rises over the box, the high one where it falls). Near the optimum
-   the enclosures shrink with the box, so the bound's error is of the second order in its width. In theta the
-   whole window turns about O: geo(s, v_0) changes by R d theta where v_0 is reached round D (the angle
-   from s grows) and geo(v_m, g) by -R d theta, so where both wrap dF / dtheta is exactly 0 and the search
-   does not split theta there; elsewhere it is the signed distance from O of the line on which each geodesic meets
-   the vertex, enclosed from that line's direction (not from the gradient and the vertex apart, whose
-   product would be wider by the vertex's box). Parametrised by the crossing point on the ray, as until
-   2026-12-18, the windows F does not tell apart (turned copies) lay along a curve across the box grid, all
-   of which had to be split: (180, 380) with 4 links took 4.1 million boxes; with theta 2.2 million, with the
-   ray's half sector 1.0, with the lines' distances 0.59, with psi's range as above 0.56.
-4. *The zone's edge.* The least F lies on D's edge (the window hugs the zone), where F falls into D, so the
-   boxes astride the edge hold windows inside D with F <= 0 and could only be refuted once split finer than
-   their distance from it (87 % of the boxes of the slowest proof had their centre 0.1 to 1 inside D). Two
-   things cut them: (a) the clearance c_j = |w_j| - R of the point w_j a fraction t_j along link j (t_j that
-   of the point nearest O at the box's centre) has its own mean value form, and where its upper bound is
-   negative every window in the box enters D (besides points of the links enclosed directly); (b) for any
-   lambda >= 0, F - lambda . c <= F at every clear window (each c_j >= 0 there), so a positive lower bound of
-   this Lagrangian over the box (the same mean value form) refutes it as well. lambda is fitted per box: F's
-   gradient at the centre by the gradients of the clearances whose edge may cross the box, in least squares,
-   negative ones dropped; at a minimum on the edge that is the Karush-Kuhn-Tucker multiplier, and the
-   Lagrangian is flat to first order there, not falling. With both the boxes of the slowest proof went from
-   3.9 to 0.32 million. A window of m >= 4 links is also bounded by its inner window of m - 2 (without the
-   first and the last link; geo(s, v_1) <= geo(s, v_0) + L where link 0 is clear, and so at the end), whose
-   shorter chain has the tighter bound over large boxes.
-   A box whose centre is a window clear of D with F <= 0 ends the proof: the bound cannot show it. geo
-   inside D counts a point as its projection on the edge, so F is continuous, as the mean value form needs
-   (the arc's formula, used there until 2026-12-18, falls below the segment's length at the edge on the side
-   a start sees).
-5. *The first link.* The window ignores the start heading. Where the path's first link cannot turn onto the
-   free path's first leg (the start heads more than a off it), the window that counts it is tried too, once
-   the window alone cannot show it: the first link's turn d_0 in [-a, a] is one more parameter, and the part
-   from the start is L + geo(v_1, v_0), v_1 = s + L (cos, sin)(heading + d_0), the window's first vertex
-   being the path's second or later (the ray is farther than (h + 1) L from the start, checked). Its
-   gradient in d_0 encloses the direction in which the path from v_0 arrives at v_1, and the enclosures of
-   geo's gradients allow both ends in boxes.
-
-So the bound is a relaxation: it proves, or says nothing. On the paper's grid it proves the step counts of all
-7 starts one step above their length bound that the search left open: four with 3 links (17 thousand to 0.17
-million boxes, up to 1.2 s); (180, 380) with 3 links and the first link (70 thousand, 0.9 s); (360, 460) with 4
-links (2.1 million, 20 s); (40, 320), headed into the zone, with 4 links and the first link (1.8 million, 21 s).
-"""
+The derivation: the docs site, `derivations/wrap-bound.md`."""
 
 from __future__ import annotations
 
@@ -226,9 +147,8 @@ def geo(p: np.ndarray, q: np.ndarray, radius: float) -> np.ndarray:
     """Shortest length from p to q (N, 2) round the disc of ``radius`` at the origin: the segment where it is
     clear, else the tangents and the arc between them (the shorter way, :func:`round_length`); the segment is
     clear exactly where that arc would be <= 0. A point inside the disc counts as its radial projection on the
-    edge: an extension that is continuous (until 2026-12-18 the arc's formula was used inside on the side
-    facing the other point too, which jumps below the segment's length at the edge there) and whose gradient
-    is the projection's, radius / r times the tangential part."""
+    edge: an extension that is continuous and whose gradient is the projection's, radius / r times the
+    tangential part."""
     rp, rq = np.linalg.norm(p, axis=1), np.linalg.norm(q, axis=1)
     p = p * np.maximum(radius / np.maximum(rp, 1e-300), 1.0)[:, None]
     q = q * np.maximum(radius / np.maximum(rq, 1e-300), 1.0)[:, None]

@@ -68,7 +68,7 @@ class AgentInfo:
 
 
 def _legacy_stage(stage: dict[str, Any], config: dict[str, Any]) -> dict[str, Any]:
-    """A stage record of a nogo 0.1 agent file (settings spread over the record) in today's layout."""
+    """A stage record of a nogo 0.1 agent file (settings spread over the record) in the current layout."""
     settings = ("noise_deg", "noise", "until_reward", "until_success", "until_travel_time")
     keep = ("stopped", "env_steps", "wall_seconds", "reference_return", "reference_steps",
             "env_steps_all_attempts", "wall_seconds_all_attempts")

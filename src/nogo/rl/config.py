@@ -175,29 +175,13 @@ class TrainConfig:
 SPECIALISED_STAGE1 = TrainConfig(agent="specialised", noise_deg=5.0, until_steps_over_optimum=0, budget_steps=60_000,
                                  observation="zones")
 """A new specialised agent: the paper's first stage, 5 degrees of noise until success at the step vehicle's
-proven optimum (21 steps from the paper's start); the second stage (1 degree) goes on where the first ends
-above it. The networks observe the goal and the zone from the vehicle besides the paper's state
-(:mod:`nogo.rl.observation`): seeds 0-6 then all reach the optimum in the first stage, in 7-100 s (median
-of seeds 0-4: 27 s); with the paper's state alone 4 of seeds 0-4 reached it after both stages (one stayed
-at 22 steps through both budgets), in a median 50 s (BENCHMARKS.md). The paper's rule is a return of 12,000;
-but a shorter path earns *less* return here (fewer steps in the attractive field near the goal: 12,194 along
-the exact path, about 10,000 along a 22-step rollout), so a return threshold fights the travel time and is
-not used: the steps decide, on any scenario."""
+proven optimum; the steps decide, not a return (a shorter path earns less return here)."""
 
 GENERAL = TrainConfig(agent="general", noise_deg=5.0, until_reward=None, until_travel_time=None,
                       budget_steps=150_000, learning_rate=5e-4, near_zones=0.8, observation="zones",
                       auto_headings=0.3)
-"""A new general agent: a fixed budget (the paper gives no threshold for it); learning rate 5e-4 and 80 % of
-the training starts in a ring three steps wide around a random zone, where starting headed into a zone is
-hardest; the networks observe the goal and the zones from the vehicle (:mod:`nogo.rl.observation`). Share of
-the step vehicle's feasible starts reached (80,000 steps, seed 0; BENCHMARKS.md): 30 % in the ring gave 99.6 %
-on the paper's grid but 96.8-99.0 % on the built-ins with several zones; 80 % gives 99.8 % on the paper's and
-98.6-99.8 % on those; observing the zones, 99.95 % on the paper's and, over all start headings, 97.2 % of the
-vehicle-feasible (start, heading) pairs against 95.2 % (seeds 0-2). 30 % of the starts are headed along the
-exact path's first leg (the smart heading), so that the agent serves ``start_heading = "auto"`` too: on the
-paper's grid at that heading seeds 0-2 then reach all 2160 starts (without: 2158 and 2160 of seeds 0-1, the
-misses beside the zone's edge headed along it), at the goal heading 100, 99.95 and 99.81 % of the
-vehicle-feasible starts (without: 99.95 and 100 %)."""
+"""A new general agent: a fixed budget (the paper gives no threshold), 80 % of the starts in a ring round a
+random zone where starting headed into it is hardest, 30 % headed along the exact path's first leg."""
 
 
 def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
@@ -210,33 +194,14 @@ def specialised_stage2(stage1: TrainConfig) -> TrainConfig:
 
 
 ZONES_SETTINGS: dict[str, Any] = {"action_search": 9, "auto_headings": 0.0}
-"""What a general agent among several zones changes in :data:`GENERAL`: it searches the actions in its actor
-update (:mod:`nogo.rl.search`). Its misses without are starts one to three steps from a zone headed into it,
-where the actor turned at the limit towards the zone (the wrong mode of a critic with two). Share of the
-vehicle-feasible starts, 80,000 steps, seed 0 (BENCHMARKS.md), without -> with: goal_behind 98.76 -> 99.16 %
-(seed 1: 98.76 -> 98.71 %), narrow_gap 99.70 -> 99.23 %, separate 99.63 -> 99.31 %, at 1.3 times the training
-time: only goal_behind needs it to reach 99 %, the others stay above. And its starts all head at the goal:
-with 30 % at the smart heading (seed 0) the smart heading reached every start of goal_behind and three_zones
-(2331 of 2333 and 2222 of 2225 without), but the goal heading fell from 99.11 to 98.89 % and 99.54 to
-99.18 % of the vehicle-feasible starts, where issue 13's 99 % is the binding target."""
+"""What a general agent among several zones changes in :data:`GENERAL`: the action search in its actor
+update, against the starts headed into a zone where the actor turned at the limit the wrong way."""
 
 
 HEADINGS_SETTINGS: dict[str, Any] = {"random_headings": 1.0, "action_search": 9, "retry_failures": 0.3,
                                      "policy_delay": 2, "eval_critic_search": 9, "n_eval_starts": 256}
-"""What a heading-general agent (one for any start heading, issue 11) changes in the general preset: every
-training and evaluation start headed at random, the action search in the actor's update, 30 % of the starts
-again where recent episodes failed, the actor and target networks updated every second critic update, and
-evaluations that plan with the critic search of 9 turns on 256 starts; ``nogo reproduce`` trains it 60,000
-steps and plans with it by its actor alone and with that critic search
-(:attr:`nogo.planners.rl.AgentConfig.critic_search`). Share of the step vehicle's feasible (start, heading)
-pairs of the paper's grid x 16 headings, 60,000 steps, seeds 0-2 (BENCHMARKS.md): 99.06-99.45 % with the
-critic search (95.8-96.7 % by the actor alone), 100 % of the vehicle-feasible starts headed at the goal with
-it on every seed; 272 s of training alone. The policy delay makes the updates about 30 % cheaper (379 s
-before); the evaluation with the search is what the end of the budget keeps the policy by: the critic
-search's share jumps between neighbouring checkpoints (91 to 97 %), which the actor's evaluation on 64
-starts (60 of them reached from 10,000 steps on) could not see, and with the delay alone one seed of three
-kept a policy that reached 90.9 %. With the random headings alone (80,000 steps): 97.2 % (96.8-97.6 %) by the
-actor, but the critic search then adds little: it needs a critic trained with the search."""
+"""What a heading-general agent (one for any start heading) changes in the general preset: random start
+headings, the action search, a retry of failures, a policy delay and evaluations with the critic search."""
 
 
 def general_preset(scenario: Scenario | None = None) -> TrainConfig:
@@ -375,7 +340,7 @@ missing field is refused."""
 
 def config_from_dict(data: dict[str, Any]) -> TrainConfig:
     """A TrainConfig from :func:`dataclasses.asdict` output (as saved in an agent file); every field must be
-    there (a missing one would silently take today's default)."""
+    there (a missing one would silently take the current default)."""
     if not isinstance(data, dict):
         raise NogoError(f"the training config must be a table, got {type(data).__name__}")
     data = {**ADDED_LATER, **data}

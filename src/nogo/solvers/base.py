@@ -18,19 +18,8 @@ from nogo.solvers import SOLVERS
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """Statuses taken as converged (IPOPT's names, which nogo's own solvers use too)."""
 JACOBIAN_REGULARIZATION, JACOBIAN_REGULARIZATION_POWER = 1e-4, 0.25
-"""Constraint regularisation dc = 1e-4 mu^(1/4) of the KKT matrix [[H + Sigma + dw I, J^T], [J, -dc I]],
-applied at every iteration by every solver (IPOPT's ``perturb_always_cd``). The PS transcription's rows are
-dependent wherever an interval is straight (the LGL collocation of P' = V with |V| = 1 along a line: the left
-null vector of the differentiation matrix times the direction of travel), so the linear independence
-constraint qualification fails at every solution with a straight leg, and an exact zero block makes the
-multipliers of those rows arbitrary. IPOPT regularises only a matrix it finds singular, and then by
-1e-8 mu^(1/4): the multipliers' step along the Jacobian's left null space is the residual there divided by
-dc, so they jumped by O(1) at each iteration and through y^T g'' made the Hessian of the Lagrangian
-indefinite on the Jacobian's null space (up to 5 negative eigenvalues, -0.003, measured with nogo's
-arc-search solver), the inertia correction added dw ~ 0.01-1 at every iteration and the dual error stalled at
-1e-6..1e-4. With 1e-4 mu^(1/4) on every iteration the arc-search solver converges on all 2160 grid starts,
-and IPOPT needs a median 4 iterations from the exact guess instead of 13, 5 from the straight one instead of
-32, with the same answers (BENCHMARKS.md, "NLP solvers" and "The PS planner")."""
+"""Constraint regularisation dc = 1e-4 mu^(1/4) of the KKT matrix, at every iteration by every solver
+(IPOPT's ``perturb_always_cd``): the transcription's rows are dependent wherever an interval is straight."""
 
 
 @dataclass(frozen=True)

@@ -54,10 +54,7 @@ class PSConfig(PathTarget):
     (a tolerance of the verification, not a safety distance: at 0.01 the nodes already keep 4 % farther out)."""
     max_refinements: int = 6
     """Mesh refinements allowed after a solve that cuts a zone between nodes (or, turn-limited, turns too
-    tightly between them). A free vehicle whose start heading is pinned away from its path turns sharply at
-    the start, and each refinement halves the interval there: 3 left 2 of 96 random (start, heading) pairs on
-    the paper scenario cutting the zone, 4 of 96 on three_zones (BENCHMARKS.md); a path that needs none is
-    unchanged."""
+    tightly between them): a start heading pinned away from the path needs 4-6 halvings of its interval."""
     max_iter: int = 500
     """Solver iteration limit per solve."""
     max_seconds: float = 20.0

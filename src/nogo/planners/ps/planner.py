@@ -1,31 +1,6 @@
 """The pseudo-spectral planner (``method="ps"``): guess, solve, verify between nodes, refine, report.
 
-1. Initial guess: the exact path (default; round the zones at the nodes' radius, below), a straight line (made into
-   one detour on each side of the first zone it crosses; both are solved and the faster kept) or any Plan (a DDPG
-   rollout), resampled onto the mesh at constant speed. The first mesh puts an interval boundary at each tangent
-   point of the exact route of the same vehicle to the same end, whatever the guess (``mesh="route"``: the mesh is
-   a discretisation, the values of the guess stay its own), so that no interval holds a jump in curvature and two
-   guesses lead to the same NLP; ``mesh="guess"`` places it along the guess itself (a straight line's is uniform:
-   another NLP, whose optimum is up to 2e-5 longer, as without an exact planner). From the exact route or a rollout
-   that reached the goal the solver starts with a small barrier parameter (once more cold should that fail; from a
-   rollout, also should it stop at the acceptable level). A Plan clear of the zones is first shortened, keeping its
-   side of every zone; one used as it is (``guess_as_is``, or a failed rollout completed) is traversed with the
-   corners a step vehicle makes (turns up to ``max_turn``) rounded, so that the guess's velocity and acceleration
-   are continuous there. A local optimiser stays on the side of each zone its guess takes, so a Plan's guess that
-   winds round a zone the other way than the exact route of the same vehicle is replaced by that route, and so is
-   an answer that ends on the other side (the better kept).
-2. Solve the transcription of :mod:`nogo.planners.ps.transcription` with the configured solver (IPOPT by
-   default, or nogo's arc-search / line-search interior-point method). The zones are imposed at the nodes
-   with radius r (1 + 4 clearance) (``node_margin``), the radius the exact guess's route goes round, so that
-   the guess meets those rows as well as the dynamics (:func:`nogo.planners.ps.guess.node_route`).
-3. Verify: the collocating polynomial of every interval is evaluated densely; where it comes closer than
-   r (1 + clearance) to a zone's centre or leaves the bounds, that interval is split in two and the problem
-   solved again from the last solution, up to ``max_refinements`` times. The returned polyline samples the
-   polynomial finely enough that its chords stay within clearance r of it, so it clears the zone too; and
-   where the judge's segment test still finds it entering a zone or leaving the bounds (a closest approach
-   between the dense samples), the interval there is refined the same way (:func:`judged_cut`).
-4. The solver's status becomes the Plan's reason (``solver_failed: <status>``); nothing raises.
-"""
+The derivation: the docs site, `derivations/ps-planner.md`."""
 
 from __future__ import annotations
 
@@ -446,8 +421,7 @@ def refine(sol: Solution, bad: list[int], n_nodes: int):
     new interval lies inside one old one, whose polynomials give its states and controls (the controls the
     old interval's own, so that at a boundary each side keeps its own, as in the exact guess): a degree
     n_nodes - 1 polynomial restricted to a sub-interval is one of the same degree, so the guess meets the new
-    mesh's collocated dynamics wherever the solution met the old one's. (Finite differences of the
-    velocities across all nodes mixed the two sides of every boundary before 2026-12-21.)"""
+    mesh's collocated dynamics wherever the solution met the old one's."""
     f = list(sol.fractions)
     new = sorted(set(f) | {(f[i] + f[i + 1]) / 2 for i in bad})
     fractions = np.array(new)

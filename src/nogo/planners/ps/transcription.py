@@ -1,23 +1,7 @@
 """Multi-interval LGL transcription of the minimum-time problem (the paper's eqs. 14-17) as a CasADi NLP, for
 any solver of :mod:`nogo.solvers` (IPOPT, the arc-search interior-point method).
 
-State S = [Px, Py, Vx, Vy], control U = [dVx/dt, dVy/dt]; interval i spans the fractions [f_i, f_{i+1}] of the
-free final time t_f and holds N_i LGL nodes. Within it, with h_i = t_f (f_{i+1} - f_i),
-
-    D P_i = h_i / 2 V_i,    D V_i = h_i / 2 U_i                      (dynamics, collocated)
-
-The last node of an interval *is* the first of the next (one set of variables, so eq. 16's continuity holds
-by construction and each shared node is constrained once); controls belong to their interval and may jump.
-Objective: min t_f (eq. 17), i.e. eq. 15's quadrature of L = 1. Zones: |P - c|^2 >= r^2 at every node.
-Speed models: ``fixed`` |V| = speed at every node (Fig. 9a); ``max`` |V| <= speed and |U| <= u_max (Fig. 9b).
-The turn-limited vehicle (fixed speed) adds |Vx Uy - Vy Ux| <= |V|^3 / rho at every control node (curvature
-at most 1 / rho; the start heading is pinned through the bounds of the first velocity). The end condition is
-P = goal at the last node, or |P - goal|^2 <= r^2 for the goal's neighbourhood.
-
-Everything is scaled: lengths by the largest zone radius R, speeds by |V|, times by R / |V|. The NLP is built
-once per (mesh size, zones, speed model) and reused: start, goal and heading enter through variable bounds,
-zones, interval fractions and u_max through parameters.
-"""
+The derivation: the docs site, `derivations/transcription.md`."""
 
 from __future__ import annotations
 
