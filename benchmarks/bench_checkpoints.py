@@ -31,7 +31,7 @@ from nogo.rl.policy import NumpyPolicy
 from nogo.rl.rollout import rollout
 from nogo.rl.train import EvalStop, episode_length, make_env, make_model
 from nogo.scenario import builtin_scenario
-from nogo.vehicle import initial_headings, sample_headings, sample_starts
+from nogo.vehicles.step import initial_headings, sample_headings, sample_starts
 
 
 class KeepCheckpoints(EvalStop):

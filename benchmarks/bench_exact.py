@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 from nogo.planners import ExactPlanner, exact_lengths, plan
-from nogo.planners.exact import shortest_route
 from nogo.scenario import Scenario, Zone
+from nogo.shortest.oracle import shortest_route
 
 
 def median_seconds(fn, repeats: int = 7, number: int = 200) -> float:

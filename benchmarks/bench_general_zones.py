@@ -44,7 +44,7 @@ def main() -> None:
             train(s, new_agent_config("general", s, budget_steps=args.budget, seed=args.seed, **changes), path)
         seconds = time.perf_counter() - t0
         agent = run_map(s, MapSpec("ddpg", options={"agent": str(path)}))
-        vehicle = run_map(s, MapSpec("vehicle", options={"classes_only": True}), out / f"vehicle_{name}")
+        vehicle = run_map(s, MapSpec("step-optimum", options={"classes_only": True}), out / f"vehicle_{name}")
         feasible = {(r.ix, r.iy) for r in vehicle.rows if r.class_ == "feasible"}
         reached = {(r.ix, r.iy) for r in agent.rows if r.success}
         print(f"{name:12} {seconds:7.0f} {agent.success_rate * 100:5.1f}% {len(feasible):8d} "

@@ -101,7 +101,7 @@ def main() -> None:
 def vehicle_maps(s, n_headings: int, out: Path):
     """The step vehicle's classes over the grid at ``n_headings`` headings (``out/vehicle``) and with the
     heading at the goal (``out/vehicle_goal``), computed once and reused from there."""
-    spec = MapSpec("vehicle", options={"classes_only": True})
+    spec = MapSpec("step-optimum", options={"classes_only": True})
     return run_heading_maps(s, spec, n_headings, out / "vehicle"), run_map(s, spec, out / "vehicle_goal")
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from nogo.planners import plan
 from nogo.scenario import builtin_scenario
-from nogo.vehicle import sample_starts
+from nogo.vehicles.step import sample_starts
 
 
 def main() -> None:

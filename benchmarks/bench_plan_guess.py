@@ -21,12 +21,12 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.planners import plan
-from nogo.planners.dubins import check_turn_radius
 from nogo.planners.ps.config import PSConfig
 from nogo.planners.ps.planner import PSPlanner
-from nogo.planners.pursuit import PursuitPlanner
 from nogo.scenario import builtin_scenario, with_start_unchecked
-from nogo.vehicle import initial_headings
+from nogo.shortest.dubins import check_turn_radius
+from nogo.vehicles.pursuit import pursuit_plans
+from nogo.vehicles.step import initial_headings
 
 GAP = 1e-3
 
@@ -54,7 +54,7 @@ def main() -> None:
         s = builtin_scenario(name)
         starts = random_starts(s, np.random.default_rng(args.seed), args.starts)
         heads = initial_headings(s, starts)
-        rollouts = PursuitPlanner(steps=s.max_steps).plan_many(s, starts, heads)
+        rollouts = pursuit_plans(s, starts, heads, s.max_steps)
         vehicles = ["free"]
         try:
             check_turn_radius(s)

@@ -17,11 +17,11 @@ import numpy as np
 import torch
 
 from nogo.planners import exact_length, plan, plan_many
-from nogo.planners.exact import exact_length_to_neighbourhood
 from nogo.planners.rl import RLPlanner
 from nogo.rl.config import GENERAL, new_agent_config
 from nogo.rl.train import resume, train
 from nogo.scenario import Scenario
+from nogo.shortest.oracle import exact_length_to_neighbourhood
 
 
 def grid(spacing: float = 20.0) -> np.ndarray:

@@ -34,7 +34,7 @@ from nogo.planners.ps.planner import PSPlanner, solve
 from nogo.result import Plan
 from nogo.scenario import Scenario, builtin_scenario
 from nogo.solvers import SOLVERS
-from nogo.vehicle import sample_starts
+from nogo.vehicles.step import sample_starts
 
 
 def grid(s: Scenario, spacing: float) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The turn-limited vehicle: the exact planner (nogo.planners.dubins) against the turn-limited PS planner on
+"""The turn-limited vehicle: the exact planner (nogo.shortest.dubins) against the turn-limited PS planner on
 random poses (start and heading), one zone (paper), three zones (three_zones, whose smallest zone, 90,
 is tighter than the default turn radius 96.6: turn radius 80 there) and two (separate), to the goal and to its
 neighbourhood.

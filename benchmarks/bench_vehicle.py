@@ -11,7 +11,7 @@ classes, the proofs, how many step counts are proven and how far the others are 
 ``--wrap-windows 3``: the grid with the wrap bound's 3-link windows only (the default tries 3, then 4);
 ``--wrap-work 0`` leaves the wrap bound out.
 
-``--workers N``: the grid as ``nogo map --method vehicle`` runs it, in N worker processes (its 21 starts
+``--workers N``: the grid as ``nogo map --method step-optimum`` runs it, in N worker processes (its 21 starts
 inside the goal's neighbourhood, trivially feasible, are left out of the counts as above); default: one
 process, no pool.
 """
@@ -28,8 +28,9 @@ import numpy as np
 from nogo.errors import ScenarioError
 from nogo.maps.executor import LocalExecutor
 from nogo.maps.feasibility import MapSpec, grid_starts, run_map
-from nogo.planners import discrete, plan, plan_many
+from nogo.planners import plan, plan_many
 from nogo.scenario import Scenario, scenario_from_dict
+from nogo.vehicles.step_optimum import search as step_search
 
 
 def main() -> None:
@@ -48,7 +49,7 @@ def main() -> None:
     wrap = {k: v for k, v in (("wrap_windows", args.wrap_windows and tuple(args.wrap_windows)),
                               ("wrap_work", args.wrap_work)) if v is not None}
     if args.without_heading_bound:
-        discrete.heading_steps_bound = lambda *a: 0
+        step_search.heading_steps_bound = lambda *a: 0
     if args.random:
         random_layouts(args.random, args.seed)
         return
@@ -63,7 +64,7 @@ def main() -> None:
         if args.workers:
             plans = _map_plans(s, starts, heading, wrap, args.workers)
         else:
-            plans = plan_many(s, starts, "vehicle", headings=heads, steps=2 * s.max_steps, **wrap)
+            plans = plan_many(s, starts, "step-optimum", headings=heads, steps=2 * s.max_steps, **wrap)
         seconds = time.perf_counter() - t0
         pursuit = plan_many(s, starts, "pursuit", headings=heads, steps=2 * s.max_steps)
         c = Counter(p.details["class"] for p in plans)
@@ -84,10 +85,10 @@ class _Answer:
 
 
 def _map_plans(s: Scenario, starts: np.ndarray, heading, wrap: dict, workers: int) -> list[_Answer]:
-    """The grid through the map runner in ``workers`` processes, as ``nogo map --method vehicle`` (steps:
+    """The grid through the map runner in ``workers`` processes, as ``nogo map --method step-optimum`` (steps:
     twice the scenario's), answers in the order of ``starts``."""
     with LocalExecutor(workers) as pool:
-        result = run_map(s, MapSpec("vehicle", heading=heading, options=wrap), executor=pool)
+        result = run_map(s, MapSpec("step-optimum", heading=heading, options=wrap), executor=pool)
     rows = {(r.x, r.y): r for r in result.rows}
     return [_Answer(r.success, {"class": r.class_, "steps": r.steps, "steps_lower_bound": r.steps_lower_bound})
             for r in (rows[(float(x), float(y))] for x, y in starts)]
@@ -108,7 +109,7 @@ def random_layouts(n: int, seed: int) -> None:
         except ScenarioError:
             continue
     t0 = time.perf_counter()
-    plans = [plan(s, "vehicle") for s in scenarios]
+    plans = [plan(s, "step-optimum") for s in scenarios]
     seconds = time.perf_counter() - t0
     c = Counter(p.details["class"] for p in plans)
     proofs = Counter(p.details["proof"] for p in plans if p.details["class"] == "infeasible")

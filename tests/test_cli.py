@@ -5,6 +5,7 @@ import sys
 
 import pytest
 
+import nogo
 from nogo.cli import main
 
 PAPER_LENGTH = 1053.497485530459
@@ -70,9 +71,9 @@ def test_plan_text_names_what_a_gap_or_a_proof_means(cli):
     r = cli("plan", "--method", "ps", "--heading", "0.785")  # the free vehicle, its first velocity pinned
     assert r.returncode == 0 and "start heading pinned; the free exact path turns at once" in r.stdout
     assert "pinned" not in cli("plan", "--method", "ps", "--heading", "auto").stdout  # along the first leg
-    r = cli("plan", "--method", "vehicle", "--steps", "20")  # 21 steps needed (1003.497 / 50 = 20.07)
+    r = cli("plan", "--method", "step-optimum", "--steps", "20")  # 21 steps needed (1003.497 / 50 = 20.07)
     assert "infeasible (proven: it needs more steps than allowed)" in r.stdout and "gap +nan" not in r.stdout
-    r = cli("plan", "--method", "vehicle", "--start", "240", "100")
+    r = cli("plan", "--method", "step-optimum", "--start", "240", "100")
     assert "infeasible (proven: every turn sequence fails)" in r.stdout
 
 
@@ -302,14 +303,14 @@ def test_interrupted_training_exits_130_and_resumes_its_own_stage(tmp_path, monk
 
 @pytest.mark.slow  # a vehicle map: about 3 s
 def test_plan_and_map_with_the_vehicle_reference(tmp_path, capsys):
-    assert main(["plan", "--method", "vehicle", "--json"]) == 0
+    assert main(["plan", "--method", "step-optimum", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["success"] and out["details"]["class"] == "feasible"
     assert out["details"]["steps"] == out["details"]["steps_lower_bound"] == 21 and len(out["points"]) == 22
-    assert main(["plan", "--method", "vehicle", "--start", "240", "100", "--json"]) == 0
+    assert main(["plan", "--method", "step-optimum", "--start", "240", "100", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert not out["success"] and out["reason"] == "infeasible" and out["details"]["steps"] is None
-    assert main(["map", "--method", "vehicle", "--spacing", "100", "--out", str(tmp_path / "v")]) == 0
+    assert main(["map", "--method", "step-optimum", "--spacing", "100", "--out", str(tmp_path / "v")]) == 0
     assert "infeasible (proven)" in capsys.readouterr().out
     header = (tmp_path / "v" / "map.csv").read_text().splitlines()[0]
     assert header.endswith("steps,steps_lower_bound,class") and (tmp_path / "v" / "classes.png").is_file()
@@ -320,3 +321,24 @@ def test_a_gap_that_rounds_to_zero_prints_as_zero():
     assert percent(-3.5e-9, 3) == "0.000" and percent(-3.5e-9, 4, sign=True) == "+0.0000"
     assert percent(0.04634, 4, sign=True) == "+4.6340" and percent(-0.01, 2, sign=True) == "-1.00"
     assert percent(-0.0000051, 3) == "-0.001"
+
+
+def test_the_old_method_name_vehicle_still_plans_with_a_note(capsys):
+    assert main(["plan", "--method", "vehicle", "--steps", "21", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["method"] == "step-optimum"
+    assert "--method vehicle is now --method step-optimum" in captured.err
+    assert nogo.plan(nogo.Scenario(), "vehicle", steps=21).method == "step-optimum"
+
+
+def test_a_map_made_under_the_old_method_name_resumes(tmp_path):
+    from nogo.maps.feasibility import MapSpec, run_map
+    out = tmp_path / "v"
+    first = run_map(nogo.Scenario(), MapSpec("step-optimum", extent=500.0, spacing=250.0,
+                                             options={"classes_only": True}), out)
+    meta = json.loads((out / "map.json").read_text())
+    (out / "map.json").write_text(json.dumps(json.loads(json.dumps(meta).replace('"step-optimum"', '"vehicle"'))))
+    assert '"vehicle"' in (out / "map.json").read_text()
+    again = run_map(nogo.Scenario(), MapSpec("vehicle", extent=500.0, spacing=250.0,
+                                             options={"classes_only": True}), out)
+    assert [r.class_ for r in again.rows] == [r.class_ for r in first.rows]

@@ -1,4 +1,4 @@
-"""The turn-limited exact planner (nogo.planners.dubins) against independent answers: numerical root finding
+"""The turn-limited exact planner (nogo.shortest.dubins) against independent answers: numerical root finding
 for CS and CC without zones, the free exact planner where the start heading needs no turn, the geometry of
 its own routes (continuity, heading, curvature, clearance), and random judged paths that it must never beat."""
 
@@ -11,10 +11,10 @@ import pytest
 import nogo
 from conftest import random_free_poses
 from nogo.errors import ScenarioError
-from nogo.planners.dubins import turn_limited_route
-from nogo.planners.exact import reference_route
 from nogo.scenario import Scenario, Zone, builtin_scenario, point_is_free, with_start_unchecked
+from nogo.shortest.dubins import turn_limited_route
 from nogo.shortest.goal_graph import first_leg_headings
+from nogo.shortest.oracle import reference_route
 from nogo.shortest.routes import chord_clear, route_states
 
 RHO = 50 / (2 * math.sin(math.radians(15)))

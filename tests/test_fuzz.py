@@ -123,7 +123,7 @@ def check_path(scenario, out: dict, rollout: bool) -> None:
 
 VEHICLE_BUDGET = {"max_work": 20_000, "max_nodes": 20_000, "proof_nodes": 20_000, "tries": 1}
 """The step vehicle's reference within a small budget (a path and a bound all the same), so the test's time is
-bounded: for ``--method vehicle`` and for the reference the CLI plans beside a rollout."""
+bounded: for ``--method step-optimum`` and for the reference the CLI plans beside a rollout."""
 
 
 @pytest.mark.slow  # 400 examples: 20 s here

@@ -15,7 +15,7 @@ from nogo.maps.feasibility import MapSpec, run_map
 from nogo.maps.headings import MAX_HEADINGS, grid_headings, run_heading_maps, write_summary
 from nogo.scenario import AUTO_HEADING, Scenario, builtin_scenario, load_scenario, point_is_free, scenario_from_dict
 from nogo.shortest.visibility import graph_route
-from nogo.vehicle import fixed_start_heading, initial_heading, initial_headings
+from nogo.vehicles.step import fixed_start_heading, initial_heading, initial_headings
 
 BESIDE_THE_ZONE = [(180.0, 170.0), (200.0, 150.0), (160.0, 200.0), (240.0, 60.0), (100.0, 230.0)]
 """Paper starts beside the zone's north-east edge: heading at the goal they face into the zone."""
@@ -103,8 +103,8 @@ def test_auto_turns_proven_infeasible_starts_feasible():
     the first leg, with a judged path, fewest steps proven."""
     s = Scenario()
     starts = np.array(BESIDE_THE_ZONE)
-    at_goal = nogo.plan_many(s, starts, "vehicle")
-    auto = nogo.plan_many(dataclasses.replace(s, start_heading=AUTO_HEADING), starts, "vehicle")
+    at_goal = nogo.plan_many(s, starts, "step-optimum")
+    auto = nogo.plan_many(dataclasses.replace(s, start_heading=AUTO_HEADING), starts, "step-optimum")
     for g, a in zip(at_goal, auto, strict=False):
         assert g.details["class"] == "infeasible"
         assert a.details["class"] == "feasible" and a.success and a.details["optimal"]
@@ -138,10 +138,10 @@ def test_env_starts_along_the_first_leg():
 
 
 def test_cli_heading_auto(tmp_path, capsys):
-    assert main(["plan", "--method", "vehicle", "--start", "180", "170", "--heading", "auto", "--json"]) == 0
+    assert main(["plan", "--method", "step-optimum", "--start", "180", "170", "--heading", "auto", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["success"] and out["details"]["class"] == "feasible"
-    assert main(["plan", "--method", "vehicle", "--start", "180", "170", "--json"]) == 0
+    assert main(["plan", "--method", "step-optimum", "--start", "180", "170", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["reason"] == "infeasible"
     assert main(["plan", "--method", "exact", "--heading", "auto"]) == 2
     assert "--heading: the free vehicle's exact path" in capsys.readouterr().err
@@ -171,15 +171,15 @@ def test_classes_only_decides_the_same_classes_faster():
     s = Scenario()
     starts = np.array([*BESIDE_THE_ZONE, (100.0, 230.0), (-300.0, 300.0), (300.0, -300.0), (-450.0, 0.0)])
     headings = np.where(np.arange(len(starts)) < len(BESIDE_THE_ZONE), initial_headings(s, starts), 0.0)
-    full = nogo.plan_many(s, starts, "vehicle", headings=headings)
-    quick = nogo.plan_many(s, starts, "vehicle", headings=headings, classes_only=True)
+    full = nogo.plan_many(s, starts, "step-optimum", headings=headings)
+    quick = nogo.plan_many(s, starts, "step-optimum", headings=headings, classes_only=True)
     for f, q in zip(full, quick, strict=False):
         assert q.details["class"] == f.details["class"]
         if f.success:
             assert q.success and q.details["steps"] >= f.details["steps"]
     assert {f.details["class"] for f in full} == {"feasible", "infeasible"}
     with pytest.raises(NogoError, match="classes_only must be True or False"):
-        nogo.plan(s, "vehicle", classes_only="yes")
+        nogo.plan(s, "step-optimum", classes_only="yes")
 
 
 def test_heading_maps_against_the_vehicle_at_each_heading(tmp_path):
@@ -191,7 +191,7 @@ def test_heading_maps_against_the_vehicle_at_each_heading(tmp_path):
     for k, (result, reference, summary) in enumerate(zip(maps.maps, maps.references, maps.summaries, strict=False)):
         alone = run_map(s, dataclasses.replace(spec, heading=float(maps.headings[k])))
         assert [r.success for r in result.rows] == [r.success for r in alone.rows]
-        assert reference.spec.method == "vehicle" and reference.spec.options == {"classes_only": True}
+        assert reference.spec.method == "step-optimum" and reference.spec.options == {"classes_only": True}
         assert summary.feasible + summary.infeasible + summary.unknown == summary.starts == len(result.rows)
         assert summary.beyond == 0 and summary.reached == summary.reached_feasible
     write_summary(maps, tmp_path / "h" / "headings.csv")
@@ -201,7 +201,7 @@ def test_heading_maps_against_the_vehicle_at_each_heading(tmp_path):
     with pytest.raises(NogoError, match="sets each start heading itself"):
         run_heading_maps(s, dataclasses.replace(spec, heading=0.0), 4)
     # the vehicle's own map over headings is its own reference
-    own = run_heading_maps(s, MapSpec("vehicle", extent=500.0, spacing=250.0, options={"classes_only": True}), 2)
+    own = run_heading_maps(s, MapSpec("step-optimum", extent=500.0, spacing=250.0, options={"classes_only": True}), 2)
     assert all(m is r for m, r in zip(own.maps, own.references, strict=False))
 
 
@@ -222,6 +222,6 @@ def test_cli_map_over_headings_writes_and_resumes(tmp_path, capsys):
     shared = ["--reference-out", str(out / "vehicle")]  # another method's run shares the vehicle's maps
     assert main(["map", "--method", "exact", "--headings", "2", "--spacing", "250", "--out", str(tmp_path / "e"),
                  *shared]) == 0
-    assert not (tmp_path / "e" / "vehicle").exists() and "exact over 2 headings" in capsys.readouterr().out
+    assert not (tmp_path / "e" / "step-optimum").exists() and "exact over 2 headings" in capsys.readouterr().out
     assert main(["map", "--method", "exact", "--spacing", "250", "--out", str(tmp_path / "x"), *shared]) == 2
     assert "--reference-out applies to a map over --headings" in capsys.readouterr().err

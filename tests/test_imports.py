@@ -53,14 +53,16 @@ def imports(name: str) -> tuple[set[str], set[str]]:
     return top, local
 
 
-def graph() -> dict[str, set[str]]:
-    """Edges between nogo's modules by top-level imports (with the packages an import initialises, for an
-    importer outside them)."""
+def graph(with_local: bool = True) -> dict[str, set[str]]:
+    """Edges between nogo's modules by their imports (with the packages an import initialises, for an importer
+    outside them): the top-level ones, and, ``with_local``, those inside functions too, except an import that
+    defers a heavy dependency (of a module that imports one at its top, directly or through others)."""
     edges = {}
+    heavy = heavy_modules(graph(with_local=False)) if with_local else set()
     for name in MODULES:
-        top, _ = imports(name)
+        top, local = imports(name)
         out = set()
-        for target in top:
+        for target in top | ({t for t in local if t not in heavy} if with_local else set()):
             if not target.startswith("nogo"):
                 continue
             parts = target.split(".")
@@ -70,6 +72,16 @@ def graph() -> dict[str, set[str]]:
                     out.add(pkg)
         edges[name] = out
     return edges
+
+
+def package_graph(edges) -> dict[str, set[str]]:
+    """The same edges between nogo's first-level packages and modules (nogo.planners, nogo.rl, nogo.result)."""
+    def top(name: str) -> str:
+        return ".".join(name.split(".")[:2])
+    out: dict[str, set[str]] = {}
+    for name, targets in edges.items():
+        out.setdefault(top(name), set()).update(top(t) for t in targets if top(t) != top(name))
+    return out
 
 
 def heavy_modules(edges) -> set[str]:
@@ -86,7 +98,14 @@ def heavy_modules(edges) -> set[str]:
 
 
 def test_no_import_cycle():
-    edges = graph()
+    find_cycle(graph())
+
+
+def test_no_cycle_between_packages():
+    find_cycle(package_graph(graph()))
+
+
+def find_cycle(edges: dict[str, set[str]]) -> None:
     state: dict[str, int] = {}
 
     def visit(n, path):
@@ -112,10 +131,21 @@ def test_a_known_cycle_is_caught(monkeypatch):
         test_no_import_cycle()
 
 
+def test_a_cycle_through_a_function_local_import_is_caught(monkeypatch):
+    real = imports
+
+    def with_local_cycle(name):
+        top, local = real(name)
+        return top, local | ({"nogo.planners.base"} if name == "nogo.result" else set())
+
+    monkeypatch.setattr(sys.modules[__name__], "imports", with_local_cycle)
+    with pytest.raises(AssertionError, match="import cycle"):
+        test_no_import_cycle()
+
+
 @pytest.mark.slow  # a fresh interpreter per module: about 2 s
 def test_local_imports_of_nogo_modules_only_where_they_pull_in_a_heavy_dependency():
-    edges = graph()
-    heavy = heavy_modules(edges)
+    heavy = heavy_modules(graph(with_local=False))
     for name in MODULES:
         _, local = imports(name)
         light = sorted(t for t in local if t.startswith("nogo") and t not in heavy)
@@ -123,8 +153,8 @@ def test_local_imports_of_nogo_modules_only_where_they_pull_in_a_heavy_dependenc
 
 
 def test_the_core_imports_no_heavy_dependency():
-    heavy = heavy_modules(graph())
-    for name in ("nogo", "nogo.scenario", "nogo.result", "nogo.vehicle", "nogo.planners", "nogo.planners.base",
+    heavy = heavy_modules(graph(with_local=False))
+    for name in ("nogo", "nogo.scenario", "nogo.result", "nogo.vehicles.step", "nogo.planners", "nogo.planners.base",
                  "nogo.planners.rl", "nogo.rl.agent", "nogo.rl.rollout", "nogo.rl.config", "nogo.maps.feasibility",
                  "nogo.cli", "nogo.envs"):
         assert name not in heavy, name

@@ -12,7 +12,7 @@ from nogo.rl.config import TrainConfig, config_from_dict
 from nogo.rl.observation import n_observations, observe
 from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario, builtin_scenario
-from nogo.vehicle import sample_starts, scale_observation, step_vehicle
+from nogo.vehicles.step import sample_starts, scale_observation, step_vehicle
 
 
 def by_hand(s: Scenario, p, phi, name: str = "zones"):

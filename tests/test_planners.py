@@ -26,12 +26,12 @@ PS there too)."""
 
 def test_every_registered_planner_is_covered():
     assert set(OPTIMISERS) <= set(TOLERANCE)
-    assert {m for m in METHODS if METHODS[m].vehicle == "step"} == {"ddpg", "td3", "sac", "pursuit", "vehicle"}
+    assert {m for m in METHODS if METHODS[m].vehicle == "step"} == {"ddpg", "td3", "sac", "pursuit", "step-optimum"}
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_the_pursuit_controller_is_held_to_the_exact_time_to_the_neighbourhood(name):
-    from nogo.planners.exact import exact_length_to_neighbourhood
+    from nogo.shortest.oracle import exact_length_to_neighbourhood
     s = SCENARIOS[name]
     p = plan(s, "pursuit", steps=2 * s.max_steps)  # the two-zone case needs 26 steps
     assert p.success and judge_path(s, p.points).success

@@ -87,7 +87,7 @@ def test_results_json_numbers_match_the_tables(reproduction):
     assert saved["smart_heading"]["pursuit"]["reached"] == saved["smart_heading"]["pursuit"]["starts"]
     assert "Smart initial heading" in md and "pursuit " in md
     # ... and its rows: the same maps' shares, compared with the step vehicle headed as they are
-    auto = nogo.plan(dataclasses.replace(nogo.Scenario(), start_heading="auto"), "vehicle")
+    auto = nogo.plan(dataclasses.replace(nogo.Scenario(), start_heading="auto"), "step-optimum")
     for label, name in (("DDPG general (smart heading)", "ddpg_general_auto"), ("pursuit (smart heading)",
                                                                                   "pursuit_auto")):
         row, rows = by_method[label], read_table(out / saved["maps"][name])

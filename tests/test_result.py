@@ -2,11 +2,11 @@ import dataclasses
 import importlib
 import json
 import math
-import sys
 
 import numpy as np
 import pytest
 
+from nogo.errors import NogoError
 from nogo.result import Plan, judge_path, judge_paths, judge_plan, path_plan
 from nogo.scenario import Scenario, Zone
 
@@ -80,7 +80,6 @@ def test_plans_compare_by_value_and_hash_alike(paper):
 
 
 def test_the_result_module_is_not_shadowed():
-    import importlib
 
     import nogo
     assert importlib.import_module("nogo.result").Plan is nogo.Plan
@@ -141,16 +140,23 @@ def test_the_compiled_judge_gives_numpys_answers_bit_for_bit(with_goal):
 
 
 def test_either_form_of_the_judge_gives_each_path_the_same_verdict(paper, monkeypatch):
-    # judge_paths uses the compiled judge once a process has loaded it, numpy's form before
+    # the judge's backend is chosen explicitly (nogo.result.set_judge_backend); both give the same verdicts
     pytest.importorskip("numba")
+    from nogo.result import judge_backend, set_judge_backend
     rng = np.random.default_rng(5)
     paths = [rng.uniform(-700, 700, (rng.integers(1, 8), 2)) for _ in range(300)]
     paths += [np.array([[400.0, 400.0], [500.0, 100.0], [-300.0, 100.0], [-200.0, -400.0]]),
               np.array([[400.0, -370.0], [-100.0, -370.0], [-400.0, -370.0]])]
-    monkeypatch.delitem(sys.modules, "nogo.compiled", raising=False)
+    before = judge_backend()
+    set_judge_backend("numpy")
     by_numpy = [judge_paths(paper, paths, stop) for stop in (True, False)]
-    assert "nogo.compiled" not in sys.modules
     assert by_numpy[0][-2].reason == "entered_zone" and by_numpy[0][-1].reason == "reached"
     assert {v.reason for v in by_numpy[0]} == {"entered_zone", "out_of_bounds", "reached", "not_reached"}
-    monkeypatch.setitem(sys.modules, "nogo.compiled", importlib.import_module("nogo.compiled"))
-    assert [judge_paths(paper, paths, stop) for stop in (True, False)] == by_numpy
+    set_judge_backend("compiled")
+    try:
+        assert judge_backend() == "compiled"
+        assert [judge_paths(paper, paths, stop) for stop in (True, False)] == by_numpy
+    finally:
+        set_judge_backend(before)
+    with pytest.raises(NogoError, match="judge backend"):
+        set_judge_backend("gpu")

@@ -26,7 +26,7 @@ from nogo.rl.rollout import compiled_rollout, reference_return, rollout, to_plan
 from nogo.rl.train import fewest_steps, met, resume, train
 from nogo.rl.vec_env import NoGoVecEnv
 from nogo.scenario import Scenario, builtin_scenario
-from nogo.vehicle import sample_starts, scale_observation, step_vehicle
+from nogo.vehicles.step import sample_starts, scale_observation, step_vehicle
 
 TINY = dict(budget_steps=480, learning_starts=160, eval_every=160, buffer_size=5000, batch_size=64)
 
@@ -252,7 +252,7 @@ def test_bad_training_settings():
 
 def test_no_rollout_beats_the_exact_time_to_the_neighbourhood(tiny_agent):
     from nogo.planners import plan_many
-    from nogo.planners.exact import exact_length_to_neighbourhood
+    from nogo.shortest.oracle import exact_length_to_neighbourhood
     s = Scenario()
     xs = np.arange(-500.0, 501.0, 100.0)
     starts = np.array([(x, y) for x in xs for y in xs if np.hypot(x, y) > 240])
@@ -315,7 +315,7 @@ def test_evaluations_roll_out_with_the_critic_search_asked(tiny_agent):
 
 
 def test_near_zone_starts_are_free_and_as_many_as_asked():
-    from nogo.vehicle import sample_starts
+    from nogo.vehicles.step import sample_starts
     s = Scenario()
     starts = sample_starts(s, np.random.default_rng(0), 4000, near_zones=0.3)
     d = np.linalg.norm(starts, axis=1)
@@ -328,7 +328,7 @@ def test_near_zone_starts_are_free_and_as_many_as_asked():
 
 def test_random_headings_share_of_training_and_evaluation_starts():
     from nogo.rl.train import evaluation_starts
-    from nogo.vehicle import initial_headings, sample_headings
+    from nogo.vehicles.step import initial_headings, sample_headings
     s = Scenario()
     starts = np.random.default_rng(1).uniform(-600, -300, (4000, 2))
     rng = np.random.default_rng(0)
@@ -359,7 +359,7 @@ def test_random_headings_share_of_training_and_evaluation_starts():
 def test_auto_headings_share_heads_starts_along_the_exact_paths_first_leg():
     from nogo.rl.train import evaluation_starts
     from nogo.shortest.goal_graph import first_leg_headings
-    from nogo.vehicle import initial_headings, sample_headings
+    from nogo.vehicles.step import initial_headings, sample_headings
     s = Scenario()
     starts = sample_starts(s, np.random.default_rng(1), 600)
     at_goal, smart = initial_headings(s, starts), wrap_angle(first_leg_headings(s, starts))

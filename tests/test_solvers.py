@@ -10,8 +10,8 @@ ca = pytest.importorskip("casadi")
 
 from nogo.errors import NogoError  # noqa: E402
 from nogo.planners.ps.config import PSConfig  # noqa: E402
-from nogo.solvers import SOLVERS  # noqa: E402
-from nogo.solvers.base import SolverOptions, make_solver  # noqa: E402
+from nogo.solvers import SOLVERS, make_solver  # noqa: E402
+from nogo.solvers.base import SolverOptions  # noqa: E402
 
 OURS = ("arcsearch", "linesearch")
 INF = np.inf

@@ -1,4 +1,4 @@
-"""The wrap bound (nogo.planners.wrap): its geometry against the exact planner and finite differences, its
+"""The wrap bound (nogo.vehicles.step_optimum.wrap): its geometry against the exact planner and finite differences, its
 interval enclosures against sampling, and the proof against paths that exist."""
 
 import math
@@ -8,27 +8,12 @@ import pytest
 
 from nogo.geometry import segment_point_distance
 from nogo.planners import plan
-from nogo.planners.exact import exact_lengths
-from nogo.planners.wrap import (
-    EXTENT,
-    _angles,
-    _bounds,
-    _chain,
-    _clearance_columns,
-    _clearances,
-    _gradient,
-    _icos,
-    _IVec,
-    _point,
-    _search,
-    _value,
-    _vertices,
-    _window,
-    geo,
-    wrap_refutes,
-)
 from nogo.scenario import Scenario, Zone
-from nogo.vehicle import initial_heading
+from nogo.shortest.oracle import exact_lengths
+from nogo.vehicles.step import initial_heading
+from nogo.vehicles.step_optimum.intervals import _angles, _gradient, _icos, _IVec, _point, geo
+from nogo.vehicles.step_optimum.window import EXTENT, _clearances, _value, _vertices, _window
+from nogo.vehicles.step_optimum.wrap import _bounds, _chain, _clearance_columns, _search, wrap_refutes
 
 R = 240.0
 
@@ -307,7 +292,7 @@ def test_it_never_refutes_a_step_count_that_a_path_achieves():
     applied = 0
     for start in [(400.0, 400.0), (420.0, 220.0), (300.0, 320.0), (460.0, 480.0), (-80.0, 360.0), (200.0, 420.0),
                   (480.0, 160.0), (100.0, 400.0)]:
-        p = plan(s.with_start(*start), "vehicle", wrap_work=0)
+        p = plan(s.with_start(*start), "step-optimum", wrap_work=0)
         steps = p.details["steps"]
         assert p.success
         for m in (3, 4, 5):
@@ -323,9 +308,9 @@ def test_it_proves_a_step_count_the_search_leaves_open():
     # would have 0.07 of length to spare round a 49-degree arc of the zone, where chords of 50 lose more. The
     # search over turn sequences leaves the bound at 18; the wrap bound proves it 19, which pursuit's path has
     s = Scenario(start=(300.0, 320.0))
-    alone = plan(s, "vehicle", wrap_work=0)
+    alone = plan(s, "step-optimum", wrap_work=0)
     assert alone.details["steps"] == 19 and alone.details["steps_lower_bound"] == 18
-    p = plan(s, "vehicle")
+    p = plan(s, "step-optimum")
     assert p.details["steps"] == p.details["steps_lower_bound"] == 19 and p.details["optimal"]
     assert wrap_refutes(s, s.start, 18, 3_000_000)[0]
 
@@ -343,7 +328,7 @@ def test_four_links_or_the_first_link_prove_what_three_cannot():
     s = Scenario(start=(180.0, 380.0))
     heading = initial_heading(s, s.start)
     assert _proves(s, 19, 3) is False and _proves(s, 19, 4) and _proves(s, 19, 3, heading)
-    p = plan(s, "vehicle")
+    p = plan(s, "step-optimum")
     assert p.details["steps"] == p.details["steps_lower_bound"] == 20 and p.details["optimal"]
 
 
@@ -354,7 +339,7 @@ def test_the_first_link_proves_where_the_start_heading_costs_the_step():
     s = Scenario(start=(40.0, 320.0))
     heading = initial_heading(s, s.start)
     assert _proves(s, 16, 3) is False and _proves(s, 16, 4) is False and _proves(s, 16, 3, heading) is False
-    p = plan(s, "vehicle")  # so the proof is the window of 4 links with the first link
+    p = plan(s, "step-optimum")  # so the proof is the window of 4 links with the first link
     assert p.details["steps"] == p.details["steps_lower_bound"] == 17 and p.details["optimal"]
     # straight at the free path's first leg the first link loses nothing: no such window
     assert _window(s, s.start, s.zones[0], 16, 4, heading - 0.6) is None

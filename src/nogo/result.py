@@ -4,7 +4,6 @@ scenario on its segments (:func:`judge_path`, batched in :func:`judge_plans`).""
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -12,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from nogo.checks import check_choice
 from nogo.geometry import ZONE_TOLERANCE, box_corners, disc_limits, first_segment_events, polyline_length
 from nogo.scenario import Scenario
 
@@ -159,11 +159,31 @@ def segment_events(scenario: Scenario, p0: np.ndarray, p1: np.ndarray, with_goal
     call (the goal as the last, closed disc).
     """
     p0, p1 = np.atleast_2d(np.asarray(p0, dtype=float)), np.atleast_2d(np.asarray(p1, dtype=float))
-    compiled = sys.modules.get("nogo.compiled")  # the same arithmetic compiled, where a process has loaded it
+    compiled = _BACKEND["compiled"]
     if compiled is not None:
-        return compiled.first_segment_events(np.ascontiguousarray(p0), np.ascontiguousarray(p1),
-                                             *judge_arrays(scenario, with_goal))
+        return compiled(np.ascontiguousarray(p0), np.ascontiguousarray(p1), *judge_arrays(scenario, with_goal))
     return first_segment_events(p0, p1, *judge_arrays(scenario, with_goal))
+
+
+JUDGE_BACKENDS = ("numpy", "compiled")
+"""How the judge runs its one arithmetic: ``numpy`` on arrays (the default), or ``compiled`` by numba a
+segment at a time (one path in microseconds; :mod:`nogo.compiled`), the same answers bit for bit."""
+_BACKEND: dict[str, Any] = {"compiled": None}
+
+
+def set_judge_backend(name: str) -> None:
+    """Run the judge of this process with backend ``name`` (:data:`JUDGE_BACKENDS`); ``compiled`` needs numba."""
+    check_choice("judge backend", name, JUDGE_BACKENDS)
+    if name == "compiled":
+        from nogo.compiled import first_segment_events as compiled  # numba: compiled once, cached
+        _BACKEND["compiled"] = compiled
+    else:
+        _BACKEND["compiled"] = None
+
+
+def judge_backend() -> str:
+    """The judge's backend in this process (:func:`set_judge_backend`)."""
+    return "numpy" if _BACKEND["compiled"] is None else "compiled"
 
 
 @lru_cache(maxsize=256)

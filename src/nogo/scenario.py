@@ -35,7 +35,7 @@ MAX_STEPS = 10_000
 """Largest ``max_steps`` accepted (rollout maps run twice that)."""
 AUTO_HEADING = "auto"
 """``start_heading`` that starts along the first leg of the free vehicle's exact shortest path
-(:func:`nogo.vehicle.initial_headings` resolves it per start)."""
+(:func:`nogo.vehicles.step.initial_headings` resolves it per start)."""
 MAX_FILE_BYTES = 1 << 20
 """Largest scenario file read (1 MiB; a real one is a few hundred bytes)."""
 

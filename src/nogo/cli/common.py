@@ -21,7 +21,7 @@ from typing import Any, Literal, Union
 
 from nogo.errors import NogoError
 from nogo.maps.feasibility import GOAL_HEADING
-from nogo.planners.base import METHODS
+from nogo.planners.base import ALIASES, METHODS, canonical
 from nogo.scenario import AUTO_HEADING, Scenario, builtin_names, builtin_scenario, load_scenario
 
 EXIT_FAILURE = 1
@@ -202,7 +202,7 @@ def method_flags() -> dict[str, list[str]]:
 
 def add_method_options(p: argparse.ArgumentParser) -> None:
     """``--method`` (the registry's names) and every registered planner's options as flags."""
-    p.add_argument("--method", default="exact", choices=list(METHODS),
+    p.add_argument("--method", default="exact", choices=list(METHODS), type=method_name,
                    help="planner: " + "; ".join(f"{n}: {m.summary}" for n, m in METHODS.items()))
     seen: set[str] = set()
     families: dict[str, list[str]] = {}
@@ -212,6 +212,13 @@ def add_method_options(p: argparse.ArgumentParser) -> None:
         cls = METHODS[names[0]].config_class()
         group = p.add_argument_group(f"options of --method {' | '.join(names)}")
         add_flags(group, config_flags(cls), field_docs(cls), seen)
+
+
+def method_name(name: str) -> str:
+    """``--method``: a registered name, or an old one, resolved with a note on stderr."""
+    if name in ALIASES:
+        print(f"nogo: note: --method {name} is now --method {ALIASES[name]}", file=sys.stderr)
+    return canonical(name)
 
 
 def method_options(args: argparse.Namespace) -> dict[str, Any]:

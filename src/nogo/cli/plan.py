@@ -20,11 +20,11 @@ from nogo.errors import NogoError
 from nogo.maps.feasibility import GOAL_HEADING
 from nogo.planners import exact_length, plan
 from nogo.planners.base import method
-from nogo.planners.discrete import PROOFS
-from nogo.planners.exact import exact_length_to_neighbourhood
 from nogo.planners.target import PathTarget
 from nogo.result import Plan
 from nogo.scenario import BUILTIN_FOLDER, Scenario, builtin_names, builtin_scenario
+from nogo.shortest.oracle import exact_length_to_neighbourhood
+from nogo.vehicles.step_optimum import PROOFS
 
 
 def add_commands(sub) -> None:
@@ -87,11 +87,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def own_reference(scenario: Scenario, result: Plan, **options) -> Plan | None:
     """For a rollout of the step vehicle (not the reference itself): the step vehicle's proven optimum
-    (``options``: :class:`~nogo.planners.discrete.VehicleConfig` fields, its budgets by default)."""
-    if not method(result.method).stops_at_goal or result.method == "vehicle":
+    (``options``: :class:`~nogo.vehicles.step_optimum.StepOptimumConfig` fields, its budgets by default)."""
+    if not method(result.method).stops_at_goal or result.method == "step-optimum":
         return None
     steps = result.details.get("steps", 0)
-    return plan(scenario, "vehicle", steps=max(scenario.max_steps, steps), **options)
+    return plan(scenario, "step-optimum", steps=max(scenario.max_steps, steps), **options)
 
 
 def own_optimum(scenario: Scenario, target: PathTarget) -> Plan | None:
@@ -182,7 +182,7 @@ def _neighbourhood_line(scenario: Scenario, result: Plan) -> list[str]:
 def _vehicle_lines(result: Plan, reference: Plan | None) -> list[str]:
     """The rollout against its own vehicle's optimum (the step vehicle's fewest steps, proven where closed)."""
     d = result.details
-    if result.method == "vehicle":
+    if result.method == "step-optimum":
         bound = d["steps_lower_bound"]
         if d["class"] != "feasible":
             return [f"  step vehicle  {d['class']}" + (f" (proven: {PROOFS[d['proof']]})"

@@ -14,7 +14,7 @@ from nogo.errors import NogoError, ScenarioError
 from nogo.geometry import wrap_angle
 from nogo.result import EVENTS
 from nogo.scenario import Scenario, builtin_scenario, point_is_free, scenario_from_dict
-from nogo.vehicle import initial_heading, sample_starts, step_vehicle
+from nogo.vehicles.step import initial_heading, sample_starts, step_vehicle
 
 
 class NoGoEnv(gym.Env):
@@ -38,7 +38,7 @@ class NoGoEnv(gym.Env):
     ## Starting State
     ``scenario.start`` (the specialised agent); with ``random_start=True`` (the general agent) a position drawn
     uniformly in the bounds, outside every zone and outside the goal's neighbourhood
-    (:func:`nogo.vehicle.sample_starts`). ``reset(options={"start": (x, y), "heading": phi})`` chooses either;
+    (:func:`nogo.vehicles.step.sample_starts`). ``reset(options={"start": (x, y), "heading": phi})`` chooses either;
     other option keys, a start in a zone or a non-finite heading are refused. The heading defaults to pointing
     at the goal (or ``scenario.start_heading`` where set).
 
@@ -48,7 +48,7 @@ class NoGoEnv(gym.Env):
     along the segment; truncated after ``scenario.max_steps`` steps (``"timeout"``). A step after the end, or a
     non-finite action, raises :class:`~nogo.errors.NogoError`: call ``reset()`` first.
 
-    The step itself is :meth:`nogo.vehicle.StepVehicle.step`, the one the vec env, rollouts and pursuit use.
+    The step itself is :meth:`nogo.vehicles.step.StepVehicle.step`, the one the vec env, rollouts and pursuit use.
     """
 
     metadata = {"render_modes": []}  # noqa: RUF012 (Gymnasium reads a class attribute)

@@ -26,10 +26,10 @@ from nogo.maps.executor import Executor, SerialExecutor, chunked
 from nogo.maps.folder import COLUMNS, MapFolder, MapRow, read_table
 from nogo.planners.base import method as registered
 from nogo.planners.base import plan_many
-from nogo.planners.exact import exact_lengths, exact_lengths_to_neighbourhood
 from nogo.planners.target import PathTarget
 from nogo.result import Plan
 from nogo.scenario import AUTO_HEADING, MAX_MAGNITUDE, Scenario, check_steps, scenario_from_dict
+from nogo.shortest.oracle import exact_lengths, exact_lengths_to_neighbourhood
 
 MAX_GRID_POINTS = 1_000_001
 """Largest grid (starts) a map may have: 1001 x 1001."""
@@ -66,7 +66,7 @@ class MapSpec:
     """Centre of the grid."""
 
     def __post_init__(self) -> None:
-        registered(self.method)
+        object.__setattr__(self, "method", registered(self.method).name)  # an old name resolves to its new one
         if len(self.center) != 2:
             raise NogoError(f"center must be [x, y], got {self.center!r}")
         for v in self.center:
@@ -226,7 +226,7 @@ class _PlanJob:
         if self.heading is not None:  # the map's heading rule replaces the scenario's
             s = dataclasses.replace(s, start_heading=None if self.heading == GOAL_HEADING else self.heading)
         starts = np.array([start for start, _ in chunk], dtype=float)
-        # every planner starts as the scenario says (nogo.vehicle.initial_headings)
+        # every planner starts as the scenario says (nogo.vehicles.step.initial_headings)
         plans = plan_many(s, starts, self.method, **self.options)
         best = self._optimum(s, starts, plans) / s.speed
         return [_row(ij, start, p, b) for (start, ij), p, b in zip(chunk, plans, best, strict=False)]

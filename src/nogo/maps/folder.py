@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from nogo.errors import NogoError
+from nogo.planners.base import canonical
 
 try:
     import fcntl
@@ -181,7 +182,7 @@ class MapFolder:
                 saved = json.loads(meta_file.read_text(encoding="utf-8"))
             except (UnicodeDecodeError, json.JSONDecodeError) as exc:
                 raise NogoError(f"{str(meta_file)!r} is corrupt ({exc}); remove the folder") from None
-            if saved != self.meta:
+            if _canonical_methods(saved) != self.meta:
                 raise NogoError(f"{str(self.path)!r} holds a map made with other arguments; choose another "
                                 "--out or remove it")
             self.rows = read_table(table, drop_torn_end=True) if table.is_file() else []
@@ -195,3 +196,14 @@ class MapFolder:
         fresh.write_text(header + _format(self.rows), encoding="utf-8")
         os.replace(fresh, table)
         self._fd = os.open(table, os.O_WRONLY | os.O_APPEND)
+
+
+def _canonical_methods(meta):
+    """A saved ``map.json`` with every method named by its registered name (a map made under an old name, such
+    as ``vehicle``, resumes under the new one)."""
+    if isinstance(meta, dict):
+        return {k: canonical(v) if k == "method" and isinstance(v, str) else _canonical_methods(v)
+                for k, v in meta.items()}
+    if isinstance(meta, list):
+        return [_canonical_methods(v) for v in meta]
+    return meta

@@ -27,7 +27,7 @@ from nogo.scenario import Scenario
 
 MAX_HEADINGS = 360
 """Most headings one run maps."""
-REFERENCE = "vehicle"
+REFERENCE = "step-optimum"
 """The method whose map is the reference at each heading: the step vehicle's classes, with proofs."""
 REFERENCE_OPTIONS = {"classes_only": True}
 """The reference decides classes only (no search for the fewest steps: from headings far from the exact

@@ -18,7 +18,7 @@ from nogo.planners.ps.config import PSConfig
 from nogo.planners.rl import AgentConfig, RLPlanner
 from nogo.result import Plan, judge_plans
 from nogo.scenario import Scenario, with_start_unchecked
-from nogo.vehicle import initial_headings
+from nogo.vehicles.step import initial_headings
 
 
 @dataclass(frozen=True)

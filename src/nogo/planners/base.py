@@ -23,7 +23,7 @@ VEHICLES = ("free", "step")
 """The kind of path a planner makes: ``free``, a continuous path to the goal (the exact and PS planners, and
 an agent's rollout refined by PS; their ``vehicle`` option picks the free vehicle, any initial heading and
 instant turns, or the turn-limited one), or ``step``, a rollout of the paper's discrete vehicle
-(:mod:`nogo.vehicle`: agents, pursuit and the vehicle's reference), which stops at the goal's neighbourhood."""
+(:mod:`nogo.vehicles.step`: agents, pursuit and the vehicle's reference), which stops at the goal's neighbourhood."""
 
 
 @runtime_checkable
@@ -122,7 +122,8 @@ register(Method("ps", "nogo.planners.ps.planner:PSPlanner", "nogo.planners.ps.co
                 "multi-interval LGL pseudo-spectral optimal control (CasADi / IPOPT)", False, "casadi"))
 register(Method("pursuit", "nogo.planners.pursuit:PursuitPlanner", "nogo.planners.pursuit:PursuitConfig", "step",
                 "reference controller: heads along the exact path's first leg within the turn limit", True))
-register(Method("vehicle", "nogo.planners.discrete:VehiclePlanner", "nogo.planners.discrete:VehicleConfig", "step",
+register(Method("step-optimum", "nogo.planners.step_optimum:StepOptimumPlanner",
+                "nogo.vehicles.step_optimum.config:StepOptimumConfig", "step",
                 "the step vehicle's reference: feasible (a path) / infeasible (a proof) / unknown, fewest steps "
                 "with a proven lower bound", False))
 for _algo in ("ddpg", "td3", "sac"):
@@ -135,8 +136,18 @@ for _algo in ("ddpg", "td3", "sac"):
                     ("stable_baselines3", "casadi")))
 
 
+ALIASES = {"vehicle": "step-optimum"}
+"""Old method names, still accepted: each the registered method it now names."""
+
+
+def canonical(name: str) -> str:
+    """The registered name of method ``name`` (an old name in :data:`ALIASES` gives its new one)."""
+    return ALIASES.get(name, name)
+
+
 def method(name: str) -> Method:
-    """The registered method ``name``."""
+    """The registered method ``name`` (or an old name of one, :data:`ALIASES`)."""
+    name = canonical(name)
     if name not in METHODS:
         raise NogoError(f"unknown method {name!r}; known: {', '.join(METHODS)}")
     return METHODS[name]

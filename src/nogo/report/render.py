@@ -101,7 +101,7 @@ WHY = ("Why these figures differ from the paper's: the paper compares every meth
        "agents and the pursuit controller drive the step vehicle (steps of 50, at most 30 degrees of turn a step, "
        "starting towards the goal) while the exact and PS planners drive a free vehicle that may start in any "
        "direction and turn at once. Each method is compared here with the optimum of its own vehicle: a rollout "
-       "with the fewest steps that the step vehicle can take (proven by `--method vehicle`) is optimal, whatever "
+       "with the fewest steps that the step vehicle can take (proven by `--method step-optimum`) is optimal, whatever "
        "its gap to the free vehicle; and its feasible starts are counted against the starts from which the step "
        "vehicle can reach the goal at all (the others are proven infeasible). A third vehicle sits between the "
        "two: the turn-limited one (a Dubins car with the step vehicle's turning circle, radius 96.6, starting "

@@ -31,7 +31,6 @@ from nogo.maps.feasibility import MapResult, MapSpec, grid_starts, run_map
 from nogo.maps.headings import HeadingMaps, run_heading_maps, summarise
 from nogo.planners import exact_length, make_planner, plan, plan_many
 from nogo.planners.base import method
-from nogo.planners.exact import exact_length_to_neighbourhood
 from nogo.plots import (
     plot_classes,
     plot_episode,
@@ -51,7 +50,8 @@ from nogo.rl.agent import AgentInfo, load_agent, read_info
 from nogo.rl.config import HEADINGS_SETTINGS, TrainConfig, new_agent_config
 from nogo.rl.rollout import compiled_rollout
 from nogo.scenario import AUTO_HEADING, Scenario
-from nogo.vehicle import sample_starts
+from nogo.shortest.oracle import exact_length_to_neighbourhood
+from nogo.vehicles.step import sample_starts
 
 HEADING_CRITIC = "_critic"
 """Suffix of the heading-general agent's maps folder with the critic search (``maps/ddpg_headings_critic``)."""
@@ -395,7 +395,7 @@ def _maps(s: Scenario, agents: dict, out: Path, b: Budgets, executor: Executor, 
         "exact": MapSpec("exact", **grid),
         **({"exact_turn_limited": MapSpec("exact", **grid, options={"vehicle": "turn-limited"})} if turn else {}),
         "pursuit": MapSpec("pursuit", **grid),
-        "vehicle": MapSpec("vehicle", **grid, steps=2 * s.max_steps),
+        "vehicle": MapSpec("step-optimum", **grid, steps=2 * s.max_steps),
         # the smart initial heading (along the exact path's first leg), for the two step-vehicle planners
         "ddpg_general_auto": MapSpec("ddpg", **grid, heading=AUTO_HEADING,
                                      options={"agent": str(agents["general"].path)}),
@@ -478,7 +478,7 @@ def _example_figures(s: Scenario, agents: dict, out: Path) -> tuple[dict[str, Pl
         overlay["PS turn-limited"] = plan(s, "ps", vehicle="turn-limited")
         overlay["exact turn-limited"] = plan(s, "exact", vehicle="turn-limited")
     overlay["pursuit"] = plan(s, "pursuit")
-    overlay["vehicle optimum"] = plan(s, "vehicle")
+    overlay["vehicle optimum"] = plan(s, "step-optimum")
     figs["overlay"] = _save(save_figure(plot_overlay(s, overlay, f"every planner from {s.start}"),
                                         out / "overlay.png"), out)
     figs["fig9_ps"] = _save(save_figure(plot_ps_models(s, overlay["PS fixed speed"], overlay["PS max speed"]),
@@ -497,7 +497,7 @@ def _smart_heading_plans(s: Scenario, agents: dict) -> tuple[dict[str, Plan], Pl
     auto = dataclasses.replace(s, start_heading=AUTO_HEADING)
     plans = {"DDPG general" + SMART: plan(auto, "ddpg", agent=agents["general"]),
              "pursuit" + SMART: plan(auto, "pursuit")}
-    return plans, plan(auto, "vehicle")
+    return plans, plan(auto, "step-optimum")
 
 
 MAP_OF = {"DDPG specialised": "ddpg_specialised", "DDPG general": "ddpg_general",
@@ -528,7 +528,7 @@ def comparison_table(s: Scenario, plans: dict[str, Plan], maps: dict[str, MapRes
     optima = optima or {}
     own_best = {"free": best, "turn-limited": plans["exact turn-limited"].travel_time
                 if "exact turn-limited" in plans else math.nan}
-    # the turn-limited exact path is not proven where the bounds made it leave the plane's (nogo.planners.dubins)
+    # the turn-limited exact path is not proven where the bounds made it leave the plane's (nogo.shortest.dubins)
     own_proven = {"free": True, "turn-limited": bool(plans["exact turn-limited"].details.get("exact", True))
                   if "exact turn-limited" in plans else True}
     feasible = {(r.ix, r.iy) for r in maps["vehicle"].rows if r.class_ == "feasible"}

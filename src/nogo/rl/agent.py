@@ -17,7 +17,7 @@ from nogo.rl.config import Stage, TrainConfig, algorithm_class, config_from_dict
 from nogo.rl.observation import LAYOUTS
 from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario, scenario_from_dict
-from nogo.vehicle import OBSERVATION_LAYOUT
+from nogo.vehicles.step import OBSERVATION_LAYOUT
 from nogo.version import __version__
 
 META_NAME = "nogo.json"

@@ -71,7 +71,7 @@ class TrainConfig:
     until_steps_over_optimum: int | None = None
     """Stop when the evaluated success rate reaches ``until_success`` and the successful rollouts take on
     average at most this many steps more than the step vehicle's fewest from their starts (0: the optimum;
-    ``--method vehicle``); with ``until_reward`` and ``until_travel_time``, all must hold."""
+    ``--method step-optimum``); with ``until_reward`` and ``until_travel_time``, all must hold."""
     budget_steps: int = 60_000
     """Largest number of environment steps of this run (all attempts together)."""
     restart_after: int | None = 30_000

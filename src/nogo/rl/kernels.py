@@ -3,11 +3,11 @@ critic's choice among turns), and a whole closed-loop rollout.
 
 Both are written once and used for one start and for thousands alike, so a start's path is bit for bit the
 same alone or in a batch (each output is summed over its inputs in order, no reassociation, no fused
-multiply-add). The rollout repeats, in compiled form, what one step of :mod:`nogo.vehicle` does: the
+multiply-add). The rollout repeats, in compiled form, what one step of :mod:`nogo.vehicles.step` does: the
 observation of :mod:`nogo.rl.observation` (:func:`observe`, which training calls too), the clipping,
 eqs. (6)-(7), the wrap of the heading; the events along the path are then decided by the one segment
 judge on all segments at once (:mod:`nogo.compiled`: the arithmetic numpy runs for every other path,
-compiled). A test holds the rollout to :meth:`nogo.vehicle.StepVehicle.drive` stepping the same policy bit
+compiled). A test holds the rollout to :meth:`nogo.vehicles.step.StepVehicle.drive` stepping the same policy bit
 for bit.
 """
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.scenario import Scenario
-from nogo.vehicle import OBSERVATION_LAYOUT, scale_observation
+from nogo.vehicles.step import OBSERVATION_LAYOUT, scale_observation
 
 OBSERVATIONS = ("state", "zones", "bounds")
 """Layouts of the network's input, by name; their position is the code the compiled loops take."""

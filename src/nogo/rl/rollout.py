@@ -1,5 +1,5 @@
 """Deterministic rollouts of a trained policy: many starts at once, one policy forward per step for all, on
-the step vehicle of :mod:`nogo.vehicle`; and the return the exact optimal path earns (the yardstick of reward
+the step vehicle of :mod:`nogo.vehicles.step`; and the return the exact optimal path earns (the yardstick of reward
 thresholds)."""
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ import numpy as np
 from nogo.envs.reward import RewardConfig, step_reward
 from nogo.errors import NogoError
 from nogo.geometry import ZONE_TOLERANCE, wrap_angle
-from nogo.planners.exact import shortest_route
-from nogo.result import Plan, judge_arrays, segment_events
+from nogo.result import Plan, judge_arrays, segment_events, set_judge_backend
 from nogo.rl.observation import OBSERVATIONS, n_observations, observation_params, observe
 from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario
+from nogo.shortest.oracle import shortest_route
 from nogo.shortest.routes import route_states
-from nogo.vehicle import Trajectories, initial_headings, step_vehicle, trajectory_plans
+from nogo.vehicles.step import Trajectories, initial_headings, step_vehicle, trajectory_plans
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ def rollout(policy, scenario: Scenario, starts: np.ndarray, headings: np.ndarray
     """Run the policy from every start until each episode ends (or ``n_steps``): a :class:`NumpyPolicy` by
     the compiled closed loop (one start or thousands, the same path), any other policy (a callable of
     observations, in the layout of its ``observation`` attribute, else the paper's state) by
-    :meth:`nogo.vehicle.StepVehicle.drive`, stepping all starts together."""
+    :meth:`nogo.vehicles.step.StepVehicle.drive`, stepping all starts together."""
     steps = n_steps or scenario.max_steps
     if isinstance(policy, NumpyPolicy):
         traj = compiled_rollout(policy, scenario, starts, headings, steps)
@@ -65,9 +65,11 @@ def rollout(policy, scenario: Scenario, starts: np.ndarray, headings: np.ndarray
 def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None,
                      n_steps: int) -> Trajectories:
     """The closed loop of :func:`nogo.rl.kernels.closed_loop`, then the one segment judge on every computed
-    segment at once: each episode ends at its first event, as :meth:`~nogo.vehicle.StepVehicle.drive` ends it."""
+    segment at once: each episode ends at its first event, as :meth:`~nogo.vehicles.step.StepVehicle.drive` ends it."""
     from nogo.compiled import first_segment_events  # numba: compiled once, cached
     from nogo.rl.kernels import closed_loop, end_at_first_event
+
+    set_judge_backend("compiled")  # an agent's process judges its plans a segment at a time too
 
     t0 = time.perf_counter()
     pos0 = np.ascontiguousarray(np.atleast_2d(np.asarray(starts, dtype=float)))

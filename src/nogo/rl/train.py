@@ -21,14 +21,15 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
 from nogo.errors import NogoError
-from nogo.planners.base import plan_many
+from nogo.result import judge_plans
 from nogo.rl.agent import Agent, buffer_path, load_agent, make_info, read_info, save_agent
 from nogo.rl.config import Attempt, Evaluation, Stage, TrainConfig, algorithm_class, attempt_seed, next_stage_config
 from nogo.rl.policy import NumpyPolicy
 from nogo.rl.rollout import reference_return, rollout
 from nogo.rl.vec_env import NoGoVecEnv
 from nogo.scenario import Scenario
-from nogo.vehicle import initial_headings, sample_headings, sample_starts
+from nogo.vehicles.step import initial_headings, sample_headings, sample_starts
+from nogo.vehicles.step_optimum import StepOptimum, StepOptimumConfig
 
 FIXED_ON_RESUME = ("agent", "algo", "net_arch", "n_envs", "buffer_size", "observation")
 """Settings a resumed agent cannot change: its kind, algorithm, network shapes and observation layout are in
@@ -100,11 +101,12 @@ def evaluation_starts(scenario: Scenario, config: TrainConfig) -> tuple[np.ndarr
 
 def fewest_steps(scenario: Scenario, starts: np.ndarray, config: TrainConfig,
                  headings: np.ndarray | None = None) -> np.ndarray:
-    """The step vehicle's fewest steps from each start (``--method vehicle``: proven where its bound closes,
+    """The step vehicle's fewest steps from each start (``--method step-optimum``: proven where its bound closes,
     else the fewest found); nan where it found no path. Only where a rule on steps needs it."""
     if config.until_steps_over_optimum is None:
         return np.full(len(starts), np.nan)
-    plans = plan_many(scenario, starts, "vehicle", headings=headings, steps=episode_length(scenario, config))
+    optimum = StepOptimum(StepOptimumConfig(steps=episode_length(scenario, config)))
+    plans = judge_plans(scenario, optimum.plan_many(scenario, starts, headings), stop_at_goal=True)
     return np.array([p.details["steps"] if p.success else np.nan for p in plans], dtype=float)
 
 

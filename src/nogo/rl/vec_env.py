@@ -1,6 +1,6 @@
 """NoGoVecEnv: n copies of :class:`nogo.envs.NoGoEnv` stepped together in numpy, as an SB3 ``VecEnv``.
 
-It steps with the same :meth:`nogo.vehicle.StepVehicle.step` and rewards with the same ``step_reward`` as
+It steps with the same :meth:`nogo.vehicles.step.StepVehicle.step` and rewards with the same ``step_reward`` as
 NoGoEnv, so both give the same episodes; only the observation the network sees is the
 config's layout (:mod:`nogo.rl.observation`) instead of the raw state.
 """
@@ -14,7 +14,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 from nogo.envs.reward import RewardConfig, step_reward
 from nogo.rl.observation import check_observation, n_observations, observe
 from nogo.scenario import Scenario
-from nogo.vehicle import sample_headings, sample_starts, step_vehicle
+from nogo.vehicles.step import sample_headings, sample_starts, step_vehicle
 
 RETRY_POOL = 2000
 """Start poses of recent failed episodes kept for ``retry_failures``."""

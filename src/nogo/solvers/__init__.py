@@ -1,18 +1,39 @@
 """Solvers of smooth nonlinear programs in CasADi's form: min f(x, p) s.t. lbg <= g(x, p) <= ubg,
-lbx <= x <= ubx.
+lbx <= x <= ubx, behind one call, :func:`make_solver`, and one registry, :data:`SOLVERS`.
 
-Light on import (the CLI reads ``SOLVERS`` for its choices); the solvers themselves need CasADi and scipy:
-``from nogo.solvers.base import make_solver``.
-
-- ``ipopt``: IPOPT through ``casadi.nlpsol`` (C++).
-- ``arcsearch``: nogo's primal-dual interior-point method (IPOPT's globalisation, in Python) whose step may
-  follow an ellipse arc fitted to the first and second derivatives of the central path (Yang; Yamashita,
-  Iida & Yang), in :mod:`nogo.solvers.arcsearch`.
-- ``linesearch``: the same code stepping on the Newton line only: the baseline that isolates what the arc
-  buys.
+Light on import (the CLI reads ``SOLVERS`` for its choices); a solver's module, which needs CasADi and scipy,
+is imported when one is made. The call and the result every solver shares are in :mod:`nogo.solvers.base`.
 """
 
-SOLVERS = ("ipopt", "arcsearch", "linesearch")
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from nogo.solvers.base import NLPSolver, SolverOptions
+
+_REGISTRY: dict[str, tuple[str, dict[str, Any]]] = {
+    "ipopt": ("nogo.solvers.ipopt:IpoptSolver", {}),
+    "arcsearch": ("nogo.solvers.arcsearch:ArcSearchSolver", {"arc": True}),
+    "linesearch": ("nogo.solvers.arcsearch:ArcSearchSolver", {"arc": False}),
+}
+"""Each solver's class (``module:Class``, imported when used) and the keywords it is made with: ``ipopt``,
+IPOPT through ``casadi.nlpsol``; ``arcsearch``, nogo's interior-point method whose step may follow an ellipse
+arc fitted to the central path's first two derivatives; ``linesearch``, the same code on the Newton line, the
+baseline that isolates what the arc buys."""
+
+SOLVERS = tuple(_REGISTRY)
 """NLP solvers by name."""
 
-__all__ = ["SOLVERS"]
+
+def make_solver(name: str, nlp: dict, options: SolverOptions) -> NLPSolver:
+    """A solver of ``nlp`` (CasADi's dict of SX ``x``, ``p``, ``f``, ``g``) by name."""
+    if name not in _REGISTRY:
+        raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {name!r}")
+    target, keywords = _REGISTRY[name]
+    module, _, cls = target.partition(":")
+    return getattr(importlib.import_module(module), cls)(nlp, options, **keywords)
+
+
+__all__ = ["SOLVERS", "make_solver"]

@@ -1,4 +1,4 @@
-"""The one call every NLP solver answers: ``make_solver(name, nlp, options)`` -> a solver, and
+"""The one call every NLP solver answers (made by :func:`nogo.solvers.make_solver`):
 ``solver(x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0)`` -> :class:`NLPResult`.
 
 Multipliers follow CasADi's sign convention: at a solution grad f + J^T lam_g + lam_x = 0, with lam_g > 0
@@ -12,8 +12,6 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-
-from nogo.solvers import SOLVERS
 
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """Statuses taken as converged (IPOPT's names, which nogo's own solvers use too)."""
@@ -55,14 +53,3 @@ class SolverOptions:
     barrier parameter and keep the point where it is."""
     warm_multipliers: bool = False
     """The multipliers given are a solution's (a primal-dual warm start)."""
-
-
-def make_solver(name: str, nlp: dict, options: SolverOptions) -> NLPSolver:
-    """A solver of ``nlp`` (CasADi's dict of SX ``x``, ``p``, ``f``, ``g``) by name."""
-    if name == "ipopt":
-        from nogo.solvers.ipopt import IpoptSolver
-        return IpoptSolver(nlp, options)
-    if name in ("arcsearch", "linesearch"):
-        from nogo.solvers.arcsearch import ArcSearchSolver
-        return ArcSearchSolver(nlp, options, arc=name == "arcsearch")
-    raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {name!r}")

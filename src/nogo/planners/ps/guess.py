@@ -9,14 +9,14 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.geometry import first_disc_entry, shortcut_polyline
-from nogo.planners.exact import reference_route
 from nogo.planners.ps.lgl import lgl_nodes
 from nogo.planners.ps.transcription import per_interval
 from nogo.planners.target import PathTarget
 from nogo.result import Plan, judge_path
 from nogo.scenario import Scenario, replace_unchecked
+from nogo.shortest.oracle import reference_route
 from nogo.shortest.routes import Route, route_states
-from nogo.vehicle import fixed_start_heading
+from nogo.vehicles.step import fixed_start_heading, initial_heading
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,8 @@ def node_route(scenario: Scenario, target: PathTarget, margin: float) -> Route |
     first pushed the path out and then back: from the exact guess IPOPT took 11.1 iterations on average over
     the paper grid's spacing-50 starts, 8.8 so.) Where a grown zone holds the start or the goal (a start
     closer to an edge than the margin), the route round the zones themselves; None where none exists."""
-    heading = fixed_start_heading(scenario)
+    heading = initial_heading(scenario, scenario.start) if target.vehicle == "turn-limited" \
+        else fixed_start_heading(scenario)
     grown = tuple(replace(z, radius=z.radius * (1 + margin)) for z in scenario.zones)
     if margin > 0 and all(math.dist(p, z.center) >= z.radius for p in (scenario.start, scenario.goal)
                           for z in grown):

@@ -13,7 +13,6 @@ import numpy as np
 
 from nogo.geometry import onto_disc, winding_angles
 from nogo.planners.base import ConfiguredPlanner, plan_each
-from nogo.planners.dubins import check_turn_radius
 from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route
@@ -21,10 +20,12 @@ from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_node
 from nogo.planners.ps.transcription import interval_rows
 from nogo.result import Plan, failed_plan, judge_path, path_plan
 from nogo.scenario import Scenario, with_start_unchecked
+from nogo.shortest.dubins import check_turn_radius
 from nogo.shortest.routes import Route, sample_route
 from nogo.shortest.visibility import in_box
-from nogo.solvers.base import NLPSolver, SolverOptions, make_solver
-from nogo.vehicle import fixed_start_heading, initial_heading
+from nogo.solvers import make_solver
+from nogo.solvers.base import NLPSolver, SolverOptions
+from nogo.vehicles.step import fixed_start_heading, initial_heading
 
 
 @dataclass(frozen=True)

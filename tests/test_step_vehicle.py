@@ -12,7 +12,7 @@ from nogo.geometry import wrap_angle
 from nogo.planners import plan_many
 from nogo.result import EVENTS
 from nogo.scenario import Scenario, Zone
-from nogo.vehicle import advance, sample_starts, scale_observation, step_vehicle
+from nogo.vehicles.step import advance, sample_starts, scale_observation, step_vehicle
 
 SCENARIOS = [Scenario(), Scenario(start=(500.0, 450.0), goal=(-450.0, -400.0),
                                   zones=(Zone((0.0, 0.0), 180.0), Zone((-300.0, -150.0), 90.0)))]

@@ -8,16 +8,16 @@ import numpy as np
 import pytest
 
 from nogo.planners import plan, plan_many
-from nogo.planners.discrete import VehicleConfig, heading_steps_bound, steps_lower_bound
 from nogo.result import judge_path
 from nogo.scenario import Scenario, Zone
+from nogo.vehicles.step_optimum import StepOptimumConfig, heading_steps_bound, steps_lower_bound
 
 
 def test_heading_straight_into_a_zone_with_a_small_turn_limit_is_infeasible():
     # from (0, 260) heading due south at a radius-240 zone, turning at most 0.05 rad a step: after one step of
     # 50 the vehicle is at y <= 260 - 50 cos(0.05) < 240, inside the zone, whatever it does
     s = Scenario(start=(0.0, 260.0), start_heading=-math.pi / 2, max_turn=0.05)
-    p = plan(s, "vehicle")
+    p = plan(s, "step-optimum")
     assert not p.success and p.reason == "infeasible" and p.details["class"] == "infeasible"
     wide = ((-3000.0, 3000.0), (-3000.0, 3000.0))  # a turn radius of about 500: it needs room
     east = plan(Scenario(start=(0.0, 260.0), start_heading=0.0, max_turn=0.1, max_steps=200, bounds=wide),
@@ -28,28 +28,28 @@ def test_heading_straight_into_a_zone_with_a_small_turn_limit_is_infeasible():
 def test_each_infeasible_class_names_its_proof():
     # a goal walled in by eight overlapping zones: no clear path for any vehicle, so no step bound either
     ring = tuple(Zone((120 * math.cos(a), 120 * math.sin(a)), 60.0) for a in np.arange(8) * math.pi / 4)
-    walled = plan(Scenario(goal=(0.0, 0.0), zones=ring, goal_radius=20.0), "vehicle")
+    walled = plan(Scenario(goal=(0.0, 0.0), zones=ring, goal_radius=20.0), "step-optimum")
     assert walled.details["class"] == "infeasible" and walled.details["proof"] == "unreachable"
     assert walled.details["steps_lower_bound"] is None and not walled.success
     # the paper's start needs 21 steps (1003.497 / 50 = 20.07): within 20 it is infeasible, by the bound
-    short = plan(Scenario(), "vehicle", steps=20)
+    short = plan(Scenario(), "step-optimum", steps=20)
     assert short.details["class"] == "infeasible" and short.details["proof"] == "steps"
     assert short.details["steps_lower_bound"] == 21
-    assert plan(Scenario(), "vehicle", steps=21).details["class"] == "feasible"  # the bound is tight here
+    assert plan(Scenario(), "step-optimum", steps=21).details["class"] == "feasible"  # the bound is tight here
     # beside the zone, headed into it: every turn sequence fails (the reachable-set proof)
-    beside = plan(Scenario(start=(240.0, 100.0)), "vehicle")
+    beside = plan(Scenario(start=(240.0, 100.0)), "step-optimum")
     assert beside.details["class"] == "infeasible" and beside.details["proof"] == "reachable_set"
 
 
 def test_a_clear_straight_start_is_proven_optimal():
     s = Scenario(start=(-500.0, -400.0))  # 300 from the goal, straight: 250 to the neighbourhood, 5 steps
-    p = plan(s, "vehicle")
+    p = plan(s, "step-optimum")
     assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 5 and p.details["optimal"]
     assert len(p.points) == 6 and p.travel_time == 5 * s.dt
 
 
 def test_the_papers_start_takes_21_steps_proven():
-    p = plan(Scenario(), "vehicle")
+    p = plan(Scenario(), "step-optimum")
     assert p.details["steps"] == p.details["steps_lower_bound"] == 21  # 1003.497 / 50 = 20.07
 
 
@@ -99,7 +99,7 @@ def test_classes_and_bounds_agree_with_a_brute_force():
     s = Scenario()
     angles = np.linspace(-0.3, 1.9, 12)
     starts = np.column_stack([255.0 * np.cos(angles), 255.0 * np.sin(angles)])
-    plans = plan_many(s, starts, "vehicle", steps=48)
+    plans = plan_many(s, starts, "step-optimum", steps=48)
     heads = np.arctan2(s.goal[1] - starts[:, 1], s.goal[0] - starts[:, 0])
     turns = np.linspace(-s.max_turn, s.max_turn, 7)
     classes = set()
@@ -154,7 +154,7 @@ def test_several_zones_agree_with_the_brute_force():
         if all(math.dist(p, w.center) > w.radius + 1 for w in s.zones) and math.dist(p, s.goal) > 60:
             starts.append(p)
     starts = np.array(starts)
-    plans = plan_many(s, starts, "vehicle", steps=48)
+    plans = plan_many(s, starts, "step-optimum", steps=48)
     heads = np.arctan2(s.goal[1] - starts[:, 1], s.goal[0] - starts[:, 0])
     turns = np.linspace(-s.max_turn, s.max_turn, 5)
     found = 0
@@ -177,10 +177,10 @@ def test_within_the_steps_allowed_the_search_proves_what_the_reachable_set_canno
     s = Scenario(start=(85.0, -400.0), goal=(-270.0, 50.0), zones=(Zone((230.0, 60.0), 195.0),), max_turn=0.8,
                  start_heading=-1.09, max_steps=40)
     assert steps_lower_bound(s, np.array([s.start])).tolist() == [11.0] and heading_steps_bound(s, s.start, -1.09) == 13
-    short = plan(s, "vehicle", steps=13)
+    short = plan(s, "step-optimum", steps=13)
     assert short.details["class"] == "infeasible" and short.details["proof"] == "steps"
     assert short.details["steps_lower_bound"] == 14 and not short.success
-    enough = plan(s, "vehicle", steps=14)
+    enough = plan(s, "step-optimum", steps=14)
     assert enough.success and enough.details["steps"] == enough.details["steps_lower_bound"] == 14
 
 
@@ -192,7 +192,7 @@ def test_zones_narrower_than_the_turn_leave_the_heading_bound_standing():
                  zones=(Zone((-120.0, 190.0), 80.0), Zone((-250.0, 185.0), 95.0)))
     assert steps_lower_bound(s, np.array([s.start])).tolist() == [13.0]
     assert heading_steps_bound(s, s.start, -0.5) == 16
-    p = plan(s, "vehicle")
+    p = plan(s, "step-optimum")
     assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 16
 
 
@@ -203,18 +203,18 @@ def test_a_path_longer_than_the_steps_allowed_is_no_certificate():
     s = Scenario(start=(0.0, 0.0), goal=(300.0, 0.0), zones=(Zone((0.0, -450.0), 100.0),), start_heading=2.0,
                  max_steps=40)
     for steps in (7, 8):
-        p = plan(s, "vehicle", steps=steps)
+        p = plan(s, "step-optimum", steps=steps)
         assert p.details["class"] != "feasible" or p.details["steps"] <= steps, steps
         if p.success:
             assert judge_path(s, p.points, stop_at_goal=True).success and len(p.points) - 1 <= steps
-    assert plan(s, "vehicle", steps=8).details["steps"] == 8
+    assert plan(s, "step-optimum", steps=8).details["steps"] == 8
 
 
 def test_a_search_too_small_says_unknown_never_infeasible():
     s = Scenario(start=(240.0, 100.0))  # beside the zone heading into it: it takes a few steps to prove
-    proven = plan(s, "vehicle")
+    proven = plan(s, "step-optimum")
     assert proven.details["class"] == "infeasible"
-    tiny = plan(s, "vehicle", splits=(1,), max_depth=1)
+    tiny = plan(s, "step-optimum", splits=(1,), max_depth=1)
     assert tiny.details["class"] == "unknown" and tiny.reason == "unknown"
 
 
@@ -226,8 +226,8 @@ def test_the_proof_tries_more_boxes_where_the_first_cap_leaves_it_unknown():
                  start=(373.58527200115, 440.82832623831166), goal=(100.7325158775734, 149.3870209639009),
                  max_turn=0.3, max_steps=40, start_heading=1.12095502678231)
     assert not plan(s, "pursuit").success
-    assert plan(s, "vehicle", proof_nodes=300_000).details["class"] == "unknown"  # no second cap
-    proven = plan(s, "vehicle")
+    assert plan(s, "step-optimum", proof_nodes=300_000).details["class"] == "unknown"  # no second cap
+    proven = plan(s, "step-optimum")
     assert proven.details["class"] == "infeasible" and proven.details["proof"] == "reachable_set"
 
 
@@ -239,13 +239,13 @@ def test_bad_options_are_refused():
                    {"wrap_windows": (12,)}, {"wrap_windows": (3.0,)},
                    {"wrap_windows": 5}, {"splits": 4}):
         with pytest.raises(NogoError, match=next(iter(kwargs))):
-            VehicleConfig(**kwargs)
+            StepOptimumConfig(**kwargs)
 
 
 def test_several_zones():
     s = Scenario(start=(500.0, 450.0), goal=(-450.0, -400.0),
                  zones=(Zone((0.0, 0.0), 180.0), Zone((-300.0, -150.0), 90.0)))
-    p = plan(s, "vehicle", steps=48)
+    p = plan(s, "step-optimum", steps=48)
     assert p.success and p.details["steps_lower_bound"] <= p.details["steps"]
     assert p.details["steps_lower_bound"] >= math.ceil((math.dist(s.start, s.goal) - s.goal_radius) / 50 - 1e-9)
 
@@ -256,7 +256,7 @@ def test_fixed_headings_on_a_coarse_grid(heading):
     s = Scenario()
     xs = np.arange(-500.0, 501.0, 250.0)  # 24 starts: the search from a fixed heading is the slow part, so
     starts = np.array([(x, y) for x in xs for y in xs if math.hypot(x, y) > 245 and math.dist((x, y), s.goal) > 50])
-    plans = plan_many(s, starts, "vehicle", headings=np.full(len(starts), heading), steps=48, max_work=30_000,
+    plans = plan_many(s, starts, "step-optimum", headings=np.full(len(starts), heading), steps=48, max_work=30_000,
                       tries=1)  # a tenth of the box budget, one optimisation: the bounds hold whatever closes
     for p in plans:
         assert p.details["class"] in ("feasible", "infeasible", "unknown")
@@ -269,16 +269,16 @@ def test_optimised_turns_close_a_bound_that_pursuit_misses():
     optimised turns find a judged 12-step path, so the optimum is proven without the box search."""
     s = Scenario(start=(260.0, 20.0))
     assert plan(s, "pursuit").details["steps"] == 13
-    p = plan(s, "vehicle", max_work=1)  # no budget for the box search: the optimisation must do it
+    p = plan(s, "step-optimum", max_work=1)  # no budget for the box search: the optimisation must do it
     assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 12
     assert judge_path(s, p.points, stop_at_goal=True).success and len(p.points) == 13
-    assert plan(s, "vehicle", max_work=1, tries=0).details["steps"] == 13  # without it: pursuit's path
+    assert plan(s, "step-optimum", max_work=1, tries=0).details["steps"] == 13  # without it: pursuit's path
 
 
 def test_the_turn_optimisations_gradients_match_finite_differences():
     """The exact gradients SLSQP gets (the miss and every constraint: zones, bounds) against central
     differences, at random turn sequences near two zones."""
-    from nogo.planners.discrete import _TurnProblem
+    from nogo.vehicles.step_optimum.turns import _TurnProblem
     s = Scenario(start=(300.0, 250.0), zones=(Zone((0.0, 0.0), 240.0), Zone((-300.0, 150.0), 80.0)))
     problem = _TurnProblem(s)
     rng = np.random.default_rng(1)
@@ -299,9 +299,9 @@ def test_the_finest_split_closes_a_bound_the_coarser_ones_leave_open():
     node limit allows), so with the rounds 4-16 alone the count stays undecided (the wrap bound, left out
     here, proves it as well: its windows with the first link)."""
     s = Scenario(start=(200.0, 220.0))
-    coarse = plan(s, "vehicle", splits=(4, 8, 16), wrap_work=0)
+    coarse = plan(s, "step-optimum", splits=(4, 8, 16), wrap_work=0)
     assert coarse.success and (coarse.details["steps"], coarse.details["steps_lower_bound"]) == (17, 16)
-    p = plan(s, "vehicle", wrap_work=0)
+    p = plan(s, "step-optimum", wrap_work=0)
     assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 17
     assert judge_path(s, p.points, stop_at_goal=True).success and len(p.points) == 18
 
@@ -314,7 +314,7 @@ def test_bounds_that_cut_a_zone_raise_the_bound_and_agree_with_the_brute_force()
     s = Scenario(start=(-400.0, 500.0), goal=(400.0, 500.0), zones=(Zone((0.0, 450.0), 240.0),), max_steps=40)
     plane = dataclasses.replace(s, bounds=((-1e4, 1e4), (-1e4, 1e4)))
     assert steps_lower_bound(s, np.array([s.start]))[0] == 20 and steps_lower_bound(plane, np.array([s.start]))[0] == 17
-    p = plan(s, "vehicle")
+    p = plan(s, "step-optimum")
     assert p.success and p.details["steps"] == p.details["steps_lower_bound"] == 20
     rng = np.random.default_rng(4)
     starts = []
@@ -325,7 +325,7 @@ def test_bounds_that_cut_a_zone_raise_the_bound_and_agree_with_the_brute_force()
         if math.dist(q, (0.0, 450.0)) > 245:
             starts.append(q)
     starts = np.array(starts)
-    plans = plan_many(s, starts, "vehicle", steps=40)
+    plans = plan_many(s, starts, "step-optimum", steps=40)
     heads = np.arctan2(s.goal[1] - starts[:, 1], s.goal[0] - starts[:, 0])
     found = 0
     for start, heading, q in zip(starts, heads, plans, strict=False):

@@ -1,0 +1,1 @@
+"""Vehicles: what drives a plan, and the optimum each is held to."""

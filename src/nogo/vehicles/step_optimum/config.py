@@ -1,0 +1,77 @@
+"""The step vehicle's optimum: its options, classes and kinds of proof."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from nogo.checks import check_whole
+from nogo.errors import NogoError
+from nogo.result import EVENTS
+from nogo.scenario import check_steps
+from nogo.vehicles.step_optimum.wrap import WINDOWS
+
+CLASSES = ("feasible", "infeasible", "unknown")
+PROOFS = {"unreachable": "no clear path reaches the neighbourhood at all",
+          "steps": "it needs more steps than allowed",
+          "reachable_set": "every turn sequence fails"}
+"""The kinds of infeasibility proof (``details["proof"]``), with what each shows."""
+ROUNDING = 1e-9
+"""Added to rho each step, relative to the coordinates: covers the float rounding of the trajectories."""
+REACHED = EVENTS.index("reached")
+
+
+@dataclass(frozen=True)
+class StepOptimumConfig:
+    """Options of the step vehicle's reference."""
+
+    steps: int | None = None
+    """Longest path looked for, steps; None: the scenario's ``max_steps``."""
+    splits: tuple[int, ...] = (4, 8, 16, 32)
+    """Pieces each step's turn range is split into, tried coarse to fine until a proof closes. The finest
+    round goes least deep before its box cap stops it, but its boxes are narrowest there, which is what
+    closes some bounds: 32 proved 3 of the grid's step counts that 4-16 left open."""
+    max_depth: int = 12
+    """Steps the infeasibility proof looks ahead."""
+    max_nodes: int = 300_000
+    """Largest number of boxes the search for fewer steps keeps at one depth; past it that round stops."""
+    proof_nodes: int = 1_000_000
+    """Largest number of boxes the infeasibility proof keeps at one depth, where it runs again after
+    ``max_nodes`` left the answer unknown (it runs only where no path turned up); past it the proof stops and
+    the answer stays unknown. More boxes close more of the tight starts beside the bounds: a random layout's
+    start heading out of a corner with 17-degree turns, 16 of the paper grid's 20 (start, heading) pairs
+    that the 16-heading map left undecided (28.8 s for the 20 against 25.2 s)."""
+    max_work: int = 300_000
+    """Most boxes one round of the search for fewer steps (one entry of ``splits``) may examine; its rounds
+    together are bounded by this times their number. The infeasibility proof is bounded by ``max_depth`` and
+    ``proof_nodes`` alone."""
+    wrap_work: int = 10_000_000
+    """Most boxes the wrap bound (:mod:`nogo.vehicles.step_optimum.wrap`) may examine for a start whose step count the
+    search left one or more above its bound, all its windows together (about 10 microseconds each; the paper
+    grid's hardest proof, (360, 460) with 4 links, took 2.1 million, 20 s); 0: not tried."""
+    wrap_windows: tuple[int, ...] = WINDOWS
+    """Links in the wrap bound's windows, tried in turn until one proves (each alone, then with the path's
+    first link where the start heading keeps it off the free path): each more proves more (4 links prove
+    (360, 460) and (40, 320) on the paper grid, which 3 cannot) but costs more boxes (give ``wrap_work``
+    enough for windows of 5 or more)."""
+    tries: int = 8
+    """Local optimisations of the turns (SLSQP, from the path found and perturbations of it) tried for each
+    step fewer than the path found, before the search over boxes; 0: none."""
+    classes_only: bool = False
+    """Decide the class only (feasible with the first path found, infeasible with its proof, unknown): no
+    search for fewer steps. The step count is then an upper bound, proven optimal only where it meets the
+    lower bound. Much faster from headings far from the exact path's, where the bound is loose."""
+
+    def __post_init__(self) -> None:
+        check_steps(self.steps)
+        for name, high in (("splits", None), ("wrap_windows", 9)):
+            values = getattr(self, name)
+            if not isinstance(values, (tuple, list)) or not values:
+                raise NogoError(f"{name} must name at least one whole number, got {values!r}")
+            for k in values:
+                check_whole(name, k, high=high)
+        for name in ("max_depth", "max_nodes", "proof_nodes", "max_work"):
+            check_whole(name, getattr(self, name))
+        check_whole("wrap_work", self.wrap_work, low=0)
+        check_whole("tries", self.tries, low=0)
+        if not isinstance(self.classes_only, bool):
+            raise NogoError(f"classes_only must be True or False, got {self.classes_only!r}")
