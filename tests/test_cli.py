@@ -55,7 +55,7 @@ def test_plan_turn_limited_json_names_vehicle_end_and_own_optimum(capsys):
     (["--heading", "0"], "--heading: the free vehicle"),
     (["--heading", "nan", "--vehicle", "turn-limited"], "start_heading"),
     (["--scenario", "three_zones", "--vehicle", "turn-limited"], "turn_radius"),
-    (["--vehicle", "bike"], "--vehicle"),
+    (["--vehicle", "bike"], "vehicle must be one of"),
     (["--method", "ps", "--vehicle", "turn-limited", "--speed", "max"], "speed"),
 ])
 def test_plan_turn_limited_bad_input_is_one_line_and_exit_2(args, text, cli):

@@ -14,7 +14,7 @@ from nogo.errors import ScenarioError
 from nogo.scenario import Scenario, Zone, builtin_scenario, point_is_free, with_start_unchecked
 from nogo.shortest.dubins import turn_limited_route
 from nogo.shortest.goal_graph import first_leg_headings
-from nogo.shortest.oracle import reference_route
+from nogo.shortest.oracle import free_route
 from nogo.shortest.routes import chord_clear, route_states
 
 RHO = 50 / (2 * math.sin(math.radians(15)))
@@ -227,8 +227,8 @@ def test_walled_in_turn_is_unreachable():
     assert nogo.plan(dataclasses.replace(s, start_heading=0.0), "exact", vehicle="turn-limited").success
 
 
-def test_reference_route_free_neighbourhood_is_the_cut_goal_route(paper):
-    route, exact = reference_route(paper, to="neighbourhood")
+def test_free_route_to_the_neighbourhood_is_the_cut_goal_route(paper):
+    route, exact = free_route(paper, to="neighbourhood")
     assert exact and route.length == pytest.approx(nogo.plan(paper, "exact").length - 50.0, abs=1e-9)
 
 

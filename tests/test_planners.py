@@ -18,7 +18,7 @@ TOLERANCE = {"exact": 1e-12, "ps": 5e-3}
 """Largest relative gap in travel time to the exact optimum each method may have."""
 
 
-OPTIMISERS = [m for m in METHODS if METHODS[m].vehicle == "free" and "stable_baselines3" not in METHODS[m].requirements]
+OPTIMISERS = [m for m in METHODS if METHODS[m].plans == "path" and "stable_baselines3" not in METHODS[m].requirements]
 """Complete paths of the free vehicle, held to the exact optimum here; rollouts of the step vehicle are held to
 the exact optimum to the neighbourhood (pursuit below, agents in test_rl.py, and an agent's rollout refined by
 PS there too)."""
@@ -26,7 +26,7 @@ PS there too)."""
 
 def test_every_registered_planner_is_covered():
     assert set(OPTIMISERS) <= set(TOLERANCE)
-    assert {m for m in METHODS if METHODS[m].vehicle == "step"} == {"ddpg", "td3", "sac", "pursuit", "step-optimum"}
+    assert {m for m in METHODS if METHODS[m].plans == "rollout"} == {"ddpg", "td3", "sac", "pursuit", "step-optimum"}
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

@@ -9,12 +9,12 @@ pytest.importorskip("casadi")
 from conftest import BELOW_OPTIMUM, random_free_poses
 from nogo.errors import NogoError, ScenarioError
 from nogo.planners import exact_length, plan
+from nogo.planners.path_options import PathOptions
 from nogo.planners.ps.config import PSConfig
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route
 from nogo.planners.ps.lgl import lgl_diff_matrix
 from nogo.planners.ps.planner import PSPlanner, refine, solve
 from nogo.planners.ps.transcription import interval_rows
-from nogo.planners.target import PathTarget
 from nogo.result import judge_path, path_plan
 from nogo.scenario import Scenario, Zone, builtin_scenario, with_start_unchecked
 from nogo.solvers.base import CONVERGED
@@ -252,7 +252,7 @@ def test_the_exact_guess_satisfies_the_collocated_dynamics_and_the_zone_rows_at_
         if vehicle == "free":
             s = dataclasses.replace(s, start_heading=None)
         margin = PSConfig().node_margin
-        (route,) = initial_guesses(s, "exact", PathTarget(vehicle=vehicle), margin=margin).polylines or (None,)
+        (route,) = initial_guesses(s, "exact", PathOptions(vehicle=vehicle), margin=margin).polylines or (None,)
         if route is None:
             continue
         fractions = initial_mesh(route, max(4, len(mesh_legs(route))))  # as PSPlanner.intervals
@@ -307,13 +307,13 @@ def test_the_node_route_from_a_start_within_the_margin_goes_round_the_zones_them
     edge = 240.0 * (1 + margin / 2)
     s = dataclasses.replace(paper.with_start(edge * math.cos(0.3), edge * math.sin(0.3)),
                             start_heading=math.pi / 2 + 0.3)  # along the edge, anticlockwise
-    route = node_route(s, PathTarget(vehicle=vehicle), margin)
+    route = node_route(s, PathOptions(vehicle=vehicle), margin)
     assert route is not None
     assert route.length == pytest.approx(plan(s, "exact", vehicle=vehicle).length, rel=1e-12)
-    grown = node_route(s.with_start(400.0, 400.0), PathTarget(vehicle=vehicle), margin)
+    grown = node_route(s.with_start(400.0, 400.0), PathOptions(vehicle=vehicle), margin)
     assert grown.length > plan(s.with_start(400.0, 400.0), "exact", vehicle=vehicle).length  # grown there
     outside = with_start_unchecked(s, (-700.0, -700.0), None)  # a map's start beyond the bounds: planned, judged
-    assert node_route(outside, PathTarget(vehicle=vehicle), margin).length > 0
+    assert node_route(outside, PathOptions(vehicle=vehicle), margin).length > 0
 
 
 def test_an_exact_guess_with_more_legs_than_intervals_gets_one_interval_each():

@@ -20,7 +20,7 @@ from nogo.errors import NogoError
 from nogo.maps.feasibility import GOAL_HEADING
 from nogo.planners import exact_length, plan
 from nogo.planners.base import method
-from nogo.planners.target import PathTarget
+from nogo.planners.path_options import PathOptions
 from nogo.result import Plan
 from nogo.scenario import BUILTIN_FOLDER, Scenario, builtin_names, builtin_scenario
 from nogo.shortest.oracle import exact_length_to_neighbourhood
@@ -50,7 +50,7 @@ def add_commands(sub) -> None:
 def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = load_cli_scenario(args)
     options = method_options(args)
-    target = PathTarget(**{k: options[k] for k in ("vehicle", "to") if k in options})
+    target = PathOptions(**{k: options[k] for k in ("vehicle", "to") if k in options})
     if args.heading is not None:
         if args.method == "exact" and target.vehicle == "free":
             raise NogoError("--heading: the free vehicle's exact path does not depend on the start heading; "
@@ -94,7 +94,7 @@ def own_reference(scenario: Scenario, result: Plan, **options) -> Plan | None:
     return plan(scenario, "step-optimum", steps=max(scenario.max_steps, steps), **options)
 
 
-def own_optimum(scenario: Scenario, target: PathTarget) -> Plan | None:
+def own_optimum(scenario: Scenario, target: PathOptions) -> Plan | None:
     """The exact planner's path for the target's vehicle to its end (``details["exact"]``: whether it is
     proven the shortest); None for the paper's default (the exact optimum line covers it)."""
     if target.is_default:
@@ -103,7 +103,7 @@ def own_optimum(scenario: Scenario, target: PathTarget) -> Plan | None:
 
 
 def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Plan | None = None,
-                target: PathTarget = PathTarget(), own: Plan | None = None) -> str:
+                target: PathOptions = PathOptions(), own: Plan | None = None) -> str:
     """A few aligned lines for a person: outcome, length, time, gap in travel time to the free vehicle's exact
     optimum to the goal (only for a plan that ends there), and to the optimum of the plan's own vehicle and end
     where those are not the paper's (to the neighbourhood, turn-limited; a rollout's in steps too)."""
@@ -132,7 +132,7 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
     return "\n".join(lines)
 
 
-def _pinned_line(scenario: Scenario, result: Plan, target: PathTarget) -> list[str]:
+def _pinned_line(scenario: Scenario, result: Plan, target: PathOptions) -> list[str]:
     """The free vehicle's PS with a start heading pins the first velocity's direction, which the free exact
     path (turning at once) does not: say that the gap then holds the cost of the turn."""
     if method(result.method).stops_at_goal or target.vehicle != "free" or result.method == "exact" \
@@ -146,7 +146,7 @@ def _gap(gap: float) -> str:
     return f" (gap {percent(gap / 100, 4, sign=True)} %)" if math.isfinite(gap) else ""
 
 
-def _own_line(scenario: Scenario, result: Plan, target: PathTarget, own: Plan | None) -> list[str]:
+def _own_line(scenario: Scenario, result: Plan, target: PathOptions, own: Plan | None) -> list[str]:
     """The exact optimum of the plan's own vehicle and end (turn-limited, or to the neighbourhood); where the
     exact planner cannot prove its path the shortest (a zone reaching into the neighbourhood, bounds that its
     path would leave), the shortest it found, so named."""

@@ -26,7 +26,7 @@ from nogo.maps.executor import Executor, SerialExecutor, chunked
 from nogo.maps.folder import COLUMNS, MapFolder, MapRow, read_table
 from nogo.planners.base import method as registered
 from nogo.planners.base import plan_many
-from nogo.planners.target import PathTarget
+from nogo.planners.path_options import PathOptions
 from nogo.result import Plan
 from nogo.scenario import AUTO_HEADING, MAX_MAGNITUDE, Scenario, check_steps, scenario_from_dict
 from nogo.shortest.oracle import exact_lengths, exact_lengths_to_neighbourhood
@@ -237,7 +237,7 @@ class _PlanJob:
         exact planner)."""
         if registered(self.method).stops_at_goal:
             return exact_lengths_to_neighbourhood(s, starts)
-        target = PathTarget(**{k: self.options[k] for k in ("vehicle", "to") if k in self.options})
+        target = PathOptions(**{k: self.options[k] for k in ("vehicle", "to") if k in self.options})
         if target.is_default:
             return exact_lengths(s, starts)
         exact = plans if self.method == "exact" else plan_many(s, starts, "exact",

@@ -65,7 +65,7 @@ class AgentPSPlanner(ConfiguredPlanner, config=AgentPSConfig, method="ddpg+ps"):
         for start, heading, guess in zip(starts, heads, rollouts, strict=False):
             # the free vehicle leaves the heading free unless the scenario fixes one; the turn-limited one
             # starts with the agent's heading
-            fixed = heading if self.config.vehicle == "turn-limited" or scenario.start_heading is not None else None
+            fixed = heading if self.config.drives.pins_heading or scenario.start_heading is not None else None
             s = with_start_unchecked(scenario, start, fixed)
             result = PSPlanner(PSConfig(init=guess, **ps_options), method=self.method).plan(s)
             details = dict(result.details, agent_success=guess.success, agent_reason=guess.reason,

@@ -19,11 +19,12 @@ from nogo.errors import NogoError
 from nogo.result import Plan, judge_plans
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
 
-VEHICLES = ("free", "step")
-"""The kind of path a planner makes: ``free``, a continuous path to the goal (the exact and PS planners, and
-an agent's rollout refined by PS; their ``vehicle`` option picks the free vehicle, any initial heading and
-instant turns, or the turn-limited one), or ``step``, a rollout of the paper's discrete vehicle
-(:mod:`nogo.vehicles.step`: agents, pursuit and the vehicle's reference), which stops at the goal's neighbourhood."""
+PLANS = ("path", "rollout")
+"""The kinds of plan a method returns: a ``path``, planned whole for a path vehicle (its ``vehicle`` option,
+:mod:`nogo.vehicles`; the exact and PS planners, an agent's rollout refined by PS), which must stay clear to
+the goal (or its neighbourhood); or a ``rollout`` of the step vehicle, driven a step at a time (agents,
+pursuit, the step optimum), which the first event along it decides and which stops at the goal's
+neighbourhood."""
 
 
 @runtime_checkable
@@ -45,7 +46,7 @@ class Planner(Protocol):
         ...
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Method:
     """One registered planner: where its class and its options live (imported only when used)."""
 
@@ -54,8 +55,8 @@ class Method:
     """``module:Class``; the class takes ``(config=None, **options)`` and ``method=name``."""
     config: str
     """``module:Class`` of its options dataclass (light to import: the CLI builds flags from it)."""
-    vehicle: str
-    """One of :data:`VEHICLES`."""
+    plans: str
+    """The kind of plan it returns, one of :data:`PLANS`."""
     summary: str
     vectorised: bool
     """True: ``plan_many`` runs all starts at once in this process; False: a loop worth spreading over
@@ -63,9 +64,22 @@ class Method:
     requires: str | tuple[str, ...] | None = None
     """Optional dependencies it needs (pip extras), named in the error when absent."""
 
+    def __post_init__(self) -> None:
+        if self.plans not in PLANS:
+            raise NogoError(f"method {self.name!r}: plans must be one of {PLANS}, got {self.plans!r}")
+
     @property
     def stops_at_goal(self) -> bool:
-        return self.vehicle == "step"
+        """Whether its plans are rollouts (they stop at the goal's neighbourhood, the first event decides)."""
+        return self.plans == "rollout"
+
+    def drives(self, options: dict[str, Any] | None = None) -> tuple[str, str]:
+        """The vehicle its plans with ``options`` drive and where they end: a rollout the step vehicle to the
+        neighbourhood; a path the vehicle and end its options name (the free vehicle to the goal)."""
+        if self.stops_at_goal:
+            return "step", "neighbourhood"
+        options = options or {}
+        return options.get("vehicle", "free"), options.get("to", "goal")
 
     def config_class(self) -> type:
         return _load(self.config)
@@ -116,24 +130,28 @@ def _load(target: str):
     return getattr(importlib.import_module(module), attr)
 
 
-register(Method("exact", "nogo.planners.exact:ExactPlanner", "nogo.planners.exact:ExactConfig", "free",
-                "the true shortest path (tangents and arcs; a visibility graph for several zones)", True))
-register(Method("ps", "nogo.planners.ps.planner:PSPlanner", "nogo.planners.ps.config:PSConfig", "free",
-                "multi-interval LGL pseudo-spectral optimal control (CasADi / IPOPT)", False, "casadi"))
-register(Method("pursuit", "nogo.planners.pursuit:PursuitPlanner", "nogo.planners.pursuit:PursuitConfig", "step",
-                "reference controller: heads along the exact path's first leg within the turn limit", True))
-register(Method("step-optimum", "nogo.planners.step_optimum:StepOptimumPlanner",
-                "nogo.vehicles.step_optimum.config:StepOptimumConfig", "step",
-                "the step vehicle's reference: feasible (a path) / infeasible (a proof) / unknown, fewest steps "
-                "with a proven lower bound", False))
+register(Method(name="exact", planner="nogo.planners.exact:ExactPlanner", config="nogo.planners.exact:ExactConfig",
+                plans="path", vectorised=True,
+                summary="the true shortest path (tangents and arcs; a visibility graph for several zones)"))
+register(Method(name="ps", planner="nogo.planners.ps.planner:PSPlanner", config="nogo.planners.ps.config:PSConfig",
+                plans="path", vectorised=False, requires="casadi",
+                summary="multi-interval LGL pseudo-spectral optimal control (CasADi / IPOPT)"))
+register(Method(name="pursuit", planner="nogo.planners.pursuit:PursuitPlanner",
+                config="nogo.planners.pursuit:PursuitConfig", plans="rollout", vectorised=True,
+                summary="reference controller: heads along the exact path's first leg within the turn limit"))
+register(Method(name="step-optimum", planner="nogo.planners.step_optimum:StepOptimumPlanner",
+                config="nogo.vehicles.step_optimum.config:StepOptimumConfig", plans="rollout", vectorised=False,
+                summary="the step vehicle's optimum: feasible (a path) / infeasible (a proof) / unknown, fewest "
+                        "steps with a proven lower bound"))
 for _algo in ("ddpg", "td3", "sac"):
-    register(Method(_algo, "nogo.planners.rl:RLPlanner", "nogo.planners.rl:AgentConfig", "step",
-                    f"a trained {_algo.upper()} agent (nogo train --algo {_algo}) rolled out", True,
-                    "stable_baselines3"))
+    register(Method(name=_algo, planner="nogo.planners.rl:RLPlanner", config="nogo.planners.rl:AgentConfig",
+                    plans="rollout", vectorised=True, requires="stable_baselines3",
+                    summary=f"a trained {_algo.upper()} agent (nogo train --algo {_algo}) rolled out"))
 for _algo in ("ddpg", "td3", "sac"):
-    register(Method(f"{_algo}+ps", "nogo.planners.agent_ps:AgentPSPlanner", "nogo.planners.agent_ps:AgentPSConfig",
-                    "free", f"a trained {_algo.upper()} agent's rollout as the PS planner's initial guess", False,
-                    ("stable_baselines3", "casadi")))
+    register(Method(name=f"{_algo}+ps", planner="nogo.planners.agent_ps:AgentPSPlanner",
+                    config="nogo.planners.agent_ps:AgentPSConfig", plans="path", vectorised=False,
+                    requires=("stable_baselines3", "casadi"),
+                    summary=f"a trained {_algo.upper()} agent's rollout as the PS planner's initial guess"))
 
 
 ALIASES = {"vehicle": "step-optimum"}
@@ -193,16 +211,20 @@ def _check_scenario(scenario) -> None:
 
 class ConfiguredPlanner:
     """What planners share: a frozen config of options, made from a config and/or keyword options, and the
-    registry name they were made under. A planner declares them in its class line:
-    ``class PursuitPlanner(ConfiguredPlanner, config=PursuitConfig, method="pursuit", rollout=True)``."""
+    registry name they were made under, whose entry says what kind of plan they make. A planner declares
+    them in its class line: ``class PursuitPlanner(ConfiguredPlanner, config=PursuitConfig, method="pursuit")``."""
 
     config_class: type
-    stops_at_goal: bool
     default_method: str
 
-    def __init_subclass__(cls, config: type | None = None, method: str = "", rollout: bool = False, **kwargs):
+    def __init_subclass__(cls, config: type | None = None, method: str = "", **kwargs):
         super().__init_subclass__(**kwargs)
-        cls.config_class, cls.default_method, cls.stops_at_goal = config, method, rollout
+        cls.config_class, cls.default_method = config, method
+
+    @property
+    def stops_at_goal(self) -> bool:
+        """Whether its plans are rollouts, as its registry entry says."""
+        return METHODS[canonical(self.method)].stops_at_goal
 
     def __init__(self, config=None, method: str | None = None, **options):
         self.config = dataclasses.replace(config or self.config_class(), **options)

@@ -13,7 +13,7 @@ import numpy as np
 from nogo.checks import check_number
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, onto_disc
 from nogo.planners.base import ConfiguredPlanner
-from nogo.planners.target import PathTarget
+from nogo.planners.path_options import PathOptions
 from nogo.result import Plan, failed_plan, judge_paths, path_plan
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.shortest.goal_graph import closed_form, goal_graph
@@ -22,7 +22,6 @@ from nogo.shortest.oracle import (
     exact_length_to_neighbourhood,
     exact_lengths,
     exact_lengths_to_neighbourhood,
-    reference_route,
     shortest_route,
     single_zone_lengths,
 )
@@ -31,7 +30,7 @@ from nogo.vehicles.step import initial_headings
 
 
 @dataclass(frozen=True)
-class ExactConfig(PathTarget):
+class ExactConfig(PathOptions):
     """Options of the exact planner."""
 
     arc_step: float = math.radians(2.0)
@@ -75,22 +74,23 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
         return self._free_plan(scenario)
 
     def _reference_plans(self, scenario: Scenario, starts: np.ndarray, headings) -> list[Plan]:
-        """:func:`reference_route` per start, sampled; a path to the neighbourhood ends a hair inside it."""
+        """The vehicle's exact route per start, sampled; a path to the neighbourhood ends a hair inside it."""
         cfg, plans = self.config, []
-        turn_limited = cfg.vehicle == "turn-limited"
+        drives = cfg.drives
+        turn_limited = drives.pins_heading
         heads = initial_headings(scenario, starts) if headings is None else np.asarray(headings, dtype=float)
         for start, heading in zip(starts, heads, strict=False):
             t0 = time.perf_counter()
             s = with_start_unchecked(scenario, start, float(heading) if turn_limited else None)
-            route, exact = reference_route(s, float(heading), cfg.vehicle, cfg.to)
+            route, exact = drives.route(s, float(heading), cfg.to)
             details = {"vehicle": cfg.vehicle, "to": cfg.to, "exact": exact}
             if turn_limited:
-                details.update(initial_heading=float(heading), turn_radius=scenario.turning_radius)
+                details.update(initial_heading=float(heading), turn_radius=drives.turn_radius(scenario))
             if route is None:  # no route, or (not exact) none found in the bounds
                 plans.append(failed_plan(self.method, s, "unreachable" if exact else "unknown",
                                          time.perf_counter() - t0, **details))
                 continue
-            points, times = sample_route(route, scenario.speed, cfg.arc_step)
+            points, times = sample_route(route, drives.on(scenario).speed, cfg.arc_step)
             if cfg.to == "neighbourhood" and len(points) > 1:
                 points[-1] = onto_disc(points[-1], scenario.goal, scenario.goal_radius)
             plans.append(path_plan(self.method, points, times, time.perf_counter() - t0, length=route.length,
@@ -178,4 +178,4 @@ class ExactPlanner(ConfiguredPlanner, config=ExactConfig, method="exact"):
 
 
 __all__ = ["ExactConfig", "ExactPlanner", "exact_length", "exact_length_to_neighbourhood", "exact_lengths",
-           "exact_lengths_to_neighbourhood", "reference_route", "shortest_route"]
+           "exact_lengths_to_neighbourhood", "shortest_route"]

@@ -24,7 +24,7 @@ class PursuitConfig:
         check_steps(self.steps)
 
 
-class PursuitPlanner(ConfiguredPlanner, config=PursuitConfig, method="pursuit", rollout=True):
+class PursuitPlanner(ConfiguredPlanner, config=PursuitConfig, method="pursuit"):
     """The reference controller as a planner; a rollout, judged as one (first event decides)."""
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:

@@ -11,7 +11,7 @@ from nogo.scenario import Scenario
 from nogo.vehicles.step_optimum import StepOptimum, StepOptimumConfig
 
 
-class StepOptimumPlanner(ConfiguredPlanner, config=StepOptimumConfig, method="step-optimum", rollout=True):
+class StepOptimumPlanner(ConfiguredPlanner, config=StepOptimumConfig, method="step-optimum"):
     """Feasibility class, fewest steps and its proven lower bound, with the certificate path."""
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:

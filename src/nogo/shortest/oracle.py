@@ -9,7 +9,6 @@ import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
-from nogo.shortest.dubins import turn_limited_route
 from nogo.shortest.goal_graph import closed_form, goal_graph
 from nogo.shortest.routes import TWO_PI, Leg, Route, chord_clear, cut_route, tangent_angle
 
@@ -90,24 +89,22 @@ def exact_length_to_neighbourhood(scenario: Scenario) -> float:
     """Exact shortest length to the goal's neighbourhood (the disc of ``goal_radius``): the shortest path to
     the goal cut where it first enters the disc (no path to the disc is shorter when the disc holds no zone:
     a shortest path to the disc is one to its end point, and on to the goal is at most r more)."""
-    route, _ = reference_route(scenario, to="neighbourhood")
+    route, _ = free_route(scenario, to="neighbourhood")
     return math.inf if route is None else route.length
 
 
-def reference_route(scenario: Scenario, heading: float | None = None, vehicle: str = "free",
-                    to: str = "goal") -> tuple[Route | None, bool]:
-    """The shortest route of ``vehicle`` (``free`` or ``turn-limited``, which starts with ``heading``, radians)
-    to the goal or to its neighbourhood, and whether it is provably the shortest (False only for a
-    neighbourhood that a zone reaches into); (None, True) where none exists."""
-    if vehicle == "turn-limited":
-        if heading is None:
-            raise ValueError("the turn-limited vehicle's route needs its start heading")
-        return turn_limited_route(scenario, heading, to)
+def free_route(scenario: Scenario, to: str = "goal") -> tuple[Route | None, bool]:
+    """The free vehicle's shortest route to the goal or to its neighbourhood, and whether it is provably the
+    shortest (False only for a neighbourhood that a zone reaches into); (None, True) where none exists."""
     route = shortest_route(scenario)
     if to == "goal" or route is None:
         return route, True
-    exact = all(math.dist(scenario.goal, z.center) - z.radius >= scenario.goal_radius for z in scenario.zones)
-    return cut_route(route, scenario.goal, scenario.goal_radius), exact
+    return cut_route(route, scenario.goal, scenario.goal_radius), neighbourhood_exact(scenario)
+
+
+def neighbourhood_exact(scenario: Scenario) -> bool:
+    """Whether the route to the goal cut at the neighbourhood is the shortest to it: no zone reaches into it."""
+    return all(math.dist(scenario.goal, z.center) - z.radius >= scenario.goal_radius for z in scenario.zones)
 
 
 def exact_lengths_to_neighbourhood(scenario: Scenario, starts: np.ndarray) -> np.ndarray:

@@ -7,7 +7,7 @@ from typing import Literal
 
 from nogo.checks import check_choice, check_number, check_whole
 from nogo.errors import NogoError
-from nogo.planners.target import PathTarget
+from nogo.planners.path_options import PathOptions
 from nogo.result import Plan
 from nogo.solvers import SOLVERS
 
@@ -19,7 +19,7 @@ CLEARANCE_MAX = 0.01
 
 
 @dataclass(frozen=True)
-class PSConfig(PathTarget):
+class PSConfig(PathOptions):
     """Options of the pseudo-spectral planner."""
 
     speed: Literal["fixed", "max"] = "fixed"
@@ -82,8 +82,9 @@ class PSConfig(PathTarget):
         check_whole("max_refinements", self.max_refinements, low=0)
         check_whole("max_iter", self.max_iter)
         check_whole("dense", self.dense, low=2)
-        if self.vehicle == "turn-limited" and self.speed != "fixed":
-            raise NogoError("the turn-limited vehicle keeps its speed: use speed='fixed' with vehicle='turn-limited'")
+        if self.drives.limits_turns and self.speed != "fixed":
+            raise NogoError(f"the {self.vehicle} vehicle keeps its speed: use speed='fixed' with "
+                            f"vehicle={self.vehicle!r}")
 
     @property
     def node_margin(self) -> float:

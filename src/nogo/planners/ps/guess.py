@@ -9,12 +9,11 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.geometry import first_disc_entry, shortcut_polyline
+from nogo.planners.path_options import PathOptions
 from nogo.planners.ps.lgl import lgl_nodes
 from nogo.planners.ps.transcription import per_interval
-from nogo.planners.target import PathTarget
 from nogo.result import Plan, judge_path
 from nogo.scenario import Scenario, replace_unchecked
-from nogo.shortest.oracle import reference_route
 from nogo.shortest.routes import Route, route_states
 from nogo.vehicles.step import fixed_start_heading, initial_heading
 
@@ -36,7 +35,7 @@ class Guesses:
     (a shortened Plan's few corners join segments of very unequal length, where rounding bends the curve)."""
 
 
-def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(), shorten: bool = True,
+def initial_guesses(scenario: Scenario, init, target: PathOptions = PathOptions(), shorten: bool = True,
                     margin: float = 0.0) -> Guesses:
     """The guesses for ``init``. ``exact`` is the exact route of the same vehicle to the same end round the
     zones grown by ``margin`` (:func:`node_route`). A Plan that
@@ -77,7 +76,7 @@ def initial_guesses(scenario: Scenario, init, target: PathTarget = PathTarget(),
     raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {init!r}")
 
 
-def node_route(scenario: Scenario, target: PathTarget, margin: float) -> Route | None:
+def node_route(scenario: Scenario, target: PathOptions, margin: float) -> Route | None:
     """The exact route of the target's vehicle to its end (with the scenario's fixed start heading) round the
     zones grown by ``margin`` (relative): the PS nodes keep that much farther from each centre
     (:attr:`nogo.planners.ps.config.PSConfig.node_margin`), so this route is the continuous answer to the
@@ -86,16 +85,16 @@ def node_route(scenario: Scenario, target: PathTarget, margin: float) -> Route |
     first pushed the path out and then back: from the exact guess IPOPT took 11.1 iterations on average over
     the paper grid's spacing-50 starts, 8.8 so.) Where a grown zone holds the start or the goal (a start
     closer to an edge than the margin), the route round the zones themselves; None where none exists."""
-    heading = initial_heading(scenario, scenario.start) if target.vehicle == "turn-limited" \
-        else fixed_start_heading(scenario)
+    drives = target.drives
+    heading = initial_heading(scenario, scenario.start) if drives.pins_heading else fixed_start_heading(scenario)
     grown = tuple(replace(z, radius=z.radius * (1 + margin)) for z in scenario.zones)
     if margin > 0 and all(math.dist(p, z.center) >= z.radius for p in (scenario.start, scenario.goal)
                           for z in grown):
         scenario = replace_unchecked(scenario, zones=grown)  # a start outside the bounds is planned, then judged
-    return reference_route(scenario, heading, target.vehicle, target.to)[0]
+    return drives.route(scenario, heading, target.to)[0]
 
 
-def _shortened(scenario: Scenario, points: np.ndarray, init: Plan, shorten: bool, target: PathTarget) -> Guesses:
+def _shortened(scenario: Scenario, points: np.ndarray, init: Plan, shorten: bool, target: PathOptions) -> Guesses:
     """A clear Plan's polyline as the one good guess, shortened by :func:`nogo.geometry.shortcut_polyline`
     where ``shorten``. To the goal, the polyline first goes on from its last point (inside the neighbourhood)
     to the goal where that segment is clear, so that the guess ends where the path must (a guess that stops

@@ -20,7 +20,6 @@ from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_node
 from nogo.planners.ps.transcription import interval_rows
 from nogo.result import Plan, failed_plan, judge_path, path_plan
 from nogo.scenario import Scenario, with_start_unchecked
-from nogo.shortest.dubins import check_turn_radius
 from nogo.shortest.routes import Route, sample_route
 from nogo.shortest.visibility import in_box
 from nogo.solvers import make_solver
@@ -113,10 +112,10 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     def resolved(self, scenario: Scenario) -> Scenario:
         """The scenario with its start heading a number (``"auto"`` resolved: the transcription pins one), for
         the turn-limited vehicle by default at the goal; a turn radius it cannot follow is an error."""
-        heading = fixed_start_heading(scenario)
-        if self.config.vehicle == "turn-limited":
-            check_turn_radius(scenario)
-            heading = initial_heading(scenario, scenario.start)
+        drives = self.config.drives
+        scenario = drives.on(scenario)
+        drives.check(scenario)
+        heading = initial_heading(scenario, scenario.start) if drives.pins_heading else fixed_start_heading(scenario)
         return with_start_unchecked(scenario, scenario.start, heading)
 
     def first_mesh(self, scenario: Scenario, guess, n_intervals: int, shape: Route | None = None,
@@ -164,7 +163,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             if not sol.converged:
                 break
             depth, bad = check_between_nodes(scenario, sol, cfg)
-            if cfg.vehicle == "turn-limited":
+            if cfg.drives.limits_turns:
                 bad = sorted(set(bad) | set(turn_excess(scenario, sol, cfg)[1]))
             if not bad:
                 bad, polyline = judged_cut(scenario, sol, cfg)
@@ -199,7 +198,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             again = run(cfg.speed, first.x, first.u, first.tf, True, first.multipliers)
             if again.status in SOLVED and again.tf <= first.tf * (1 + ACCEPTABLE_SLACK):
                 return again, steps
-        if first.converged or cfg.speed == "max" or cfg.vehicle == "turn-limited":
+        if first.converged or cfg.speed == "max" or cfg.drives.limits_turns:
             return first, steps
         relaxed = run("max", x, u, tf, warm)
         if relaxed.converged:
@@ -226,13 +225,13 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         length = quadrature_length(sol, cfg.n_nodes)
         details["speed_range"] = [float(v) for v in _speed_range(sol)]
         details["initial_heading"] = math.atan2(sol.x[0, 3], sol.x[0, 2])
-        if cfg.vehicle == "turn-limited":
-            details["turn_radius"] = scenario.turning_radius
+        if cfg.drives.limits_turns:
+            details["turn_radius"] = cfg.drives.turn_radius(scenario)
             details["curvature_ratio"] = turn_excess(scenario, sol, cfg)[0]
         plan = path_plan(self.method, points, times, length=length, **details)
         if best["penetration"] > 0:  # the continuous path enters a zone between nodes
             return replace(plan, success=False, reason="entered_zone", travel_time=math.nan)
-        if cfg.vehicle == "turn-limited" and details["curvature_ratio"] > 1 + TURN_TOLERANCE:
+        if cfg.drives.limits_turns and details["curvature_ratio"] > 1 + TURN_TOLERANCE:
             return replace(plan, success=False, reason="turn_exceeded", travel_time=math.nan)
         return plan  # closer than the margin but outside: the judge's segment test on the polyline decides
 
@@ -286,7 +285,7 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
     """One solve from the guess (x, u, tf) on the mesh ``fractions``, in scaled variables; ``multipliers``
     (from a solve of the same mesh) make it a primal-dual warm start."""
     n_i = len(fractions) - 1
-    tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed, cfg.vehicle == "turn-limited",
+    tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed, cfg.drives.limits_turns,
                              cfg.to == "neighbourhood")
     solver = nlp_solver(tr, cfg.solver, solver_options(cfg, warm, multipliers is not None))
     lay = tr.layout
@@ -298,7 +297,7 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
     centers = np.array([z.center for z in scenario.zones]) / R
     radii = np.array([z.radius for z in scenario.zones]) * (1 + cfg.node_margin) / R
     u_max = cfg.u_max_factor * V * V / min(z.radius for z in scenario.zones) / scale_u
-    curvature = R / scenario.turning_radius if cfg.vehicle == "turn-limited" else 0.0
+    curvature = R / cfg.drives.turn_radius(scenario) if cfg.drives.limits_turns else 0.0
     p = transcription.parameters(centers, radii, fractions, u_max, curvature, np.asarray(scenario.goal) / R,
                                  scenario.goal_radius / R)
     lbx, ubx = _variable_bounds(scenario, lay, R, tf / T, cfg.to == "goal")
@@ -410,7 +409,8 @@ def turn_excess(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tuple[float
         nodes = sol.x[interval_rows(i, cfg.n_nodes), 0:2]
         d1, d2 = m @ (diff @ nodes), m @ (diff @ diff @ nodes)
         cross = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
-        ratio = float((cross / np.maximum(np.linalg.norm(d1, axis=1), 1e-300) ** 3).max()) * scenario.turning_radius
+        ratio = float((cross / np.maximum(np.linalg.norm(d1, axis=1), 1e-300) ** 3).max()) \
+            * cfg.drives.turn_radius(scenario)
         worst = max(worst, ratio)
         if ratio > 1 + TURN_TOLERANCE:
             bad.append(i)

@@ -1,0 +1,36 @@
+"""The paper's step vehicle as the registry knows it: it drives rollouts (:mod:`nogo.vehicles.step`), and its
+optimum is the fewest steps to the goal's neighbourhood (:mod:`nogo.vehicles.step_optimum`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nogo.result import judge_plans
+from nogo.scenario import Scenario
+from nogo.vehicles.base import Reference, Vehicle
+from nogo.vehicles.step_optimum import StepOptimum, StepOptimumConfig
+
+
+class StepVehicleEntry(Vehicle):
+    """Constant speed |V|, heading changed by at most ``max_turn`` each step of ``dt`` (the paper's eqs. 6-7)."""
+
+    name = "step"
+    kind = "rollout"
+    summary = "the paper's vehicle: a step of speed x dt each dt, turning by at most max_turn between steps"
+    pins_heading = True
+
+    def references(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None,
+                   to: str = "neighbourhood", **options) -> list[Reference]:
+        """The step optimum of each start (``options``: :class:`StepOptimumConfig` fields), judged."""
+        plans = judge_plans(scenario, StepOptimum(StepOptimumConfig(**options)).plan_many(scenario, starts, headings),
+                            stop_at_goal=True)
+        out = []
+        for p in plans:
+            d = p.details
+            steps = d["steps"] if p.success else None
+            lower = d.get("steps_lower_bound")
+            time = steps * scenario.dt if steps is not None else (float("inf") if d["class"] == "infeasible"
+                                                                    else float("nan"))
+            proven = (steps is not None and steps == lower) or d["class"] == "infeasible"
+            out.append(Reference(self.name, "neighbourhood", time, proven, steps, lower, d["class"]))
+        return out
