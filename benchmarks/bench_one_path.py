@@ -20,7 +20,7 @@ import statistics
 import numpy as np
 
 import nogo
-from nogo.report.reproduce import median_seconds
+from nogo.report.timing import median_seconds
 from nogo.rl.agent import load_agent
 from nogo.rl.rollout import compiled_rollout
 

@@ -128,10 +128,10 @@ bounded: for ``--method step-optimum`` and for the reference the CLI plans besid
 
 @pytest.mark.slow  # 400 examples: 20 s here
 @settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
-@given(documents, st.sampled_from(["exact", "pursuit", "ps", "vehicle"]), flags)
+@given(documents, st.sampled_from(["exact", "pursuit", "ps", "step-optimum"]), flags)
 def test_nogo_plan_never_lies_and_never_crashes(doc, method, flag_groups):
     vehicle = [f for k, v in VEHICLE_BUDGET.items() for f in (f"--{k.replace('_', '-')}", str(v))]
-    budget = {"ps": ["--max-seconds", "1", "--max-iter", "300"], "vehicle": vehicle}
+    budget = {"ps": ["--max-seconds", "1", "--max-iter", "300"], "step-optimum": vehicle}
     argv = ["plan", "--method", method, *budget.get(method, [])]
     for group in flag_groups:
         argv.extend(group)

@@ -14,7 +14,8 @@ import nogo  # noqa: E402
 from nogo.errors import NogoError  # noqa: E402
 from nogo.maps.executor import LocalExecutor  # noqa: E402
 from nogo.maps.feasibility import read_table  # noqa: E402
-from nogo.report.reproduce import Budgets, _changed_settings, agent_config, reproduce  # noqa: E402
+from nogo.report.agents import Budgets, _changed_settings, agent_config  # noqa: E402
+from nogo.report.reproduce import reproduce  # noqa: E402
 from nogo.rl.agent import read_info  # noqa: E402
 from nogo.scenario import Scenario, Zone, builtin_scenario  # noqa: E402
 
@@ -187,7 +188,7 @@ def test_an_interrupted_training_stops_the_reproduction_and_is_not_reused(tmp_pa
     """Ctrl-C in either of the two trainings (side by side in two processes) stops the pipeline; the
     checkpoints it leaves are not taken for trained agents by the next run."""
     from conftest import interrupt_training_at
-    from nogo.report.reproduce import _trained
+    from nogo.report.agents import _trained
     interrupt_training_at(monkeypatch, 150)
     with pytest.raises(KeyboardInterrupt):
         reproduce(tmp_path, TINY, executor=LocalExecutor(2),
@@ -200,7 +201,7 @@ def test_an_interrupted_training_stops_the_reproduction_and_is_not_reused(tmp_pa
 
 
 def test_interleaved_medians_call_each_in_turn_every_round():
-    from nogo.report.reproduce import interleaved_medians
+    from nogo.report.timing import interleaved_medians
 
     order = []
     calls = {"a": (lambda: order.append("a"), 2), "b": (lambda: order.append("b"), 1)}

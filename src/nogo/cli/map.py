@@ -21,7 +21,6 @@ from nogo.errors import NogoError
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.maps.feasibility import MapResult, MapSpec, run_map
 from nogo.maps.headings import HeadingSummary, heading_folder, reference_folder, run_heading_maps, write_summary
-from nogo.planners.base import method
 from nogo.scenario import Scenario
 
 
@@ -126,8 +125,8 @@ def summary(result: MapResult) -> str:
     optimal = sum(r.success and r.steps == r.steps_lower_bound for r in result.rows)
     proof = (f"feasible {classes['feasible']}, infeasible (proven) {classes['infeasible']}, unknown "
              f"{classes['unknown']}; fewest steps proven for {optimal}, ") if any(r.class_ for r in result.rows) else ""
-    # a rollout's gap is to the free vehicle's time to the neighbourhood; its own vehicle's is in steps, above
-    to = " to the free vehicle's exact time to the neighbourhood" if method(result.spec.method).stops_at_goal else ""
+    # the gap is to what the exact_time column holds (a rollout's own vehicle's optimum is in steps, above)
+    to = f" to {result.reference}"
     return (f"{result.spec.method} map of {len(result.rows)} starts: {proof}success {result.success_rate * 100:.1f} %, "
             + (f"median gap{to} {percent(gaps[len(gaps) // 2], 3)} %, worst {percent(gaps[-1], 3)} %, " if gaps else "")
             + f"{result.seconds:.2f} s")

@@ -19,11 +19,12 @@ from nogo.cli.common import (
 from nogo.errors import NogoError
 from nogo.maps.feasibility import GOAL_HEADING
 from nogo.planners import exact_length, plan
-from nogo.planners.base import method
+from nogo.planners.base import STEP_OPTIMUM, method
 from nogo.planners.path_options import PathOptions
+from nogo.reference import free_reference, gap, own_reference
 from nogo.result import Plan
 from nogo.scenario import BUILTIN_FOLDER, Scenario, builtin_names, builtin_scenario
-from nogo.shortest.oracle import exact_length_to_neighbourhood
+from nogo.vehicles import Reference, vehicle
 from nogo.vehicles.step_optimum import PROOFS
 
 
@@ -50,33 +51,29 @@ def add_commands(sub) -> None:
 def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = load_cli_scenario(args)
     options = method_options(args)
-    target = PathOptions(**{k: options[k] for k in ("vehicle", "to") if k in options})
     if args.heading is not None:
-        if args.method == "exact" and target.vehicle == "free":
+        if args.method == "exact" and not PathOptions(**_path_options(options)).drives.pins_heading:
             raise NogoError("--heading: the free vehicle's exact path does not depend on the start heading; "
                             "add --vehicle turn-limited, or leave --heading out")
         scenario = dataclasses.replace(scenario, start_heading=None if args.heading == GOAL_HEADING
                                        else args.heading)
     result = plan(scenario, method=args.method, **options)
     optimum = exact_length(scenario)
-    stepped = method(args.method).stops_at_goal
-    own_plan = None if stepped else own_optimum(scenario, target)
-    own = None if own_plan is None else own_plan.length
-    reference = own_reference(scenario, result)
+    refs = references(scenario, result, options)
     if args.json:
         out = result.to_dict()
         out["scenario"] = scenario.name
-        out["vehicle"] = "step" if stepped else target.vehicle
-        out["to"] = "neighbourhood" if stepped else target.to
+        out["vehicle"], out["to"] = method(args.method).drives(options)
         out["exact_length"] = optimum if math.isfinite(optimum) else None
-        if own_plan is not None:
-            out["own_exact_length"] = own if math.isfinite(own) else None
-            out["own_exact_proven"] = bool(own_plan.details.get("exact", True))
-        if reference is not None:
-            out["vehicle_reference"] = {k: reference.details[k] for k in ("class", "steps", "steps_lower_bound")}
+        if refs.own is not None:
+            out["own_exact_length"] = refs.own.length if math.isfinite(refs.own.length) else None
+            out["own_exact_proven"] = refs.own.proven
+        if refs.steps is not None:
+            r = refs.steps
+            out["vehicle_reference"] = {"class": r.cls, "steps": r.steps, "steps_lower_bound": r.steps_lower_bound}
         print(json.dumps(out))
     else:
-        print(format_plan(scenario, result, optimum, reference, target, own_plan))
+        print(format_plan(scenario, result, optimum, refs))
     if args.plot:
         from nogo.plots import plot_plans, save_figure
         written = save_figure(plot_plans(scenario, [result]), args.plot)
@@ -85,33 +82,46 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def own_reference(scenario: Scenario, result: Plan, **options) -> Plan | None:
-    """For a rollout of the step vehicle (not the reference itself): the step vehicle's proven optimum
-    (``options``: :class:`~nogo.vehicles.step_optimum.StepOptimumConfig` fields, its budgets by default)."""
-    if not method(result.method).stops_at_goal or result.method == "step-optimum":
-        return None
-    steps = result.details.get("steps", 0)
-    return plan(scenario, "step-optimum", steps=max(scenario.max_steps, steps), **options)
+def _path_options(options: dict) -> dict:
+    return {k: options[k] for k in ("vehicle", "to") if k in options}
 
 
-def own_optimum(scenario: Scenario, target: PathOptions) -> Plan | None:
-    """The exact planner's path for the target's vehicle to its end (``details["exact"]``: whether it is
-    proven the shortest); None for the paper's default (the exact optimum line covers it)."""
-    if target.is_default:
-        return None
-    return plan(scenario, "exact", vehicle=target.vehicle, to=target.to)
+@dataclasses.dataclass(frozen=True)
+class PlanReferences:
+    """What one plan is set beside (:mod:`nogo.reference`): its own vehicle's optimum where that is not the
+    free vehicle's to the goal (a path to the neighbourhood, or turn-limited), the step vehicle's fewest steps
+    for a rollout, and the free vehicle's exact optimum to the neighbourhood a rollout stops at."""
+
+    own: Reference | None = None
+    steps: Reference | None = None
+    neighbourhood: Reference | None = None
 
 
-def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Plan | None = None,
-                target: PathOptions = PathOptions(), own: Plan | None = None) -> str:
+def references(scenario: Scenario, result: Plan, options: dict, **step_options) -> PlanReferences:
+    """The references of a plan of ``result.method`` with ``options`` (``step_options``: the step optimum's
+    budgets; it plans as many steps as the rollout took, at least the scenario's ``max_steps``)."""
+    m = method(result.method)
+    if not m.stops_at_goal:
+        own = None if m.drives(options) == ("free", "goal") else own_reference(scenario, result.method, options)[0]
+        return PlanReferences(own=own)
+    neighbourhood = free_reference(scenario, result.method, options)[0]
+    if result.method == STEP_OPTIMUM:
+        return PlanReferences(neighbourhood=neighbourhood)
+    steps = max(scenario.max_steps, result.details.get("steps", 0))
+    own = own_reference(scenario, result.method, options, steps=steps, **step_options)[0]
+    return PlanReferences(steps=own, neighbourhood=neighbourhood)
+
+
+def format_plan(scenario: Scenario, result: Plan, optimum: float, refs: PlanReferences = PlanReferences()) -> str:
     """A few aligned lines for a person: outcome, length, time, gap in travel time to the free vehicle's exact
     optimum to the goal (only for a plan that ends there), and to the optimum of the plan's own vehicle and end
     where those are not the paper's (to the neighbourhood, turn-limited; a rollout's in steps too)."""
     best_time = optimum / scenario.speed
-    to_goal = not method(result.method).stops_at_goal and target.to == "goal"
-    gap = (result.travel_time / best_time - 1) * 100 if math.isfinite(optimum) and result.success else math.nan
+    m = method(result.method)
+    to_goal = not m.stops_at_goal and (refs.own is None or refs.own.to == "goal")
     # a plan that stops at the goal's neighbourhood is not compared with the time to the goal itself
-    versus = _gap(gap) if to_goal else " (to the goal; this plan ends at its neighbourhood)"
+    versus = _gap(gap(result.travel_time, best_time)) if to_goal else \
+        " (to the goal; this plan ends at its neighbourhood)"
     lines = [
         f"{result.method} plan on '{scenario.name}' from {list(scenario.start)} to {list(scenario.goal)}"
         + (f" (critic search of {result.details['critic_search']} turns)" if result.details.get("critic_search")
@@ -121,44 +131,43 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, reference: Pla
         f"  travel time   {result.travel_time:.6f} s",
         f"  exact optimum {optimum:.6f} long, {best_time:.6f} s{versus}" if math.isfinite(optimum)
         else "  exact optimum none: the goal cannot be reached",
-        *_own_line(scenario, result, target, own),
-        *_pinned_line(scenario, result, target),
+        *_own_line(scenario, result, refs.own),
+        *_pinned_line(scenario, result, refs.own),
         *_agent_line(result),
-        *_neighbourhood_line(scenario, result),
-        *_vehicle_lines(result, reference),
+        *_neighbourhood_line(scenario, result, refs.neighbourhood),
+        *_vehicle_lines(result, refs.steps),
         f"  compute       {result.compute_seconds * 1e3:.3f} ms",
         f"  points        {len(result.points)}",
     ]
     return "\n".join(lines)
 
 
-def _pinned_line(scenario: Scenario, result: Plan, target: PathOptions) -> list[str]:
+def _pinned_line(scenario: Scenario, result: Plan, own: Reference | None) -> list[str]:
     """The free vehicle's PS with a start heading pins the first velocity's direction, which the free exact
     path (turning at once) does not: say that the gap then holds the cost of the turn."""
-    if method(result.method).stops_at_goal or target.vehicle != "free" or result.method == "exact" \
-            or not isinstance(scenario.start_heading, float):  # None and "auto" need no turn
+    if method(result.method).stops_at_goal or (own is not None and vehicle(own.vehicle).pins_heading) \
+            or result.method == "exact" or not isinstance(scenario.start_heading, float):  # None, "auto": no turn
         return []
     return ["  start heading pinned; the free exact path turns at once (the gap includes the turn)"]
 
 
-def _gap(gap: float) -> str:
+def _gap(value: float) -> str:
     """" (gap +x.xxxx %)", or nothing where there is no path to compare."""
-    return f" (gap {percent(gap / 100, 4, sign=True)} %)" if math.isfinite(gap) else ""
+    return f" (gap {percent(value, 4, sign=True)} %)" if math.isfinite(value) else ""
 
 
-def _own_line(scenario: Scenario, result: Plan, target: PathOptions, own: Plan | None) -> list[str]:
+def _own_line(scenario: Scenario, result: Plan, own: Reference | None) -> list[str]:
     """The exact optimum of the plan's own vehicle and end (turn-limited, or to the neighbourhood); where the
     exact planner cannot prove its path the shortest (a zone reaching into the neighbourhood, bounds that its
     path would leave), the shortest it found, so named."""
     if own is None:
         return []
-    what = f"{target.vehicle} vehicle to the {target.to}"
-    proven = own.details.get("exact", True)
+    what = f"{own.vehicle} vehicle to the {own.to}"
     if not math.isfinite(own.length):
-        return [f"  {what}: exact none (no clear path)" if proven else f"  {what}: none found (not proven none)"]
-    gap = (result.length / own.length - 1) * 100 if result.success else math.nan
-    label = "exact" if proven else "shortest found (not proven)"
-    return [f"  {what}: {label} {own.length:.6f} long, {own.length / scenario.speed:.6f} s{_gap(gap)}"]
+        return [f"  {what}: exact none (no clear path)" if own.proven else f"  {what}: none found (not proven none)"]
+    value = gap(result.length, own.length) if result.success else math.nan
+    label = "exact" if own.proven else "shortest found (not proven)"
+    return [f"  {what}: {label} {own.length:.6f} long, {own.time:.6f} s{_gap(value)}"]
 
 
 def _agent_line(result: Plan) -> list[str]:
@@ -170,19 +179,19 @@ def _agent_line(result: Plan) -> list[str]:
     return [f"  agent rollout {outcome} (the initial guess; {d['agent_compute_seconds'] * 1e3:.3f} ms)"]
 
 
-def _neighbourhood_line(scenario: Scenario, result: Plan) -> list[str]:
+def _neighbourhood_line(scenario: Scenario, result: Plan, neighbourhood: Reference | None) -> list[str]:
     """For a rollout (it stops at the goal's neighbourhood): the fair reference, the exact optimum to it."""
-    if not method(result.method).stops_at_goal:
+    if neighbourhood is None:
         return []
-    best = exact_length_to_neighbourhood(scenario) / scenario.speed
-    gap = (result.travel_time / best - 1) * 100 if result.success and best > 0 else math.nan
-    return [f"  free vehicle to the neighbourhood (r = {scenario.goal_radius:g}): exact {best:.6f} s{_gap(gap)}"]
+    value = gap(result.travel_time, neighbourhood.time) if result.success else math.nan
+    return [f"  free vehicle to the neighbourhood (r = {scenario.goal_radius:g}): exact {neighbourhood.time:.6f} s"
+            f"{_gap(value)}"]
 
 
-def _vehicle_lines(result: Plan, reference: Plan | None) -> list[str]:
+def _vehicle_lines(result: Plan, reference: Reference | None) -> list[str]:
     """The rollout against its own vehicle's optimum (the step vehicle's fewest steps, proven where closed)."""
     d = result.details
-    if result.method == "step-optimum":
+    if result.method == STEP_OPTIMUM:
         bound = d["steps_lower_bound"]
         if d["class"] != "feasible":
             return [f"  step vehicle  {d['class']}" + (f" (proven: {PROOFS[d['proof']]})"
@@ -191,17 +200,17 @@ def _vehicle_lines(result: Plan, reference: Plan | None) -> list[str]:
         return [f"  step vehicle  {d['steps']} steps, {proof}"]
     if reference is None:
         return []
-    r = reference.details
-    if r["class"] != "feasible":
-        return [f"  step vehicle  {r['class']} from this start"]
-    closed = r["steps"] == r["steps_lower_bound"]
-    best = f"{r['steps']} steps" + (" (proven)" if closed else f" (at least {r['steps_lower_bound']} proven)")
+    if reference.cls != "feasible":
+        return [f"  step vehicle  {reference.cls} from this start"]
+    lower = reference.steps_lower_bound
+    closed = reference.steps == lower
+    best = f"{reference.steps} steps" + (" (proven)" if closed else f" (at least {lower} proven)")
     if not result.success:
         return [f"  step vehicle  optimum {best}"]
-    if d["steps"] <= r["steps_lower_bound"]:
+    if d["steps"] <= lower:
         verdict = "optimal (proven)"
     else:
-        extra = d["steps"] - (r["steps"] if closed else r["steps_lower_bound"])
+        extra = d["steps"] - (reference.steps if closed else lower)
         verdict = ("" if closed else "at most ") + f"+{extra} step{'' if extra == 1 else 's'}"
     return [f"  step vehicle  this path {d['steps']} steps, optimum {best}: {verdict}"]
 

@@ -25,7 +25,8 @@ def add_commands(sub) -> None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from nogo.report.reproduce import Budgets, reproduce  # imports matplotlib, and torch, SB3, CasADi as it runs
+    from nogo.report.agents import Budgets
+    from nogo.report.reproduce import reproduce  # imports matplotlib, and torch, SB3, CasADi as it runs
     budgets = dataclasses.replace(Budgets.full() if args.full else Budgets.quick(), spacing=args.spacing)
     scenario = load_cli_scenario(args)
     single_threaded_torch()

@@ -26,10 +26,10 @@ from nogo.maps.executor import Executor, SerialExecutor, chunked
 from nogo.maps.folder import COLUMNS, MapFolder, MapRow, read_table
 from nogo.planners.base import method as registered
 from nogo.planners.base import plan_many
-from nogo.planners.path_options import PathOptions
+from nogo.reference import free_reference, own_reference, reference_label
+from nogo.reference import gap as reference_gap
 from nogo.result import Plan
 from nogo.scenario import AUTO_HEADING, MAX_MAGNITUDE, Scenario, check_steps, scenario_from_dict
-from nogo.shortest.oracle import exact_lengths, exact_lengths_to_neighbourhood
 
 MAX_GRID_POINTS = 1_000_001
 """Largest grid (starts) a map may have: 1001 x 1001."""
@@ -107,6 +107,11 @@ class MapResult:
         for r in self.rows:
             out[r.iy, r.ix] = float(getattr(r, column))
         return out
+
+    @property
+    def reference(self) -> str:
+        """What the ``exact_time`` column holds (:func:`nogo.reference.reference_label`)."""
+        return reference_label(self.spec.method, self.spec.options)
 
     @property
     def success_rate(self) -> float:
@@ -228,26 +233,23 @@ class _PlanJob:
         starts = np.array([start for start, _ in chunk], dtype=float)
         # every planner starts as the scenario says (nogo.vehicles.step.initial_headings)
         plans = plan_many(s, starts, self.method, **self.options)
-        best = self._optimum(s, starts, plans) / s.speed
+        best = self._optimum(s, starts, plans)
         return [_row(ij, start, p, b) for (start, ij), p, b in zip(chunk, plans, best, strict=False)]
 
     def _optimum(self, s: Scenario, starts: np.ndarray, plans: list[Plan]) -> np.ndarray:
-        """The exact shortest length of each start's own vehicle: to the neighbourhood for a rollout; for the
-        exact and PS planners, of the vehicle and end their options name (the exact plans themselves, for the
-        exact planner)."""
+        """Each start's exact time of the free vehicle to the neighbourhood for a rollout (its own vehicle's
+        optimum, in steps, is the step-optimum map's), and of the path's own vehicle to its end for a path
+        (:mod:`nogo.reference`)."""
         if registered(self.method).stops_at_goal:
-            return exact_lengths_to_neighbourhood(s, starts)
-        target = PathOptions(**{k: self.options[k] for k in ("vehicle", "to") if k in self.options})
-        if target.is_default:
-            return exact_lengths(s, starts)
-        exact = plans if self.method == "exact" else plan_many(s, starts, "exact",
-                                                                vehicle=target.vehicle, to=target.to)
-        return np.array([p.length if p.reason != "unreachable" else math.inf for p in exact])
+            refs = free_reference(s, self.method, self.options, starts)
+        else:
+            refs = own_reference(s, self.method, self.options, starts)
+        return np.array([r.time for r in refs], dtype=float)
 
 
 def _row(ij, xy, p: Plan, exact_time: float) -> MapRow:
     ok = bool(p.success)
-    gap = p.travel_time / exact_time - 1 if ok and exact_time > 0 else (0.0 if ok else math.nan)
+    gap = reference_gap(p.travel_time, exact_time) if ok else math.nan
     steps, bound = p.details.get("steps"), p.details.get("steps_lower_bound")
     return MapRow(int(ij[0]), int(ij[1]), float(xy[0]), float(xy[1]), ok, p.reason,
                   float(p.travel_time) if ok else math.nan, float(exact_time), float(gap), float(p.compute_seconds),

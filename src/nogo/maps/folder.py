@@ -40,7 +40,9 @@ class MapRow:
     travel_time: float
     """Seconds; nan where it failed."""
     exact_time: float
-    """The exact optimum: to the goal for complete paths, to its neighbourhood for rollouts; inf where none."""
+    """The reference time, seconds (:func:`nogo.reference.reference_label` names it): the exact optimum of a
+    path's own vehicle to its end; for a rollout the free vehicle's to the neighbourhood (its own vehicle's
+    optimum is in steps: the step-optimum map); inf where the end cannot be reached, nan where none is known."""
     gap: float
     """travel_time / exact_time - 1; nan where it failed."""
     compute_seconds: float

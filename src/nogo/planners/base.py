@@ -154,7 +154,9 @@ for _algo in ("ddpg", "td3", "sac"):
                     summary=f"a trained {_algo.upper()} agent's rollout as the PS planner's initial guess"))
 
 
-ALIASES = {"vehicle": "step-optimum"}
+STEP_OPTIMUM = "step-optimum"
+"""The step vehicle's optimum, as the registry names it."""
+ALIASES = {"vehicle": STEP_OPTIMUM}
 """Old method names, still accepted: each the registered method it now names."""
 
 

@@ -10,29 +10,30 @@ from typing import Any
 
 
 def sections(results: dict[str, Any]) -> list[tuple[str, list[str]]]:
-    """The report's sections: (title, figure keys); the turn-limited one names the scenario's turn radius."""
+    """The report's sections: (title, figure keys), each experiment's figures where its entry in
+    ``results["experiments"]`` puts them; the turn-limited section names the scenario's turn radius."""
     rho = results.get("turn_radius")
-    out = list(SECTIONS)
-    out.insert(3, (f"The turn-limited vehicle (turn radius {rho:.1f}, starting towards the goal): exact and PS"
-                   if rho else "The turn-limited vehicle", ["feasible_exact_turn_limited", "feasible_ps_turn_limited"]))
-    return out
+    entries = results.get("experiments", [])
 
+    def figures(section: str) -> list[str]:
+        return [e["figure"] for e in entries if e["figure"] and e["section"] == section]
 
-SECTIONS = [
-    ("Reward heat map (Fig. 2)", ["fig2_heatmap"]),
-    ("Specialised DDPG agent, stage 1 and stage 2 (Figs. 3-4)", ["fig3_stage1", "fig4_stage2"]),
-    ("Feasibility maps (Figs. 5-6, the other planners, and the step vehicle's own feasible set, proven)",
-     ["fig5_feasible_specialised", "fig6_feasible_general", "feasible_ps", "feasible_ddpg_ps", "feasible_exact",
-      "feasible_pursuit", "vehicle_classes"]),
-    ("Gap to the exact optimum of each method's own vehicle over the grid",
-     ["gap_ddpg_specialised", "gap_ddpg_general", "gap_ps_fixed", "gap_ddpg_ps", "gap_ps_turn_limited",
-      "gap_pursuit"]),
-    ("Example paths (Figs. 7-8) and every planner from (400, 400)",
-     ["fig7_examples_specialised", "fig8_examples_general", "overlay"]),
-    ("Pseudo-spectral paths, both speed models (Fig. 9)", ["fig9_ps"]),
-    ("The heading-general agent over start headings, against the step vehicle's feasible set at each",
-     ["headings_summary", "headings_panels"]),
-]
+    turn = (f"The turn-limited vehicle (turn radius {rho:.1f}, starting towards the goal): exact and PS"
+            if rho else "The turn-limited vehicle")
+    return [
+        ("Reward heat map (Fig. 2)", ["fig2_heatmap"]),
+        ("Specialised DDPG agent, stage 1 and stage 2 (Figs. 3-4)", ["fig3_stage1", "fig4_stage2"]),
+        ("Feasibility maps (Figs. 5-6, the other planners, and the step vehicle's own feasible set, proven)",
+         figures("maps")),
+        (turn, figures("turn-limited")),
+        ("Gap to the exact optimum of each method's own vehicle over the grid",
+         [e["gap_figure"] for e in entries if e["gap_figure"]]),
+        ("Example paths (Figs. 7-8) and every planner from the start",
+         ["fig7_examples_specialised", "fig8_examples_general", "overlay"]),
+        ("Pseudo-spectral paths, both speed models (Fig. 9)", ["fig9_ps"]),
+        ("The heading-general agent over start headings, against the step vehicle's feasible set at each",
+         ["headings_summary", "headings_panels"]),
+    ]
 
 
 def _fmt(v, spec: str, unit: str = "") -> str:

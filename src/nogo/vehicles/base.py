@@ -30,6 +30,8 @@ class Reference:
     to: Literal["goal", "neighbourhood"]
     time: float
     """Travel time of the optimum, seconds; inf where the end cannot be reached, nan where it is not known."""
+    length: float
+    """Its length, length units (inf, nan as ``time``)."""
     proven: bool
     """Whether ``time`` is proven the least (an exact route; fewest steps that meet their lower bound)."""
     steps: int | None = None
@@ -84,8 +86,8 @@ class Vehicle:
         for i, start in enumerate(np.atleast_2d(np.asarray(starts, dtype=float))):
             heading = None if headings is None else float(headings[i])
             route, exact = self.route(with_start_unchecked(s, start, heading), heading, to)
-            time = (math.inf if exact else math.nan) if route is None else float(route.length) / s.speed
-            from_route.append(Reference(self.name, to, time, exact))
+            length = (math.inf if exact else math.nan) if route is None else float(route.length)
+            from_route.append(Reference(self.name, to, length / s.speed, length, exact))
         return from_route
 
 

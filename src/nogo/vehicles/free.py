@@ -26,4 +26,4 @@ class FreeVehicle(Vehicle):
         s = self.on(scenario)
         lengths = exact_lengths(s, starts) if to == "goal" else exact_lengths_to_neighbourhood(s, starts)
         proven = to == "goal" or neighbourhood_exact(s)
-        return [Reference(self.name, to, float(length) / s.speed, proven) for length in lengths]
+        return [Reference(self.name, to, float(length) / s.speed, float(length), proven) for length in lengths]

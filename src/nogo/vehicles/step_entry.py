@@ -3,6 +3,8 @@ optimum is the fewest steps to the goal's neighbourhood (:mod:`nogo.vehicles.ste
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from nogo.result import judge_plans
@@ -27,10 +29,11 @@ class StepVehicleEntry(Vehicle):
         out = []
         for p in plans:
             d = p.details
-            steps = d["steps"] if p.success else None
-            lower = d.get("steps_lower_bound")
-            time = steps * scenario.dt if steps is not None else (float("inf") if d["class"] == "infeasible"
-                                                                    else float("nan"))
+            steps, lower = d.get("steps"), d.get("steps_lower_bound")
+            if steps is not None:
+                time, length = steps * scenario.dt, float(p.length)
+            else:
+                time = length = math.inf if d["class"] == "infeasible" else math.nan
             proven = (steps is not None and steps == lower) or d["class"] == "infeasible"
-            out.append(Reference(self.name, "neighbourhood", time, proven, steps, lower, d["class"]))
+            out.append(Reference(self.name, "neighbourhood", time, length, proven, steps, lower, d["class"]))
         return out

@@ -1,0 +1,56 @@
+"""The one reference rule: which optimum a plan is held to, and its gap to it.
+
+A plan is held to the optimum of the vehicle it drives, to the end it goes to (:func:`own_reference`): a path
+of the free or turn-limited vehicle to that vehicle's exact route; a rollout of the step vehicle to its fewest
+steps. Beside it every plan is compared with the free vehicle's exact time to the same end
+(:func:`free_reference`), the figure the paper's optimum is. The CLI, the maps and the report all ask here.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from nogo.planners.base import method as registered
+from nogo.scenario import Scenario
+from nogo.vehicles import Reference, vehicle
+
+
+def own_reference(scenario: Scenario, method: str, options: dict[str, Any] | None = None, starts=None,
+                  headings=None, **vehicle_options) -> list[Reference]:
+    """Each start's optimum of the vehicle that ``method`` with ``options`` drives, to the end its plans go to
+    (``starts``: (N, 2), the scenario's start by default; ``headings``: each start's, None for the scenario's
+    rule; ``vehicle_options``: the reference's own, the step optimum's budgets say)."""
+    name, to = registered(method).drives(options)
+    points = np.array([scenario.start] if starts is None else starts, dtype=float).reshape(-1, 2)
+    return vehicle(name).references(scenario, points, headings, to, **vehicle_options)
+
+
+def free_reference(scenario: Scenario, method: str, options: dict[str, Any] | None = None,
+                   starts=None) -> list[Reference]:
+    """Each start's free-vehicle exact optimum to the end the plans of ``method`` go to (a rollout: the
+    neighbourhood)."""
+    _, to = registered(method).drives(options)
+    points = np.array([scenario.start] if starts is None else starts, dtype=float).reshape(-1, 2)
+    return vehicle("free").references(scenario, points, None, to)
+
+
+def gap(time: float, reference: float) -> float:
+    """``time / reference - 1``: how much longer a plan takes than its reference; nan where either is not a
+    finite time (a failed plan, an unreachable end); 0 for a plan that takes no time where none is needed (a
+    start at its end)."""
+    if not (math.isfinite(time) and math.isfinite(reference)):
+        return math.nan
+    if reference <= 0:
+        return 0.0 if time <= reference else math.nan
+    return time / reference - 1
+
+
+def reference_label(method: str, options: dict[str, Any] | None = None) -> str:
+    """What the maps' ``exact_time`` column of ``method`` holds, for a person."""
+    name, to = registered(method).drives(options)
+    if name == "step":
+        return "the free vehicle's exact time to the neighbourhood"
+    return f"the {name} vehicle's exact time to the {to}"

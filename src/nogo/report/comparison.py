@@ -1,0 +1,96 @@
+"""The comparison table: each experiment against its own vehicle's optimum (:mod:`nogo.reference`) and the free
+vehicle's, with its grid share and compute; the smart-heading and heading-general summaries."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import statistics
+from typing import Any
+
+from nogo.maps.feasibility import MapResult
+from nogo.maps.headings import HeadingMaps, summarise
+from nogo.reference import free_reference, gap, own_reference
+from nogo.report.experiments import HEADINGS_GOAL, HEADINGS_GOAL_CRITIC, SMART, STEP_MAP, Experiment, is_paper
+from nogo.result import Plan
+from nogo.scenario import Scenario
+from nogo.vehicles import Reference
+
+
+def smart_heading(experiments: list[Experiment], maps: dict[str, MapResult]) -> dict[str, dict[str, int]]:
+    """Grid starts reached with the smart initial heading, of all grid starts, per planner."""
+    return {e.label.removesuffix(SMART): {"reached": sum(r.success for r in maps[e.map].rows),
+                                          "starts": len(maps[e.map].rows)}
+            for e in experiments if e.heading is not None and e.map in maps}
+
+
+def heading_general(headings: HeadingMaps, maps: dict[str, MapResult], searched: HeadingMaps | None = None,
+                    critic_search: int = 0) -> dict[str, Any]:
+    """The heading-general agent over the grid x headings against the step vehicle's feasible set there (all
+    (start, heading) pairs, and per heading), and with the heading at the goal against the vehicle's map; the
+    same with the critic search (``searched``, its maps; None: not run)."""
+    def at_goal(name: str) -> dict[str, int]:  # each start headed at the goal, against the vehicle's map
+        m = summarise(math.nan, maps[name], maps[STEP_MAP])
+        return {"feasible": m.feasible, "reached": m.reached_feasible}
+
+    out = {"headings": len(headings.headings), "pairs_feasible": headings.feasible,
+           "pairs_reached": headings.reached_feasible, "share": headings.share,
+           "unknown": sum(m.unknown for m in headings.summaries),
+           "per_heading": [{"heading": m.heading, "feasible": m.feasible, "reached": m.reached_feasible}
+                           for m in headings.summaries],
+           "at_goal": at_goal(HEADINGS_GOAL), "critic_search": None}
+    if searched is not None:
+        out["critic_search"] = {"turns": critic_search, "pairs_reached": searched.reached_feasible,
+                                "share": searched.share, "at_goal": at_goal(HEADINGS_GOAL_CRITIC)}
+    return out
+
+
+def own_vehicle(p: Plan, own: Reference) -> dict[str, Any]:
+    """How a plan compares with the optimum of the vehicle it drives: a continuous path with its vehicle's exact
+    time (proven or not), a rollout with the step vehicle's fewest steps."""
+    if own.steps_lower_bound is None and own.cls is None:
+        return {"own_vehicle": own.vehicle, "own_optimum_steps": None, "steps": None, "steps_gap": None,
+                "optimal_proven": None, "own_exact_time": own.time, "own_exact_proven": own.proven,
+                "own_gap": gap(p.travel_time, own.time) if p.success else None}
+    optimum = own.steps if own.steps is not None and own.steps == own.steps_lower_bound else None
+    steps = p.details["steps"] if p.success else None
+    return {"own_vehicle": own.vehicle, "own_optimum_steps": optimum, "steps": steps,
+            "own_lower_bound": own.steps_lower_bound,
+            "steps_gap": None if steps is None or optimum is None else steps - optimum,
+            "optimal_proven": steps is not None and steps == own.steps_lower_bound}
+
+
+def comparison_table(s: Scenario, experiments: list[Experiment], plans: dict[str, Plan],
+                     maps: dict[str, MapResult], training: dict) -> list[dict[str, Any]]:
+    """One row per experiment of the table: its travel time from the scenario's start (with its own heading
+    rule); its gap to the optimum of its own vehicle (:func:`nogo.reference.own_reference`) and to the free
+    vehicle's exact optimum to the same end and to the goal; the median compute per path over its map; its
+    training time; its grid share, and for a rollout at the scenario's heading its share of the step
+    vehicle's feasible starts."""
+    goal_time = free_reference(s, "exact")[0].time
+    feasible = {(r.ix, r.iy) for r in maps[STEP_MAP].rows if r.class_ == "feasible"} if STEP_MAP in maps else set()
+    rows = []
+    for e in experiments:
+        if not e.in_table:
+            continue
+        p = plans[e.label]
+        start = s if e.heading is None else dataclasses.replace(s, start_heading=e.heading)
+        own = own_reference(start, e.method, e.options)[0]
+        free = free_reference(s, e.method, e.options)[0]
+        m = maps.get(e.map or "")
+        per_path = statistics.median(r.compute_seconds for r in m.rows) if m else p.compute_seconds
+        reached = {(r.ix, r.iy) for r in m.rows if r.success} if m else set()
+        share = len(reached & feasible) / len(feasible) if e.rollout and m and e.heading is None and feasible \
+            else None
+        rows.append({
+            **own_vehicle(p, own), "vehicle_feasible_share": share,
+            "method": e.label, "success": p.success, "travel_time": p.travel_time if p.success else None,
+            "reference": f"exact to the {free.to}", "exact_time": free.time,
+            "gap": gap(p.travel_time, free.time) if p.success else None,
+            "gap_to_goal_optimum": gap(p.travel_time, goal_time) if p.success else None,
+            "compute_seconds_per_path": per_path,
+            "training_seconds": training[e.agent]["wall_seconds"] if e.agent else 0.0,
+            "grid_success": m.success_rate if m else None,
+            "paper": e.paper if is_paper(s) else "",
+        })
+    return rows
