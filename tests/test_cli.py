@@ -92,12 +92,15 @@ def test_plan_text_compares_a_plan_only_with_optima_to_its_own_end(cli):
 
 
 def test_map_summary_names_what_a_rollouts_gap_is_against(cli, tmp_path):
-    """A rollout's map gap is to the free vehicle's time to the neighbourhood (its own vehicle's optimum is in
-    steps): the summary says so; an exact map's gap is its own."""
+    """Every map's summary names the optimum its gap is to: a rollout's, the free vehicle's time to the
+    neighbourhood (its own vehicle's optimum is in steps); a path's, its own vehicle's to its end."""
     r = cli("map", "--method", "pursuit", "--spacing", "250", "--out", str(tmp_path / "p"))
     assert r.returncode == 0 and "median gap to the free vehicle's exact time to the neighbourhood" in r.stdout
     r = cli("map", "--method", "exact", "--spacing", "250", "--out", str(tmp_path / "e"))
-    assert r.returncode == 0 and "median gap 0.000 %, worst 0.000 %" in r.stdout
+    assert r.returncode == 0 and "median gap to the free vehicle's exact time to the goal 0.000 %, worst 0.000 %" \
+        in r.stdout
+    r = cli("map", "--method", "exact", "--vehicle", "turn-limited", "--spacing", "250", "--out", str(tmp_path / "t"))
+    assert r.returncode == 0 and "median gap to the turn-limited vehicle's exact time to the goal 0.000 %" in r.stdout
 
 
 def test_plan_text_and_plot(tmp_path, capsys):
