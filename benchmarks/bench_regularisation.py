@@ -18,7 +18,8 @@ import numpy as np
 
 import nogo.solvers.ipopt as ipopt
 from nogo.planners import plan
-from nogo.planners.ps.planner import PSPlanner, nlp_solver
+from nogo.planners.ps.planner import PSPlanner
+from nogo.planners.ps.solve import nlp_solver
 from nogo.scenario import Scenario
 
 OURS = ("perturb_always_cd", "jacobian_regularization_value", "jacobian_regularization_exponent")

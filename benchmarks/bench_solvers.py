@@ -30,7 +30,8 @@ import numpy as np
 from nogo.maps.feasibility import grid_starts
 from nogo.planners import plan
 from nogo.planners.ps.guess import initial_guesses
-from nogo.planners.ps.planner import PSPlanner, solve
+from nogo.planners.ps.planner import PSPlanner
+from nogo.planners.ps.solve import solve
 from nogo.result import Plan
 from nogo.scenario import Scenario, builtin_scenario
 from nogo.solvers import SOLVERS

@@ -13,8 +13,10 @@ from nogo.planners.path_options import PathOptions
 from nogo.planners.ps.config import PSConfig
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route
 from nogo.planners.ps.lgl import lgl_diff_matrix
-from nogo.planners.ps.planner import PSPlanner, refine, solve
+from nogo.planners.ps.planner import PSPlanner
+from nogo.planners.ps.solve import solve
 from nogo.planners.ps.transcription import interval_rows
+from nogo.planners.ps.verify import refine
 from nogo.result import judge_path, path_plan
 from nogo.scenario import Scenario, Zone, builtin_scenario, with_start_unchecked
 from nogo.solvers.base import CONVERGED
@@ -81,7 +83,7 @@ def stop_at_the_acceptable_level(monkeypatch) -> None:
     planner's first solves), as it does by itself from some starts on some machines (from (-480, 400) on an
     earlier one); the solvers built before it are dropped (the caller drops those built with it)."""
     import nogo.solvers.ipopt as ipopt
-    from nogo.planners.ps.planner import nlp_solver
+    from nogo.planners.ps.solve import nlp_solver
 
     own = ipopt.ipopt_options
 
@@ -100,7 +102,7 @@ def test_a_solve_stopped_at_the_acceptable_level_is_continued(monkeypatch, init)
     """A first solve that stops at IPOPT's acceptable level (short of its tolerance: from (-280, 380) it once
     stopped there 0.08 % above the exact optimum) is continued from its point with its multipliers, and the
     planner returns the answer of a solve that was not stopped."""
-    from nogo.planners.ps.planner import nlp_solver
+    from nogo.planners.ps.solve import nlp_solver
 
     s = Scenario()
     reference = plan(s, "ps", init=init)
