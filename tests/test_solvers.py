@@ -116,7 +116,7 @@ def test_solver_is_a_checked_option():
 def test_buffered_calls_match_casadis_own():
     """The buffered evaluation (CasADi's low-overhead interface) and its fallback (the ordinary call) give
     CasADi's own values, and a second call does not change what the first returned."""
-    from nogo.solvers.arcsearch import _Buffered
+    from nogo.solvers.interior_point.problem import _Buffered
     x, p = ca.SX.sym("x", 3), ca.SX.sym("p", 2)
     fn = ca.Function("f", [x, p], [ca.vertcat(ca.sin(x) * p[0], ca.sumsqr(x) + p[1])])
     buffered = _Buffered(fn)
@@ -203,7 +203,8 @@ def test_schur_factor_inertia_and_solve():
     has nw positive and ng negative eigenvalues (numpy's eigenvalues, an independent method), and its solve
     matches a dense solve, on random KKT matrices of one structure (equality and inequality rows, so slacks),
     definite and indefinite Hessians, small and large dc."""
-    from nogo.solvers.arcsearch import _Derivatives, _KKTStructure
+    from nogo.solvers.interior_point.kkt import _KKTStructure
+    from nogo.solvers.interior_point.problem import _Derivatives
     rng = np.random.default_rng(0)
     n, m = 7, 5
     x = ca.SX.sym("x", n)

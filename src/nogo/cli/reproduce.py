@@ -7,6 +7,7 @@ import dataclasses
 
 from nogo.cli.common import EXIT_INTERRUPTED, add_scenario_args, load_cli_scenario, positive_int, single_threaded_torch
 from nogo.maps.executor import LocalExecutor
+from nogo.report.agents import Budgets
 from nogo.report.render import header, table_rows
 
 
@@ -25,7 +26,6 @@ def add_commands(sub) -> None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from nogo.report.agents import Budgets
     from nogo.report.reproduce import reproduce  # imports matplotlib, and torch, SB3, CasADi as it runs
     budgets = dataclasses.replace(Budgets.full() if args.full else Budgets.quick(), spacing=args.spacing)
     scenario = load_cli_scenario(args)

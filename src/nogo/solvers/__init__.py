@@ -15,8 +15,8 @@ if TYPE_CHECKING:
 
 _REGISTRY: dict[str, tuple[str, dict[str, Any]]] = {
     "ipopt": ("nogo.solvers.ipopt:IpoptSolver", {}),
-    "arcsearch": ("nogo.solvers.arcsearch:ArcSearchSolver", {"arc": True}),
-    "linesearch": ("nogo.solvers.arcsearch:ArcSearchSolver", {"arc": False}),
+    "arcsearch": ("nogo.solvers.interior_point:ArcSearchSolver", {"arc": True}),
+    "linesearch": ("nogo.solvers.interior_point:ArcSearchSolver", {"arc": False}),
 }
 """Each solver's class (``module:Class``, imported when used) and the keywords it is made with: ``ipopt``,
 IPOPT through ``casadi.nlpsol``; ``arcsearch``, nogo's interior-point method whose step may follow an ellipse
