@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from nogo.maps.feasibility import MapSpec, run_map
-from nogo.planners.rl import RLPlanner
+from nogo.maps.runner import MapSpec, run_map
+from nogo.planners.agent import AgentPlanner
 from nogo.scenario import Scenario
 
 GAP = 1e-3
@@ -36,7 +36,7 @@ def main() -> None:
                     default=["exact", "straight", "agent"], help="which rows to run (default: the first three)")
     args = ap.parse_args()
     s = Scenario()
-    planner = RLPlanner(agent=args.agent)  # loaded once
+    planner = AgentPlanner(agent=args.agent)  # loaded once
     agent = planner.agent
     planner.plan(s)  # the compiled rollout loaded (about 0.6 s, once a process), not timed in a map
     vehicle = {"vehicle": args.vehicle, "solver": args.solver}

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import torch
 
-from nogo.maps.feasibility import MapSpec, run_map
+from nogo.maps.runner import MapSpec, run_map
 from nogo.rl.config import new_agent_config
 from nogo.rl.train import train
 from nogo.scenario import builtin_names, builtin_scenario

@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from nogo.maps.feasibility import MapSpec, run_map
 from nogo.maps.headings import grid_headings, run_heading_maps
+from nogo.maps.runner import MapSpec, run_map
 from nogo.rl.config import new_agent_config
 from nogo.rl.train import train
 from nogo.scenario import builtin_scenario, load_scenario

@@ -14,8 +14,8 @@ import time
 from pathlib import Path
 
 from nogo.maps.executor import LocalExecutor
-from nogo.maps.feasibility import MapSpec, run_map
-from nogo.planners.rl import RLPlanner
+from nogo.maps.runner import MapSpec, run_map
+from nogo.planners.agent import AgentPlanner
 from nogo.rl.config import new_agent_config
 from nogo.rl.train import train
 from nogo.scenario import Scenario
@@ -29,7 +29,7 @@ def main() -> None:
     s = Scenario()
     with tempfile.TemporaryDirectory() as d:
         agent = args.agent or str(train(s, new_agent_config("specialised"), Path(d) / "spec.zip").path)
-        planner = RLPlanner(agent=agent, steps=2 * s.max_steps)  # loaded once: the map time is the rollouts'
+        planner = AgentPlanner(agent=agent, steps=2 * s.max_steps)  # loaded once: the map time is the rollouts'
         rows = []
         for name, spec, executor in (
                 ("exact", MapSpec("exact"), None),

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from nogo.planners import exact_length, plan, plan_many
-from nogo.planners.rl import RLPlanner
+from nogo.planners.agent import AgentPlanner
 from nogo.rl.config import GENERAL, new_agent_config
 from nogo.rl.train import resume, train
 from nogo.scenario import Scenario
@@ -77,7 +77,7 @@ def general(seed: int, budget: int, folder: Path) -> None:
 
 def inference(agent) -> None:
     s = Scenario()
-    planner = RLPlanner(agent=agent)
+    planner = AgentPlanner(agent=agent)
     one = statistics.median(_time(lambda: planner.plan(s)) for _ in range(30))
     starts = grid()
     batch = statistics.median(_time(lambda: planner.plan_many(s, starts)) for _ in range(5))

@@ -15,7 +15,7 @@ from collections import Counter
 import numpy as np
 
 from nogo.maps.executor import LocalExecutor
-from nogo.maps.feasibility import MapSpec, run_map
+from nogo.maps.runner import MapSpec, run_map
 from nogo.scenario import builtin_names, builtin_scenario
 
 

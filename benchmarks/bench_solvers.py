@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nogo.maps.feasibility import grid_starts
+from nogo.maps.runner import grid_starts
 from nogo.planners import plan
 from nogo.planners.ps.guess import initial_guesses
 from nogo.planners.ps.planner import PSPlanner

@@ -27,7 +27,7 @@ import numpy as np
 
 from nogo.errors import ScenarioError
 from nogo.maps.executor import LocalExecutor
-from nogo.maps.feasibility import MapSpec, grid_starts, run_map
+from nogo.maps.runner import MapSpec, grid_starts, run_map
 from nogo.planners import plan, plan_many
 from nogo.scenario import Scenario, scenario_from_dict
 from nogo.vehicles.step_optimum import search as step_search

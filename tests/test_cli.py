@@ -335,7 +335,7 @@ def test_the_old_method_name_vehicle_still_plans_with_a_note(capsys):
 
 
 def test_a_map_made_under_the_old_method_name_resumes(tmp_path):
-    from nogo.maps.feasibility import MapSpec, run_map
+    from nogo.maps.runner import MapSpec, run_map
     out = tmp_path / "v"
     first = run_map(nogo.Scenario(), MapSpec("step-optimum", extent=500.0, spacing=250.0,
                                              options={"classes_only": True}), out)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import nogo
-from nogo.maps.feasibility import MapSpec, run_map
+from nogo.maps.runner import MapSpec, run_map
 from nogo.planners.base import METHODS, ConfiguredPlanner, Method, register
 from nogo.reference import own_reference
 from nogo.result import Plan, path_plan

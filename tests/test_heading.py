@@ -11,8 +11,8 @@ import pytest
 import nogo
 from nogo.cli import main
 from nogo.errors import NogoError, ScenarioError
-from nogo.maps.feasibility import MapSpec, run_map
 from nogo.maps.headings import MAX_HEADINGS, grid_headings, run_heading_maps, write_summary
+from nogo.maps.runner import MapSpec, run_map
 from nogo.scenario import AUTO_HEADING, Scenario, builtin_scenario, load_scenario, point_is_free, scenario_from_dict
 from nogo.shortest.visibility import graph_route
 from nogo.vehicles.step import fixed_start_heading, initial_heading, initial_headings

@@ -155,7 +155,7 @@ def test_local_imports_of_nogo_modules_only_where_they_pull_in_a_heavy_dependenc
 def test_the_core_imports_no_heavy_dependency():
     heavy = heavy_modules(graph(with_local=False))
     for name in ("nogo", "nogo.scenario", "nogo.result", "nogo.vehicles.step", "nogo.planners", "nogo.planners.base",
-                 "nogo.planners.rl", "nogo.rl.agent", "nogo.rl.rollout", "nogo.rl.config", "nogo.maps.feasibility",
+                 "nogo.planners.agent", "nogo.rl.agent", "nogo.rl.rollout", "nogo.rl.config", "nogo.maps.runner",
                  "nogo.cli", "nogo.envs"):
         assert name not in heavy, name
 

@@ -6,7 +6,7 @@ import pytest
 import nogo
 from nogo.errors import NogoError
 from nogo.maps.executor import LocalExecutor, SerialExecutor
-from nogo.maps.feasibility import MapSpec, grid_starts, read_table, run_map
+from nogo.maps.runner import MapSpec, grid_starts, read_table, run_map
 from nogo.planners import exact_length
 from nogo.scenario import Scenario, Zone
 
@@ -173,8 +173,8 @@ def test_a_torn_last_row_is_dropped_and_a_malformed_row_refused(tmp_path):
 
 
 def test_a_second_run_into_a_locked_folder_is_refused(tmp_path):
-    from nogo.maps.feasibility import map_settings
     from nogo.maps.folder import MapFolder
+    from nogo.maps.runner import map_settings
     spec = MapSpec("exact", **COARSE)
     with MapFolder(tmp_path / "m", map_settings(Scenario(), spec)):
         with pytest.raises(NogoError, match=r"being written by process \d+"):

@@ -13,7 +13,7 @@ import math  # noqa: E402
 import nogo  # noqa: E402
 from nogo.errors import NogoError  # noqa: E402
 from nogo.maps.executor import LocalExecutor  # noqa: E402
-from nogo.maps.feasibility import read_table  # noqa: E402
+from nogo.maps.runner import read_table  # noqa: E402
 from nogo.report.agents import Budgets, _changed_settings, agent_config  # noqa: E402
 from nogo.report.reproduce import reproduce  # noqa: E402
 from nogo.rl.agent import read_info  # noqa: E402

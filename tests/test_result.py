@@ -122,8 +122,8 @@ def judge_cases(scenario: Scenario, seed: int = 0) -> tuple[np.ndarray, np.ndarr
 @pytest.mark.parametrize("with_goal", [True, False])
 def test_the_compiled_judge_gives_numpys_answers_bit_for_bit(with_goal):
     pytest.importorskip("numba")
-    from nogo.compiled import first_segment_events as compiled
     from nogo.geometry import first_segment_events, first_segment_events_each
+    from nogo.kernels import first_segment_events as compiled
     from nogo.result import judge_arrays
 
     s = Scenario(zones=(Zone((0.0, 0.0), 240.0), Zone((300.0, -250.0), 80.0)))

@@ -1,4 +1,4 @@
-"""The action search of nogo.rl.search: on a critic with two modes and the actor on the lower one, plain DDPG
+"""The action search of nogo.rl.action_search: on a critic with two modes and the actor on the lower one, plain DDPG
 stays there (the policy gradient is zero at a local peak) and the search takes the actor to the higher one;
 its settings are checked."""
 

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from nogo.maps.feasibility import read_table
+from nogo.maps.runner import read_table
 
 pytestmark = pytest.mark.slow
 

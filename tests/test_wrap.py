@@ -1,5 +1,5 @@
-"""The wrap bound (nogo.vehicles.step_optimum.wrap): its geometry against the exact planner and finite differences, its
-interval enclosures against sampling, and the proof against paths that exist."""
+"""The wrap bound (nogo.vehicles.step_optimum.wrap_bound): its geometry against the exact planner and finite
+differences, its interval enclosures against sampling, and the proof against paths that exist."""
 
 import math
 
@@ -13,7 +13,7 @@ from nogo.shortest.oracle import exact_lengths
 from nogo.vehicles.step import initial_heading
 from nogo.vehicles.step_optimum.intervals import _angles, _gradient, _icos, _IVec, _point, geo
 from nogo.vehicles.step_optimum.window import EXTENT, _clearances, _value, _vertices, _window
-from nogo.vehicles.step_optimum.wrap import _bounds, _chain, _clearance_columns, _search, wrap_refutes
+from nogo.vehicles.step_optimum.wrap_bound import _bounds, _chain, _clearance_columns, _search, wrap_refutes
 
 R = 240.0
 

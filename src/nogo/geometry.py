@@ -69,7 +69,7 @@ def first_segment_events(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, ra
 
 def first_segment_events_each(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: np.ndarray,
                               limit: np.ndarray, n_zones: int, lo: np.ndarray, hi: np.ndarray) -> tuple:
-    """:func:`first_segment_events` a segment and a disc at a time, in loops: the form :mod:`nogo.compiled`
+    """:func:`first_segment_events` a segment and a disc at a time, in loops: the form :mod:`nogo.kernels`
     compiles (in plain Python slow, but the same answers)."""
     n = p0.shape[0]
     code, t = np.empty(n, dtype=np.int64), np.empty(n)
@@ -88,7 +88,7 @@ def first_segment_events_each(p0: np.ndarray, p1: np.ndarray, centers: np.ndarra
 
 
 # The judge's arithmetic, written once and elementwise: numpy runs it on arrays that broadcast (all segments
-# and discs at once), numba compiles it on floats (nogo.compiled: a segment at a time, for one path). Hence
+# and discs at once), numba compiles it on floats (nogo.kernels: a segment at a time, for one path). Hence
 # only arithmetic, numpy ufuncs and `select` (np.where here; compiled, the conditional expression), and no
 # errstate (the numpy callers set it).
 

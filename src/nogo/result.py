@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from nogo.checks import check_choice
 from nogo.geometry import ZONE_TOLERANCE, box_corners, disc_limits, first_segment_events, polyline_length
 from nogo.scenario import Scenario
+from nogo.validation import check_choice
 
 FAILURE_REASONS = ("entered_zone", "out_of_bounds", "timeout", "not_reached", "unreachable", "solver_failed",
                    "infeasible", "unknown", "turn_exceeded")
@@ -167,7 +167,7 @@ def segment_events(scenario: Scenario, p0: np.ndarray, p1: np.ndarray, with_goal
 
 JUDGE_BACKENDS = ("numpy", "compiled")
 """How the judge runs its one arithmetic: ``numpy`` on arrays (the default), or ``compiled`` by numba a
-segment at a time (one path in microseconds; :mod:`nogo.compiled`), the same answers bit for bit."""
+segment at a time (one path in microseconds; :mod:`nogo.kernels`), the same answers bit for bit."""
 _BACKEND: dict[str, Any] = {"compiled": None}
 
 
@@ -175,7 +175,7 @@ def set_judge_backend(name: str) -> None:
     """Run the judge of this process with backend ``name`` (:data:`JUDGE_BACKENDS`); ``compiled`` needs numba."""
     check_choice("judge backend", name, JUDGE_BACKENDS)
     if name == "compiled":
-        from nogo.compiled import first_segment_events as compiled  # numba: compiled once, cached
+        from nogo.kernels import first_segment_events as compiled  # numba: compiled once, cached
         _BACKEND["compiled"] = compiled
     else:
         _BACKEND["compiled"] = None

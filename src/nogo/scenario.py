@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from nogo.checks import check_whole
 from nogo.errors import NogoError, ScenarioError
 from nogo.geometry import ZONE_TOLERANCE
+from nogo.validation import check_whole
 
 Point = tuple[float, float]
 

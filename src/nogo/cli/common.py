@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Literal, Union
 
 from nogo.errors import NogoError
-from nogo.maps.feasibility import GOAL_HEADING
+from nogo.maps.runner import GOAL_HEADING
 from nogo.planners.base import ALIASES, METHODS, canonical
 from nogo.scenario import AUTO_HEADING, Scenario, builtin_names, builtin_scenario, load_scenario
 

@@ -19,8 +19,8 @@ from nogo.cli.common import (
 )
 from nogo.errors import NogoError
 from nogo.maps.executor import EXECUTORS, make_executor
-from nogo.maps.feasibility import MapResult, MapSpec, run_map
 from nogo.maps.headings import HeadingSummary, heading_folder, reference_folder, run_heading_maps, write_summary
+from nogo.maps.runner import MapResult, MapSpec, run_map
 from nogo.scenario import Scenario
 
 

@@ -17,7 +17,7 @@ from nogo.cli.common import (
     percent,
 )
 from nogo.errors import NogoError
-from nogo.maps.feasibility import GOAL_HEADING
+from nogo.maps.runner import GOAL_HEADING
 from nogo.planners import exact_length, plan
 from nogo.planners.base import STEP_OPTIMUM, method
 from nogo.planners.path_options import PathOptions

@@ -23,8 +23,8 @@ from nogo.cli.common import (
 )
 from nogo.errors import NogoError
 from nogo.planners import plan
+from nogo.planners.agent import AgentConfig
 from nogo.planners.base import require
-from nogo.planners.rl import AgentConfig
 from nogo.rl.agent import read_info
 from nogo.rl.config import TrainConfig, new_agent_config
 

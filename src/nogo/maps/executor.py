@@ -12,8 +12,8 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Protocol
 
-from nogo.checks import check_whole
 from nogo.errors import NogoError
+from nogo.validation import check_whole
 
 
 class Executor(Protocol):

@@ -1,7 +1,7 @@
 """Maps over the start heading as well as the position: the grid x ``n`` headings, each compared with the step
 vehicle's own feasible set at that heading (``nogo map --headings 16``).
 
-One :func:`~nogo.maps.feasibility.run_map` per heading 2 pi k / n (k = 0 .. n - 1, wrapped to [-pi, pi)), in a
+One :func:`~nogo.maps.runner.run_map` per heading 2 pi k / n (k = 0 .. n - 1, wrapped to [-pi, pi)), in a
 folder of its own (``heading_KK``), and the vehicle reference's map at the same heading beside it
 (``vehicle/heading_KK``; the reference is the map itself when the method is ``vehicle``). Every map resumes
 as a single map does, so an interrupted run continues where it stopped. The summary per heading is how many
@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from nogo.checks import check_whole
 from nogo.errors import NogoError
 from nogo.maps.executor import Executor
-from nogo.maps.feasibility import MapResult, MapSpec, run_map
+from nogo.maps.runner import MapResult, MapSpec, run_map
 from nogo.scenario import Scenario
+from nogo.validation import check_whole
 
 MAX_HEADINGS = 360
 """Most headings one run maps."""

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from nogo.errors import NogoError
+from nogo.planners.agent import AgentConfig, AgentPlanner
 from nogo.planners.base import ConfiguredPlanner, plan_start
 from nogo.planners.ps.config import PSConfig
-from nogo.planners.rl import AgentConfig, RLPlanner
 from nogo.result import Plan, judge_plans
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.vehicles.step import initial_headings
@@ -41,7 +41,8 @@ class AgentPSPlanner(ConfiguredPlanner, config=AgentPSConfig, method="ddpg+ps"):
     def __init__(self, config=None, method: str | None = None, **options):
         super().__init__(config, None, **options)
         cfg = self.config
-        self.agent = RLPlanner(AgentConfig(**{f.name: getattr(cfg, f.name) for f in dataclasses.fields(AgentConfig)}))
+        fields = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(AgentConfig)}
+        self.agent = AgentPlanner(AgentConfig(**fields))
         self.method = f"{self.agent.method}+ps"
         if method is not None and method != self.method:
             raise NogoError(f"the agent was trained with {self.agent.method}: use --method {self.method}")

@@ -144,7 +144,7 @@ register(Method(name="step-optimum", planner="nogo.planners.step_optimum:StepOpt
                 summary="the step vehicle's optimum: feasible (a path) / infeasible (a proof) / unknown, fewest "
                         "steps with a proven lower bound"))
 for _algo in ("ddpg", "td3", "sac"):
-    register(Method(name=_algo, planner="nogo.planners.rl:RLPlanner", config="nogo.planners.rl:AgentConfig",
+    register(Method(name=_algo, planner="nogo.planners.agent:AgentPlanner", config="nogo.planners.agent:AgentConfig",
                     plans="rollout", vectorised=True, requires="stable_baselines3",
                     summary=f"a trained {_algo.upper()} agent (nogo train --algo {_algo}) rolled out"))
 for _algo in ("ddpg", "td3", "sac"):

@@ -10,7 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nogo.checks import check_number
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, onto_disc
 from nogo.planners.base import ConfiguredPlanner
 from nogo.planners.path_options import PathOptions
@@ -26,6 +25,7 @@ from nogo.shortest.oracle import (
     single_zone_lengths,
 )
 from nogo.shortest.routes import sample_route
+from nogo.validation import check_number
 from nogo.vehicles.step import initial_headings
 
 

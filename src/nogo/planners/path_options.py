@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from nogo.checks import check_choice
+from nogo.validation import check_choice
 from nogo.vehicles import Vehicle, path_vehicles, vehicle
 from nogo.vehicles.base import ENDS
 

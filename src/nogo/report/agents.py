@@ -33,7 +33,7 @@ class Budgets:
     """Start headings 2 pi k / n of the heading-general agent's maps (trained with the general agent's
     budget), each against the step vehicle's feasible set at that heading."""
     critic_search: int = HEADINGS_SETTINGS["eval_critic_search"]
-    """Turns of the critic search (:attr:`nogo.planners.rl.AgentConfig.critic_search`) the heading-general
+    """Turns of the critic search (:attr:`nogo.planners.agent.AgentConfig.critic_search`) the heading-general
     agent is mapped with as well as by its actor alone (the search its training evaluated with); 0: not."""
 
     @classmethod

@@ -8,8 +8,8 @@ import math
 import statistics
 from typing import Any
 
-from nogo.maps.feasibility import MapResult
 from nogo.maps.headings import HeadingMaps, summarise
+from nogo.maps.runner import MapResult
 from nogo.reference import free_reference, gap, own_reference
 from nogo.report.experiments import HEADINGS_GOAL, HEADINGS_GOAL_CRITIC, SMART, STEP_MAP, Experiment, is_paper
 from nogo.result import Plan

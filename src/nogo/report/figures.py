@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from nogo.maps.feasibility import MapResult
 from nogo.maps.headings import HeadingMaps
+from nogo.maps.runner import MapResult
 from nogo.planners import plan, plan_many
 from nogo.plots import (
     plot_classes,

@@ -19,8 +19,8 @@ from typing import Any
 
 from nogo.errors import NogoError
 from nogo.maps.executor import Executor, LocalExecutor
-from nogo.maps.feasibility import MapResult, MapSpec, grid_starts, run_map
 from nogo.maps.headings import HeadingMaps, run_heading_maps
+from nogo.maps.runner import MapResult, MapSpec, grid_starts, run_map
 from nogo.planners import plan
 from nogo.plots import (
     plot_reward_heatmap,

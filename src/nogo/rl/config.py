@@ -14,12 +14,12 @@ from typing import Any, Literal
 
 import numpy as np
 
-from nogo.checks import check_whole
 from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
 from nogo.rl.observation import check_observation
 from nogo.rl.policy import check_critic_search
 from nogo.scenario import Scenario
+from nogo.validation import check_whole
 
 ALGOS = ("ddpg", "td3", "sac")
 """Stable-Baselines3 algorithms an agent can be trained with (the paper's is DDPG)."""
@@ -100,7 +100,7 @@ class TrainConfig:
     the bounds' four sides seen the same way."""
     action_search: int = 0
     """Turns, evenly spread over the range, at which the critic is evaluated in each actor update; where the
-    best beats the actor's own action clearly, a pull to it joins the actor's loss (:mod:`nogo.rl.search`: it
+    best beats the actor's own action clearly, a pull to it joins the actor's loss (:mod:`nogo.rl.action_search`: it
     lets the actor leave the wrong side of a zone). 0: the plain algorithm; not used by SAC."""
     policy_delay: int | None = None
     """Critic updates per actor update (and per update of the target networks); None: the algorithm's own
@@ -108,7 +108,7 @@ class TrainConfig:
     n_eval_starts: int = 64
     """General agent: random starts used for evaluation (fixed by the seed)."""
     eval_critic_search: int = 0
-    """Evaluations roll out with this critic search (:attr:`nogo.planners.rl.AgentConfig.critic_search`: the
+    """Evaluations roll out with this critic search (:attr:`nogo.planners.agent.AgentConfig.critic_search`: the
     turn the critic values most among the actor's and that many evenly spread ones), so that the policy kept
     at the end of the budget is the best at planning that way; 0: the actor alone."""
     max_steps: int | None = None
@@ -249,8 +249,8 @@ def algorithm_class(name: str):
     if name == "sac":
         from stable_baselines3 import SAC  # heavy and optional: only when an agent is trained or loaded
         return SAC
-    from nogo.rl import search  # heavy (SB3, torch): only when an agent is trained or loaded
-    return {"ddpg": search.SearchDDPG, "td3": search.SearchTD3}[name]
+    from nogo.rl import action_search  # heavy (SB3, torch): only when an agent is trained or loaded
+    return {"ddpg": action_search.SearchDDPG, "td3": action_search.SearchTD3}[name]
 
 
 # ---- records of a training run -----------------------------------------------------------------------------

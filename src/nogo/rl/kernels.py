@@ -6,7 +6,7 @@ same alone or in a batch (each output is summed over its inputs in order, no rea
 multiply-add). The rollout repeats, in compiled form, what one step of :mod:`nogo.vehicles.step` does: the
 observation of :mod:`nogo.rl.observation` (:func:`observe`, which training calls too), the clipping,
 eqs. (6)-(7), the wrap of the heading; the events along the path are then decided by the one segment
-judge on all segments at once (:mod:`nogo.compiled`: the arithmetic numpy runs for every other path,
+judge on all segments at once (:mod:`nogo.kernels`: the arithmetic numpy runs for every other path,
 compiled). A test holds the rollout to :meth:`nogo.vehicles.step.StepVehicle.drive` stepping the same policy bit
 for bit.
 """

@@ -44,7 +44,7 @@ class NumpyPolicy:
     """Turns evenly spread over the range (both ends among them) at which the critic is evaluated at each step,
     beside the actor's own; the turn of the largest value is taken (ties: the actor's). 0: the actor alone.
     The critic has learnt which of the two ways round a zone, or back from a bound, pays where the actor's
-    smooth output is still on the wrong side (:mod:`nogo.rl.search` uses the same choice in training)."""
+    smooth output is still on the wrong side (:mod:`nogo.rl.action_search` uses the same choice in training)."""
 
     def __post_init__(self) -> None:
         check_critic_search(self.critic_search)

@@ -66,7 +66,7 @@ def compiled_rollout(policy: NumpyPolicy, scenario: Scenario, starts: np.ndarray
                      n_steps: int) -> Trajectories:
     """The closed loop of :func:`nogo.rl.kernels.closed_loop`, then the one segment judge on every computed
     segment at once: each episode ends at its first event, as :meth:`~nogo.vehicles.step.StepVehicle.drive` ends it."""
-    from nogo.compiled import first_segment_events  # numba: compiled once, cached
+    from nogo.kernels import first_segment_events  # numba: compiled once, cached
     from nogo.rl.kernels import closed_loop, end_at_first_event
 
     set_judge_backend("compiled")  # an agent's process judges its plans a segment at a time too

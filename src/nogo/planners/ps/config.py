@@ -5,11 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from nogo.checks import check_choice, check_number, check_whole
 from nogo.errors import NogoError
 from nogo.planners.path_options import PathOptions
 from nogo.result import Plan
 from nogo.solvers import SOLVERS
+from nogo.validation import check_choice, check_number, check_whole
 
 SPEED_MODELS = ("fixed", "max")
 INITS = ("exact", "straight")

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from nogo.checks import check_whole
 from nogo.errors import NogoError
 from nogo.result import EVENTS
 from nogo.scenario import check_steps
-from nogo.vehicles.step_optimum.wrap import WINDOWS
+from nogo.validation import check_whole
+from nogo.vehicles.step_optimum.wrap_bound import WINDOWS
 
 CLASSES = ("feasible", "infeasible", "unknown")
 PROOFS = {"unreachable": "no clear path reaches the neighbourhood at all",
@@ -45,9 +45,9 @@ class StepOptimumConfig:
     together are bounded by this times their number. The infeasibility proof is bounded by ``max_depth`` and
     ``proof_nodes`` alone."""
     wrap_work: int = 10_000_000
-    """Most boxes the wrap bound (:mod:`nogo.vehicles.step_optimum.wrap`) may examine for a start whose step count the
-    search left one or more above its bound, all its windows together (about 10 microseconds each; the paper
-    grid's hardest proof, (360, 460) with 4 links, took 2.1 million, 20 s); 0: not tried."""
+    """Most boxes the wrap bound (:mod:`nogo.vehicles.step_optimum.wrap_bound`) may examine for a start whose
+    step count the search left one or more above its bound, all its windows together (about 10 microseconds
+    each); 0: not tried."""
     wrap_windows: tuple[int, ...] = WINDOWS
     """Links in the wrap bound's windows, tried in turn until one proves (each alone, then with the path's
     first link where the start heading keeps it off the free path): each more proves more (4 links prove

@@ -1,5 +1,5 @@
 """Interval arithmetic on arrays, and the shortest length round one disc at the origin with its gradient enclosed:
-the pieces of the wrap bound (:mod:`nogo.vehicles.step_optimum.wrap`)."""
+the pieces of the wrap bound (:mod:`nogo.vehicles.step_optimum.wrap_bound`)."""
 
 from __future__ import annotations
 

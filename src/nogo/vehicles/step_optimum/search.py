@@ -17,7 +17,7 @@ from nogo.vehicles.step_optimum.bounds import heading_steps_bound, steps_lower_b
 from nogo.vehicles.step_optimum.config import StepOptimumConfig
 from nogo.vehicles.step_optimum.reachable import prove_infeasible, search_shorter
 from nogo.vehicles.step_optimum.turns import optimise_turns
-from nogo.vehicles.step_optimum.wrap import wrap_refutes
+from nogo.vehicles.step_optimum.wrap_bound import wrap_refutes
 
 
 class StepOptimum:

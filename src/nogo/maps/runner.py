@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 
-from nogo.checks import check_number, check_whole
 from nogo.errors import NogoError
 from nogo.maps.executor import Executor, SerialExecutor, chunked
 from nogo.maps.folder import COLUMNS, MapFolder, MapRow, read_table
@@ -30,6 +29,7 @@ from nogo.reference import free_reference, own_reference, reference_label
 from nogo.reference import gap as reference_gap
 from nogo.result import Plan
 from nogo.scenario import AUTO_HEADING, MAX_MAGNITUDE, Scenario, check_steps, scenario_from_dict
+from nogo.validation import check_number, check_whole
 
 MAX_GRID_POINTS = 1_000_001
 """Largest grid (starts) a map may have: 1001 x 1001."""

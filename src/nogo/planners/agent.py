@@ -40,7 +40,7 @@ class AgentConfig:
         check_critic_search(self.critic_search)
 
 
-class RLPlanner:
+class AgentPlanner:
     """Rollouts of a saved agent; ``plan(scenario)`` from its start, ``plan_many`` from many starts at once."""
 
     stops_at_goal = True
