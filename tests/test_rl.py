@@ -650,3 +650,23 @@ def test_a_restart_seed_is_its_own_and_not_another_runs():
     drawn = [attempt_seed(s, k) for s in range(5) for k in (1, 2, 3)]
     assert drawn == [attempt_seed(s, k) for s in range(5) for k in (1, 2, 3)]
     assert len(set(drawn)) == len(drawn) and min(drawn) > 1000 and max(drawn) < 2**32
+
+
+@pytest.mark.parametrize("name", ["paper", "three_zones"])
+def test_the_heading_general_preset_is_the_general_one_from_random_headings(name):
+    from nogo.rl.config import HEADINGS_SETTINGS, new_agent_config
+    s = builtin_scenario(name)
+    by_hand = new_agent_config("general", s, budget_steps=60_000, **HEADINGS_SETTINGS)
+    assert new_agent_config("heading-general", s) == by_hand
+    assert by_hand.agent == "general" and by_hand.random_headings == 1.0 and by_hand.auto_headings == 0.0
+    assert new_agent_config("heading-general", s, seed=3).seed == 3
+
+
+def test_train_takes_the_heading_general_preset_as_one_flag(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from nogo.cli import main
+    out = tmp_path / "h.zip"
+    assert main(["train", "--agent", "heading-general", "--budget-steps", "200", "--eval-every", "100",
+                 "--no-progress", "--out", str(out)]) == 0
+    config = read_info(out).stages[0].config
+    assert config.agent == "general" and config.random_headings == 1.0 and config.action_search == 9

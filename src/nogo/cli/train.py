@@ -26,9 +26,9 @@ from nogo.planners import plan
 from nogo.planners.agent import AgentConfig
 from nogo.planners.base import require
 from nogo.rl.agent import read_info
-from nogo.rl.config import TrainConfig, new_agent_config
+from nogo.rl.config import PRESETS, TrainConfig, new_agent_config
 
-TRAIN_FLAGS = config_flags(TrainConfig)
+TRAIN_FLAGS = config_flags(TrainConfig, exclude=("agent",))
 AGENT_FLAGS = config_flags(AgentConfig)
 
 
@@ -39,6 +39,9 @@ def add_commands(sub) -> None:
                                                         "interrupted one) with the flags given changed")
     t.add_argument("--out", metavar="FILE.zip", help="where to save (default: the --resume file)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.add_argument("--agent", choices=PRESETS, help="the preset of a new agent: specialised (the paper's, from "
+                   "the scenario's start; the default), general (random starts) or heading-general (random starts "
+                   "and start headings)")
     add_flags(t.add_argument_group("training settings (nogo.rl.config.TrainConfig)"), TRAIN_FLAGS,
               field_docs(TrainConfig))
     t.set_defaults(run=_cmd_train)
@@ -56,6 +59,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     changes = given(args, TRAIN_FLAGS)
     single_threaded_torch()
     if args.resume:
+        if args.agent:
+            raise NogoError("--agent cannot change with --resume: the agent keeps its kind")
         if args.scenario:
             raise NogoError("--scenario cannot change with --resume: the agent carries its scenario")
         agent = resume(args.resume, out=args.out, progress=not args.no_progress, **changes)
@@ -63,7 +68,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         if not args.out:
             raise NogoError("--out FILE.zip is required for a new agent")
         scenario = load_cli_scenario(args)
-        config = new_agent_config(changes.pop("agent", "specialised"), scenario, **changes)
+        config = new_agent_config(args.agent or "specialised", scenario, **changes)
         agent = train(scenario, config, args.out, progress=not args.no_progress)
     print(format_stage(agent))
     return EXIT_INTERRUPTED if agent.info.stages[-1].stopped == "interrupted" else 0

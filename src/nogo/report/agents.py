@@ -108,7 +108,7 @@ def agent_config(kind: str, s: Scenario, b: Budgets) -> TrainConfig:
         return new_agent_config("specialised", budget_steps=b.stage1)
     if kind == "general":
         return new_agent_config("general", s, budget_steps=b.general)
-    return new_agent_config("general", s, budget_steps=b.heading_general, **HEADINGS_SETTINGS)
+    return new_agent_config("heading-general", s, budget_steps=b.heading_general)
 
 
 def _changed_settings(s: Scenario, b: Budgets, infos: dict[str, AgentInfo]) -> list[str]:

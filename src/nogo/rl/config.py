@@ -211,13 +211,25 @@ def general_preset(scenario: Scenario | None = None) -> TrainConfig:
     return GENERAL
 
 
+HEADING_GENERAL_BUDGET = 60_000
+"""Environment steps of a new heading-general agent: the reproduction's."""
+PRESETS = ("specialised", "general", "heading-general")
+"""The presets of a new agent: the two kinds of agent, and the general one trained from random start headings
+(its kind ``general``, with :data:`HEADINGS_SETTINGS`)."""
+
+
 def new_agent_config(agent: str = "specialised", scenario: Scenario | None = None, **changes: Any) -> TrainConfig:
-    """The preset of a new agent of kind ``agent`` (a general one: :func:`general_preset` of ``scenario``) with
-    ``changes`` applied (a change given wins over the preset: a ``random_headings`` share given takes what it
-    needs from the preset's ``auto_headings``)."""
-    if agent not in AGENT_KINDS:
-        raise NogoError(f"agent must be one of {AGENT_KINDS}, got {agent!r}")
-    preset = SPECIALISED_STAGE1 if agent == "specialised" else general_preset(scenario)
+    """The preset ``agent`` of a new agent (:data:`PRESETS`; a general one: :func:`general_preset` of
+    ``scenario``) with ``changes`` applied (a change given wins over the preset: a ``random_headings`` share
+    given takes what it needs from the preset's ``auto_headings``)."""
+    if agent not in PRESETS:
+        raise NogoError(f"agent must be one of {PRESETS}, got {agent!r}")
+    if agent == "heading-general":
+        general = general_preset(scenario)
+        preset = replace(general, budget_steps=HEADING_GENERAL_BUDGET, **HEADINGS_SETTINGS,
+                         auto_headings=min(general.auto_headings, 1.0 - HEADINGS_SETTINGS["random_headings"]))
+    else:
+        preset = SPECIALISED_STAGE1 if agent == "specialised" else general_preset(scenario)
     share = changes.get("random_headings")
     if "auto_headings" not in changes and isinstance(share, (int, float)) and 0 <= share <= 1:
         preset = replace(preset, auto_headings=min(preset.auto_headings, 1.0 - share))
