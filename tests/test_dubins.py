@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 import nogo
 from conftest import random_free_poses
@@ -103,11 +104,64 @@ def test_open_plane_matches_the_roots_of_cs_and_cc(seed):
     assert route.length == pytest.approx(dubins_by_roots(start, heading, goal, RHO), rel=1e-7, abs=1e-7)
 
 
+def turn_limited_by_tangency(start, heading, goal, radius, rho):
+    """Turn at the limit until the heading is tangent to the zone (centre 0), follow the zone, leave it along
+    the tangent to the goal: the length of the shorter side, from circle geometry and a root alone."""
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    best = math.inf
+    for side in (1.0, -1.0):  # turn left (the zone then on the right, followed clockwise), or right
+        normal = heading + side * math.pi / 2
+        centre = start + rho * np.array([math.cos(normal), math.sin(normal)])
+        def state(a):
+            h = heading + side * a
+            return centre - rho * np.array([math.cos(h + side * math.pi / 2), math.sin(h + side * math.pi / 2)]), h
+        def miss(a):
+            p, h = state(a)
+            u = np.array([math.cos(h), math.sin(h)])
+            return (u[0] * -p[1] - u[1] * -p[0]) + side * radius  # the origin at distance radius, on the far side
+        grid = np.linspace(0.0, 2 * math.pi, 2001)
+        values = [miss(a) for a in grid]
+        roots = [brentq(miss, grid[i], grid[i + 1], xtol=1e-15) for i in range(len(grid) - 1)
+                 if values[i] * values[i + 1] < 0]
+        for a in roots:
+            p, h = state(a)
+            u = np.array([math.cos(h), math.sin(h)])
+            straight = -p @ u
+            if straight <= 0:
+                continue
+            t = p + straight * u
+            theta_t = math.atan2(t[1], t[0])
+            d = np.linalg.norm(goal)
+            for sign in (1.0, -1.0):
+                theta_g = math.atan2(goal[1], goal[0]) + sign * math.acos(radius / d)
+                g_t = radius * np.array([math.cos(theta_g), math.sin(theta_g)])
+                velocity = -side * np.array([-math.sin(theta_g), math.cos(theta_g)])
+                leg = goal - g_t
+                if leg @ velocity < 0.999999 * np.linalg.norm(leg):
+                    continue
+                arc = ((theta_t - theta_g) * side) % (2 * math.pi)
+                best = min(best, rho * a + straight + radius * arc + np.linalg.norm(leg))
+            break
+    return best
+
+
+@pytest.mark.parametrize("start", [(400.0, 400.0), (450.0, 300.0), (300.0, 480.0), (-100.0, 480.0)])
+def test_a_path_round_the_zone_against_circle_geometry(paper, start):
+    """Headed at the goal with the zone in the way: the turn, the tangent, the zone's arc and the last tangent,
+    found from circle geometry and one root (independent of the planner's families and graph)."""
+    heading = math.atan2(paper.goal[1] - start[1], paper.goal[0] - start[0])
+    s = with_start_unchecked(paper, start, heading)
+    route, exact = turn_limited_route(s, heading, "goal")
+    assert exact and route.length == pytest.approx(turn_limited_by_tangency(start, heading, paper.goal, 240.0, RHO),
+                                                   abs=1e-7)
+
+
 def test_paper_case_and_its_neighbourhood(paper):
     heading = math.atan2(-800, -600)  # at the goal
     route, exact = turn_limited_route(paper, heading, "goal")
     check_route(paper, route, heading, RHO)
-    assert route.length == pytest.approx(1053.9325562849, abs=1e-7)
+    assert route.length == pytest.approx(turn_limited_by_tangency(paper.start, heading, paper.goal, 240.0, RHO),
+                                         abs=1e-7)  # 1053.9325562849
     near, exact = turn_limited_route(paper, heading, "neighbourhood")
     assert exact and near.length == pytest.approx(route.length - 50.0, abs=1e-9)  # last leg straight, >= r
     free = nogo.plan(paper, "exact")
