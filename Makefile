@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-fast lint docs bench clean
+.PHONY: install demo test test-fast lint docs bench bench-quick clean
 
 install: $(STAMP)
 
@@ -30,11 +30,11 @@ docs: install  # the documentation site into site/ (CI builds it with --strict)
 test-fast: install  # the suite without the tests marked slow (under a minute)
 	$(BIN)/python -m pytest -q -m "not slow"
 
-bench: install
-	$(BIN)/python benchmarks/bench_exact.py
-	$(BIN)/python benchmarks/bench_ps.py
-	$(BIN)/python benchmarks/bench_maps.py
-	$(BIN)/python benchmarks/bench_rl.py
+bench: install  # every benchmark at full size (hours), then BENCHMARKS.md from benchmarks/results/
+	$(BIN)/python -m benchmarks.run
+
+bench-quick: install  # every benchmark at its small size (minutes), then BENCHMARKS.md
+	$(BIN)/python -m benchmarks.run --quick
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

@@ -1,5 +1,6 @@
-"""The project speaks of itself only: no dates, diary words or issue numbers in the source, the docs or the
-README (git keeps the history), and every package of the source is a regular package that ships its types."""
+"""The project speaks of itself only: no dates, diary words or issue numbers in the source, the benchmarks, the
+docs or the README (git keeps the history); every package of the source is a regular package that ships its
+types, and no source file is over 400 lines."""
 
 import re
 from pathlib import Path
@@ -16,7 +17,8 @@ CITATION = re.compile(r"BENCHMARKS\.md")
 
 
 def texts() -> list[Path]:
-    files = [*SRC.rglob("*.py"), *SRC.rglob("*.toml"), ROOT / "README.md"]
+    files = [*SRC.rglob("*.py"), *SRC.rglob("*.toml"), ROOT / "README.md",
+             *(p for p in (ROOT / "benchmarks").rglob("*") if p.suffix in (".py", ".toml"))]
     docs = ROOT / "docs"
     if docs.is_dir():
         files += [*docs.rglob("*.md")]

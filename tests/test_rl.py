@@ -571,7 +571,7 @@ def test_crafted_agent_files_are_refused_with_one_clear_error(tiny_agent, tmp_pa
     cfg = read_info(tmp_path / "older.zip").train_config
     assert (cfg.until_steps_over_optimum, cfg.random_headings, cfg.retry_failures, cfg.policy_delay,
             cfg.eval_critic_search) == (None, 0.0, 0.0, None, 0)
-    assert cfg == TrainConfig(seed=3, **TINY)  # what the file meant: today's defaults are those values
+    assert cfg == TrainConfig(seed=3, **TINY)  # what the file meant: the current defaults are those values
     _rewrite(tiny_agent.path, tmp_path / "latin1.zip", {"nogo.json": b'{"scenario": "caf\xe9"}'})
     with pytest.raises(NogoError, match="not a readable nogo agent"):
         load_agent(tmp_path / "latin1.zip")

@@ -1,7 +1,7 @@
-"""NLP solvers side by side on the PS transcription (issue 12): IPOPT, nogo's arc-search interior-point method
+"""NLP solvers side by side on the PS transcription: IPOPT, nogo's arc-search interior-point method
 and its line-search twin, in one process, from the exact and the straight guess.
 
-Run: .venv/bin/python benchmarks/bench_solvers.py [--spacing 250] [--inits exact straight] [--random N --seed S]
+Run: .venv/bin/python -m benchmarks.solvers.bench_solvers [--spacing 250] [--inits exact straight] [--random N --seed S]
      [--solvers ipopt arcsearch linesearch] [--scenario NAME] [--vehicle free|turn-limited] [--one-nlp]
      [--mesh route|guess]
 Per solver and guess: starts solved (judged success) and the share that agree with IPOPT's t_f within 1e-6
@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from benchmarks.common import report
 from nogo.maps.runner import grid_starts
 from nogo.planners import plan
 from nogo.planners.ps.guess import initial_guesses
@@ -83,6 +84,10 @@ def main() -> None:
         by_init[init] = results
     if len(by_init) > 1 and not args.one_nlp:
         _against_best_ipopt(by_init, names)
+    report(**{init: {name: {"solved": float(np.mean([p.ok for p in rows])),
+                            "median_iterations": float(statistics.median(p.iterations for p in rows)),
+                            "median_ms": float(statistics.median(p.seconds for p in rows)) * 1e3}
+                     for name, rows in results.items()} for init, results in by_init.items()})
 
 
 def _against_best_ipopt(by_init: dict[str, dict[str, list[Row]]], names: list[str]) -> None:

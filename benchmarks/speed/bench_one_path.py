@@ -8,7 +8,7 @@ planner made once (rollout, rewards, Plan, judge: a vehicle that loaded its agen
 another), of `nogo.plan(scenario, "ddpg", agent=...)` (the planner made at every call), of `nogo.plan` with PS
 (its planner made once, its NLP built before timing) and with the exact planner; with ``--critic-search 0
 9`` each agent also with the critic's choice among 9 turns at each step (``AgentConfig.critic_search``).
-Usage: .venv/bin/python benchmarks/bench_one_path.py AGENT.zip [AGENT.zip ...] [--repeats 200] [--rounds 3]
+Usage: .venv/bin/python -m benchmarks.speed.bench_one_path AGENT.zip [AGENT.zip ...] [--repeats 200] [--rounds 3]
        [--critic-search 0 9]
 """
 
@@ -20,6 +20,7 @@ import statistics
 import numpy as np
 
 import nogo
+from benchmarks.common import report
 from nogo.report.timing import median_seconds
 from nogo.rl.agent import load_agent
 from nogo.rl.rollout import compiled_rollout
@@ -60,12 +61,17 @@ def main() -> None:
                 print(f"{path[-28:]:28} {k:6d} {steps:5d} {roll:10.3f} {full:8.3f} {made:8.3f} {ps_ms / roll:10.0f} "
                       f"{ps_ms / full:8.0f}")
     print(f"over {args.rounds} rounds (median, range):")
+    numbers = {}
     for (path, k), v in rows.items():
         roll, full, ps_ms = (np.array(c) for c in zip(*v, strict=False))
         spread = [(roll, "rollout ms", ".3f"), (ps_ms / roll, "PS/rollout", ".0f"), (full, "plan ms", ".3f"),
                   (ps_ms / full, "PS/plan", ".0f")]
         print(f"{path[-28:]:28} critic {k}: " + ", ".join(
             f"{name} {statistics.median(x):{f}} ({min(x):{f}}-{max(x):{f}})" for x, name, f in spread))
+        numbers[f"critic_{k}"] = {"rollout_ms": float(statistics.median(roll)),
+                                  "ps_over_rollout": float(statistics.median(ps_ms / roll)),
+                                  "ps_over_plan": float(statistics.median(ps_ms / full))}
+    report(**numbers)
 
 
 if __name__ == "__main__":

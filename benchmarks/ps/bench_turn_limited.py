@@ -5,7 +5,7 @@ neighbourhood.
 
 Prints, per scenario and end: poses, exact per path (median ms), PS per path (median ms), the relative gap
 PS / exact - 1 (median, max), how many exceed 0.05 %, and PS failures; then the paper case's PS time (median
-of repeats). Usage: .venv/bin/python benchmarks/bench_turn_limited.py [--poses 100] [--seed 0]
+of repeats). Usage: .venv/bin/python -m benchmarks.ps.bench_turn_limited [--poses 100] [--seed 0]
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 import nogo
+from benchmarks.common import report
 from nogo.planners.base import make_planner
 from nogo.scenario import builtin_scenario, point_is_free, with_start_unchecked
 
@@ -41,6 +42,7 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     print(f"{'scenario':12} {'to':13} {'poses':>5} {'exact ms':>9} {'ps ms':>7} {'gap med':>9} {'gap max':>9} "
           f"{'>0.05%':>6} {'ps fail':>7} {'exact fail':>10}")
+    worst, failed = 0.0, 0
     for name, turn_radius in (("paper", None), ("three_zones", 80.0), ("separate", None)):
         base = dataclasses.replace(builtin_scenario(name), turn_radius=turn_radius)  # three_zones: 90 < 96.6
         poses = random_poses(base, args.poses, rng)
@@ -69,6 +71,7 @@ def main() -> None:
                 if gaps[-1] > 5e-4 and args.verbose:
                     print(f"  gap {gaps[-1]:.2e} from {p.tolist()} heading {h}")
             g = np.array(gaps)
+            worst, failed = max(worst, float(g.max())), failed + fails
             print(f"{name:12} {to:13} {len(poses):5d} {np.median(t_e) * 1e3:9.3f} {np.median(t_p) * 1e3:7.1f} "
                   f"{np.median(g):9.2e} {g.max():9.2e} {(g > 5e-4).sum():6d} {fails:7d} {none:10d}")
             if (g < -1e-9).any():
@@ -83,6 +86,7 @@ def main() -> None:
         times.append(time.perf_counter() - t0)
     print(f"paper case, turn-limited PS to the goal: median {np.median(times) * 1e3:.1f} ms over 20 "
           f"(min {min(times) * 1e3:.1f}, max {max(times) * 1e3:.1f})")
+    report(worst_gap=worst, ps_failed=failed, paper_ms=float(np.median(times)) * 1e3)
 
 
 if __name__ == "__main__":

@@ -1,35 +1,18 @@
 """Exact planner timings: one path (one zone, five zones) and the 51 x 51 grid of starts, vectorised.
 
-Run: .venv/bin/python benchmarks/bench_exact.py
+Run: .venv/bin/python -m benchmarks.exact.bench_exact
 """
 
 from __future__ import annotations
 
 import math
-import statistics
-import time
 
 import numpy as np
 
+from benchmarks.common import median_seconds, report
 from nogo.planners import ExactPlanner, exact_lengths, plan
 from nogo.scenario import Scenario, Zone
 from nogo.shortest.oracle import shortest_route
-
-
-def median_seconds(fn, repeats: int = 7, number: int = 200) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t0) / number)
-    return statistics.median(times)
-
-
-def grid_starts(extent: float = 500.0, spacing: float = 20.0) -> np.ndarray:
-    xs = np.arange(-extent, extent + spacing / 2, spacing)
-    gx, gy = np.meshgrid(xs, xs)
-    return np.column_stack([gx.ravel(), gy.ravel()])
 
 
 def five_zones() -> Scenario:
@@ -42,13 +25,14 @@ def main() -> None:
     paper, five = Scenario(), five_zones()
     planner = ExactPlanner()
     rows = [
-        ("one zone: length only (shortest_route)", median_seconds(lambda: shortest_route(paper))),
-        ("one zone: ExactPlanner.plan (route + points)", median_seconds(lambda: planner.plan(paper))),
-        ("one zone: nogo.plan (plan + judge)", median_seconds(lambda: plan(paper, "exact"))),
+        ("one zone: length only (shortest_route)", median_seconds(lambda: shortest_route(paper), number=200)),
+        ("one zone: ExactPlanner.plan (route + points)", median_seconds(lambda: planner.plan(paper), number=200)),
+        ("one zone: nogo.plan (plan + judge)", median_seconds(lambda: plan(paper, "exact"), number=200)),
         ("five zones: ExactPlanner.plan", median_seconds(lambda: planner.plan(five), number=20)),
         ("five zones: nogo.plan (plan + judge)", median_seconds(lambda: plan(five, "exact"), number=20)),
     ]
-    starts = grid_starts()
+    xs = np.arange(-500.0, 500.0 + 10.0, 20.0)
+    starts = np.column_stack([a.ravel() for a in np.meshgrid(xs, xs)])
     rows.append((f"grid {len(starts)} starts, one zone, exact_lengths",
                  median_seconds(lambda: exact_lengths(paper, starts), number=20)))
     rows.append((f"grid {len(starts)} starts, five zones, exact_lengths",
@@ -63,6 +47,8 @@ def main() -> None:
     print(f"grid starts outside the zone: {int(finite.sum())} of {len(starts)}; "
           f"nan (inside): {int((~finite).sum())}; any inf: {bool(np.isinf(exact_lengths(paper, starts)).any())}")
     assert math.isclose(shortest_route(paper).length, 1053.497485530459, abs_tol=1e-9)
+    report(one_path_ms=rows[2][1] * 1e3, five_zones_ms=rows[4][1] * 1e3, grid_ms=rows[5][1] * 1e3,
+           grid_five_zones_ms=rows[6][1] * 1e3, grid_starts=len(starts))
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 IPOPT's own rule (regularise only a matrix found singular, by 1e-8 mu^(1/4)), IPOPT behind the PS planner, in
 one process: iterations, time per plan, solved starts, and how far t_f moves.
 
-Run: .venv/bin/python benchmarks/bench_regularisation.py [--init exact|straight] [--vehicle free|turn-limited]
+Run: .venv/bin/python -m benchmarks.solvers.bench_regularisation [--init exact|straight] [--vehicle free|turn-limited]
      [--spacing 100]
 The grid (every start outside the zone, and the paper's start) is planned with IPOPT's rule, then with
 nogo's; the NLP is rebuilt for each. "t_f vs IPOPT's rule": the largest relative change either way; "gap": the
@@ -17,6 +17,7 @@ import time
 import numpy as np
 
 import nogo.solvers.ipopt as ipopt
+from benchmarks.common import report
 from nogo.planners import plan
 from nogo.planners.ps.planner import PSPlanner
 from nogo.planners.ps.solve import nlp_solver
@@ -42,7 +43,7 @@ def main() -> None:
           f"init {args.init}, vehicle {args.vehicle}, IPOPT; one process")
     print(f"{'regularisation':15} {'solved':>7} {'med it':>6} {'mean it':>7} {'med ms':>7} {'mean ms':>7} "
           f"{'max gap':>9} {'t_f vs IPOPT rule':>22}")
-    ref = None
+    ref, numbers = None, {}
     for name, rule in rules.items():
         ipopt.ipopt_options = rule
         nlp_solver.cache_clear()
@@ -63,7 +64,10 @@ def main() -> None:
         print(f"{name:15} {np.sum(~np.isnan(tf)):3d}/{len(tf):3d} {np.median(its):6.1f} {np.mean(its):7.1f} "
               f"{np.median(ms):7.1f} {np.mean(ms):7.1f} {100 * gap:8.4f}% "
               f"{np.nanmin(moved):+9.1e} .. {np.nanmax(moved):+8.1e}")
+        numbers["nogo" if rule is ours else "ipopt"] = {"median_iterations": float(np.median(its)),
+                                                        "mean_ms": float(np.mean(ms))}
     ipopt.ipopt_options = ours
+    report(**numbers)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """The free vehicle's PS with its start heading pinned (``start_heading`` a number): random starts (none used
 in tuning) times evenly spread headings, on built-in scenarios, with PSConfig options side by side.
 
-Run: .venv/bin/python benchmarks/bench_pinned.py [--scenarios paper three_zones goal_behind] [--starts 12]
+Run: .venv/bin/python -m benchmarks.ps.bench_pinned [--scenarios paper three_zones goal_behind] [--starts 12]
      [--headings 8] [--seed 0] [--refinements 3 6]
 Per scenario and max_refinements: plans solved, failures by reason (out_of_bounds and entered_zone with no
 refinement are a start so close to the bounds or a zone, headed at them, that a smooth curve leaves them
@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from benchmarks.common import report
 from nogo.planners import plan
 from nogo.scenario import builtin_scenario
 from nogo.vehicles.step import sample_starts
@@ -35,6 +36,7 @@ def main() -> None:
     print(f"{args.starts} random starts (seed {args.seed}) x {args.headings} headings per scenario, free vehicle, "
           "PS from the exact guess")
     print(f"{'scenario':12} {'max_ref':>7} {'solved':>9} {'most ref':>8} {'seconds':>8}   failures")
+    solved_by_cap: dict[int, list[float]] = {}
     for name in args.scenarios:
         base = builtin_scenario(name)
         starts = sample_starts(base, np.random.default_rng(args.seed), args.starts)
@@ -50,8 +52,10 @@ def main() -> None:
                     else:
                         failures[f"{p.reason} ({p.details.get('refinements', 0)} ref)"] += 1
             n = len(starts) * len(headings)
+            solved_by_cap.setdefault(cap, []).append(solved / n)
             print(f"{name:12} {cap:7d} {solved:4d} / {n:<3d} {most:8d} {time.perf_counter() - t0:8.1f}   "
                   + ", ".join(f"{k}: {v}" for k, v in sorted(failures.items())))
+    report(**{f"solved_{cap}": min(shares) for cap, shares in solved_by_cap.items()})
 
 
 if __name__ == "__main__":

@@ -2,11 +2,11 @@
 guesses, the exact path and a straight line, over the paper's grid, in one run: share of the starts with a
 verified path, share within 0.1 % of the exact optimum of the same vehicle, and time per path.
 
-Targets (issue 11): the combined method reaches 100 % of the starts outside the zone (free vehicle) and 100 %
+Targets: the combined method reaches 100 % of the starts outside the zone (free vehicle) and 100 %
 of the vehicle-feasible starts (turn-limited), gap <= 0.1 %, median time per path <= 30 ms and below
 ``init="straight"`` in the same run.
 
-Usage: .venv/bin/python benchmarks/bench_agent_ps.py AGENT.zip [--vehicle free|turn-limited] [--spacing 20]
+Usage: .venv/bin/python -m benchmarks.ps.bench_agent_ps AGENT.zip [--vehicle free|turn-limited] [--spacing 20]
        [--guesses exact straight agent agent-as-is] [--solver ipopt|arcsearch|linesearch]
 ("agent": the rollout shortened first, the default; "agent-as-is": ``guess_as_is=True``)
 (serial, one process: the times per path are not shared with another solve).
@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from benchmarks.common import report
 from nogo.maps.runner import MapSpec, run_map
 from nogo.planners.agent import AgentPlanner
 from nogo.scenario import Scenario
@@ -48,11 +49,12 @@ def main() -> None:
             "agent-as-is": (f"{agent.info.algo}+ps, rollout as is",
                             MapSpec(f"{agent.info.algo}+ps", spacing=args.spacing,
                                     options=dict(vehicle, agent=agent, guess_as_is=True)))}
-    runs = [runs[k] for k in args.guesses]
+    runs = [(k, *runs[k]) for k in args.guesses]
     print(f"vehicle {args.vehicle}, solver {args.solver}, grid spacing {args.spacing:g}")
     print(f"{'guess':28} {'starts':>6} {'reachable':>9} {'solved':>7} {'gap<=0.1%':>9} {'max gap':>9} "
           f"{'median ms':>9} {'p90 ms':>7} {'map s':>6}")
-    for name, spec in runs:
+    numbers = {}
+    for key, name, spec in runs:
         result = run_map(s, spec)
         rows = result.rows
         reachable = [r for r in rows if math.isfinite(r.exact_time)]
@@ -62,10 +64,13 @@ def main() -> None:
         print(f"{name:28} {len(rows):6d} {len(reachable):9d} {100 * len(solved) / len(reachable):6.2f}% "
               f"{100 * np.mean(gaps <= GAP) * len(solved) / len(reachable):8.2f}% {100 * gaps.max():8.4f}% "
               f"{np.median(ms):9.1f} {np.percentile(ms, 90):7.1f} {result.seconds:6.1f}")
+        numbers[key.replace("-", "_")] = {"solved": len(solved) / len(reachable), "worst_gap": float(gaps.max()),
+                         "median_ms": float(np.median(ms))}
         misses = [f"({r.x:g}, {r.y:g}) " + (f"{100 * r.gap:+.3f} %" if r.success else r.reason)
                   for r in reachable if not (r.success and r.gap <= GAP)]
         if misses:
             print(f"{'':28} not solved within 0.1 %: " + ", ".join(misses[:10]) + (" ..." if len(misses) > 10 else ""))
+    report(**numbers)
 
 
 if __name__ == "__main__":

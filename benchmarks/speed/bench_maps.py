@@ -1,7 +1,7 @@
 """Whole-grid maps (51 x 51, spacing 20, the starts outside the zone) per method, and the quick reproduction.
 
-Run: .venv/bin/python benchmarks/bench_maps.py [--agent FILE.zip] [--skip-reproduce]
-Targets (issue 5): exact <= 0.05 s, DDPG <= 0.5 s, PS <= 3 min on 2 cores; `nogo reproduce --quick` ~10 min.
+Run: .venv/bin/python -m benchmarks.speed.bench_maps [--agent FILE.zip] [--skip-reproduce]
+Targets: exact <= 0.05 s, DDPG <= 0.5 s, PS <= 3 min on 2 cores; `nogo reproduce --quick` ~10 min.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks.common import report
 from nogo.maps.executor import LocalExecutor
 from nogo.maps.runner import MapSpec, run_map
 from nogo.planners.agent import AgentPlanner
@@ -43,11 +44,14 @@ def main() -> None:
         print(f"{'map':40} {'starts':>6} {'success %':>9} {'seconds':>8}")
         for name, n, ok, sec in rows:
             print(f"{name:40} {n:6d} {ok * 100:9.1f} {sec:8.3f}")
+        numbers = {name.split(" (")[0].split(",")[0].replace(" ", "_"): sec for name, _, _, sec in rows}
         if not args.skip_reproduce:
             t0 = time.perf_counter()
             subprocess.run([sys.executable, "-m", "nogo", "reproduce", "--quick", "--out", str(Path(d) / "r")],
                            check=True, stdout=subprocess.DEVNULL)
             print(f"\nnogo reproduce --quick (training included): {time.perf_counter() - t0:.0f} s")
+            numbers["reproduce_quick"] = time.perf_counter() - t0
+    report(**numbers)
 
 
 if __name__ == "__main__":

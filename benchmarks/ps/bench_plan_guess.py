@@ -7,7 +7,7 @@ seed), headed at the goal, whose pursuit rollout reaches the neighbourhood: shar
 within 0.1 % of the exact optimum of the same vehicle, the worst gap, median time per plan and median IPOPT
 iterations, for each vehicle the scenario allows; both variants in one process, one after the other per row.
 
-Usage: .venv/bin/python benchmarks/bench_plan_guess.py [--scenarios goal_behind narrow_gap separate three_zones]
+Usage: .venv/bin/python -m benchmarks.ps.bench_plan_guess [--scenarios goal_behind narrow_gap separate three_zones]
        [--starts 40] [--seed 11]
 """
 
@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from benchmarks.common import report
 from nogo.errors import NogoError
 from nogo.planners import plan
 from nogo.planners.ps.config import PSConfig
@@ -50,6 +51,7 @@ def main() -> None:
     args = ap.parse_args()
     print(f"{'scenario':12} {'vehicle':12} {'guess':9} {'starts':>6} {'solved':>6} {'gap<=0.1%':>9} {'max gap':>9} "
           f"{'median ms':>9} {'med it':>6}")
+    worst, share = 0.0, 1.0
     for name in args.scenarios:
         s = builtin_scenario(name)
         starts = random_starts(s, np.random.default_rng(args.seed), args.starts)
@@ -77,9 +79,12 @@ def main() -> None:
                         solved += 1
                         gaps.append(p.length / plan(sc, "exact", vehicle=vehicle).length - 1)
                 gaps = np.array(gaps)
+                worst = max(worst, float(gaps.max()) if len(gaps) else 0.0)
+                share = min(share, solved / max(n, 1))
                 print(f"{name:12} {vehicle:12} {'as is' if as_is else 'shortened':9} {n:6d} {solved:6d} "
                       f"{int(np.sum(gaps <= GAP)):9d} {gaps.max():9.2e} {np.median(ms):9.1f} {np.median(its):6.1f}",
                       flush=True)
+    report(solved_share=share, worst_gap=worst)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 them), on random layouts built so that the bounds often matter: a zone across the top side of a 1000 x 1000
 box, start and goal near that side on either side of it, up to two more zones anywhere.
 
-Run: .venv/bin/python benchmarks/bench_bounds.py [--layouts 60] [--seed 21] [--vehicle free|turn-limited]
+Run: .venv/bin/python -m benchmarks.exact.bench_bounds [--layouts 60] [--seed 21] [--vehicle free|turn-limited]
 Prints how many layouts the bounds change the exact optimum on (against the same layout in the open plane),
 how many the turn-limited exact path is not proven on (the plane's left the bounds), PS solved, PS below the
 exact length (none expected where the exact length is proven), the worst PS gap, and the exact planner's
@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from benchmarks.common import report
 from nogo.planners import plan
 from nogo.scenario import Scenario, Zone
 from nogo.shortest.visibility import cutting_bounds
@@ -87,6 +88,8 @@ def main() -> None:
     print(f"  exact planner median per path: {1e3 * statistics.median(t_box):.3f} ms in the box, "
           f"{1e3 * statistics.median(t_plane):.3f} ms in the plane (ratio "
           f"{statistics.median(np.array(t_box) / np.array(t_plane)):.2f})")
+    report(layouts=n, changed_share=changed / n, ps_solved_share=solved / n, ps_below=below, ps_worst_gap=worst,
+           box_over_plane=statistics.median(np.array(t_box) / np.array(t_plane)))
 
 
 if __name__ == "__main__":

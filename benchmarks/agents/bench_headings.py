@@ -1,4 +1,4 @@
-"""General agents trained over random start headings (issue 11, item 2), mapped over the grid x N headings
+"""General agents trained over random start headings, mapped over the grid x N headings
 against the step vehicle's feasible set at each heading.
 
 For each share of random headings in training (``--shares``; 0 is the paper's rule, heading at the goal) and
@@ -10,7 +10,7 @@ heading at the goal (the paper's rule), against the vehicle's feasible set there
 Prints per agent and critic search (``AgentConfig.critic_search``; 0: the actor alone): training seconds, the
 share of the vehicle-feasible (start, heading) pairs reached, the
 worst heading's share, the share at the goal heading; then the share per heading.
-Usage: .venv/bin/python benchmarks/bench_headings.py [--scenario paper] [--shares 0 0.5 1] [--seeds 0]
+Usage: .venv/bin/python -m benchmarks.agents.bench_headings [--scenario paper] [--shares 0 0.5 1] [--seeds 0]
        [--headings 16] [--budget 80000] [--observation zones] [--action-search 9] [--set FIELD=VALUE ...]
        (a VALUE of whole numbers separated by commas is a tuple: --set net_arch=128,128)
        [--critic-search 0 9] [--out /tmp/nogo_headings]
@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from benchmarks.common import report, spread
 from nogo.maps.headings import grid_headings, run_heading_maps
 from nogo.maps.runner import MapSpec, run_map
 from nogo.rl.config import new_agent_config
@@ -97,6 +98,8 @@ def main() -> None:
                 v = np.array([overall[(share, seed, k)] for seed in args.seeds]) * 100
                 print(f"share {share:g}, critic search {k}, over seeds {args.seeds}: all pairs {v.mean():.2f} % "
                       f"(min {v.min():.2f}, max {v.max():.2f})")
+    report(**{f"share_{share:g}_critic_{k}": spread([overall[(share, seed, k)] for seed in args.seeds])
+              for share in args.shares for k in args.critic_search})
 
 def vehicle_maps(s, n_headings: int, out: Path):
     """The step vehicle's classes over the grid at ``n_headings`` headings (``out/vehicle``) and with the

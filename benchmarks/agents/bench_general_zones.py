@@ -1,11 +1,11 @@
-"""General DDPG agents on every built-in scenario with several zones (issue 13's target: the agent reaches at
+"""General DDPG agents on every built-in scenario with several zones(the target: the agent reaches at
 least 99 % of the starts the step vehicle's reference calls feasible), trained as `nogo reproduce --quick`
 trains them (the GENERAL preset, 80,000 steps), seed 0; then the agent's map and the vehicle's map over the
 51 x 51 grid (heading at the goal; the vehicle's classes only, saved beside the agents and reused).
 
 Prints per scenario: training seconds, grid share reached, vehicle-feasible starts, share of them reached,
 and starts the agent reaches that the vehicle reference does not call feasible (should be none).
-Usage: .venv/bin/python benchmarks/bench_general_zones.py [--budget 80000] [--seed 0] [--observation zones]
+Usage: .venv/bin/python -m benchmarks.agents.bench_general_zones [--budget 80000] [--seed 0] [--observation zones]
        [--scenarios NAME ...] [--out /tmp/gen]
 """
 
@@ -17,6 +17,7 @@ from pathlib import Path
 
 import torch
 
+from benchmarks.common import report
 from nogo.maps.runner import MapSpec, run_map
 from nogo.rl.config import new_agent_config
 from nogo.rl.train import train
@@ -34,6 +35,7 @@ def main() -> None:
     torch.set_num_threads(1)
     out = Path(args.out)
     print(f"{'scenario':12} {'train s':>7} {'grid':>6} {'feasible':>8} {'reached':>8} {'share':>7} {'beyond':>6}")
+    shares = {}
     for name in args.scenarios or [n for n in builtin_names() if len(builtin_scenario(n).zones) > 1]:
         s = builtin_scenario(name)
         t0 = time.perf_counter()
@@ -50,6 +52,8 @@ def main() -> None:
         print(f"{name:12} {seconds:7.0f} {agent.success_rate * 100:5.1f}% {len(feasible):8d} "
               f"{len(reached & feasible):8d} {len(reached & feasible) / len(feasible) * 100:6.2f}% "
               f"{len(reached - feasible):6d}", flush=True)
+        shares[name] = len(reached & feasible) / len(feasible)
+    report(worst_share=min(shares.values()), shares=shares)
 
 
 if __name__ == "__main__":

@@ -1,9 +1,9 @@
-"""PS against the exact planner on every built-in scenario (issue 13's target: PS reaches 100 % of the starts
+"""PS against the exact planner on every built-in scenario(the target: PS reaches 100 % of the starts
 the exact planner reaches, gap <= 0.1 %), the 51 x 51 grid, default options, two worker processes.
 
 Prints per scenario: grid starts, exact successes, PS successes among them, PS failures by reason, the
 largest and median gap, wall time of each map.
-Usage: .venv/bin/python benchmarks/bench_scenarios.py [--spacing 20] [--workers 2]
+Usage: .venv/bin/python -m benchmarks.ps.bench_scenarios [--spacing 20] [--workers 2]
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from collections import Counter
 
 import numpy as np
 
+from benchmarks.common import report
 from nogo.maps.executor import LocalExecutor
 from nogo.maps.runner import MapSpec, run_map
 from nogo.scenario import builtin_names, builtin_scenario
@@ -26,6 +27,7 @@ def main() -> None:
     args = ap.parse_args()
     print(f"{'scenario':12} {'starts':>6} {'exact ok':>8} {'ps ok':>6} {'ps of exact':>11} {'gap max':>9} "
           f"{'gap med':>9} {'exact s':>7} {'ps s':>6}  ps failures")
+    shares, worst = [], 0.0
     with LocalExecutor(args.workers) as pool:
         for name in builtin_names():
             s = builtin_scenario(name)
@@ -42,6 +44,9 @@ def main() -> None:
             print(f"{name:12} {len(exact.rows):6d} {len(reached):8d} {len(ok):6d} "
                   f"{len(both) / len(reached) * 100:10.2f}% {gaps.max():9.2e} {np.median(gaps):9.2e} "
                   f"{t1 - t0:7.2f} {t2 - t1:6.1f}  {dict(fails) or '-'}")
+            shares.append(len(both) / len(reached))
+            worst = max(worst, float(gaps.max()))
+    report(ps_of_exact=min(shares), worst_gap=worst)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from benchmarks.common import report
 from nogo.errors import ScenarioError
 from nogo.maps.executor import LocalExecutor
 from nogo.maps.runner import MapSpec, grid_starts, run_map
@@ -58,6 +59,7 @@ def main() -> None:
     starts = starts[np.linalg.norm(starts - np.asarray(s.goal), axis=1) > s.goal_radius]
     print(f"{'heading':>8} {'starts':>6} {'feasible':>8} {'infeasible':>10} {'unknown':>7} {'optimal':>7} "
           f"{'pursuit ok':>10} {'pursuit =LB':>11} {'seconds':>7}")
+    numbers = {}
     for heading in (args.heading or [None]):
         heads = None if heading is None else np.full(len(starts), heading)
         t0 = time.perf_counter()
@@ -74,6 +76,8 @@ def main() -> None:
         name = "goal" if heading is None else f"{heading:.3f}"
         print(f"{name:>8} {len(starts):>6} {c['feasible']:>8} {c['infeasible']:>10} {c['unknown']:>7} {optimal:>7} "
               f"{sum(q.success for q in pursuit):>10} {pursuit_lb:>11} {seconds:>7.1f}")
+        numbers[name] = {"unknown": c["unknown"], "optimal_share": optimal / max(c["feasible"], 1), "seconds": seconds}
+    report(**numbers)
 
 
 @dataclass(frozen=True)
@@ -122,6 +126,8 @@ def random_layouts(n: int, seed: int) -> None:
           f"steps in all {int(sum(p.details['steps'] for p in feasible))}")
     print(f"  {seconds:.1f} s ({seconds / n:.2f} s a layout, longest "
           f"{max(p.compute_seconds for p in plans):.1f} s)")
+    report(layouts=n, unknown=c["unknown"], proven_share=float((gaps == 0).mean()) if len(gaps) else 1.0,
+           seconds=seconds)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""What every evaluated checkpoint of one heading-general training reaches (issue 11): the policy at each
+"""What every evaluated checkpoint of one heading-general training reaches: the policy at each
 evaluation (every ``eval_every`` steps), mapped like ``bench_headings.py`` maps the final agent, so that the
 growth with training and the spread between neighbouring checkpoints show, and how well the training's own
 evaluation (its 64 random starts, which choose the policy kept at the end) and a larger one predict them.
@@ -8,7 +8,7 @@ critic search of ``--critic-search`` turns: the share of the vehicle-feasible (s
 grid x ``--headings`` headings, of the vehicle-feasible starts headed at the goal, and the success on
 ``--eval-starts`` random starts and headings (the training's own sampling, another seed). The agent's
 rollouts are as long as its training episodes, as ``nogo map`` runs them.
-Usage: .venv/bin/python benchmarks/bench_checkpoints.py [--seed 0] [--budget 60000] [--headings 16]
+Usage: .venv/bin/python -m benchmarks.agents.bench_checkpoints [--seed 0] [--budget 60000] [--headings 16]
        [--critic-search 9] [--eval-starts 1024] [--set FIELD=VALUE ...] [--out /tmp/nogo_headings]
        (the vehicle's maps are computed in --out, or reused from it: bench_headings.py's, the same)
 """
@@ -24,7 +24,8 @@ import numpy as np
 import torch
 from stable_baselines3.common.logger import Logger
 
-from bench_headings import parse_set, vehicle_maps  # the sibling script (benchmarks/ is the script's folder)
+from benchmarks.agents.bench_headings import parse_set, vehicle_maps
+from benchmarks.common import report
 from nogo.maps.headings import grid_headings
 from nogo.rl.config import HEADINGS_SETTINGS, new_agent_config
 from nogo.rl.policy import NumpyPolicy
@@ -88,6 +89,7 @@ def main() -> None:
     cs = args.critic_search
     print(f"{'steps':>6} {'eval':>6} {'time':>5} | actor: {'pairs':>6} {'goal':>6} {'random':>6} | "
           f"critic {cs}: {'pairs':>6} {'goal':>6} {'random':>6}")
+    last = []
     for (steps, policy), ev in zip(keep.kept, keep.history, strict=False):
         shares = []
         for k in (0, cs):
@@ -98,6 +100,8 @@ def main() -> None:
         v = [f"{x * 100:6.2f}" for x in shares]
         print(f"{steps:6d} {ev.success:6.3f} {ev.travel_time:5.2f} |        {v[0]} {v[1]} {v[2]} | "
               f"{' ' * len(str(cs))}         {v[3]} {v[4]} {v[5]}", flush=True)
+        last = shares
+    report(checkpoints=len(keep.kept), final_actor_pairs=last[0], final_critic_pairs=last[3])
 
 
 if __name__ == "__main__":
