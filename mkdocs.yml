@@ -35,7 +35,8 @@ nav:
       - Agent + PS: planners/agent-ps.md
   - Agents: agents.md
   - NLP solvers: solvers.md
-  - Maps and the reproduction: maps.md
+  - Maps: maps.md
+  - The reproduction: reproduction.md
   - Promises: promises.md
   - Layout: layout.md
   - Derivations:

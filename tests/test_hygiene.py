@@ -28,7 +28,7 @@ def texts() -> list[Path]:
 def test_no_dates_diary_words_or_issue_numbers():
     found = [f"{f.relative_to(ROOT) if f.is_relative_to(ROOT) else f}:{i}: {m.group(0)!r}"
              for f in texts() for i, line in enumerate(f.read_text().splitlines(), 1)
-             for m in [DIARY.search(line) or (f.suffix == ".py" and CITATION.search(line))] if m]
+             for m in [DIARY.search(line) or (f.is_relative_to(SRC) and CITATION.search(line))] if m]
     assert not found, "\n".join(found)
 
 

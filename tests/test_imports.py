@@ -170,3 +170,16 @@ def test_every_module_imports_alone():
                                                     text=True), names)
         for name, r in zip(names, runs, strict=False):
             assert r.returncode == 0, f"{name}: {r.stderr[-500:]}"
+
+
+def test_the_readme_layout_lists_the_packages_so_that_imports_point_down():
+    readme = (SRC.parents[1] / "README.md").read_text()
+    block = readme[readme.index("## Layout"):].split("```")[1]
+    order = [".".join(Path(line.split()[0]).with_suffix("").parts[1:]) for line in block.splitlines()
+             if line.startswith("src/nogo/")]
+    edges = package_graph(graph())
+    listed = {name for name in edges if name.count(".") == 1 and not name.endswith(("__main__", "version"))}
+    assert listed <= set(order), f"not in the README's layout: {sorted(listed - set(order))}"
+    for i, name in enumerate(order):
+        up = [m for m in edges.get(name, ()) if m in order[:i]]
+        assert not up, f"{name} imports {up}, listed above it"
