@@ -81,9 +81,7 @@ def node_route(scenario: Scenario, target: PathOptions, margin: float) -> Route 
     zones grown by ``margin`` (relative): the PS nodes keep that much farther from each centre
     (:attr:`nogo.planners.ps.config.PSConfig.node_margin`), so this route is the continuous answer to the
     problem the transcription discretises, and as the first guess it meets the nodes' zone rows as well as
-    the dynamics. (Round the zones themselves it follows each edge inside the nodes' radius, and the solvers
-    first pushed the path out and then back: from the exact guess IPOPT took 11.1 iterations on average over
-    the paper grid's spacing-50 starts, 8.8 so.) Where a grown zone holds the start or the goal (a start
+    the dynamics. Where a grown zone holds the start or the goal (a start
     closer to an edge than the margin), the route round the zones themselves; None where none exists."""
     drives = target.drives
     heading = initial_heading(scenario, scenario.start) if drives.pins_heading else fixed_start_heading(scenario)

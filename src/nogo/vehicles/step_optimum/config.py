@@ -27,9 +27,8 @@ class StepOptimumConfig:
     steps: int | None = None
     """Longest path looked for, steps; None: the scenario's ``max_steps``."""
     splits: tuple[int, ...] = (4, 8, 16, 32)
-    """Pieces each step's turn range is split into, tried coarse to fine until a proof closes. The finest
-    round goes least deep before its box cap stops it, but its boxes are narrowest there, which is what
-    closes some bounds: 32 proved 3 of the grid's step counts that 4-16 left open."""
+    """Pieces each step's turn range is split into, tried coarse to fine until a proof closes (the finest goes
+    least deep, but its narrow boxes close bounds the coarser leave open)."""
     max_depth: int = 12
     """Steps the infeasibility proof looks ahead."""
     max_nodes: int = 300_000
@@ -37,9 +36,7 @@ class StepOptimumConfig:
     proof_nodes: int = 1_000_000
     """Largest number of boxes the infeasibility proof keeps at one depth, where it runs again after
     ``max_nodes`` left the answer unknown (it runs only where no path turned up); past it the proof stops and
-    the answer stays unknown. More boxes close more of the tight starts beside the bounds: a random layout's
-    start heading out of a corner with 17-degree turns, 16 of the paper grid's 20 (start, heading) pairs
-    that the 16-heading map left undecided (28.8 s for the 20 against 25.2 s)."""
+    the answer stays unknown (more boxes close more of the tight starts beside the bounds)."""
     max_work: int = 300_000
     """Most boxes one round of the search for fewer steps (one entry of ``splits``) may examine; its rounds
     together are bounded by this times their number. The infeasibility proof is bounded by ``max_depth`` and

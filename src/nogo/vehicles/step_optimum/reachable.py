@@ -98,8 +98,7 @@ def prove_infeasible(scenario: Scenario, config: StepOptimumConfig, n_steps: int
     """('infeasible', None) with a proof, ('feasible', path) where a path of at most ``n_steps`` steps turned
     up, else ('unknown', None). Every split first with ``max_nodes`` boxes a depth; where that leaves the
     answer unknown, the splits the cap stopped short of ``max_depth`` go on from where they stopped with
-    ``proof_nodes`` (a proof that closes under the smaller cap, as on the paper grid, costs no more: 0.3 s for
-    its 51, 1.3 s with the larger cap alone)."""
+    ``proof_nodes`` (a proof that closes under the smaller cap costs no more)."""
     pending = [(k, _root(scenario), 0) for k in config.splits]
     caps = (config.max_nodes,) + ((config.proof_nodes,) if config.proof_nodes > config.max_nodes else ())
     for cap in caps:

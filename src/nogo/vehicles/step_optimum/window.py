@@ -15,9 +15,7 @@ from nogo.vehicles.step_optimum.intervals import TWO_PI, _clear, geo
 
 WINDOWS = (3, 4)
 """Window sizes (links) tried by default, in turn (``StepOptimumConfig.wrap_windows``), each alone and then with
-the first link. Three links capture the loss where the wrap is short and cost least; four capture more (two of
-the paper grid's starts need them: 2.1 and 1.8 million boxes, 20 and 21 s); each link more adds a dimension
-to the search."""
+the first link: three capture the loss where the wrap is short and cost least, four capture more."""
 EXTENT = 200.0
 """How far beyond the zone's edge the crossing radius ranges (checked: farther, the path is too long)."""
 CHUNK = 100_000
