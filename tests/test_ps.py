@@ -531,3 +531,13 @@ def test_a_polyline_the_judge_fails_is_refined_where_it_fails(name, start, headi
     p = plan(s, "ps")
     assert p.success and judge_path(s, p.points, stop_at_goal=False).success, was
     assert p.details["refinements"] >= 1
+
+
+@pytest.mark.parametrize("vehicle, most", [("free", 15), ("turn-limited", 30)])
+def test_the_paper_case_converges_from_the_exact_guess_in_few_iterations(paper, vehicle, most):
+    """The headline case, guarded: IPOPT's iterations are deterministic on one install, and a guess that
+    makes this case detour through a restoration phase (108 iterations) is a regression whatever it does to
+    a grid's mean."""
+    p = plan(paper, "ps", vehicle=vehicle)
+    assert p.success and p.details["refinements"] == 0
+    assert p.details["iterations"] <= most, p.details["phases"]

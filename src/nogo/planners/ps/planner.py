@@ -42,8 +42,9 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             points = np.array([scenario.start, scenario.goal], dtype=float)  # no path to optimise
             return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",
                              iterations=0)
-        start_from = initial_guesses(scenario, self.config.init, self.config, shorten=not self.config.guess_as_is,
-                                     margin=self.config.node_margin)
+        # the exact guess and the first mesh go round the zones themselves, not round the nodes' radius (the
+        # docs' PS page: from that route the paper case took 108 IPOPT iterations for 11)
+        start_from = initial_guesses(scenario, self.config.init, self.config, shorten=not self.config.guess_as_is)
         guesses, how, warm, corners = start_from.polylines, start_from.note, start_from.good, start_from.corners
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
@@ -107,15 +108,15 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         return (fractions, *guess_on_mesh(guess, fractions, self.config.n_nodes, scenario.speed, corners))
 
     def mesh_routes(self, scenario: Scenario) -> tuple[Route | None, Route | None]:
-        """The exact route of the same vehicle to the same end, round the zones at the nodes' radius
-        (:func:`nogo.planners.ps.guess.node_route`), in its two roles: the route the first mesh
-        follows (``mesh="route"``; None: along the guess itself) and, for a Plan as the guess, the route whose
-        side of each zone the global optimum takes (None: not checked). Neither is needed for the exact guess
-        (the guess is that route); both are None where no route exists."""
+        """The exact route of the same vehicle to the same end (:func:`nogo.planners.ps.guess.node_route`, round
+        the zones themselves), in its two roles: the route the first mesh
+        follows (``mesh="route"``, whatever the guess, so that every guess solves the same NLP; None: along the
+        guess itself) and, for a Plan as the guess, the route whose side of each zone the global optimum takes
+        (None: not checked); both are None where no route exists."""
         cfg = self.config
-        if isinstance(cfg.init, str) and (cfg.init == "exact" or cfg.mesh == "guess"):
+        if isinstance(cfg.init, str) and cfg.mesh == "guess":
             return None, None
-        route = node_route(scenario, cfg, cfg.node_margin)
+        route = node_route(scenario, cfg, 0.0)  # round the zones themselves, as the exact guess (docs: PS page)
         return (route if cfg.mesh == "route" else None), (route if isinstance(cfg.init, Plan) else None)
 
     def intervals(self, guess, shape: Route | None = None) -> int:
