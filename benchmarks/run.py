@@ -39,10 +39,16 @@ class Benchmark:
     target: str
     value: str
     """How its numbers read in the table: a format string over the numbers it reports."""
+    quick_value: str | None = None
+    """... at the quick size, where it reports other numbers (None: ``value``)."""
+
+    def arguments(self, quick: bool) -> list[str]:
+        """Its arguments, the agents it names as paths from the repository's root."""
+        files = {k: str(v.relative_to(ROOT)) for k, v in AGENTS.items()}
+        return [a.format(**files) for a in (self.quick if quick else self.full)]
 
     def command(self, quick: bool) -> list[str]:
-        args = [a.format(**{k: str(v) for k, v in AGENTS.items()}) for a in (self.quick if quick else self.full)]
-        return [sys.executable, "-m", self.module, *args]
+        return [sys.executable, "-m", self.module, *self.arguments(quick)]
 
     def needs(self) -> list[Path]:
         """The agent files its arguments name."""
@@ -118,7 +124,8 @@ SUITE = [
     Benchmark("step-optimum", "benchmarks.step_optimum.bench_vehicle", ("--workers", "2"), ("--random", "5"),
               "the step vehicle's optimum over the paper's grid (quick: random layouts)",
               "no start unknown, the optimum proven for every feasible start",
-              "{goal[unknown]} unknown, optimum proven for {goal[optimal_share]:.1%}, {goal[seconds]:.0f} s"),
+              "{goal[unknown]} unknown, optimum proven for {goal[optimal_share]:.1%}, {goal[seconds]:.0f} s",
+              "{layouts} random layouts: {unknown} unknown, optimum proven for {proven_share:.0%}, {seconds:.0f} s"),
     Benchmark("one-path", "benchmarks.speed.bench_one_path", ("{specialised_agent}",),
               ("{specialised_agent}", "--repeats", "20", "--rounds", "2"),
               "one path at a time from the paper's start: the agent's rollout against PS, interleaved rounds",
@@ -151,11 +158,47 @@ def run(b: Benchmark, quick: bool, timeout: float) -> dict:
             "seconds": time.perf_counter() - t0}
 
 
+WORSE = 0.20
+"""How much worse than the last saved run of the same size a number may get before the run names it."""
+HIGHER_IS_BETTER = ("success", "solved", "share", "proven", "reached", "_over_", "pairs")
+"""Numbers whose name holds one of these are better higher (shares, ratios); every other is better lower
+(iterations, gaps, times, failures)."""
+
+
+def leaves(numbers, prefix: str = "") -> dict[str, float]:
+    """The numeric leaves of a result's numbers, by their dotted path."""
+    if isinstance(numbers, dict):
+        out = {}
+        for k, v in numbers.items():
+            out.update(leaves(v, f"{prefix}{k}."))
+        return out
+    if isinstance(numbers, (int, float)) and not isinstance(numbers, bool):
+        return {prefix.rstrip("."): float(numbers)}
+    return {}
+
+
+def regressions(old: dict, new: dict, worse: float = WORSE) -> list[str]:
+    """Every number of ``new`` more than ``worse`` worse than in ``old`` (both results of one size)."""
+    if old.get("status") != "ok" or new.get("status") != "ok" or old.get("size") != new.get("size"):
+        return []
+    before, after = leaves(old["numbers"]), leaves(new["numbers"])
+    out = []
+    for name, b in before.items():
+        a = after.get(name)
+        if a is None or b != b or a != a:
+            continue
+        higher = any(word in name for word in HIGHER_IS_BETTER)
+        if (higher and a < b * (1 - worse)) or (not higher and a > b * (1 + worse) and a - b > 1e-12):
+            out.append(f"{name}: {b:.4g} -> {a:.4g}")
+    return out
+
+
 def value(b: Benchmark, result: dict) -> str:
     if result.get("status") != "ok":
         return result.get("status", "not run")
     try:
-        return b.value.format(**result["numbers"])
+        form = b.quick_value if result.get("size") == "quick" and b.quick_value else b.value
+        return form.format(**result["numbers"])
     except (KeyError, IndexError, ValueError, TypeError) as exc:
         return f"(numbers without {exc})"
 
@@ -170,8 +213,7 @@ def table(results: dict[str, dict]) -> str:
     for b in SUITE:
         r = results.get(b.name, {})
         size = r.get("size", "-")
-        args = b.quick if size == "quick" else b.full
-        command = " ".join(["python -m", b.module, *args])
+        command = " ".join(["python -m", b.module, *b.arguments(size == "quick")])
         cells = [b.name, f"`{command}`", b.measures, b.target, value(b, r), size, r.get("machine", "-"),
                  r.get("commit", "-")]
         lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
@@ -206,8 +248,12 @@ def main() -> None:
             if result["status"].startswith("skipped") and (RESULTS / f"{b.name}.json").is_file():
                 print(f"  {result['status']}; the last result kept")
                 continue
-            (RESULTS / f"{b.name}.json").write_text(json.dumps(result, indent=1) + "\n")
+            path = RESULTS / f"{b.name}.json"
+            before = json.loads(path.read_text()) if path.is_file() else {}
+            path.write_text(json.dumps(result, indent=1) + "\n")
             print(f"  {value(b, result)}", flush=True)
+            for line in regressions(before, result):
+                print(f"  worse than the last run ({before.get('commit', '?')}) by more than {WORSE:.0%}: {line}")
     (ROOT / "BENCHMARKS.md").write_text(table(saved()))
     print(f"written {ROOT / 'BENCHMARKS.md'}")
 

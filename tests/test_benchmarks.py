@@ -36,3 +36,13 @@ def test_a_row_reads_its_numbers_or_says_why_there_are_none():
 def test_saved_results_are_json_with_a_status():
     for path in (ROOT / "benchmarks" / "results").glob("*.json"):
         assert "status" in json.loads(path.read_text()), path
+
+
+def test_a_number_that_got_worse_by_more_than_a_fifth_is_named():
+    old = {"status": "ok", "size": "quick", "numbers": {"paper": {"iterations": 11, "median_ms": 10.0},
+                                                         "grid": {"success": 1.0, "worst_gap": 1e-4}}}
+    new = {"status": "ok", "size": "quick", "numbers": {"paper": {"iterations": 108, "median_ms": 11.0},
+                                                         "grid": {"success": 0.7, "worst_gap": 1e-4}}}
+    assert run.regressions(old, new) == ["paper.iterations: 11 -> 108", "grid.success: 1 -> 0.7"]
+    assert run.regressions(new, old) == []
+    assert run.regressions(old, {**new, "size": "full"}) == []
