@@ -160,9 +160,9 @@ def run(b: Benchmark, quick: bool, timeout: float) -> dict:
 
 WORSE = 0.20
 """How much worse than the last saved run of the same size a number may get before the run names it."""
-HIGHER_IS_BETTER = ("success", "solved", "share", "proven", "reached", "_over_", "pairs")
-"""Numbers whose name holds one of these are better higher (shares, ratios); every other is better lower
-(iterations, gaps, times, failures)."""
+HIGHER_IS_BETTER = ("success", "solved", "share", "proven", "reached", "pairs")
+"""Numbers whose name holds one of these are better higher (shares); a ratio of two planners' times
+(``_over_``) is a measurement, neither; every other is better lower (iterations, gaps, times, failures)."""
 
 
 def leaves(numbers, prefix: str = "") -> dict[str, float]:
@@ -185,7 +185,7 @@ def regressions(old: dict, new: dict, worse: float = WORSE) -> list[str]:
     out = []
     for name, b in before.items():
         a = after.get(name)
-        if a is None or b != b or a != a:
+        if a is None or b != b or a != a or "_over_" in name:
             continue
         higher = any(word in name for word in HIGHER_IS_BETTER)
         if (higher and a < b * (1 - worse)) or (not higher and a > b * (1 + worse) and a - b > 1e-12):

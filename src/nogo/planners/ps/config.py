@@ -12,7 +12,9 @@ from nogo.solvers import SOLVERS
 from nogo.validation import check_choice, check_number, check_whole
 
 SPEED_MODELS = ("fixed", "max")
-INITS = ("exact", "straight")
+INITS = ("exact", "grid", "straight")
+ORACLES = ("exact", "none")
+"""What PS may take from the exact planner (:attr:`PSConfig.oracle`)."""
 MESHES = ("route", "guess")
 CLEARANCE_MAX = 0.01
 """The largest clearance (see :attr:`PSConfig.clearance`)."""
@@ -29,8 +31,16 @@ class PSConfig(PathOptions):
     as the guess as many as the exact route has legs."""
     n_nodes: int = 8
     """LGL nodes per interval N_i."""
-    init: Literal["exact", "straight"] | Plan = "exact"
-    """Initial guess: ``exact``, ``straight`` or a Plan whose points are resampled onto the mesh."""
+    init: Literal["exact", "grid", "straight"] | Plan = "exact"
+    """Initial guess: ``exact`` (the exact planner's route; with ``oracle="none"``, ``grid``), ``grid`` (the
+    shortest path over a coarse grid, shortened: :mod:`nogo.planners.ps.grid_guess`), ``straight`` (a detour
+    each side of the first zone in the way, the better kept) or a Plan whose points are resampled onto the
+    mesh."""
+    oracle: Literal["exact", "none"] = "exact"
+    """What PS may take from the exact planner: ``exact``, its route as the ``exact`` guess, as the route the
+    first mesh follows, as the side a Plan guess is held to and as the fallback; ``none``, nothing, as PS must
+    run where no exact planner exists (the ``exact`` guess is then the ``grid`` one, the mesh follows the guess
+    and a guess's side of the zones is its own)."""
     mesh: Literal["route", "guess"] = "route"
     """Where the first mesh's interval boundaries go: ``route``, at the tangent points of the exact route of the
     same vehicle to the same end (no interval then holds a jump in curvature), whatever the guess, so that
@@ -68,6 +78,7 @@ class PSConfig(PathOptions):
         super().__post_init__()
         check_choice("solver", self.solver, SOLVERS)
         check_choice("mesh", self.mesh, MESHES)
+        check_choice("oracle", self.oracle, ORACLES)
         if self.speed not in SPEED_MODELS:
             raise NogoError(f"speed must be 'fixed' or 'max', got {self.speed!r}")
         if not isinstance(self.guess_as_is, bool):
@@ -87,13 +98,18 @@ class PSConfig(PathOptions):
                             f"vehicle={self.vehicle!r}")
 
     @property
+    def guess(self):
+        """The guess PS starts from: ``init``, the ``exact`` one made ``grid`` where the oracle is not to be used."""
+        return "grid" if self.init == "exact" and self.oracle == "none" else self.init
+
+    @property
     def node_margin(self) -> float:
         """How much farther than a zone's radius, relative, the nodes keep from its centre: 4 clearance."""
         return 4 * self.clearance
 
     def _check_init(self) -> None:
         if not isinstance(self.init, Plan) and self.init not in INITS:
-            raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {self.init!r}")
+            raise NogoError(f"init must be one of {', '.join(map(repr, INITS))} or a Plan, got {self.init!r}")
         if self.guess_as_is and not isinstance(self.init, Plan):
             raise NogoError(f"guess_as_is applies to a Plan as the initial guess (an agent's rollout), not to "
                             f"init={self.init!r}")

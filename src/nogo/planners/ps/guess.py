@@ -10,6 +10,7 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.geometry import first_disc_entry, shortcut_polyline
 from nogo.planners.path_options import PathOptions
+from nogo.planners.ps.grid_guess import grid_path
 from nogo.planners.ps.lgl import lgl_nodes
 from nogo.planners.ps.transcription import per_interval
 from nogo.result import Plan, judge_path
@@ -73,7 +74,10 @@ def initial_guesses(scenario: Scenario, init, target: PathOptions = PathOptions(
         return Guesses([route] if route is not None else [], "exact", True)
     if init == "straight":
         return Guesses(*_straight_on(scenario, np.asarray(scenario.start, dtype=float)), False)
-    raise NogoError(f"init must be 'exact', 'straight' or a Plan, got {init!r}")
+    if init == "grid":
+        path = grid_path(scenario)
+        return Guesses([path] if path is not None else [], "grid (no exact planner)", True)
+    raise NogoError(f"init must be 'exact', 'grid', 'straight' or a Plan, got {init!r}")
 
 
 def node_route(scenario: Scenario, target: PathOptions, margin: float) -> Route | None:

@@ -44,7 +44,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                              iterations=0)
         # the exact guess and the first mesh go round the zones themselves, not round the nodes' radius (the
         # docs' PS page: from that route the paper case took 108 IPOPT iterations for 11)
-        start_from = initial_guesses(scenario, self.config.init, self.config, shorten=not self.config.guess_as_is)
+        start_from = initial_guesses(scenario, self.config.guess, self.config, shorten=not self.config.guess_as_is)
         guesses, how, warm, corners = start_from.polylines, start_from.note, start_from.good, start_from.corners
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
@@ -114,7 +114,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         guess itself) and, for a Plan as the guess, the route whose side of each zone the global optimum takes
         (None: not checked); both are None where no route exists."""
         cfg = self.config
-        if isinstance(cfg.init, str) and cfg.mesh == "guess":
+        if cfg.oracle == "none" or (isinstance(cfg.init, str) and cfg.mesh == "guess"):
             return None, None
         route = node_route(scenario, cfg, 0.0)  # round the zones themselves, as the exact guess (docs: PS page)
         return (route if cfg.mesh == "route" else None), (route if isinstance(cfg.init, Plan) else None)
