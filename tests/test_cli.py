@@ -345,3 +345,20 @@ def test_a_map_made_under_the_old_method_name_resumes(tmp_path):
     again = run_map(nogo.Scenario(), MapSpec("vehicle", extent=500.0, spacing=250.0,
                                              options={"classes_only": True}), out)
     assert [r.class_ for r in again.rows] == [r.class_ for r in first.rows]
+
+
+def test_a_map_made_before_an_option_was_added_resumes(tmp_path):
+    """A PS map folder whose map.json lacks a config field added since (``oracle``) resumes as a map of that
+    field's default; the same folder asked for another value is refused."""
+    pytest.importorskip("casadi")
+    from nogo.maps.runner import MapSpec, run_map
+    out = tmp_path / "ps"
+    spec = MapSpec("ps", extent=500.0, spacing=500.0)
+    first = run_map(nogo.Scenario(), spec, out)
+    meta = json.loads((out / "map.json").read_text())
+    del meta["config"]["oracle"]
+    (out / "map.json").write_text(json.dumps(meta))
+    again = run_map(nogo.Scenario(), spec, out)
+    assert [r.travel_time for r in again.rows] == [r.travel_time for r in first.rows]
+    with pytest.raises(nogo.NogoError, match="other arguments"):
+        run_map(nogo.Scenario(), MapSpec("ps", extent=500.0, spacing=500.0, options={"oracle": "none"}), out)

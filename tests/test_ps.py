@@ -541,3 +541,49 @@ def test_the_paper_case_converges_from_the_exact_guess_in_few_iterations(paper, 
     p = plan(paper, "ps", vehicle=vehicle)
     assert p.success and p.details["refinements"] == 0
     assert p.details["iterations"] <= most, p.details["phases"]
+
+
+def _forbid_the_exact_planner(monkeypatch):
+    """Every entry point of the exact planner (the oracle's routes and lengths, the goal's graph, the
+    turn-limited route, the vehicles' routes and references) made to raise, wherever it was imported."""
+    import sys
+
+    import nogo.shortest.dubins
+    import nogo.shortest.goal_graph
+    import nogo.shortest.oracle
+    from nogo.vehicles import FreeVehicle, TurnLimitedVehicle, Vehicle
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the exact planner was asked")
+
+    oracle = {getattr(nogo.shortest.oracle, name) for name in ("shortest_route", "free_route", "exact_length",
+                                                               "exact_lengths", "exact_length_to_neighbourhood",
+                                                               "exact_lengths_to_neighbourhood")}
+    oracle |= {nogo.shortest.goal_graph.goal_graph, nogo.shortest.goal_graph.closed_form,
+               nogo.shortest.dubins.turn_limited_route}
+    for module in [m for name, m in sys.modules.items() if name.startswith("nogo") and m is not None]:
+        for attr, value in list(vars(module).items()):
+            if callable(value) and value in oracle:
+                monkeypatch.setattr(module, attr, forbidden)
+    for cls in (Vehicle, FreeVehicle, TurnLimitedVehicle):
+        for method in ("route", "references"):
+            if method in vars(cls):
+                monkeypatch.setattr(cls, method, forbidden)
+
+
+@pytest.mark.parametrize("name, vehicle", [("paper", "free"), ("three_zones", "free"), ("goal_behind", "free"),
+                                           ("paper", "turn-limited")])
+def test_ps_without_the_oracle_asks_the_exact_planner_nothing(monkeypatch, name, vehicle):
+    s = builtin_scenario(name)
+    starts = [s.start, (450.0, -300.0), (-450.0, 350.0)]
+    exact = [plan(s.with_start(*p), "exact", vehicle=vehicle).length for p in starts]
+    rollout = plan(s, "pursuit")  # a Plan as the guess, made while the exact planner may be asked
+    _forbid_the_exact_planner(monkeypatch)
+    with pytest.raises(AssertionError, match="exact planner was asked"):
+        plan(s, "ps", vehicle=vehicle)  # the default oracle asks it
+    for p, best in zip(starts, exact, strict=True):
+        ps = PSPlanner(vehicle=vehicle, oracle="none").plan(s.with_start(*p))
+        assert ps.success and ps.details["init"] == "grid (no exact planner)", (p, ps.reason)
+        assert -1e-9 <= ps.length / best - 1 < 1e-3, p  # never below the optimum but by rounding
+    guided = PSPlanner(vehicle=vehicle, oracle="none", init=rollout).plan(s)
+    assert guided.success and "from_route" not in guided.details and "other_side" not in guided.details

@@ -54,13 +54,15 @@ def test_results_json_numbers_match_the_tables(reproduction):
     for label, name in (("DDPG specialised", "ddpg_specialised"), ("DDPG general", "ddpg_general"),
                         ("PS fixed speed", "ps_fixed"), ("exact", "exact"), ("pursuit", "pursuit"),
                         ("PS turn-limited", "ps_turn_limited"), ("exact turn-limited", "exact_turn_limited"),
-                        ("DDPG general + PS", "ddpg_ps")):
+                        ("DDPG general + PS", "ddpg_ps"), ("PS fixed speed (no oracle)", "ps_fixed_no_oracle"),
+                        ("DDPG general + PS (no oracle)", "ddpg_ps_no_oracle")):
         rows = read_table(out / saved["maps"][name])
         share = sum(r.success for r in rows) / len(rows)
         assert by_method[label]["grid_success"] == pytest.approx(share)
     exact = by_method["exact"]
     assert exact["travel_time"] == pytest.approx(5.267487, abs=1e-6) and exact["gap"] == pytest.approx(0.0)
-    assert by_method["PS fixed speed"]["gap"] < 1e-3
+    assert by_method["PS fixed speed"]["gap"] < 1e-3 and by_method["PS fixed speed (no oracle)"]["gap"] < 1e-3
+    assert by_method["PS fixed speed (no oracle)"]["paper"] and not by_method["PS fixed speed"]["paper"]
     assert saved["exact"]["travel_time_to_neighbourhood"] == pytest.approx(1003.4974855 / 200)
     vehicle = by_method["vehicle optimum"]
     assert vehicle["steps"] == vehicle["own_optimum_steps"] == 21 and vehicle["optimal_proven"]

@@ -10,6 +10,7 @@ the line; a folder with rows but no ``map.json``, or a ``map.json`` of other set
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import os
@@ -19,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from nogo.errors import NogoError
-from nogo.planners.base import canonical
+from nogo.planners.base import METHODS, canonical
 
 try:
     import fcntl
@@ -184,7 +185,7 @@ class MapFolder:
                 saved = json.loads(meta_file.read_text(encoding="utf-8"))
             except (UnicodeDecodeError, json.JSONDecodeError) as exc:
                 raise NogoError(f"{str(meta_file)!r} is corrupt ({exc}); remove the folder") from None
-            if _canonical_methods(saved) != self.meta:
+            if _upgraded(saved) != self.meta:
                 raise NogoError(f"{str(self.path)!r} holds a map made with other arguments; choose another "
                                 "--out or remove it")
             self.rows = read_table(table, drop_torn_end=True) if table.is_file() else []
@@ -198,6 +199,18 @@ class MapFolder:
         fresh.write_text(header + _format(self.rows), encoding="utf-8")
         os.replace(fresh, table)
         self._fd = os.open(table, os.O_WRONLY | os.O_APPEND)
+
+
+def _upgraded(meta: dict) -> dict:
+    """A saved ``map.json`` as a run of the current version writes it: methods by their registered names, and
+    the config's fields added since filled with their defaults (a map made before a new option resumes)."""
+    meta = _canonical_methods(meta)
+    config, name = meta.get("config"), meta.get("method")
+    if isinstance(config, dict) and isinstance(name, str) and name in METHODS:
+        defaults = {f.name: f.default for f in dataclasses.fields(METHODS[name].config_class())
+                    if f.default is not dataclasses.MISSING}
+        meta = dict(meta, config=json.loads(json.dumps({**defaults, **config}, default=list)))
+    return meta
 
 
 def _canonical_methods(meta):

@@ -79,6 +79,8 @@ def turn_limited_possible(s: Scenario) -> bool:
 
 SMART = " (smart heading)"
 """What the table adds to a step-vehicle planner's label for its row with ``start_heading = "auto"``."""
+NO_ORACLE = " (no oracle)"
+"""What the table adds to a PS row's label where PS takes nothing from the exact planner (``oracle="none"``)."""
 PS_FIXED, PS_MAX = "PS fixed speed", "PS max speed"
 """The rows Fig. 9 draws side by side."""
 STEP_MAP = "vehicle"
@@ -94,10 +96,13 @@ EXPERIMENTS: list[Experiment] = [
     Experiment("DDPG heading-general", "ddpg", agent="general_headings", map=HEADINGS_GOAL),
     Experiment("DDPG heading-general (critic search)", "ddpg", {"critic_search": CRITIC_SEARCH},
                agent="general_headings", map=HEADINGS_GOAL_CRITIC, in_table=False),
-    Experiment(PS_FIXED, "ps", {"speed": "fixed"}, map="ps_fixed", figure="feasible_ps",
-               paper="PS 5.54 s, about 8 s compute"),
+    Experiment(PS_FIXED, "ps", {"speed": "fixed"}, map="ps_fixed", figure="feasible_ps"),
+    Experiment(PS_FIXED + NO_ORACLE, "ps", {"speed": "fixed", "oracle": "none"}, map="ps_fixed_no_oracle",
+               figure="feasible_ps_no_oracle", paper="PS 5.54 s, about 8 s compute"),
     Experiment(PS_MAX, "ps", {"speed": "max"}),
     Experiment("DDPG general + PS", "ddpg+ps", agent="general", map="ddpg_ps", figure="feasible_ddpg_ps"),
+    Experiment("DDPG general + PS" + NO_ORACLE, "ddpg+ps", {"oracle": "none"}, agent="general",
+               map="ddpg_ps_no_oracle", figure="feasible_ddpg_ps_no_oracle"),
     Experiment("exact", "exact", map="exact", figure="feasible_exact", gap_figure=False, paper="5.2675 s"),
     Experiment("PS turn-limited", "ps", {"vehicle": "turn-limited"}, map="ps_turn_limited",
                figure="feasible_ps_turn_limited", section="turn-limited", needs_turn=True),

@@ -106,7 +106,10 @@ WHY = ("Why these figures differ from the paper's: the paper compares every meth
        "its gap to the free vehicle; and its feasible starts are counted against the starts from which the step "
        "vehicle can reach the goal at all (the others are proven infeasible). A third vehicle sits between the "
        "two: the turn-limited one (a Dubins car with the step vehicle's turning circle, radius 96.6, starting "
-       "towards the goal), with its own exact optimum and its own PS.")
+       "towards the goal), with its own exact optimum and its own PS. The exact planner lends PS its route as the "
+       "initial guess and as the first mesh, the side of the zones a rollout's guess is held to, and a fallback; "
+       "the rows marked (no oracle) run PS with none of it, as it must run where no exact planner exists, and "
+       "the paper's PS is compared with that row.")
 
 
 def speed_sentence(results: dict[str, Any]) -> str:
