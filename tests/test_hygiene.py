@@ -64,3 +64,9 @@ def test_every_local_link_of_the_readme_and_the_docs_exists():
 def test_no_source_file_is_over_400_lines():
     long = {str(p.relative_to(SRC)): n for p in SRC.rglob("*.py") if (n := len(p.read_text().splitlines())) > 400}
     assert not long, long
+
+
+def test_the_docs_layout_page_holds_the_readmes_layout():
+    readme = (ROOT / "README.md").read_text()
+    block = readme[readme.index("## Layout"):].split("```")[1]
+    assert block in (ROOT / "docs" / "layout.md").read_text()
