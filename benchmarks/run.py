@@ -70,6 +70,11 @@ SUITE = [
               "paper case <= 50 ms and 11 iterations; grid 100 %, worst gap <= 0.5 %",
               "paper {paper[fixed_exact][median_ms]:.1f} ms, {paper[fixed_exact][iterations]} iterations, gap "
               "{paper[fixed_exact][gap]:.4%}; grid {grid[fixed][success]:.1%}, worst gap {grid[fixed][worst_gap]:.4%}"),
+    Benchmark("ps-oracle", "benchmarks.ps.bench_oracle", (), ("--spacing", "100", "--layouts", "10", "--starts", "4"),
+              "PS without the exact planner (grid guess) against PS with it, every built-in and held-out layouts",
+              ">= 99.9 % solved, >= 99 % within 0.1 %, median <= 3x PS's with it, p99 <= 1 s",
+              "worst set: solved {worst[solved]:.2%}, within 0.1 % {worst[within]:.2%}, median {worst[median_ratio]:.1f}"
+              "x PS's with it, p99 {worst[p99_ms]:.0f} ms"),
     Benchmark("ps-pinned", "benchmarks.ps.bench_pinned", (),
               ("--scenarios", "paper", "--starts", "2", "--headings", "4"),
               "PS with the start heading pinned: random starts x headings on three built-ins",
