@@ -73,8 +73,8 @@ SUITE = [
     Benchmark("ps-oracle", "benchmarks.ps.bench_oracle", (), ("--spacing", "100", "--layouts", "10", "--starts", "4"),
               "PS without the exact planner (grid guess) against PS with it, every built-in and held-out layouts",
               ">= 99.9 % solved, >= 99 % within 0.1 %, median <= 3x PS's with it, p99 <= 1 s",
-              "worst set: solved {worst[solved]:.2%}, within 0.1 % {worst[within]:.2%}, median {worst[median_ratio]:.1f}"
-              "x PS's with it, p99 {worst[p99_ms]:.0f} ms"),
+              "worst set: solved {worst[solved]:.2%}, within 0.1 % {worst[within]:.2%}, median "
+              "{worst[median_ratio]:.1f}x PS's with it, p99 {worst[p99_ms]:.0f} ms"),
     Benchmark("ps-pinned", "benchmarks.ps.bench_pinned", (),
               ("--scenarios", "paper", "--starts", "2", "--headings", "4"),
               "PS with the start heading pinned: random starts x headings on three built-ins",
