@@ -222,6 +222,6 @@ def test_cli_map_over_headings_writes_and_resumes(tmp_path, capsys):
     shared = ["--reference-out", str(out / "vehicle")]  # another method's run shares the vehicle's maps
     assert main(["map", "--method", "exact", "--headings", "2", "--spacing", "250", "--out", str(tmp_path / "e"),
                  *shared]) == 0
-    assert not (tmp_path / "e" / "step-optimum").exists() and "exact over 2 headings" in capsys.readouterr().out
+    assert not (tmp_path / "e" / "vehicle").exists() and "exact over 2 headings" in capsys.readouterr().out
     assert main(["map", "--method", "exact", "--spacing", "250", "--out", str(tmp_path / "x"), *shared]) == 2
     assert "--reference-out applies to a map over --headings" in capsys.readouterr().err

@@ -60,7 +60,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     single_threaded_torch()
     if args.resume:
         if args.agent:
-            raise NogoError("--agent cannot change with --resume: the agent keeps its kind")
+            raise NogoError("--agent cannot change with --resume: a resumed agent keeps its agent kind")
         if args.scenario:
             raise NogoError("--scenario cannot change with --resume: the agent carries its scenario")
         agent = resume(args.resume, out=args.out, progress=not args.no_progress, **changes)

@@ -29,6 +29,8 @@ MAX_HEADINGS = 360
 """Most headings one run maps."""
 REFERENCE = "step-optimum"
 """The method whose map is the reference at each heading: the step vehicle's classes, with proofs."""
+REFERENCE_FOLDER = "vehicle"
+"""The reference's folder under a run's output (its name from before the method was renamed: old runs resume)."""
 REFERENCE_OPTIONS = {"classes_only": True}
 """The reference decides classes only (no search for the fewest steps: from headings far from the exact
 path's the step bound is loose and that search is what costs)."""
@@ -147,7 +149,7 @@ def reference_folder(out: str | Path | None, k: int, reference_out: str | Path |
     """The folder of the vehicle reference's map at heading ``k`` (None: not kept)."""
     if reference_out is not None:
         return heading_folder(reference_out, k)
-    return None if out is None else heading_folder(Path(out) / REFERENCE, k)
+    return None if out is None else heading_folder(Path(out) / REFERENCE_FOLDER, k)
 
 
 def write_summary(maps: HeadingMaps, path: str | Path) -> Path:
