@@ -219,3 +219,12 @@ def test_the_table_names_an_own_optimum_that_is_not_proven():
     row = {"own_vehicle": "turn-limited", "own_gap": 8e-5, "own_exact_proven": False}
     assert _own(row) == "+0.008 % (turn-limited vehicle, shortest found, not proven)"
     assert _own({**row, "own_exact_proven": True}) == "+0.008 % (turn-limited vehicle, exact)"
+
+
+def test_the_report_says_what_the_exact_planners_help_is_worth(reproduction):
+    out, results = reproduction
+    free = results["oracle_free"]
+    assert set(free) == {"PS fixed speed", "DDPG general + PS"}
+    for v in free.values():
+        assert v["none"]["starts"] == v["oracle"]["starts"] > 0 and 0 <= v["none"]["worse"] <= v["none"]["solved"]
+    assert "Without the exact planner's help, over the grid: PS fixed speed:" in (out / "report.md").read_text()

@@ -11,7 +11,15 @@ from typing import Any
 from nogo.maps.headings import HeadingMaps, summarise
 from nogo.maps.runner import MapResult
 from nogo.reference import free_reference, gap, own_reference
-from nogo.report.experiments import HEADINGS_GOAL, HEADINGS_GOAL_CRITIC, SMART, STEP_MAP, Experiment, is_paper
+from nogo.report.experiments import (
+    HEADINGS_GOAL,
+    HEADINGS_GOAL_CRITIC,
+    NO_ORACLE,
+    SMART,
+    STEP_MAP,
+    Experiment,
+    is_paper,
+)
 from nogo.result import Plan
 from nogo.scenario import Scenario
 from nogo.vehicles import Reference
@@ -42,6 +50,34 @@ def heading_general(headings: HeadingMaps, maps: dict[str, MapResult], searched:
     if searched is not None:
         out["critic_search"] = {"turns": critic_search, "pairs_reached": searched.reached_feasible,
                                 "share": searched.share, "at_goal": at_goal(HEADINGS_GOAL_CRITIC)}
+    return out
+
+
+WORSE_OPTIMUM = 1e-3
+"""A plan more than this above its own vehicle's optimum (relative) has settled in another local optimum: it
+goes round a zone on the other side from the global optimum."""
+
+
+def oracle_free(experiments: list[Experiment], maps: dict[str, MapResult]) -> dict[str, dict[str, Any]]:
+    """For each experiment with an oracle-free twin (its label with :data:`NO_ORACLE`), over both maps: the
+    share of the starts where each ends more than :data:`WORSE_OPTIMUM` above the optimum (the other side of a
+    zone, for PS from a rollout: where the agent's side is not the optimum's), the worst gap there, and the
+    twin's median compute a path over the helped one's."""
+    by_label = {e.label: e for e in experiments}
+    out = {}
+    for e in experiments:
+        twin = by_label.get(e.label + NO_ORACLE)
+        if twin is None or e.map not in maps or twin.map not in maps:
+            continue
+        entry = {}
+        for key, m in (("oracle", maps[e.map]), ("none", maps[twin.map])):
+            gaps = [r.gap for r in m.rows if r.success]
+            worse = [g for g in gaps if g > WORSE_OPTIMUM]
+            entry[key] = {"starts": len(m.rows), "solved": len(gaps), "worse": len(worse),
+                          "worst_gap": max(gaps, default=None),
+                          "median_seconds": statistics.median(r.compute_seconds for r in m.rows)}
+        entry["median_ratio"] = entry["none"]["median_seconds"] / entry["oracle"]["median_seconds"]
+        out[e.label] = entry
     return out
 
 

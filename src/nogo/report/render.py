@@ -136,6 +136,22 @@ def smart_heading_sentence(results: dict[str, Any]) -> str:
             f"`start_heading = \"auto\"`), grid starts reached: {parts}.")
 
 
+def oracle_sentence(results: dict[str, Any]) -> str:
+    """What the exact planner's help is worth over the grid: each method with and without it."""
+    parts = []
+    for label, v in (results.get("oracle_free") or {}).items():
+        a, b = v["oracle"], v["none"]
+        parts.append(f"{label}: {b['solved']} of {b['starts']} starts solved without the exact planner "
+                     f"({a['solved']} with it), {b['worse']} more than 0.1 % above the optimum, on the other side "
+                     f"of a zone ({a['worse']} with it; worst gap {_pct(b['worst_gap'])} against "
+                     f"{_pct(a['worst_gap'])}), at {v['median_ratio']:.2f} times the median compute a path")
+    return ("Without the exact planner's help, over the grid: " + "; ".join(parts) + ".") if parts else ""
+
+
+def _pct(value) -> str:
+    return "-" if value is None else f"{value * 100:+.3f} %"
+
+
 def heading_general_sentence(results: dict[str, Any]) -> str:
     """The heading-general agent over (start, heading) pairs and at the goal heading."""
     hg = results.get("heading_general")
@@ -171,7 +187,7 @@ def markdown(results: dict[str, Any]) -> str:
              describe(results), "", WHY, "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(row) + " |" for row in table_rows(results)]
-    lines += ["", speed_sentence(results), "", smart_heading_sentence(results), "",
+    lines += ["", speed_sentence(results), "", oracle_sentence(results), "", smart_heading_sentence(results), "",
               heading_general_sentence(results), "",
               f"Budgets: {results['budgets']}. Total time {results['seconds']:.0f} s.", ""]
     for title, keys in sections(results):
@@ -192,6 +208,7 @@ def html_page(results: dict[str, Any], folder: Path) -> str:
              f"({html.escape(results['scenario']['name'])})</h1>",
              f"<p>{html.escape(describe(results))}</p>", f"<p>{html.escape(WHY)}</p>",
              f"<table><tr>{head}</tr>{body}</table>", f"<p>{html.escape(speed_sentence(results))}</p>",
+             f"<p>{html.escape(oracle_sentence(results))}</p>",
              f"<p>{html.escape(smart_heading_sentence(results))}</p>",
              f"<p>{html.escape(heading_general_sentence(results))}</p>"]
     for title, keys in sections(results):

@@ -28,7 +28,7 @@ from nogo.plots import (
 )
 from nogo.reference import free_reference
 from nogo.report.agents import Budgets, train_agents
-from nogo.report.comparison import comparison_table, heading_general, smart_heading
+from nogo.report.comparison import comparison_table, heading_general, oracle_free, smart_heading
 from nogo.report.experiments import Experiment, experiments_for, is_paper, turn_limited_possible
 from nogo.report.figures import _save, episode_figures, example_figures, heading_figures, map_figures, plans_from_start
 from nogo.report.render import write_reports
@@ -71,6 +71,7 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     exact = {"goal": free_reference(s, "exact")[0], "neighbourhood": free_reference(s, "pursuit")[0]}
     results = {"one_path": speed, "smart_heading": smart_heading(experiments, maps),
                "heading_general": heading_general(headings, maps, searched, budgets.critic_search),
+               "oracle_free": oracle_free(experiments, maps),
                "scenario": s.to_dict(), "is_paper": is_paper(s),
                "budgets": dataclasses.asdict(budgets),
                "paper": PAPER if is_paper(s) else None, "grid": grid_of(s, budgets.spacing),
