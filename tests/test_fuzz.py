@@ -2,6 +2,7 @@
 one line and exit code 2, and no path reported successful that this file's own segment check rejects."""
 
 import contextlib
+import dataclasses
 import functools
 import io
 import itertools
@@ -17,7 +18,9 @@ from hypothesis import strategies as st
 
 from nogo.cli import main
 from nogo.cli import plan as plan_cli
+from nogo.errors import NogoError
 from nogo.planners import METHODS
+from nogo.rl.config import WHOLE_LIMITS, TrainConfig
 from nogo.scenario import load_scenario
 
 KEYS = ["name", "start", "goal", "speed", "dt", "goal_radius", "max_steps", "bounds", "max_turn", "start_heading",
@@ -155,3 +158,24 @@ def test_nogo_plan_never_lies_and_never_crashes(doc, method, flag_groups):
                 i = len(argv) - 1 - argv[::-1].index("--start")
                 scenario = scenario.with_start(float(argv[i + 1]), float(argv[i + 2]))
             check_path(scenario, result, rollout=METHODS[result["method"]].stops_at_goal)
+
+
+TRAIN_FIELDS = sorted(f.name for f in dataclasses.fields(TrainConfig) if f.name != "reward")
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(st.dictionaries(st.sampled_from(TRAIN_FIELDS),
+    st.one_of(st.integers(-2**70, 2**70), st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=8),
+              st.booleans(), st.none(), st.lists(st.integers(-5, 5000), max_size=10).map(tuple)),
+    max_size=4))
+def test_a_training_config_of_any_values_is_valid_or_refused_naming_a_field(changes):
+    """Every field of TrainConfig at random values, extremes and wrong types: a config whose numbers are in
+    range, or a NogoError (never another exception), in bounded time (nothing is trained)."""
+    try:
+        cfg = TrainConfig(**changes)
+    except NogoError as exc:
+        assert str(exc)
+        return
+    for name, (low, high) in WHOLE_LIMITS.items():
+        assert low <= getattr(cfg, name) <= high
+    assert 0 < cfg.tau <= 1 and 0 < cfg.learning_rate <= 1 and all(1 <= w <= 4096 for w in cfg.net_arch)

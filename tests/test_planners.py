@@ -1,8 +1,11 @@
 """Every planner against the exact one, on the same scenarios (rockit's pattern: one problem, every method)."""
 
+import json
+
 import numpy as np
 import pytest
 
+import nogo
 from conftest import BELOW_OPTIMUM
 from nogo.planners import METHODS, exact_length, plan
 from nogo.result import judge_path
@@ -90,3 +93,37 @@ def test_a_far_small_zone_does_not_blow_up_the_ps_path():
     p = plan(s, "ps")
     assert p.success and len(p.points) < 500
     assert p.travel_time == pytest.approx(exact_length(s) / s.speed, rel=1e-3)
+
+
+@pytest.mark.parametrize("method, options", [
+    ("exact", {}), ("exact", {"vehicle": "turn-limited"}), ("exact", {"to": "neighbourhood"}), ("ps", {}),
+    ("ps", {"vehicle": "turn-limited", "oracle": "none"}), ("pursuit", {}), ("step-optimum", {})])
+def test_a_start_at_the_goal_is_the_trivial_plan_for_every_method(method, options):
+    if method == "ps":
+        pytest.importorskip("casadi")
+    from nogo.reference import own_reference
+    goal = Scenario().goal
+    s = Scenario(start=goal)
+    many = nogo.plan_many(Scenario(), [goal, (400.0, 400.0)], method, **options)
+    assert many[1].success and not many[1].details.get("trivial")
+    for p in (plan(s, method, **options), many[0]):
+        assert p.success and p.reason == "reached" and p.length == 0.0 and p.travel_time == 0.0, p
+        assert p.details["trivial"]
+        if METHODS[method].stops_at_goal:
+            assert p.details["steps"] == 0
+    (own,) = own_reference(s, method, options)
+    assert own.time == 0.0 and own.proven and (own.steps in (None, 0))
+    if method == "step-optimum":
+        assert p.details["class"] == "feasible" and p.details["steps_lower_bound"] == 0
+
+
+def test_the_cli_plans_a_start_at_the_goal_as_the_trivial_plan(tmp_path):
+    import subprocess
+    import sys
+    (tmp_path / "g.toml").write_text("start = [-200.0, -400.0]\n")
+    for args in (["--method", "step-optimum", "--start", "-200", "-400"], ["--scenario", str(tmp_path / "g.toml")],
+                 ["--scenario", str(tmp_path / "g.toml"), "--vehicle", "turn-limited"]):
+        r = subprocess.run([sys.executable, "-m", "nogo", "plan", *args, "--json"], capture_output=True, text=True)
+        assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+        out = json.loads(r.stdout)
+        assert out["success"] and out["length"] == 0.0, args

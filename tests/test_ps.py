@@ -195,7 +195,9 @@ def test_bad_options_are_clear_errors():
 def test_start_at_the_goal_is_a_trivial_success(paper):
     s = paper.with_start(*paper.goal)
     p = plan(s, "ps")
-    assert p.success and p.travel_time == 0.0 and p.details["status"] == "trivial"
+    assert p.success and p.travel_time == 0.0 and p.details["trivial"]  # nogo.plan's, for every method
+    direct = PSPlanner().plan(s)  # the planner itself, asked directly
+    assert direct.success and direct.travel_time == 0.0 and direct.details["status"] == "trivial"
     assert plan(s, "exact").length == 0.0
 
 

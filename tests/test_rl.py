@@ -670,3 +670,36 @@ def test_train_takes_the_heading_general_preset_as_one_flag(tmp_path):
                  "--no-progress", "--out", str(out)]) == 0
     config = read_info(out).stages[0].config
     assert config.agent == "general" and config.random_headings == 1.0 and config.action_search == 9
+
+
+BAD_TRAIN_FLAGS = [["--seed", "-1"], ["--seed", str(2**70)], ["--n-envs", "0"], ["--n-envs", "100000"],
+                   ["--eval-every", "0"], ["--batch-size", "0"], ["--net-arch", "0"], ["--tau", "2"],
+                   ["--budget-steps", "0"], ["--action-search", "100000"], ["--learning-rate", "nan"],
+                   ["--net-arch", *["64"] * 9]]
+
+
+@pytest.mark.parametrize("flags", BAD_TRAIN_FLAGS, ids=lambda f: " ".join(f)[:30])
+def test_out_of_range_training_flags_are_one_line_and_exit_2(tmp_path, flags):
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "nogo", "train", *flags, "--out", str(tmp_path / "a.zip")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and flags[0].lstrip("-").replace("-", "_") in r.stderr
+    assert not (tmp_path / "a.zip").exists()
+
+
+def test_a_critic_search_past_its_limit_is_refused():
+    from nogo.planners.agent import AgentConfig
+    with pytest.raises(NogoError, match=r"critic_search must be .* \[2, 1000\]"):
+        AgentConfig(critic_search=10**8)
+
+
+def test_resume_with_a_replay_buffer_cut_short_is_one_clear_line(tmp_path):
+    from nogo.rl.agent import buffer_path
+    out = tmp_path / "a.zip"
+    train(Scenario(), TrainConfig(**TINY), out)
+    buf = buffer_path(out)
+    buf.write_bytes(buf.read_bytes()[:1000])
+    with pytest.raises(NogoError, match="replay buffer is corrupt or cut short"):
+        resume(out)

@@ -247,6 +247,23 @@ def failed_plan(method: str, scenario: Scenario, reason: str, compute_seconds: f
     return Plan(method, start, np.zeros(1), False, reason, math.nan, math.nan, compute_seconds, details)
 
 
+AT_GOAL = 1e-9
+"""A start this close to the goal, relative to the layout's scale, is at the goal: its plan is the trivial one."""
+
+
+def at_goal(scenario: Scenario, points) -> np.ndarray:
+    """Which of ``points`` (N, 2) are at the goal (:data:`AT_GOAL`)."""
+    p = np.atleast_2d(np.asarray(points, dtype=float))
+    scale = max(1.0, *(abs(v) for v in scenario.goal), *(z.radius for z in scenario.zones))
+    return np.hypot(*(p - np.asarray(scenario.goal, dtype=float)).T) <= AT_GOAL * scale
+
+
+def trivial_plan(method: str, start, **details: Any) -> Plan:
+    """The plan of a start at the goal, for every method alike: there already, a path of length 0, success."""
+    points = np.array([start, start], dtype=float)
+    return Plan(method, points, np.zeros(2), True, "reached", 0.0, 0.0, 0.0, {"trivial": True, **details})
+
+
 def path_plan(method: str, points: np.ndarray, times: np.ndarray, compute_seconds: float = 0.0,
               length: float | None = None, **details: Any) -> Plan:
     """A plan for a complete path, to be judged; ``length`` defaults to the polyline's."""

@@ -16,7 +16,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from nogo.errors import NogoError
-from nogo.result import Plan, judge_plans
+from nogo.result import Plan, at_goal, judge_plans, trivial_plan
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
 
 PLANS = ("path", "rollout")
@@ -182,6 +182,8 @@ def plan(scenario: Scenario, method: str = "exact", planner: Planner | None = No
     """Plan a path with ``method`` (or a given ``planner``) and re-check it with the one judge."""
     _check_scenario(scenario)
     planner = planner if planner is not None else make_planner(method, **options)
+    if at_goal(scenario, [scenario.start])[0]:
+        return _trivial(planner, scenario.start)
     t0 = time.perf_counter()
     result = planner.plan(scenario)
     if not result.compute_seconds:
@@ -198,11 +200,24 @@ def plan_many(scenario: Scenario, starts, method: str = "exact", planner: Planne
     planner = planner if planner is not None else make_planner(method, **options)
     pts = _checked_starts(scenario, starts)
     heads = None if headings is None else _checked_headings(headings, len(pts))
+    there = at_goal(scenario, pts)
+    todo = np.flatnonzero(~there)
     t0 = time.perf_counter()
-    plans = planner.plan_many(scenario, pts, heads)
-    per = (time.perf_counter() - t0) / max(len(pts), 1)
-    plans = [p if p.compute_seconds else dataclasses.replace(p, compute_seconds=per) for p in plans]
-    return judge_plans(scenario, plans, stop_at_goal=planner.stops_at_goal)
+    planned = planner.plan_many(scenario, pts[todo], None if heads is None else heads[todo]) if len(todo) else []
+    per = (time.perf_counter() - t0) / max(len(todo), 1)
+    planned = [p if p.compute_seconds else dataclasses.replace(p, compute_seconds=per) for p in planned]
+    plans: list[Plan] = [_trivial(planner, pts[i]) for i in range(len(pts))]
+    for i, p in zip(todo, judge_plans(scenario, planned, stop_at_goal=planner.stops_at_goal), strict=True):
+        plans[i] = p
+    return plans
+
+
+def _trivial(planner, start) -> Plan:
+    """A start at the goal: the trivial plan, with the details the planner gives it (a rollout: 0 steps)."""
+    details = getattr(planner, "trivial_details", None)
+    extra = details() if details is not None else ({"steps": 0, "actions": np.zeros(0), "time_to_neighbourhood": 0.0}
+                                                    if planner.stops_at_goal else {})
+    return trivial_plan(planner.method, start, **extra)
 
 
 def _check_scenario(scenario) -> None:

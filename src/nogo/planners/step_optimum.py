@@ -8,7 +8,7 @@ import numpy as np
 from nogo.planners.base import ConfiguredPlanner
 from nogo.result import Plan
 from nogo.scenario import Scenario
-from nogo.vehicles.step_optimum import StepOptimum, StepOptimumConfig
+from nogo.vehicles.step_optimum import AT_GOAL_DETAILS, StepOptimum, StepOptimumConfig
 
 
 class StepOptimumPlanner(ConfiguredPlanner, config=StepOptimumConfig, method="step-optimum"):
@@ -16,3 +16,7 @@ class StepOptimumPlanner(ConfiguredPlanner, config=StepOptimumConfig, method="st
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         return StepOptimum(self.config, self.method).plan_many(scenario, starts, headings)
+
+    def trivial_details(self) -> dict:
+        """A start at the goal: feasible in 0 steps, proven."""
+        return AT_GOAL_DETAILS

@@ -18,8 +18,8 @@ from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
 from nogo.rl.observation import check_observation
 from nogo.rl.policy import check_critic_search
-from nogo.scenario import Scenario
-from nogo.validation import check_whole
+from nogo.scenario import Scenario, check_steps
+from nogo.validation import check_number, check_whole
 
 ALGOS = ("ddpg", "td3", "sac")
 """Stable-Baselines3 algorithms an agent can be trained with (the paper's is DDPG)."""
@@ -27,6 +27,16 @@ AGENT_KINDS = ("specialised", "general")
 STOP_REASONS = ("threshold", "budget", "gave_up", "interrupted")
 """Why a training run stopped: its rule was met, its step budget ran out, it never reached the goal and made
 way for a new attempt (:func:`attempt_seed`), or Ctrl-C / SIGTERM."""
+
+
+MAX_STEPS = 100_000_000
+"""Most environment steps a budget, a buffer or a schedule may name."""
+MAX_LAYERS, MAX_WIDTH = 8, 4096
+"""Most hidden layers, and units a layer, of the networks."""
+WHOLE_LIMITS = {"seed": (0, 2**32 - 1), "n_envs": (1, 256), "batch_size": (1, 65_536), "eval_every": (1, MAX_STEPS),
+                "budget_steps": (1, MAX_STEPS), "buffer_size": (1, 10_000_000), "learning_starts": (0, MAX_STEPS),
+                "env_steps_per_update": (1, 1_000), "n_eval_starts": (1, 100_000)}
+"""The whole-number fields of :class:`TrainConfig` and their ranges (a seed as numpy and torch take one)."""
 
 
 @dataclass(frozen=True)
@@ -125,13 +135,20 @@ class TrainConfig:
         check_observation(self.observation)
         if self.noise not in ("gaussian", "ou"):
             raise NogoError(f"noise must be 'gaussian' or 'ou', got {self.noise!r}")
-        for name in ("noise_deg", "learning_rate", "budget_steps", "eval_every", "n_envs", "batch_size"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise NogoError(f"{name} must be a non-negative number, got {value!r}")
+        for name, (low, high) in WHOLE_LIMITS.items():
+            check_whole(name, getattr(self, name), low=low, high=high)
+        if self.restart_after is not None:
+            check_whole("restart_after", self.restart_after, high=MAX_STEPS)
+        check_number("noise_deg", self.noise_deg, 0.0, 180.0, low_open=False)
+        check_number("learning_rate", self.learning_rate, 0.0, 1.0)
+        check_number("tau", self.tau, 0.0, 1.0)
+        if not isinstance(self.net_arch, (tuple, list)) or not 1 <= len(self.net_arch) <= MAX_LAYERS:
+            raise NogoError(f"net_arch must be 1 to {MAX_LAYERS} layer widths, got {self.net_arch!r}")
+        for width in self.net_arch:
+            check_whole("net_arch", width, high=MAX_WIDTH)
         for name in ("near_zones", "random_headings", "auto_headings", "retry_failures"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0 <= value <= 1):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value <= 1):
                 raise NogoError(f"{name} must be a share in [0, 1], got {value!r}")
         if self.random_headings + self.auto_headings > 1:
             raise NogoError(f"random_headings + auto_headings must be at most 1, got {self.random_headings!r} + "
@@ -140,10 +157,7 @@ class TrainConfig:
             if getattr(self, name) > 0 and self.agent != "general":
                 raise NogoError(f"{name} applies to a general agent (random starts); a specialised agent "
                                 "starts from the scenario's start with its start_heading")
-        if not (isinstance(self.action_search, int) and not isinstance(self.action_search, bool)
-                and (self.action_search == 0 or self.action_search >= 2)):
-            raise NogoError(f"action_search must be 0 (none) or a whole number of turns >= 2, got "
-                            f"{self.action_search!r}")
+        check_critic_search(self.action_search, "action_search")
         if self.action_search and self.algo == "sac":
             raise NogoError("action_search applies to ddpg and td3 (a deterministic actor), not sac")
         check_critic_search(self.eval_critic_search, "eval_critic_search")
@@ -153,8 +167,17 @@ class TrainConfig:
             check_whole("policy_delay", self.policy_delay)
             if self.algo == "sac":
                 raise NogoError("policy_delay applies to ddpg and td3, not sac")
-        if not 0 < self.gamma < 1:
-            raise NogoError(f"gamma must lie in (0, 1), got {self.gamma}")
+        check_number("gamma", self.gamma, 0.0, 1.0)
+        if self.gamma == 1.0:
+            raise NogoError("gamma must lie in (0, 1), got 1.0")
+        check_number("until_success", self.until_success, 0.0, 1.0, low_open=False)
+        if self.until_reward is not None:
+            check_number("until_reward", self.until_reward, -math.inf, math.inf)
+        if self.until_travel_time is not None:
+            check_number("until_travel_time", self.until_travel_time)
+        if self.until_steps_over_optimum is not None:
+            check_whole("until_steps_over_optimum", self.until_steps_over_optimum, low=0)
+        check_steps(self.max_steps, "max_steps")
 
     @property
     def has_rule(self) -> bool:

@@ -19,10 +19,16 @@ ACTIVATIONS = ("ReLU", "Tanh", "Identity")
 """Activations an actor may use (their codes in :data:`nogo.rl.kernels.ACTIVATION_CODES`, same order)."""
 
 
+MAX_SEARCH = 1000
+"""Most turns a critic or action search compares a step (each costs a critic evaluation)."""
+
+
 def check_critic_search(turns, name: str = "critic_search") -> int:
-    """A critic search (``name``): 0 (the actor alone) or at least 2 turns (both ends of the range among them)."""
-    if isinstance(turns, bool) or not isinstance(turns, int) or turns < 0 or turns == 1:
-        raise NogoError(f"{name} must be 0 (the actor alone) or a whole number of turns >= 2, got {turns!r}")
+    """A critic search (``name``): 0 (the actor alone) or 2 to :data:`MAX_SEARCH` turns (both ends of the range
+    among them)."""
+    if isinstance(turns, bool) or not isinstance(turns, int) or turns < 0 or turns == 1 or turns > MAX_SEARCH:
+        raise NogoError(f"{name} must be 0 (none: the actor alone) or a whole number of turns in [2, {MAX_SEARCH}], "
+                        f"got {turns!r}")
     return turns
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import pickle
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -269,7 +270,11 @@ def resume(path: str | Path, out: str | Path | None = None, progress: bool = Fal
     agent = load_agent(path, env=env)
     agent.info.config = dataclasses.asdict(config)
     if buffer_path(Path(path)).is_file():
-        agent.model.load_replay_buffer(buffer_path(Path(path)))
+        try:
+            agent.model.load_replay_buffer(buffer_path(Path(path)))
+        except (pickle.UnpicklingError, EOFError, ValueError, TypeError, AttributeError, ImportError) as exc:
+            raise NogoError(f"{str(buffer_path(Path(path)))!r}: the replay buffer is corrupt or cut short "
+                            f"({type(exc).__name__}); remove it to resume without it") from None
     if config.algo != "sac":
         agent.model.action_noise = make_noise(config, scenario.max_turn)
     for name, value in learner_settings(config).items():  # SB3 keeps the values it was saved with otherwise

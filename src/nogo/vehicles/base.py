@@ -15,6 +15,7 @@ from typing import Literal
 import numpy as np
 
 from nogo.errors import NogoError
+from nogo.result import at_goal
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.shortest.routes import Route
 
@@ -85,6 +86,9 @@ class Vehicle:
         s = self.on(scenario)
         for i, start in enumerate(np.atleast_2d(np.asarray(starts, dtype=float))):
             heading = None if headings is None else float(headings[i])
+            if at_goal(s, [start])[0]:  # there already, whatever the heading
+                from_route.append(Reference(self.name, to, 0.0, 0.0, True))
+                continue
             route, exact = self.route(with_start_unchecked(s, start, heading), heading, to)
             length = (math.inf if exact else math.nan) if route is None else float(route.length)
             from_route.append(Reference(self.name, to, length / s.speed, length, exact))

@@ -4,7 +4,8 @@ how few steps, each answer with a certificate (a judged path, or a proof).
 The derivation: the docs site, `derivations/step-reference.md`."""
 
 from nogo.vehicles.step_optimum.bounds import heading_steps_bound, steps_lower_bound
-from nogo.vehicles.step_optimum.config import CLASSES, PROOFS, StepOptimumConfig
+from nogo.vehicles.step_optimum.config import AT_GOAL_DETAILS, CLASSES, PROOFS, StepOptimumConfig
 from nogo.vehicles.step_optimum.search import StepOptimum
 
-__all__ = ["CLASSES", "PROOFS", "StepOptimum", "StepOptimumConfig", "heading_steps_bound", "steps_lower_bound"]
+__all__ = ["AT_GOAL_DETAILS", "CLASSES", "PROOFS", "StepOptimum", "StepOptimumConfig", "heading_steps_bound",
+           "steps_lower_bound"]

@@ -18,6 +18,9 @@ PROOFS = {"unreachable": "no clear path reaches the neighbourhood at all",
 ROUNDING = 1e-9
 """Added to rho each step, relative to the coordinates: covers the float rounding of the trajectories."""
 REACHED = EVENTS.index("reached")
+AT_GOAL_DETAILS = {"class": "feasible", "steps": 0, "steps_lower_bound": 0, "optimal": True, "actions": (),
+                   "time_to_neighbourhood": 0.0}
+"""A start at the goal: feasible in 0 steps, proven."""
 
 
 @dataclass(frozen=True)

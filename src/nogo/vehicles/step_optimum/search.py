@@ -9,12 +9,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from nogo.result import Plan
+from nogo.result import Plan, at_goal, trivial_plan
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.vehicles.pursuit import pursuit_plans
 from nogo.vehicles.step import initial_headings
 from nogo.vehicles.step_optimum.bounds import heading_steps_bound, steps_lower_bound
-from nogo.vehicles.step_optimum.config import StepOptimumConfig
+from nogo.vehicles.step_optimum.config import AT_GOAL_DETAILS, StepOptimumConfig
 from nogo.vehicles.step_optimum.reachable import prove_infeasible, search_shorter
 from nogo.vehicles.step_optimum.turns import optimise_turns
 from nogo.vehicles.step_optimum.wrap_bound import wrap_refutes
@@ -33,7 +33,11 @@ class StepOptimum:
         paths = pursuit_plans(scenario, starts, headings, n_steps)
         lower = steps_lower_bound(scenario, starts)
         plans = []
+        there = at_goal(scenario, starts)
         for i, (start, heading, path) in enumerate(zip(starts, headings, paths, strict=False)):
+            if there[i]:
+                plans.append(trivial_plan(self.method, start, **AT_GOAL_DETAILS))
+                continue
             t0 = time.perf_counter()
             answer = self._one(with_start_unchecked(scenario, start, heading), path, lower[i], n_steps)
             # the time of this start's pursuit and of its proofs (the path's own is pursuit's alone)
