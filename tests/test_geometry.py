@@ -215,3 +215,23 @@ def test_shortcut_polyline_on_random_clear_paths_among_several_discs():
         assert max_penetration(short, c, r) <= 0 and polyline_length(short) <= polyline_length(pts) + 1e-12
         np.testing.assert_allclose(winding_angles(short, c), winding_angles(pts, c), atol=1e-9)
         done += len(short) < len(pts)
+
+
+def test_the_pruned_segment_and_point_tests_agree_with_every_pair():
+    """segments_clear and points_free ask only the pairs whose boxes meet, a chunk at a time: the same answers
+    as the test of every pair, on random segments and discs (chunks smaller than the inputs)."""
+    import nogo.geometry as g
+    from nogo.geometry import first_disc_entry, points_free, segments_clear
+    rng = np.random.default_rng(3)
+    centers, radii = rng.uniform(-500, 500, (60, 2)), rng.uniform(1, 120, 60)
+    p0, p1 = rng.uniform(-600, 600, (3000, 2)), rng.uniform(-600, 600, (3000, 2))
+    p1[:500] = p0[:500] + rng.uniform(-5, 5, (500, 2))  # short ones too
+    every = ~np.isfinite(first_disc_entry(p0, p1, centers, radii)).any(axis=1)
+    old, g.CLEAR_CHUNK = g.CLEAR_CHUNK, 257
+    try:
+        assert np.array_equal(segments_clear(p0, p1, centers, radii), every)
+        direct = ~(np.hypot(*(p0[:, None] - centers[None]).transpose(2, 0, 1)) < radii).any(axis=1)
+        assert np.array_equal(points_free(p0, centers, radii), direct)
+    finally:
+        g.CLEAR_CHUNK = old
+    assert 0 < every.sum() < len(every)

@@ -29,6 +29,47 @@ def first_disc_entry(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii:
                             disc_limits(radii, inclusive))
 
 
+CLEAR_CHUNK = 4096
+"""Segments :func:`segments_clear` tests at a time: its memory grows with this times the discs, not with all."""
+
+
+def segments_clear(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Which segments enter no open disc, shape (N,): :func:`first_disc_entry`'s test, asked only of the
+    (segment, disc) pairs whose bounding boxes meet (a segment can enter no other disc), a chunk of segments at
+    a time, so that many discs and many segments need neither the time nor the memory of every pair."""
+    p0, p1 = _segments(p0), _segments(p1)
+    centers = np.atleast_2d(np.asarray(centers, dtype=float)).reshape(-1, 2)
+    radii = np.atleast_1d(np.asarray(radii, dtype=float))
+    clear = np.ones(len(p0), dtype=bool)
+    lo, hi = np.minimum(p0, p1), np.maximum(p0, p1)
+    c_lo, c_hi = centers - radii[:, None], centers + radii[:, None]
+    for s in range(0, len(p0), CLEAR_CHUNK):
+        k = slice(s, s + CLEAR_CHUNK)
+        near = ((lo[k, None, 0] <= c_hi[None, :, 0]) & (hi[k, None, 0] >= c_lo[None, :, 0])
+                & (lo[k, None, 1] <= c_hi[None, :, 1]) & (hi[k, None, 1] >= c_lo[None, :, 1]))
+        i, j = np.nonzero(near)
+        if len(i) == 0:
+            continue
+        a, b = p0[k][i], p1[k][i]
+        with np.errstate(invalid="ignore", over="ignore"):
+            t = disc_entry_t(a[:, 0], a[:, 1], b[:, 0], b[:, 1], centers[j, 0], centers[j, 1], radii[j], radii[j])
+        clear[s + i[np.isfinite(t)]] = False
+    return clear
+
+
+def points_free(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Which points lie in no open disc, shape (N,), a chunk of points at a time (memory: the chunk times the
+    discs)."""
+    pts = np.atleast_2d(np.asarray(points, dtype=float)).reshape(-1, 2)
+    centers = np.atleast_2d(np.asarray(centers, dtype=float)).reshape(-1, 2)
+    radii = np.atleast_1d(np.asarray(radii, dtype=float))
+    free = np.ones(len(pts), dtype=bool)
+    for s in range(0, len(pts), CLEAR_CHUNK):
+        d = pts[s:s + CLEAR_CHUNK, None, :] - centers[None]
+        free[s:s + CLEAR_CHUNK] = ~(np.hypot(d[..., 0], d[..., 1]) < radii[None]).any(axis=1)
+    return free
+
+
 def disc_limits(radii: np.ndarray, inclusive: bool | np.ndarray = False) -> np.ndarray:
     """The bound :func:`disc_entry_t` compares distances with: an open disc's radius, and for a closed disc
     the next float above it (x <= r exactly when x < nextafter(r, inf): the closed disc's test as the open

@@ -19,7 +19,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
+from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, segments_clear
 from nogo.scenario import Scenario
 from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
 from nogo.shortest.visibility import (
@@ -78,15 +78,18 @@ class GoalGraph:
                     d = math.dist(nodes[a][:2], nodes[b][:2])
                     edges[a].append((b, d, -1, 0.0))
                     edges[b].append((a, d, -1, 0.0))
-        self._circles = [self._circle(i, nodes, free, edges) for i in range(len(self.zones))]
+        on_zone: list[list[int]] = [[] for _ in self.zones]
+        for k, n in enumerate(nodes):
+            if n[2] >= 0 and free[k]:
+                on_zone[n[2]].append(k)
+        self._circles = [self._circle(i, nodes, on_zone[i], edges) for i in range(len(self.zones))]
         self.nodes, self.free, self.edges = nodes, free, edges
         self.dist, self.toward = _solve(edges)
 
-    def _circle(self, i: int, nodes, free, edges):
-        """Circle i: its free nodes and the ends of its covered stretches (walls, node -1), by angle; and the
-        arcs between neighbouring nodes, added to ``edges``."""
+    def _circle(self, i: int, nodes, on: list[int], edges):
+        """Circle i: its free nodes (``on``) and the ends of its covered stretches (walls, node -1), by angle;
+        and the arcs between neighbouring nodes, added to ``edges``."""
         z = self.zones[i]
-        on = [k for k, n in enumerate(nodes) if n[2] == i and free[k]]
         ang = {k: math.atan2(nodes[k][1] - z.center[1], nodes[k][0] - z.center[0]) % TWO_PI for k in on}
         on.sort(key=ang.get)
         blocked = blocked_intervals(i, self.zones, self.bounds)
@@ -232,7 +235,7 @@ class GoalGraph:
 
 
 def _clear(p0, p1, centers, radii) -> np.ndarray:
-    return ~np.isfinite(first_disc_entry(p0, p1, centers, radii)).any(axis=1)
+    return segments_clear(p0, p1, centers, radii)
 
 
 def _free(points, centers, radii) -> np.ndarray:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nogo.geometry import ZONE_TOLERANCE, first_disc_entry
+from nogo.geometry import ZONE_TOLERANCE, segments_clear
 
 TWO_PI = 2.0 * math.pi
 
@@ -55,7 +55,7 @@ def chord_clear(p, q, c, r: float) -> bool:
 def segment_clear(zones, p0, p1) -> np.ndarray:
     centers = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
     radii = np.array([z.radius for z in zones]) - ZONE_TOLERANCE
-    return ~np.isfinite(first_disc_entry(p0, p1, centers, radii)).any(axis=1)
+    return segments_clear(p0, p1, centers, radii)
 
 
 def route_states(route: Route, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

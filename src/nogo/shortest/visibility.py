@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from nogo.geometry import ZONE_TOLERANCE, box_corners
+from nogo.geometry import ZONE_TOLERANCE, box_corners, points_free
 from nogo.scenario import Scenario
 from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
 
@@ -79,7 +79,7 @@ def free_nodes(nodes, zones, bounds=None) -> list[bool]:
     pts = np.array([n[:2] for n in nodes])
     centers = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
     radii = np.array([z.radius for z in zones]) - ZONE_TOLERANCE
-    free = ~(np.linalg.norm(pts[:, None] - centers[None], axis=-1) < radii[None]).any(axis=1)
+    free = points_free(pts, centers, radii)
     return list(free & (in_box(pts, bounds) | (np.array([n[2] for n in nodes]) < 0)))
 
 
