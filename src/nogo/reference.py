@@ -24,8 +24,7 @@ def own_reference(scenario: Scenario, method: str, options: dict[str, Any] | Non
     (``starts``: (N, 2), the scenario's start by default; ``headings``: each start's, None for the scenario's
     rule; ``vehicle_options``: the reference's own, the step optimum's budgets say)."""
     name, to = registered(method).drives(options)
-    points = np.array([scenario.start] if starts is None else starts, dtype=float).reshape(-1, 2)
-    return vehicle(name).references(scenario, points, headings, to, **vehicle_options)
+    return vehicle(name).references(scenario, _starts(scenario, starts), headings, to, **vehicle_options)
 
 
 def free_reference(scenario: Scenario, method: str, options: dict[str, Any] | None = None,
@@ -33,8 +32,12 @@ def free_reference(scenario: Scenario, method: str, options: dict[str, Any] | No
     """Each start's free-vehicle exact optimum to the end the plans of ``method`` go to (a rollout: the
     neighbourhood)."""
     _, to = registered(method).drives(options)
-    points = np.array([scenario.start] if starts is None else starts, dtype=float).reshape(-1, 2)
-    return vehicle("free").references(scenario, points, None, to)
+    return vehicle("free").references(scenario, _starts(scenario, starts), None, to)
+
+
+def _starts(scenario: Scenario, starts) -> np.ndarray:
+    """The starts (N, 2) a reference is asked of: the scenario's own by default."""
+    return np.array([scenario.start] if starts is None else starts, dtype=float).reshape(-1, 2)
 
 
 def gap(time: float, reference: float) -> float:

@@ -20,7 +20,6 @@ from nogo.errors import NogoError
 from nogo.maps.runner import GOAL_HEADING
 from nogo.planners import exact_length, plan
 from nogo.planners.base import STEP_OPTIMUM, method
-from nogo.planners.path_options import PathOptions
 from nogo.reference import free_reference, gap, own_reference
 from nogo.result import Plan
 from nogo.scenario import BUILTIN_FOLDER, Scenario, builtin_names, builtin_scenario
@@ -52,7 +51,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = load_cli_scenario(args)
     options = method_options(args)
     if args.heading is not None:
-        if args.method == "exact" and not PathOptions(**_path_options(options)).drives.pins_heading:
+        if args.method == "exact" and not vehicle(method(args.method).drives(options)[0]).pins_heading:
             raise NogoError("--heading: the free vehicle's exact path does not depend on the start heading; "
                             "add --vehicle turn-limited, or leave --heading out")
         scenario = dataclasses.replace(scenario, start_heading=None if args.heading == GOAL_HEADING
@@ -80,10 +79,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"plot written to {written}")
     return 0
-
-
-def _path_options(options: dict) -> dict:
-    return {k: options[k] for k in ("vehicle", "to") if k in options}
 
 
 @dataclasses.dataclass(frozen=True)

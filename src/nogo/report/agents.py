@@ -11,7 +11,7 @@ from pathlib import Path
 
 from nogo.errors import NogoError
 from nogo.rl.agent import AgentInfo, load_agent, read_info
-from nogo.rl.config import HEADINGS_SETTINGS, TrainConfig, new_agent_config
+from nogo.rl.config import HEADING_GENERAL_BUDGET, HEADINGS_SETTINGS, TrainConfig, new_agent_config
 from nogo.scenario import Scenario
 
 
@@ -25,7 +25,7 @@ class Budgets:
     """... of its second stage (1 degree); quick: 40,000."""
     general: int = 80_000
     """... of the general agent; quick: 80,000."""
-    heading_general: int = 60_000
+    heading_general: int = HEADING_GENERAL_BUDGET
     """... of the heading-general agent (:data:`nogo.rl.config.HEADINGS_SETTINGS`); quick: 60,000."""
     spacing: float = 20.0
     """Spacing of the map grid (the paper's 20: 51 x 51 starts over [-500, 500]^2)."""

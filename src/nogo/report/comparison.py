@@ -22,7 +22,7 @@ from nogo.report.experiments import (
 )
 from nogo.result import Plan
 from nogo.scenario import Scenario
-from nogo.vehicles import Reference
+from nogo.vehicles import Reference, vehicle
 
 
 def smart_heading(experiments: list[Experiment], maps: dict[str, MapResult]) -> dict[str, dict[str, int]]:
@@ -84,7 +84,7 @@ def oracle_free(experiments: list[Experiment], maps: dict[str, MapResult]) -> di
 def own_vehicle(p: Plan, own: Reference) -> dict[str, Any]:
     """How a plan compares with the optimum of the vehicle it drives: a continuous path with its vehicle's exact
     time (proven or not), a rollout with the step vehicle's fewest steps."""
-    if own.steps_lower_bound is None and own.cls is None:
+    if vehicle(own.vehicle).kind == "path":
         return {"own_vehicle": own.vehicle, "own_optimum_steps": None, "steps": None, "steps_gap": None,
                 "optimal_proven": None, "own_exact_time": own.time, "own_exact_proven": own.proven,
                 "own_gap": gap(p.travel_time, own.time) if p.success else None}

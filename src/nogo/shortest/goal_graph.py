@@ -19,7 +19,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, segments_clear
+from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, points_free, segments_clear
 from nogo.scenario import Scenario
 from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
 from nogo.shortest.visibility import (
@@ -159,7 +159,7 @@ class GoalGraph:
         goal = np.asarray(self.goal)
         centers = np.array([z.center for z in self.zones], dtype=float).reshape(-1, 2)
         radii = np.array([z.radius for z in self.zones]) - ZONE_TOLERANCE
-        best = np.where(_clear(starts, np.broadcast_to(goal, starts.shape), centers, radii),
+        best = np.where(segments_clear(starts, np.broadcast_to(goal, starts.shape), centers, radii),
                         np.linalg.norm(starts - goal, axis=1), np.inf)
         out = _Join(best, np.isfinite(best), np.full(n, -1), np.zeros(n), np.zeros((n, 2)), np.zeros(n),
                     np.full(n, -1))
@@ -172,7 +172,7 @@ class GoalGraph:
             for side in (1.0, -1.0):
                 a = np.arctan2(u[:, 1], u[:, 0]) + side * np.arccos(r / d)
                 t = c + r * np.column_stack([np.cos(a), np.sin(a)])
-                ok = _clear(starts, t, centers, radii) & _free(t, centers, radii) & in_box(t, self.bounds)
+                ok = segments_clear(starts, t, centers, radii) & points_free(t, centers, radii) & in_box(t, self.bounds)
                 node, arc = self.first_nodes(i, a, side)
                 ok &= node >= 0
                 length = np.where(ok, np.linalg.norm(starts - t, axis=1) + r * arc
@@ -232,14 +232,6 @@ class GoalGraph:
                                 zz.radius * abs(turn)))
             node = b
         return Route(tuple(leg for leg in legs if leg.length > 0 or leg.zone < 0), float(j.length[k]), self.zones)
-
-
-def _clear(p0, p1, centers, radii) -> np.ndarray:
-    return segments_clear(p0, p1, centers, radii)
-
-
-def _free(points, centers, radii) -> np.ndarray:
-    return ~(np.linalg.norm(points[:, None] - centers[None], axis=-1) < radii[None]).any(axis=1)
 
 
 def _solve(edges):

@@ -10,7 +10,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from nogo.geometry import first_disc_entry, shortcut_polyline
+from nogo.geometry import segments_clear, shortcut_polyline
 from nogo.scenario import Scenario
 
 CELLS = 96
@@ -28,11 +28,9 @@ def grid_path(scenario: Scenario, cells: int = CELLS) -> np.ndarray | None:
     start = np.asarray(scenario.start, float)
     tree = _goal_tree(scenario.bounds, tuple((z.center, z.radius) for z in scenario.zones), scenario.goal, cells)
     goal = np.asarray(scenario.goal, float)
-    if not np.isfinite(first_disc_entry(start, goal, tree.centers, tree.radii)).any():
+    if segments_clear(start, goal, tree.centers, tree.radii)[0]:
         return np.array([start, goal])
-    near = np.flatnonzero(np.isfinite(tree.dist) & (np.hypot(*(tree.points - start).T) <= 2.5 * tree.step))
-    seen = near[~np.isfinite(first_disc_entry(np.broadcast_to(start, (len(near), 2)), tree.points[near],
-                                              tree.centers, tree.radii)).any(axis=1)]
+    seen = _seen_nearby(start, tree.points, np.isfinite(tree.dist), tree.step, tree.centers, tree.radii)
     if len(seen) == 0:
         return None
     first = seen[np.argmin(np.hypot(*(tree.points[seen] - start).T) + tree.dist[seen])]
@@ -42,6 +40,13 @@ def grid_path(scenario: Scenario, cells: int = CELLS) -> np.ndarray | None:
         path.append(v)
     polyline = np.vstack([start, tree.nodes[path]])
     return shortcut_polyline(polyline, tree.centers, tree.radii)
+
+
+def _seen_nearby(p: np.ndarray, points: np.ndarray, usable: np.ndarray, step: float, centers: np.ndarray,
+                 radii: np.ndarray) -> np.ndarray:
+    """The usable grid points within 2.5 steps of ``p`` that it sees (the segment to them clear of the zones)."""
+    near = np.flatnonzero(usable & (np.hypot(*(points - p).T) <= 2.5 * step))
+    return near[segments_clear(np.broadcast_to(p, (len(near), 2)), points[near], centers, radii)]
 
 
 @dataclass(frozen=True)
@@ -84,12 +89,10 @@ def _goal_tree(bounds, zones, goal, cells: int) -> _GoalTree:
     a, b = np.concatenate(a), np.concatenate(b)
     keep = free[a] & free[b]
     a, b = a[keep], b[keep]
-    clear = ~np.isfinite(first_disc_entry(points[a], points[b], centers, radii)).any(axis=1)
+    clear = segments_clear(points[a], points[b], centers, radii)
     a, b = a[clear], b[clear]
     g = np.asarray(goal, float)
-    near = np.flatnonzero(free & (np.hypot(*(points - g).T) <= 2.5 * step))
-    seen = near[~np.isfinite(first_disc_entry(np.broadcast_to(g, (len(near), 2)), points[near], centers,
-                                              radii)).any(axis=1)]
+    seen = _seen_nearby(g, points, free, step, centers, radii)
     n = len(points) + 1
     a, b = np.concatenate([a, np.full(len(seen), n - 1)]), np.concatenate([b, seen])
     nodes = np.vstack([points, g])
