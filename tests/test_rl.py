@@ -50,7 +50,7 @@ def test_train_saves_an_agent_with_its_settings(tiny_agent):
     assert info.env_steps == 480 and len(info.stages) == 1
     assert info.stages[0].stopped == "budget" and len(info.stages[0].evaluations) == 3
     assert info.stages[0].config == TrainConfig(seed=3, **TINY)
-    assert tiny_agent.path.with_name("tiny.buffer.pkl").is_file()
+    assert tiny_agent.path.with_name("tiny.buffer.npz").is_file()
 
 
 @pytest.mark.slow  # trains twice: about 3 s
@@ -232,7 +232,7 @@ def test_missing_and_corrupt_agent_files(tmp_path, tiny_agent):
     broken = tmp_path / "broken.zip"
     with zipfile.ZipFile(tiny_agent.path) as src, zipfile.ZipFile(broken, "w") as dst:
         for name in src.namelist():
-            if name != "policy.pth":
+            if name != "learner.safetensors":
                 dst.writestr(name, src.read(name))
     with pytest.raises(NogoError, match="cannot load"):
         load_agent(broken)
@@ -431,7 +431,7 @@ def test_resume_applies_the_learner_settings_it_changes(tmp_path):
 
 
 def test_the_policy_delay_reaches_the_learner_and_defaults_to_the_algorithms():
-    from nogo.rl.train import make_env, make_model
+    from nogo.rl.model import make_env, make_model
     for algo, delay, expected in (("ddpg", None, 1), ("td3", None, 2), ("ddpg", 2, 2), ("td3", 3, 3)):
         cfg = TrainConfig(algo=algo, policy_delay=delay, **TINY)
         assert make_model(cfg, make_env(Scenario(), cfg, 0)).policy_delay == expected
@@ -576,7 +576,8 @@ def test_crafted_agent_files_are_refused_with_one_clear_error(tiny_agent, tmp_pa
     with pytest.raises(NogoError, match="not a readable nogo agent"):
         load_agent(tmp_path / "latin1.zip")
     wide = train(Scenario(), TrainConfig(seed=3, net_arch=(16,), **{**TINY, "budget_steps": 160}), tmp_path / "w.zip")
-    _rewrite(tiny_agent.path, tmp_path / "shape.zip", {"policy.pth": zipfile.ZipFile(wide.path).read("policy.pth")})
+    tensors = zipfile.ZipFile(wide.path).read("learner.safetensors")
+    _rewrite(tiny_agent.path, tmp_path / "shape.zip", {"learner.safetensors": tensors})
     with pytest.raises(NogoError, match="cannot load the networks"):
         load_agent(tmp_path / "shape.zip")
 

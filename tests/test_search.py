@@ -14,7 +14,7 @@ from stable_baselines3.common.logger import configure
 
 from nogo.errors import NogoError
 from nogo.rl.config import TrainConfig
-from nogo.rl.train import make_env, make_model
+from nogo.rl.model import make_env, make_model
 from nogo.scenario import Scenario
 
 

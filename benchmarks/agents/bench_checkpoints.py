@@ -28,9 +28,10 @@ from benchmarks.agents.bench_headings import parse_set, vehicle_maps
 from benchmarks.common import report
 from nogo.maps.headings import grid_headings
 from nogo.rl.config import HEADINGS_SETTINGS, new_agent_config
+from nogo.rl.model import episode_length, make_env, make_model
 from nogo.rl.policy import NumpyPolicy
 from nogo.rl.rollout import rollout
-from nogo.rl.train import EvalStop, episode_length, make_env, make_model
+from nogo.rl.train import EvalStop
 from nogo.scenario import builtin_scenario
 from nogo.vehicles.step import initial_headings, sample_headings, sample_starts
 

@@ -11,6 +11,7 @@ import functools
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Sequence
 
 from nogo.cli import map as map_cli
@@ -42,8 +43,13 @@ def _terminate(signum, frame):
     raise KeyboardInterrupt  # SIGTERM stops like Ctrl-C: the work done so far is kept
 
 
+def _warning(message, category, filename, lineno, line=None) -> str:
+    return f"nogo: warning: {message}\n"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``nogo`` command."""
+    warnings.formatwarning = _warning  # the library's warnings as one line, like its errors
     args = _parser().parse_args(argv)
     previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:

@@ -25,7 +25,7 @@ from nogo.errors import NogoError
 from nogo.planners import plan
 from nogo.planners.agent import AgentConfig
 from nogo.planners.base import require
-from nogo.rl.agent import read_info
+from nogo.rl.agent import convert_agent, read_info
 from nogo.rl.config import PRESETS, TrainConfig, new_agent_config
 
 TRAIN_FLAGS = config_flags(TrainConfig, exclude=("agent",))
@@ -42,9 +42,18 @@ def add_commands(sub) -> None:
     t.add_argument("--agent", choices=PRESETS, help="the preset of a new agent: specialised (the paper's, from "
                    "the scenario's start; the default), general (random starts) or heading-general (random starts "
                    "and start headings)")
+    t.add_argument("--trust", action="store_true", help="--resume an agent file of the older pickled layout "
+                   "(unpickling runs any code it holds: only a file whose source you trust)")
     add_flags(t.add_argument_group("training settings (nogo.rl.config.TrainConfig)"), TRAIN_FLAGS,
               field_docs(TrainConfig))
     t.set_defaults(run=_cmd_train)
+
+    c = sub.add_parser("convert-agent", help="save an agent file of the older pickled layout in the one that "
+                       "holds no code (it is unpickled once: only a file whose source you trust)")
+    c.add_argument("file", metavar="FILE.zip")
+    c.add_argument("--out", metavar="FILE.zip", help="where to save (default: in its place)")
+    c.add_argument("--trust", action="store_true", required=True, help="you trust the file's source")
+    c.set_defaults(run=_cmd_convert)
 
     e = sub.add_parser("plot-episode", help="the paper's Figs. 3-4: path, reward and action per step")
     add_scenario_args(e)
@@ -63,7 +72,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             raise NogoError("--agent cannot change with --resume: a resumed agent keeps its agent kind")
         if args.scenario:
             raise NogoError("--scenario cannot change with --resume: the agent carries its scenario")
-        agent = resume(args.resume, out=args.out, progress=not args.no_progress, **changes)
+        agent = resume(args.resume, out=args.out, progress=not args.no_progress, trust=args.trust, **changes)
     else:
         if not args.out:
             raise NogoError("--out FILE.zip is required for a new agent")
@@ -72,6 +81,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
         agent = train(scenario, config, args.out, progress=not args.no_progress)
     print(format_stage(agent))
     return EXIT_INTERRUPTED if agent.info.stages[-1].stopped == "interrupted" else 0
+
+
+def _cmd_convert(args: argparse.Namespace) -> int:
+    require("stable_baselines3", "nogo convert-agent")
+    print(f"agent saved to {convert_agent(args.file, args.out)} (holds no code)")
+    return 0
 
 
 def format_stage(agent) -> str:

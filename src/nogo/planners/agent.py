@@ -28,6 +28,9 @@ class AgentConfig:
     """Rollout length, steps; None: the scenario's ``max_steps``."""
     force: bool = False
     """Use an agent trained on a scenario that differs in goal, zones, speed, dt, bounds or turn limit."""
+    trust: bool = False
+    """Load an agent file of the older pickled layout: unpickling runs any code it holds, so only for a file
+    whose source you trust (once loaded, ``nogo convert-agent`` saves it in the layout that holds no code)."""
     critic_search: int = 0
     """At each step, the turn the agent's critic values most among the actor's own and this many evenly
     spread over the range (both limits among them); 0: the actor alone, as the paper plans. The critic
@@ -50,7 +53,7 @@ class AgentPlanner:
         agent = self.config.agent
         if agent is None:
             raise NogoError("planning with an agent needs one: --agent FILE.zip")
-        self.agent = agent if isinstance(agent, Agent) else load_agent(Path(agent))
+        self.agent = agent if isinstance(agent, Agent) else load_agent(Path(agent), trust=self.config.trust)
         self.method = self.agent.info.algo
         if method is not None and method != self.method:
             raise NogoError(f"the agent {str(self.agent.path or '')!r} was trained with {self.method}, not "

@@ -12,6 +12,7 @@ from pathlib import Path
 from nogo.errors import NogoError
 from nogo.rl.agent import AgentInfo, load_agent, read_info
 from nogo.rl.config import HEADING_GENERAL_BUDGET, HEADINGS_SETTINGS, TrainConfig, new_agent_config
+from nogo.rl.files import is_pickled
 from nogo.scenario import Scenario
 
 
@@ -137,7 +138,8 @@ def train_agents(s: Scenario, out: Path, b: Budgets, retrain: bool, log) -> tupl
             if info.scenario_.to_dict() != s.to_dict():
                 raise NogoError(f"{folder}/ holds agents trained on scenario {info.scenario_.name!r}, not on "
                                 f"{s.name!r}: use another --out, or --retrain to replace them (and the maps)")
-        changed = _changed_settings(s, b, infos)
+        changed = _changed_settings(s, b, infos) + [f"{k} (the older pickled layout)" for k, p in paths.items()
+                                                    if is_pickled(p)]
     if changed:
         log(f"the agents in {folder}/ were trained with other settings than this reproduction's: "
             f"{'; '.join(changed)}: training them again")

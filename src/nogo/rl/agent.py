@@ -1,11 +1,14 @@
-"""Saved agents: an SB3 zip with ``nogo.json`` inside (scenario, reward, training config, observation layout,
-nogo version, training history), and the replay buffer beside it (``NAME.buffer.pkl``) so training can resume."""
+"""Saved agents: a zip of ``nogo.json`` (scenario, reward, training config, observation layout, nogo version,
+training history) and the learner's tensors (:mod:`nogo.rl.files`), with the replay buffer beside it
+(``NAME.buffer.npz``) so training can resume. Nothing in them is code: loading never unpickles, except an agent
+of the older pickled layout, and that only when asked to trust it."""
 
 from __future__ import annotations
 
 import dataclasses
 import functools
 import json
+import warnings
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,6 +17,7 @@ from typing import Any
 from nogo.errors import NogoError
 from nogo.result import jsonable
 from nogo.rl.config import Stage, TrainConfig, algorithm_class, config_from_dict
+from nogo.rl.files import is_pickled, read_buffer, read_learner, write_buffer, write_learner
 from nogo.rl.observation import LAYOUTS
 from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario, scenario_from_dict
@@ -120,20 +124,27 @@ class Agent:
 
 
 def buffer_path(path: Path) -> Path:
+    return path.with_name(path.stem + ".buffer.npz")
+
+
+def pickled_buffer_path(path: Path) -> Path:
+    """Where the older layout kept the replay buffer (a pickle)."""
     return path.with_name(path.stem + ".buffer.pkl")
 
 
 def save_agent(agent: Agent, path: str | Path, with_buffer: bool = True) -> Path:
-    """Write the agent (and its replay buffer) to ``path`` (a ``.zip``)."""
+    """Write the agent (and its replay buffer) to ``path`` (a ``.zip``), each file whole or not at all."""
     path = Path(path)
     if path.suffix != ".zip":
         path = path.with_suffix(".zip")
     path.parent.mkdir(parents=True, exist_ok=True)
-    agent.model.save(path)
-    with zipfile.ZipFile(path, "a") as z:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with zipfile.ZipFile(tmp, "w") as z:
         z.writestr(META_NAME, json.dumps(jsonable(agent.info.to_dict()), indent=1))
+        write_learner(agent.model, z)
     if with_buffer and getattr(agent.model, "replay_buffer", None) is not None:
-        agent.model.save_replay_buffer(buffer_path(path))
+        write_buffer(agent.model.replay_buffer, buffer_path(path))
+    tmp.replace(path)
     agent.path = path
     return path
 
@@ -164,14 +175,62 @@ def check_scenario(info: AgentInfo, scenario: Scenario) -> None:
                         f"{', '.join(diff)}; pass force=True (CLI: --force) to use it anyway")
 
 
-def load_agent(path: str | Path, scenario: Scenario | None = None, force: bool = False, env=None) -> Agent:
-    """Load an agent; with ``scenario``, check it matches (unless ``force``); ``env`` to resume training."""
+def load_agent(path: str | Path, scenario: Scenario | None = None, force: bool = False, env=None,
+               trust: bool = False) -> Agent:
+    """Load an agent; with ``scenario``, check it matches (unless ``force``); ``env`` to resume training.
+    An agent of the older pickled layout loads only with ``trust`` (unpickling runs whatever code it holds)."""
+    from nogo.rl.model import make_env, make_model  # heavy (SB3, torch): only when an agent is loaded
+
+    path = Path(path)
     info = read_info(path)
     if scenario is not None and not force:
         check_scenario(info, scenario)
-    algo = algorithm_class(info.algo)
+    if is_pickled(path):
+        return Agent(_load_pickled(path, info, env, trust), info, path)
+    config = info.train_config
+    model = make_model(config, env if env is not None else make_env(info.scenario_, config, len(info.stages)))
+    read_learner(model, path)
+    return Agent(model, info, path)
+
+
+def load_buffer(agent: Agent, path: Path, trust: bool = False) -> None:
+    """Fill the agent's replay buffer from the file beside ``path``, if there is one."""
+    if buffer_path(path).is_file():
+        read_buffer(agent.model.replay_buffer, buffer_path(path))
+    elif pickled_buffer_path(path).is_file():
+        _refuse_untrusted(pickled_buffer_path(path), trust)
+        try:
+            agent.model.load_replay_buffer(pickled_buffer_path(path))
+        except Exception as exc:  # unpickling raises anything
+            raise NogoError(f"{str(pickled_buffer_path(path))!r}: the replay buffer is corrupt or cut short "
+                            f"({type(exc).__name__}); remove it to resume without it") from None
+
+
+def _load_pickled(path: Path, info: AgentInfo, env, trust: bool):
+    _refuse_untrusted(path, trust)
     try:
-        model = algo.load(str(path), env=env, device="cpu")
+        return algorithm_class(info.algo).load(str(path), env=env, device="cpu")
     except Exception as exc:  # SB3 raises many kinds on a damaged zip
         raise NogoError(f"{str(path)!r}: cannot load the networks ({type(exc).__name__}: {exc})") from None
-    return Agent(model, info, Path(path))
+
+
+def _refuse_untrusted(path: Path, trust: bool) -> None:
+    if not trust:
+        raise NogoError(f"{str(path)!r} is of the older agent layout, which is pickled: loading it runs any code "
+                        "it holds. If you trust where it came from, load it with trust=True (CLI: --trust) or "
+                        "convert it once (nogo convert-agent FILE --trust)")
+    warnings.warn(f"unpickling {str(path)!r} as asked (trust): it can run code", stacklevel=3)
+
+
+def convert_agent(path: str | Path, out: str | Path | None = None) -> Path:
+    """Save an agent of the older pickled layout (trusted: it is unpickled) in the layout that holds no code,
+    at ``out`` or in its place (its pickled buffer then replaced by the arrays)."""
+    path = Path(path)
+    agent = load_agent(path, trust=True)
+    if not is_pickled(path):
+        raise NogoError(f"{str(path)!r} already holds no code: nothing to convert")
+    load_buffer(agent, path, trust=True)
+    written = save_agent(agent, out or path, with_buffer=pickled_buffer_path(path).is_file())
+    if written == path:
+        pickled_buffer_path(path).unlink(missing_ok=True)
+    return written

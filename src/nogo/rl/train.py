@@ -10,24 +10,21 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-import pickle
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import Logger
-from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
 from nogo.errors import NogoError
 from nogo.result import judge_plans
-from nogo.rl.agent import Agent, buffer_path, load_agent, make_info, read_info, save_agent
-from nogo.rl.config import Attempt, Evaluation, Stage, TrainConfig, algorithm_class, attempt_seed, next_stage_config
+from nogo.rl.agent import Agent, load_agent, load_buffer, make_info, read_info, save_agent
+from nogo.rl.config import Attempt, Evaluation, Stage, TrainConfig, attempt_seed, next_stage_config
+from nogo.rl.model import episode_length, learner_settings, make_env, make_model, make_noise
 from nogo.rl.policy import NumpyPolicy
 from nogo.rl.rollout import reference_return, rollout
-from nogo.rl.vec_env import NoGoVecEnv
 from nogo.scenario import Scenario
 from nogo.vehicles.step import initial_headings, sample_headings, sample_starts
 from nogo.vehicles.step_optimum import StepOptimum, StepOptimumConfig
@@ -35,59 +32,6 @@ from nogo.vehicles.step_optimum import StepOptimum, StepOptimumConfig
 FIXED_ON_RESUME = ("agent", "algo", "net_arch", "n_envs", "buffer_size", "observation")
 """Settings a resumed agent cannot change: its kind, algorithm, network shapes and observation layout are in
 its networks, the number of environments and the capacity in its replay buffer."""
-
-
-def episode_length(scenario: Scenario, config: TrainConfig) -> int:
-    """Training episode length: the config's, else the scenario's (twice that for a general agent)."""
-    return config.max_steps or scenario.max_steps * (2 if config.agent == "general" else 1)
-
-
-def make_env(scenario: Scenario, config: TrainConfig, stage: int) -> NoGoVecEnv:
-    return NoGoVecEnv(scenario, config.training_reward, config.n_envs, config.agent == "general",
-                      episode_length(scenario, config), seed=config.seed + 1000 * stage,
-                      near_zones=config.near_zones, random_headings=config.random_headings,
-                      retry_failures=config.retry_failures, observation=config.observation,
-                      auto_headings=config.auto_headings)
-
-
-def make_noise(config: TrainConfig, max_turn: float):
-    """Exploration noise of eq. (3), in the policy's [-1, 1] action units (SB3 rescales actions)."""
-    if config.algo == "sac" or config.noise_deg == 0:
-        return None
-    sigma = np.array([math.radians(config.noise_deg) / max_turn])
-    if config.noise == "ou":
-        return OrnsteinUhlenbeckActionNoise(np.zeros(1), sigma)
-    return NormalActionNoise(np.zeros(1), sigma)
-
-
-def learner_settings(config: TrainConfig) -> dict[str, Any]:
-    """The learner's settings that a resumed stage may change (set on the model as attributes)."""
-    settings = dict(learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
-                    gamma=config.gamma, action_search=config.action_search,
-                    gradient_steps=max(1, round(config.n_envs / config.env_steps_per_update)))
-    if config.policy_delay is not None:
-        settings["policy_delay"] = config.policy_delay
-    return settings
-
-
-ATTRIBUTES = ("action_search", "policy_delay")
-"""Learner settings that are attributes of the model, not arguments of its class (DDPG fixes its policy
-delay at 1 in its constructor; the action search is nogo's)."""
-
-
-def make_model(config: TrainConfig, env: NoGoVecEnv):
-    algo = algorithm_class(config.algo)
-    settings = learner_settings(config)
-    attributes = {name: settings.pop(name) for name in ATTRIBUTES if name in settings}
-    kwargs: dict[str, Any] = dict(
-        learning_rate=config.learning_rate, buffer_size=config.buffer_size, train_freq=(1, "step"),
-        policy_kwargs={"net_arch": list(config.net_arch)}, seed=config.seed, device="cpu", verbose=0, **settings)
-    if config.algo != "sac":
-        kwargs["action_noise"] = make_noise(config, env.scenario.max_turn)
-    model = algo("MlpPolicy", env, **kwargs)
-    for name, value in attributes.items():
-        setattr(model, name, value)
-    return model
 
 
 def evaluation_starts(scenario: Scenario, config: TrainConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -251,11 +195,13 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
     return agent
 
 
-def resume(path: str | Path, out: str | Path | None = None, progress: bool = False, **changes) -> Agent:
+def resume(path: str | Path, out: str | Path | None = None, progress: bool = False, trust: bool = False,
+           **changes) -> Agent:
     """Continue a saved agent (weights, replay buffer, step count). An interrupted stage continues with its
     own settings and the steps it had left; a finished one goes on to the next stage
     (:func:`nogo.rl.config.next_stage_config`); ``changes`` override either, e.g.
-    ``resume("a.zip", noise_deg=1, until_reward=12000)``. The agent kind and algorithm cannot change."""
+    ``resume("a.zip", noise_deg=1, until_reward=12000)``. The agent kind and algorithm cannot change;
+    ``trust`` loads an agent of the older pickled layout (:func:`~nogo.rl.agent.load_agent`)."""
     info = read_info(path)
     previous = info.train_config
     for name in FIXED_ON_RESUME:
@@ -267,14 +213,9 @@ def resume(path: str | Path, out: str | Path | None = None, progress: bool = Fal
     scenario = info.scenario_
     config = next_stage_config(info.stages, **changes)
     env = make_env(scenario, config, stage=len(info.stages))
-    agent = load_agent(path, env=env)
+    agent = load_agent(path, env=env, trust=trust)
     agent.info.config = dataclasses.asdict(config)
-    if buffer_path(Path(path)).is_file():
-        try:
-            agent.model.load_replay_buffer(buffer_path(Path(path)))
-        except (pickle.UnpicklingError, EOFError, ValueError, TypeError, AttributeError, ImportError) as exc:
-            raise NogoError(f"{str(buffer_path(Path(path)))!r}: the replay buffer is corrupt or cut short "
-                            f"({type(exc).__name__}); remove it to resume without it") from None
+    load_buffer(agent, Path(path), trust=trust)
     if config.algo != "sac":
         agent.model.action_noise = make_noise(config, scenario.max_turn)
     for name, value in learner_settings(config).items():  # SB3 keeps the values it was saved with otherwise
