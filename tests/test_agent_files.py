@@ -160,3 +160,37 @@ def test_a_trusted_old_agent_converts_to_the_layout_without_code(agent, tmp_path
         convert_agent(old)
     more = resume(old, budget_steps=160)
     assert more.model.num_timesteps == 480
+
+
+def test_an_existing_agent_is_never_overwritten_without_force(agent, tmp_path, capsys):
+    out = tmp_path / "x.zip"
+    out.write_bytes(agent.path.read_bytes())
+    before = out.read_bytes()
+    tiny = ["--budget-steps", "160", "--learning-starts", "80", "--eval-every", "160", "--buffer-size", "2000",
+            "--no-progress"]
+    assert main(["train", "--out", str(out), *tiny]) == 2
+    assert "already holds an agent" in capsys.readouterr().err and out.read_bytes() == before
+    assert main(["train", "--resume", str(agent.path), "--out", str(out), *tiny[:2]]) == 2
+    assert out.read_bytes() == before
+    assert main(["train", "--out", str(out), "--force", *tiny]) == 0
+    assert out.read_bytes() != before and load_agent(out).info.env_steps == 160
+
+
+@pytest.mark.slow  # about 8 s: two real processes
+def test_two_trainings_into_one_file_the_second_is_refused(tmp_path):
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "a.zip"
+    argv = [sys.executable, "-m", "nogo", "train", "--out", str(out), "--budget-steps", "100000", "--no-progress"]
+    first = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    lock = tmp_path / ".a.zip.lock"
+    deadline = time.monotonic() + 60
+    while not (lock.is_file() and str(first.pid) in lock.read_text()) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    second = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    first.send_signal(2)
+    first.communicate(timeout=60)
+    assert second.returncode == 2, second.stderr
+    assert f"is being written by process {first.pid}" in second.stderr and "Traceback" not in second.stderr
+    assert first.returncode == 130 and load_agent(out).info.stages[-1].stopped == "interrupted"

@@ -137,7 +137,7 @@ def test_a_retrained_agent_at_the_same_path_is_not_mistaken_for_the_old_one(tmp_
     from nogo.rl.config import TrainConfig
     from nogo.rl.train import train
     train(Scenario(), TrainConfig(seed=9, budget_steps=160, learning_starts=80, eval_every=80, buffer_size=500,
-                                  batch_size=16), agent)
+                                  batch_size=16), agent, overwrite=True)
     with pytest.raises(NogoError, match="other arguments"):
         run_map(Scenario(), spec, tmp_path / "m")
 

@@ -42,6 +42,7 @@ def add_commands(sub) -> None:
     t.add_argument("--agent", choices=PRESETS, help="the preset of a new agent: specialised (the paper's, from "
                    "the scenario's start; the default), general (random starts) or heading-general (random starts "
                    "and start headings)")
+    t.add_argument("--force", action="store_true", help="replace an agent already at --out (refused otherwise)")
     t.add_argument("--trust", action="store_true", help="--resume an agent file of the older pickled layout "
                    "(unpickling runs any code it holds: only a file whose source you trust)")
     add_flags(t.add_argument_group("training settings (nogo.rl.config.TrainConfig)"), TRAIN_FLAGS,
@@ -72,13 +73,14 @@ def _cmd_train(args: argparse.Namespace) -> int:
             raise NogoError("--agent cannot change with --resume: a resumed agent keeps its agent kind")
         if args.scenario:
             raise NogoError("--scenario cannot change with --resume: the agent carries its scenario")
-        agent = resume(args.resume, out=args.out, progress=not args.no_progress, trust=args.trust, **changes)
+        agent = resume(args.resume, out=args.out, progress=not args.no_progress, trust=args.trust,
+                       overwrite=args.force, **changes)
     else:
         if not args.out:
             raise NogoError("--out FILE.zip is required for a new agent")
         scenario = load_cli_scenario(args)
         config = new_agent_config(args.agent or "specialised", scenario, **changes)
-        agent = train(scenario, config, args.out, progress=not args.no_progress)
+        agent = train(scenario, config, args.out, progress=not args.no_progress, overwrite=args.force)
     print(format_stage(agent))
     return EXIT_INTERRUPTED if agent.info.stages[-1].stopped == "interrupted" else 0
 

@@ -14,18 +14,13 @@ import dataclasses
 import io
 import json
 import os
-import socket
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from nogo.errors import NogoError
+from nogo.locks import take_lock
 from nogo.planners.base import METHODS, canonical
-
-try:
-    import fcntl
-except ImportError:  # pragma: no cover - not POSIX: no lock, documented
-    fcntl = None
 
 
 @dataclass(frozen=True)
@@ -156,22 +151,7 @@ class MapFolder:
 
     # ---- helpers -----------------------------------------------------------------------------------------
     def _take_lock(self) -> None:
-        if fcntl is None:
-            return
-        lock = open(self.path / "map.lock", "a+")
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            lock.seek(0)
-            holder = lock.read().strip() or "another process"
-            lock.close()
-            raise NogoError(f"{str(self.path)!r} is being written by {holder}; wait for it or choose another "
-                            "--out") from None
-        lock.seek(0)
-        lock.truncate()
-        lock.write(f"process {os.getpid()} on {socket.gethostname()}")
-        lock.flush()
-        self._lock = lock
+        self._lock = take_lock(self.path / "map.lock", repr(str(self.path)))
 
     def _release(self) -> None:
         if self._lock is not None:

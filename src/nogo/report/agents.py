@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from nogo.errors import NogoError
-from nogo.rl.agent import AgentInfo, load_agent, read_info
+from nogo.rl.agent import AgentInfo, buffer_path, load_agent, read_info
 from nogo.rl.config import HEADING_GENERAL_BUDGET, HEADINGS_SETTINGS, TrainConfig, new_agent_config
 from nogo.rl.files import is_pickled
 from nogo.scenario import Scenario
@@ -92,13 +92,12 @@ def _train_agent(job: tuple) -> None:
     torch.set_num_threads(1)  # two trainings side by side, one core each
     kind, s, b, paths = job
     if kind in ("general", "general_headings"):
-        _interrupted(train(s, agent_config(kind, s, b), paths[kind]))
+        _interrupted(train(s, agent_config(kind, s, b), paths[kind], overwrite=True))
         return
     paths["specialised"].unlink(missing_ok=True)  # stage 2 of an earlier run must not count as done
-    _interrupted(train(s, agent_config("specialised", s, b), paths["specialised_stage1"]))
-    for suffix in (".buffer.pkl", ".zip"):
-        shutil.copy(paths["specialised_stage1"].with_suffix("").as_posix() + suffix,
-                    paths["specialised"].with_suffix("").as_posix() + suffix)
+    _interrupted(train(s, agent_config("specialised", s, b), paths["specialised_stage1"], overwrite=True))
+    for part in (Path, buffer_path):
+        shutil.copy(part(paths["specialised_stage1"]), part(paths["specialised"]))
     _interrupted(resume(paths["specialised"], budget_steps=b.stage2))
 
 

@@ -7,11 +7,12 @@ Library functions leave process state alone: the thread count of torch and signa
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import Logger
 
 from nogo.errors import NogoError
+from nogo.locks import take_lock
 from nogo.result import judge_plans
 from nogo.rl.agent import Agent, load_agent, load_buffer, make_info, read_info, save_agent
 from nogo.rl.config import Attempt, Evaluation, Stage, TrainConfig, attempt_seed, next_stage_config
@@ -169,11 +171,16 @@ def _restore_best(model, stop: EvalStop) -> Evaluation | None:
     return stop.best_eval
 
 
-def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bool = False) -> Agent:
-    """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C). An attempt
-    that never reaches the goal within ``restart_after`` steps is replaced by one with a new seed
-    (:func:`nogo.rl.config.attempt_seed`)."""
-    out = check_destination(out)
+def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bool = False,
+          overwrite: bool = False) -> Agent:
+    """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C), which is
+    locked meanwhile and must not hold an agent unless ``overwrite``. An attempt that never reaches the goal
+    within ``restart_after`` steps is replaced by one with a new seed (:func:`nogo.rl.config.attempt_seed`)."""
+    with destination(out, overwrite) as path:
+        return _train(scenario, config, path, progress)
+
+
+def _train(scenario: Scenario, config: TrainConfig, out: Path, progress: bool) -> Agent:
     attempts, used, t0 = [], 0, time.perf_counter()
     while True:
         seed = attempt_seed(config.seed, len(attempts))
@@ -196,12 +203,18 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
 
 
 def resume(path: str | Path, out: str | Path | None = None, progress: bool = False, trust: bool = False,
-           **changes) -> Agent:
+           overwrite: bool = False, **changes) -> Agent:
     """Continue a saved agent (weights, replay buffer, step count). An interrupted stage continues with its
     own settings and the steps it had left; a finished one goes on to the next stage
     (:func:`nogo.rl.config.next_stage_config`); ``changes`` override either, e.g.
     ``resume("a.zip", noise_deg=1, until_reward=12000)``. The agent kind and algorithm cannot change;
-    ``trust`` loads an agent of the older pickled layout (:func:`~nogo.rl.agent.load_agent`)."""
+    ``trust`` loads an agent of the older pickled layout (:func:`~nogo.rl.agent.load_agent`). Saved in place
+    by default; another ``out`` that holds an agent is replaced only with ``overwrite``."""
+    with destination(out or path, overwrite, source=path) as out_path:
+        return _resume(Path(path), out_path, progress, trust, changes)
+
+
+def _resume(path: Path, out: Path, progress: bool, trust: bool, changes: dict) -> Agent:
     info = read_info(path)
     previous = info.train_config
     for name in FIXED_ON_RESUME:
@@ -209,13 +222,12 @@ def resume(path: str | Path, out: str | Path | None = None, progress: bool = Fal
         if name in changes and asked != getattr(previous, name):
             raise NogoError(f"a resumed agent keeps its {name} ({getattr(previous, name)!r}); "
                             f"train a new agent for {name} {changes[name]!r}")
-    out = check_destination(out or path)
     scenario = info.scenario_
     config = next_stage_config(info.stages, **changes)
     env = make_env(scenario, config, stage=len(info.stages))
     agent = load_agent(path, env=env, trust=trust)
     agent.info.config = dataclasses.asdict(config)
-    load_buffer(agent, Path(path), trust=trust)
+    load_buffer(agent, path, trust=trust)
     if config.algo != "sac":
         agent.model.action_noise = make_noise(config, scenario.max_turn)
     for name, value in learner_settings(config).items():  # SB3 keeps the values it was saved with otherwise
@@ -226,6 +238,23 @@ def resume(path: str | Path, out: str | Path | None = None, progress: bool = Fal
     agent.info.stages.append(_run(agent, scenario, config, reset=False, progress=progress))
     save_agent(agent, out)
     return agent
+
+
+@contextlib.contextmanager
+def destination(out: str | Path, overwrite: bool = False, source: str | Path | None = None) -> Iterator[Path]:
+    """The agent file ``out`` (:func:`check_destination`), locked while training writes it; an agent already
+    there is refused unless ``overwrite`` or it is the ``source`` being resumed in place."""
+    path = check_destination(out)
+    lock = take_lock(path.with_name(f".{path.name}.lock"), f"the agent {str(path)!r}")
+    try:
+        in_place = source is not None and Path(source).resolve() == path.resolve()
+        if path.exists() and not (overwrite or in_place):
+            raise NogoError(f"{str(path)!r} already holds an agent; choose another --out, or replace it with "
+                            "--force (overwrite=True)")
+        yield path
+    finally:
+        if lock is not None:
+            lock.close()
 
 
 def check_destination(out: str | Path) -> Path:
