@@ -66,12 +66,17 @@ SUITE = [
               "bounds change {changed_share:.0%} of optima; PS solved {ps_solved_share:.0%}, below exact "
               "{ps_below}, worst gap {ps_worst_gap:.4%}"),
     Benchmark("zones", "benchmarks.exact.bench_zones", (), ("--zones", "1", "10", "50"),
-              "time and peak memory of exact, turn-limited exact, pursuit and the step optimum against the zones",
-              "200 zones: exact <= 2 s, pursuit <= 1 s, step optimum <= 30 s, peak <= 2 GB",
-              "{largest} zones: exact {exact[zones_200][seconds]:.2f} s, pursuit {pursuit[zones_200][seconds]:.2f} s, "
-              "step optimum {step_optimum[zones_200][seconds]:.1f} s; peak {worst_peak_gb:.2f} GB",
+              "time and peak memory of one path of every planner kind against the zones (1 to 1,000)",
+              "200 zones: exact <= 2 s, pursuit and ddpg <= 1 s, step optimum and PS <= 30 s, peak <= 2 GB; "
+              "1,000: within 5x or refused in < 1 s",
+              "200 zones: exact {exact[zones_200][seconds]:.2f} s, pursuit {pursuit[zones_200][seconds]:.2f} s, "
+              "ddpg {ddpg[zones_200][seconds]:.2f} s, step optimum {step_optimum[zones_200][seconds]:.1f} s, "
+              "PS {ps[zones_200][seconds]:.1f} s; 1,000: exact {exact[zones_1000][seconds]:.1f} s, pursuit "
+              "{pursuit[zones_1000][seconds]:.1f} s, PS {ps[zones_1000][reason]} in "
+              "{ps[zones_1000][seconds]:.3f} s; peak {worst_peak_gb:.2f} GB",
               "{largest} zones: exact {exact[zones_50][seconds]:.2f} s, pursuit {pursuit[zones_50][seconds]:.2f} s, "
-              "step optimum {step_optimum[zones_50][seconds]:.1f} s; peak {worst_peak_gb:.2f} GB"),
+              "step optimum {step_optimum[zones_50][seconds]:.1f} s, PS {ps[zones_50][seconds]:.1f} s; "
+              "peak {worst_peak_gb:.2f} GB"),
     Benchmark("ps", "benchmarks.ps.bench_ps", (), ("--grid-spacing", "100", "--repeats", "5"),
               "PS on the paper case (exact guess, fixed speed) and over the paper's grid",
               "paper case <= 50 ms and 11 iterations; grid 100 %, worst gap <= 0.5 %",

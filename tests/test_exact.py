@@ -124,6 +124,25 @@ def test_the_goal_graph_equals_the_graph_with_the_start_in_it():
     assert checked > 200
 
 
+def test_the_goal_graph_among_many_small_zones_equals_the_graph_with_the_start_in_it():
+    """Forty zones (the vectorised construction, its dropped nodes and the grid of the point tests at work)
+    against the per-start graph."""
+    from nogo.shortest.goal_graph import GoalGraph
+    from nogo.shortest.visibility import graph_route
+    rng = np.random.default_rng(11)
+    c, r = rng.uniform(-450, 450, (40, 2)), rng.uniform(10, 60, 40)
+    zones = tuple(Zone((float(x), float(y)), float(q)) for (x, y), q in zip(c, r, strict=True))
+    goal = (-560.0, -560.0)
+    graph = GoalGraph(goal, zones)
+    pts = np.array([p for p in rng.uniform(-590, 590, (40, 2))
+                    if all(math.dist(p, z.center) > z.radius for z in zones)])
+    bounds = ((-700.0, 700.0), (-700.0, 700.0))
+    for p, length in zip(pts, graph.lengths(pts), strict=True):
+        ref = graph_route(Scenario(start=tuple(p), goal=goal, zones=zones, bounds=bounds))
+        straight = all(chord_clear(p, goal, z.center, z.radius - 1e-6) for z in zones)
+        assert length == pytest.approx(math.dist(p, goal) if straight else ref.length, rel=1e-9)
+
+
 def test_a_far_zone_changes_nothing(paper):
     extra = Scenario(zones=(*paper.zones, Zone((550.0, -550.0), 30.0)))
     assert exact_length(extra) == pytest.approx(exact_length(paper), abs=1e-9)

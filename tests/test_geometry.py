@@ -230,8 +230,16 @@ def test_the_pruned_segment_and_point_tests_agree_with_every_pair():
     old, g.CLEAR_CHUNK = g.CLEAR_CHUNK, 257
     try:
         assert np.array_equal(segments_clear(p0, p1, centers, radii), every)
-        direct = ~(np.hypot(*(p0[:, None] - centers[None]).transpose(2, 0, 1)) < radii).any(axis=1)
-        assert np.array_equal(points_free(p0, centers, radii), direct)
+        angle = rng.uniform(0, 2 * np.pi, 3000)
+        edge = centers[np.arange(3000) % 60] + (radii[np.arange(3000) % 60] * (1 + rng.choice([-1e-13, 0, 1e-13],
+                                                3000)))[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
+        for pts in (p0, edge):  # anywhere, and on the circles within a rounding of them (the grid's cells)
+            direct = ~(np.hypot(*(pts[:, None] - centers[None]).transpose(2, 0, 1)) < radii).any(axis=1)
+            assert np.array_equal(points_free(pts, centers, radii), direct)
     finally:
         g.CLEAR_CHUNK = old
     assert 0 < every.sum() < len(every)
+    loops = g.segments_clear_each(p0[:400], p1[:400], centers, radii)  # the loop form numba compiles, plain
+    assert np.array_equal(loops, every[:400])
+    kernels = pytest.importorskip("nogo.kernels")
+    assert np.array_equal(kernels.segments_clear_each(p0, p1, centers, radii), every)

@@ -1,6 +1,7 @@
 """Every planner against the exact one, on the same scenarios (rockit's pattern: one problem, every method)."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -127,3 +128,50 @@ def test_the_cli_plans_a_start_at_the_goal_as_the_trivial_plan(tmp_path):
         assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
         out = json.loads(r.stdout)
         assert out["success"] and out["length"] == 0.0, args
+
+
+def _many_zones(n):
+    rng = np.random.default_rng(1)
+    return Scenario(zones=tuple(Zone((float(x), float(y)), 2.0) for x, y in rng.uniform(-550, 450, (n, 2))),
+                    start=(560.0, 560.0), goal=(-580.0, -580.0))
+
+
+def test_a_scenario_past_a_methods_zone_limit_is_refused_at_once_naming_one_that_takes_more(tmp_path):
+    import time
+
+    from nogo.errors import NogoError
+    from nogo.maps.runner import MapSpec, run_map
+    from nogo.planners.base import MAX_ZONES, PS_MAX_ZONES
+    over_all, over_ps = _many_zones(MAX_ZONES + 1), _many_zones(PS_MAX_ZONES + 1)
+    for name in METHODS:
+        t0 = time.perf_counter()
+        with pytest.raises(NogoError, match=f"zones: method {re.escape(name)} plans among at most .* the scenario has "
+                                            f"{MAX_ZONES + 1}; no method plans among more than {MAX_ZONES}"):
+            plan(over_all, name)
+        assert time.perf_counter() - t0 < 5  # refused before any work (about a millisecond)
+    for name in ("ps", "ddpg+ps"):
+        with pytest.raises(NogoError, match=f"at most {PS_MAX_ZONES} zones .* use --method exact \\(up to"):
+            nogo.plan_many(over_ps, [[500.0, 500.0]], name)
+    with pytest.raises(NogoError, match="zones: method ps plans among at most"):
+        run_map(over_ps, MapSpec("ps", spacing=200.0), tmp_path / "m")
+    assert not (tmp_path / "m").exists()
+    assert plan(over_ps, "exact").success  # under its own limit it plans
+    if nogo.planners.base.available("stable_baselines3"):
+        from nogo.rl.config import TrainConfig
+        from nogo.rl.train import train
+        with pytest.raises(NogoError, match="zones: training an agent takes at most 500 zones"):
+            train(over_ps, TrainConfig(), tmp_path / "a.zip")
+        assert not (tmp_path / "a.zip").exists()
+
+
+def test_the_cli_refuses_too_many_zones_in_one_line(tmp_path):
+    import subprocess
+    import sys
+    s = _many_zones(MAX := 1001)
+    lines = [f"start = [{s.start[0]}, {s.start[1]}]", f"goal = [{s.goal[0]}, {s.goal[1]}]"]
+    lines += [f"[[zones]]\ncenter = [{z.center[0]!r}, {z.center[1]!r}]\nradius = 2.0" for z in s.zones]
+    (tmp_path / "z.toml").write_text("\n".join(lines) + "\n")
+    for command in (["plan"], ["map", "--out", str(tmp_path / "m")]):
+        r = subprocess.run([sys.executable, "-m", "nogo", *command, "--scenario", str(tmp_path / "z.toml")],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and f"has {MAX}" in r.stderr, r.stderr

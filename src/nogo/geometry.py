@@ -33,6 +33,19 @@ CLEAR_CHUNK = 4096
 """Segments :func:`segments_clear` tests at a time: its memory grows with this times the discs, not with all."""
 
 
+COMPILED_FROM = 1 << 27
+"""From this many (segment, disc) pairs on, :func:`segments_clear` runs compiled where numba is installed (its
+loop stops at a segment's first disc; numpy's form asks every pair whose boxes meet)."""
+
+
+def _compiled_segments_clear():
+    try:
+        from nogo.kernels import segments_clear_each  # heavy and optional (numba): only for big batches
+    except ImportError:
+        return None
+    return segments_clear_each
+
+
 def segments_clear(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
     """Which segments enter no open disc, shape (N,): :func:`first_disc_entry`'s test, asked only of the
     (segment, disc) pairs whose bounding boxes meet (a segment can enter no other disc), a chunk of segments at
@@ -40,6 +53,9 @@ def segments_clear(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: n
     p0, p1 = _segments(p0), _segments(p1)
     centers = np.atleast_2d(np.asarray(centers, dtype=float)).reshape(-1, 2)
     radii = np.atleast_1d(np.asarray(radii, dtype=float))
+    if len(p0) * len(radii) > COMPILED_FROM and (compiled := _compiled_segments_clear()) is not None:
+        return compiled(np.ascontiguousarray(p0), np.ascontiguousarray(p1), np.ascontiguousarray(centers),
+                        np.ascontiguousarray(radii))
     clear = np.ones(len(p0), dtype=bool)
     lo, hi = np.minimum(p0, p1), np.maximum(p0, p1)
     c_lo, c_hi = centers - radii[:, None], centers + radii[:, None]
@@ -57,17 +73,79 @@ def segments_clear(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: n
     return clear
 
 
+def segments_clear_each(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """:func:`segments_clear` a segment and a disc at a time, each segment stopping at the first disc it enters
+    (the form :mod:`nogo.kernels` compiles; the same answers: the same box test, then :func:`disc_entry_t`)."""
+    clear = np.ones(p0.shape[0], dtype=np.bool_)
+    for i in range(p0.shape[0]):
+        x0, y0, x1, y1 = p0[i, 0], p0[i, 1], p1[i, 0], p1[i, 1]
+        lo_x, hi_x, lo_y, hi_y = min(x0, x1), max(x0, x1), min(y0, y1), max(y0, y1)
+        for j in range(centers.shape[0]):
+            cx, cy, r = centers[j, 0], centers[j, 1], radii[j]
+            if lo_x <= cx + r and hi_x >= cx - r and lo_y <= cy + r and hi_y >= cy - r:
+                if np.isfinite(disc_entry_t(x0, y0, x1, y1, cx, cy, r, r)):
+                    clear[i] = False
+                    break
+    return clear
+
+
 def points_free(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """Which points lie in no open disc, shape (N,), a chunk of points at a time (memory: the chunk times the
-    discs)."""
+    """Which points lie in no open disc, shape (N,), a chunk of points at a time. Among many discs each point
+    asks only those whose boxes cover its cell of a grid (:class:`DiscGrid`), so time and memory grow with
+    the points times the discs near them, not with all the discs."""
     pts = np.atleast_2d(np.asarray(points, dtype=float)).reshape(-1, 2)
     centers = np.atleast_2d(np.asarray(centers, dtype=float)).reshape(-1, 2)
     radii = np.atleast_1d(np.asarray(radii, dtype=float))
     free = np.ones(len(pts), dtype=bool)
+    grid = DiscGrid(centers, radii) if min(len(radii), len(pts)) > GRID_FROM else None
     for s in range(0, len(pts), CLEAR_CHUNK):
-        d = pts[s:s + CLEAR_CHUNK, None, :] - centers[None]
-        free[s:s + CLEAR_CHUNK] = ~(np.hypot(d[..., 0], d[..., 1]) < radii[None]).any(axis=1)
+        chunk = pts[s:s + CLEAR_CHUNK]
+        if grid is None:
+            d = chunk[:, None, :] - centers[None]
+            free[s:s + CLEAR_CHUNK] = ~(np.hypot(d[..., 0], d[..., 1]) < radii[None]).any(axis=1)
+            continue
+        i, j = grid.pairs(chunk)
+        inside = np.hypot(chunk[i, 0] - centers[j, 0], chunk[i, 1] - centers[j, 1]) < radii[j]
+        free[s + i[inside]] = False
     return free
+
+
+GRID_FROM = 32
+"""From this many discs and points on, :func:`points_free` asks a :class:`DiscGrid` which discs are near a
+point (fewer: every pair is cheaper than the grid)."""
+
+
+class DiscGrid:
+    """A uniform grid over the discs' boxes, each cell listing the discs whose boxes meet it: a point of a cell
+    can lie only in those (the cell is found with the same rounding as the discs' cells, so none is missed)."""
+
+    def __init__(self, centers: np.ndarray, radii: np.ndarray):
+        lo, hi = (centers - radii[:, None]).min(axis=0), (centers + radii[:, None]).max(axis=0)
+        self.n = int(np.clip(np.sqrt(len(radii)), 1, 1024))
+        self.lo, self.h = lo, max(float((hi - lo).max()) / self.n, 1e-300)
+        c0 = self._cells(centers - radii[:, None])
+        c1 = self._cells(centers + radii[:, None])
+        wide, high = c1[:, 0] - c0[:, 0] + 1, c1[:, 1] - c0[:, 1] + 1
+        count = wide * high
+        disc = np.repeat(np.arange(len(radii)), count)
+        k = np.arange(len(disc)) - np.repeat(np.cumsum(count) - count, count)
+        keys = (c0[disc, 0] + k // high[disc]) * self.n + c0[disc, 1] + k % high[disc]
+        order = np.argsort(keys, kind="stable")
+        self.keys, self.discs = keys[order], disc[order]
+
+    def _cells(self, points: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore"):
+            return np.clip(np.floor((points - self.lo) / self.h), 0, self.n - 1).astype(np.int64)
+
+    def pairs(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point, disc) index pairs to test: each point with the discs listed in its cell."""
+        cell = self._cells(points)
+        key = cell[:, 0] * self.n + cell[:, 1]
+        first = np.searchsorted(self.keys, key, side="left")
+        count = np.searchsorted(self.keys, key, side="right") - first
+        i = np.repeat(np.arange(len(points)), count)
+        offset = np.arange(len(i)) - np.repeat(np.cumsum(count) - count, count)
+        return i, self.discs[np.repeat(first, count) + offset]
 
 
 def disc_limits(radii: np.ndarray, inclusive: bool | np.ndarray = False) -> np.ndarray:
@@ -92,17 +170,27 @@ def box_corners(bounds) -> tuple[np.ndarray, np.ndarray]:
             np.array([bounds[0][1], bounds[1][1]], dtype=float))
 
 
+EVENT_CHUNK = 1 << 19
+"""(segment, disc) pairs :func:`first_segment_events` computes at a time."""
+
+
 def first_segment_events(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, radii: np.ndarray,
                          limit: np.ndarray, n_zones: int, lo: np.ndarray, hi: np.ndarray) -> tuple:
     """Per segment p0 -> p1 (N, 2), the first of three events and where along it: entering one of the first
     ``n_zones`` discs (centres (M, 2), radii and :func:`disc_limits` (M,)): code 0; leaving the box of corners
     lo, hi: 1; entering the disc after them, where there is one: 2 (:func:`first_event`). Returns code (N,)
-    int and t (N,); all segments at once (numpy). :func:`first_segment_events_each` is the same, a segment at
-    a time, compiled."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        t = disc_entry_t(p0[:, :1], p0[:, 1:], p1[:, :1], p1[:, 1:], centers[:, 0], centers[:, 1], radii, limit)
-    zone = t[:, :n_zones].min(axis=1) if n_zones else np.full(len(t), np.inf)
-    last = t[:, n_zones] if t.shape[1] > n_zones else np.full(len(t), np.inf)
+    int and t (N,); numpy, on a chunk of segments at a time (memory: the chunk times the discs).
+    :func:`first_segment_events_each` is the same, a segment at a time, compiled."""
+    zone, last = np.full(len(p0), np.inf), np.full(len(p0), np.inf)
+    rows = max(1, EVENT_CHUNK // max(1, len(radii)))
+    for s in range(0, len(p0), rows):
+        a, b = p0[s:s + rows], p1[s:s + rows]
+        with np.errstate(invalid="ignore", over="ignore"):
+            t = disc_entry_t(a[:, :1], a[:, 1:], b[:, :1], b[:, 1:], centers[:, 0], centers[:, 1], radii, limit)
+        if n_zones:
+            zone[s:s + rows] = t[:, :n_zones].min(axis=1)
+        if t.shape[1] > n_zones:
+            last[s:s + rows] = t[:, n_zones]
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         box = bounds_exit_t(p0[:, 0], p0[:, 1], p1[:, 0], p1[:, 1], lo[0], lo[1], hi[0], hi[1])
     return first_event(zone, box, last)

@@ -30,3 +30,6 @@ for _f in (geometry.disc_entry_t, geometry.leaves_t, geometry.bounds_exit_t, geo
 
 first_segment_events = numba.njit(cache=True, error_model="numpy")(geometry.first_segment_events_each)
 """:func:`nogo.geometry.first_segment_events_each`, compiled."""
+
+segments_clear_each = numba.njit(cache=True, error_model="numpy")(geometry.segments_clear_each)
+""":func:`nogo.geometry.segments_clear_each`, compiled."""

@@ -23,8 +23,8 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.maps.executor import Executor, SerialExecutor, chunked
 from nogo.maps.folder import COLUMNS, MapFolder, MapRow, read_table
+from nogo.planners.base import check_zones, plan_many
 from nogo.planners.base import method as registered
-from nogo.planners.base import plan_many
 from nogo.reference import free_reference, own_reference, reference_label
 from nogo.reference import gap as reference_gap
 from nogo.result import Plan
@@ -179,6 +179,7 @@ def run_map(scenario: Scenario, spec: MapSpec, out: str | Path | None = None, ex
             progress: Callable[[int, int], None] | None = None) -> MapResult:
     """Run (or resume) a map; with ``out``, write map.json, map.csv (locked while running) and map.npz."""
     t0 = time.perf_counter()
+    check_zones(scenario, spec.method)
     xs, starts, idx = grid_starts(scenario, spec.extent, spec.spacing, spec.center)
     if len(starts) == 0:
         raise NogoError(f"no start of the grid ({len(xs)} x {len(xs)} round {list(spec.center)}, spacing "

@@ -18,6 +18,7 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.result import Plan, at_goal, judge_plans, trivial_plan
 from nogo.scenario import Scenario, check_starts, with_start_unchecked
+from nogo.vehicles.step_optimum.config import STEP_MAX_ZONES
 
 PLANS = ("path", "rollout")
 """The kinds of plan a method returns: a ``path``, planned whole for a path vehicle (its ``vehicle`` option,
@@ -46,6 +47,16 @@ class Planner(Protocol):
         ...
 
 
+MAX_ZONES = 1000
+"""The most zones any method plans among (the tangent graph has four bitangents per pair of zones)."""
+
+
+PS_MAX_ZONES = 500
+"""The most zones PS plans among: a path constraint per zone at every node (500 zones: about 20 s a path and
+0.4 GB; 1,000: minutes and gigabytes)."""
+
+
+
 @dataclass(frozen=True, kw_only=True)
 class Method:
     """One registered planner: where its class and its options live (imported only when used)."""
@@ -63,6 +74,9 @@ class Method:
     processes (maps send chunks of starts to an executor)."""
     requires: str | tuple[str, ...] | None = None
     """Optional dependencies it needs (pip extras), named in the error when absent."""
+    max_zones: int = MAX_ZONES
+    """The most zones it plans among; a scenario with more is refused at once, naming a method that takes
+    more (the limits are measured: benchmarks/exact/bench_zones)."""
 
     def __post_init__(self) -> None:
         if self.plans not in PLANS:
@@ -134,23 +148,24 @@ register(Method(name="exact", planner="nogo.planners.exact:ExactPlanner", config
                 plans="path", vectorised=True,
                 summary="the true shortest path (tangents and arcs; a visibility graph for several zones)"))
 register(Method(name="ps", planner="nogo.planners.ps.planner:PSPlanner", config="nogo.planners.ps.config:PSConfig",
-                plans="path", vectorised=False, requires="casadi",
+                plans="path", vectorised=False, requires="casadi", max_zones=PS_MAX_ZONES,
                 summary="multi-interval LGL pseudo-spectral optimal control (CasADi / IPOPT)"))
 register(Method(name="pursuit", planner="nogo.planners.pursuit:PursuitPlanner",
                 config="nogo.planners.pursuit:PursuitConfig", plans="rollout", vectorised=True,
                 summary="reference controller: heads along the exact path's first leg within the turn limit"))
 register(Method(name="step-optimum", planner="nogo.planners.step_optimum:StepOptimumPlanner",
                 config="nogo.vehicles.step_optimum.config:StepOptimumConfig", plans="rollout", vectorised=False,
+                max_zones=STEP_MAX_ZONES,
                 summary="the step vehicle's optimum: feasible (a path) / infeasible (a proof) / unknown, fewest "
                         "steps with a proven lower bound"))
 for _algo in ("ddpg", "td3", "sac"):
     register(Method(name=_algo, planner="nogo.planners.agent:AgentPlanner", config="nogo.planners.agent:AgentConfig",
-                    plans="rollout", vectorised=True, requires="stable_baselines3",
+                    plans="rollout", vectorised=True, requires="stable_baselines3", max_zones=STEP_MAX_ZONES,
                     summary=f"a trained {_algo.upper()} agent (nogo train --algo {_algo}) rolled out"))
 for _algo in ("ddpg", "td3", "sac"):
     register(Method(name=f"{_algo}+ps", planner="nogo.planners.agent_ps:AgentPSPlanner",
                     config="nogo.planners.agent_ps:AgentPSConfig", plans="path", vectorised=False,
-                    requires=("stable_baselines3", "casadi"),
+                    requires=("stable_baselines3", "casadi"), max_zones=min(PS_MAX_ZONES, STEP_MAX_ZONES),
                     summary=f"a trained {_algo.upper()} agent's rollout as the PS planner's initial guess"))
 
 
@@ -180,7 +195,7 @@ def make_planner(name: str, **options: Any) -> Planner:
 
 def plan(scenario: Scenario, method: str = "exact", planner: Planner | None = None, **options: Any) -> Plan:
     """Plan a path with ``method`` (or a given ``planner``) and re-check it with the one judge."""
-    _check_scenario(scenario)
+    _check_scenario(scenario, planner.method if planner is not None else method)
     planner = planner if planner is not None else make_planner(method, **options)
     if at_goal(scenario, [scenario.start])[0]:
         return _trivial(planner, scenario.start)
@@ -196,7 +211,7 @@ def plan_many(scenario: Scenario, starts, method: str = "exact", planner: Planne
     """Plan from every start (N, 2) with ``method`` (or ``planner``) and judge every result. ``headings``
     (N,) radians fix the start headings; None: the scenario's rule. Starts outside the bounds are planned
     and judged like any other (they fail ``out_of_bounds``); a start inside a zone is an error."""
-    _check_scenario(scenario)
+    _check_scenario(scenario, planner.method if planner is not None else method)
     planner = planner if planner is not None else make_planner(method, **options)
     pts = _checked_starts(scenario, starts)
     heads = None if headings is None else _checked_headings(headings, len(pts))
@@ -220,10 +235,25 @@ def _trivial(planner, start) -> Plan:
     return trivial_plan(planner.method, start, **extra)
 
 
-def _check_scenario(scenario) -> None:
+def _check_scenario(scenario, name: str) -> None:
     if not isinstance(scenario, Scenario):
         raise NogoError(f"scenario must be a nogo.Scenario (nogo.builtin_scenario, nogo.load_scenario), got "
                         f"{type(scenario).__name__}")
+    check_zones(scenario, name)
+
+
+def check_zones(scenario: Scenario, name: str) -> None:
+    """Refuse, at once, a scenario with more zones than method ``name`` plans among, naming one that takes
+    more where there is one."""
+    m, n = METHODS.get(canonical(name)), len(scenario.zones)
+    limit = m.max_zones if m is not None else MAX_ZONES
+    if n <= limit:
+        return
+    more = max((other for other in METHODS.values() if other.max_zones >= n), key=lambda o: o.max_zones,
+               default=None)
+    hint = f"use --method {more.name} (up to {more.max_zones}) or fewer zones" if more else \
+        f"no method plans among more than {max(o.max_zones for o in METHODS.values())}: use fewer zones"
+    raise NogoError(f"zones: method {name} plans among at most {limit} zones and the scenario has {n}; {hint}")
 
 
 class ConfiguredPlanner:

@@ -30,6 +30,7 @@ from nogo.rl.rollout import reference_return, rollout
 from nogo.scenario import Scenario
 from nogo.vehicles.step import initial_headings, sample_headings, sample_starts
 from nogo.vehicles.step_optimum import StepOptimum, StepOptimumConfig
+from nogo.vehicles.step_optimum.config import check_step_zones
 
 FIXED_ON_RESUME = ("agent", "algo", "net_arch", "n_envs", "buffer_size", "observation")
 """Settings a resumed agent cannot change: its kind, algorithm, network shapes and observation layout are in
@@ -176,6 +177,7 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
     """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C), which is
     locked meanwhile and must not hold an agent unless ``overwrite``. An attempt that never reaches the goal
     within ``restart_after`` steps is replaced by one with a new seed (:func:`nogo.rl.config.attempt_seed`)."""
+    check_step_zones(scenario, "training an agent")
     with destination(out, overwrite) as path:
         return _train(scenario, config, path, progress)
 

@@ -21,14 +21,12 @@ import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE, first_disc_entry, points_free, segments_clear
 from nogo.scenario import Scenario
-from nogo.shortest.routes import TWO_PI, Leg, Route, on_circle, segment_clear, tangent_angle
+from nogo.shortest.routes import TWO_PI, Leg, Route
 from nogo.shortest.visibility import (
     arc_blocked,
-    bitangents,
     blocked_intervals,
     cutting_bounds,
     dijkstra,
-    free_nodes,
     in_box,
 )
 
@@ -46,6 +44,10 @@ class _Join:
     node: np.ndarray        # (N,) that node (-1: none)
 
 
+JOIN_CHUNK = 1 << 18
+"""(start, circle, side) candidates :meth:`GoalGraph.join` tests at a time."""
+
+
 class GoalGraph:
     """The start-free visibility graph of a goal and its zones, solved backwards from the goal."""
 
@@ -53,37 +55,29 @@ class GoalGraph:
         self.goal, self.zones = (float(goal[0]), float(goal[1])), tuple(zones)
         self.bounds = bounds
         """The closed box the paths keep to, ((x_min, x_max), (y_min, y_max)); None: the whole plane."""
-        nodes: list[tuple[float, float, int]] = [(*self.goal, -1)]
-        segments: list[tuple[int, int]] = []
-
-        def add(x: float, y: float, zone: int) -> int:
-            nodes.append((x, y, zone))
-            return len(nodes) - 1
-
-        for i, z in enumerate(self.zones):
-            for side in (1.0, -1.0):
-                segments.append((0, add(*on_circle(z, tangent_angle(self.goal, z.center, z.radius, side)), i)))
-        for i in range(len(self.zones)):
-            for j in range(i + 1, len(self.zones)):
-                for p, q in bitangents(self.zones[i], self.zones[j]):
-                    segments.append((add(*p, i), add(*q, j)))
-        free = free_nodes(nodes, self.zones, bounds)
+        points, zone, seg = _candidates(self.goal, self.zones)
+        centers = np.array([z.center for z in self.zones], dtype=float).reshape(-1, 2)
+        radii = np.array([z.radius for z in self.zones], dtype=float)
+        free = points_free(points, centers, radii - ZONE_TOLERANCE) & (in_box(points, bounds) | (zone < 0))
+        seg = seg[free[seg[:, 0]] & free[seg[:, 1]]]
+        seg = seg[segments_clear(points[seg[:, 0]], points[seg[:, 1]], centers, radii - ZONE_TOLERANCE)]
+        # a node no clear tangent touches only passes arcs on: dropped, its neighbours' arc joins across it
+        live = np.zeros(len(points), dtype=bool)
+        live[0], live[seg.ravel()] = True, True
+        number = np.cumsum(live) - 1
+        points, zone, seg = points[live], zone[live], number[seg]
+        nodes = list(zip(points[:, 0].tolist(), points[:, 1].tolist(), zone.tolist(), strict=True))
         edges: list[list[tuple[int, float, int, float]]] = [[] for _ in nodes]
-        seg = [(a, b) for a, b in segments if free[a] and free[b]]
-        if seg:
-            p0 = np.array([nodes[a][:2] for a, _ in seg])
-            p1 = np.array([nodes[b][:2] for _, b in seg])
-            for (a, b), ok in zip(seg, segment_clear(self.zones, p0, p1), strict=False):
-                if ok:
-                    d = math.dist(nodes[a][:2], nodes[b][:2])
-                    edges[a].append((b, d, -1, 0.0))
-                    edges[b].append((a, d, -1, 0.0))
+        lengths = np.hypot(*(points[seg[:, 1]] - points[seg[:, 0]]).T).tolist()
+        for (a, b), d in zip(seg.tolist(), lengths, strict=True):
+            edges[a].append((b, d, -1, 0.0))
+            edges[b].append((a, d, -1, 0.0))
         on_zone: list[list[int]] = [[] for _ in self.zones]
-        for k, n in enumerate(nodes):
-            if n[2] >= 0 and free[k]:
-                on_zone[n[2]].append(k)
+        for k, i in enumerate(zone.tolist()):
+            if i >= 0:
+                on_zone[i].append(k)
         self._circles = [self._circle(i, nodes, on_zone[i], edges) for i in range(len(self.zones))]
-        self.nodes, self.free, self.edges = nodes, free, edges
+        self.nodes, self.edges = nodes, edges
         self.dist, self.toward = _solve(edges)
 
     def _circle(self, i: int, nodes, on: list[int], edges):
@@ -153,7 +147,8 @@ class GoalGraph:
         return np.array(dist).reshape(n, 2), prev
 
     def join(self, starts: np.ndarray) -> _Join:
-        """The shortest way from each start (outside every zone) into the graph."""
+        """The shortest way from each start (outside every zone) into the graph: every circle's two tangents
+        tested at once, a chunk of starts at a time (memory: the chunk times the circles)."""
         starts = np.atleast_2d(np.asarray(starts, dtype=float))
         n = len(starts)
         goal = np.asarray(self.goal)
@@ -163,25 +158,42 @@ class GoalGraph:
                         np.linalg.norm(starts - goal, axis=1), np.inf)
         out = _Join(best, np.isfinite(best), np.full(n, -1), np.zeros(n), np.zeros((n, 2)), np.zeros(n),
                     np.full(n, -1))
-        for i, z in enumerate(self.zones):
-            if not len(self._circles[i][0]):
-                continue
-            c, r = np.asarray(z.center), z.radius
-            u = starts - c
-            d = np.maximum(np.hypot(u[:, 0], u[:, 1]), r)
-            for side in (1.0, -1.0):
-                a = np.arctan2(u[:, 1], u[:, 0]) + side * np.arccos(r / d)
-                t = c + r * np.column_stack([np.cos(a), np.sin(a)])
-                ok = segments_clear(starts, t, centers, radii) & points_free(t, centers, radii) & in_box(t, self.bounds)
-                node, arc = self.first_nodes(i, a, side)
-                ok &= node >= 0
-                length = np.where(ok, np.linalg.norm(starts - t, axis=1) + r * arc
-                                  + self.dist[np.maximum(node, 0)], np.inf)
-                better = length < out.length
-                out.length[better], out.straight[better] = length[better], False
-                out.zone[better], out.side[better], out.tangent[better] = i, side, t[better]
-                out.turn[better], out.node[better] = side * arc[better], node[better]
+        circles = np.array([i for i in range(len(self.zones)) if len(self._circles[i][0])], dtype=int)
+        step = max(1, JOIN_CHUNK // max(1, 2 * len(circles)))
+        for s in range(0, n if len(circles) else 0, step):
+            self._join_chunk(starts[s:s + step], circles, centers, radii, out, slice(s, s + step))
         return out
+
+    def _join_chunk(self, p: np.ndarray, circles: np.ndarray, centers, radii, out: _Join, rows: slice) -> None:
+        m, c = len(p), centers[circles]
+        r = np.array([self.zones[i].radius for i in circles])
+        u = p[:, None, :] - c[None]
+        d = np.maximum(np.hypot(u[..., 0], u[..., 1]), r)
+        # candidates (start, circle, side) in the order circle, then side +1 before -1: the first least wins
+        a = np.arctan2(u[..., 1], u[..., 0])[..., None] + np.array([1.0, -1.0]) * np.arccos(r / d)[..., None]
+        t = c[None, :, None, :] + r[None, :, None, None] * np.stack([np.cos(a), np.sin(a)], axis=-1)
+        flat_p, flat_t = np.repeat(p, 2 * len(circles), axis=0), t.reshape(-1, 2)
+        ok = (segments_clear(flat_p, flat_t, centers, radii) & points_free(flat_t, centers, radii)
+              & in_box(flat_t, self.bounds)).reshape(m, len(circles), 2)
+        node, arc = np.empty((m, len(circles), 2), dtype=int), np.empty((m, len(circles), 2))
+        for k, i in enumerate(circles):
+            for side in (0, 1):
+                node[:, k, side], arc[:, k, side] = self.first_nodes(i, a[:, k, side], 1.0 - 2 * side)
+        ok &= node >= 0
+        length = np.where(ok, np.linalg.norm(p[:, None, None, :] - t, axis=-1) + r[None, :, None] * arc
+                          + self.dist[np.maximum(node, 0)], np.inf).reshape(m, -1)
+        pick = np.argmin(length, axis=1)
+        row = np.arange(m)
+        least = length[row, pick]
+        better = least < out.length[rows]
+        k, side = pick // 2, pick % 2
+        sign = 1.0 - 2 * side
+        idx = np.flatnonzero(better) + rows.start
+        out.length[idx], out.straight[idx] = least[better], False
+        out.zone[idx], out.side[idx] = circles[k[better]], sign[better]
+        out.tangent[idx] = t[row, k, side][better]
+        out.turn[idx] = (sign * arc[row, k, side])[better]
+        out.node[idx] = node[row, k, side][better]
 
     def lengths(self, starts: np.ndarray) -> np.ndarray:
         return self.join(starts).length
@@ -232,6 +244,39 @@ class GoalGraph:
                                 zz.radius * abs(turn)))
             node = b
         return Route(tuple(leg for leg in legs if leg.length > 0 or leg.zone < 0), float(j.length[k]), self.zones)
+
+
+def _candidates(goal, zones) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every node the graph may have, as points (N, 2) and their circles (N,; -1 the goal, node 0): the goal's
+    two tangent points on each circle, then the (up to four) bitangents of each pair of circles; and the
+    tangent segments between them, (K, 2) node indices. Vectorised over the circles and pairs."""
+    c = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
+    r = np.array([z.radius for z in zones], dtype=float)
+    u = np.asarray(goal) - c
+    with np.errstate(invalid="ignore", divide="ignore"):
+        a = np.arctan2(u[:, 1], u[:, 0])[:, None] + np.array([1.0, -1.0]) * np.arccos(
+            np.minimum(r / np.hypot(u[:, 0], u[:, 1]), 1.0))[:, None]
+    goal_points = (c[:, None, :] + r[:, None, None] * np.stack([np.cos(a), np.sin(a)], axis=-1)).reshape(-1, 2)
+    n_goal = len(goal_points)
+    i, j = np.triu_indices(len(zones), 1)
+    dx, dy = c[j, 0] - c[i, 0], c[j, 1] - c[i, 1]
+    d, base = np.hypot(dx, dy), np.arctan2(dy, dx)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        outer, inner = np.arccos((r[i] - r[j]) / d), np.arccos((r[i] + r[j]) / d)
+    valid = np.stack([d > abs(r[i] - r[j])] * 2 + [d > r[i] + r[j]] * 2, axis=1)
+    n_i = np.stack([base + outer, base - outer, base + inner, base - inner], axis=1)
+    n_j = n_i + np.array([0.0, 0.0, math.pi, math.pi])
+    pair, slot = np.nonzero(valid)
+    ni, nj = n_i[pair, slot], n_j[pair, slot]
+    zi, zj = i[pair], j[pair]
+    p = c[zi] + r[zi, None] * np.column_stack([np.cos(ni), np.sin(ni)])
+    q = c[zj] + r[zj, None] * np.column_stack([np.cos(nj), np.sin(nj)])
+    points = np.concatenate([[goal], goal_points, np.stack([p, q], axis=1).reshape(-1, 2)])
+    zone = np.concatenate([[-1], np.repeat(np.arange(len(zones)), 2), np.stack([zi, zj], axis=1).ravel()])
+    first = 1 + n_goal + 2 * np.arange(len(p))
+    seg = np.concatenate([np.column_stack([np.zeros(n_goal, dtype=int), 1 + np.arange(n_goal)]),
+                          np.column_stack([first, first + 1])]).astype(np.int64)
+    return points, zone.astype(np.int64), seg
 
 
 def _solve(edges):

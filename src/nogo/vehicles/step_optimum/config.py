@@ -75,3 +75,16 @@ class StepOptimumConfig:
         check_whole("tries", self.tries, low=0)
         if not isinstance(self.classes_only, bool):
             raise NogoError(f"classes_only must be True or False, got {self.classes_only!r}")
+
+
+STEP_MAX_ZONES = 500
+"""The most zones the step optimum (and the agents, whose training asks it) plans among: its searches test
+every zone for each of up to a million boxes a depth (500 zones: seconds; 1,000, where the vehicle cannot get
+through: minutes)."""
+
+
+def check_step_zones(scenario, what: str) -> None:
+    """Refuse ``what`` on a scenario with more zones than :data:`STEP_MAX_ZONES`."""
+    if len(scenario.zones) > STEP_MAX_ZONES:
+        raise NogoError(f"zones: {what} takes at most {STEP_MAX_ZONES} zones and the scenario has "
+                        f"{len(scenario.zones)}: use fewer zones")
