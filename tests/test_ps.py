@@ -178,8 +178,14 @@ def test_bad_options_are_clear_errors():
     from nogo.errors import NogoError
     with pytest.raises(NogoError, match="speed"):
         PSPlanner(speed="warp")
-    with pytest.raises(NogoError, match="3 nodes"):
+    with pytest.raises(NogoError, match=r"n_nodes must be a whole number in \[3, 100\], got 2"):
         PSPlanner(n_nodes=2)
+    for name, value in (("n_nodes", 10**6), ("n_intervals", 10**6), ("dense", 10**9), ("max_iter", 10**12),
+                        ("max_refinements", 10**6)):  # no option asks for unbounded memory or time
+        with pytest.raises(NogoError, match=f"{name} must be a whole number in"):
+            PSPlanner(**{name: value})
+    with pytest.raises(NogoError, match="max_seconds must be a finite number in"):
+        PSPlanner(max_seconds=1e300)
     with pytest.raises(NogoError, match="init"):
         PSPlanner(init="magic").plan(Scenario())
     with pytest.raises(NogoError, match="max_seconds"):

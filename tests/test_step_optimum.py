@@ -338,3 +338,17 @@ def test_bounds_that_cut_a_zone_raise_the_bound_and_agree_with_the_brute_force()
             found += 1
             assert q.details["steps_lower_bound"] <= brute, start
     assert found >= 5
+
+
+def test_every_cap_of_the_searches_is_bounded_naming_its_field():
+    from nogo.errors import NogoError
+    from nogo.vehicles.step_optimum.config import WHOLE_RANGES, StepOptimumConfig
+    for name, (low, high) in WHOLE_RANGES.items():
+        for value in (low - 1, high + 1):
+            with pytest.raises(NogoError, match=f"{name} must be a whole number in \\[{low}, {high}\\]"):
+                StepOptimumConfig(**{name: value})
+        assert getattr(StepOptimumConfig(**{name: high}), name) == high
+    with pytest.raises(NogoError, match="splits must name 1 to 16"):
+        StepOptimumConfig(splits=tuple(range(1, 30)))
+    with pytest.raises(NogoError, match="splits must be a whole number in"):
+        StepOptimumConfig(splits=(4, 10**6))

@@ -9,13 +9,15 @@ from pathlib import Path
 
 from nogo.cli.common import (
     EXIT_INTERRUPTED,
+    MAX_HEADINGS,
+    MAX_WORKERS,
     add_method_options,
     add_scenario_args,
     heading_arg,
     load_cli_scenario,
     method_options,
     percent,
-    positive_int,
+    whole_in,
 )
 from nogo.errors import NogoError
 from nogo.maps.executor import EXECUTORS, make_executor
@@ -35,7 +37,7 @@ def add_commands(sub) -> None:
     m.add_argument("--heading", type=heading_arg, metavar="goal|auto|RAD",
                    help="start heading: 'goal' (at the goal), 'auto' (along the first leg of the exact shortest "
                         "path) or radians (default: the scenario's start_heading, else goal)")
-    m.add_argument("--headings", type=positive_int, metavar="N",
+    m.add_argument("--headings", type=whole_in(1, MAX_HEADINGS), metavar="N",
                    help="map over N start headings 2 pi k / N as well as the grid, each against the step "
                         "vehicle's feasible set at that heading (folders heading_KK, vehicle/heading_KK; "
                         "headings.csv, headings.png, headings_summary.png); not with --heading")
@@ -43,7 +45,7 @@ def add_commands(sub) -> None:
                    help="with --headings: keep the vehicle's maps at each heading here instead (default "
                         "OUT/vehicle), so that several methods' runs share them")
     m.add_argument("--executor", choices=EXECUTORS, default="local")
-    m.add_argument("--workers", type=positive_int, help="processes (default: all cores)")
+    m.add_argument("--workers", type=whole_in(1, MAX_WORKERS), help="processes (default: all cores)")
     m.add_argument("--address", help="Ray cluster address (with --executor ray)")
     m.add_argument("--out", required=True, metavar="DIR")
     m.set_defaults(run=_cmd_map)

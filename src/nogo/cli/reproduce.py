@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from nogo.cli.common import EXIT_INTERRUPTED, add_scenario_args, load_cli_scenario, positive_int, single_threaded_torch
+from nogo.cli.common import (
+    EXIT_INTERRUPTED,
+    MAX_WORKERS,
+    add_scenario_args,
+    load_cli_scenario,
+    single_threaded_torch,
+    whole_in,
+)
 from nogo.maps.executor import LocalExecutor
 from nogo.report.agents import Budgets
 from nogo.report.render import header, table_rows
@@ -17,7 +24,7 @@ def add_commands(sub) -> None:
     size.add_argument("--quick", action="store_true", help="small budgets, a few minutes (default)")
     size.add_argument("--full", action="store_true", help="the paper's budgets")
     r.add_argument("--retrain", action="store_true", help="train the agents even if out/agents/ has them")
-    r.add_argument("--workers", type=positive_int, help="processes for the PS map (default: all cores)")
+    r.add_argument("--workers", type=whole_in(1, MAX_WORKERS), help="processes for the PS map (default: all cores)")
     add_scenario_args(r, with_start=False)
     r.add_argument("--spacing", type=float, default=20.0, help="spacing of the map grids (default 20: 51 x 51 "
                                                                "over the paper's [-500, 500]^2)")

@@ -52,7 +52,10 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     check_comparable(s, budgets.spacing)
     experiments = experiments_for(s, budgets.critic_search)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise NogoError(f"cannot make the output folder {str(out)!r}: {exc.strerror or exc}") from None
     figures: dict[str, str] = {}
     figures["fig2_heatmap"] = _save(save_figure(plot_reward_heatmap(s), out / "fig2_heatmap.png"), out)
     agents, training = train_agents(s, out, budgets, retrain, log)

@@ -20,6 +20,14 @@ CLEARANCE_MAX = 0.01
 """The largest clearance (see :attr:`PSConfig.clearance`)."""
 
 
+WHOLE_RANGES = {"n_intervals": (1, 500), "n_nodes": (3, 100), "max_refinements": (0, 100),
+                "max_iter": (1, 1_000_000), "dense": (2, 100_000)}
+"""The range of each whole-number option: the mesh (at most 50,000 nodes) and the solver's iterations bounded,
+so that no value asks for unbounded memory or time."""
+NUMBER_LIMITS = {"u_max_factor": 1e3, "max_seconds": 86_400.0, "tol": 1.0, "clearance": CLEARANCE_MAX}
+"""The largest value of each positive option (the time limit at most a day)."""
+
+
 @dataclass(frozen=True)
 class PSConfig(PathOptions):
     """Options of the pseudo-spectral planner."""
@@ -84,15 +92,10 @@ class PSConfig(PathOptions):
         if not isinstance(self.guess_as_is, bool):
             raise NogoError(f"guess_as_is must be True or False, got {self.guess_as_is!r}")
         self._check_init()
-        if not isinstance(self.n_intervals, int) or not isinstance(self.n_nodes, int) or self.n_intervals < 1 \
-                or self.n_nodes < 3:
-            raise NogoError("the mesh needs at least 1 interval and 3 nodes per interval")
-        for name in ("u_max_factor", "max_seconds", "tol"):
-            check_number(name, getattr(self, name))
-        check_number("clearance", self.clearance, high=CLEARANCE_MAX)
-        check_whole("max_refinements", self.max_refinements, low=0)
-        check_whole("max_iter", self.max_iter)
-        check_whole("dense", self.dense, low=2)
+        for name, (low, high) in WHOLE_RANGES.items():
+            check_whole(name, getattr(self, name), low, high)
+        for name, high in NUMBER_LIMITS.items():
+            check_number(name, getattr(self, name), high=high)
         if self.drives.limits_turns and self.speed != "fixed":
             raise NogoError(f"the {self.vehicle} vehicle keeps its speed: use speed='fixed' with "
                             f"vehicle={self.vehicle!r}")

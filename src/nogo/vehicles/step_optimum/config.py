@@ -23,6 +23,12 @@ AT_GOAL_DETAILS = {"class": "feasible", "steps": 0, "steps_lower_bound": 0, "opt
 """A start at the goal: feasible in 0 steps, proven."""
 
 
+WHOLE_RANGES = {"max_depth": (1, 64), "max_nodes": (1, 10**8), "proof_nodes": (1, 10**8), "max_work": (1, 10**8),
+                "wrap_work": (0, 10**10), "tries": (0, 1000)}
+"""The range of each cap of the searches: large enough for any proof this machine could hold, small enough that
+no value asks for unbounded memory."""
+
+
 @dataclass(frozen=True)
 class StepOptimumConfig:
     """Options of the step vehicle's reference."""
@@ -63,16 +69,14 @@ class StepOptimumConfig:
 
     def __post_init__(self) -> None:
         check_steps(self.steps)
-        for name, high in (("splits", None), ("wrap_windows", 9)):
+        for name, high in (("splits", 1024), ("wrap_windows", 9)):
             values = getattr(self, name)
-            if not isinstance(values, (tuple, list)) or not values:
-                raise NogoError(f"{name} must name at least one whole number, got {values!r}")
+            if not isinstance(values, (tuple, list)) or not values or len(values) > 16:
+                raise NogoError(f"{name} must name 1 to 16 whole numbers, got {values!r}")
             for k in values:
                 check_whole(name, k, high=high)
-        for name in ("max_depth", "max_nodes", "proof_nodes", "max_work"):
-            check_whole(name, getattr(self, name))
-        check_whole("wrap_work", self.wrap_work, low=0)
-        check_whole("tries", self.tries, low=0)
+        for name, (low, high) in WHOLE_RANGES.items():
+            check_whole(name, getattr(self, name), low, high)
         if not isinstance(self.classes_only, bool):
             raise NogoError(f"classes_only must be True or False, got {self.classes_only!r}")
 
