@@ -6,7 +6,7 @@ import pytest
 import nogo
 from nogo.errors import NogoError
 from nogo.maps.executor import LocalExecutor, SerialExecutor
-from nogo.maps.runner import MapSpec, grid_starts, read_table, run_map
+from nogo.maps.runner import MapResult, MapSpec, grid_starts, read_table, run_map
 from nogo.planners import exact_length
 from nogo.scenario import Scenario, Zone
 
@@ -290,3 +290,19 @@ def test_a_grid_round_another_centre(tmp_path):
     with pytest.raises(NogoError, match="lies outside the zones: nothing to map"):
         covered = Scenario(start=(590.0, 590.0), goal=(-590.0, 590.0), zones=(Zone((0.0, -200.0), 760.0),))
         run_map(covered, MapSpec("exact", extent=100.0, spacing=50.0, center=(0.0, -200.0)))
+
+
+@pytest.mark.slow  # about 15 s: a fresh process starts a local Ray
+def test_nogo_map_on_ray_works_as_a_user_runs_it(tmp_path):
+    """No Ray started beforehand: the command starts its own, maps on it, and shuts it down."""
+    import subprocess
+    import sys
+    pytest.importorskip("ray")
+    r = subprocess.run([sys.executable, "-m", "nogo", "map", "--method", "step-optimum", "--spacing", "250",
+                        "--executor", "ray", "--workers", "2", "--out", str(tmp_path / "m")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "step-optimum map of 24 starts" in r.stdout and (tmp_path / "m" / "map.csv").is_file()
+    serial = run_map(Scenario(), MapSpec("step-optimum", spacing=250.0), tmp_path / "serial", SerialExecutor())
+    on_ray = MapResult(serial.spec, serial.xs, read_table(tmp_path / "m" / "map.csv"), 0.0)
+    assert same_tables(on_ray, serial)

@@ -83,7 +83,15 @@ class RayExecutor(_Closing):
             self._init(kwargs, address, connect_timeout_s)
 
     def _init(self, kwargs: dict, address: str | None, timeout_s: float) -> None:
-        """ray.init, given at most ``timeout_s`` (Ray itself waits long for a cluster that does not answer)."""
+        """ray.init: a local Ray in this thread (Ray installs its handlers in the main thread, and one started
+        from another thread takes the process down with it); a cluster given at most ``timeout_s`` in a helper
+        thread (Ray itself waits long for a cluster that does not answer)."""
+        if address is None:
+            try:
+                self.ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+            except Exception as exc:  # Ray raises many kinds
+                raise NogoError(f"cannot start Ray: {type(exc).__name__}: {exc}") from None
+            return
         failure: list[BaseException] = []
 
         def connect():
