@@ -98,3 +98,93 @@ def test_sigterm_saves_training_like_ctrl_c(tmp_path):
     from nogo.rl.agent import read_info
     stage = read_info(out).stages[-1]
     assert stage.stopped == "interrupted" and 0 < stage.env_steps < 200000
+
+
+def _stops_within(proc, sig, seconds: float = 5.0) -> str:
+    """Send ``sig``; the command must exit 130 within ``seconds``, without a traceback."""
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    took = time.monotonic() - t0
+    assert proc.returncode == 130 and "Traceback" not in err, err[-2000:]
+    assert took < seconds, f"took {took:.1f} s"
+    return err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_a_large_ps_mesh_within_seconds(sig):
+    """IPOPT does not look at signals: the command exits all the same."""
+    pytest.importorskip("casadi")
+    proc = start("plan", "--method", "ps", "--n-intervals", "400", "--n-nodes", "60", "--max-seconds", "600")
+    time.sleep(6.0)
+    _stops_within(proc, sig)
+
+
+def test_ctrl_c_stops_a_step_vehicle_map_on_workers_within_seconds(tmp_path):
+    proc = start("map", "--method", "step-optimum", "--spacing", "10", "--workers", "2", "--out", str(tmp_path / "m"))
+    wait_for(lambda: rows(tmp_path / "m") >= 10, 120)
+    _stops_within(proc, signal.SIGINT)
+
+
+def test_sigterm_stops_reproduce_and_its_training_workers_within_seconds(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    proc = start("reproduce", "--quick", "--out", str(tmp_path / "r"))
+    err = _Collect(proc.stderr)
+    wait_for(lambda: (tmp_path / "r" / "agents").is_dir() and any((tmp_path / "r" / "agents").iterdir()), 240)
+    children = _children(proc.pid)
+    assert children, "the trainings run in worker processes"
+    proc.send_signal(signal.SIGTERM)
+    t0 = time.monotonic()
+    proc.wait(timeout=60)
+    assert proc.returncode == 130 and time.monotonic() - t0 < 5, err.text[-2000:]
+    wait_for(lambda: not any(_alive(c) for c in children), 5)  # no training left running
+
+
+def test_a_killed_map_leaves_no_worker_holding_its_lock(tmp_path):
+    """kill -9 of the command: its pool workers die with it, so the map's lock is free and the rerun resumes."""
+    out = tmp_path / "m"
+    args = ["map", "--method", "step-optimum", "--spacing", "10", "--workers", "2", "--out", str(out)]
+    proc = start(*args)
+    wait_for(lambda: rows(out) >= 10, 120)
+    children = _children(proc.pid)
+    assert children
+    proc.kill()
+    proc.wait(timeout=30)
+    wait_for(lambda: not any(_alive(c) for c in children), 5)
+    again = start(*args)
+    wait_for(lambda: rows(out) > 10 or again.poll() is not None, 120)
+    assert again.poll() is None or again.returncode == 0, again.communicate()[1]
+    again.send_signal(signal.SIGINT)
+    _, err = again.communicate(timeout=60)
+    assert "is being written by" not in err
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as f:
+            return [int(c) for c in f.read().split()]
+    except OSError:
+        return []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_ctrl_c_stops_a_long_critic_search_within_seconds(tmp_path):
+    """The agents' compiled closed loop does not look at signals: the command exits all the same."""
+    pytest.importorskip("stable_baselines3")
+    from nogo.rl.config import TrainConfig
+    from nogo.rl.train import train
+    from nogo.scenario import Scenario
+    agent = train(Scenario(), TrainConfig(budget_steps=160, learning_starts=80, eval_every=160, buffer_size=500,
+                                          batch_size=16), tmp_path / "a.zip")
+    proc = start("map", "--method", "ddpg", "--agent", str(agent.path), "--critic-search", "1000", "--spacing", "4",
+                 "--out", str(tmp_path / "m"))
+    time.sleep(8.0)
+    assert proc.poll() is None, "the search ended before the signal"
+    _stops_within(proc, signal.SIGINT)

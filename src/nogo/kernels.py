@@ -28,8 +28,8 @@ def _select(cond, a, b):
 for _f in (geometry.disc_entry_t, geometry.leaves_t, geometry.bounds_exit_t, geometry.first_event):
     register_jitable(error_model="numpy")(_f)
 
-first_segment_events = numba.njit(cache=True, error_model="numpy")(geometry.first_segment_events_each)
+first_segment_events = numba.njit(cache=True, nogil=True, error_model="numpy")(geometry.first_segment_events_each)
 """:func:`nogo.geometry.first_segment_events_each`, compiled."""
 
-segments_clear_each = numba.njit(cache=True, error_model="numpy")(geometry.segments_clear_each)
+segments_clear_each = numba.njit(cache=True, nogil=True, error_model="numpy")(geometry.segments_clear_each)
 """:func:`nogo.geometry.segments_clear_each`, compiled."""

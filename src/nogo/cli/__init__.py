@@ -20,6 +20,7 @@ from nogo.cli import reproduce as reproduce_cli
 from nogo.cli import train as train_cli
 from nogo.cli.common import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED, Parser
 from nogo.errors import NogoError
+from nogo.processes import exit_soon_after_interrupt
 from nogo.version import __version__
 
 
@@ -39,6 +40,11 @@ def _parser() -> Parser:
     return build_parser()
 
 
+EXIT_DEADLINE_SECONDS = 4.0
+"""After Ctrl-C or SIGTERM a command stops within this (what it had done kept), even from inside compiled code
+or a solver."""
+
+
 def _terminate(signum, frame):
     raise KeyboardInterrupt  # SIGTERM stops like Ctrl-C: the work done so far is kept
 
@@ -53,7 +59,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
-        return args.run(args)
+        with exit_soon_after_interrupt(EXIT_DEADLINE_SECONDS, EXIT_INTERRUPTED, "nogo: interrupted\n"):
+            return args.run(args)
     except NogoError as exc:
         print(f"nogo: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -9,10 +9,11 @@ from __future__ import annotations
 import os
 import threading
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from typing import Any, Protocol
 
 from nogo.errors import NogoError
+from nogo.processes import stop_workers, worker_pool
 from nogo.validation import check_whole
 
 
@@ -56,13 +57,13 @@ class LocalExecutor(_Closing):
         if self.workers == 1 or len(chunks) == 1:
             yield from SerialExecutor().run(fn, chunks)
             return
-        pool = ProcessPoolExecutor(max_workers=self.workers)
+        pool = worker_pool(self.workers)
         try:
             futures = {pool.submit(fn, chunk): i for i, chunk in enumerate(chunks)}
             for fut in as_completed(futures):
                 yield futures[fut], fut.result()
-        except BaseException:  # Ctrl-C, or a worker's error: stop now, do not wait for the queue
-            pool.shutdown(wait=False, cancel_futures=True)
+        except BaseException:  # Ctrl-C, or a worker's error: stop now, wait neither for the queue nor the workers
+            stop_workers(pool)
             raise
         pool.shutdown()
 

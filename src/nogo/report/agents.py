@@ -5,11 +5,12 @@ from __future__ import annotations
 import dataclasses
 import os
 import shutil
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 from nogo.errors import NogoError
+from nogo.processes import stop_workers, worker_pool
 from nogo.rl.agent import AgentInfo, buffer_path, load_agent, read_info
 from nogo.rl.config import HEADING_GENERAL_BUDGET, HEADINGS_SETTINGS, TrainConfig, new_agent_config
 from nogo.rl.files import is_pickled
@@ -66,15 +67,14 @@ def _train_side_by_side(jobs: list[tuple]) -> None:
         for job in jobs:
             _train_agent(job)
         return
-    with ProcessPoolExecutor(max_workers=2) as pool:  # leaving it waits for the running jobs
-        futures = [pool.submit(_train_agent, job) for job in jobs]
-        try:
-            for fut in as_completed(futures):
-                fut.result()
-        except BaseException:
-            for fut in futures:
-                fut.cancel()
-            raise
+    pool = worker_pool(2, interruptible=True)  # Ctrl-C reaches the trainings: each saves its checkpoint
+    try:
+        for fut in as_completed([pool.submit(_train_agent, job) for job in jobs]):
+            fut.result()
+    except BaseException:
+        stop_workers(pool, interrupt=True)
+        raise
+    pool.shutdown()
 
 
 def _interrupted(agent) -> None:

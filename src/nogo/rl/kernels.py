@@ -22,7 +22,7 @@ RELU, TANH, IDENTITY = 0, 1, 2
 ACTIVATION_CODES = {"ReLU": RELU, "Tanh": TANH, "Identity": IDENTITY}
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _mlp(weights, biases, acts, x):
     """A network at one input x: layer by layer acc[o] = sum_i x[i] w[i, o] (in order of i) + b[o], then the
     activation; its first output."""
@@ -47,7 +47,7 @@ def _mlp(weights, biases, acts, x):
     return h[0]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _forward(weights, biases, acts, critic_weights, critic_biases, critic_acts, n_turns, x, low, high):
     """The action at one observation x. The actor's tanh output t; with ``n_turns`` >= 2, the critic is
     evaluated at [x, c] for c = t and for n_turns values evenly spread over [-1, 1] (the scaled turns the
@@ -71,7 +71,7 @@ def _forward(weights, biases, acts, critic_weights, critic_biases, critic_acts, 
     return low + (c + 1.0) / 2.0 * (high - low)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def forward_batch(weights, biases, acts, critic_weights, critic_biases, critic_acts, n_turns, obs, low, high):
     """The action at every row of obs (N, inputs), float64."""
     out = np.empty(obs.shape[0])
@@ -81,7 +81,7 @@ def forward_batch(weights, biases, acts, critic_weights, critic_biases, critic_a
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def observe(code, x, y, phi, mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length, out):
     """The network's input at one state, layout ``code`` (the position in
     :data:`nogo.rl.observation.OBSERVATIONS`), into out, each value rounded to float32."""
@@ -116,7 +116,7 @@ def observe(code, x, y, phi, mid_x, half_x, mid_y, half_y, goal, centers, radii,
             out[k + 2 + 3 * j] = np.float64(np.float32(ny * c - nx * s))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def observe_batch(code, pos, phi, n_obs, mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length):
     """:func:`observe` at every state: (N, n_obs) float32."""
     out = np.empty((pos.shape[0], n_obs), dtype=np.float32)
@@ -129,7 +129,7 @@ def observe_batch(code, pos, phi, n_obs, mid_x, half_x, mid_y, half_y, goal, cen
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def closed_loop(weights, biases, acts, critic_weights, critic_biases, critic_acts, n_turns, low, high, pos0, phi0,
                 n_steps, obs_code, n_obs, mid_x, half_x, mid_y, half_y, max_turn, step_length, centers, radii,
                 inner_radii, goal, goal_inner, x0, x1, y0, y1):
@@ -167,7 +167,7 @@ def closed_loop(weights, biases, acts, critic_weights, critic_biases, critic_act
     return positions, actions, computed, p0, p1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def computed_segments(positions, computed):
     """The computed segments of every start, start by start and in order: their ends p0, p1, each (S, 2)."""
     total = 0
@@ -183,7 +183,7 @@ def computed_segments(positions, computed):
     return p0, p1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def end_at_first_event(positions, actions, computed, code, event_t):
     """Each start's episode cut at the first judged event among its computed segments (``code``, ``event_t``
     in the order of :func:`computed_segments`): steps, event index (-1: none) and where along the step; the
