@@ -307,3 +307,69 @@ def test_bounds_that_the_planes_path_would_leave():
                     zones=tuple(Zone((x, 0.0), 220.0) for x in (-400.0, 0.0, 400.0)))
     assert turn_limited_route(wall, 0.0) == (None, True)
     assert nogo.plan(wall, "exact", vehicle="turn-limited").reason == "unreachable"
+
+
+def _random_path_near_a_side(rng, side: int, rho: float):
+    """A turn-limited path built without the planner from a pose near side ``side`` of the paper's bounds:
+    arc, straight, arc, straight, each at random, sampled finely; its end becomes the goal. Returns (start,
+    heading, goal, length, points)."""
+    lo, hi = -600.0, 600.0
+    along, inward = rng.uniform(lo + 20, hi - 20), rng.uniform(5, 150)
+    start = [(hi - inward, along), (along, hi - inward), (lo + inward, along), (along, lo + inward)][side]
+    h = float(rng.uniform(-math.pi, math.pi))
+    heading, p, length, pts = h, np.asarray(start, float), 0.0, [np.asarray(start, float)]
+    for o, a in ((rng.choice([-1.0, 1.0]), rng.uniform(0, 1.5 * math.pi)), (0.0, rng.uniform(0, 300)),
+                 (rng.choice([-1.0, 1.0]), rng.uniform(0, 1.5 * math.pi)), (0.0, rng.uniform(0, 200))):
+        for _ in range(300):
+            if o == 0:
+                p = p + a / 300 * np.array([math.cos(h), math.sin(h)])
+                length += a / 300
+            else:
+                h += o * a / 300
+                p = p + 2 * rho * math.sin(a / 600) * np.array([math.cos(h - o * a / 600), math.sin(h - o * a / 600)])
+                length += rho * a / 300
+            pts.append(p)
+    return start, heading, (float(p[0]), float(p[1])), length, np.array(pts)
+
+
+def test_near_every_side_of_the_bounds_exact_is_claimed_only_for_a_judged_path_and_is_never_beaten():
+    """Poses near each side of the bounds (the goal often inside the start's turning circle): where the
+    turn-limited planner says exact, the judge accepts its path, a turn-limited path built at random that keeps
+    to the box is never shorter (a brute force), and the turn-limited PS finds none shorter; where it does not,
+    its path (if any) still keeps to the box."""
+    from nogo.result import judge_path
+    paper = builtin_scenario("paper")
+    rho = paper.turning_radius
+    rng = np.random.default_rng(17)
+    claimed = unclaimed = 0
+    for k in range(160):
+        start, heading, goal, length, pts = _random_path_near_a_side(rng, k % 4, rho)
+        s = dataclasses.replace(paper, start=start, goal=goal, start_heading=heading) \
+            if point_is_free(paper, goal) and point_is_free(paper, start) else None
+        if s is None or math.dist(start, goal) <= s.goal_radius:
+            continue
+        if not judge_path(s, pts).success:  # the random path leaves the box or enters the zone
+            continue
+        p = nogo.plan(s, "exact", vehicle="turn-limited")
+        if p.details.get("exact"):
+            assert p.success, (start, heading, goal, p.reason)
+            assert p.length <= length + 1e-6, (start, heading, goal)
+            claimed += 1
+            if claimed % 8 == 0:
+                ps = nogo.plan(s, "ps", vehicle="turn-limited", speed="fixed")
+                assert not ps.success or ps.length >= p.length * (1 - 1e-6)
+        else:
+            assert p.success or p.reason == "unknown", p.reason
+            unclaimed += 1
+    assert claimed >= 30 and unclaimed >= 1, (claimed, unclaimed)
+
+
+def test_a_goal_inside_the_turning_circle_next_to_a_side_is_not_claimed_exact():
+    """The plane's path (a loop out of the box) is not the answer: the planner says so, keeps to the box
+    with a turn, a straight and a turn onto the goal, and the reference is labelled not proven."""
+    from nogo.reference import own_reference
+    s = dataclasses.replace(builtin_scenario("paper"), start=(500.0, 500.0), goal=(520.0, 450.0), start_heading=0.0)
+    p = nogo.plan(s, "exact", vehicle="turn-limited")
+    assert p.success and not p.details["exact"] and p.length < 700
+    ref = own_reference(s, "exact", {"vehicle": "turn-limited"})[0]
+    assert not ref.proven and ref.length == pytest.approx(p.length) and "not proven" in ref.label

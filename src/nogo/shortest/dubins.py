@@ -24,7 +24,7 @@ from nogo.shortest.routes import (
     first_arc_entry,
     sweep_angle,
 )
-from nogo.shortest.visibility import PLANE, cutting_bounds, route_in_box
+from nogo.shortest.visibility import PLANE, cutting_bounds, in_box, route_in_box
 
 
 def check_turn_radius(scenario: Scenario) -> float:
@@ -41,20 +41,25 @@ def turn_limited_route(scenario: Scenario, heading: float, to: str = "goal") -> 
     """The shortest turn-limited route from the scenario's start with ``heading`` (radians), to the goal or to
     its neighbourhood, and whether it is exact (see the module's note); (None, True) where none is clear,
     (None, False) where none that keeps to the bounds was found."""
-    bounds = cutting_bounds(scenario)
-    if bounds is None:
-        return _route(scenario, heading, to, lambda route: True)
-    route, exact = _route(replace_unchecked(scenario, bounds=PLANE), heading, to, lambda route: True)
-    if route is None or route_in_box(route, bounds):
+    box = tuple(tuple(map(float, b)) for b in scenario.bounds)
+    # the plane's optimum (the zones' circles inside the box: the graph ignores it), exact where it keeps to the
+    # box; a turn can leave the box though every circle is inside it (a goal inside the start's turning circle)
+    plane = scenario if cutting_bounds(scenario) is None else replace_unchecked(scenario, bounds=PLANE)
+    route, exact = _route(plane, heading, to, lambda route: True)
+    if route is None or route_in_box(route, box):
         return route, exact
-    route, _ = _route(scenario, heading, to, lambda route: route_in_box(route, bounds))
+    if not in_box(np.array([scenario.start]), box)[0]:
+        return route, False  # from a start beyond the bounds no path keeps to them (the judge fails it)
+    route, _ = _route(scenario, heading, to, lambda route: route_in_box(route, box), box_words=True)
     if route is None and not np.isfinite(goal_graph(scenario).lengths([scenario.start])[0]):
         return None, True  # not even the free vehicle reaches the goal in the box
     return route, False
 
 
-def _route(scenario: Scenario, heading: float, to: str, keep) -> tuple[Route | None, bool]:
-    """:func:`turn_limited_route` among the candidates ``keep`` passes, on the scenario's graph."""
+def _route(scenario: Scenario, heading: float, to: str, keep, box_words: bool = False) -> tuple[Route | None, bool]:
+    """:func:`turn_limited_route` among the candidates ``keep`` passes, on the scenario's graph; ``box_words``:
+    with :func:`_csc_to_goal`'s too (never shorter than the plane's optimum, but in a box they may be the
+    shortest that keep to it)."""
     rho = check_turn_radius(scenario)
     start, goal = scenario.start, scenario.goal
     zones = scenario.zones
@@ -106,6 +111,8 @@ def _route(scenario: Scenario, heading: float, to: str, keep) -> tuple[Route | N
             if _arc_clear(c1, rho, a0, o1 * s1, zones) and _arc_clear(c2, rho, a2, -o1 * s2, zones):
                 pieces.append(Route((Leg(n, start, a0, o1 * s1, rho * s1), Leg(n + 1, q, a2, -o1 * s2, rho * s2)),
                                     rho * (s1 + s2), (*zones, circle, Zone(c2, rho))))
+        if box_words:
+            pieces += _csc_to_goal(start, goal, heading, rho, o1, c1, a0, zones)
     if to == "goal":
         pieces = [p for p in pieces if keep(p)]
         if not pieces:
@@ -140,6 +147,34 @@ def _to_neighbourhood(scenario: Scenario, rho: float, heading: float,
     if not candidates:
         return None, exact
     return compact(min(candidates, key=lambda p: p.length)), exact
+
+
+CSC_FINAL_CIRCLES = 72
+"""Final turning circles through the goal :func:`_csc_to_goal` tries, evenly round it."""
+
+
+def _csc_to_goal(start, goal, heading: float, rho: float, o1: float, c1, a0: float, zones) -> list[Route]:
+    """Turn, straight, turn onto the goal, the last turn on each of :data:`CSC_FINAL_CIRCLES` circles through
+    the goal, both ways: the paths that leave a goal inside the start's turning circle without the loop a CC
+    path takes (which a box may cut). Clear of the zones; whether they keep to the box is the caller's test."""
+    n, out = len(zones), []
+    for k in range(CSC_FINAL_CIRCLES):
+        phi = TWO_PI * k / CSC_FINAL_CIRCLES
+        c3 = (goal[0] + rho * math.cos(phi), goal[1] + rho * math.sin(phi))
+        for o3 in (1.0, -1.0):
+            t = _tangent(c1, rho, o1, c3, rho, o3)
+            if t is None:
+                continue
+            p1, p2, length = t
+            s1 = sweep_angle(a0, angle_of(p1, c1), o1)
+            a2 = angle_of(p2, c3)
+            s3 = sweep_angle(a2, angle_of(goal, c3), o3)
+            if _arc_clear(c1, rho, a0, o1 * s1, zones) and _segment_clear(p1, p2, zones) \
+                    and _arc_clear(c3, rho, a2, o3 * s3, zones):
+                out.append(Route((Leg(n, start, a0, o1 * s1, rho * s1), Leg(-1, p1, p1, p2, length),
+                                  Leg(n + 1, p2, a2, o3 * s3, rho * s3)), rho * (s1 + s3) + length,
+                                 (*zones, Zone(c1, rho), Zone(c3, rho))))
+    return out
 
 
 def _turning_centre(p, heading: float, rho: float, o: float) -> tuple[float, float]:

@@ -89,7 +89,8 @@ class Vehicle:
             if at_goal(s, [start])[0]:  # there already, whatever the heading
                 from_route.append(Reference(self.name, to, 0.0, 0.0, True))
                 continue
-            route, exact = self.route(with_start_unchecked(s, start, heading), heading, to)
+            at = with_start_unchecked(s, start, s.start_heading if heading is None else heading)
+            route, exact = self.route(at, heading, to)
             length = (math.inf if exact else math.nan) if route is None else float(route.length)
             from_route.append(Reference(self.name, to, length / s.speed, length, exact))
         return from_route
