@@ -194,3 +194,9 @@ def test_two_trainings_into_one_file_the_second_is_refused(tmp_path):
     assert second.returncode == 2, second.stderr
     assert f"is being written by process {first.pid}" in second.stderr and "Traceback" not in second.stderr
     assert first.returncode == 130 and load_agent(out).info.stages[-1].stopped == "interrupted"
+
+
+def test_resuming_a_missing_agent_writes_nothing(tmp_path):
+    with pytest.raises(NogoError, match="not found"):
+        resume(tmp_path / "missing.zip")
+    assert list(tmp_path.iterdir()) == []

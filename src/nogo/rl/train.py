@@ -212,6 +212,7 @@ def resume(path: str | Path, out: str | Path | None = None, progress: bool = Fal
     ``resume("a.zip", noise_deg=1, until_reward=12000)``. The agent kind and algorithm cannot change;
     ``trust`` loads an agent of the older pickled layout (:func:`~nogo.rl.agent.load_agent`). Saved in place
     by default; another ``out`` that holds an agent is replaced only with ``overwrite``."""
+    read_info(path)  # a missing or unreadable agent is refused before anything is locked or written
     with destination(out or path, overwrite, source=path) as out_path:
         return _resume(Path(path), out_path, progress, trust, changes)
 
