@@ -337,6 +337,7 @@ def test_near_every_side_of_the_bounds_exact_is_claimed_only_for_a_judged_path_a
     turn-limited planner says exact, the judge accepts its path, a turn-limited path built at random that keeps
     to the box is never shorter (a brute force), and the turn-limited PS finds none shorter; where it does not,
     its path (if any) still keeps to the box."""
+    from nogo.planners.base import available
     from nogo.result import judge_path
     paper = builtin_scenario("paper")
     rho = paper.turning_radius
@@ -355,7 +356,7 @@ def test_near_every_side_of_the_bounds_exact_is_claimed_only_for_a_judged_path_a
             assert p.success, (start, heading, goal, p.reason)
             assert p.length <= length + 1e-6, (start, heading, goal)
             claimed += 1
-            if claimed % 8 == 0:
+            if claimed % 8 == 0 and available("casadi"):
                 ps = nogo.plan(s, "ps", vehicle="turn-limited", speed="fixed")
                 assert not ps.success or ps.length >= p.length * (1 - 1e-6)
         else:

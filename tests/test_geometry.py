@@ -243,3 +243,15 @@ def test_the_pruned_segment_and_point_tests_agree_with_every_pair():
     assert np.array_equal(loops, every[:400])
     kernels = pytest.importorskip("nogo.kernels")
     assert np.array_equal(kernels.segments_clear_each(p0, p1, centers, radii), every)
+
+
+def test_winding_tells_the_two_sides_of_a_zone_apart_for_paths_with_different_ends():
+    """The comparison the report makes between an agent's rollout (closed to the goal) and the exact path:
+    the same side differs by less than pi, the other side by about 2 pi."""
+    from nogo.geometry import winding_angles
+    c = np.array([[0.0, 0.0]])
+    above = np.array([[-300.0, 0.0], [0.0, 260.0], [300.0, 0.0]])
+    below = np.array([[-300.0, 0.0], [0.0, -260.0], [300.0, 0.0]])
+    rollout = np.vstack([[-300.0, 0.0], [-100.0, 280.0], [260.0, 40.0], [300.0, 0.0]])  # ends near, then closed
+    assert abs(winding_angles(rollout, c) - winding_angles(above, c))[0] < np.pi
+    assert abs(winding_angles(rollout, c) - winding_angles(below, c))[0] >= np.pi

@@ -228,3 +228,6 @@ def test_the_report_says_what_the_exact_planners_help_is_worth(reproduction):
     for v in free.values():
         assert v["none"]["starts"] == v["oracle"]["starts"] > 0 and 0 <= v["none"]["worse"] <= v["none"]["solved"]
     assert "Without the exact planner's help, over the grid: PS fixed speed:" in (out / "report.md").read_text()
+    side = free["DDPG general + PS"]["other_side"]  # by winding round the zones' centres
+    assert 0 <= side["solved"] <= side["starts"] <= free["DDPG general + PS"]["none"]["starts"]
+    assert 0.0 <= side["share"] <= 1.0 and "passes a zone on the other side" in (out / "report.md").read_text()

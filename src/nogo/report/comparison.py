@@ -8,8 +8,12 @@ import math
 import statistics
 from typing import Any
 
+import numpy as np
+
+from nogo.geometry import winding_angles
 from nogo.maps.headings import HeadingMaps, summarise
 from nogo.maps.runner import MapResult
+from nogo.planners import plan_many
 from nogo.reference import free_reference, gap, own_reference
 from nogo.report.experiments import (
     HEADINGS_GOAL,
@@ -58,11 +62,13 @@ WORSE_OPTIMUM = 1e-3
 goes round a zone on the other side from the global optimum."""
 
 
-def oracle_free(experiments: list[Experiment], maps: dict[str, MapResult]) -> dict[str, dict[str, Any]]:
+def oracle_free(experiments: list[Experiment], maps: dict[str, MapResult], s: Scenario | None = None,
+                agents: dict | None = None) -> dict[str, dict[str, Any]]:
     """For each experiment with an oracle-free twin (its label with :data:`NO_ORACLE`), over both maps: the
-    share of the starts where each ends more than :data:`WORSE_OPTIMUM` above the optimum (the other side of a
-    zone, for PS from a rollout: where the agent's side is not the optimum's), the worst gap there, and the
-    twin's median compute a path over the helped one's."""
+    share of the starts where each ends more than :data:`WORSE_OPTIMUM` above the optimum (another local
+    optimum), the worst gap there, and the twin's median compute a path over the helped one's. For PS from an
+    agent's rollout (with ``s`` and ``agents``), also the starts where the rollout passes a zone on the other
+    side from the free vehicle's exact path (:func:`other_side`), and the twin's gaps there."""
     by_label = {e.label: e for e in experiments}
     out = {}
     for e in experiments:
@@ -77,7 +83,32 @@ def oracle_free(experiments: list[Experiment], maps: dict[str, MapResult]) -> di
                           "worst_gap": max(gaps, default=None),
                           "median_seconds": statistics.median(r.compute_seconds for r in m.rows)}
         entry["median_ratio"] = entry["none"]["median_seconds"] / entry["oracle"]["median_seconds"]
+        if e.agent and s is not None and agents and e.agent in agents:
+            rows = maps[twin.map].rows
+            flipped = other_side(s, agents[e.agent], np.array([[r.x, r.y] for r in rows]))
+            there = [r.gap for r, f in zip(rows, flipped, strict=True) if f and r.success]
+            entry["other_side"] = {"starts": int(flipped.sum()), "share": float(flipped.mean()) if len(rows) else 0.0,
+                                   "solved": len(there), "median_gap": statistics.median(there) if there else None,
+                                   "worst_gap": max(there, default=None)}
         out[e.label] = entry
+    return out
+
+
+def other_side(s: Scenario, agent, starts: np.ndarray) -> np.ndarray:
+    """Per start, whether the agent's rollout (closed to the goal by a straight segment) winds round some zone's
+    centre otherwise than the free vehicle's exact path, by pi or more (:func:`nogo.geometry.winding_angles`):
+    a local optimiser started from it stays on that side. False where either has no path."""
+    centers = np.array([z.center for z in s.zones], dtype=float).reshape(-1, 2)
+    rollouts = plan_many(s, starts, agent.info.algo, agent=agent)
+    exact = plan_many(s, starts, "exact")
+    goal = np.asarray(s.goal, dtype=float)
+    out = np.zeros(len(starts), dtype=bool)
+    for k, (r, x) in enumerate(zip(rollouts, exact, strict=True)):
+        if not (r.success and x.success):
+            continue
+        a = winding_angles(np.vstack([r.points, goal]), centers)
+        b = winding_angles(np.asarray(x.points), centers)
+        out[k] = bool((np.abs(a - b) >= math.pi).any())
     return out
 
 

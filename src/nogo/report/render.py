@@ -141,10 +141,16 @@ def oracle_sentence(results: dict[str, Any]) -> str:
     parts = []
     for label, v in (results.get("oracle_free") or {}).items():
         a, b = v["oracle"], v["none"]
+        side = v.get("other_side")
+        flipped = "" if not side else (
+            f"; the agent's rollout passes a zone on the other side from the optimum from {side['starts']} starts "
+            f"({100 * side['share']:.1f} %), where PS without the exact planner ends {_pct(side['median_gap'])} "
+            f"(median; worst {_pct(side['worst_gap'])}) above it")
         parts.append(f"{label}: {b['solved']} of {b['starts']} starts solved without the exact planner "
-                     f"({a['solved']} with it), {b['worse']} more than 0.1 % above the optimum, on the other side "
-                     f"of a zone ({a['worse']} with it; worst gap {_pct(b['worst_gap'])} against "
-                     f"{_pct(a['worst_gap'])}), at {v['median_ratio']:.2f} times the median compute a path")
+                     f"({a['solved']} with it), {b['worse']} more than 0.1 % above the optimum, in another local "
+                     f"optimum ({a['worse']} with it; worst gap {_pct(b['worst_gap'])} against "
+                     f"{_pct(a['worst_gap'])}), at {v['median_ratio']:.2f} times the median compute a path"
+                     + flipped)
     return ("Without the exact planner's help, over the grid: " + "; ".join(parts) + ".") if parts else ""
 
 

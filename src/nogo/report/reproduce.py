@@ -74,7 +74,7 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     exact = {"goal": free_reference(s, "exact")[0], "neighbourhood": free_reference(s, "pursuit")[0]}
     results = {"one_path": speed, "smart_heading": smart_heading(experiments, maps),
                "heading_general": heading_general(headings, maps, searched, budgets.critic_search),
-               "oracle_free": oracle_free(experiments, maps),
+               "oracle_free": oracle_free(experiments, maps, s, agents),
                "scenario": s.to_dict(), "is_paper": is_paper(s),
                "budgets": dataclasses.asdict(budgets),
                "paper": PAPER if is_paper(s) else None, "grid": grid_of(s, budgets.spacing),
