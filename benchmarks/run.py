@@ -127,6 +127,12 @@ SUITE = [
               ("--budget", "2000", "--scenarios", "three_zones"),
               "general agents on the multi-zone built-ins against the step vehicle's feasible starts",
               ">= 99 % of the vehicle's feasible starts", "worst built-in {worst_share:.2%}"),
+    Benchmark("agents-specialised", "benchmarks.agents.bench_specialised", (),
+              ("--builtins", "paper", "--layouts", "1", "--seeds", "0"),
+              "the specialised preset (both stages) on every built-in and 10 held-out random layouts, 5 seeds each",
+              "every run reaches the goal in <= the proven fewest steps + 1, training <= 3 min",
+              "{met_share:.0%} of {runs} runs met it (reached {reached_share:.0%}); worst +{worst_over} steps; "
+              "slowest {slowest_seconds:.0f} s"),
     Benchmark("agents-headings", "benchmarks.agents.bench_headings", ("--shares", "1.0", "--seeds", "0", "1", "2"),
               ("--shares", "1.0", "--budget", "2000", "--headings", "2"),
               "general agents from random start headings over the grid x 16 headings",
