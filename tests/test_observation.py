@@ -81,7 +81,52 @@ def random_policy(n_inputs: int, seed: int, observation: str) -> NumpyPolicy:
     return NumpyPolicy(layers, -math.radians(30), math.radians(30), observation)
 
 
-@pytest.mark.parametrize("name, layout", [("paper", "zones"), ("three_zones", "zones"), ("paper", "bounds")])
+def nearest_by_hand(s: Scenario, p, phi):
+    """The nearest layout at one state, written out with angles and a sort."""
+    (x0, x1), (y0, y1) = s.bounds
+    scale = max(x1 - x0, y1 - y0) / 2
+    g = np.subtract(s.goal, p)
+    bg = math.atan2(g[1], g[0]) - phi
+    row = [np.hypot(*g) / scale, math.cos(bg), math.sin(bg)]
+    gaps = [max(math.dist(z.center, p) - z.radius, 0.0) for z in s.zones]
+    for j in sorted(range(len(s.zones)), key=lambda j: (gaps[j], j))[:5]:
+        z = s.zones[j]
+        b = math.atan2(z.center[1] - p[1], z.center[0] - p[0]) - phi
+        row += [1.0, s.step_length / (s.step_length + gaps[j]), math.cos(b), math.sin(b), z.radius / scale]
+    row += [0.0] * (5 * max(0, 5 - len(s.zones)))
+    for gap, out in ((x1 - p[0], 0.0), (y1 - p[1], math.pi / 2), (p[0] - x0, math.pi), (p[1] - y0, -math.pi / 2)):
+        row += [s.step_length / (s.step_length + max(gap, 0.0)), math.cos(out - phi), math.sin(out - phi)]
+    return np.array(row)
+
+
+@pytest.mark.parametrize("n_zones", [1, 3, 5, 8])
+def test_the_nearest_layout_is_the_same_size_and_order_free_and_matches_a_hand_computation(n_zones):
+    import dataclasses
+
+    from nogo.layouts import random_layouts
+    from nogo.scenario import Zone
+    rng = np.random.default_rng(n_zones)
+    base = random_layouts(1, seed=3)[0]
+    zones = tuple(Zone((float(x), float(y)), float(r)) for x, y, r in zip(
+        rng.uniform(-450, 450, n_zones), rng.uniform(-450, 450, n_zones), rng.uniform(30, 120, n_zones), strict=True))
+    s = dataclasses.replace(base, zones=zones)
+    pos = sample_starts(s, rng, 40)
+    phi = rng.uniform(-math.pi, math.pi, 40)
+    obs = observe(s, pos, phi, "nearest")
+    assert obs.shape == (40, 40) == (40, n_observations(s, "nearest")) and obs.dtype == np.float32
+    for i in range(40):
+        assert obs[i] == pytest.approx(nearest_by_hand(s, pos[i], phi[i]), abs=2e-7)
+    shuffled = dataclasses.replace(s, zones=tuple(zones[k] for k in rng.permutation(n_zones)))
+    assert np.array_equal(observe(shuffled, pos, phi, "nearest"), obs)  # the zones as a set
+    shift = np.array([137.0, -91.0])  # the whole layout moved: the same view (nothing of where it is)
+    moved = dataclasses.replace(s, zones=tuple(Zone(tuple(np.add(z.center, shift)), z.radius) for z in zones),
+                                goal=tuple(np.add(s.goal, shift)), start=tuple(np.add(s.start, shift)),
+                                bounds=tuple((lo + d, hi + d) for (lo, hi), d in zip(s.bounds, shift, strict=True)))
+    assert observe(moved, pos + shift, phi, "nearest") == pytest.approx(obs, abs=1e-6)
+
+
+@pytest.mark.parametrize("name, layout", [("paper", "zones"), ("three_zones", "zones"), ("paper", "bounds"),
+                                          ("three_zones", "nearest")])
 def test_compiled_rollout_observing_zones_is_the_vehicle_driving_it_bit_for_bit(name, layout):
     from nogo.rl.rollout import compiled_rollout
 
@@ -126,3 +171,19 @@ def test_bad_observation_and_mismatched_inputs():
     pol = random_policy(n_observations(builtin_scenario("three_zones"), "zones"), 0, "zones")
     with pytest.raises(NogoError, match=r"takes 15 inputs.*has 9"):
         compiled_rollout(pol, Scenario(), np.array([[400.0, 400.0]]), None, 24)
+
+
+def test_an_agent_observing_the_nearest_zones_plans_on_a_layout_of_another_size(tmp_path):
+    """Its networks take 40 inputs whatever the layout: trained on the paper's one zone, it rolls out (asked
+    to, with force) on three zones and on eight."""
+    pytest.importorskip("stable_baselines3")
+    import nogo
+    from nogo.layouts import random_layouts
+    from nogo.rl.train import train
+    agent = train(Scenario(), TrainConfig(observation="nearest", budget_steps=160, learning_starts=80,
+                                          eval_every=160, buffer_size=500, batch_size=16), tmp_path / "a.zip")
+    for other in (builtin_scenario("three_zones"), random_layouts(1, seed=8)[0]):
+        with pytest.raises(NogoError, match="pass force=True"):
+            nogo.plan(other, "ddpg", agent=agent)
+        p = nogo.plan(other, "ddpg", agent=agent, force=True)
+        assert p.details["steps"] >= 1 and p.reason in ("reached", "entered_zone", "out_of_bounds", "timeout")

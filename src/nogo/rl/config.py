@@ -104,10 +104,11 @@ class TrainConfig:
     retry_failures: float = 0.0
     """General agent: share of training starts drawn again from the start poses of recent failed episodes (a
     curriculum on the agent's own misses); 0: none."""
-    observation: Literal["state", "zones", "bounds"] = "state"
+    observation: Literal["state", "zones", "bounds", "nearest"] = "state"
     """What the networks see (:mod:`nogo.rl.observation`): ``state``, the paper's scaled [x, y, phi]; or
     ``zones``, that and the goal's and every zone's distance and bearing from the vehicle; ``bounds``, that and
-    the bounds' four sides seen the same way."""
+    the bounds' four sides seen the same way; ``nearest``, from the vehicle alone (no position): the goal, the
+    five zones of nearest edge and the bounds' sides, the same size whatever the number of zones."""
     action_search: int = 0
     """Turns, evenly spread over the range, at which the critic is evaluated in each actor update; where the
     best beats the actor's own action clearly, a pull to it joins the actor's loss (:mod:`nogo.rl.action_search`: it

@@ -18,6 +18,8 @@ import math
 import numba
 import numpy as np
 
+from nogo.rl.observation import NEAREST
+
 RELU, TANH, IDENTITY = 0, 1, 2
 ACTIVATION_CODES = {"ReLU": RELU, "Tanh": TANH, "Identity": IDENTITY}
 
@@ -85,10 +87,13 @@ def forward_batch(weights, biases, acts, critic_weights, critic_biases, critic_a
 def observe(code, x, y, phi, mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length, out):
     """The network's input at one state, layout ``code`` (the position in
     :data:`nogo.rl.observation.OBSERVATIONS`), into out, each value rounded to float32."""
+    c, s = math.cos(phi), math.sin(phi)
+    if code == 3:
+        _observe_nearest(x, y, c, s, mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length, out)
+        return
     out[0] = np.float64(np.float32((x - mid_x) / half_x))
     out[1] = np.float64(np.float32((y - mid_y) / half_y))
     out[2] = np.float64(np.float32(phi / math.pi))
-    c, s = math.cos(phi), math.sin(phi)
     if code >= 1:
         gx, gy = goal[0] - x, goal[1] - y
         d = math.hypot(gx, gy)
@@ -105,15 +110,53 @@ def observe(code, x, y, phi, mid_x, half_x, mid_y, half_y, goal, centers, radii,
                 out[8 + 3 * j] = np.float64(np.float32((vy * c - vx * s) / d))
             else:
                 out[7 + 3 * j], out[8 + 3 * j] = 1.0, 0.0
-    if code == 2:  # the bounds' four sides (east, north, west, south) as the zones are seen: nearness, bearing
-        k = 6 + 3 * centers.shape[0]
-        gaps = (mid_x + half_x - x, mid_y + half_y - y, x - (mid_x - half_x), y - (mid_y - half_y))
-        normals = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))  # outward
-        for j in range(4):
-            nx, ny = normals[j]
-            out[k + 3 * j] = np.float64(np.float32(step_length / (step_length + max(gaps[j], 0.0))))
-            out[k + 1 + 3 * j] = np.float64(np.float32(nx * c + ny * s))
-            out[k + 2 + 3 * j] = np.float64(np.float32(ny * c - nx * s))
+    if code == 2:
+        _observe_sides(x, y, c, s, mid_x, half_x, mid_y, half_y, step_length, out, 6 + 3 * centers.shape[0])
+
+
+@numba.njit(cache=True, nogil=True)
+def _observe_sides(x, y, c, s, mid_x, half_x, mid_y, half_y, step_length, out, k):
+    """The bounds' four sides (east, north, west, south) as the zones are seen: nearness, bearing; from out[k]."""
+    gaps = (mid_x + half_x - x, mid_y + half_y - y, x - (mid_x - half_x), y - (mid_y - half_y))
+    normals = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))  # outward
+    for j in range(4):
+        nx, ny = normals[j]
+        out[k + 3 * j] = np.float64(np.float32(step_length / (step_length + max(gaps[j], 0.0))))
+        out[k + 1 + 3 * j] = np.float64(np.float32(nx * c + ny * s))
+        out[k + 2 + 3 * j] = np.float64(np.float32(ny * c - nx * s))
+
+
+@numba.njit(cache=True, nogil=True)
+def _observe_nearest(x, y, c, s, mid_x, half_x, mid_y, half_y, goal, centers, radii, step_length, out):
+    """The ``nearest`` layout: the goal (distance over the larger half-width, bearing), then the
+    :data:`nogo.rl.observation.NEAREST` zones of nearest edge, nearest first (mask 1, nearness, bearing of the
+    centre, radius over the larger half-width; a missing one all 0), then the bounds' sides."""
+    scale = max(half_x, half_y)
+    gx, gy = goal[0] - x, goal[1] - y
+    d = math.hypot(gx, gy)
+    out[0] = np.float64(np.float32(d / scale))
+    out[1], out[2] = (np.float64(np.float32((gx * c + gy * s) / d)),
+                      np.float64(np.float32((gy * c - gx * s) / d))) if d > 0.0 else (1.0, 0.0)
+    m = centers.shape[0]
+    gaps = np.empty(m)
+    for j in range(m):
+        gaps[j] = max(math.hypot(centers[j, 0] - x, centers[j, 1] - y) - radii[j], 0.0)
+    order = np.argsort(gaps, kind="mergesort")  # nearest first, ties in the scenario's order
+    for k in range(NEAREST):
+        base = 3 + 5 * k
+        if k >= m:
+            for i in range(5):
+                out[base + i] = 0.0
+            continue
+        j = order[k]
+        vx, vy = centers[j, 0] - x, centers[j, 1] - y
+        dj = math.hypot(vx, vy)
+        out[base] = 1.0
+        out[base + 1] = np.float64(np.float32(step_length / (step_length + gaps[j])))
+        out[base + 2], out[base + 3] = (np.float64(np.float32((vx * c + vy * s) / dj)),
+                                        np.float64(np.float32((vy * c - vx * s) / dj))) if dj > 0.0 else (1.0, 0.0)
+        out[base + 4] = np.float64(np.float32(radii[j] / scale))
+    _observe_sides(x, y, c, s, mid_x, half_x, mid_y, half_y, step_length, out, 3 + 5 * NEAREST)
 
 
 @numba.njit(cache=True, nogil=True)

@@ -12,6 +12,11 @@
   the nearness L / (L + gap) of each (gap = distance to the side, floored at 0) and the cosine and sine of its
   outward normal's bearing from the heading. 18 + 3 x (number of zones) inputs. A vehicle near a side,
   headed out, must turn at once and the right way; from (x, y, phi) alone a network learns that late.
+- ``nearest``: everything seen from the vehicle, nothing of where it is: the goal's distance (over the larger
+  half-width) and bearing; the five zones of nearest edge, nearest first (ties in the scenario's order), each
+  as a mask 1, the nearness of its edge, the bearing of its centre and its radius over the larger half-width
+  (fewer zones: the rest all 0); the bounds' four sides as in ``bounds``. 40 inputs whatever the number or
+  order of the zones, so one network can serve layouts of any size (past five, the nearest five).
 
 Every value is rounded to float32, as SB3 feeds it to the network. The ``zones`` layout is computed by one
 compiled function (:func:`nogo.rl.kernels.observe`) for training, for batches and inside the compiled closed
@@ -26,8 +31,11 @@ from nogo.errors import NogoError
 from nogo.scenario import Scenario
 from nogo.vehicles.step import OBSERVATION_LAYOUT, scale_observation
 
-OBSERVATIONS = ("state", "zones", "bounds")
+OBSERVATIONS = ("state", "zones", "bounds", "nearest")
 """Layouts of the network's input, by name; their position is the code the compiled loops take."""
+NEAREST = 5
+"""Zones the ``nearest`` layout observes: the nearest by edge; a scenario with fewer pads with zeros (mask 0),
+one with more is seen through its nearest five."""
 _ZONES = (OBSERVATION_LAYOUT[:-1] + ", |g - p| / max(x_half, y_half), cos and sin of (bearing of g - phi), "
           "per zone: L / (L + max(|c - p| - r, 0)), cos and sin of (bearing of c - phi)")
 LAYOUTS = {
@@ -35,6 +43,10 @@ LAYOUTS = {
     "zones": _ZONES + "]",
     "bounds": _ZONES + ", per side of the bounds (east, north, west, south): L / (L + max(gap, 0)), cos and sin "
                        "of (bearing of its outward normal - phi)]",
+    "nearest": "[|g - p| / max(x_half, y_half), cos and sin of (bearing of g - phi), per zone of the 5 of nearest "
+               "edge, nearest first: 1, L / (L + max(|c - p| - r, 0)), cos and sin of (bearing of c - phi), "
+               "r / max(x_half, y_half) (a missing one: 0, 0, 0, 0, 0), per side of the bounds (east, north, west, "
+               "south): L / (L + max(gap, 0)), cos and sin of (bearing of its outward normal - phi)]",
 }
 """What each layout holds, as saved in an agent file."""
 
@@ -48,6 +60,8 @@ def check_observation(name: str) -> str:
 def n_observations(scenario: Scenario, name: str) -> int:
     """The length of the network's input for this layout on this scenario."""
     code = OBSERVATIONS.index(check_observation(name))
+    if code == 3:
+        return 3 + 5 * NEAREST + 12
     return 3 if code == 0 else 6 + 3 * len(scenario.zones) + (12 if code == 2 else 0)
 
 
