@@ -704,3 +704,30 @@ def test_resume_with_a_replay_buffer_cut_short_is_one_clear_line(tmp_path):
     buf.write_bytes(buf.read_bytes()[:1000])
     with pytest.raises(NogoError, match="replay buffer is corrupt or cut short"):
         resume(out)
+
+
+def test_patience_stops_a_stage_whose_success_and_time_stopped_improving(monkeypatch):
+    """Evaluations scripted: the goal reached at 6.0 s, then only the return creeps up: the run stops as
+    'stalled' once ``patience`` steps pass without a better success or time; before the goal is reached it
+    never does."""
+    import types
+
+    import nogo.rl.train as train_module
+    from nogo.rl.config import Evaluation
+    from nogo.rl.train import EvalStop
+    script = iter([Evaluation(0.0, 0.0, math.nan), Evaluation(-1.0, 0.0, math.nan), Evaluation(1.0, 1.0, 6.0),
+                   Evaluation(2.0, 1.0, 6.0), Evaluation(3.0, 1.0, 6.0), Evaluation(4.0, 1.0, 6.0)])
+    monkeypatch.setattr(train_module, "evaluate", lambda *a, **k: next(script))
+    cfg = TrainConfig(patience=3000, eval_every=1000, until_steps_over_optimum=None, until_reward=1e9)
+    stop = EvalStop(Scenario(), cfg)
+    stop.model = types.SimpleNamespace(policy=types.SimpleNamespace(state_dict=lambda: {}))
+    stop.num_timesteps = 0
+    stop._on_training_start()
+    going = []
+    for k in range(1, 7):
+        stop.num_timesteps = 1000 * k
+        going.append(stop._on_step())
+    assert going == [True, True, True, True, True, False] and stop.stalled and not stop.reached
+    assert stop.best_eval.mean_return == 4.0  # the best kept is still the best by return too
+    with pytest.raises(NogoError, match="patience must be a whole number"):
+        TrainConfig(patience=0)

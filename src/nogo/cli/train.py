@@ -129,7 +129,8 @@ def stop_rule(cfg, st, frac) -> str:
     if cfg.until_steps_over_optimum is not None:
         k = cfg.until_steps_over_optimum
         parts.append("the step vehicle's fewest steps" if k == 0 else f"at most {k} steps over the fewest")
-    return ", ".join(parts)
+    rule = ", ".join(parts)
+    return rule if cfg.patience is None else f"{rule}; or {cfg.patience} steps without a better success or time"
 
 
 def _cmd_plot_episode(args: argparse.Namespace) -> int:

@@ -24,9 +24,10 @@ from nogo.validation import check_number, check_whole
 ALGOS = ("ddpg", "td3", "sac")
 """Stable-Baselines3 algorithms an agent can be trained with (the paper's is DDPG)."""
 AGENT_KINDS = ("specialised", "general")
-STOP_REASONS = ("threshold", "budget", "gave_up", "interrupted")
-"""Why a training run stopped: its rule was met, its step budget ran out, it never reached the goal and made
-way for a new attempt (:func:`attempt_seed`), or Ctrl-C / SIGTERM."""
+STOP_REASONS = ("threshold", "budget", "stalled", "gave_up", "interrupted")
+"""Why a training run stopped: its rule was met, its step budget ran out, its best evaluation stopped
+improving (``patience``), it never reached the goal and made way for a new attempt (:func:`attempt_seed`), or
+Ctrl-C / SIGTERM."""
 
 
 MAX_STEPS = 100_000_000
@@ -89,6 +90,10 @@ class TrainConfig:
     a new seed (:func:`attempt_seed`; recorded), while the budget lasts. None: never restart. DDPG from a
     fixed start sometimes settles early into circling at the turn limit; most runs that learn reach the goal
     within 25,000 steps here."""
+    patience: int | None = None
+    """Stop the run once its best evaluation's success and travel time have not improved for this many
+    environment steps, the goal reached by then; the best policy is kept. None: run to the rule or the
+    budget. A specialised agent one step above the proven optimum otherwise spends its whole budget there."""
     eval_every: int = 2000
     """Evaluate every this many environment steps."""
     near_zones: float = 0.0
@@ -138,8 +143,9 @@ class TrainConfig:
             raise NogoError(f"noise must be 'gaussian' or 'ou', got {self.noise!r}")
         for name, (low, high) in WHOLE_LIMITS.items():
             check_whole(name, getattr(self, name), low=low, high=high)
-        if self.restart_after is not None:
-            check_whole("restart_after", self.restart_after, high=MAX_STEPS)
+        for name in ("restart_after", "patience"):
+            if getattr(self, name) is not None:
+                check_whole(name, getattr(self, name), high=MAX_STEPS)
         check_number("noise_deg", self.noise_deg, 0.0, 180.0, low_open=False)
         check_number("learning_rate", self.learning_rate, 0.0, 1.0)
         check_number("tau", self.tau, 0.0, 1.0)

@@ -100,14 +100,14 @@ class EvalStop(BaseCallback):
         self.starts, self.headings = evaluation_starts(scenario, config)
         self.optimum = fewest_steps(scenario, self.starts, config, self.headings)
         self.history: list[Evaluation] = []
-        self.reached = self.gave_up = False
-        self._next = self._first = 0
+        self.reached = self.gave_up = self.stalled = False
+        self._next = self._first = self._improved = 0
         self.best: tuple | None = None
         self.best_state: dict | None = None
         self.best_eval: Evaluation | None = None
 
     def _on_training_start(self) -> None:
-        self._first = self.num_timesteps
+        self._first = self._improved = self.num_timesteps
         self._next = self.num_timesteps + self.config.eval_every
 
     def _on_step(self) -> bool:
@@ -120,6 +120,8 @@ class EvalStop(BaseCallback):
         if self.on_eval:
             self.on_eval(ev)
         score = _score(ev)
+        if self.best is None or score[:2] > self.best[:2]:  # patience counts success and time, not return
+            self._improved = self.num_timesteps
         if self.best is None or score > self.best:
             self.best, self.best_eval = score, ev
             self.best_state = copy.deepcopy(self.model.policy.state_dict())
@@ -127,7 +129,10 @@ class EvalStop(BaseCallback):
         never = not any(e.success > 0 for e in self.history)
         if self.give_up_after and never and self.num_timesteps - self._first >= self.give_up_after:
             self.gave_up = True
-        return not (self.reached or self.gave_up)
+        patience = self.config.patience
+        if patience is not None and not never and self.num_timesteps - self._improved >= patience:
+            self.stalled = True
+        return not (self.reached or self.gave_up or self.stalled)
 
 
 def _score(ev: Evaluation) -> tuple:
@@ -292,9 +297,11 @@ def _run(agent: Agent, scenario: Scenario, config: TrainConfig, reset: bool, pro
             why = "threshold"
         elif stop.gave_up:
             why = "gave_up"
+        elif stop.stalled:
+            why = "stalled"
     except KeyboardInterrupt:
         why = "interrupted"
-    restored = _restore_best(agent.model, stop) if why == "budget" else None
+    restored = _restore_best(agent.model, stop) if why in ("budget", "stalled") else None
     agent.info.env_steps = int(agent.model.num_timesteps)
     ref, ref_steps = reference_return(scenario)
     return Stage(config, why, int(agent.model.num_timesteps - start_steps), time.perf_counter() - t0,
