@@ -194,3 +194,62 @@ def test_the_docs_state_the_action_penalty_unit_the_env_uses():
     readme = (Path(__file__).parents[1] / "docs" / "judge.md").read_text()
     assert RewardConfig().action_unit == "deg"
     assert "the action penalty w3 |A|² takes A in degrees" in readme and "position, A in radians" not in readme
+
+
+def test_the_registered_ids_make_checked_envs_with_their_episode_limits():
+    import warnings
+    pytest.importorskip("numba")
+    for env_id, kwargs, shape, limit in (("nogo/NoGo-v0", {}, (3,), 24),
+                                         ("nogo/NoGoObserved-v0", {"observation": "zones"}, (9,), 24),
+                                         ("nogo/NoGoObserved-v0", {"scenario": "three_zones", "observation": "bounds"},
+                                          (27,), 24),
+                                         ("nogo/RandomLayout-v0", {}, (40,), 80)):
+        env = gym.make(env_id, **kwargs)
+        assert env.observation_space.shape == shape and env.spec.max_episode_steps == limit
+        obs, _ = env.reset(seed=0)
+        assert env.observation_space.contains(obs)
+        with warnings.catch_warnings():  # the checker's note that a wrapper (the observation) is checked
+            warnings.simplefilter("ignore")
+            check_env(env.unwrapped if env_id == "nogo/NoGo-v0" else env.env, skip_render_check=True)
+
+
+def test_the_random_layout_env_draws_a_layout_each_episode_as_its_seed_says():
+    pytest.importorskip("numba")
+    env = gym.make("nogo/RandomLayout-v0")
+    env.reset(seed=4)
+    first = env.unwrapped.scenario
+    env.reset()
+    second = env.unwrapped.scenario
+    assert first.zones != second.zones and 1 <= len(first.zones) <= 5
+    again = gym.make("nogo/RandomLayout-v0")
+    again.reset(seed=4)
+    assert again.unwrapped.scenario.zones == first.zones
+    with pytest.raises(NogoError, match="on random layouts use 'nearest'"):
+        gym.make("nogo/RandomLayout-v0", observation="zones")
+
+
+def test_an_rgb_frame_shows_the_zones_the_goal_and_the_path():
+    from nogo.envs.render import GOAL, PATH, VEHICLE, ZONE
+    env = NoGoEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.array([0.0]))
+    img = env.render()
+    assert img.shape == (256, 256, 3) and img.dtype == np.uint8
+    assert (img[128, 128] == ZONE).all()  # the paper's zone round the origin, the frame's centre
+    colours = {tuple(c) for c in img.reshape(-1, 3)}
+    assert {GOAL, PATH, VEHICLE} <= colours
+    assert NoGoEnv().render() is None
+    with pytest.raises(NogoError, match="render_mode"):
+        NoGoEnv(render_mode="human")
+
+
+def test_a_library_trains_on_the_random_layouts_through_gym_make_alone():
+    """A few hundred steps of SB3's PPO (not the DDPG nogo trains) on the registered random-layout env."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    env = gym.make("nogo/RandomLayout-v0")
+    model = sb3.PPO("MlpPolicy", env, n_steps=128, batch_size=64, n_epochs=1, seed=0, device="cpu", verbose=0)
+    model.learn(256)
+    obs, _ = env.reset(seed=1)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(action.astype(env.action_space.dtype)) and model.num_timesteps >= 256

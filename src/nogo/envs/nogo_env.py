@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -9,12 +10,18 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from nogo.envs.render import frame
 from nogo.envs.reward import RewardConfig, step_reward
 from nogo.errors import NogoError, ScenarioError
 from nogo.geometry import wrap_angle
+from nogo.layouts import LayoutDistribution
 from nogo.result import EVENTS
 from nogo.scenario import Scenario, builtin_scenario, point_is_free, scenario_from_dict
 from nogo.vehicles.step import initial_heading, sample_starts, step_vehicle
+
+LAYOUT_MAX_STEPS = 80
+"""Episode limit on a drawn layout: 4,000 length units at the paper's step, more than any layout of the box
+needs (its diagonal is 1,697)."""
 
 
 class NoGoEnv(gym.Env):
@@ -42,6 +49,13 @@ class NoGoEnv(gym.Env):
     other option keys, a start in a zone or a non-finite heading are refused. The heading defaults to pointing
     at the goal (or ``scenario.start_heading`` where set).
 
+    ## Layouts
+    With ``layouts`` (a :class:`nogo.layouts.LayoutDistribution`) each ``reset`` draws a new layout from it
+    (the env's seed decides which), starting at its start, its episodes :data:`LAYOUT_MAX_STEPS` long.
+
+    ## Rendering
+    ``render_mode="rgb_array"``: ``render()`` is a frame of the bounds, zones, goal and path so far.
+
     ## Episode End
     Terminated when the step's segment enters a zone (``info["event"] == "entered_zone"``), leaves the bounds
     (``"out_of_bounds"``) or passes within ``goal_radius`` of the goal (``"reached"``), whichever comes first
@@ -51,10 +65,16 @@ class NoGoEnv(gym.Env):
     The step itself is :meth:`nogo.vehicles.step.StepVehicle.step`, the one the vec env, rollouts and pursuit use.
     """
 
-    metadata = {"render_modes": []}  # noqa: RUF012 (Gymnasium reads a class attribute)
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012 (Gymnasium reads a class attribute)
 
     def __init__(self, scenario: Scenario | str | dict | None = None, reward: RewardConfig | None = None,
-                 random_start: bool = False):
+                 random_start: bool = False, layouts: LayoutDistribution | None = None,
+                 render_mode: str | None = None):
+        if layouts is not None and not isinstance(layouts, LayoutDistribution):
+            raise NogoError(f"layouts must be a nogo.layouts.LayoutDistribution, got {type(layouts).__name__}")
+        if render_mode not in (None, "rgb_array"):
+            raise NogoError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.layouts, self.render_mode = layouts, render_mode
         self.scenario = _env_scenario(scenario)
         if reward is not None and not isinstance(reward, RewardConfig):
             raise NogoError(f"reward must be a RewardConfig, got {type(reward).__name__} {reward!r}")
@@ -76,6 +96,10 @@ class NoGoEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         options = _checked_options(options)
+        if self.layouts is not None:  # a new layout each episode, with room to reach its goal
+            drawn = self.layouts.draw(self.np_random)
+            self.scenario = dataclasses.replace(drawn, max_steps=LAYOUT_MAX_STEPS)
+            self.vehicle = step_vehicle(self.scenario)
         if "start" in options:
             start = _checked_start(self.scenario, options["start"])
         elif self.random_start:
@@ -87,7 +111,14 @@ class NoGoEnv(gym.Env):
         self.heading = initial_heading(self.scenario, start) if heading is None else float(wrap_angle(heading))
         self.n_steps = 0
         self.ended = False
+        self.path = [self.position.copy()]
         return self._observation(), {"position": tuple(self.position), "event": None}
+
+    def render(self):
+        """The episode so far as an RGB array (:func:`nogo.envs.render.frame`); None without a render mode."""
+        if self.render_mode != "rgb_array":
+            return None
+        return frame(self.scenario, np.array(getattr(self, "path", [self.position])))
 
     def sample_start(self) -> tuple[float, float]:
         """A start drawn uniformly in the bounds, outside every zone and the goal's neighbourhood."""
@@ -102,6 +133,7 @@ class NoGoEnv(gym.Env):
             raise NogoError(f"the action must be one finite number of radians, got {action!r}")
         o = self.vehicle.step(self.position[None], np.array([self.heading]), a[:1])
         self.position, self.heading = o.positions[0], float(o.headings[0])
+        self.path.append(self.position.copy())
         self.n_steps += 1
         code = o.events
         terminated = bool(code[0] >= 0)
