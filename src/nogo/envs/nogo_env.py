@@ -92,6 +92,7 @@ class NoGoEnv(gym.Env):
         self.heading = initial_heading(s, s.start)
         self.n_steps = 0
         self.ended = True
+        self.path = [self.position.copy()]
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -118,7 +119,7 @@ class NoGoEnv(gym.Env):
         """The episode so far as an RGB array (:func:`nogo.envs.render.frame`); None without a render mode."""
         if self.render_mode != "rgb_array":
             return None
-        return frame(self.scenario, np.array(getattr(self, "path", [self.position])))
+        return frame(self.scenario, np.array(self.path))
 
     def sample_start(self) -> tuple[float, float]:
         """A start drawn uniformly in the bounds, outside every zone and the goal's neighbourhood."""

@@ -17,7 +17,7 @@ from typing import Any
 from nogo.errors import NogoError
 from nogo.result import jsonable
 from nogo.rl.config import Stage, TrainConfig, algorithm_class, config_from_dict
-from nogo.rl.files import is_pickled, read_buffer, read_learner, write_buffer, write_learner
+from nogo.rl.files import damaged_buffer, is_pickled, read_buffer, read_learner, write_buffer, write_learner
 from nogo.rl.observation import LAYOUTS
 from nogo.rl.policy import NumpyPolicy
 from nogo.scenario import Scenario, scenario_from_dict
@@ -202,8 +202,7 @@ def load_buffer(agent: Agent, path: Path, trust: bool = False) -> None:
         try:
             agent.model.load_replay_buffer(pickled_buffer_path(path))
         except Exception as exc:  # unpickling raises anything
-            raise NogoError(f"{str(pickled_buffer_path(path))!r}: the replay buffer is corrupt or cut short "
-                            f"({type(exc).__name__}); remove it to resume without it") from None
+            raise damaged_buffer(pickled_buffer_path(path), exc) from None
 
 
 def _load_pickled(path: Path, info: AgentInfo, env, trust: bool):

@@ -33,12 +33,14 @@ def is_pickled(path: Path) -> bool:
 def write_learner(model, z: zipfile.ZipFile) -> None:
     """Write ``model``'s networks, optimisers, tensors and counters into the open zip ``z``."""
     from safetensors.torch import save  # heavy and optional: only with a trained agent
+    from stable_baselines3.common.save_util import recursive_getattr
 
     state_dicts, variables = model._get_torch_save_params()
     tensors: dict[str, Any] = {}
     learner = {"format": FORMAT, "counters": {k: int(getattr(model, k)) for k in COUNTERS},
-               "state_dicts": {name: _split(_attr(model, name).state_dict(), name, tensors) for name in state_dicts},
-               "variables": {name: _split(_attr(model, name), name, tensors) for name in variables}}
+               "state_dicts": {name: _split(recursive_getattr(model, name).state_dict(), name, tensors)
+                               for name in state_dicts},
+               "variables": {name: _split(recursive_getattr(model, name), name, tensors) for name in variables}}
     z.writestr(TENSORS_NAME, save(tensors))
     z.writestr(LEARNER_NAME, json.dumps(learner))
 
@@ -47,6 +49,7 @@ def read_learner(model, path: Path) -> None:
     """Set ``model``'s networks, optimisers, tensors and counters from the agent file ``path``."""
     from safetensors import SafetensorError
     from safetensors.torch import load
+    from stable_baselines3.common.save_util import recursive_getattr
 
     try:
         with zipfile.ZipFile(path) as z:
@@ -57,18 +60,12 @@ def read_learner(model, path: Path) -> None:
         model.set_parameters({name: _join(v, tensors) for name, v in learner["state_dicts"].items()},
                              exact_match=True, device="cpu")
         for name, v in learner["variables"].items():
-            _attr(model, name).data.copy_(_join(v, tensors))
+            recursive_getattr(model, name).data.copy_(_join(v, tensors))
         for k in COUNTERS:
             setattr(model, k, int(learner["counters"][k]))
     except (zipfile.BadZipFile, KeyError, ValueError, TypeError, AttributeError, RuntimeError, OSError,
             UnicodeDecodeError, SafetensorError) as exc:
         raise NogoError(f"{str(path)!r}: cannot load the networks ({type(exc).__name__}: {exc})") from None
-
-
-def _attr(model, dotted: str):
-    for part in dotted.split("."):
-        model = getattr(model, part)
-    return model
 
 
 def _split(obj, key: str, tensors: dict) -> Any:
@@ -113,6 +110,12 @@ def write_buffer(buffer, path: Path) -> None:
     tmp.replace(path)
 
 
+def damaged_buffer(path: Path, exc: BaseException) -> NogoError:
+    """The one error of a replay buffer that cannot be read, whatever its layout."""
+    return NogoError(f"{str(path)!r}: the replay buffer is corrupt or cut short ({type(exc).__name__}); "
+                     "remove it to resume without it")
+
+
 def read_buffer(buffer, path: Path) -> None:
     """Fill ``buffer`` from :func:`write_buffer`'s file; one clear error for a damaged or mismatched one."""
     try:
@@ -122,8 +125,7 @@ def read_buffer(buffer, path: Path) -> None:
         if not all(isinstance(a, np.ndarray) for a in arrays.values()):
             raise ValueError("a member is not an array")
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-        raise NogoError(f"{str(path)!r}: the replay buffer is corrupt or cut short ({type(exc).__name__}); "
-                        "remove it to resume without it") from None
+        raise damaged_buffer(path, exc) from None
     n = buffer.buffer_size if full else pos
     for name, a in arrays.items():
         into = getattr(buffer, name)

@@ -27,6 +27,7 @@ from nogo.shortest.visibility import (
     blocked_intervals,
     cutting_bounds,
     dijkstra,
+    free_nodes,
     in_box,
 )
 
@@ -58,7 +59,7 @@ class GoalGraph:
         points, zone, seg = _candidates(self.goal, self.zones)
         centers = np.array([z.center for z in self.zones], dtype=float).reshape(-1, 2)
         radii = np.array([z.radius for z in self.zones], dtype=float)
-        free = points_free(points, centers, radii - ZONE_TOLERANCE) & (in_box(points, bounds) | (zone < 0))
+        free = free_nodes(points, zone, self.zones, bounds)
         seg = seg[free[seg[:, 0]] & free[seg[:, 1]]]
         seg = seg[segments_clear(points[seg[:, 0]], points[seg[:, 1]], centers, radii - ZONE_TOLERANCE)]
         # a node no clear tangent touches only passes arcs on: dropped, its neighbours' arc joins across it

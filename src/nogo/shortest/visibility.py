@@ -39,7 +39,7 @@ def graph_route(scenario: Scenario) -> Route | None:
         for j in range(i + 1, len(zones)):
             for p, q in bitangents(zones[i], zones[j]):
                 segments.append((add(*p, i), add(*q, j)))
-    free = free_nodes(nodes, zones, bounds)
+    free = free_nodes(np.array([n[:2] for n in nodes]), np.array([n[2] for n in nodes]), zones, bounds)
     edges: list[list[tuple[int, float, int, float]]] = [[] for _ in nodes]
     seg = [(a, b) for a, b in segments if free[a] and free[b]]
     if seg:
@@ -73,14 +73,13 @@ def bitangents(z1, z2):
     return out
 
 
-def free_nodes(nodes, zones, bounds=None) -> list[bool]:
-    """Whether each node (x, y, zone) is clear of every zone (with the judge's tolerance) and, a tangent point
-    (zone >= 0), inside the closed box ``bounds`` (None: no box; the start and goal are the path's ends)."""
-    pts = np.array([n[:2] for n in nodes])
+def free_nodes(points: np.ndarray, circle: np.ndarray, zones, bounds=None) -> np.ndarray:
+    """Whether each node (points (N, 2) on circles (N,), -1 for the start and goal) is clear of every zone
+    (with the judge's tolerance) and, a tangent point, inside the closed box ``bounds`` (None: no box; the start
+    and goal are the path's ends)."""
     centers = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
-    radii = np.array([z.radius for z in zones]) - ZONE_TOLERANCE
-    free = points_free(pts, centers, radii)
-    return list(free & (in_box(pts, bounds) | (np.array([n[2] for n in nodes]) < 0)))
+    radii = np.array([z.radius for z in zones], dtype=float) - ZONE_TOLERANCE
+    return points_free(points, centers, radii) & (in_box(points, bounds) | (np.asarray(circle) < 0))
 
 
 def in_box(points, bounds) -> np.ndarray:
