@@ -13,6 +13,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -169,14 +170,31 @@ def run(b: Benchmark, quick: bool, timeout: float) -> dict:
     if missing:
         return {"status": f"skipped: needs {', '.join(missing)} (make demo trains it)"}
     t0 = time.perf_counter()
+    proc = subprocess.Popen(b.command(quick), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    timer = threading.Timer(timeout, proc.kill)
+    timer.start()
+    err: list[str] = []
+    drain = threading.Thread(target=lambda: err.extend(proc.stderr), daemon=True)
+    drain.start()
+    lines = []
     try:
-        proc = subprocess.run(b.command(quick), cwd=ROOT, capture_output=True, text=True, timeout=timeout,
-                              env=dict(os.environ, PYTHONPATH=str(ROOT)))
-    except subprocess.TimeoutExpired:
+        for line in proc.stdout:
+            if line.startswith(RESULT_TAG):
+                lines.append(line)
+            else:
+                print("    " + line.rstrip(), flush=True)
+        proc.wait()
+    finally:
+        timer.cancel()
+        if proc.poll() is None:
+            proc.kill()
+    drain.join(5)
+    if time.perf_counter() - t0 >= timeout:
         return {"status": f"timed out after {timeout:.0f} s"}
-    lines = [line for line in proc.stdout.splitlines() if line.startswith(RESULT_TAG)]
     if proc.returncode != 0 or not lines:
-        return {"status": f"failed (exit {proc.returncode}): {proc.stderr.strip().splitlines()[-1:] or ['']}"[:300]}
+        last = "".join(err).strip().splitlines()[-1:] or [""]
+        return {"status": f"failed (exit {proc.returncode}): {last}"[:300]}
     return {"status": "ok", "numbers": json.loads(lines[-1][len(RESULT_TAG):]),
             "seconds": time.perf_counter() - t0}
 
