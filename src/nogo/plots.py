@@ -270,3 +270,23 @@ def plot_ps_models(scenario: Scenario, fixed: Plan, free: Plan) -> Figure:
     ax_v.legend()
     ax_v.set_title("speed")
     return fig
+
+
+def plot_layout_scores(scores: Sequence) -> Figure:
+    """Layouts side by side (:class:`nogo.report.held_out.LayoutScore`): the step vehicle's feasible starts the
+    agent reached (green) and missed (red), the starts the vehicle cannot reach (grey)."""
+    if not scores:
+        raise NogoError("no layout to draw")
+    fig = Figure(figsize=(4 * len(scores), 4.4))
+    axes = fig.subplots(1, len(scores), squeeze=False)[0]
+    for ax, s in zip(axes, scores, strict=True):
+        draw_scenario(ax, s.scenario, start=False)
+        feasible = np.array([c == "feasible" for c in s.classes], dtype=bool)
+        for mask, color, label in ((feasible & s.agent_success, "tab:green", "reached"),
+                                   (feasible & ~s.agent_success, "tab:red", "missed"),
+                                   (~feasible, "lightgrey", "not feasible")):
+            ax.plot(*s.points[mask].T, ls="", marker="o", ms=2.5, color=color, label=label)
+        ax.set_title(f"{s.name}: {s.share() * 100:.1f} % of {s.feasible}", fontsize=9)
+    axes[0].legend(loc="lower left", fontsize=7)
+    fig.tight_layout()
+    return fig

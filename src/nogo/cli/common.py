@@ -248,3 +248,21 @@ def single_threaded_torch() -> None:
     """One torch thread: small networks train faster so on this kind of machine, and runs repeat exactly."""
     import torch  # heavy and optional: only for the commands that train
     torch.set_num_threads(1)
+
+
+class ProgressBar:
+    """A tqdm bar on stderr, made on the first report."""
+
+    def __init__(self, desc: str, unit: str):
+        self.desc, self.unit, self.bar = desc, unit, None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, unit=self.unit, desc=self.desc, dynamic_ncols=True, file=sys.stderr)
+        self.bar.n = done
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()

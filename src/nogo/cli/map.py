@@ -11,6 +11,7 @@ from nogo.cli.common import (
     EXIT_INTERRUPTED,
     MAX_HEADINGS,
     MAX_WORKERS,
+    ProgressBar,
     add_method_options,
     add_scenario_args,
     heading_arg,
@@ -132,21 +133,3 @@ def summary(result: MapResult) -> str:
     return (f"{result.spec.method} map of {len(result.rows)} starts: {proof}success {result.success_rate * 100:.1f} %, "
             + (f"median gap{to} {percent(gaps[len(gaps) // 2], 3)} %, worst {percent(gaps[-1], 3)} %, " if gaps else "")
             + f"{result.seconds:.2f} s")
-
-
-class ProgressBar:
-    """A tqdm bar on stderr, made on the first report."""
-
-    def __init__(self, desc: str, unit: str):
-        self.desc, self.unit, self.bar = desc, unit, None
-
-    def __call__(self, done: int, total: int) -> None:
-        if self.bar is None:
-            from tqdm import tqdm
-            self.bar = tqdm(total=total, unit=self.unit, desc=self.desc, dynamic_ncols=True, file=sys.stderr)
-        self.bar.n = done
-        self.bar.refresh()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()

@@ -28,6 +28,9 @@ META_NAME = "nogo.json"
 CHECKED_FIELDS = ("goal", "goal_radius", "speed", "dt", "bounds", "zones", "max_turn")
 """Scenario fields an agent must share with the scenario it plans in (start and heading may differ: the
 policy observes them)."""
+LAYOUT_FIELDS = ("speed", "dt", "bounds", "max_turn")
+"""The fields an any-layout agent must share with the scenario it plans in: the dynamics, and the bounds its
+layouts were drawn in (its inputs are scaled by them); the zones and the goal are its to observe."""
 
 
 @dataclass
@@ -167,11 +170,15 @@ def read_info(path: str | Path) -> AgentInfo:
 
 
 def check_scenario(info: AgentInfo, scenario: Scenario) -> None:
-    """Refuse an agent trained on a scenario that differs from ``scenario`` in what the policy depends on."""
+    """Refuse an agent trained on a scenario that differs from ``scenario`` in what the policy depends on
+    (:data:`CHECKED_FIELDS`; an any-layout agent: :data:`LAYOUT_FIELDS`)."""
     trained = info.scenario_
-    diff = [f for f in CHECKED_FIELDS if getattr(trained, f) != getattr(scenario, f)]
+    any_layout = info.config.get("agent") == "any-layout"
+    diff = [f for f in (LAYOUT_FIELDS if any_layout else CHECKED_FIELDS)
+            if getattr(trained, f) != getattr(scenario, f)]
     if diff:
-        raise NogoError(f"the agent was trained on scenario {trained.name!r}, which differs in "
+        what = "layouts of the scenario" if any_layout else "scenario"
+        raise NogoError(f"the agent was trained on {what} {trained.name!r}, which differs in "
                         f"{', '.join(diff)}; pass force=True (CLI: --force) to use it anyway")
 
 

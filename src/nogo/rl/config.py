@@ -23,7 +23,9 @@ from nogo.validation import check_number, check_whole
 
 ALGOS = ("ddpg", "td3", "sac")
 """Stable-Baselines3 algorithms an agent can be trained with (the paper's is DDPG)."""
-AGENT_KINDS = ("specialised", "general")
+AGENT_KINDS = ("specialised", "general", "any-layout")
+"""A specialised agent starts at its scenario's start, a general one anywhere in its scenario, an any-layout one
+anywhere in a new random layout each episode (:mod:`nogo.layouts`)."""
 STOP_REASONS = ("threshold", "budget", "stalled", "gave_up", "interrupted")
 """Why a training run stopped: its rule was met, its step budget ran out, its best evaluation stopped
 improving (``patience``), it never reached the goal and made way for a new attempt (:func:`attempt_seed`), or
@@ -45,8 +47,9 @@ class TrainConfig:
     """How an agent is trained. Defaults: the paper's DDPG (Gaussian noise of 5 degrees, small MLPs), with the
     settings that made it learn here: gamma 0.9, terminal terms, rewards scaled to about 1."""
 
-    agent: Literal["specialised", "general"] = "specialised"
-    """``specialised`` (always starts at the scenario's start) or ``general`` (random starts)."""
+    agent: Literal["specialised", "general", "any-layout"] = "specialised"
+    """``specialised`` (always starts at the scenario's start), ``general`` (random starts) or ``any-layout``
+    (random starts on a new random layout each episode; plans on any scenario of the same dynamics)."""
     algo: Literal["ddpg", "td3", "sac"] = "ddpg"
     """``ddpg`` (the paper's), ``td3`` or ``sac`` from Stable-Baselines3."""
     seed: int = 0
@@ -122,7 +125,8 @@ class TrainConfig:
     """Critic updates per actor update (and per update of the target networks); None: the algorithm's own
     (DDPG 1, TD3 2); not used by SAC."""
     n_eval_starts: int = 64
-    """General agent: random starts used for evaluation (fixed by the seed)."""
+    """General agent: random starts used for evaluation (fixed by the seed); any-layout agent: layouts of the
+    tuning stream (``random_layouts(n, seed)``, never trained on), each from its start."""
     eval_critic_search: int = 0
     """Evaluations roll out with this critic search (:attr:`nogo.planners.agent.AgentConfig.critic_search`: the
     turn the critic values most among the actor's and that many evenly spread ones), so that the policy kept
@@ -164,6 +168,9 @@ class TrainConfig:
             if getattr(self, name) > 0 and self.agent != "general":
                 raise NogoError(f"{name} applies to a general agent (random starts); a specialised agent "
                                 "starts from the scenario's start with its start_heading")
+        if self.agent == "any-layout" and self.observation != "nearest":
+            raise NogoError(f"an any-layout agent observes 'nearest' (the same inputs whatever the layout), got "
+                            f"observation {self.observation!r}")
         check_critic_search(self.action_search, "action_search")
         if self.action_search and self.algo == "sac":
             raise NogoError("action_search applies to ddpg and td3 (a deterministic actor), not sac")
@@ -234,6 +241,14 @@ HEADINGS_SETTINGS: dict[str, Any] = {"random_headings": 1.0, "action_search": 9,
 headings, the action search, a retry of failures, a policy delay and evaluations with the critic search."""
 
 
+ANY_LAYOUT = replace(GENERAL, agent="any-layout", observation="nearest", auto_headings=0.0, near_zones=0.5,
+                     action_search=9, net_arch=(128, 128), n_envs=16, env_steps_per_update=4,
+                     budget_steps=300_000, buffer_size=500_000,
+                     eval_every=10_000, learning_starts=5_000)
+"""A new any-layout agent: the general preset on a new random layout each episode, half its starts in the ring
+round a zone, the action search, wider networks and a budget that fits 20 minutes on two cores."""
+
+
 def general_preset(scenario: Scenario | None = None) -> TrainConfig:
     """:data:`GENERAL`, with :data:`ZONES_SETTINGS` where ``scenario`` has several zones."""
     if scenario is not None and len(scenario.zones) > 1:
@@ -243,8 +258,8 @@ def general_preset(scenario: Scenario | None = None) -> TrainConfig:
 
 HEADING_GENERAL_BUDGET = 60_000
 """Environment steps of a new heading-general agent: the reproduction's."""
-PRESETS = ("specialised", "general", "heading-general")
-"""The presets of a new agent: the two kinds of agent, and the general one trained from random start headings
+PRESETS = ("specialised", "general", "heading-general", "any-layout")
+"""The presets of a new agent: one per kind of agent, and the general one trained from random start headings
 (its kind ``general``, with :data:`HEADINGS_SETTINGS`)."""
 
 
@@ -258,6 +273,8 @@ def new_agent_config(agent: str = "specialised", scenario: Scenario | None = Non
         general = general_preset(scenario)
         preset = replace(general, budget_steps=HEADING_GENERAL_BUDGET, **HEADINGS_SETTINGS,
                          auto_headings=min(general.auto_headings, 1.0 - HEADINGS_SETTINGS["random_headings"]))
+    elif agent == "any-layout":
+        preset = ANY_LAYOUT
     else:
         preset = SPECIALISED_STAGE1 if agent == "specialised" else general_preset(scenario)
     share = changes.get("random_headings")

@@ -10,16 +10,22 @@ import numpy as np
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
 from nogo.rl.config import TrainConfig, algorithm_class
+from nogo.rl.layout_vec_env import LayoutVecEnv
 from nogo.rl.vec_env import NoGoVecEnv
 from nogo.scenario import Scenario
 
 
 def episode_length(scenario: Scenario, config: TrainConfig) -> int:
-    """Training episode length: the config's, else the scenario's (twice that for a general agent)."""
-    return config.max_steps or scenario.max_steps * (2 if config.agent == "general" else 1)
+    """Training episode length: the config's, else the scenario's (twice that for a general or any-layout
+    agent)."""
+    return config.max_steps or scenario.max_steps * (1 if config.agent == "specialised" else 2)
 
 
 def make_env(scenario: Scenario, config: TrainConfig, stage: int) -> NoGoVecEnv:
+    if config.agent == "any-layout":
+        return LayoutVecEnv(scenario, config.training_reward, config.n_envs, episode_length(scenario, config),
+                            seed=config.seed + 1000 * stage, near_zones=config.near_zones,
+                            observation=config.observation)
     return NoGoVecEnv(scenario, config.training_reward, config.n_envs, config.agent == "general",
                       episode_length(scenario, config), seed=config.seed + 1000 * stage,
                       near_zones=config.near_zones, random_headings=config.random_headings,

@@ -20,6 +20,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import Logger
 
 from nogo.errors import NogoError
+from nogo.layouts import TUNING, random_layouts
 from nogo.locks import take_lock
 from nogo.result import judge_plans
 from nogo.rl.agent import Agent, load_agent, load_buffer, make_info, read_info, save_agent
@@ -47,6 +48,30 @@ def evaluation_starts(scenario: Scenario, config: TrainConfig) -> tuple[np.ndarr
     return starts, sample_headings(scenario, rng, starts, config.random_headings, config.auto_headings)
 
 
+@dataclasses.dataclass(frozen=True)
+class EvaluationCase:
+    """Where an evaluation rolls out: a scenario, its starts and start headings, and the fewest steps from each
+    (nan where unknown or not needed)."""
+
+    scenario: Scenario
+    starts: np.ndarray
+    headings: np.ndarray
+    optimum: np.ndarray
+
+
+def evaluation_cases(scenario: Scenario, config: TrainConfig) -> list[EvaluationCase]:
+    """The evaluation's cases: the scenario's :func:`evaluation_starts`; for an any-layout agent, layouts of the
+    tuning stream (:func:`nogo.layouts.random_layouts` of its seed, which training never draws) from their
+    starts."""
+    if config.agent == "any-layout":
+        layouts = random_layouts(config.n_eval_starts, config.seed, TUNING, like=scenario)
+        pairs = [(s, np.array([s.start], dtype=float)) for s in layouts]
+        pairs = [(s, p, initial_headings(s, p)) for s, p in pairs]
+    else:
+        pairs = [(scenario, *evaluation_starts(scenario, config))]
+    return [EvaluationCase(s, p, h, fewest_steps(s, p, config, h)) for s, p, h in pairs]
+
+
 def fewest_steps(scenario: Scenario, starts: np.ndarray, config: TrainConfig,
                  headings: np.ndarray | None = None) -> np.ndarray:
     """The step vehicle's fewest steps from each start (``--method step-optimum``: proven where its bound closes,
@@ -63,15 +88,26 @@ def evaluate(model, scenario: Scenario, config: TrainConfig, starts: np.ndarray,
     """Deterministic rollouts from the evaluation starts (with the config's ``eval_critic_search``): mean
     return (eq. 8, no terminal terms), success rate, mean travel time of the successful ones (steps x T_s),
     and their mean steps over ``optimum`` (the fewest steps from each start)."""
-    r = rollout(NumpyPolicy.from_sb3(model, config.observation, config.eval_critic_search), scenario, starts, headings,
-                n_steps=episode_length(scenario, config))
-    ok = r.success
-    over = math.nan
-    if optimum is not None and ok.any():
-        known = ok & np.isfinite(optimum)
-        over = float((r.n_steps[known] - optimum[known]).mean()) if known.any() else math.nan
-    return Evaluation(float(r.returns.mean()), float(ok.mean()),
-                      float((r.n_steps[ok] * scenario.dt).mean()) if ok.any() else math.nan, int(env_steps), over)
+    if headings is None:
+        headings = initial_headings(scenario, starts)
+    optimum = np.full(len(starts), np.nan) if optimum is None else optimum
+    return evaluate_cases(model, [EvaluationCase(scenario, starts, headings, optimum)], config, env_steps)
+
+
+def evaluate_cases(model, cases: list[EvaluationCase], config: TrainConfig, env_steps: int = 0) -> Evaluation:
+    """:func:`evaluate` over every case together: the means over all their starts."""
+    policy = NumpyPolicy.from_sb3(model, config.observation, config.eval_critic_search)
+    returns, ok, seconds, over = [], [], [], []
+    for c in cases:
+        r = rollout(policy, c.scenario, c.starts, c.headings, n_steps=episode_length(c.scenario, config))
+        returns.append(r.returns)
+        ok.append(r.success)
+        seconds.append(r.n_steps * c.scenario.dt)
+        over.append(r.n_steps - c.optimum)
+    returns, ok, seconds, over = (np.concatenate(v) for v in (returns, ok, seconds, over))
+    known = ok & np.isfinite(over)
+    return Evaluation(float(returns.mean()), float(ok.mean()), float(seconds[ok].mean()) if ok.any() else math.nan,
+                      int(env_steps), float(over[known].mean()) if known.any() else math.nan)
 
 
 def met(evaluation: Evaluation, config: TrainConfig) -> bool:
@@ -97,8 +133,7 @@ class EvalStop(BaseCallback):
         super().__init__()
         self.scenario, self.config, self.on_eval = scenario, config, on_eval
         self.give_up_after = give_up_after
-        self.starts, self.headings = evaluation_starts(scenario, config)
-        self.optimum = fewest_steps(scenario, self.starts, config, self.headings)
+        self.cases = evaluation_cases(scenario, config)
         self.history: list[Evaluation] = []
         self.reached = self.gave_up = self.stalled = False
         self._next = self._first = self._improved = 0
@@ -114,8 +149,7 @@ class EvalStop(BaseCallback):
         if self.num_timesteps < self._next:
             return True
         self._next += self.config.eval_every
-        ev = evaluate(self.model, self.scenario, self.config, self.starts, self.num_timesteps, self.optimum,
-                      self.headings)
+        ev = evaluate_cases(self.model, self.cases, self.config, self.num_timesteps)
         self.history.append(ev)
         if self.on_eval:
             self.on_eval(ev)

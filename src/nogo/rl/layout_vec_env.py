@@ -1,0 +1,73 @@
+"""LayoutVecEnv: :class:`~nogo.rl.vec_env.NoGoVecEnv` where every episode is played on a new random layout
+(:mod:`nogo.layouts`), for the any-layout agent. Each environment keeps its own layout for its episode; the step,
+the reward and the observation are the same functions as on one scenario, called per environment."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nogo.envs.reward import RewardConfig, step_reward
+from nogo.layouts import LayoutDistribution, training_rng
+from nogo.rl.observation import observe
+from nogo.rl.vec_env import NoGoVecEnv
+from nogo.scenario import Scenario
+from nogo.vehicles.step import StepVehicle, sample_headings, sample_starts, step_vehicle
+
+
+class LayoutVecEnv(NoGoVecEnv):
+    """``n_envs`` episodes, each on a layout drawn from ``layouts`` when it starts (the training stream of
+    :mod:`nogo.layouts`, seeded by ``seed``), from a start drawn in it (``near_zones`` of them in the ring round
+    a zone) headed at the goal. ``scenario`` gives every layout its bounds and dynamics (speed, step, turn limit,
+goal radius)."""
+
+    def __init__(self, scenario: Scenario, reward: RewardConfig, n_envs: int = 8, max_steps: int | None = None,
+                 seed: int = 0, near_zones: float = 0.0, observation: str = "nearest",
+                 layouts: LayoutDistribution | None = None):
+        self.layouts = layouts or LayoutDistribution()
+        self.layout_rng = training_rng(seed)
+        self.scenarios: list[Scenario] = [scenario] * n_envs
+        self.vehicles: list[StepVehicle] = [step_vehicle(scenario)] * n_envs
+        self.episodes = 0
+        super().__init__(scenario, reward, n_envs, random_start=True, max_steps=max_steps, seed=seed,
+                         near_zones=near_zones, observation=observation)
+
+    def step_wait(self):
+        events = np.empty(self.num_envs, dtype=int)
+        reward = np.empty(self.num_envs, dtype=np.float32)
+        for i, (s, vehicle) in enumerate(zip(self.scenarios, self.vehicles, strict=True)):
+            o = vehicle.step(self.pos[i:i + 1], self.phi[i:i + 1], self._actions[i:i + 1])
+            self.pos[i], self.phi[i], events[i] = o.positions[0], o.headings[0], o.events[0]
+            self.steps[i] += 1
+            ran_out = events[i] < 0 and self.steps[i] >= self.max_steps
+            reward[i] = step_reward(self.reward, s, o.positions, o.actions, o.events, np.array([ran_out]))[0]
+        terminated = events >= 0
+        truncated = ~terminated & (self.steps >= self.max_steps)
+        self.returns += reward
+        done = terminated | truncated
+        obs = self._obs()
+        infos: list[dict] = [{} for _ in range(self.num_envs)]
+        ended = np.flatnonzero(done)
+        for i in ended:
+            infos[i] = {"terminal_observation": obs[i].copy(), "TimeLimit.truncated": bool(truncated[i]),
+                        "is_success": bool(events[i] == 2), "layout": self.scenarios[i].name,
+                        "episode": {"r": float(self.returns[i]), "l": int(self.steps[i]), "t": 0.0}}
+        if len(ended):
+            self._restart(ended)
+            obs = self._obs()
+        return obs, reward, done, infos
+
+    def _restart(self, idx: np.ndarray) -> None:
+        for i in idx:
+            s = self.layouts.draw(self.layout_rng, f"training-{self.episodes}", like=self.scenario)
+            self.episodes += 1
+            start = sample_starts(s, self.rng, 1, self.near_zones)
+            self.scenarios[i], self.vehicles[i] = s, step_vehicle(s)
+            self.pos[i] = start[0]
+            self.phi[i] = sample_headings(s, self.rng, start)[0]
+            self.start_pose[i] = (*start[0], self.phi[i])
+            self.steps[i] = 0
+            self.returns[i] = 0.0
+
+    def _obs(self) -> np.ndarray:
+        return np.concatenate([observe(s, self.pos[i:i + 1], self.phi[i:i + 1], self.observation)
+                               for i, s in enumerate(self.scenarios)])
