@@ -1,6 +1,6 @@
 """Every option of every command at random values, extremes and wrong types: exit 0, or one line and exit 2, and
 never a traceback. The options are read from the parser itself, so a new one is fuzzed without a word here;
-the work each command would then do (plan, map, train, reproduce) is replaced by the check that it was handed
+the work each command would then do (plan, map, train, evaluate, reproduce) is replaced by the check that it was handed
 validated settings, so the test's time stays bounded."""
 
 from __future__ import annotations
@@ -159,6 +159,8 @@ def _run(argv, cwd):
                mock.patch("nogo.cli.map.make_executor", lambda *a, **k: contextlib.nullcontext()),
                mock.patch("nogo.rl.train._train", _accept), mock.patch("nogo.rl.train._resume", _resume_checked),
                mock.patch("nogo.report.reproduce.check_comparable", _comparable_checked),
+               mock.patch("nogo.cli.evaluate.make_executor", lambda *a, **k: contextlib.nullcontext()),
+               mock.patch("nogo.cli.evaluate.evaluate_agent", _accept),
                mock.patch("nogo.plots.plot_reward_heatmap", _accept)]
     with contextlib.ExitStack() as stack, contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
             contextlib.chdir(cwd):  # a relative --out lands there

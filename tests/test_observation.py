@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from nogo.errors import NogoError
-from nogo.rl.config import TrainConfig, config_from_dict
+from nogo.rl.config import TrainConfig
 from nogo.rl.observation import n_observations, observe
 from nogo.rl.policy import NumpyPolicy
+from nogo.rl.records import config_from_dict
 from nogo.scenario import Scenario, builtin_scenario
 from nogo.vehicles.step import sample_starts, scale_observation, step_vehicle
 

@@ -30,6 +30,11 @@ def reproduction(tmp_path_factory):
     return out, results
 
 
+def test_a_reproduction_given_no_any_layout_agent_has_no_row_for_one(reproduction):
+    _, results = reproduction
+    assert "DDPG any-layout" not in {r["method"] for r in results["table"]}
+
+
 def test_every_file_the_report_names_exists(reproduction):
     out, results = reproduction
     for name in ("report.md", "report.html", "results.json"):
@@ -159,9 +164,19 @@ def test_agents_trained_with_other_settings_are_named_and_not_reused(reproductio
 
 
 def test_reproduce_on_another_scenario_has_no_paper_parts(tmp_path):
+    from nogo.rl.config import new_agent_config
+    from nogo.rl.train import train
     s = builtin_scenario("separate")
-    results = reproduce(tmp_path, TINY,
-                        executor=LocalExecutor(2), log=lambda *_: None, scenario=s)
+    any_layout = train(Scenario(), new_agent_config("any-layout", budget_steps=200, learning_starts=100, n_envs=2,
+                                                    n_eval_starts=2, eval_every=100, net_arch=(16, 16),
+                                                    action_search=0), tmp_path / "given" / "any.zip")
+    results = reproduce(tmp_path, TINY, executor=LocalExecutor(2), log=lambda *_: None, scenario=s,
+                        any_layout=any_layout.path)
+    rows = {r["method"]: r for r in results["table"]}
+    assert "DDPG any-layout" in rows and rows["DDPG any-layout"]["training_seconds"] > 0
+    assert (tmp_path / "maps" / "ddpg_any_layout" / "map.csv").is_file()
+    with pytest.raises(NogoError, match="give one of nogo train --agent any-layout"):
+        reproduce(tmp_path, TINY, log=lambda *_: None, scenario=s, any_layout=tmp_path / "agents" / "general.zip")
     assert not results["is_paper"] and results["paper"] is None
     assert results["scenario"]["name"] == "separate" and results["exact"]["length"] == pytest.approx(
         nogo.plan(s, "exact").length)

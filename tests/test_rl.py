@@ -12,16 +12,9 @@ from nogo.errors import NogoError
 from nogo.geometry import wrap_angle
 from nogo.planners import plan
 from nogo.rl.agent import load_agent, read_info
-from nogo.rl.config import (
-    ADDED_LATER,
-    SPECIALISED_STAGE1,
-    Evaluation,
-    TrainConfig,
-    attempt_seed,
-    config_from_dict,
-    specialised_stage2,
-)
+from nogo.rl.config import SPECIALISED_STAGE1, TrainConfig, specialised_stage2
 from nogo.rl.policy import NumpyPolicy
+from nogo.rl.records import ADDED_LATER, Evaluation, attempt_seed, config_from_dict
 from nogo.rl.rollout import compiled_rollout, reference_return, rollout, to_plans
 from nogo.rl.train import fewest_steps, met, resume, train
 from nogo.rl.vec_env import NoGoVecEnv
@@ -713,11 +706,11 @@ def test_patience_stops_a_stage_whose_success_and_time_stopped_improving(monkeyp
     import types
 
     import nogo.rl.train as train_module
-    from nogo.rl.config import Evaluation
+    from nogo.rl.records import Evaluation
     from nogo.rl.train import EvalStop
     script = iter([Evaluation(0.0, 0.0, math.nan), Evaluation(-1.0, 0.0, math.nan), Evaluation(1.0, 1.0, 6.0),
                    Evaluation(2.0, 1.0, 6.0), Evaluation(3.0, 1.0, 6.0), Evaluation(4.0, 1.0, 6.0)])
-    monkeypatch.setattr(train_module, "evaluate", lambda *a, **k: next(script))
+    monkeypatch.setattr(train_module, "evaluate_cases", lambda *a, **k: next(script))
     cfg = TrainConfig(patience=3000, eval_every=1000, until_steps_over_optimum=None, until_reward=1e9)
     stop = EvalStop(Scenario(), cfg)
     stop.model = types.SimpleNamespace(policy=types.SimpleNamespace(state_dict=lambda: {}))

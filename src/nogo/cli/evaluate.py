@@ -11,6 +11,7 @@ from nogo.cli.common import EXIT_INTERRUPTED, MAX_WORKERS, ProgressBar, image_pa
 from nogo.layouts import MAX_LAYOUTS
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.planners.base import require
+from nogo.report.held_out import check_evaluation, evaluate_agent
 from nogo.result import jsonable
 
 WORST_SHOWN = 4
@@ -27,6 +28,8 @@ def add_commands(sub) -> None:
     e.add_argument("--spacing", type=float, default=50.0, help="grid spacing of each layout's starts over "
                                                                "[-500, 500]^2 (default 50)")
     e.add_argument("--builtins", action="store_true", help="the built-in scenarios too")
+    e.add_argument("--critic-search", type=int, default=0, metavar="N",
+                   help="plan with the critic's choice among the actor's turn and N evenly spread ones (default 0)")
     e.add_argument("--json", action="store_true", help="the result as JSON on stdout")
     e.add_argument("--figure", type=image_path, metavar="IMAGE", help="the worst layouts: the feasible starts the "
                                                                       "agent reached and missed")
@@ -40,12 +43,12 @@ def add_commands(sub) -> None:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     require("stable_baselines3", "nogo evaluate")
-    from nogo.report.held_out import evaluate_agent
+    check_evaluation(args.agent, args.layouts, args.seed, args.spacing, args.critic_search)
     bar = ProgressBar("layouts", "layout")
     try:
         with make_executor(args.executor, args.workers, args.address) as executor:
             result = evaluate_agent(args.agent, args.layouts, args.seed, args.spacing, args.builtins, args.trust,
-                                    executor, progress=bar)
+                                    executor, progress=bar, critic_search=args.critic_search)
     except KeyboardInterrupt:
         bar.close()
         print("\ninterrupted", file=sys.stderr)

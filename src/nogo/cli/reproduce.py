@@ -28,6 +28,9 @@ def add_commands(sub) -> None:
     add_scenario_args(r, with_start=False)
     r.add_argument("--spacing", type=float, default=20.0, help="spacing of the map grids (default 20: 51 x 51 "
                                                                "over the paper's [-500, 500]^2)")
+    r.add_argument("--any-layout", metavar="FILE.zip",
+                   help="an agent of nogo train --agent any-layout, for the row 'DDPG any-layout' (it trains on no "
+                        "layout of this scenario)")
     r.add_argument("--out", required=True, metavar="DIR")
     r.set_defaults(run=_cmd_reproduce)
 
@@ -39,7 +42,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     single_threaded_torch()
     try:
         with LocalExecutor(args.workers) as executor:
-            results = reproduce(args.out, budgets, retrain=args.retrain, executor=executor, scenario=scenario)
+            results = reproduce(args.out, budgets, retrain=args.retrain, executor=executor, scenario=scenario,
+                                any_layout=args.any_layout)
     except KeyboardInterrupt:
         print(f"\ninterrupted; run the same command to go on from what is in {args.out}/")
         return EXIT_INTERRUPTED

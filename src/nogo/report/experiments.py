@@ -13,6 +13,9 @@ from nogo.scenario import AUTO_HEADING, Scenario
 
 AGENTS = ("specialised_stage1", "specialised", "general", "general_headings")
 """The agents a reproduction trains (``agents/<name>.zip``)."""
+GIVEN_AGENTS = ("any_layout",)
+"""Agents a reproduction is given, not trained (``nogo reproduce --any-layout FILE``): their rows appear only
+then."""
 SECTIONS = ("maps", "turn-limited")
 """Report sections a feasibility figure can go to: the feasibility maps, or the turn-limited vehicle's."""
 
@@ -52,8 +55,8 @@ class Experiment:
         registered(self.method)  # an unknown method is refused when the table is made
         if self.section not in SECTIONS:
             raise ValueError(f"experiment {self.label!r}: section must be one of {SECTIONS}")
-        if self.agent is not None and self.agent not in AGENTS:
-            raise ValueError(f"experiment {self.label!r}: agent must be one of {AGENTS}")
+        if self.agent is not None and self.agent not in AGENTS + GIVEN_AGENTS:
+            raise ValueError(f"experiment {self.label!r}: agent must be one of {AGENTS + GIVEN_AGENTS}")
 
     @property
     def rollout(self) -> bool:
@@ -96,6 +99,8 @@ EXPERIMENTS: list[Experiment] = [
     Experiment("DDPG heading-general", "ddpg", agent="general_headings", map=HEADINGS_GOAL),
     Experiment("DDPG heading-general (critic search)", "ddpg", {"critic_search": CRITIC_SEARCH},
                agent="general_headings", map=HEADINGS_GOAL_CRITIC, in_table=False),
+    Experiment("DDPG any-layout", "ddpg", agent="any_layout", map="ddpg_any_layout",
+               figure="feasible_any_layout"),
     Experiment(PS_FIXED, "ps", {"speed": "fixed"}, map="ps_fixed", figure="feasible_ps"),
     Experiment(PS_FIXED + NO_ORACLE, "ps", {"speed": "fixed", "oracle": "none"}, map="ps_fixed_no_oracle",
                figure="feasible_ps_no_oracle", paper="PS 5.54 s, about 8 s compute"),
@@ -122,12 +127,12 @@ def add_experiment(experiment: Experiment) -> None:
     EXPERIMENTS[:] = [e for e in EXPERIMENTS if e.label != experiment.label] + [experiment]
 
 
-def experiments_for(s: Scenario, critic_search: int = CRITIC_SEARCH) -> list[Experiment]:
+def experiments_for(s: Scenario, critic_search: int = CRITIC_SEARCH, given: tuple[str, ...] = ()) -> list[Experiment]:
     """The experiments that apply to ``s`` (the heading-general agent's critic-search map where
-    ``critic_search`` turns are asked for, with that many)."""
+    ``critic_search`` turns are asked for, with that many; the rows of the :data:`GIVEN_AGENTS` in ``given``)."""
     out = []
     for e in EXPERIMENTS:
-        if not e.applies(s):
+        if not e.applies(s) or (e.agent in GIVEN_AGENTS and e.agent not in given):
             continue
         if e.map == HEADINGS_GOAL_CRITIC:
             if not critic_search:

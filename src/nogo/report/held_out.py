@@ -14,15 +14,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nogo.errors import NogoError
-from nogo.layouts import HELD_OUT, random_layouts
+from nogo.layouts import HELD_OUT, MAX_LAYOUTS, random_layouts
 from nogo.maps.executor import Executor, SerialExecutor
 from nogo.maps.runner import grid_starts
 from nogo.planners.agent import AgentPlanner
 from nogo.planners.base import check_zones, plan_many
 from nogo.reference import own_reference
 from nogo.rl.agent import Agent, AgentInfo, load_agent, read_info
+from nogo.rl.policy import check_critic_search
 from nogo.scenario import Scenario, builtin_names, builtin_scenario
-from nogo.validation import check_number
+from nogo.validation import check_number, check_whole
 
 MAX_SPACING = 1000.0
 """Widest grid spacing (one start per layout, the grid's centre)."""
@@ -140,23 +141,20 @@ def score_layout(planner: AgentPlanner, s: Scenario, spacing: float, extent: flo
 
 def evaluate_agent(agent: str | Agent, layouts: int, seed: int, spacing: float = 50.0, builtins: bool = False,
                    trust: bool = False, executor: Executor | None = None,
-                   progress: Callable[[int, int], None] | None = None) -> HeldOutResult:
+                   progress: Callable[[int, int], None] | None = None, critic_search: int = 0) -> HeldOutResult:
     """Score ``agent`` (a file, or an :class:`~nogo.rl.agent.Agent`) on ``layouts`` held-out layouts of
     ``seed`` (and the built-ins with ``builtins``), each over its grid of ``spacing``; one layout a task of
-    ``executor`` (:mod:`nogo.maps.executor`; an agent file only), in this process without one."""
-    info = agent.info if isinstance(agent, Agent) else read_info(agent)  # torch stays unloaded before workers fork
-    kind = info.config.get("agent")
-    if kind != "any-layout":
-        raise NogoError(f"evaluating on unseen layouts takes an any-layout agent (nogo train --agent any-layout); "
-                        f"this one is {kind} and plans only on its own scenario")
-    check_number("spacing", spacing, 0.0, MAX_SPACING)
+    ``executor`` (:mod:`nogo.maps.executor`; an agent file only), in this process without one; the agent plans with
+    ``critic_search`` (:attr:`nogo.planners.agent.AgentConfig.critic_search`)."""
+    info = check_evaluation(agent, layouts, seed, spacing, critic_search)
     scenarios = held_out_scenarios(info, layouts, seed, builtins)
     path = str(agent) if not isinstance(agent, Agent) else None
     if executor is None or path is None:
         loaded = agent if isinstance(agent, Agent) else load_agent(agent, trust=trust)
-        job, executor = _ScoreJob("", spacing, trust, AgentPlanner(agent=loaded)), SerialExecutor()
+        job = _ScoreJob("", spacing, trust, critic_search, AgentPlanner(agent=loaded, critic_search=critic_search))
+        executor = SerialExecutor()
     else:
-        job = _ScoreJob(path, spacing, trust)
+        job = _ScoreJob(path, spacing, trust, critic_search)
     scores: list[LayoutScore | None] = [None] * len(scenarios)
     for done, (i, score) in enumerate(executor.run(job, scenarios)):
         scores[i] = score
@@ -165,9 +163,24 @@ def evaluate_agent(agent: str | Agent, layouts: int, seed: int, spacing: float =
     return HeldOutResult(path or "", seed, spacing, tuple(s for s in scores if s is not None))
 
 
+def check_evaluation(agent: str | Agent, layouts: int, seed: int, spacing: float, critic_search: int = 0) -> AgentInfo:
+    """The agent's record, once it is known to be an any-layout agent and the other settings valid (nothing
+    heavy is loaded: torch stays out of this process until workers have forked)."""
+    info = agent.info if isinstance(agent, Agent) else read_info(agent)
+    kind = info.config.get("agent")
+    if kind != "any-layout":
+        raise NogoError(f"evaluating on unseen layouts takes an any-layout agent (nogo train --agent any-layout); "
+                        f"this one is {kind} and plans only on its own scenario")
+    check_whole("layouts", layouts, low=0, high=MAX_LAYOUTS)
+    check_whole("seed", seed, low=0)
+    check_number("spacing", spacing, 0.0, MAX_SPACING)
+    check_critic_search(critic_search)
+    return info
+
+
 @functools.lru_cache(maxsize=2)
-def _planner(path: str, trust: bool) -> AgentPlanner:
-    return AgentPlanner(agent=path, trust=trust)
+def _planner(path: str, trust: bool, critic_search: int) -> AgentPlanner:
+    return AgentPlanner(agent=path, trust=trust, critic_search=critic_search)
 
 
 @dataclass
@@ -177,10 +190,12 @@ class _ScoreJob:
     path: str
     spacing: float
     trust: bool
+    critic_search: int = 0
     planner: AgentPlanner | None = None
 
     def __call__(self, s: Scenario) -> LayoutScore:
-        return score_layout(self.planner or _planner(self.path, self.trust), s, self.spacing)
+        planner = self.planner or _planner(self.path, self.trust, self.critic_search)
+        return score_layout(planner, s, self.spacing)
 
     def __getstate__(self) -> dict:
         return {**self.__dict__, "planner": None}

@@ -34,6 +34,7 @@ from nogo.report.figures import _save, episode_figures, example_figures, heading
 from nogo.report.render import write_reports
 from nogo.report.timing import one_path_speed
 from nogo.result import jsonable
+from nogo.rl.agent import load_agent
 from nogo.scenario import Scenario
 
 HEADING_CRITIC = "_critic"
@@ -44,13 +45,16 @@ PAPER = {"ddpg_stage1_s": 5.75, "ddpg_stage2_s": 5.5, "ps_travel_s": 5.54, "ps_c
 
 
 def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor: Executor | None = None,
-              log: Callable[[str], None] = print, scenario: Scenario | None = None) -> dict[str, Any]:
+              log: Callable[[str], None] = print, scenario: Scenario | None = None,
+              any_layout: str | Path | None = None) -> dict[str, Any]:
     """Run every experiment (:mod:`nogo.report.experiments`) on ``scenario`` (default: the paper's); returns
-    (and writes) the results."""
+    (and writes) the results. ``any_layout``: an any-layout agent's file, planned with as it is (its row
+    "DDPG any-layout"; trained elsewhere, on no layout of this scenario)."""
     t0 = time.perf_counter()
     s = scenario or Scenario()
     check_comparable(s, budgets.spacing)
-    experiments = experiments_for(s, budgets.critic_search)
+    given = given_agents(s, any_layout)
+    experiments = experiments_for(s, budgets.critic_search, tuple(given))
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -59,6 +63,9 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     figures: dict[str, str] = {}
     figures["fig2_heatmap"] = _save(save_figure(plot_reward_heatmap(s), out / "fig2_heatmap.png"), out)
     agents, training = train_agents(s, out, budgets, retrain, log)
+    agents.update(given)
+    training.update({k: {"wall_seconds": sum(st.wall_seconds for st in a.info.stages), "env_steps": a.info.env_steps,
+                         "given": str(a.path)} for k, a in given.items()})
     figures.update(episode_figures(s, agents, out))
     executor = executor or LocalExecutor()
     maps = experiment_maps(s, experiments, agents, out, budgets, executor, log)
@@ -89,6 +96,18 @@ def reproduce(out: str | Path, budgets: Budgets, retrain: bool = False, executor
     write_reports(out, results)
     log(f"reproduction written to {out}/ in {results['seconds']:.0f} s: report.md, report.html, results.json")
     return results
+
+
+def given_agents(s: Scenario, any_layout: str | Path | None) -> dict:
+    """The agents the reproduction is given (checked before anything is trained): an any-layout agent that
+    plans on ``s``."""
+    if any_layout is None:
+        return {}
+    agent = load_agent(any_layout, s)
+    if agent.info.config.get("agent") != "any-layout":
+        raise NogoError(f"--any-layout {str(any_layout)!r}: that agent is {agent.info.config.get('agent')}; "
+                        "give one of nogo train --agent any-layout")
+    return {"any_layout": agent}
 
 
 def report_entry(e: Experiment) -> dict[str, Any]:

@@ -16,10 +16,11 @@ from typing import Any
 
 from nogo.errors import NogoError
 from nogo.result import jsonable
-from nogo.rl.config import Stage, TrainConfig, algorithm_class, config_from_dict
+from nogo.rl.config import TrainConfig, algorithm_class
 from nogo.rl.files import damaged_buffer, is_pickled, read_buffer, read_learner, write_buffer, write_learner
 from nogo.rl.observation import LAYOUTS
 from nogo.rl.policy import NumpyPolicy
+from nogo.rl.records import Stage, config_from_dict
 from nogo.scenario import Scenario, scenario_from_dict
 from nogo.vehicles.step import OBSERVATION_LAYOUT
 from nogo.version import __version__

@@ -1,5 +1,5 @@
 """Training configuration of the RL agents: one frozen dataclass, every field documented (CleanRL's Args),
-the stage presets as values of it, and the typed records of a training run (evaluations, attempts, stages).
+and the stage presets as values of it (the records of a training run: :mod:`nogo.rl.records`).
 
 Presets: :data:`SPECIALISED_STAGE1` (a new specialised agent), :func:`specialised_stage2` (its second stage),
 :data:`GENERAL` (a new general agent); :func:`new_agent_config` and :func:`next_stage_config` pick among them.
@@ -7,12 +7,9 @@ Presets: :data:`SPECIALISED_STAGE1` (a new specialised agent), :func:`specialise
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, replace
 from typing import Any, Literal
-
-import numpy as np
 
 from nogo.envs.reward import RewardConfig
 from nogo.errors import NogoError
@@ -26,10 +23,6 @@ ALGOS = ("ddpg", "td3", "sac")
 AGENT_KINDS = ("specialised", "general", "any-layout")
 """A specialised agent starts at its scenario's start, a general one anywhere in its scenario, an any-layout one
 anywhere in a new random layout each episode (:mod:`nogo.layouts`)."""
-STOP_REASONS = ("threshold", "budget", "stalled", "gave_up", "interrupted")
-"""Why a training run stopped: its rule was met, its step budget ran out, its best evaluation stopped
-improving (``patience``), it never reached the goal and made way for a new attempt (:func:`attempt_seed`), or
-Ctrl-C / SIGTERM."""
 
 
 MAX_STEPS = 100_000_000
@@ -90,8 +83,8 @@ class TrainConfig:
     """Largest number of environment steps of this run (all attempts together)."""
     restart_after: int | None = 30_000
     """A new agent whose evaluations have not once reached the goal after this many steps starts again with
-    a new seed (:func:`attempt_seed`; recorded), while the budget lasts. None: never restart. DDPG from a
-    fixed start sometimes settles early into circling at the turn limit; most runs that learn reach the goal
+    a new seed (:func:`nogo.rl.records.attempt_seed`; recorded), while the budget lasts. None: never restart.
+    DDPG from a fixed start sometimes settles early into circling at the turn limit; most runs that learn reach the goal
     within 25,000 steps here."""
     patience: int | None = None
     """Stop the run once its best evaluation's success and travel time have not improved for this many
@@ -110,8 +103,8 @@ class TrainConfig:
     vehicle's exact shortest path (the smart heading, ``start_heading = "auto"``) instead of at the goal, so
     that one agent serves both rules; at most 1 - ``random_headings``; 0: none."""
     retry_failures: float = 0.0
-    """General agent: share of training starts drawn again from the start poses of recent failed episodes (a
-    curriculum on the agent's own misses); 0: none."""
+    """General and any-layout agents: share of training episodes started again from the start poses (and
+    layouts) of recent failed episodes (a curriculum on the agent's own misses); 0: none."""
     observation: Literal["state", "zones", "bounds", "nearest"] = "state"
     """What the networks see (:mod:`nogo.rl.observation`): ``state``, the paper's scaled [x, y, phi]; or
     ``zones``, that and the goal's and every zone's distance and bearing from the vehicle; ``bounds``, that and
@@ -165,7 +158,8 @@ class TrainConfig:
             raise NogoError(f"random_headings + auto_headings must be at most 1, got {self.random_headings!r} + "
                             f"{self.auto_headings!r}")
         for name in ("random_headings", "auto_headings", "retry_failures"):
-            if getattr(self, name) > 0 and self.agent != "general":
+            if getattr(self, name) > 0 and self.agent != "general" and not (name == "retry_failures"
+                                                                              and self.agent == "any-layout"):
                 raise NogoError(f"{name} applies to a general agent (random starts); a specialised agent "
                                 "starts from the scenario's start with its start_heading")
         if self.agent == "any-layout" and self.observation != "nearest":
@@ -283,10 +277,11 @@ def new_agent_config(agent: str = "specialised", scenario: Scenario | None = Non
     return replace(preset, **changes)
 
 
-def next_stage_config(stages: list[Stage], **changes: Any) -> TrainConfig:
-    """The config a resumed agent continues with. After an interruption: the interrupted stage's own settings,
-    with the steps it had left. After a specialised agent's first stage: :func:`specialised_stage2`. Else
-    (a general agent, or later stages): the last stage's settings, a new budget of the same size."""
+def next_stage_config(stages: list[Any], **changes: Any) -> TrainConfig:
+    """The config a resumed agent continues with (``stages``: its :class:`nogo.rl.records.Stage` records).
+    After an interruption: the interrupted stage's own settings, with the steps it had left. After a
+    specialised agent's first stage: :func:`specialised_stage2`. Else (a general or any-layout agent, or later
+    stages): the last stage's settings, a new budget of the same size."""
     if not stages:
         raise NogoError("the agent has no training stage to continue")
     last = stages[-1]
@@ -310,106 +305,3 @@ def algorithm_class(name: str):
         return SAC
     from nogo.rl import action_search  # heavy (SB3, torch): only when an agent is trained or loaded
     return {"ddpg": action_search.SearchDDPG, "td3": action_search.SearchTD3}[name]
-
-
-# ---- records of a training run -----------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Evaluation:
-    """One deterministic evaluation during training."""
-
-    mean_return: float
-    """Mean return of eq. (8) over the evaluation starts (no terminal terms)."""
-    success: float
-    """Share of the evaluation starts from which the goal's neighbourhood was reached."""
-    travel_time: float
-    """Mean travel time of the successful rollouts, steps x T_s, seconds (nan when none)."""
-    env_steps: int = 0
-    """Environment steps trained when it was taken."""
-    steps_over_optimum: float = math.nan
-    """Mean over the successful rollouts of their steps less the step vehicle's fewest from the same start
-    (nan when none succeeded, or in a record older than this field)."""
-
-
-def attempt_seed(seed: int, attempt: int) -> int:
-    """The seed of attempt ``attempt`` (0, 1, ...) of a training run with ``seed``: the seed itself, then for each
-    restart one drawn from (seed, attempt) by numpy's SeedSequence, in [0, 2**32). Not seed + 1: that is
-    another run's seed, so a sweep over seeds 0..4 whose seed 2 restarted would hold seed 3's agent twice."""
-    return seed if attempt == 0 else int(np.random.SeedSequence([seed, attempt]).generate_state(1)[0])
-
-
-@dataclass(frozen=True)
-class Attempt:
-    """One attempt of a training run (a new agent restarts with a new seed, :func:`attempt_seed`, when it never
-    reaches the goal)."""
-
-    seed: int
-    env_steps: int
-    stopped: str
-
-
-@dataclass(frozen=True)
-class Stage:
-    """One training run of an agent (the paper's stages): its settings, how it went, why it stopped."""
-
-    config: TrainConfig
-    stopped: str
-    """One of :data:`STOP_REASONS`."""
-    env_steps: int
-    """Environment steps of this run (of its last attempt)."""
-    wall_seconds: float
-    evaluations: tuple[Evaluation, ...]
-    reference_return: float
-    """Return of eq. (8) along the exact optimal path (the yardstick of ``until_reward``)."""
-    reference_steps: int
-    restored_best: Evaluation | None = None
-    """Where the budget ended on a worse policy, the best evaluation, whose policy was restored."""
-    attempts: tuple[Attempt, ...] = ()
-    """A new agent's attempts (one per seed tried); empty for a resumed stage."""
-    env_steps_all_attempts: int = 0
-    wall_seconds_all_attempts: float = 0.0
-
-    @property
-    def until_reward_fraction(self) -> float | None:
-        """The return threshold as a share of the exact path's return."""
-        r = self.config.until_reward
-        return r / self.reference_return if r and self.reference_return else None
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Stage:
-        d = dict(data)
-        d["config"] = config_from_dict(d["config"])
-        d["evaluations"] = tuple(Evaluation(**e) for e in d["evaluations"])
-        d["restored_best"] = Evaluation(**d["restored_best"]) if d.get("restored_best") else None
-        d["attempts"] = tuple(Attempt(**a) for a in d.get("attempts", ()))
-        return cls(**d)
-
-
-ADDED_LATER: dict[str, Any] = {"until_steps_over_optimum": None, "random_headings": 0.0, "retry_failures": 0.0,
-                               "observation": "state", "action_search": 0, "auto_headings": 0.0,
-                               "policy_delay": None, "eval_critic_search": 0}
-"""Fields newer than some agent files, with the value that means what those files did (no such rule, no
-random headings, no retries, the algorithm's own policy delay, evaluations by the actor alone); any other
-missing field is refused."""
-
-
-def config_from_dict(data: dict[str, Any]) -> TrainConfig:
-    """A TrainConfig from :func:`dataclasses.asdict` output (as saved in an agent file); every field must be
-    there (a missing one would silently take the current default)."""
-    if not isinstance(data, dict):
-        raise NogoError(f"the training config must be a table, got {type(data).__name__}")
-    data = {**ADDED_LATER, **data}
-    missing = [f.name for f in dataclasses.fields(TrainConfig) if f.name not in data]
-    if missing:
-        raise NogoError(f"the training config lacks {', '.join(missing)}")
-    cfg = dict(data)
-    cfg["net_arch"] = tuple(cfg["net_arch"])
-    if cfg.get("reward"):
-        reward = dict(cfg["reward"])
-        reward["covariance"] = tuple(tuple(row) for row in reward["covariance"])
-        cfg["reward"] = RewardConfig(**reward)
-    return TrainConfig(**cfg)

@@ -25,7 +25,7 @@ def make_env(scenario: Scenario, config: TrainConfig, stage: int) -> NoGoVecEnv:
     if config.agent == "any-layout":
         return LayoutVecEnv(scenario, config.training_reward, config.n_envs, episode_length(scenario, config),
                             seed=config.seed + 1000 * stage, near_zones=config.near_zones,
-                            observation=config.observation)
+                            observation=config.observation, retry_failures=config.retry_failures)
     return NoGoVecEnv(scenario, config.training_reward, config.n_envs, config.agent == "general",
                       episode_length(scenario, config), seed=config.seed + 1000 * stage,
                       near_zones=config.near_zones, random_headings=config.random_headings,

@@ -24,9 +24,10 @@ from nogo.layouts import TUNING, random_layouts
 from nogo.locks import take_lock
 from nogo.result import judge_plans
 from nogo.rl.agent import Agent, load_agent, load_buffer, make_info, read_info, save_agent
-from nogo.rl.config import Attempt, Evaluation, Stage, TrainConfig, attempt_seed, next_stage_config
+from nogo.rl.config import TrainConfig, next_stage_config
 from nogo.rl.model import episode_length, learner_settings, make_env, make_model, make_noise
 from nogo.rl.policy import NumpyPolicy
+from nogo.rl.records import Attempt, Evaluation, Stage, attempt_seed
 from nogo.rl.rollout import reference_return, rollout
 from nogo.scenario import Scenario
 from nogo.vehicles.step import initial_headings, sample_headings, sample_starts
@@ -215,7 +216,7 @@ def train(scenario: Scenario, config: TrainConfig, out: str | Path, progress: bo
           overwrite: bool = False) -> Agent:
     """Train a new agent with ``config`` and save it to ``out`` (also when interrupted by Ctrl-C), which is
     locked meanwhile and must not hold an agent unless ``overwrite``. An attempt that never reaches the goal
-    within ``restart_after`` steps is replaced by one with a new seed (:func:`nogo.rl.config.attempt_seed`)."""
+    within ``restart_after`` steps is replaced by one with a new seed (:func:`nogo.rl.records.attempt_seed`)."""
     check_step_zones(scenario, "training an agent")
     with destination(out, overwrite) as path:
         return _train(scenario, config, path, progress)
