@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from nogo.geometry import ZONE_TOLERANCE, box_corners, disc_limits, first_segment_events, polyline_length
+from nogo.motion import moving_disc_entry_t, segment_times
 from nogo.scenario import Scenario
 from nogo.validation import check_choice
 
@@ -105,20 +106,30 @@ def judge_path(scenario: Scenario, points: np.ndarray, stop_at_goal: bool = True
     return judge_paths(scenario, [points], stop_at_goal)[0]
 
 
-def judge_paths(scenario: Scenario, paths: Sequence[np.ndarray], stop_at_goal: bool = True) -> list[Verdict]:
-    """:func:`judge_path` for many polylines at once: all their segments in one vectorised test."""
-    polylines = []
-    for points in paths:
+def judge_paths(scenario: Scenario, paths: Sequence[np.ndarray], stop_at_goal: bool = True,
+                times: Sequence[np.ndarray | None] | None = None) -> list[Verdict]:
+    """:func:`judge_path` for many polylines at once: all their segments in one vectorised test. Zones that
+    move or appear are decided against their motion (:mod:`nogo.motion`), each path timed by its ``times``
+    (where given and sound) or by its arc length at the scenario's speed."""
+    polylines, clocks = [], []
+    for k, points in enumerate(paths):
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
             raise ValueError(f"points must have shape (n, 2), got {pts.shape}")
         polylines.append(np.vstack([pts, pts]) if len(pts) == 1 else pts)
+        clocks.append(None if times is None else times[k])
     finite = [bool(np.isfinite(p).all()) for p in polylines]
     judged = [p for p, ok in zip(polylines, finite, strict=False) if ok]
+    dynamic = [z for z in scenario.zones if z.dynamic]
+    if dynamic:
+        timed = [segment_times(p, scenario.speed, c) for p, c, ok in zip(polylines, clocks, finite, strict=True)
+                 if ok]
     verdicts: list[Verdict] = []
     if len(judged) == 1:  # one path (nogo.plan): its segments as they are
         pts = judged[0]
         code, t = segment_events(scenario, pts[:-1], pts[1:], with_goal=stop_at_goal)
+        if dynamic:
+            code, t = _moving_events(dynamic, pts[:-1], pts[1:], timed[0][:-1], timed[0][1:], code, t)
         hits = np.flatnonzero(code >= 0)
         first = int(hits[0]) if len(hits) else len(code)
         verdicts.append(_verdict(scenario, pts, stop_at_goal, pts[:-1], pts[1:], code, t, 0, first))
@@ -126,6 +137,9 @@ def judge_paths(scenario: Scenario, paths: Sequence[np.ndarray], stop_at_goal: b
         p0 = np.concatenate([p[:-1] for p in judged])
         p1 = np.concatenate([p[1:] for p in judged])
         code, t = segment_events(scenario, p0, p1, with_goal=stop_at_goal)
+        if dynamic:
+            code, t = _moving_events(dynamic, p0, p1, np.concatenate([c[:-1] for c in timed]),
+                                     np.concatenate([c[1:] for c in timed]), code, t)
         offsets = np.cumsum([0] + [len(p) - 1 for p in judged])
         order = np.where(code >= 0, np.arange(len(code)), len(code))
         firsts = np.minimum.reduceat(order, offsets[:-1])
@@ -133,6 +147,17 @@ def judge_paths(scenario: Scenario, paths: Sequence[np.ndarray], stop_at_goal: b
             verdicts.append(_verdict(scenario, pts, stop_at_goal, p0, p1, code, t, int(off), int(first)))
     out = iter(verdicts)
     return [next(out) if ok else Verdict(False, "not_reached", -1, None) for ok in finite]
+
+
+def _moving_events(zones, p0, p1, t0, t1, code, t) -> tuple[np.ndarray, np.ndarray]:
+    """The segments' first events with the zones that move or appear added: an entry into one of them first
+    where it comes before (or with) the event found so far."""
+    code, t = np.array(code), np.array(t, dtype=float)
+    for z in zones:
+        s = moving_disc_entry_t(p0, p1, t0, t1, z.center, z.velocity, z.radius, z.appears_at)
+        first = np.isfinite(s) & (s <= np.where(code >= 0, t, np.inf))
+        code, t = np.where(first, 0, code), np.where(first, s, t)
+    return code, t
 
 
 def _verdict(scenario, pts, stop_at_goal, p0, p1, code, t, offset: int, first: int) -> Verdict:
@@ -189,9 +214,10 @@ def judge_backend() -> str:
 @lru_cache(maxsize=256)
 def judge_arrays(scenario: Scenario, with_goal: bool = True) -> tuple:
     """What the judge tests, as :func:`nogo.geometry.first_segment_events` takes it, cached per scenario: the
-    discs' centres, radii and limits (the zones at ``radius - ZONE_TOLERANCE``, open, then, ``with_goal``, the
-    goal's neighbourhood of ``goal_radius``, closed), the number of zones, and the corners of the bounds."""
-    zones = [(z.center, z.radius - ZONE_TOLERANCE) for z in scenario.zones]
+    discs' centres, radii and limits (the zones that neither move nor appear at ``radius - ZONE_TOLERANCE``,
+    open, then, ``with_goal``, the goal's neighbourhood of ``goal_radius``, closed), the number of zones, and
+    the corners of the bounds."""
+    zones = [(z.center, z.radius - ZONE_TOLERANCE) for z in scenario.zones if not z.dynamic]
     discs = [*zones, (scenario.goal, scenario.goal_radius)] if with_goal else zones
     centers = np.array([c for c, _ in discs], dtype=float).reshape(-1, 2)
     radii = np.array([r for _, r in discs], dtype=float)
@@ -214,7 +240,7 @@ def judge_plan(scenario: Scenario, plan: Plan, stop_at_goal: bool = False) -> Pl
 
 def judge_plans(scenario: Scenario, plans: Sequence[Plan], stop_at_goal: bool = False) -> list[Plan]:
     """:func:`judge_plan` for many plans (of one scenario but any starts), judged in one batch."""
-    verdicts = judge_paths(scenario, [p.points for p in plans], stop_at_goal)
+    verdicts = judge_paths(scenario, [p.points for p in plans], stop_at_goal, [p.times for p in plans])
     return [_apply_verdict(p, v) for p, v in zip(plans, verdicts, strict=False)]
 
 

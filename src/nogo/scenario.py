@@ -20,8 +20,7 @@ import numpy as np
 from nogo.errors import NogoError, ScenarioError
 from nogo.geometry import ZONE_TOLERANCE
 from nogo.validation import check_whole
-
-Point = tuple[float, float]
+from nogo.zone import Point, Zone, zone_dict
 
 MAX_MAGNITUDE = 1e8
 """Largest coordinate, radius, bound or step length accepted, length units. The judge decides entries to an
@@ -38,16 +37,6 @@ AUTO_HEADING = "auto"
 (:func:`nogo.vehicles.step.initial_headings` resolves it per start)."""
 MAX_FILE_BYTES = 1 << 20
 """Largest scenario file read (1 MiB; a real one is a few hundred bytes)."""
-
-
-@dataclass(frozen=True)
-class Zone:
-    """A circular no-go zone: entering its open disc is a mission failure."""
-
-    center: Point
-    """Centre of the disc, length units."""
-    radius: float
-    """Radius of the disc, length units (> 0)."""
 
 
 @dataclass(frozen=True)
@@ -104,7 +93,7 @@ class Scenario:
     def to_dict(self) -> dict[str, Any]:
         """A plain dict in the TOML layout (``zones`` as a list of tables)."""
         data = dataclasses.asdict(self)
-        data["zones"] = [{"center": list(z.center), "radius": z.radius} for z in self.zones]
+        data["zones"] = [zone_dict(z) for z in self.zones]
         data["start"], data["goal"] = list(self.start), list(self.goal)
         data["bounds"] = [list(b) for b in self.bounds]
         for key in ("start_heading", "turn_radius"):
@@ -205,6 +194,10 @@ def _bounds(key: str, value: Any) -> tuple[Point, Point]:
     return (_point(key, value[0]), _point(key, value[1]))
 
 
+ZONE_KEYS = ("center", "radius", "velocity", "appears_at")
+"""The keys of a ``[[zones]]`` table (the first two required)."""
+
+
 def _zones(key: str, value: Any) -> tuple[Zone, ...]:
     if not isinstance(value, (list, tuple)):
         raise ScenarioError(key, f"expected a list of [[zones]] tables, got {value!r}")
@@ -212,17 +205,19 @@ def _zones(key: str, value: Any) -> tuple[Zone, ...]:
     for i, item in enumerate(value):
         where = f"zones[{i}]"
         if isinstance(item, Zone):
-            zones.append(item)
-            continue
+            item = {"center": item.center, "radius": item.radius, "velocity": item.velocity,
+                    "appears_at": item.appears_at}
         if not isinstance(item, dict):
             raise ScenarioError(where, f"expected a table with center and radius, got {item!r}")
         for sub in item:
-            if sub not in ("center", "radius"):
-                raise ScenarioError(f"{where}.{sub}", "unknown key" + _close_match(sub, ["center", "radius"]))
+            if sub not in ZONE_KEYS:
+                raise ScenarioError(f"{where}.{sub}", "unknown key" + _close_match(sub, list(ZONE_KEYS)))
         for sub in ("center", "radius"):
             if sub not in item:
                 raise ScenarioError(f"{where}.{sub}", "missing")
-        zones.append(Zone(_point(f"{where}.center", item["center"]), _number(f"{where}.radius", item["radius"])))
+        zones.append(Zone(_point(f"{where}.center", item["center"]), _number(f"{where}.radius", item["radius"]),
+                          _point(f"{where}.velocity", item.get("velocity", (0.0, 0.0))),
+                          _number(f"{where}.appears_at", item.get("appears_at", 0.0))))
     return tuple(zones)
 
 
@@ -306,13 +301,22 @@ def _validate(s: Scenario) -> None:
     if not s.zones:
         raise ScenarioError("zones", "at least one zone is required")
     for i, z in enumerate(s.zones):
-        for v in z.center:
-            _finite(f"zones[{i}].center", v)
-            _within(f"zones[{i}].center", v)
-        _positive(f"zones[{i}].radius", z.radius)
-        _within(f"zones[{i}].radius", z.radius, MIN_RADIUS)
+        _check_zone(f"zones[{i}]", z)
     for key in ("start", "goal"):
         _check_point_free(s, key, getattr(s, key))
+
+
+def _check_zone(where: str, z: Zone) -> None:
+    for v in z.center:
+        _finite(f"{where}.center", v)
+        _within(f"{where}.center", v)
+    _positive(f"{where}.radius", z.radius)
+    _within(f"{where}.radius", z.radius, MIN_RADIUS)
+    for v in z.velocity:
+        _finite(f"{where}.velocity", v)
+        _within(f"{where}.velocity", v)
+    _finite(f"{where}.appears_at", z.appears_at)
+    _within(f"{where}.appears_at", z.appears_at, 0.0)
 
 
 def _check_point_free(s: Scenario, key: str, p: Point) -> None:
@@ -321,7 +325,7 @@ def _check_point_free(s: Scenario, key: str, p: Point) -> None:
         raise ScenarioError(key, f"{list(p)} lies outside the bounds {[list(b) for b in s.bounds]}")
     for i, z in enumerate(s.zones):
         d = math.hypot(p[0] - z.center[0], p[1] - z.center[1])
-        if d <= z.radius:
+        if d <= z.radius and not (key == "goal" and z.dynamic) and z.appears_at == 0.0:
             where = "inside" if d < z.radius else "on the edge of"
             raise ScenarioError(key, f"{list(p)} lies {where} zones[{i}] (centre {list(z.center)}, radius {z.radius})")
 
