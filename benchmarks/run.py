@@ -135,16 +135,17 @@ SUITE = [
               "{met_share:.0%} of {runs} runs met it (reached {reached_share:.0%}); worst +{worst_over} steps; "
               "slowest {slowest_seconds:.0f} s"),
     Benchmark("agents-any-layout", "benchmarks.agents.bench_any_layout", (),
-              ("--budget", "20000", "--layouts", "2", "--builtin-spacing", "100", "--ps-layouts", "1",
-               "--ps-spacing", "250"),
-              "one any-layout agent on 100 held-out random layouts (spacing 50) and every built-in (spacing 20), "
-              "its one-path time and ddpg+ps from it",
+              ("--seeds", "0", "--budget", "20000", "--layouts", "2", "--builtin-spacing", "100", "--ps-layouts",
+               "1", "--ps-spacing", "250"),
+              "any-layout agents (seeds 0, 1) on 100 held-out random layouts (spacing 50) and every built-in "
+              "(spacing 20), one path, ddpg+ps from them",
               ">= 99 % of the vehicle-feasible starts, worst decile >= 97 %, built-ins >= 99 %, steps <= fewest + 1, "
               "training <= 20 min, one path <= 0.3 ms, ddpg+ps 100 % within 0.1 %",
               "held-out {share[median]:.2%} (worst decile {worst_decile[median]:.2%}), built-ins worst "
               "{builtin_worst[median]:.2%}, steps +{steps_over[median]:.0f}, training {train_seconds[median]:.0f} s, "
-              "one path {one_path_ms[median]:.3f} ms, ddpg+ps {combined_share:.2%} (worst gap "
-              "{combined_worst_gap:.2e}); pursuit {pursuit_share[median]:.2%}"),
+              "one path {one_path_ms[median]:.3f} ms, ddpg+ps (exact helper) {combined_share:.2%} (worst gap "
+              "{combined_worst_gap:.2e}), without it {combined_no_oracle_share:.2%} ({combined_no_oracle_within:.2%} "
+              "within 0.1 %); pursuit {pursuit_share[median]:.2%}"),
     Benchmark("agents-headings", "benchmarks.agents.bench_headings", ("--shares", "1.0", "--seeds", "0", "1", "2"),
               ("--shares", "1.0", "--budget", "2000", "--headings", "2"),
               "general agents from random start headings over the grid x 16 headings",

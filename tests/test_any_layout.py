@@ -83,7 +83,8 @@ def test_the_preset_is_validated_and_evaluates_on_tuning_layouts():
     assert cfg.agent == "any-layout" and cfg.observation == "nearest"
     cases = evaluation_cases(Scenario(), cfg)
     assert [c.scenario.zones for c in cases] == [s.zones for s in random_layouts(3, cfg.seed, TUNING)]
-    assert all(np.array_equal(c.starts, [c.scenario.start]) for c in cases)
+    assert all(len(c.starts) == 4 and np.array_equal(c.starts[0], c.scenario.start) for c in cases)
+    assert [c.starts.tolist() for c in cases] == [c.starts.tolist() for c in evaluation_cases(Scenario(), cfg)]
 
 
 @pytest.mark.slow

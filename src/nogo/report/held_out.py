@@ -76,11 +76,10 @@ class HeldOutResult:
     spacing: float
     layouts: tuple[LayoutScore, ...]
 
-    def share(self, planner: str = "agent", names: Callable[[str], bool] | None = None) -> float:
-        """Feasible starts reached over all the layouts (those ``names`` keeps)."""
-        chosen = [s for s in self.layouts if names is None or names(s.name)]
-        feasible = sum(s.feasible for s in chosen)
-        score = [s.agent if planner == "agent" else s.pursuit for s in chosen]
+    def share(self, planner: str = "agent") -> float:
+        """Feasible starts reached over all the layouts."""
+        feasible = sum(s.feasible for s in self.layouts)
+        score = [s.agent if planner == "agent" else s.pursuit for s in self.layouts]
         return sum(c.reached for c in score) / feasible if feasible else 1.0
 
     def worst_decile(self, planner: str = "agent") -> float:

@@ -119,7 +119,7 @@ class TrainConfig:
     (DDPG 1, TD3 2); not used by SAC."""
     n_eval_starts: int = 64
     """General agent: random starts used for evaluation (fixed by the seed); any-layout agent: layouts of the
-    tuning stream (``random_layouts(n, seed)``, never trained on), each from its start."""
+    tuning stream (``random_layouts(n, seed)``, never trained on), four starts on each."""
     eval_critic_search: int = 0
     """Evaluations roll out with this critic search (:attr:`nogo.planners.agent.AgentConfig.critic_search`: the
     turn the critic values most among the actor's and that many evenly spread ones), so that the policy kept
@@ -237,10 +237,10 @@ headings, the action search, a retry of failures, a policy delay and evaluations
 
 ANY_LAYOUT = replace(GENERAL, agent="any-layout", observation="nearest", auto_headings=0.0, near_zones=0.5,
                      action_search=9, net_arch=(128, 128), n_envs=16, env_steps_per_update=4,
-                     budget_steps=300_000, buffer_size=500_000,
+                     budget_steps=600_000, buffer_size=500_000,
                      eval_every=10_000, learning_starts=5_000)
 """A new any-layout agent: the general preset on a new random layout each episode, half its starts in the ring
-round a zone, the action search, wider networks and a budget that fits 20 minutes on two cores."""
+round a zone, the action search, wider networks, and a budget meant to fit 20 minutes on one core here."""
 
 
 def general_preset(scenario: Scenario | None = None) -> TrainConfig:

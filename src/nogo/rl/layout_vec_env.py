@@ -15,11 +15,11 @@ from nogo.vehicles.step import StepVehicle, sample_headings, sample_starts, step
 
 
 class LayoutVecEnv(NoGoVecEnv):
-    """``n_envs`` episodes, each on a layout drawn from ``layouts`` when it starts (the training stream of
-    :mod:`nogo.layouts`, seeded by ``seed``), from a start drawn in it (``near_zones`` of them in the ring round
-    a zone) headed at the goal; ``retry_failures`` of them start again where a recent episode failed, on its
-layout. ``scenario`` gives every layout its bounds and dynamics (speed, step, turn limit,
-goal radius)."""
+    """``n_envs`` episodes, each on a layout drawn from ``layouts`` when it starts
+    (:func:`nogo.layouts.training_rng` of ``seed``), from a start drawn in it (``near_zones`` of them in the
+    ring round a zone) headed at the goal; ``retry_failures`` of them start again where a recent episode
+    failed, on its layout. ``scenario`` gives every layout its bounds and dynamics (speed, step, turn limit,
+    goal radius)."""
 
     def __init__(self, scenario: Scenario, reward: RewardConfig, n_envs: int = 8, max_steps: int | None = None,
                  seed: int = 0, near_zones: float = 0.0, observation: str = "nearest",

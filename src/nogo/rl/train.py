@@ -34,6 +34,8 @@ from nogo.vehicles.step import initial_headings, sample_headings, sample_starts
 from nogo.vehicles.step_optimum import StepOptimum, StepOptimumConfig
 from nogo.vehicles.step_optimum.config import check_step_zones
 
+LAYOUT_EVAL_STARTS = 4
+"""Starts an any-layout agent's evaluation rolls out from on each of its layouts."""
 FIXED_ON_RESUME = ("agent", "algo", "net_arch", "n_envs", "buffer_size", "observation")
 """Settings a resumed agent cannot change: its kind, algorithm, network shapes and observation layout are in
 its networks, the number of environments and the capacity in its replay buffer."""
@@ -62,11 +64,13 @@ class EvaluationCase:
 
 def evaluation_cases(scenario: Scenario, config: TrainConfig) -> list[EvaluationCase]:
     """The evaluation's cases: the scenario's :func:`evaluation_starts`; for an any-layout agent, layouts of the
-    tuning stream (:func:`nogo.layouts.random_layouts` of its seed, which training never draws) from their
-    starts."""
+    tuning stream (:func:`nogo.layouts.random_layouts` of its seed, which training never draws), each from its
+    start and :data:`LAYOUT_EVAL_STARTS` - 1 drawn as training draws them."""
     if config.agent == "any-layout":
+        rng = np.random.default_rng(config.seed + 7919)
         layouts = random_layouts(config.n_eval_starts, config.seed, TUNING, like=scenario)
-        pairs = [(s, np.array([s.start], dtype=float)) for s in layouts]
+        pairs = [(s, np.vstack([s.start, sample_starts(s, rng, LAYOUT_EVAL_STARTS - 1, config.near_zones)]))
+                 for s in layouts]
         pairs = [(s, p, initial_headings(s, p)) for s, p in pairs]
     else:
         pairs = [(scenario, *evaluation_starts(scenario, config))]
