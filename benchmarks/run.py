@@ -134,11 +134,11 @@ SUITE = [
               "every run reaches the goal in <= the proven fewest steps + 1, training <= 3 min",
               "{met_share:.0%} of {runs} runs met it (reached {reached_share:.0%}); worst +{worst_over} steps; "
               "slowest {slowest_seconds:.0f} s"),
-    Benchmark("agents-any-layout", "benchmarks.agents.bench_any_layout", (),
+    Benchmark("agents-any-layout", "benchmarks.agents.bench_any_layout", ("--layout-seed", "1"),
               ("--seeds", "0", "--budget", "20000", "--layouts", "2", "--builtin-spacing", "100", "--ps-layouts",
                "1", "--ps-spacing", "250"),
-              "any-layout agents (seeds 0, 1) on 100 held-out random layouts (spacing 50) and every built-in "
-              "(spacing 20), one path, ddpg+ps from them",
+              "any-layout agents (seeds 0, 1) on 100 held-out random layouts of seed 1 (never looked at in "
+              "tuning; spacing 50) and every built-in (spacing 20), one path, ddpg+ps from them",
               ">= 99 % of the vehicle-feasible starts, worst decile >= 97 %, built-ins >= 99 %, steps <= fewest + 1, "
               "training <= 20 min, one path <= 0.3 ms, ddpg+ps 100 % within 0.1 %",
               "held-out {share[median]:.2%} (worst decile {worst_decile[median]:.2%}), built-ins worst "
