@@ -188,3 +188,17 @@ def test_ctrl_c_stops_a_long_critic_search_within_seconds(tmp_path):
     time.sleep(8.0)
     assert proc.poll() is None, "the search ended before the signal"
     _stops_within(proc, signal.SIGINT)
+
+
+def test_spawned_workers_die_with_their_parent_too():
+    """A pool started anew (``worker_pool(fresh=True)``, for work that must not inherit torch's threads) is no
+    orphan after kill -9 of its parent."""
+    code = ("import time\nfrom nogo.processes import worker_pool\npool = worker_pool(1, fresh=True)\n"
+            "pool.submit(time.sleep, 60)\ntime.sleep(60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    wait_for(lambda: any(_alive(c) for c in _children(proc.pid)), 60)
+    time.sleep(1)
+    children = [c for c in _children(proc.pid) if _alive(c)]
+    proc.kill()
+    proc.wait(timeout=30)
+    wait_for(lambda: not any(_alive(c) for c in children), 5)

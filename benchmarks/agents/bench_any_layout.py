@@ -15,10 +15,8 @@ from __future__ import annotations
 
 import argparse
 import math
-import multiprocessing
 import statistics
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +27,7 @@ from nogo.layouts import HELD_OUT, random_layouts
 from nogo.maps.executor import LocalExecutor
 from nogo.maps.runner import MapSpec, run_map
 from nogo.planners import make_planner, plan
+from nogo.processes import worker_pool
 from nogo.report.held_out import evaluate_agent
 from nogo.report.timing import median_seconds
 from nogo.rl.agent import load_agent
@@ -52,7 +51,7 @@ def train_all(seeds: list[int], budget: int | None, out: Path, jobs: int) -> dic
     """Each seed's agent, ``jobs`` trainings at a time (each on one core)."""
     if jobs == 1 or len(seeds) == 1:
         return {seed: trained(seed, budget, out) for seed in seeds}
-    with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:  # torch fresh in each
+    with worker_pool(jobs, fresh=True) as pool:  # torch fresh in each, and the trainings die with this process
         futures = {seed: pool.submit(trained, seed, budget, out) for seed in seeds}
         return {seed: f.result() for seed, f in futures.items()}
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import multiprocessing
 import os
 import signal
 import threading
@@ -30,10 +31,13 @@ def _child_of(parent: int, interruptible: bool) -> None:
         signal.set_wakeup_fd(-1)
 
 
-def worker_pool(workers: int, interruptible: bool = False) -> ProcessPoolExecutor:
+def worker_pool(workers: int, interruptible: bool = False, fresh: bool = False) -> ProcessPoolExecutor:
     """A process pool whose workers die with this process; ``interruptible``: they take Ctrl-C themselves (to
-    save their work), else they ignore it and :func:`stop_workers` ends them."""
-    return ProcessPoolExecutor(max_workers=workers, initializer=_child_of, initargs=(os.getpid(), interruptible))
+    save their work), else they ignore it and :func:`stop_workers` ends them; ``fresh``: started anew
+    (spawned) rather than forked, for work that must not inherit this process's threads (torch's)."""
+    context = multiprocessing.get_context("spawn") if fresh else None
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_child_of,
+                               initargs=(os.getpid(), interruptible))
 
 
 def stop_workers(pool: ProcessPoolExecutor, interrupt: bool = False) -> None:
