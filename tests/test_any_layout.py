@@ -99,6 +99,9 @@ def test_an_any_layout_agent_plans_on_a_scenario_it_never_saw_and_refuses_other_
         plan(dataclasses.replace(unseen, speed=150.0), "ddpg", agent=any_agent)
     six = dataclasses.replace(unseen, zones=tuple(Zone((-400.0 + 160 * k, 450.0), 40.0) for k in range(6)))
     assert plan(six, "ddpg", agent=any_agent).method == "ddpg"  # past five zones it sees the nearest five
+    from nogo.maps.runner import MapSpec, run_map
+    m = run_map(builtin_scenario("three_zones"), MapSpec("ddpg", spacing=250.0, options={"agent": str(any_agent.path)}))
+    assert len(m.rows) > 5
 
 
 @pytest.mark.slow
@@ -131,7 +134,7 @@ def test_evaluate_counts_the_feasible_starts_reached_as_an_independent_count_doe
 
 
 @pytest.mark.slow
-def test_evaluate_refuses_a_per_layout_agent_and_bad_input(tmp_path, capsys):
+def test_evaluate_refuses_a_per_layout_agent_and_bad_input(any_agent, tmp_path, capsys):
     from tests.test_rl import TINY as PLAIN
     plain = train(Scenario(), TrainConfig(seed=1, **PLAIN), tmp_path / "plain.zip")
     with pytest.raises(NogoError, match="takes an any-layout agent"):
@@ -141,6 +144,8 @@ def test_evaluate_refuses_a_per_layout_agent_and_bad_input(tmp_path, capsys):
     assert main(["evaluate", "--agent", str(tmp_path / "none.zip")]) == 2
     capsys.readouterr()
     assert main(["evaluate", "--agent", str(plain.path), "--spacing", "-1"]) == 2
+    with pytest.raises(NogoError, match="nothing to evaluate"):
+        evaluate_agent(any_agent, 0, 0)
     for bad in (["--layouts", "-2"], ["--seed", "x"]):
         with pytest.raises(SystemExit) as stop:
             main(["evaluate", "--agent", str(plain.path), *bad])

@@ -147,6 +147,8 @@ def evaluate_agent(agent: str | Agent, layouts: int, seed: int, spacing: float =
     ``critic_search`` (:attr:`nogo.planners.agent.AgentConfig.critic_search`)."""
     info = check_evaluation(agent, layouts, seed, spacing, critic_search)
     scenarios = held_out_scenarios(info, layouts, seed, builtins)
+    if not scenarios:
+        raise NogoError("nothing to evaluate: no layouts (--layouts 0) and no built-ins (--builtins)")
     path = str(agent) if not isinstance(agent, Agent) else None
     if executor is None or path is None:
         loaded = agent if isinstance(agent, Agent) else load_agent(agent, trust=trust)
