@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 
 from nogo.cli.common import EXIT_INTERRUPTED, MAX_WORKERS, ProgressBar, image_path, percent, whole_in
 from nogo.layouts import MAX_LAYOUTS
 from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.planners.base import require
-from nogo.report.held_out import check_evaluation, evaluate_agent
+from nogo.report.held_out import check_evaluation, evaluate_agent, median_or_nan
 from nogo.result import jsonable
 
 WORST_SHOWN = 4
@@ -76,7 +75,4 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _steps(over) -> str:
-    if not over:
-        return "-"
-    median = sorted(over)[len(over) // 2]
-    return f"{median:+d}" if not math.isnan(median) else "-"
+    return f"{median_or_nan(over):+.0f}" if over else "-"

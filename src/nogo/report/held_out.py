@@ -91,8 +91,8 @@ class HeldOutResult:
         return reached / feasible if feasible else 1.0
 
     def median_steps_over(self, planner: str = "agent") -> float:
-        over = [v for s in self.layouts for v in (s.agent if planner == "agent" else s.pursuit).steps_over]
-        return float(statistics.median(over)) if over else math.nan
+        scores = [s.agent if planner == "agent" else s.pursuit for s in self.layouts]
+        return median_or_nan([v for score in scores for v in score.steps_over])
 
     def to_dict(self) -> dict:
         def planner(p: str) -> dict:
@@ -103,11 +103,12 @@ class HeldOutResult:
                 "layouts": [{"name": s.name, "zones": s.zones, "starts": s.starts, "feasible": s.feasible,
                              "agent_share": s.share("agent"), "pursuit_share": s.share("pursuit"),
                              "agent_beyond": s.agent.beyond, "pursuit_beyond": s.pursuit.beyond,
-                             "agent_median_steps_over": _median(s.agent.steps_over),
-                             "pursuit_median_steps_over": _median(s.pursuit.steps_over)} for s in self.layouts]}
+                             "agent_median_steps_over": median_or_nan(s.agent.steps_over),
+                             "pursuit_median_steps_over": median_or_nan(s.pursuit.steps_over)} for s in self.layouts]}
 
 
-def _median(values) -> float:
+def median_or_nan(values) -> float:
+    """The median of ``values``; nan for none."""
     return float(statistics.median(values)) if values else math.nan
 
 
