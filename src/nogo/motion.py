@@ -41,3 +41,16 @@ def segment_times(points: np.ndarray, speed: float, times: np.ndarray | None = N
         if len(t) == len(pts) and np.isfinite(t).all() and (np.diff(t) >= 0).all():
             return t - t[0]
     return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))]) / speed
+
+
+def edge_distances(zones, points: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Each point's distance (n, m) to the edge of each zone where that zone is at the point's time (negative:
+    inside); inf where the zone does not exist yet."""
+    pts, t = np.asarray(points, dtype=float).reshape(-1, 2), np.asarray(times, dtype=float).reshape(-1)
+    c = np.array([z.center for z in zones], dtype=float).reshape(-1, 2)
+    v = np.array([z.velocity for z in zones], dtype=float).reshape(-1, 2)
+    r = np.array([z.radius for z in zones], dtype=float)
+    a = np.array([z.appears_at for z in zones], dtype=float)
+    where = c[None] + t[:, None, None] * v[None]
+    d = np.linalg.norm(pts[:, None] - where, axis=-1) - r
+    return np.where(t[:, None] >= a[None], d, np.inf)

@@ -9,12 +9,16 @@ steps. Beside it every plan is compared with the free vehicle's exact time to th
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from nogo.planners.base import method as registered
-from nogo.scenario import Scenario
+from nogo.planners.base import plan
+from nogo.result import Plan
+from nogo.scenario import Scenario, replace_unchecked
+from nogo.shortest.oracle import exact_length
 from nogo.vehicles import Reference, vehicle
 
 
@@ -57,3 +61,42 @@ def reference_label(method: str, options: dict[str, Any] | None = None) -> str:
     if name == "step":
         return "the free vehicle's exact time to the neighbourhood"
     return f"the {name} vehicle's exact time to the {to}"
+
+
+@dataclass(frozen=True)
+class FullInformation:
+    """The free vehicle's full-information reference where zones move or appear (everything known from the
+    start): PS with time-varying path constraints (:func:`full_information`), and a proven lower bound."""
+
+    plan: Plan
+    """The PS path, judged against the zones' motion; a failed result where PS found none."""
+    lower_bound: float
+    """The free vehicle's exact time with only the zones that stand still from the start (fewer constraints, so
+    no path is faster); inf where even that is unreachable."""
+
+    @property
+    def time(self) -> float:
+        """The reference's arrival time (nan where PS failed)."""
+        return self.plan.travel_time if self.plan.success else math.nan
+
+    @property
+    def bound_gap(self) -> float:
+        """How far the reference can be from the true optimum at most: ``time / lower_bound - 1``."""
+        return gap(self.time, self.lower_bound)
+
+
+def full_information(scenario: Scenario, **ps_options) -> FullInformation:
+    """The full-information reference of a scenario whose zones move or appear: PS (no exact planner: it
+    knows only zones that stand still) with each node clear of each zone where it is at the node's time,
+    verified between the nodes against the zones' motion by the judge; and the lower bound beside it."""
+    path = plan(scenario, "ps", **ps_options)
+    return FullInformation(path, static_lower_bound(scenario))
+
+
+def static_lower_bound(scenario: Scenario) -> float:
+    """The free vehicle's exact time to the goal round the zones that stand still from the start only (the
+    straight line where there are none)."""
+    still = tuple(z for z in scenario.zones if not z.dynamic)
+    if not still:
+        return math.dist(scenario.start, scenario.goal) / scenario.speed
+    return exact_length(replace_unchecked(scenario, zones=still)) / scenario.speed

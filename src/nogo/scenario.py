@@ -106,22 +106,29 @@ BUILTIN_FOLDER = Path(__file__).parent / "scenarios"
 """The built-in scenarios, one TOML file each (``scenarios/`` in the repository points here)."""
 
 
-def builtin_names() -> list[str]:
-    """Names of the built-in scenarios, the paper's first."""
-    names = sorted(p.stem for p in BUILTIN_FOLDER.glob("*.toml"))
+def builtin_names(moving: bool = False) -> list[str]:
+    """Names of the built-in scenarios whose zones stand still, the paper's first; ``moving``: of those whose
+    zones move or appear (``scenarios/moving/``)."""
+    names = sorted(p.stem for p in (BUILTIN_FOLDER / "moving" if moving else BUILTIN_FOLDER).glob("*.toml"))
     return sorted(names, key=lambda n: n != "paper")
 
 
 def builtin_scenario(name: str = "paper") -> Scenario:
-    """A built-in scenario by name (:func:`builtin_names`)."""
-    if name not in builtin_names():
-        raise ScenarioError("name", f"no built-in scenario {name!r}; known: {', '.join(builtin_names())}")
+    """A built-in scenario by name (:func:`builtin_names`, either kind)."""
+    known = builtin_names() + builtin_names(moving=True)
+    if name not in known:
+        raise ScenarioError("name", f"no built-in scenario {name!r}; known: {', '.join(known)}")
     return _builtin(name)
+
+
+def builtin_path(name: str) -> Path:
+    """The TOML file of a built-in scenario."""
+    return BUILTIN_FOLDER / ("" if name in builtin_names() else "moving") / f"{name}.toml"
 
 
 @cache
 def _builtin(name: str) -> Scenario:
-    return load_scenario(BUILTIN_FOLDER / f"{name}.toml")
+    return load_scenario(builtin_path(name))
 
 
 def load_scenario(path: str | Path) -> Scenario:

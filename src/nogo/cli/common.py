@@ -85,7 +85,7 @@ def add_scenario_args(p: argparse.ArgumentParser, with_start: bool = True) -> No
 def load_cli_scenario(args: argparse.Namespace) -> Scenario:
     """The scenario named on the command line, with ``--start`` applied."""
     name = args.scenario or "paper"
-    builtin = name in builtin_names() and not Path(name).exists()
+    builtin = name in builtin_names() + builtin_names(moving=True) and not Path(name).exists()
     scenario = builtin_scenario(name) if builtin else load_scenario(name)
     start = getattr(args, "start", None)
     return scenario.with_start(*start) if start else scenario

@@ -22,7 +22,7 @@ from nogo.planners import exact_length, plan
 from nogo.planners.base import STEP_OPTIMUM, method
 from nogo.reference import free_reference, gap, own_reference
 from nogo.result import Plan
-from nogo.scenario import BUILTIN_FOLDER, Scenario, builtin_names, builtin_scenario
+from nogo.scenario import Scenario, builtin_names, builtin_path, builtin_scenario
 from nogo.vehicles import Reference, vehicle
 from nogo.vehicles.step_optimum import PROOFS
 
@@ -211,10 +211,12 @@ def _vehicle_lines(result: Plan, reference: Reference | None) -> list[str]:
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
-    for name in builtin_names():
+    for name in builtin_names() + builtin_names(moving=True):
         s = builtin_scenario(name)
+        moving = sum(z.dynamic for z in s.zones)
+        known = f"{moving} moving or later" if moving else f"exact {exact_length(s):.3f}"
         print(f"{name:12} {len(s.zones)} zone{'s' if len(s.zones) > 1 else ' '}  start {list(s.start)}  "
-              f"goal {list(s.goal)}  exact {exact_length(s):.3f}  {BUILTIN_FOLDER / (name + '.toml')}")
+              f"goal {list(s.goal)}  {known}  {builtin_path(name)}")
     return 0
 
 

@@ -12,6 +12,7 @@ from nogo.geometry import first_disc_entry, shortcut_polyline
 from nogo.planners.path_options import PathOptions
 from nogo.planners.ps.grid_guess import grid_path
 from nogo.planners.ps.lgl import lgl_nodes
+from nogo.planners.ps.moving_guess import moving_guesses
 from nogo.planners.ps.transcription import per_interval
 from nogo.result import Plan, judge_path
 from nogo.scenario import Scenario, replace_unchecked
@@ -74,6 +75,8 @@ def initial_guesses(scenario: Scenario, init, target: PathOptions = PathOptions(
         return Guesses([route] if route is not None else [], "exact", True)
     if init == "straight":
         return Guesses(*_straight_on(scenario, np.asarray(scenario.start, dtype=float)), False)
+    if init == "grid" and any(z.dynamic for z in scenario.zones):
+        return Guesses(moving_guesses(scenario), "grid round the zones where the vehicle meets them", False)
     if init == "grid":
         path = grid_path(scenario)
         return Guesses([path] if path is not None else [], "grid (no exact planner)", True)

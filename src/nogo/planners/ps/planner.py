@@ -32,6 +32,10 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         return plan_each(self, scenario, starts, headings)
 
     def plan(self, scenario: Scenario) -> Plan:
+        if self.config.oracle == "exact" and any(z.dynamic for z in scenario.zones):
+            # the exact planner knows only zones that stand still from the start: no oracle where one moves
+            plan = PSPlanner(self.config, self.method, oracle="none").plan(scenario)
+            return replace(plan, details=dict(plan.details, oracle="none (zones that move or appear)"))
         t0 = time.perf_counter()
         scenario = self.resolved(scenario)
         if self.config.to == "neighbourhood" and math.dist(scenario.start, scenario.goal) <= scenario.goal_radius:

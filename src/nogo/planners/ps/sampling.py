@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from nogo.motion import edge_distances
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes, lgl_weights
 from nogo.planners.ps.solve import Solution
 from nogo.planners.ps.transcription import interval_rows
@@ -37,7 +38,6 @@ def sample_solution(sol: Solution, n_nodes: int, scenario: Scenario, clearance: 
     Straight stretches and stretches far from every zone get few points; a small zone elsewhere adds none."""
     tau, dense = lgl_nodes(n_nodes), np.linspace(-1.0, 1.0, 64)
     m, diff = interpolation_matrix(tau, dense), lgl_diff_matrix(n_nodes)
-    centers = np.array([z.center for z in scenario.zones])
     radii = np.array([z.radius for z in scenario.zones])
     n_intervals = len(sol.fractions) - 1
     cap = max(n_nodes, MAX_POLYLINE_POINTS // n_intervals)
@@ -47,7 +47,8 @@ def sample_solution(sol: Solution, n_nodes: int, scenario: Scenario, clearance: 
         pos, d1, d2 = m @ nodes, m @ (diff @ nodes), m @ (diff @ diff @ nodes)
         speed = np.linalg.norm(d1, axis=1)
         kappa = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.maximum(speed, 1e-300) ** 3
-        dist = np.linalg.norm(pos[:, None] - centers[None], axis=-1) - radii
+        a, b = sol.fractions[i], sol.fractions[i + 1]
+        dist = edge_distances(scenario.zones, pos, sol.tf * (a + (dense + 1) / 2 * (b - a)))
         nearest = int(np.argmin(dist.min(axis=0)))
         gap = max(float(dist.min()), clearance * radii[nearest])
         arc = float(np.linalg.norm(np.diff(pos, axis=0), axis=1).sum())

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
 
 from nogo.planners.ps import transcription
 from nogo.planners.ps.config import PSConfig
+from nogo.planners.ps.guess import node_times
 from nogo.scenario import Scenario
 from nogo.solvers import make_solver
 from nogo.solvers.base import NLPSolver, SolverOptions
@@ -52,10 +53,42 @@ def solver_options(cfg: PSConfig, warm: bool, warm_multipliers: bool) -> SolverO
 def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarray, u: np.ndarray,
           tf: float, speed: str, warm: bool, multipliers=None) -> Solution:
     """One solve from the guess (x, u, tf) on the mesh ``fractions``, in scaled variables; ``multipliers``
-    (from a solve of the same mesh) make it a primal-dual warm start."""
+    (from a solve of the same mesh) make it a primal-dual warm start. Where a zone appears later, it binds at
+    the nodes after it appears by the guess's times; a solution whose nodes fall otherwise is solved again
+    from itself with the zone bound by its own times (a few rounds at most)."""
+    active = _active(scenario, cfg, fractions, tf)
+    sol = _solve_once(scenario, cfg, fractions, x, u, tf, speed, warm, multipliers, active)
+    for _ in range(MASK_ROUNDS):
+        if not sol.converged or active is None:
+            break
+        again = _active(scenario, cfg, fractions, sol.tf)
+        if np.array_equal(again, active):
+            break
+        active = again
+        more = _solve_once(scenario, cfg, fractions, sol.x, sol.u, sol.tf, speed, True, sol.multipliers, active)
+        sol = replace(more, iterations=sol.iterations + more.iterations, seconds=sol.seconds + more.seconds)
+    return sol
+
+
+MASK_ROUNDS = 4
+"""Most re-solves that move an appearing zone's first binding node."""
+
+
+def _active(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, tf: float) -> np.ndarray | None:
+    """Which zone binds at which global node (n_zones, n_global) at the times of a solution taking ``tf``;
+    None where no zone moves or appears (the static transcription)."""
+    if not any(z.dynamic for z in scenario.zones):
+        return None
+    t = node_times(fractions, cfg.n_nodes, tf)
+    return np.array([t >= z.appears_at for z in scenario.zones], dtype=float)
+
+
+def _solve_once(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarray, u: np.ndarray,
+                tf: float, speed: str, warm: bool, multipliers, active) -> Solution:
     n_i = len(fractions) - 1
+    moving = active is not None
     tr = transcription.build(n_i, cfg.n_nodes, len(scenario.zones), speed, cfg.drives.limits_turns,
-                             cfg.to == "neighbourhood")
+                             cfg.to == "neighbourhood", moving)
     solver = nlp_solver(tr, cfg.solver, solver_options(cfg, warm, multipliers is not None))
     lay = tr.layout
     R = max(z.radius for z in scenario.zones)
@@ -67,8 +100,9 @@ def solve(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.ndarra
     radii = np.array([z.radius for z in scenario.zones]) * (1 + cfg.node_margin) / R
     u_max = cfg.u_max_factor * V * V / min(z.radius for z in scenario.zones) / scale_u
     curvature = R / cfg.drives.turn_radius(scenario) if cfg.drives.limits_turns else 0.0
+    velocities = np.array([z.velocity for z in scenario.zones]) / V if moving else None
     p = transcription.parameters(centers, radii, fractions, u_max, curvature, np.asarray(scenario.goal) / R,
-                                 scenario.goal_radius / R)
+                                 scenario.goal_radius / R, velocities, active)
     lbx, ubx = _variable_bounds(scenario, lay, R, tf / T, cfg.to == "goal")
     z0 = np.clip(lay.join(x / scale_x, u / scale_u, tf / T), lbx, ubx)
     lam_x0, lam_g0 = (multipliers[0], multipliers[1][:len(tr.lbg)]) if multipliers is not None else (None, None)

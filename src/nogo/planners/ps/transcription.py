@@ -11,7 +11,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from nogo.planners.ps.lgl import lgl_diff_matrix, lgl_weights
+from nogo.planners.ps.lgl import lgl_diff_matrix, lgl_nodes, lgl_weights
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,15 @@ def per_interval(values: np.ndarray, n_intervals: int, n_nodes: int) -> np.ndarr
     return np.stack([values[interval_rows(i, n_nodes)] for i in range(n_intervals)])
 
 
+def _node_fractions(fractions, n_intervals: int, n_nodes: int):
+    """The global nodes' times as fractions of t_f (a column, symbolic in the mesh's fractions)."""
+    half = (ca.DM(lgl_nodes(n_nodes)) + 1) / 2
+    rows = [fractions[0]]
+    for i in range(n_intervals):
+        rows.append(fractions[i] + half[1:] * (fractions[i + 1] - fractions[i]))
+    return ca.vertcat(*rows)
+
+
 @dataclass(frozen=True, eq=False)
 class Transcription:
     """A built NLP (CasADi's dict of SX ``x``, ``p``, ``f``, ``g``), its constraint bounds and the layout.
@@ -72,20 +81,27 @@ class Transcription:
 
 
 def parameters(centers: np.ndarray, radii: np.ndarray, fractions: np.ndarray, u_max: float,
-               curvature: float = 0.0, goal=(0.0, 0.0), goal_radius: float = 0.0) -> np.ndarray:
+               curvature: float = 0.0, goal=(0.0, 0.0), goal_radius: float = 0.0, velocities=None,
+               active=None) -> np.ndarray:
     """The parameter vector: zone centres and radii (scaled), interval fractions, u_max, the largest
-    curvature, the goal and its radius (scaled; the last three used only by the models that need them)."""
+    curvature, the goal and its radius (scaled; the last three used only by the models that need them); for a
+    ``moving`` transcription, the zones' velocities (scaled) and which zone binds at which node (1 or 0: a
+    zone that appears later binds only at the nodes after it appears)."""
+    extra = [] if velocities is None else [np.ravel(velocities), np.ravel(active)]
     return np.concatenate([np.ravel(centers), np.ravel(radii), np.ravel(fractions),
-                           [u_max, curvature, goal[0], goal[1], goal_radius]])
+                           [u_max, curvature, goal[0], goal[1], goal_radius], *extra])
 
 
 @lru_cache(maxsize=32)
 def build(n_intervals: int, n_nodes: int, n_zones: int, speed_model: str, turn_limited: bool = False,
-          to_neighbourhood: bool = False) -> Transcription:
-    """Build the transcribed NLP for one mesh size; cached, so later solves only pay for the solver."""
+          to_neighbourhood: bool = False, moving: bool = False) -> Transcription:
+    """Build the transcribed NLP for one mesh size; cached, so later solves only pay for the solver.
+    ``moving``: the zones move at constant velocity, each node kept clear of a zone where it is at the node's
+    time (a time-varying path constraint), and bind from a node on (:func:`parameters`)."""
     lay = Layout(n_intervals, n_nodes, n_zones)
     z = ca.SX.sym("z", lay.size)
-    p = ca.SX.sym("p", 3 * n_zones + n_intervals + 1 + 5)
+    n_static = 3 * n_zones + n_intervals + 1 + 5
+    p = ca.SX.sym("p", n_static + (2 * n_zones + n_zones * lay.n_global if moving else 0))
     nx = 4 * lay.n_global
     # ---- decision variables ----------------------------------------------------------------------------
     X = ca.reshape(z[:nx], 4, lay.n_global).T                       # rows are nodes
@@ -94,7 +110,8 @@ def build(n_intervals: int, n_nodes: int, n_zones: int, speed_model: str, turn_l
     centers = ca.reshape(p[:2 * n_zones], 2, n_zones).T
     radii = p[2 * n_zones:3 * n_zones]
     fractions = p[3 * n_zones:3 * n_zones + n_intervals + 1]
-    u_max, curvature, goal, goal_radius = p[-5], p[-4], p[-3:-1], p[-1]
+    u_max, curvature, goal, goal_radius = p[n_static - 5], p[n_static - 4], p[n_static - 3:n_static - 1], \
+        p[n_static - 1]
     D = ca.DM(lgl_diff_matrix(n_nodes))
     g, lbg, ubg = [], [], []
 
@@ -113,9 +130,18 @@ def build(n_intervals: int, n_nodes: int, n_zones: int, speed_model: str, turn_l
         add(D @ Xi[:, 0:2] - half_h * Xi[:, 2:4], 0.0, 0.0)
         add(D @ Xi[:, 2:4] - half_h * Ui, 0.0, 0.0)
     # ---- path constraints: each zone at every node, once -------------------------------------------------
+    if moving:
+        velocities = ca.reshape(p[n_static:n_static + 2 * n_zones], 2, n_zones).T
+        active = ca.reshape(p[n_static + 2 * n_zones:], lay.n_global, n_zones)
+        t = tf * _node_fractions(fractions, n_intervals, n_nodes)
     for j in range(n_zones):
-        d2 = (X[:, 0] - centers[j, 0]) ** 2 + (X[:, 1] - centers[j, 1]) ** 2
-        add(d2 - radii[j] ** 2, 0.0, np.inf)
+        if moving:
+            d2 = (X[:, 0] - centers[j, 0] - velocities[j, 0] * t) ** 2 \
+                + (X[:, 1] - centers[j, 1] - velocities[j, 1] * t) ** 2
+            add(active[:, j] * (d2 - radii[j] ** 2), 0.0, np.inf)
+        else:
+            d2 = (X[:, 0] - centers[j, 0]) ** 2 + (X[:, 1] - centers[j, 1]) ** 2
+            add(d2 - radii[j] ** 2, 0.0, np.inf)
     # ---- speed model ------------------------------------------------------------------------------------
     v2 = X[:, 2] ** 2 + X[:, 3] ** 2
     if speed_model == "fixed":

@@ -7,12 +7,13 @@ import math
 
 import numpy as np
 
+from nogo.motion import edge_distances
 from nogo.planners.ps.config import PSConfig
 from nogo.planners.ps.lgl import interpolation_matrix, lgl_diff_matrix, lgl_nodes
 from nogo.planners.ps.sampling import interval_polynomials, sample_solution
 from nogo.planners.ps.solve import Solution
 from nogo.planners.ps.transcription import interval_rows
-from nogo.result import judge_path
+from nogo.result import judge_paths
 from nogo.scenario import Scenario
 from nogo.shortest.visibility import in_box
 
@@ -24,12 +25,12 @@ def check_between_nodes(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tup
     towards a side of the bounds, may not)."""
     depth, bad = -math.inf, []
     box = _start_in_bounds(scenario)  # from a start outside them no refinement brings the path inside
-    for i, (_, pos) in enumerate(interval_polynomials(sol, cfg.n_nodes, cfg.dense)):
-        for z in scenario.zones:
-            dist = np.linalg.norm(pos - np.asarray(z.center), axis=1).min()
-            depth = max(depth, z.radius - dist)
-            if dist < z.radius * (1 + cfg.clearance) and i not in bad:
-                bad.append(i)
+    radii = np.array([z.radius for z in scenario.zones])
+    for i, (times, pos) in enumerate(interval_polynomials(sol, cfg.n_nodes, cfg.dense)):
+        edge = edge_distances(scenario.zones, pos, times).min(axis=0)  # each zone where it is at each time
+        depth = max(depth, float((-edge).max()))
+        if (edge < radii * cfg.clearance).any() and i not in bad:
+            bad.append(i)
         if box and i not in bad and not in_box(pos, scenario.bounds).all():
             bad.append(i)
     return depth, bad
@@ -49,7 +50,7 @@ def judged_cut(scenario: Scenario, sol: Solution, cfg: PSConfig) -> tuple[list[i
     up to h^2 kappa / 8 for samples h apart: hundredths of a length unit on a long interval), and the
     polyline's spacing rests on it; the judge decides the plan, so the refinement asks it too."""
     points, times = sample_solution(sol, cfg.n_nodes, scenario, cfg.clearance)
-    verdict = judge_path(scenario, points, stop_at_goal=False)
+    verdict = judge_paths(scenario, [points], stop_at_goal=False, times=[times])[0]
     if verdict.reason not in ("entered_zone", "out_of_bounds") or verdict.segment < 0 \
             or (verdict.reason == "out_of_bounds" and not _start_in_bounds(scenario)):
         return [], (points, times)
