@@ -18,7 +18,7 @@ from nogo.planners.base import method as registered
 from nogo.planners.base import plan
 from nogo.result import Plan
 from nogo.scenario import Scenario, replace_unchecked
-from nogo.shortest.oracle import exact_length
+from nogo.shortest.oracle import exact_length, exact_length_to_neighbourhood
 from nogo.vehicles import Reference, vehicle
 
 
@@ -90,13 +90,16 @@ def full_information(scenario: Scenario, **ps_options) -> FullInformation:
     knows only zones that stand still) with each node clear of each zone where it is at the node's time,
     verified between the nodes against the zones' motion by the judge; and the lower bound beside it."""
     path = plan(scenario, "ps", **ps_options)
-    return FullInformation(path, static_lower_bound(scenario))
+    return FullInformation(path, static_lower_bound(scenario, ps_options.get("to", "goal")))
 
 
-def static_lower_bound(scenario: Scenario) -> float:
-    """The free vehicle's exact time to the goal round the zones that stand still from the start only (the
-    straight line where there are none)."""
+def static_lower_bound(scenario: Scenario, to: str = "goal") -> float:
+    """The free vehicle's exact time to the goal (``to="neighbourhood"``: to its neighbourhood) round the zones
+    that stand still from the start only (the straight line where there are none)."""
     still = tuple(z for z in scenario.zones if not z.dynamic)
     if not still:
-        return math.dist(scenario.start, scenario.goal) / scenario.speed
-    return exact_length(replace_unchecked(scenario, zones=still)) / scenario.speed
+        short = scenario.goal_radius if to == "neighbourhood" else 0.0
+        return max(math.dist(scenario.start, scenario.goal) - short, 0.0) / scenario.speed
+    relaxed = replace_unchecked(scenario, zones=still)
+    length = exact_length_to_neighbourhood(relaxed) if to == "neighbourhood" else exact_length(relaxed)
+    return length / scenario.speed

@@ -4,7 +4,9 @@ seeded, in the layouts' two streams.
 Each zone of a drawn layout moves with probability 1/2, at a speed uniform in [0, the vehicle's] in a
 direction uniform in [0, 2 pi). Then 0 or 1 pop-up zones (equally likely), of radius uniform in [50, 150],
 appear at a time uniform in [0.5 s, half the straight line's time], centred ahead of a vehicle on the straight
-line: where it would be 0.5-2 s after the appearance, moved off the line by up to 100 either way. A scenario is
+line: where it would be 0.5-2 s after the appearance, moved off the line by up to 100 either way; one that
+could appear on a vehicle (its edge within a step of the farthest any vehicle can be by then) is left out,
+since no planner without foresight could avoid it. A scenario is
 kept only where a witness path (:func:`witness`) reaches the goal clear of every zone's motion, so each is
 reachable by a path that a second method found.
 """
@@ -63,8 +65,10 @@ class ThreatDistribution:
                 along = min((at + rng.uniform(*self.popup_lead)) / straight, 1.0)
                 normal = np.array([-line[1], line[0]]) / np.linalg.norm(line)
                 c = start + along * line + rng.uniform(-self.popup_offset, self.popup_offset) * normal
-                zones.append(Zone((float(c[0]), float(c[1])), float(rng.uniform(*self.popup_radius)),
-                                  appears_at=round(at, 6)))
+                r = float(rng.uniform(*self.popup_radius))
+                if np.linalg.norm(c - start) - r < base.speed * at + base.step_length:
+                    continue  # it could appear on a vehicle: no planner without foresight could avoid it
+                zones.append(Zone((float(c[0]), float(c[1])), r, appears_at=round(at, 6)))
             if any(math.dist(base.goal, z.center) <= z.radius + base.step_length for z in zones[len(base.zones):]):
                 continue
             s = replace(base, zones=tuple(zones))

@@ -16,11 +16,16 @@ from nogo.planners.ps.config import PSConfig
 from nogo.planners.ps.guess import guess_on_mesh, initial_guesses, initial_mesh, mesh_legs, node_route
 from nogo.planners.ps.sampling import _speed_range, quadrature_length, sample_solution
 from nogo.planners.ps.solve import ACCEPTABLE_SLACK, SOLVED, solve
-from nogo.planners.ps.verify import TURN_TOLERANCE, check_between_nodes, judged_cut, refine, turn_excess
+from nogo.planners.ps.verify import TURN_TOLERANCE, check_between_nodes, judged_cut, refine, shift, turn_excess
 from nogo.result import Plan, failed_plan, path_plan
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.shortest.routes import Route, sample_route
 from nogo.vehicles.step import fixed_start_heading, initial_heading
+
+
+REPLAN_MAX_ITER, REPLAN_REFINEMENTS = 100, 2
+"""A receding-horizon replan's solver iterations and refinements: from the last solution a few tens suffice;
+beyond these the replan gives up for a fresh plan."""
 
 
 class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
@@ -34,7 +39,9 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     def plan(self, scenario: Scenario) -> Plan:
         if self.config.oracle == "exact" and any(z.dynamic for z in scenario.zones):
             # the exact planner knows only zones that stand still from the start: no oracle where one moves
-            plan = PSPlanner(self.config, self.method, oracle="none").plan(scenario)
+            blind = PSPlanner(self.config, self.method, oracle="none")
+            plan = blind.plan(scenario)
+            self.last_solution = blind.last_solution
             return replace(plan, details=dict(plan.details, oracle="none (zones that move or appear)"))
         t0 = time.perf_counter()
         scenario = self.resolved(scenario)
@@ -42,7 +49,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             points = np.array([scenario.start, scenario.start], dtype=float)  # there already
             return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",
                              iterations=0)
-        if math.dist(scenario.start, scenario.goal) <= 1e-9 * max(z.radius for z in scenario.zones):
+        if math.dist(scenario.start, scenario.goal) <= 1e-9 * max((z.radius for z in scenario.zones), default=1.0):
             points = np.array([scenario.start, scenario.goal], dtype=float)  # no path to optimise
             return path_plan(self.method, points, np.zeros(2), time.perf_counter() - t0, status="trivial",
                              iterations=0)
@@ -94,6 +101,29 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         return replace(plan, compute_seconds=time.perf_counter() - t0,
                        details=dict(plan.details, init=how, n_guesses=n_guesses, **extra))
 
+    last_solution = None
+    """The solution of the last plan this planner returned (None where it failed): :meth:`replan` starts there."""
+
+    def replan(self, scenario: Scenario, elapsed: float) -> Plan | None:
+        """Receding horizon: the plan from the scenario's start (the vehicle's pose ``elapsed`` seconds after
+        this planner's last plan began), solved from that plan's solution shifted by ``elapsed``; None where
+        there is none or that does not give a verified path."""
+        t0 = time.perf_counter()
+        sol = self.last_solution
+        shifted = None if sol is None else shift(sol, elapsed, self.config.n_nodes)
+        if shifted is not None:
+            resolved = self.resolved(scenario)
+            quick = PSPlanner(self.config, self.method, max_iter=min(self.config.max_iter, REPLAN_MAX_ITER),
+                              max_refinements=min(self.config.max_refinements, REPLAN_REFINEMENTS))
+            best = quick._refined(resolved, *shifted, True)
+            if best["sol"].converged and best["penetration"] <= 0:
+                plan = quick._to_plan(resolved, best)
+                self.last_solution = quick.last_solution
+                return replace(plan, compute_seconds=time.perf_counter() - t0,
+                               details=dict(plan.details, init=f"the last solution, {elapsed:g} s on"))
+        self.last_solution = None
+        return None
+
     def resolved(self, scenario: Scenario) -> Scenario:
         """The scenario with its start heading a number (``"auto"`` resolved: the transcription pins one), for
         the turn-limited vehicle by default at the goal; a turn radius it cannot follow is an error."""
@@ -136,8 +166,11 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         """Solve from ``guess`` on a first mesh of ``n_intervals`` placed along ``shape`` (a route: its
         tangent points are interval boundaries; None: along the guess itself), its corners up to ``corners``
         rounded (:attr:`nogo.planners.ps.guess.Guesses.corners`), then verify and refine."""
+        return self._refined(scenario, *self.first_mesh(scenario, guess, n_intervals, shape, corners), warm)
+
+    def _refined(self, scenario: Scenario, fractions, x, u, tf, warm: bool) -> dict:
+        """Solve from (x, u, t_f) on the mesh ``fractions``, then verify and refine."""
         cfg = self.config
-        fractions, x, u, tf = self.first_mesh(scenario, guess, n_intervals, shape, corners)
         iterations, seconds, refinements, phases = 0, 0.0, 0, []
         while True:
             polyline = None
@@ -195,6 +228,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     def _to_plan(self, scenario: Scenario, best: dict) -> Plan:
         """The solve as a Plan (its time is set by the caller)."""
         sol, cfg = best["sol"], self.config
+        self.last_solution = sol if sol.converged else None
         details = {"status": sol.status, "iterations": best["iterations"], "solve_seconds": best["solve_seconds"],
                    "mesh": {"n_intervals": len(sol.fractions) - 1, "n_nodes": cfg.n_nodes,
                             "fractions": sol.fractions.tolist()},
@@ -246,3 +280,4 @@ def _better(a: dict, b: dict) -> bool:
     if ok_a != ok_b:
         return ok_a
     return a["sol"].tf < b["sol"].tf
+

@@ -91,14 +91,14 @@ def _solve_once(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.
                              cfg.to == "neighbourhood", moving)
     solver = nlp_solver(tr, cfg.solver, solver_options(cfg, warm, multipliers is not None))
     lay = tr.layout
-    R = max(z.radius for z in scenario.zones)
+    R = _length_scale(scenario)
     V = scenario.speed
     T = R / V
     scale_x = np.array([R, R, V, V])
     scale_u = V * V / R
     centers = np.array([z.center for z in scenario.zones]) / R
     radii = np.array([z.radius for z in scenario.zones]) * (1 + cfg.node_margin) / R
-    u_max = cfg.u_max_factor * V * V / min(z.radius for z in scenario.zones) / scale_u
+    u_max = cfg.u_max_factor * V * V / min((z.radius for z in scenario.zones), default=R) / scale_u
     curvature = R / cfg.drives.turn_radius(scenario) if cfg.drives.limits_turns else 0.0
     velocities = np.array([z.velocity for z in scenario.zones]) / V if moving else None
     p = transcription.parameters(centers, radii, fractions, u_max, curvature, np.asarray(scenario.goal) / R,
@@ -113,6 +113,12 @@ def _solve_once(scenario: Scenario, cfg: PSConfig, fractions: np.ndarray, x: np.
     xs, us, tfs = lay.split(out.x)
     return Solution(fractions, xs * scale_x, us * scale_u, tfs * T, out.status, out.iterations, seconds,
                     out.converged, duals)
+
+
+def _length_scale(scenario: Scenario) -> float:
+    """The length the NLP is scaled by: the largest zone's radius (a quarter of the way where there is none)."""
+    return max((z.radius for z in scenario.zones),
+               default=max(math.dist(scenario.start, scenario.goal) / 4, scenario.step_length))
 
 
 def _variable_bounds(scenario: Scenario, lay, R: float, tf_guess: float, pin_goal: bool = True):

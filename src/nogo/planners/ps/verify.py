@@ -102,3 +102,31 @@ def refine(sol: Solution, bad: list[int], n_nodes: int):
         x[interval_rows(k, n_nodes)] = m @ sol.x[interval_rows(i, n_nodes)]
         u[k] = m @ sol.u[i]
     return fractions, x, u, sol.tf
+
+
+def shift(sol: Solution, elapsed: float, n_nodes: int):
+    """A solution ``elapsed`` seconds on, as the guess of the same problem from where the vehicle then is: the
+    mesh's boundaries after that time, the first interval merged into the next where it would be shorter than
+    a tenth of that one, each new interval's nodes from the old interval it lies in (as :func:`refine`);
+    (fractions, x, u, t_f), or None where less than a tenth of the time is left."""
+    tf = sol.tf - elapsed
+    if not (0 < elapsed and tf > 0.1 * sol.tf):
+        return None
+    bounds = sol.tf * np.asarray(sol.fractions)
+    later = bounds[bounds > elapsed + 1e-9 * sol.tf]
+    if len(later) >= 2 and later[0] - elapsed < 0.1 * (later[1] - later[0]):
+        later = later[1:]
+    edges = np.concatenate([[elapsed], later])
+    fractions = (edges - elapsed) / tf
+    fractions[-1] = 1.0
+    tau = lgl_nodes(n_nodes)
+    x = np.empty(((len(fractions) - 1) * (n_nodes - 1) + 1, 4))
+    u = np.empty((len(fractions) - 1, n_nodes, 2))
+    for k in range(len(edges) - 1):
+        a, b = edges[k], edges[k + 1]
+        i = min(int(np.searchsorted(bounds, (a + b) / 2, side="right")) - 1, len(bounds) - 2)
+        lo, hi = bounds[i], bounds[i + 1]
+        m = interpolation_matrix(tau, 2 * (a + (tau + 1) / 2 * (b - a) - lo) / (hi - lo) - 1)
+        x[interval_rows(k, n_nodes)] = m @ sol.x[interval_rows(i, n_nodes)]
+        u[k] = m @ sol.u[i]
+    return fractions, x, u, tf
