@@ -5,7 +5,6 @@ where that is still clear of the zones' motion, else from its own guesses."""
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -13,7 +12,6 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.planners.base import canonical, make_planner, method
 from nogo.result import judge_paths, path_plan
-from nogo.rl.agent import check_scenario
 from nogo.scenario import Scenario
 from nogo.simulation.follow import remainder
 
@@ -85,3 +83,11 @@ class Decider:
         if plan.success:
             self.ps_time, self.ps_known = t, known
         return plan
+
+
+def _check_agent(planner, scenario: Scenario, force: bool) -> None:
+    """An agent is checked once against the scenario it flies (unless ``force``), and not against each
+    snapshot, whose zones have moved on from the scenario's."""
+    if not force:
+        check_scenario(planner.agent.info, scenario)
+    planner.config = replace(planner.config, force=True)

@@ -14,7 +14,7 @@ from typing import Any, Literal
 import numpy as np
 
 from nogo.errors import NogoError
-from nogo.result import judge_paths, jsonable
+from nogo.result import jsonable, judge_paths
 from nogo.scenario import Scenario, check_steps, replace_unchecked
 from nogo.simulation.deciders import Decider
 from nogo.simulation.follow import arc, pursuit_curvature, step_action
@@ -196,4 +196,4 @@ def _frozen_at_start(scenario: Scenario) -> tuple[Zone, ...]:
     return tuple(Zone(z.center, z.radius) for z in scenario.zones if z.appears_at == 0.0)
 
 
-__all__ = ["Run", "SimulationConfig", "VEHICLES", "simulate"]
+__all__ = ["VEHICLES", "Run", "SimulationConfig", "simulate"]

@@ -22,7 +22,6 @@ from nogo.scenario import Scenario, with_start_unchecked
 from nogo.shortest.routes import Route, sample_route
 from nogo.vehicles.step import fixed_start_heading, initial_heading
 
-
 REPLAN_MAX_ITER, REPLAN_REFINEMENTS = 100, 2
 """A receding-horizon replan's solver iterations and refinements: from the last solution a few tens suffice;
 beyond these the replan gives up for a fresh plan."""
