@@ -1,10 +1,11 @@
 """Every planner as a closed-loop decider: a rollout planner (an agent, pursuit) gives this step's heading
 change from a snapshot; a path planner (exact, PS, an agent + PS) gives a path that the vehicle then follows
-(:mod:`nogo.simulation.follow`) until its next plan. PS replans warm-started from the rest of its last path
-where that is still clear of the zones' motion, else from its own guesses."""
+(:mod:`nogo.simulation.follow`) until its next plan. PS replans from its last solution shifted in time (a
+receding horizon), else from the rest of its last path, else from its own guesses."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -12,6 +13,7 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.planners.base import canonical, make_planner, method
 from nogo.result import judge_paths, path_plan
+from nogo.rl.agent import check_scenario
 from nogo.scenario import Scenario
 from nogo.simulation.follow import remainder
 
