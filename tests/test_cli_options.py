@@ -1,7 +1,7 @@
 """Every option of every command at random values, extremes and wrong types: exit 0, or one line and exit 2, and
 never a traceback. The options are read from the parser itself, so a new one is fuzzed without a word here;
-the work each command would then do (plan, map, train, evaluate, reproduce) is replaced by the check that it was handed
-validated settings, so the test's time stays bounded."""
+the work each command would then do (plan, map, train, evaluate, simulate, reproduce) is replaced by the check
+that it was handed validated settings, so the test's time stays bounded."""
 
 from __future__ import annotations
 
@@ -145,6 +145,17 @@ def _comparable_checked(s, spacing):
     raise Accepted
 
 
+def _fly_checked(scenario, method, options=None, config=None, reference=False):
+    from nogo.simulation.deciders import Decider
+    Decider(method, options, scenario)  # the options build the planner in closed loop, or are refused
+    raise Accepted
+
+
+def _fly_many_checked(scenarios, method, options=None, config=None, *args, **kwargs):
+    from nogo.scenario import builtin_scenario
+    _fly_checked(scenarios[0] if scenarios else builtin_scenario("patrol"), method, options)
+
+
 def _resume_checked(path, out, progress, trust, changes):
     from nogo.rl.agent import read_info
     from nogo.rl.config import next_stage_config
@@ -161,6 +172,9 @@ def _run(argv, cwd):
                mock.patch("nogo.report.reproduce.check_comparable", _comparable_checked),
                mock.patch("nogo.cli.evaluate.make_executor", lambda *a, **k: contextlib.nullcontext()),
                mock.patch("nogo.cli.evaluate.evaluate_agent", _accept),
+               mock.patch("nogo.cli.simulate.fly", _fly_checked), mock.patch("nogo.cli.simulate.fly_many",
+                                                                         _fly_many_checked),
+               mock.patch("nogo.cli.simulate.make_executor", lambda *a, **k: contextlib.nullcontext()),
                mock.patch("nogo.plots.plot_reward_heatmap", _accept)]
     with contextlib.ExitStack() as stack, contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
             contextlib.chdir(cwd):  # a relative --out lands there

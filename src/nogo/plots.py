@@ -12,9 +12,10 @@ from matplotlib.patches import Circle, Rectangle
 from nogo.envs.reward import RewardConfig, field_reward
 from nogo.errors import NogoError
 from nogo.result import Plan
-from nogo.scenario import Scenario
+from nogo.scenario import Scenario, replace_unchecked
+from nogo.zone import Zone
 
-COLORS = {"exact": "black", "ps": "tab:blue", "ddpg": "tab:orange"}
+COLORS = {"exact": "black", "ps": "tab:blue", "ddpg": "tab:orange", "pursuit": "tab:purple", "ddpg+ps": "tab:green"}
 
 
 def draw_scenario(ax, scenario: Scenario, start: bool = True) -> None:
@@ -289,4 +290,30 @@ def plot_layout_scores(scores: Sequence) -> Figure:
         ax.set_title(f"{s.name}: {s.share() * 100:.1f} % of {s.feasible}", fontsize=9)
     axes[0].legend(loc="lower left", fontsize=7)
     fig.tight_layout()
+    return fig
+
+
+def plot_filmstrip(scenario: Scenario, runs: Sequence, frames: int = 4) -> Figure:
+    """Closed-loop runs (:class:`nogo.simulation.Run`) as a strip of ``frames`` moments: at each, the zones
+    that exist where they are then (their track so far dotted), and each run's path flown by then."""
+    end = max(float(np.asarray(r.times)[-1]) for r in runs) if runs else 0.0
+    fig = Figure(figsize=(3.4 * frames, 3.6), layout="constrained")
+    for i, t in enumerate(np.linspace(0.0, end, frames)):
+        ax = fig.add_subplot(1, frames, i + 1)
+        draw_scenario(ax, replace_unchecked(scenario, zones=tuple(
+            Zone(z.center_at(t), z.radius) for z in scenario.zones if z.appears_at <= t)))
+        for z in scenario.zones:
+            if z.velocity != (0.0, 0.0) and z.appears_at <= t:
+                track = np.array([z.center_at(s) for s in np.linspace(z.appears_at, t, 20)])
+                ax.plot(track[:, 0], track[:, 1], ls=":", color="tab:red", lw=0.8)
+        for r in runs:
+            times, pts = np.asarray(r.times), np.asarray(r.points)
+            flown = pts[times <= t + 1e-9]
+            outcome = f"{r.arrival_time:.2f} s" if r.success else r.reason
+            ax.plot(flown[:, 0], flown[:, 1], lw=1.6, color=COLORS.get(r.method), label=f"{r.method}: {outcome}")
+        ax.set_title(f"t = {t:.2f} s", fontsize=9)
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+    fig.axes[-1].legend(loc="lower right", fontsize=7)
+    fig.suptitle(f"{scenario.name}: closed loop")
     return fig

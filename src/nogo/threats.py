@@ -85,15 +85,20 @@ class ThreatDistribution:
 
 def random_threats(n: int, seed: int = 0, stream: int = TUNING,
                    distribution: ThreatDistribution = ThreatDistribution(),
-                   like: Scenario | None = None) -> list[Scenario]:
+                   like: Scenario | None = None, progress=None) -> list[Scenario]:
     """``n`` threat scenarios of ``seed`` in ``stream``, named ``threats-<stream>-<seed>-<k>``; the same
-    arguments give the same scenarios."""
+    arguments give the same scenarios. ``progress(done, n)`` after each."""
     check_whole("n", n, low=0, high=MAX_SCENARIOS)
     check_whole("seed", seed, low=0)
     if stream not in (TUNING, HELD_OUT):
         raise NogoError(f"stream must be {TUNING} (tuning) or {HELD_OUT} (held out), got {stream!r}")
     rng = np.random.default_rng(np.random.SeedSequence([stream, seed, THREAT_DRAWS]))
-    return [distribution.draw(rng, f"threats-{stream}-{seed}-{k}", like) for k in range(n)]
+    out = []
+    for k in range(n):
+        out.append(distribution.draw(rng, f"threats-{stream}-{seed}-{k}", like))
+        if progress is not None:
+            progress(k + 1, n)
+    return out
 
 
 def witness(scenario: Scenario) -> np.ndarray | None:

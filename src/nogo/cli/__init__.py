@@ -1,7 +1,7 @@
 """The ``nogo`` command line: a thin layer over the library (``python -m nogo`` is the same).
 
-Each subcommand module (plan, train, evaluate, map, reproduce) adds its parsers and imports only downward, from
-:mod:`nogo.cli.common` and the library. Bad input: one line on stderr, exit code 2; Ctrl-C or SIGTERM:
+Each subcommand module (plan, train, evaluate, map, simulate, reproduce) adds its parsers and imports only
+downward, from :mod:`nogo.cli.common` and the library. Bad input: one line on stderr, exit code 2; Ctrl-C or SIGTERM:
 what was done is kept, exit code 130; any other failure: one line, exit code 1.
 """
 
@@ -18,6 +18,7 @@ from nogo.cli import evaluate as evaluate_cli
 from nogo.cli import map as map_cli
 from nogo.cli import plan as plan_cli
 from nogo.cli import reproduce as reproduce_cli
+from nogo.cli import simulate as simulate_cli
 from nogo.cli import train as train_cli
 from nogo.cli.common import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED, Parser
 from nogo.errors import NogoError
@@ -30,7 +31,7 @@ def build_parser() -> Parser:
                                              "control.")
     parser.add_argument("--version", action="version", version=f"nogo {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
-    for module in (plan_cli, train_cli, evaluate_cli, map_cli, reproduce_cli):
+    for module in (plan_cli, train_cli, evaluate_cli, map_cli, simulate_cli, reproduce_cli):
         module.add_commands(sub)
     return parser
 

@@ -210,8 +210,9 @@ def method_flags() -> dict[str, list[str]]:
     return out
 
 
-def add_method_options(p: argparse.ArgumentParser) -> None:
-    """``--method`` (the registry's names) and every registered planner's options as flags."""
+def add_method_options(p: argparse.ArgumentParser, exclude: Iterable[str] = ()) -> None:
+    """``--method`` (the registry's names) and every registered planner's options as flags (but the fields in
+    ``exclude``, which the command sets itself)."""
     p.add_argument("--method", default="exact", choices=list(METHODS), type=method_name,
                    help="planner: " + "; ".join(f"{n}: {m.summary}" for n, m in METHODS.items()))
     seen: set[str] = set()
@@ -221,7 +222,7 @@ def add_method_options(p: argparse.ArgumentParser) -> None:
     for _config, names in families.items():
         cls = METHODS[names[0]].config_class()
         group = p.add_argument_group(f"options of --method {' | '.join(names)}")
-        add_flags(group, config_flags(cls), field_docs(cls), seen)
+        add_flags(group, config_flags(cls, exclude), field_docs(cls), seen)
 
 
 def method_name(name: str) -> str:
@@ -231,11 +232,12 @@ def method_name(name: str) -> str:
     return canonical(name)
 
 
-def method_options(args: argparse.Namespace) -> dict[str, Any]:
-    """Planner options from the flags; a method's flags given to another method are an error."""
+def method_options(args: argparse.Namespace, exclude: Iterable[str] = ()) -> dict[str, Any]:
+    """Planner options from the flags (but ``exclude``'s); a method's flags given to another method are an
+    error."""
     options = {}
     for field, methods in method_flags().items():
-        value = getattr(args, field, None)
+        value = None if field in exclude else getattr(args, field, None)
         if value is None:
             continue
         if args.method not in methods:

@@ -40,7 +40,8 @@ class Decider:
         self.ps = self.planner if name == "ps" else None
         self.ps_time, self.ps_known = 0.0, -1  # when PS's last plan began, and with how many zones known
         self.last: np.ndarray | None = None  # a path planner's last path, for PS's warm start
-        agents = [p for p in (self.planner, getattr(self.planner, "agent", None)) if hasattr(p, "policy")]
+        agents = [p for p in (self.planner, getattr(self.planner, "agent", None))
+                  if hasattr(p, "policy") and hasattr(p, "config")]
         for agent in agents:  # an agent's planner, or the one inside an agent + PS
             _check_agent(agent, scenario, bool(self.options.get("force")))
 

@@ -1,6 +1,6 @@
 """How the vehicles follow a path planner's plan: each control period the step vehicle heads for the plan's
-point one step ahead of it (a chord of the plan where its turn limit allows), the turn-limited vehicle flies
-the arc of pure pursuit towards that point, its curvature clipped to the turn radius's."""
+point one step ahead of it (a chord of the plan where its turn limit allows); the turn-limited vehicle makes
+the same heading change evenly over the period's arc, within its turn radius."""
 
 from __future__ import annotations
 
@@ -72,14 +72,11 @@ def arc(scenario: Scenario, position: np.ndarray, heading: float, curvature: flo
     return pts, float(wrap_angle(heading + curvature * length))
 
 
-def pursuit_curvature(scenario: Scenario, path: np.ndarray, position: np.ndarray, heading: float,
-                      turn_radius: float) -> float:
-    """Pure pursuit's curvature 2 sin(alpha) / D towards the plan's point D = one step ahead (alpha its
-    bearing off the heading), clipped to 1 / turn_radius."""
-    target = lookahead(path, position, scenario.step_length)
-    dx, dy = target - position
-    dist = math.hypot(dx, dy)
-    if dist < 1e-9:
-        return 0.0
-    alpha = wrap_angle(math.atan2(dy, dx) - heading)
-    return float(np.clip(2.0 * math.sin(alpha) / dist, -1.0 / turn_radius, 1.0 / turn_radius))
+def follow_curvature(scenario: Scenario, path: np.ndarray, position: np.ndarray, heading: float,
+                     turn_radius: float) -> float:
+    """The turn-limited vehicle's curvature over one period: the heading change the step vehicle would make
+    towards the plan's point one step ahead (:func:`step_action`), made evenly over the period's arc, within
+    1 / turn_radius. The arc ends heading where the chord to that point does, so it does not overshoot the
+    plan as pure pursuit's arc through the point would (ending turned twice as far)."""
+    change = math.atan2(*(lookahead(path, position, scenario.step_length) - position)[::-1]) - heading
+    return float(np.clip(wrap_angle(change) / scenario.step_length, -1.0 / turn_radius, 1.0 / turn_radius))

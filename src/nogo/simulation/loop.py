@@ -17,13 +17,15 @@ from nogo.errors import NogoError
 from nogo.result import jsonable, judge_paths
 from nogo.scenario import Scenario, check_steps, replace_unchecked
 from nogo.simulation.deciders import Decider
-from nogo.simulation.follow import arc, pursuit_curvature, step_action
+from nogo.simulation.follow import arc, follow_curvature, step_action
 from nogo.simulation.snapshot import snapshot
 from nogo.validation import check_choice
 from nogo.vehicles.step import advance, initial_heading
 from nogo.zone import Zone
 
 VEHICLES = ("step", "turn-limited")
+clock = time.perf_counter
+"""The wall clock each decision is timed by."""
 HORIZON = 3.0
 """The default number of periods a run may take: this many times the straight line's, or the scenario's
 ``max_steps`` where that is more."""
@@ -35,8 +37,8 @@ class SimulationConfig:
 
     vehicle: Literal["step", "turn-limited"] = "step"
     """``step``: the paper's vehicle, turning by at most ``max_turn`` each period; ``turn-limited``: the
-    continuous one, flying each period an arc no tighter than its turn radius (pure pursuit of a path, or a
-    rollout planner's heading change spread over the period)."""
+    continuous one, flying each period an arc no tighter than its turn radius (the step vehicle's heading
+    change, made evenly over the period)."""
     steps: int | None = None
     """Periods before the run ends unreached; None: :data:`HORIZON` times the straight line's."""
     deadline: bool = True
@@ -105,9 +107,10 @@ class Run:
 
 
 def simulate(scenario: Scenario, method: str, options: dict[str, Any] | None = None,
-             config: SimulationConfig = SimulationConfig(), decider: Decider | None = None) -> Run:
+             config: SimulationConfig | None = None, decider: Decider | None = None) -> Run:
     """Fly ``method`` (with its ``options``) in closed loop on ``scenario`` (a fresh decider per run, unless one
     is given)."""
+    config = config or SimulationConfig()
     decider = decider or Decider(method, options, scenario)
     dt, turn_radius = scenario.dt, scenario.turning_radius
     pos = np.asarray(scenario.start, dtype=float)
@@ -119,15 +122,14 @@ def simulate(scenario: Scenario, method: str, options: dict[str, Any] | None = N
     verdict = None
     for k in range(config.periods(scenario)):
         t = k * dt
-        if pending is not None and k >= pending[1]:
+        if pending is not None and k >= pending[1]:  # the late decision lands, and the next one starts
             current = pending[0] if pending[0] is not None or decider.rollout else current
             pending = None
-        elif pending is None:
-            snap = snapshot(scenario, t, pos, phi, decider.predictive,
-                            grow=not decider.rollout and config.vehicle == "step")
-            t0 = time.perf_counter()
+        if pending is None:
+            snap = snapshot(scenario, t, pos, phi, decider.predictive, grow=not decider.rollout)
+            t0 = clock()
             out = decider.decide(snap, pos, phi, t)
-            c = time.perf_counter() - t0
+            c = clock() - t0
             seconds.append(c)
             failed += out is None
             if config.deadline and c > dt and k > 0:
@@ -164,7 +166,7 @@ def _fly(scenario: Scenario, vehicle: str, rollout: bool, current, pos: np.ndarr
         kappa = 0.0 if current is None else float(np.clip(current / scenario.step_length, -1 / turn_radius,
                                                           1 / turn_radius))
     else:
-        kappa = 0.0 if current is None else pursuit_curvature(scenario, current, pos, phi, turn_radius)
+        kappa = 0.0 if current is None else follow_curvature(scenario, current, pos, phi, turn_radius)
     pts, new_phi = arc(scenario, pos, phi, kappa, scenario.step_length)
     return pts, pts[-1], new_phi
 

@@ -16,7 +16,8 @@ def snapshot(scenario: Scenario, t: float, position: np.ndarray, heading: float,
     """The scenario as known at time ``t``, from ``position`` and ``heading``, its clock restarted at 0: the
     zones with ``appears_at <= t`` at their centres at ``t``, with their velocities where ``predictive``
     (else frozen there). ``grow``: each zone's radius grown by the sag of a step's chord on it
-    (:func:`chord_margin`), for a path that the step vehicle follows chord by chord."""
+    (:func:`chord_margin`), for a path that a vehicle follows a step ahead (the step vehicle chord by chord,
+    the turn-limited one by pure pursuit of the point a step ahead)."""
     zones = []
     for z in scenario.zones:
         if z.appears_at > t:
