@@ -156,6 +156,14 @@ def _fly_many_checked(scenarios, method, options=None, config=None, *args, **kwa
     _fly_checked(scenarios[0] if scenarios else builtin_scenario("patrol"), method, options)
 
 
+def _moving_checked(out, size, seed, any_layout):
+    from pathlib import Path
+
+    from nogo.report.moving import moving_folder
+    moving_folder(Path(out))
+    raise Accepted
+
+
 def _resume_checked(path, out, progress, trust, changes):
     from nogo.rl.agent import read_info
     from nogo.rl.config import next_stage_config
@@ -175,6 +183,7 @@ def _run(argv, cwd):
                mock.patch("nogo.cli.simulate.fly", _fly_checked), mock.patch("nogo.cli.simulate.fly_many",
                                                                          _fly_many_checked),
                mock.patch("nogo.cli.simulate.make_executor", lambda *a, **k: contextlib.nullcontext()),
+               mock.patch("nogo.report.moving.reproduce_moving", _moving_checked),
                mock.patch("nogo.plots.plot_reward_heatmap", _accept)]
     with contextlib.ExitStack() as stack, contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
             contextlib.chdir(cwd):  # a relative --out lands there

@@ -171,3 +171,24 @@ def test_an_agent_decides_each_step_in_closed_loop(tmp_path):
     assert judge_paths(s, [run.points], stop_at_goal=True, times=[run.times])[0].success == run.success
     with pytest.raises(nogo.NogoError):
         simulate(dataclasses.replace(s, speed=150.0), "ddpg", {"agent": agent}, NO_CLOCK)
+
+
+def test_the_moving_reproduction_writes_its_report_and_resumes(tmp_path, monkeypatch, capsys):
+    from nogo.report import moving
+    monkeypatch.setattr(moving, "THREATS", {"quick": 1, "full": 2})
+    monkeypatch.setattr(moving, "PLANNERS", ("exact", "pursuit"))
+    out = tmp_path / "r"
+    assert main(["reproduce", "--moving", "--out", str(out)]) == 0
+    report = (out / "moving.md").read_text()
+    assert "| exact |" in report and "| pursuit |" in report and "deadline" in report
+    results = json.loads((out / "moving.json").read_text())
+    assert results["scenarios"] == 4 and set(results["planners"]) == {"exact", "pursuit"}
+    assert (out / "moving_popup.png").stat().st_size > 0 and (out / "moving_success_by_speed.png").is_file()
+    records = (out / "moving" / "records.jsonl").read_text().splitlines()
+    assert len(records) == 4 * 3  # a reference and two planners a scenario
+    (out / "moving" / "records.jsonl").write_text("\n".join(records[:-2]) + "\n" + records[-2][:10])  # cut short
+    flown = []
+    monkeypatch.setattr(moving, "simulate", lambda s, m, o: flown.append((s.name, m)) or simulate(s, m, o))
+    assert main(["reproduce", "--moving", "--out", str(out)]) == 0
+    assert len(flown) == 2  # only the runs that were lost
+    assert main(["reproduce", "--moving", "--scenario", "paper", "--out", str(out)]) == 2

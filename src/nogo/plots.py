@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -316,4 +317,20 @@ def plot_filmstrip(scenario: Scenario, runs: Sequence, frames: int = 4) -> Figur
         ax.set_ylabel("")
     fig.axes[-1].legend(loc="lower right", fontsize=7)
     fig.suptitle(f"{scenario.name}: closed loop")
+    return fig
+
+
+def plot_success_by_speed(shares: dict[str, list], bins: Sequence[float]) -> Figure:
+    """Each planner's share of the solvable scenarios reached, by the fastest zone's speed (a bin each)."""
+    fig = Figure(figsize=(6.4, 4.0), layout="constrained")
+    ax = fig.add_subplot()
+    middles = [(a + b) / 2 for a, b in pairwise(bins)]
+    for method, values in shares.items():
+        ys = [np.nan if v is None else 100 * v for v in values]
+        ax.plot(middles, ys, marker="o", color=COLORS.get(method), label=method)
+    ax.set_xlabel("fastest zone's speed / the vehicle's")
+    ax.set_ylabel("reached, % of the solvable scenarios")
+    ax.set_xticks(list(bins))
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("closed loop: success against the threats' speed")
     return fig

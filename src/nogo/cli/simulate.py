@@ -26,6 +26,7 @@ from nogo.maps.executor import EXECUTORS, make_executor
 from nogo.result import jsonable
 from nogo.scenario import builtin_names, builtin_scenario
 from nogo.simulation.batch import fly, fly_many, summarise
+from nogo.simulation.deciders import Decider
 from nogo.simulation.loop import VEHICLES, SimulationConfig
 from nogo.threats import MAX_SCENARIOS, random_threats
 
@@ -72,6 +73,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.threats or args.builtins:
         if args.scenario or args.start or args.figure:
             raise NogoError("--threats/--builtins run many scenarios: leave out --scenario, --start and --figure")
+        first = random_threats(1, args.seed, HELD_OUT)[0] if args.threats else builtin_scenario("patrol")
+        Decider(args.method, options, first)  # the planner and its options refused before any work
         drawing = ProgressBar("scenarios drawn", "scenario")
         scenarios = (random_threats(args.threats, args.seed, HELD_OUT, progress=drawing) if args.threats else [])
         drawing.close()

@@ -91,17 +91,34 @@ class Summary:
                 "miss_share": self.miss_share}
 
 
-def summarise(flights: list[Flight]) -> Summary:
+@dataclass(frozen=True)
+class Outcome:
+    """What a summary reads of one run (a :class:`Flight`'s, or one read back from a report's records)."""
+
+    solvable: bool
+    reached: bool
+    arrival_gap: float
+    decision_seconds: np.ndarray
+    deadline_misses: int
+
+
+def outcome(f: Flight) -> Outcome:
+    return Outcome(f.reference is None or f.reference.plan.success, f.run.success, f.arrival_gap,
+                   f.run.decision_seconds, f.run.deadline_misses)
+
+
+def summarise(flights: list[Flight] | list[Outcome]) -> Summary:
     """Success over the scenarios the reference solves, the median arrival gap over those reached, and the
     decisions' times pooled over every run."""
-    solvable = [f for f in flights if f.reference is None or f.reference.plan.success]
-    reached = [f for f in solvable if f.run.success]
-    gaps = [f.arrival_gap for f in reached if np.isfinite(f.arrival_gap)]
-    seconds = np.concatenate([f.run.decision_seconds for f in flights]) if flights else np.zeros(0)
+    rows = [f if isinstance(f, Outcome) else outcome(f) for f in flights]
+    solvable = [r for r in rows if r.solvable]
+    reached = [r for r in solvable if r.reached]
+    gaps = [r.arrival_gap for r in reached if np.isfinite(r.arrival_gap)]
+    seconds = np.concatenate([np.asarray(r.decision_seconds, float) for r in rows]) if rows else np.zeros(0)
     stat = (lambda fn: float(fn(seconds))) if len(seconds) else (lambda fn: math.nan)
-    return Summary(len(flights), len(solvable), len(reached), float(np.median(gaps)) if gaps else math.nan,
+    return Summary(len(rows), len(solvable), len(reached), float(np.median(gaps)) if gaps else math.nan,
                    stat(np.median), stat(lambda s: np.percentile(s, 99)), stat(np.max),
-                   sum(f.run.deadline_misses for f in flights), len(seconds))
+                   sum(r.deadline_misses for r in rows), len(seconds))
 
 
-__all__ = ["Flight", "Summary", "fly", "fly_many", "summarise"]
+__all__ = ["Flight", "Outcome", "Summary", "fly", "fly_many", "outcome", "summarise"]

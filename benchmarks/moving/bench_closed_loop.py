@@ -1,0 +1,88 @@
+"""Every planner in closed loop on random threat scenarios of the held-out stream, against the clock (each
+decision's compute charged against the 0.25 s period), beside the full-information optimum of each scenario.
+Per planner: the share reaching the goal of the scenarios the optimum reaches, the median arrival time over the
+optimum's, the decisions' median, p99 and largest time, the deadline misses; and success by the fastest zone's
+speed. The any-layout agent (ddpg, and ddpg+ps from it) sees each zone where it is at each step.
+
+Targets: the best planner >= 99 % with the median arrival within 5 % of the optimum; PS replanning meets the
+period at p99 (misses <= 0.1 %); the agents decide in <= 0.3 ms.
+
+Run: .venv/bin/python -m benchmarks.moving.bench_closed_loop [--threats 500] [--seed 1]
+     [--agent results/agents/any_layout.zip] (an agent file that is missing is trained there first)
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.common import report
+from nogo.layouts import HELD_OUT
+from nogo.reference import full_information
+from nogo.simulation.batch import Flight, summarise
+from nogo.simulation.loop import simulate
+from nogo.threats import random_threats
+
+SPEED_BINS = (0.0, 0.25, 0.5, 0.75, 1.0001)
+"""The fastest zone's speed over the vehicle's, binned."""
+
+
+def agent_file(path: Path) -> Path:
+    """The any-layout agent at ``path``, trained there with its preset first where it is missing."""
+    if not path.is_file():
+        from nogo.rl.config import new_agent_config
+        from nogo.rl.train import train
+        from nogo.scenario import Scenario
+        print(f"training an any-layout agent into {path} (its preset, seed 0)", flush=True)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        train(Scenario(), new_agent_config("any-layout", seed=0), path)
+    return path
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threats", type=int, default=500)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--agent", type=Path, default=None, help="an any-layout agent (none: no agent rows)")
+    args = ap.parse_args()
+    scenarios = random_threats(args.threats, args.seed, HELD_OUT)
+    methods = {"exact": {}, "pursuit": {}, "ps": {}}
+    if args.agent is not None:
+        agent = str(agent_file(args.agent))
+        methods.update({"ddpg": {"agent": agent}, "ddpg+ps": {"agent": agent}})
+    flights: dict[str, list[Flight]] = {m: [] for m in methods}
+    speeds = []
+    for k, s in enumerate(scenarios):
+        ref = full_information(s, to="neighbourhood")
+        speeds.append(max((math.hypot(*z.velocity) for z in s.zones), default=0.0) / s.speed)
+        for m, options in methods.items():  # one scenario at a time, every planner, so load falls on all alike
+            flights[m].append(Flight(simulate(s, m, options), ref))
+        if (k + 1) % 25 == 0 or k + 1 == len(scenarios):
+            done = ", ".join(f"{m} {summarise(f).success:.1%}" for m, f in flights.items())
+            print(f"{k + 1}/{len(scenarios)} scenarios: {done}", flush=True)
+    numbers, speeds = {}, np.array(speeds)
+    for m, fs in flights.items():
+        summary = summarise(fs).to_dict()
+        solved = np.array([f.reference.plan.success for f in fs])
+        reached = np.array([f.run.success for f in fs])
+        bins = np.digitize(speeds, SPEED_BINS) - 1
+        summary["success_by_speed"] = [float(reached[solved & (bins == b)].mean()) if (solved & (bins == b)).any()
+                                       else None for b in range(len(SPEED_BINS) - 1)]
+        numbers[m.replace("+", "_")] = summary
+        print(f"{m:8} reached {summary['success']:.2%} of {summary['solvable']}, arrival +"
+              f"{summary['arrival_gap_median']:.2%} (median), decisions {1e3 * summary['decision_median']:.3f} ms "
+              f"median, p99 {1e3 * summary['decision_p99']:.1f} ms, max {1e3 * summary['decision_max']:.0f} ms, "
+              f"misses {summary['deadline_misses']} of {summary['decisions']}; by speed "
+              f"{summary['success_by_speed']}", flush=True)
+    best = max(numbers, key=lambda m: numbers[m]["success"])
+    fastest = min(numbers, key=lambda m: numbers[m]["decision_p99"])
+    earliest = min(numbers, key=lambda m: numbers[m]["arrival_gap_median"])
+    report(best=best, best_success=numbers[best]["success"], best_gap=numbers[best]["arrival_gap_median"],
+           fastest=fastest, earliest=earliest, speed_bins=list(SPEED_BINS), **numbers)
+
+
+if __name__ == "__main__":
+    main()
