@@ -36,6 +36,7 @@ nav:
   - Agents: agents.md
   - NLP solvers: solvers.md
   - Maps: maps.md
+  - Closed loop: closed-loop.md
   - The reproduction: reproduction.md
   - Promises: promises.md
   - Layout: layout.md

@@ -95,3 +95,15 @@ def test_a_path_through_a_moving_zone_is_never_the_reference():
     assert not nogo.result.judge_plan(s, straight).success
     ref = full_information(s)
     assert ref.plan.success and ref.time > straight.travel_time
+
+
+def test_nogo_plan_on_a_moving_scenario_gives_the_bound_not_an_exact_optimum(capsys):
+    import json
+
+    from nogo.cli import main
+    assert main(["plan", "--scenario", "patrol", "--method", "exact", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["exact_length"] is None and out["lower_bound_time"] == pytest.approx(5.0)
+    assert not out["success"] and out["reason"] == "entered_zone"  # planned blind to the patrol's motion
+    assert main(["plan", "--scenario", "popup", "--method", "pursuit"]) == 0
+    assert "lower bound" in capsys.readouterr().out

@@ -20,7 +20,7 @@ from nogo.errors import NogoError
 from nogo.maps.runner import GOAL_HEADING
 from nogo.planners import exact_length, plan
 from nogo.planners.base import STEP_OPTIMUM, method
-from nogo.reference import free_reference, gap, own_reference
+from nogo.reference import free_reference, gap, own_reference, static_lower_bound
 from nogo.result import Plan
 from nogo.scenario import Scenario, builtin_names, builtin_path, builtin_scenario
 from nogo.vehicles import Reference, vehicle
@@ -64,6 +64,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         out["scenario"] = scenario.name
         out["vehicle"], out["to"] = method(args.method).drives(options)
         out["exact_length"] = optimum if math.isfinite(optimum) else None
+        if any(z.dynamic for z in scenario.zones):  # no exact optimum where zones move: the bound instead
+            out["exact_length"], out["lower_bound_time"] = None, static_lower_bound(scenario)
         if refs.own is not None:
             out["own_exact_length"] = refs.own.length if math.isfinite(refs.own.length) else None
             out["own_exact_proven"] = refs.own.proven
@@ -124,8 +126,9 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, refs: PlanRefe
         f"  success       {'yes' if result.success else 'no'} ({result.reason})",
         f"  length        {result.length:.6f}",
         f"  travel time   {result.travel_time:.6f} s",
-        f"  exact optimum {optimum:.6f} long, {best_time:.6f} s{versus}" if math.isfinite(optimum)
-        else "  exact optimum none: the goal cannot be reached",
+        *(_moving_line(scenario) if any(z.dynamic for z in scenario.zones) else [
+            f"  exact optimum {optimum:.6f} long, {best_time:.6f} s{versus}" if math.isfinite(optimum)
+            else "  exact optimum none: the goal cannot be reached"]),
         *_own_line(scenario, result, refs.own),
         *_pinned_line(scenario, result, refs.own),
         *_agent_line(result),
@@ -135,6 +138,13 @@ def format_plan(scenario: Scenario, result: Plan, optimum: float, refs: PlanRefe
         f"  points        {len(result.points)}",
     ]
     return "\n".join(lines)
+
+
+def _moving_line(scenario: Scenario) -> list[str]:
+    """Where zones move or appear there is no exact optimum: the proven lower bound, and where to look further."""
+    bound = static_lower_bound(scenario)
+    return [f"  lower bound   {bound:.6f} s (the exact optimum without the zones that move or appear; the "
+            "full-information optimum: nogo simulate --reference)"]
 
 
 def _pinned_line(scenario: Scenario, result: Plan, own: Reference | None) -> list[str]:
