@@ -146,6 +146,25 @@ SUITE = [
               "one path {one_path_ms[median]:.3f} ms, ddpg+ps (exact helper) {combined_share:.2%} (worst gap "
               "{combined_worst_gap:.2e}), without it {combined_no_oracle_share:.2%} ({combined_no_oracle_within:.2%} "
               "within 0.1 %); pursuit {pursuit_share[median]:.2%}"),
+    Benchmark("moving-reference", "benchmarks.moving.bench_reference", (), ("--threats", "10"),
+              "the full-information reference (PS, time-varying constraints) on the moving built-ins and 200 "
+              "held-out random threat scenarios of seed 1, verified against the zones' motion",
+              "100 % of the built-ins, >= 99 % of the random scenarios",
+              "built-ins {builtins[solved]:.0%}, random {random[solved]:.2%} (motion matters on "
+              "{random[motion_matters]:.0%}); over the lower bound median {random[bound_gap_median]:.2%}, max "
+              "{random[bound_gap_max]:.1%}; {random[median_s]:.2f} s a solve (p99 {random[p99_s]:.1f} s)"),
+    Benchmark("moving-closed-loop", "benchmarks.moving.bench_closed_loop",
+              ("--agent", "results/agents/any_layout.zip"), ("--threats", "10"),
+              "every planner in closed loop on 500 held-out random threat scenarios of seed 1, against the 0.25 s "
+              "period, beside the full-information optimum (the any-layout agent is trained first if missing)",
+              "best >= 99 % of those the optimum reaches, arrival within 5 % (median); PS p99 <= 250 ms, misses "
+              "<= 0.1 %; agents <= 0.3 ms",
+              "best {best} {best_success:.1%} (arrival {best_gap:+.2%}); exact {exact[success]:.1%}, pursuit "
+              "{pursuit[success]:.1%}, PS {ps[success]:.1%} (p99 {ps[p99_ms]:.0f} ms, misses {ps[miss_share]:.2%}), "
+              "ddpg {ddpg[success]:.1%} ({ddpg[median_ms]:.3f} ms), ddpg+ps {ddpg_ps[success]:.1%} (p99 "
+              "{ddpg_ps[p99_ms]:.0f} ms)",
+              "best {best} {best_success:.1%} (arrival {best_gap:+.2%}); exact {exact[success]:.1%}, pursuit "
+              "{pursuit[success]:.1%}, PS {ps[success]:.1%} (p99 {ps[p99_ms]:.0f} ms, misses {ps[miss_share]:.2%})"),
     Benchmark("agents-headings", "benchmarks.agents.bench_headings", ("--shares", "1.0", "--seeds", "0", "1", "2"),
               ("--shares", "1.0", "--budget", "2000", "--headings", "2"),
               "general agents from random start headings over the grid x 16 headings",

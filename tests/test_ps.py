@@ -595,3 +595,24 @@ def test_ps_without_the_oracle_asks_the_exact_planner_nothing(monkeypatch, name,
         assert -1e-9 <= ps.length / best - 1 < 1e-3, p  # never below the optimum but by rounding
     guided = PSPlanner(vehicle=vehicle, oracle="none", init=rollout).plan(s)
     assert guided.success and "from_route" not in guided.details and "other_side" not in guided.details
+
+
+def test_a_replan_from_the_shifted_solution_agrees_with_a_fresh_plan_in_fewer_iterations(paper):
+    from nogo.planners.ps.verify import shift
+    planner = PSPlanner()
+    first = planner.plan(paper)
+    sol = planner.last_solution
+    fractions, x, u, tf = shift(sol, 0.5, planner.config.n_nodes)
+    assert fractions[0] == 0 and fractions[-1] == 1 and tf == pytest.approx(sol.tf - 0.5)
+    here = np.interp(0.5, first.times, first.points[:, 0]), np.interp(0.5, first.times, first.points[:, 1])
+    assert x[0, :2] == pytest.approx(here, abs=1e-3)  # the shifted guess starts where the path was at 0.5 s
+    heading = math.atan2(x[0, 3], x[0, 2])
+    later = with_start_unchecked(paper, here, heading)
+    again = planner.replan(later, 0.5)
+    fresh = PSPlanner().plan(later)
+    assert again.success and fresh.success
+    assert again.travel_time == pytest.approx(fresh.travel_time, rel=1e-6)
+    assert again.travel_time == pytest.approx(first.travel_time - 0.5, rel=1e-4)  # the rest of an optimum
+    blind = PSPlanner(oracle="none").plan(later)  # what a fresh plan costs with no exact planner to lean on
+    assert again.details["iterations"] <= fresh.details["iterations"] < blind.details["iterations"]
+    assert shift(sol, 0.95 * sol.tf, planner.config.n_nodes) is None  # too little left to shift

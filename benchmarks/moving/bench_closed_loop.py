@@ -71,6 +71,7 @@ def main() -> None:
         bins = np.digitize(speeds, SPEED_BINS) - 1
         summary["success_by_speed"] = [float(reached[solved & (bins == b)].mean()) if (solved & (bins == b)).any()
                                        else None for b in range(len(SPEED_BINS) - 1)]
+        summary["median_ms"], summary["p99_ms"] = 1e3 * summary["decision_median"], 1e3 * summary["decision_p99"]
         numbers[m.replace("+", "_")] = summary
         print(f"{m:8} reached {summary['success']:.2%} of {summary['solvable']}, arrival +"
               f"{summary['arrival_gap_median']:.2%} (median), decisions {1e3 * summary['decision_median']:.3f} ms "

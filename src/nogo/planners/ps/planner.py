@@ -279,4 +279,3 @@ def _better(a: dict, b: dict) -> bool:
     if ok_a != ok_b:
         return ok_a
     return a["sol"].tf < b["sol"].tf
-
