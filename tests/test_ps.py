@@ -602,7 +602,7 @@ def test_a_replan_from_the_shifted_solution_agrees_with_a_fresh_plan_in_fewer_it
     planner = PSPlanner()
     first = planner.plan(paper)
     sol = planner.last_solution
-    fractions, x, u, tf = shift(sol, 0.5, planner.config.n_nodes)
+    fractions, x, _, tf = shift(sol, 0.5, planner.config.n_nodes)
     assert fractions[0] == 0 and fractions[-1] == 1 and tf == pytest.approx(sol.tf - 0.5)
     here = np.interp(0.5, first.times, first.points[:, 0]), np.interp(0.5, first.times, first.points[:, 1])
     assert x[0, :2] == pytest.approx(here, abs=1e-3)  # the shifted guess starts where the path was at 0.5 s
