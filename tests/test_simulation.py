@@ -40,7 +40,9 @@ def test_every_planner_reaches_the_paper_goal_on_the_step_vehicle(method):
     assert step_kinematics_hold(s, run)
     assert np.allclose(np.diff(run.times)[:-1], s.dt) and 0 < np.diff(run.times)[-1] <= s.dt + 1e-12
     assert densely_clear(s, run.points, run.times)
-    assert math.dist(run.points[-1], s.goal) <= s.goal_radius + 1e-9
+    there = [np.interp(run.arrival_time, run.times, run.points[:, i]) for i in (0, 1)]
+    assert math.dist(there, s.goal) == pytest.approx(s.goal_radius)  # it arrives on the neighbourhood's edge
+    assert run.times[-2] < run.arrival_time <= run.times[-1]  # in its last step, flown whole
     fewest = nogo.plan(s, "exact").travel_time - s.goal_radius / s.speed  # no path gets there sooner
     assert run.arrival_time >= fewest - 1e-9
 
@@ -192,3 +194,13 @@ def test_the_moving_reproduction_writes_its_report_and_resumes(tmp_path, monkeyp
     assert main(["reproduce", "--moving", "--out", str(out)]) == 0
     assert len(flown) == 2  # only the runs that were lost
     assert main(["reproduce", "--moving", "--scenario", "paper", "--out", str(out)]) == 2
+
+
+@pytest.mark.parametrize("method", ["exact", "pursuit", "ps"])
+def test_a_zone_passing_over_the_goal_leaves_every_planner_deciding(method):
+    s = builtin_scenario("paper")
+    sweeper = Zone((s.goal[0] - 300.0, s.goal[1]), 80.0, velocity=(100.0, 0.0))  # over the goal at 2.2-3.8 s
+    crossing = replace_unchecked(s, zones=(*s.zones, sweeper))
+    run = simulate(crossing, method, config=NO_CLOCK)
+    assert run.reason in ("reached", "entered_zone", "not_reached")
+    assert judge_paths(crossing, [run.points], stop_at_goal=True, times=[run.times])[0].success == run.success

@@ -16,6 +16,7 @@ from nogo.result import judge_paths, path_plan
 from nogo.rl.agent import check_scenario
 from nogo.scenario import Scenario
 from nogo.simulation.follow import remainder
+from nogo.simulation.snapshot import goal_covered
 
 STEP_METHODS_REFUSED = ("step-optimum",)
 """Rollout planners that cannot decide within any control period (a proof search per step)."""
@@ -54,6 +55,8 @@ class Decider:
     def decide(self, snap: Scenario, position: np.ndarray, heading: float, t: float):
         """This decision at time ``t``: a heading change (a rollout planner), a path (a path planner), or None
         where the planner found nothing."""
+        if not self.predictive and goal_covered(snap):
+            return 0.0 if self.rollout else None  # straight on, or on with its last path
         if self.rollout:
             plan = self.planner.plan_many(snap, position[None], np.array([heading]))[0]
             actions = plan.details.get("actions")

@@ -71,7 +71,7 @@ class Run:
     reason: str
     """The judge's: ``reached``, ``entered_zone``, ``out_of_bounds`` or ``not_reached`` (periods ran out)."""
     points: np.ndarray
-    """The vehicle's path (n, 2), to its first event."""
+    """The vehicle's path (n, 2): to where it failed, or to the end of the step it arrived in."""
     times: np.ndarray
     """The time at each point (n,), seconds."""
     decision_seconds: np.ndarray
@@ -82,12 +82,9 @@ class Run:
     failed_decisions: int
     """Decisions that found nothing (the vehicle went on with what it had)."""
     period: float
+    arrival_time: float = math.nan
+    """When it reached the goal's neighbourhood, inside its last step (nan where it did not)."""
     details: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def arrival_time(self) -> float:
-        """When it reached the goal's neighbourhood (nan where it did not)."""
-        return float(self.times[-1]) if self.success else math.nan
 
     def decision_summary(self) -> dict[str, float]:
         """Median, 99th percentile and largest decision time, seconds."""
@@ -182,15 +179,19 @@ def _judge_step(scenario: Scenario, t: float, start: np.ndarray, new: np.ndarray
 def _finish(scenario, decider, config, points, times, seconds, misses, failed, dt) -> Run:
     """The run, its whole path judged once more by the one judge and cut at its first event."""
     verdict = judge_paths(scenario, [points], stop_at_goal=True, times=[times])[0]
+    arrival = math.nan
     if verdict.reason != "not_reached" and verdict.segment >= 0:
         k = verdict.segment
         a, b = points[k], points[k + 1]
         span = np.linalg.norm(b - a)
         u = 0.0 if span == 0 else float(np.linalg.norm(np.asarray(verdict.point) - a) / span)
-        points = np.vstack([points[:k + 1], verdict.point])
-        times = np.concatenate([times[:k + 1], [times[k] + u * (times[k + 1] - times[k])]])
+        at = times[k] + u * (times[k + 1] - times[k])
+        if verdict.success:  # the step it arrived in, flown whole (as a rollout's), and when it arrived
+            points, times, arrival = points[:k + 2], times[:k + 2], float(at)
+        else:  # to where it failed
+            points, times = np.vstack([points[:k + 1], verdict.point]), np.concatenate([times[:k + 1], [at]])
     return Run(scenario.name, decider.label, config.vehicle, verdict.success, verdict.reason, points, times,
-               np.array(seconds[1:]), seconds[0] if seconds else math.nan, misses, failed, dt)
+               np.array(seconds[1:]), seconds[0] if seconds else math.nan, misses, failed, dt, arrival)
 
 
 def _frozen_at_start(scenario: Scenario) -> tuple[Zone, ...]:

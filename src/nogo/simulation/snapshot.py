@@ -23,16 +23,17 @@ def snapshot(scenario: Scenario, t: float, position: np.ndarray, heading: float,
         if z.appears_at > t:
             continue
         c, r = z.center_at(t), z.radius
-        if grow:  # never over the vehicle: a planner must start outside every zone it is given
-            r = max(r, min(r + chord_margin(scenario, r), GROWN_GAP * math.dist(position, c)))
+        if grow:  # never over the vehicle or the goal: a planner must start and end outside what it is given
+            room = min(math.dist(position, c), math.dist(scenario.goal, c))
+            r = max(r, min(r + chord_margin(scenario, r), GROWN_GAP * room))
         zones.append(Zone(c, r, z.velocity if predictive else (0.0, 0.0)))
     return replace_unchecked(scenario, start=(float(position[0]), float(position[1])), start_heading=float(heading),
                              zones=tuple(zones))
 
 
 GROWN_GAP = 0.999
-"""A grown zone keeps at most this share of the vehicle's distance from the centre (PS pins its first node
-there, and keeps its nodes a little outside each radius)."""
+"""A grown zone keeps at most this share of the vehicle's and the goal's distance from the centre (PS pins its
+first and last nodes there, and keeps its nodes a little outside each radius)."""
 
 
 def chord_margin(scenario: Scenario, radius: float) -> float:
@@ -43,3 +44,9 @@ def chord_margin(scenario: Scenario, radius: float) -> float:
 
 
 CHORD_SAFETY = 2.0
+
+
+def goal_covered(snap: Scenario) -> bool:
+    """Whether a zone of the snapshot, where it is now, covers the goal (a planner blind to motion has then
+    nothing to plan towards until it moves off)."""
+    return any(math.dist(snap.goal, z.center) <= z.radius for z in snap.zones)
