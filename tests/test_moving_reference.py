@@ -66,6 +66,7 @@ def test_a_patrol_that_has_crossed_before_the_vehicle_comes_leaves_the_straight_
     assert ref.plan.success and ref.time == pytest.approx(5.0, abs=1e-6) and abs(ref.bound_gap) < 1e-9
 
 
+@pytest.mark.slow  # 3 PS solves of moving zones from the grid guesses: about 5 s
 @pytest.mark.parametrize("name", builtin_names(moving=True))
 def test_the_reference_solves_every_moving_built_in_without_the_exact_planner(name, monkeypatch):
     s = builtin_scenario(name)
@@ -78,6 +79,7 @@ def test_the_reference_solves_every_moving_built_in_without_the_exact_planner(na
     assert w is not None and ref.travel_time <= length(w) / s.speed * (1 + 1e-3)
 
 
+@pytest.mark.slow  # 12 scenarios: about 6 s
 def test_the_reference_lies_between_the_bound_and_a_brute_force_on_random_threats():
     scenarios = random_threats(12, seed=5)
     assert sum(any(z.dynamic for z in s.zones) for s in scenarios) >= 8

@@ -134,6 +134,7 @@ def test_a_run_as_json_has_the_fields_a_user_reads(capsys):
     assert set(out["decision_seconds"]) == {"median", "p99", "max"} and out["success"]
 
 
+@pytest.mark.slow  # two references and four runs: about 8 s
 def test_the_batch_form_summarises_over_what_the_reference_solves(capsys, tmp_path):
     scenarios = [builtin_scenario(n) for n in ("patrol", "popup")]
     flights = fly_many(scenarios, "exact", config=NO_CLOCK, reference=True)
@@ -160,6 +161,7 @@ def test_bad_input_is_one_line_and_exit_two(argv, message, capsys):
     assert message in err and err.count("\n") == 1
 
 
+@pytest.mark.slow  # a tiny training first
 def test_an_agent_decides_each_step_in_closed_loop(tmp_path):
     pytest.importorskip("stable_baselines3")
     from nogo.rl.config import new_agent_config
@@ -175,6 +177,7 @@ def test_an_agent_decides_each_step_in_closed_loop(tmp_path):
         simulate(dataclasses.replace(s, speed=150.0), "ddpg", {"agent": agent}, NO_CLOCK)
 
 
+@pytest.mark.slow  # 4 scenarios, 2 planners and their references, twice: about 12 s
 def test_the_moving_reproduction_writes_its_report_and_resumes(tmp_path, monkeypatch, capsys):
     from nogo.report import moving
     monkeypatch.setattr(moving, "THREATS", {"quick": 1, "full": 2})
