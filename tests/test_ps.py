@@ -215,7 +215,7 @@ def test_turn_limited_ps_agrees_with_the_turn_limited_exact_path(paper, to):
     e = plan(paper, "exact", vehicle="turn-limited", to=to)
     p = plan(paper, "ps", vehicle="turn-limited", to=to)
     assert p.success and e.success
-    assert 0 <= p.length / e.length - 1 < 5e-4  # the 0.05 %; measured 3e-5
+    assert 0 <= p.length / e.length - 1 < 5e-4  # the target 0.05 %; measured 3e-5
     assert p.details["curvature_ratio"] <= 1 + 1e-3
     heading = math.atan2(-800, -600)
     assert p.details["initial_heading"] == pytest.approx(heading, abs=1e-9)

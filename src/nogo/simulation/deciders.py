@@ -39,7 +39,7 @@ class Decider:
         self.planner = make_planner(name, **self.options)
         self.label = self.planner.method
         self.ps = self.planner if name == "ps" else None
-        self.ps_time = 0.0  # when PS's last plan began
+        self.ps_time, self.ps_known = 0.0, -1  # when PS's last plan began, and with how many zones known
         self.last: np.ndarray | None = None  # a path planner's last path, for PS's warm start
         agents = [p for p in (self.planner, getattr(self.planner, "agent", None))
                   if hasattr(p, "policy") and hasattr(p, "config")]
@@ -71,11 +71,11 @@ class Decider:
         return self.last
 
     def _ps(self, snap: Scenario, position: np.ndarray, t: float):
-        """PS's receding-horizon plan: from its last solution shifted by the time since (bent away from any zone
-        that has appeared since, where it can be), else from the rest of its last path where that is still clear
-        of the zones' motion, else from its own guesses."""
-        plan = None
-        if self.ps.last_solution is not None:  # bent away from a zone that appeared since, if it can be
+        """PS's receding-horizon plan: from its last solution shifted by the time since (unless a zone has
+        appeared since), else from the rest of its last path where that is still clear of the zones' motion,
+        else from its own guesses."""
+        plan, known = None, len(snap.zones)
+        if self.ps.last_solution is not None and known == self.ps_known:  # no zone appeared since
             plan = self.ps.replan(snap, t - self.ps_time)
         if plan is None and self.last is not None:
             rest = remainder(self.last, position)
@@ -87,7 +87,7 @@ class Decider:
         if plan is None or not plan.success:
             plan = self.ps.plan(snap)
         if plan.success:
-            self.ps_time = t
+            self.ps_time, self.ps_known = t, known
         return plan
 
 
