@@ -49,3 +49,16 @@ def interrupt_training_at(monkeypatch, env_steps: int) -> None:
 
     original = train_module.CallbackList
     monkeypatch.setattr(train_module, "CallbackList", lambda cbs: original([*list(cbs), Interrupt()]))
+
+
+def densely_clear(scenario, points, times, n=40) -> bool:
+    """The path sampled n times a segment, each sample against every zone where it is at that time."""
+    s = np.linspace(0.0, 1.0, n)
+    p = points[:-1, None] + s[None, :, None] * (points[1:] - points[:-1])[:, None]
+    t = times[:-1, None] + s[None] * (times[1:] - times[:-1])[:, None]
+    for z in scenario.zones:
+        c = np.asarray(z.center) + t[..., None] * np.asarray(z.velocity)
+        inside = (np.linalg.norm(p - c, axis=-1) < z.radius - 1e-6) & (t >= z.appears_at)
+        if inside.any():
+            return False
+    return True

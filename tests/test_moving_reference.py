@@ -8,7 +8,10 @@ import math
 import numpy as np
 import pytest
 
+pytest.importorskip("casadi")
+
 import nogo
+from conftest import densely_clear
 from nogo.reference import full_information, static_lower_bound
 from nogo.scenario import builtin_names, builtin_scenario
 from nogo.threats import random_threats, witness
@@ -18,19 +21,6 @@ from test_ps import _forbid_the_exact_planner
 
 def paper_with(*zones):
     return dataclasses.replace(builtin_scenario("paper"), zones=zones)
-
-
-def densely_clear(scenario, points, times, n=40) -> bool:
-    """The path sampled n times a segment, each sample against every zone where it is at that time."""
-    s = np.linspace(0.0, 1.0, n)
-    p = points[:-1, None] + s[None, :, None] * (points[1:] - points[:-1])[:, None]
-    t = times[:-1, None] + s[None] * (times[1:] - times[:-1])[:, None]
-    for z in scenario.zones:
-        c = np.asarray(z.center) + t[..., None] * np.asarray(z.velocity)
-        inside = (np.linalg.norm(p - c, axis=-1) < z.radius - 1e-6) & (t >= z.appears_at)
-        if inside.any():
-            return False
-    return True
 
 
 def length(points) -> float:
@@ -98,14 +88,3 @@ def test_a_path_through_a_moving_zone_is_never_the_reference():
     ref = full_information(s)
     assert ref.plan.success and ref.time > straight.travel_time
 
-
-def test_nogo_plan_on_a_moving_scenario_gives_the_bound_not_an_exact_optimum(capsys):
-    import json
-
-    from nogo.cli import main
-    assert main(["plan", "--scenario", "patrol", "--method", "exact", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert out["exact_length"] is None and out["lower_bound_time"] == pytest.approx(5.0)
-    assert not out["success"] and out["reason"] == "entered_zone"  # planned blind to the patrol's motion
-    assert main(["plan", "--scenario", "popup", "--method", "pursuit"]) == 0
-    assert "lower bound" in capsys.readouterr().out

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import nogo
+from conftest import densely_clear
 from nogo.cli import main
 from nogo.result import judge_paths
 from nogo.scenario import builtin_scenario, replace_unchecked
@@ -18,7 +19,6 @@ from nogo.simulation.batch import fly_many, summarise
 from nogo.simulation.follow import lookahead, remainder
 from nogo.simulation.snapshot import snapshot
 from nogo.zone import Zone
-from test_moving_reference import densely_clear
 
 NO_CLOCK = SimulationConfig(deadline=False)
 
@@ -34,6 +34,8 @@ def step_kinematics_hold(scenario, run) -> bool:
 
 @pytest.mark.parametrize("method", ["exact", "pursuit", "ps"])
 def test_every_planner_reaches_the_paper_goal_on_the_step_vehicle(method):
+    if method == "ps":
+        pytest.importorskip("casadi")
     s = builtin_scenario("paper")
     run = simulate(s, method, config=NO_CLOCK)
     assert run.success and run.reason == "reached", run.reason
@@ -48,6 +50,7 @@ def test_every_planner_reaches_the_paper_goal_on_the_step_vehicle(method):
 
 
 def test_a_planner_blind_to_motion_fails_where_the_predictive_one_reaches():
+    pytest.importorskip("casadi")
     s = builtin_scenario("patrol")
     blind = simulate(s, "exact", config=NO_CLOCK)
     seeing = simulate(s, "ps", config=NO_CLOCK)
@@ -136,6 +139,7 @@ def test_a_run_as_json_has_the_fields_a_user_reads(capsys):
 
 @pytest.mark.slow  # two references and four runs: about 8 s
 def test_the_batch_form_summarises_over_what_the_reference_solves(capsys, tmp_path):
+    pytest.importorskip("casadi")  # the references are PS's
     scenarios = [builtin_scenario(n) for n in ("patrol", "popup")]
     flights = fly_many(scenarios, "exact", config=NO_CLOCK, reference=True)
     summary = summarise(flights)
@@ -179,6 +183,7 @@ def test_an_agent_decides_each_step_in_closed_loop(tmp_path):
 
 @pytest.mark.slow  # 4 scenarios, 2 planners and their references, twice: about 12 s
 def test_the_moving_reproduction_writes_its_report_and_resumes(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("casadi")  # the references are PS's
     from nogo.report import moving
     monkeypatch.setattr(moving, "THREATS", {"quick": 1, "full": 2})
     monkeypatch.setattr(moving, "PLANNERS", ("exact", "pursuit"))
@@ -201,6 +206,8 @@ def test_the_moving_reproduction_writes_its_report_and_resumes(tmp_path, monkeyp
 
 @pytest.mark.parametrize("method", ["exact", "pursuit", "ps"])
 def test_a_zone_passing_over_the_goal_leaves_every_planner_deciding(method):
+    if method == "ps":
+        pytest.importorskip("casadi")
     s = builtin_scenario("paper")
     sweeper = Zone((s.goal[0] - 300.0, s.goal[1]), 80.0, velocity=(100.0, 0.0))  # over the goal at 2.2-3.8 s
     crossing = replace_unchecked(s, zones=(*s.zones, sweeper))

@@ -40,6 +40,7 @@ def test_the_witness_is_none_where_a_zone_sits_on_the_goal_when_any_path_arrives
     parked = nogo.Zone(s.goal, 150.0, appears_at=0.5)  # appears on the goal before anyone gets there
     blocked = nogo.scenario.replace_unchecked(s, zones=(*s.zones, parked))
     assert witness(blocked) is None
+    pytest.importorskip("casadi")
     assert not nogo.plan(blocked, "ps").success
 
 
@@ -56,3 +57,15 @@ def test_bad_arguments_are_refused_naming_them():
     with pytest.raises(nogo.NogoError, match="stream"):
         random_threats(1, stream=9)
     assert np.isfinite(len(random_threats(0)))
+
+
+def test_nogo_plan_on_a_moving_scenario_gives_the_bound_not_an_exact_optimum(capsys):
+    import json
+
+    from nogo.cli import main
+    assert main(["plan", "--scenario", "patrol", "--method", "exact", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["exact_length"] is None and out["lower_bound_time"] == pytest.approx(5.0)
+    assert not out["success"] and out["reason"] == "entered_zone"  # planned blind to the patrol's motion
+    assert main(["plan", "--scenario", "popup", "--method", "pursuit"]) == 0
+    assert "lower bound" in capsys.readouterr().out
