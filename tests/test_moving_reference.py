@@ -34,6 +34,7 @@ def test_a_zone_that_barely_moves_gives_the_static_optimum():
     assert 0 <= slow.time / best - 1 < 5e-4
 
 
+@pytest.mark.slow  # a PS solve of 330 iterations from the grid guesses: about 4 s
 def test_a_threat_that_appears_before_it_can_be_reached_is_the_static_zone():
     s = builtin_scenario("popup")
     pop = next(z for z in s.zones if z.appears_at > 0)
