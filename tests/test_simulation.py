@@ -179,6 +179,12 @@ def test_an_agent_decides_each_step_in_closed_loop(tmp_path):
     assert judge_paths(s, [run.points], stop_at_goal=True, times=[run.times])[0].success == run.success
     with pytest.raises(nogo.NogoError):
         simulate(dataclasses.replace(s, speed=150.0), "ddpg", {"agent": agent}, NO_CLOCK)
+    from nogo.simulation.deciders import Decider
+    decider = Decider("ddpg", {"agent": agent}, s)  # one forward pass: the first action of the agent's rollout
+    for t, pos, phi in ((0.0, np.array(s.start), 0.3), (1.5, np.array([100.0, -50.0]), -2.0)):
+        snap = snapshot(s, t, pos, phi, predictive=False)
+        rolled = nogo.plan_many(snap, pos[None], "ddpg", headings=np.array([phi]), agent=agent, steps=1, force=True)
+        assert decider.decide(snap, pos, phi, t) == pytest.approx(rolled[0].details["actions"][0], abs=1e-12)
 
 
 @pytest.mark.slow  # 4 scenarios, 2 planners and their references, twice: about 12 s

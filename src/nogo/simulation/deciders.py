@@ -14,6 +14,7 @@ from nogo.errors import NogoError
 from nogo.planners.base import canonical, make_planner, method
 from nogo.result import judge_paths, path_plan
 from nogo.rl.agent import check_scenario
+from nogo.rl.observation import observe
 from nogo.scenario import Scenario
 from nogo.simulation.follow import remainder
 from nogo.simulation.snapshot import goal_covered
@@ -57,6 +58,9 @@ class Decider:
         where the planner found nothing."""
         if not self.predictive and goal_covered(snap):
             return 0.0 if self.rollout else None  # straight on, or on with its last path
+        if self.rollout and hasattr(self.planner, "policy"):  # an agent: one forward pass of its policy
+            policy = self.planner.policy
+            return float(policy(observe(snap, position[None], np.array([heading]), policy.observation))[0])
         if self.rollout:
             plan = self.planner.plan_many(snap, position[None], np.array([heading]))[0]
             actions = plan.details.get("actions")
