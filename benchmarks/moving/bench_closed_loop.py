@@ -14,20 +14,15 @@ Run: .venv/bin/python -m benchmarks.moving.bench_closed_loop [--threats 500] [--
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
-
-import numpy as np
 
 from benchmarks.common import report
 from nogo.layouts import HELD_OUT
 from nogo.reference import full_information
-from nogo.simulation.batch import Flight, summarise
+from nogo.report.moving import SPEED_BINS, fastest_zone, success_by_speed
+from nogo.simulation.batch import Flight, outcome, summarise
 from nogo.simulation.loop import simulate
 from nogo.threats import random_threats
-
-SPEED_BINS = (0.0, 0.25, 0.5, 0.75, 1.0001)
-"""The fastest zone's speed over the vehicle's, binned."""
 
 
 def agent_file(path: Path) -> Path:
@@ -57,20 +52,16 @@ def main() -> None:
     speeds = []
     for k, s in enumerate(scenarios):
         ref = full_information(s, to="neighbourhood")
-        speeds.append(max((math.hypot(*z.velocity) for z in s.zones), default=0.0) / s.speed)
+        speeds.append(fastest_zone(s))
         for m, options in methods.items():  # one scenario at a time, every planner, so load falls on all alike
             flights[m].append(Flight(simulate(s, m, options), ref))
         if (k + 1) % 25 == 0 or k + 1 == len(scenarios):
             done = ", ".join(f"{m} {summarise(f).success:.1%}" for m, f in flights.items())
             print(f"{k + 1}/{len(scenarios)} scenarios: {done}", flush=True)
-    numbers, speeds = {}, np.array(speeds)
+    numbers = {}
     for m, fs in flights.items():
         summary = summarise(fs).to_dict()
-        solved = np.array([f.reference.plan.success for f in fs])
-        reached = np.array([f.run.success for f in fs])
-        bins = np.digitize(speeds, SPEED_BINS) - 1
-        summary["success_by_speed"] = [float(reached[solved & (bins == b)].mean()) if (solved & (bins == b)).any()
-                                       else None for b in range(len(SPEED_BINS) - 1)]
+        summary["success_by_speed"] = success_by_speed([outcome(f) for f in fs], speeds)
         summary["median_ms"], summary["p99_ms"] = 1e3 * summary["decision_median"], 1e3 * summary["decision_p99"]
         numbers[m.replace("+", "_")] = summary
         print(f"{m:8} reached {summary['success']:.2%} of {summary['solvable']}, arrival +"

@@ -124,15 +124,11 @@ def fastest_zone(s: Scenario) -> float:
 
 def _results(scenarios, planners, records, size: str, seed: int) -> dict[str, Any]:
     refs = [records[(s.name, "reference")] for s in scenarios]
-    speeds = np.array([fastest_zone(s) for s in scenarios])
-    bins = np.clip(np.digitize(speeds, SPEED_BINS) - 1, 0, len(SPEED_BINS) - 2)
+    speeds = [fastest_zone(s) for s in scenarios]
     rows = {}
     for m in planners:
         outcomes = [_outcome(records[(s.name, m)], ref) for s, ref in zip(scenarios, refs, strict=True)]
-        summary = summarise(outcomes).to_dict()
-        summary["success_by_speed"] = [_share([o for o, b in zip(outcomes, bins, strict=True) if b == k])
-                                       for k in range(len(SPEED_BINS) - 1)]
-        rows[m] = summary
+        rows[m] = {**summarise(outcomes).to_dict(), "success_by_speed": success_by_speed(outcomes, speeds)}
     ref_ok = [r for r in refs if r["success"]]
     reference = {"solved": len(ref_ok) / len(refs),
                  "bound_gap_median": float(np.median([r["time"] / r["lower_bound"] - 1 for r in ref_ok]))
@@ -143,9 +139,15 @@ def _results(scenarios, planners, records, size: str, seed: int) -> dict[str, An
             "winners": winners(rows)}
 
 
-def _share(outcomes: list[Outcome]) -> float | None:
-    solvable = [o for o in outcomes if o.solvable]
-    return sum(o.reached for o in solvable) / len(solvable) if solvable else None
+def success_by_speed(outcomes: list[Outcome], speeds) -> list[float | None]:
+    """The share of the solvable scenarios reached in each bin of :data:`SPEED_BINS` of the fastest zone's speed
+    (``speeds``, one a scenario; None: no solvable scenario in the bin)."""
+    bins = np.clip(np.digitize(speeds, SPEED_BINS) - 1, 0, len(SPEED_BINS) - 2)
+    out = []
+    for k in range(len(SPEED_BINS) - 1):
+        solvable = [o for o, b in zip(outcomes, bins, strict=True) if b == k and o.solvable]
+        out.append(sum(o.reached for o in solvable) / len(solvable) if solvable else None)
+    return out
 
 
 def winners(rows: dict[str, dict]) -> dict[str, str]:

@@ -116,7 +116,6 @@ def simulate(scenario: Scenario, method: str, options: dict[str, Any] | None = N
     current, pending = None, None  # the decision in force; a late one and the period it lands
     seconds: list[float] = []
     misses = failed = 0
-    verdict = None
     for k in range(config.periods(scenario)):
         t = k * dt
         if pending is not None and k >= pending[1]:  # the late decision lands, and the next one starts
