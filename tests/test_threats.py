@@ -10,7 +10,9 @@ import nogo
 from nogo.layouts import HELD_OUT, TUNING
 from nogo.result import judge_paths
 from nogo.scenario import builtin_names, builtin_scenario
-from nogo.threats import ThreatDistribution, random_threats, witness
+from nogo.scenario import replace_unchecked
+from nogo.threats import ThreatDistribution, random_threats, reaction_distance, witness
+from nogo.vehicles.step import advance
 
 
 def test_threats_are_reproducible_and_the_streams_disjoint():
@@ -33,6 +35,26 @@ def test_every_threat_scenario_is_in_the_distribution_and_has_a_clear_witness():
         w = witness(s)
         assert w is not None and judge_paths(s, [w], stop_at_goal=False)[0].success
         assert all(math.dist(s.start, z.center) > z.radius for z in s.zones if z.appears_at == 0)
+        for z in (z for z in s.zones if z.appears_at > 0):  # every vehicle can still turn away once it is known
+            assert math.dist(s.start, z.center) - z.radius >= s.speed * z.appears_at + reaction_distance(s, z.radius)
+
+
+@pytest.mark.parametrize("radius", [50.0, 100.0, 150.0])
+def test_the_reaction_distance_is_what_a_hardest_turn_needs(radius):
+    # a step vehicle heading at a zone's centre, turning its most from the next decision on (one step later)
+    s = builtin_scenario("paper")
+
+    def clears(edge: float) -> bool:
+        zone = nogo.Zone((edge + radius, 0.0), radius)
+        pos, phi, points = np.zeros((1, 2)), np.zeros(1), [np.zeros(2)]
+        for k in range(40):
+            pos, phi = advance(pos, phi, np.array([0.0 if k == 0 else s.max_turn]), s.step_length)
+            points.append(pos[0])
+        scene = replace_unchecked(s, start=(0.0, 0.0), zones=(zone,), bounds=((-2e3, 2e3), (-2e3, 2e3)))
+        return judge_paths(scene, [np.array(points)], stop_at_goal=False)[0].reason != "entered_zone"
+
+    need = reaction_distance(s, radius)
+    assert clears(need) and not clears(0.7 * need)  # tight for the continuous turn; the step vehicle turns sooner
 
 
 def test_the_witness_is_none_where_a_zone_sits_on_the_goal_when_any_path_arrives():

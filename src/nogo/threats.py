@@ -4,10 +4,10 @@ seeded, in the layouts' two streams.
 Each zone of a drawn layout moves with probability 1/2, at a speed uniform in [0, the vehicle's] in a
 direction uniform in [0, 2 pi). Then 0 or 1 pop-up zones (equally likely), of radius uniform in [50, 150],
 appear at a time uniform in [0.5 s, half the straight line's time], centred ahead of a vehicle on the straight
-line: where it would be 0.5-2 s after the appearance, moved off the line by up to 100 either way; one that
-could appear on a vehicle (its edge within a step of the farthest any vehicle can be by then) is left out,
-since no planner without foresight could avoid it. A scenario is
-kept only where a witness path (:func:`witness`) reaches the goal clear of every zone's motion, so each is
+line: where it would be 0.5-2 s after the appearance, moved off the line by up to 100 either way. A pop-up
+is drawn again (at most 100 times, else left out) until every vehicle could still turn away from it once it
+is known (:func:`reaction_distance`): one that no planner without foresight could avoid measures luck, not
+planning. A scenario is kept only where a witness path (:func:`witness`) reaches the goal clear of every zone's motion, so each is
 reachable by a path that a second method found.
 """
 
@@ -31,6 +31,8 @@ THREAT_DRAWS = 2
 """The third word of a threat scenario's seed, so its draws meet no layout's."""
 MAX_SCENARIOS = 10_000
 """Most threat scenarios one call draws (each costs a witness search)."""
+POPUP_DRAWS = 100
+"""Draws of one pop-up before it is left out."""
 WITNESS_GRID = 25
 """Waypoints per side of the bounds that the witness search tries."""
 
@@ -61,20 +63,28 @@ class ThreatDistribution:
             line = goal - start
             straight = float(np.linalg.norm(line)) / base.speed
             for _ in range(int(rng.integers(self.popups[0], self.popups[1] + 1))):
-                at = float(rng.uniform(0.5, max(0.5, straight / 2)))
-                along = min((at + rng.uniform(*self.popup_lead)) / straight, 1.0)
-                normal = np.array([-line[1], line[0]]) / np.linalg.norm(line)
-                c = start + along * line + rng.uniform(-self.popup_offset, self.popup_offset) * normal
-                r = float(rng.uniform(*self.popup_radius))
-                if np.linalg.norm(c - start) - r < base.speed * at + base.step_length:
-                    continue  # it could appear on a vehicle: no planner without foresight could avoid it
-                zones.append(Zone((float(c[0]), float(c[1])), r, appears_at=round(at, 6)))
+                popup = self._popup(rng, base, start, line, straight)
+                if popup is not None:
+                    zones.append(popup)
             if any(math.dist(base.goal, z.center) <= z.radius + base.step_length for z in zones[len(base.zones):]):
                 continue
             s = replace(base, zones=tuple(zones))
             if witness(s) is not None:
                 return s
         raise NogoError("no threat scenario with a witness drawn in 1,000 tries: the distribution is too crowded")
+
+    def _popup(self, rng: np.random.Generator, base: Scenario, start: np.ndarray, line: np.ndarray,
+               straight: float) -> Zone | None:
+        """One pop-up that every vehicle could turn away from once it is known; None after 100 draws."""
+        normal = np.array([-line[1], line[0]]) / np.linalg.norm(line)
+        for _ in range(POPUP_DRAWS):
+            at = float(rng.uniform(0.5, max(0.5, straight / 2)))
+            along = min((at + rng.uniform(*self.popup_lead)) / straight, 1.0)
+            c = start + along * line + rng.uniform(-self.popup_offset, self.popup_offset) * normal
+            r = float(rng.uniform(*self.popup_radius))
+            if np.linalg.norm(c - start) - r >= base.speed * at + reaction_distance(base, r):
+                return Zone((float(c[0]), float(c[1])), r, appears_at=round(at, 6))
+        return None
 
     def _moved(self, rng: np.random.Generator, z: Zone, speed: float) -> Zone:
         if rng.uniform() >= self.moving_share:
@@ -99,6 +109,14 @@ def random_threats(n: int, seed: int = 0, stream: int = TUNING,
         if progress is not None:
             progress(k + 1, n)
     return out
+
+
+def reaction_distance(scenario: Scenario, radius: float) -> float:
+    """How far from a zone of ``radius``'s edge a vehicle must be when the zone appears to turn away from it
+    whatever its heading: one step before the next decision sees it, then a turn at the vehicle's tightest
+    radius R, which clears a zone dead ahead from sqrt(r^2 + 2 R r) - r on."""
+    turn = scenario.turning_radius
+    return scenario.step_length + math.sqrt(radius * radius + 2.0 * turn * radius) - radius
 
 
 def witness(scenario: Scenario) -> np.ndarray | None:
