@@ -5,6 +5,7 @@ receding horizon), else from the rest of its last path, else from its own guesse
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 from typing import Any
 
@@ -19,6 +20,9 @@ from nogo.scenario import Scenario
 from nogo.simulation.follow import remainder
 from nogo.simulation.snapshot import goal_covered
 
+PS_BUDGET = 0.4
+"""Share of the control period a PS decision may spend against the clock (each solve capped at it too, so a
+decision ends within about twice it); the first decision, before the start, has none."""
 STEP_METHODS_REFUSED = ("step-optimum",)
 """Rollout planners that cannot decide within any control period (a proof search per step)."""
 
@@ -26,7 +30,7 @@ STEP_METHODS_REFUSED = ("step-optimum",)
 class Decider:
     """One planner in closed loop: ``rollout`` (its decision is a heading change) or a path planner (a path)."""
 
-    def __init__(self, name: str, options: dict[str, Any] | None, scenario: Scenario):
+    def __init__(self, name: str, options: dict[str, Any] | None, scenario: Scenario, clocked: bool = False):
         name = canonical(name)
         if name in STEP_METHODS_REFUSED:
             raise NogoError(f"method: {name} searches for a proof at each decision and cannot run in closed loop; "
@@ -40,6 +44,9 @@ class Decider:
         self.planner = make_planner(name, **self.options)
         self.label = self.planner.method
         self.ps = self.planner if name == "ps" else None
+        self.budget = None  # PS's budget after the first decision (``clocked``: the loop charges the period)
+        if self.ps is not None and clocked and self.ps.config.budget is None:
+            self.budget = PS_BUDGET * scenario.dt
         self.ps_time, self.ps_known = 0.0, -1  # when PS's last plan began, and with how many zones known
         self.last: np.ndarray | None = None  # a path planner's last path, for PS's warm start
         agents = [p for p in (self.planner, getattr(self.planner, "agent", None))
@@ -69,7 +76,7 @@ class Decider:
             plan = self._ps(snap, position, t)
         else:
             plan = self.planner.plan(snap)
-        if not plan.success or len(plan.points) < 2:
+        if plan is None or not plan.success or len(plan.points) < 2:
             return None
         self.last = np.asarray(plan.points, dtype=float)
         return self.last
@@ -78,21 +85,36 @@ class Decider:
         """PS's receding-horizon plan: from its last solution shifted by the time since (unless a zone has
         appeared since), else from the rest of its last path where that is still clear of the zones' motion,
         else from its own guesses."""
-        plan, known = None, len(snap.zones)
+        start, plan, known = time.perf_counter(), None, len(snap.zones)
+        if t > 0 and self.budget is not None and self.ps.config.budget is None:  # against the clock from now on
+            clocked = make_planner("ps", **self.options, budget=self.budget, max_seconds=self.budget)
+            clocked.last_solution, self.ps = self.ps.last_solution, clocked
+        budget = self.ps.config.budget
+
+        def left() -> dict[str, float]:  # the rest of this decision's budget, for the next planner
+            return {} if budget is None else {"budget": max(budget - (time.perf_counter() - start), 1e-6)}
+
         if self.ps.last_solution is not None and known == self.ps_known:  # no zone appeared since
             plan = self.ps.replan(snap, t - self.ps_time)
-        if plan is None and self.last is not None:
+        if plan is None and self.last is not None and left().get("budget", 1.0) > 1e-6:
             rest = remainder(self.last, position)
             if judge_paths(snap, [rest], stop_at_goal=False)[0].success:
-                warm = make_planner("ps", **self.options, init=path_plan("ps", rest, np.zeros(len(rest))),
-                                    guess_as_is=True)
+                warm = make_planner("ps", **{**self.options, **self.ps_options}, **left(),
+                                    init=path_plan("ps", rest, np.zeros(len(rest))), guess_as_is=True)
                 plan = warm.plan(snap)
                 self.ps.last_solution = warm.last_solution
-        if plan is None or not plan.success:
-            plan = self.ps.plan(snap)
-        if plan.success:
+        if (plan is None or not plan.success) and left().get("budget", 1.0) > 1e-6:
+            fresh = make_planner("ps", **{**self.options, **self.ps_options}, **left())
+            plan = fresh.plan(snap)
+            self.ps.last_solution = fresh.last_solution or self.ps.last_solution
+        if self.ps.last_solution is not None:  # a solution from here and now, finished or not
             self.ps_time, self.ps_known = t, known
         return plan
+
+    @property
+    def ps_options(self) -> dict[str, float]:
+        """PS's solve cap against the clock (none before it)."""
+        return {} if self.ps.config.budget is None else {"max_seconds": self.budget}
 
 
 def _check_agent(planner, scenario: Scenario, force: bool) -> None:

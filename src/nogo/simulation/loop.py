@@ -108,7 +108,7 @@ def simulate(scenario: Scenario, method: str, options: dict[str, Any] | None = N
     """Fly ``method`` (with its ``options``) in closed loop on ``scenario`` (a fresh decider per run, unless one
     is given)."""
     config = config or SimulationConfig()
-    decider = decider or Decider(method, options, scenario)
+    decider = decider or Decider(method, options, scenario, clocked=config.deadline)
     dt, turn_radius = scenario.dt, scenario.turning_radius
     pos = np.asarray(scenario.start, dtype=float)
     phi = initial_heading(replace_unchecked(scenario, zones=_frozen_at_start(scenario)), pos)

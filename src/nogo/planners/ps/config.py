@@ -77,6 +77,11 @@ class PSConfig(PathOptions):
     """Solver iteration limit per solve."""
     max_seconds: float = 20.0
     """Solver wall-time limit per solve, seconds."""
+    budget: float | None = None
+    """Wall-clock seconds one plan may spend (None: no limit), as a planner in a control loop must: no solve
+    starts once it is spent, so a plan ends within it and one solve (``max_seconds``); it returns the best
+    verified answer by then, else a failed result ``over_budget``, and keeps the converged solution it was
+    refining for :meth:`~nogo.planners.ps.planner.PSPlanner.replan` to go on from."""
     tol: float = 1e-7
     """Solver convergence tolerance (scaled problem)."""
     dense: int = 64
@@ -92,6 +97,8 @@ class PSConfig(PathOptions):
         if not isinstance(self.guess_as_is, bool):
             raise NogoError(f"guess_as_is must be True or False, got {self.guess_as_is!r}")
         self._check_init()
+        if self.budget is not None:
+            check_number("budget", self.budget, high=NUMBER_LIMITS["max_seconds"])
         for name, (low, high) in WHOLE_RANGES.items():
             check_whole(name, getattr(self, name), low, high)
         for name, high in NUMBER_LIMITS.items():

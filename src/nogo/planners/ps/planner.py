@@ -35,11 +35,15 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         """One solve per start (the NLP is built once and reused)."""
         return plan_each(self, scenario, starts, headings)
 
-    def plan(self, scenario: Scenario) -> Plan:
+    def plan(self, scenario: Scenario, started: bool = False) -> Plan:
+        """One path (``started``: within the budget already running, for a planner made inside another's)."""
+        if not started:
+            self._until = self._deadline()
         if self.config.oracle == "exact" and any(z.dynamic for z in scenario.zones):
             # the exact planner knows only zones that stand still from the start: no oracle where one moves
             blind = PSPlanner(self.config, self.method, oracle="none")
-            plan = blind.plan(scenario)
+            blind._until = self._until
+            plan = blind.plan(scenario, started=True)
             self.last_solution = blind.last_solution
             return replace(plan, details=dict(plan.details, oracle="none (zones that move or appear)"))
         t0 = time.perf_counter()
@@ -69,12 +73,15 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             if len(same) < len(guesses):
                 extra["other_side"] = f"{len(guesses) - len(same)} of {len(guesses)} guesses"
             guesses = same
-        for guess in guesses:
+        for k, guess in enumerate(guesses):
+            if k and self._spent():
+                extra["over_budget"] = f"{len(guesses) - k} of {len(guesses)} guesses left unsolved"
+                break
             result = self._solve_refined(scenario, guess, warm, self.intervals(guess, shape), shape, corners)
             if best is None or _better(result, best):
                 best = result
         if guesses and isinstance(self.config.init, Plan) and warm and best["sol"].converged \
-                and best["sol"].status not in SOLVED:
+                and best["sol"].status not in SOLVED and not self._spent():
             # the small barrier parameter did not suit this rollout after all (a stop at the acceptable level
             # short of the optimum; a failure is solved cold in _solve_mesh): once more from it, cold, and the
             # better kept
@@ -82,26 +89,39 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                                         corners)
             extra["retried_cold"] = best["sol"].status
             best = _keep_better(best, again, prefer_new=not best["sol"].converged)
-        if guesses and isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0:
+        if guesses and isinstance(self.config.init, Plan) and best["sol"].converged and best["penetration"] > 0 \
+                and not self._spent():
             # a rollout is a rougher guess than an exact route: a curve that still cuts a zone after its
             # refinements is solved once more from it on twice the intervals
             finer = 2 * self.intervals(guesses[0], shape)
             again = self._solve_refined(scenario, guesses[0], warm, finer, shape, corners)
             best, extra["retried_with_intervals"] = _keep_better(best, again, prefer_new=True), finer
         plan = None if best is None else self._to_plan(scenario, best)
-        if sides is not None and (best is None or not best["sol"].converged
-                                  or not _same_sides(scenario, plan.points, route_sides)):
+        if sides is not None and not self._spent() and (best is None or not best["sol"].converged
+                                                        or not _same_sides(scenario, plan.points, route_sides)):
             # the route itself (the ``init="exact"`` solve) where a guess was on the other side or the answer
             # (its polyline) ended there, or nothing converged; the better kept
             again = self._solve_refined(scenario, sides, True, self.intervals(sides, None))
             extra["from_route"] = "kept" if best is not None and not _better(again, best) else "better"
             best = again if best is None else _keep_better(best, again)
             plan = self._to_plan(scenario, best)
+        if not plan.success and self._spent():
+            plan = replace(plan, reason="over_budget")
         return replace(plan, compute_seconds=time.perf_counter() - t0,
                        details=dict(plan.details, init=how, n_guesses=n_guesses, **extra))
 
     last_solution = None
-    """The solution of the last plan this planner returned (None where it failed): :meth:`replan` starts there."""
+    """The solution of the last plan this planner returned (None where it failed; where the budget ran out, the
+    converged one it was refining): :meth:`replan` starts there."""
+    _until: float | None = None
+    """When the running plan's budget is spent (``time.perf_counter``), None: no budget."""
+
+    def _deadline(self) -> float | None:
+        return None if self.config.budget is None else time.perf_counter() + self.config.budget
+
+    def _spent(self) -> bool:
+        """Whether the running plan's budget is spent."""
+        return self._until is not None and time.perf_counter() >= self._until
 
     def replan(self, scenario: Scenario, elapsed: float) -> Plan | None:
         """Receding horizon: the plan from the scenario's start (the vehicle's pose ``elapsed`` seconds after
@@ -110,17 +130,19 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         t0 = time.perf_counter()
         sol = self.last_solution
         shifted = None if sol is None else shift(sol, elapsed, self.config.n_nodes)
+        self.last_solution = None
         if shifted is not None:
             resolved = self.resolved(scenario)
             quick = PSPlanner(self.config, self.method, max_iter=min(self.config.max_iter, REPLAN_MAX_ITER),
                               max_refinements=min(self.config.max_refinements, REPLAN_REFINEMENTS))
+            quick._until = self._deadline()
             best = quick._refined(resolved, *shifted, True)
-            if best["sol"].converged and best["penetration"] <= 0:
+            if best["sol"].converged and (best["penetration"] <= 0 or quick._spent()):
                 plan = quick._to_plan(resolved, best)
                 self.last_solution = quick.last_solution
-                return replace(plan, compute_seconds=time.perf_counter() - t0,
-                               details=dict(plan.details, init=f"the last solution, {elapsed:g} s on"))
-        self.last_solution = None
+                if plan.success:
+                    return replace(plan, compute_seconds=time.perf_counter() - t0,
+                                   details=dict(plan.details, init=f"the last solution, {elapsed:g} s on"))
         return None
 
     def resolved(self, scenario: Scenario) -> Scenario:
@@ -184,7 +206,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                 bad = sorted(set(bad) | set(turn_excess(scenario, sol, cfg)[1]))
             if not bad:
                 bad, polyline = judged_cut(scenario, sol, cfg)
-            if not bad or refinements >= cfg.max_refinements:
+            if not bad or refinements >= cfg.max_refinements or self._spent():
                 break
             refinements += 1
             fractions, x, u, tf = refine(sol, bad, cfg.n_nodes)
@@ -207,7 +229,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             return sol
 
         first = run(cfg.speed, x, u, tf, warm)
-        if not first.converged and warm:
+        if not first.converged and warm and not self._spent():
             # the small barrier parameter did not suit this guess (rare: the max-speed model from an exact
             # guess can cycle to the iteration limit): once more from it, cold
             first = run(cfg.speed, x, u, tf, False)
@@ -215,7 +237,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             again = run(cfg.speed, first.x, first.u, first.tf, True, first.multipliers)
             if again.status in SOLVED and again.tf <= first.tf * (1 + ACCEPTABLE_SLACK):
                 return again, steps
-        if first.converged or cfg.speed == "max" or cfg.drives.limits_turns:
+        if first.converged or cfg.speed == "max" or cfg.drives.limits_turns or self._spent():
             return first, steps
         relaxed = run("max", x, u, tf, warm)
         if relaxed.converged:

@@ -37,7 +37,7 @@ class Solution:
 # Solve, verify, refine
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=256)
 def nlp_solver(tr: transcription.Transcription, name: str, options: SolverOptions) -> NLPSolver:
     """The solver of one built transcription, made once per (mesh, solver, options)."""
     return make_solver(name, tr.nlp, options)

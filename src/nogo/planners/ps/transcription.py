@@ -92,7 +92,7 @@ def parameters(centers: np.ndarray, radii: np.ndarray, fractions: np.ndarray, u_
                            [u_max, curvature, goal[0], goal[1], goal_radius], *extra])
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=128)
 def build(n_intervals: int, n_nodes: int, n_zones: int, speed_model: str, turn_limited: bool = False,
           to_neighbourhood: bool = False, moving: bool = False) -> Transcription:
     """Build the transcribed NLP for one mesh size; cached, so later solves only pay for the solver.
