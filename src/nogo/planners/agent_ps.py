@@ -6,6 +6,7 @@ The derivation: the docs site, `planners/agent-ps.md`."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import time
 from dataclasses import dataclass
@@ -47,8 +48,19 @@ class AgentPSPlanner(ConfiguredPlanner, config=AgentPSConfig, method="ddpg+ps"):
         if method is not None and method != self.method:
             raise NogoError(f"the agent was trained with {self.agent.method}: use --method {self.method}")
 
+    last_solution = None
+    """The PS solution of the last start planned (None where it failed): a receding horizon replans from it."""
+    last_guesses: list = []
+    """The last start's guesses (the rollout, shortened)."""
+
     def plan(self, scenario: Scenario) -> Plan:
         return plan_start(self, scenario)
+
+    def with_ps(self, **options) -> AgentPSPlanner:
+        """This planner with other PS options, the same agent (not loaded again)."""
+        twin = copy.copy(self)
+        twin.config = dataclasses.replace(self.config, **options)
+        return twin
 
     def plan_many(self, scenario: Scenario, starts: np.ndarray, headings: np.ndarray | None = None) -> list[Plan]:
         from nogo.planners.ps.planner import PSPlanner  # imports CasADi: not when the CLI reads the config
@@ -68,7 +80,9 @@ class AgentPSPlanner(ConfiguredPlanner, config=AgentPSConfig, method="ddpg+ps"):
             # starts with the agent's heading
             fixed = heading if self.config.drives.pins_heading or scenario.start_heading is not None else None
             s = with_start_unchecked(scenario, start, fixed)
-            result = PSPlanner(PSConfig(init=guess, **ps_options), method=self.method).plan(s)
+            ps = PSPlanner(PSConfig(init=guess, **ps_options), method=self.method)
+            result = ps.plan(s)
+            self.last_solution, self.last_guesses = ps.last_solution, ps.last_guesses
             details = dict(result.details, agent_success=guess.success, agent_reason=guess.reason,
                            agent_steps=guess.details.get("steps"), agent_travel_time=guess.travel_time,
                            agent_compute_seconds=guess.compute_seconds, agent_points=guess.points)

@@ -6,6 +6,7 @@ receding horizon), else from the rest of its last path, else from its own guesse
 from __future__ import annotations
 
 import time
+import dataclasses
 from dataclasses import replace
 from typing import Any
 
@@ -17,6 +18,7 @@ from nogo.result import judge_paths, path_plan
 from nogo.rl.agent import check_scenario
 from nogo.rl.observation import observe
 from nogo.scenario import Scenario
+from nogo.shortest.routes import Route, sample_route
 from nogo.simulation.follow import remainder
 from nogo.simulation.snapshot import goal_covered
 
@@ -43,7 +45,9 @@ class Decider:
         self.name = name
         self.planner = make_planner(name, **self.options)
         self.label = self.planner.method
-        self.ps = self.planner if name == "ps" else None
+        self.ps = None  # PS and an agent + PS replan as a receding horizon, by this PS planner
+        if name.endswith("ps"):
+            self.ps = self.planner if name == "ps" else make_planner("ps", **_ps_fields(self.planner.config))
         self.budget = None  # PS's budget after the first decision (``clocked``: the loop charges the period)
         if self.ps is not None and clocked and self.ps.config.budget is None:
             self.budget = PS_BUDGET * scenario.dt
@@ -72,8 +76,8 @@ class Decider:
             plan = self.planner.plan_many(snap, position[None], np.array([heading]))[0]
             actions = plan.details.get("actions")
             return float(actions[0]) if actions is not None and len(actions) else 0.0
-        if self.name == "ps":
-            plan = self._ps(snap, position, t)
+        if self.ps is not None:
+            plan = self._receding(snap, position, t)
         else:
             plan = self.planner.plan(snap)
         if plan is None or not plan.success or len(plan.points) < 2:
@@ -81,40 +85,72 @@ class Decider:
         self.last = np.asarray(plan.points, dtype=float)
         return self.last
 
-    def _ps(self, snap: Scenario, position: np.ndarray, t: float):
+    def _receding(self, snap: Scenario, position: np.ndarray, t: float):
         """PS's receding-horizon plan: from its last solution shifted by the time since (unless a zone has
         appeared since), else from the rest of its last path where that is still clear of the zones' motion,
-        else from its own guesses."""
+        else afresh (PS from its own guesses, an agent + PS from the agent's rollout). Against the clock, a
+        fresh plan over budget leaves its guess to follow, where that is clear, until PS has finished."""
         start, plan, known = time.perf_counter(), None, len(snap.zones)
         if t > 0 and self.budget is not None and self.ps.config.budget is None:  # against the clock from now on
-            clocked = make_planner("ps", **self.options, budget=self.budget, max_seconds=self.budget)
+            clocked = make_planner("ps", **{**_ps_fields(self.ps.config), "budget": self.budget,
+                                             "max_seconds": self.budget})
             clocked.last_solution, self.ps = self.ps.last_solution, clocked
         budget = self.ps.config.budget
 
-        def left() -> dict[str, float]:  # the rest of this decision's budget, for the next planner
-            return {} if budget is None else {"budget": max(budget - (time.perf_counter() - start), 1e-6)}
+        def clock_options() -> dict[str, float]:  # the rest of this decision's budget, for the next planner
+            if budget is None:
+                return {}
+            return {"budget": max(budget - (time.perf_counter() - start), MIN_BUDGET), "max_seconds": budget}
+
+        def time_left() -> bool:
+            return budget is None or time.perf_counter() - start < budget
 
         if self.ps.last_solution is not None and known == self.ps_known:  # no zone appeared since
             plan = self.ps.replan(snap, t - self.ps_time)
-        if plan is None and self.last is not None and left().get("budget", 1.0) > 1e-6:
+        if plan is None and self.last is not None and time_left():
             rest = remainder(self.last, position)
             if judge_paths(snap, [rest], stop_at_goal=False)[0].success:
-                warm = make_planner("ps", **{**self.options, **self.ps_options}, **left(),
-                                    init=path_plan("ps", rest, np.zeros(len(rest))), guess_as_is=True)
+                warm = make_planner("ps", **{**_ps_fields(self.ps.config), **clock_options(), "guess_as_is": True,
+                                             "init": path_plan("ps", rest, np.zeros(len(rest)))})
                 plan = warm.plan(snap)
                 self.ps.last_solution = warm.last_solution
-        if (plan is None or not plan.success) and left().get("budget", 1.0) > 1e-6:
-            fresh = make_planner("ps", **{**self.options, **self.ps_options}, **left())
+        if (plan is None or not plan.success) and time_left():
+            options = clock_options()
+            if self.name == "ps":
+                fresh = make_planner("ps", **{**_ps_fields(self.ps.config), **options})
+            else:
+                fresh = self.planner.with_ps(**options)
             plan = fresh.plan(snap)
             self.ps.last_solution = fresh.last_solution or self.ps.last_solution
+            if not plan.success and budget is not None:  # over budget: its guess meanwhile, where clear
+                plan = _clear_guess(snap, fresh.last_guesses) or plan
         if self.ps.last_solution is not None:  # a solution from here and now, finished or not
             self.ps_time, self.ps_known = t, known
         return plan
 
-    @property
-    def ps_options(self) -> dict[str, float]:
-        """PS's solve cap against the clock (none before it)."""
-        return {} if self.ps.config.budget is None else {"max_seconds": self.budget}
+
+MIN_BUDGET = 1e-6
+"""The budget a planner is given when the decision's is spent (it solves its first guess, then stops)."""
+
+
+def _ps_fields(config) -> dict[str, Any]:
+    """The PS options of a PS or an agent + PS config (not its guess)."""
+    from nogo.planners.ps.config import PSConfig
+
+    return {f.name: getattr(config, f.name) for f in dataclasses.fields(PSConfig) if f.name != "init"}
+
+
+def _clear_guess(snap: Scenario, guesses: list):
+    """The first of PS's guesses that the judge passes clear of the zones' motion to the goal, as a plan."""
+    for g in guesses:
+        points = sample_route(g, snap.speed, GUESS_SPACING)[0] if isinstance(g, Route) else np.asarray(g, float)
+        if len(points) >= 2 and judge_paths(snap, [points], stop_at_goal=True)[0].success:
+            return path_plan("ps", points, np.zeros(len(points)), status="guess")
+    return None
+
+
+GUESS_SPACING = 0.05
+"""Seconds between the points of a route followed as a guess."""
 
 
 def _check_agent(planner, scenario: Scenario, force: bool) -> None:

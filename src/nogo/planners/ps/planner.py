@@ -44,7 +44,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
             blind = PSPlanner(self.config, self.method, oracle="none")
             blind._until = self._until
             plan = blind.plan(scenario, started=True)
-            self.last_solution = blind.last_solution
+            self.last_solution, self.last_guesses = blind.last_solution, blind.last_guesses
             return replace(plan, details=dict(plan.details, oracle="none (zones that move or appear)"))
         t0 = time.perf_counter()
         scenario = self.resolved(scenario)
@@ -60,6 +60,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         # docs' PS page: from that route the paper case took 108 IPOPT iterations for 11)
         start_from = initial_guesses(scenario, self.config.guess, self.config, shorten=not self.config.guess_as_is)
         guesses, how, warm, corners = start_from.polylines, start_from.note, start_from.good, start_from.corners
+        self.last_guesses = list(guesses)
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
         best, extra, n_guesses = None, {}, len(guesses)
@@ -113,6 +114,8 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     last_solution = None
     """The solution of the last plan this planner returned (None where it failed; where the budget ran out, the
     converged one it was refining): :meth:`replan` starts there."""
+    last_guesses: list = []
+    """The last plan's initial guesses (routes or polylines), for a caller that needs a path while PS has none."""
     _until: float | None = None
     """When the running plan's budget is spent (``time.perf_counter``), None: no budget."""
 
