@@ -22,7 +22,7 @@ from nogo.shortest.routes import Route, sample_route
 from nogo.simulation.follow import remainder
 from nogo.simulation.snapshot import goal_covered
 
-PS_BUDGET = 0.4
+PS_BUDGET = 0.3
 """Share of the control period a PS decision may spend against the clock (each solve capped at it too, so a
 decision ends within about twice it); the first decision, before the start, has none."""
 STEP_METHODS_REFUSED = ("step-optimum",)
