@@ -160,9 +160,10 @@ SUITE = [
               "best >= 99 % of those the optimum reaches, arrival within 5 % (median); PS p99 <= 250 ms, misses "
               "<= 0.1 %; agents <= 0.3 ms",
               "best {best} {best_success:.1%} (arrival {best_gap:+.2%}); exact {exact[success]:.1%}, pursuit "
-              "{pursuit[success]:.1%}, PS {ps[success]:.1%} (p99 {ps[p99_ms]:.0f} ms, misses {ps[miss_share]:.2%}), "
-              "ddpg {ddpg[success]:.1%} ({ddpg[median_ms]:.3f} ms), ddpg+ps {ddpg_ps[success]:.1%} (p99 "
-              "{ddpg_ps[p99_ms]:.0f} ms)",
+              "{pursuit[success]:.1%}, PS {ps[success]:.1%} (p99 {ps[p99_ms]:.0f} ms, misses {ps[miss_share]:.2%}; "
+              "without the clock {ps_without_the_clock[success]:.1%}), ddpg {ddpg[success]:.1%} "
+              "({ddpg[median_ms]:.3f} ms), ddpg+ps {ddpg_ps[success]:.1%} (p99 {ddpg_ps[p99_ms]:.0f} ms, misses "
+              "{ddpg_ps[miss_share]:.2%})",
               "best {best} {best_success:.1%} (arrival {best_gap:+.2%}); exact {exact[success]:.1%}, pursuit "
               "{pursuit[success]:.1%}, PS {ps[success]:.1%} (p99 {ps[p99_ms]:.0f} ms, misses {ps[miss_share]:.2%})"),
     Benchmark("agents-headings", "benchmarks.agents.bench_headings", ("--shares", "1.0", "--seeds", "0", "1", "2"),

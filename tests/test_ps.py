@@ -616,3 +616,28 @@ def test_a_replan_from_the_shifted_solution_agrees_with_a_fresh_plan_in_fewer_it
     blind = PSPlanner(oracle="none").plan(later)  # what a fresh plan costs with no exact planner to lean on
     assert again.details["iterations"] <= fresh.details["iterations"] < blind.details["iterations"]
     assert shift(sol, 0.95 * sol.tf, planner.config.n_nodes) is None  # too little left to shift
+
+
+@pytest.mark.parametrize("name", ["patrol", "goal_behind"])
+def test_a_plan_over_budget_fails_honestly_and_a_replan_goes_on_from_where_it_stopped(name):
+    s = builtin_scenario(name)
+    full = PSPlanner(oracle="none").plan(s)
+    planner = PSPlanner(oracle="none", budget=1e-6)  # spent at once: the first guess's first solve, no more
+    cut = planner.plan(s)
+    assert not cut.success and cut.reason == "over_budget"
+    assert cut.details["iterations"] < full.details["iterations"] and cut.details["refinements"] == 0
+    assert planner.last_solution is not None  # the refined mesh it stopped at
+    again = None
+    for _ in range(6):  # one solve a call, each on the mesh the last one refined
+        again = planner.replan(s, 0.0)
+        if again is not None:
+            break
+    assert again is not None and judge_path(s, again.points).success
+    assert again.travel_time == pytest.approx(full.travel_time, rel=1e-4)
+
+
+def test_a_budget_is_a_positive_number_of_seconds():
+    for bad in (0, -1.0, float("nan"), "fast"):
+        with pytest.raises(NogoError, match="budget must be"):
+            PSConfig(budget=bad)
+    assert PSConfig(budget=0.05).budget == 0.05

@@ -2,6 +2,7 @@
 what each planner is shown, the deadline charged, the JSON of a run, and the command."""
 
 import dataclasses
+import importlib.util
 import json
 import math
 
@@ -109,6 +110,28 @@ def test_a_decision_later_than_the_period_is_a_deadline_miss_and_lands_late(monk
     assert simulate(s, "exact", config=NO_CLOCK).deadline_misses == 0
 
 
+def test_ps_against_the_clock_follows_its_guess_while_its_plan_is_unfinished(monkeypatch):
+    pytest.importorskip("casadi")
+    from nogo.simulation import deciders
+    followed = []
+
+    def spy(snap, guesses):
+        out = clear_guess(snap, guesses)
+        followed.append(out is not None)
+        return out
+
+    clear_guess = deciders._clear_guess
+    monkeypatch.setattr(deciders, "_clear_guess", spy)
+    monkeypatch.setattr(deciders, "PS_BUDGET", 1e-6)  # one solve a decision: no plan finishes when it starts
+    s = builtin_scenario("popup")
+    run = simulate(s, "ps")
+    assert run.success and any(followed) and run.failed_decisions > 0
+    assert judge_paths(s, [run.points], stop_at_goal=True, times=[run.times])[0].success
+    monkeypatch.setattr(deciders, "PS_BUDGET", 0.3)
+    followed.clear()
+    assert simulate(s, "ps", config=NO_CLOCK).success and not followed  # no clock, no budget: plans finish
+
+
 def test_the_turn_limited_vehicle_flies_arcs_within_its_turn_radius():
     s = builtin_scenario("paper")
     run = simulate(s, "exact", config=SimulationConfig("turn-limited", deadline=False))
@@ -179,6 +202,10 @@ def test_an_agent_decides_each_step_in_closed_loop(tmp_path):
     assert judge_paths(s, [run.points], stop_at_goal=True, times=[run.times])[0].success == run.success
     with pytest.raises(nogo.NogoError):
         simulate(dataclasses.replace(s, speed=150.0), "ddpg", {"agent": agent}, NO_CLOCK)
+    if importlib.util.find_spec("casadi") is not None:  # an agent + PS: PS's receding horizon, the same agent
+        combined = simulate(s, "ddpg+ps", {"agent": agent})
+        assert judge_paths(s, [combined.points], stop_at_goal=True, times=[combined.times])[0].success \
+            == combined.success
     from nogo.simulation.deciders import Decider
     decider = Decider("ddpg", {"agent": agent}, s)  # one forward pass: the first action of the agent's rollout
     for t, pos, phi in ((0.0, np.array(s.start), 0.3), (1.5, np.array([100.0, -50.0]), -2.0)):

@@ -9,8 +9,7 @@ import pytest
 import nogo
 from nogo.layouts import HELD_OUT, TUNING
 from nogo.result import judge_paths
-from nogo.scenario import builtin_names, builtin_scenario
-from nogo.scenario import replace_unchecked
+from nogo.scenario import builtin_names, builtin_scenario, replace_unchecked
 from nogo.threats import ThreatDistribution, random_threats, reaction_distance, witness
 from nogo.vehicles.step import advance
 

@@ -21,7 +21,7 @@ from nogo.layouts import HELD_OUT
 from nogo.reference import full_information
 from nogo.report.moving import SPEED_BINS, fastest_zone, success_by_speed
 from nogo.simulation.batch import Flight, outcome, summarise
-from nogo.simulation.loop import simulate
+from nogo.simulation.loop import SimulationConfig, simulate
 from nogo.threats import random_threats
 
 
@@ -44,17 +44,20 @@ def main() -> None:
     ap.add_argument("--agent", type=Path, default=None, help="an any-layout agent (none: no agent rows)")
     args = ap.parse_args()
     scenarios = random_threats(args.threats, args.seed, HELD_OUT)
-    methods = {"exact": {}, "pursuit": {}, "ps": {}}
+    clocked, free = SimulationConfig(), SimulationConfig(deadline=False)
+    methods = {"exact": ("exact", {}, clocked), "pursuit": ("pursuit", {}, clocked), "ps": ("ps", {}, clocked),
+               "ps without the clock": ("ps", {}, free)}
     if args.agent is not None:
         agent = str(agent_file(args.agent))
-        methods.update({"ddpg": {"agent": agent}, "ddpg+ps": {"agent": agent}})
+        methods.update({"ddpg": ("ddpg", {"agent": agent}, clocked),
+                        "ddpg+ps": ("ddpg+ps", {"agent": agent}, clocked)})
     flights: dict[str, list[Flight]] = {m: [] for m in methods}
     speeds = []
     for k, s in enumerate(scenarios):
         ref = full_information(s, to="neighbourhood")
         speeds.append(fastest_zone(s))
-        for m, options in methods.items():  # one scenario at a time, every planner, so load falls on all alike
-            flights[m].append(Flight(simulate(s, m, options), ref))
+        for label, (m, options, config) in methods.items():  # every planner a scenario, so load falls alike
+            flights[label].append(Flight(simulate(s, m, options, config), ref))
         if (k + 1) % 25 == 0 or k + 1 == len(scenarios):
             done = ", ".join(f"{m} {summarise(f).success:.1%}" for m, f in flights.items())
             print(f"{k + 1}/{len(scenarios)} scenarios: {done}", flush=True)
@@ -63,15 +66,17 @@ def main() -> None:
         summary = summarise(fs).to_dict()
         summary["success_by_speed"] = success_by_speed([outcome(f) for f in fs], speeds)
         summary["median_ms"], summary["p99_ms"] = 1e3 * summary["decision_median"], 1e3 * summary["decision_p99"]
-        numbers[m.replace("+", "_")] = summary
+        numbers[m.replace("+", "_").replace(" ", "_")] = summary
         print(f"{m:8} reached {summary['success']:.2%} of {summary['solvable']}, arrival +"
               f"{summary['arrival_gap_median']:.2%} (median), decisions {1e3 * summary['decision_median']:.3f} ms "
               f"median, p99 {1e3 * summary['decision_p99']:.1f} ms, max {1e3 * summary['decision_max']:.0f} ms, "
-              f"misses {summary['deadline_misses']} of {summary['decisions']}; by speed "
+              f"misses {summary['deadline_misses']} of {summary['decisions']}, "
+              f"{summary['failed_decisions']} with no new path in time; by speed "
               f"{summary['success_by_speed']}", flush=True)
-    best = max(numbers, key=lambda m: numbers[m]["success"])
-    fastest = min(numbers, key=lambda m: numbers[m]["decision_p99"])
-    earliest = min(numbers, key=lambda m: numbers[m]["arrival_gap_median"])
+    ranked = [m for m in numbers if m != "ps_without_the_clock"]  # the winners are of the clocked runs
+    best = max(ranked, key=lambda m: numbers[m]["success"])
+    fastest = min(ranked, key=lambda m: numbers[m]["decision_p99"])
+    earliest = min(ranked, key=lambda m: numbers[m]["arrival_gap_median"])
     report(best=best, best_success=numbers[best]["success"], best_gap=numbers[best]["arrival_gap_median"],
            fastest=fastest, earliest=earliest, speed_bins=list(SPEED_BINS), **numbers)
 

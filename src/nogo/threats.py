@@ -7,8 +7,8 @@ appear at a time uniform in [0.5 s, half the straight line's time], centred ahea
 line: where it would be 0.5-2 s after the appearance, moved off the line by up to 100 either way. A pop-up
 is drawn again (at most 100 times, else left out) until every vehicle could still turn away from it once it
 is known (:func:`reaction_distance`): one that no planner without foresight could avoid measures luck, not
-planning. A scenario is kept only where a witness path (:func:`witness`) reaches the goal clear of every zone's motion, so each is
-reachable by a path that a second method found.
+planning. A scenario is kept only where a witness path (:func:`witness`) reaches the goal clear of every
+zone's motion, so each is reachable by a path that a second method found.
 """
 
 from __future__ import annotations

@@ -50,7 +50,7 @@ class AgentPSPlanner(ConfiguredPlanner, config=AgentPSConfig, method="ddpg+ps"):
 
     last_solution = None
     """The PS solution of the last start planned (None where it failed): a receding horizon replans from it."""
-    last_guesses: list = []
+    last_guesses: tuple = ()
     """The last start's guesses (the rollout, shortened)."""
 
     def plan(self, scenario: Scenario) -> Plan:

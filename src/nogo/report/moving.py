@@ -107,14 +107,16 @@ def _reference_record(s: Scenario) -> dict:
 def _run_record(s: Scenario, run: Run) -> dict:
     return {"scenario": s.name, "method": run.method, "success": run.success, "reason": run.reason,
             "arrival_time": run.arrival_time, "decision_seconds": run.decision_seconds,
-            "deadline_misses": run.deadline_misses, "points": run.points, "times": run.times}
+            "deadline_misses": run.deadline_misses, "failed_decisions": run.failed_decisions,
+            "points": run.points, "times": run.times}
 
 
 def _outcome(run: dict, ref: dict) -> Outcome:
     arrival, best = run["arrival_time"], ref["time"]
     ok = run["success"] and best is not None and math.isfinite(best) and best > 0
     return Outcome(bool(ref["success"]), bool(run["success"]), arrival / best - 1 if ok else math.nan,
-                   np.asarray(run["decision_seconds"], float), int(run["deadline_misses"]))
+                   np.asarray(run["decision_seconds"], float), int(run["deadline_misses"]),
+                   int(run.get("failed_decisions", 0)))
 
 
 def fastest_zone(s: Scenario) -> float:

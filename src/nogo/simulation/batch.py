@@ -77,6 +77,9 @@ class Summary:
     decision_max: float
     deadline_misses: int
     decisions: int
+    failed_decisions: int = 0
+    """Decisions in time that gave no new path (PS over its budget with no clear guess), the vehicle going on
+    with what it had."""
 
     @property
     def success(self) -> float:
@@ -100,11 +103,12 @@ class Outcome:
     arrival_gap: float
     decision_seconds: np.ndarray
     deadline_misses: int
+    failed_decisions: int = 0
 
 
 def outcome(f: Flight) -> Outcome:
     return Outcome(f.reference is None or f.reference.plan.success, f.run.success, f.arrival_gap,
-                   f.run.decision_seconds, f.run.deadline_misses)
+                   f.run.decision_seconds, f.run.deadline_misses, f.run.failed_decisions)
 
 
 def summarise(flights: list[Flight] | list[Outcome]) -> Summary:
@@ -118,7 +122,7 @@ def summarise(flights: list[Flight] | list[Outcome]) -> Summary:
     stat = (lambda fn: float(fn(seconds))) if len(seconds) else (lambda fn: math.nan)
     return Summary(len(rows), len(solvable), len(reached), float(np.median(gaps)) if gaps else math.nan,
                    stat(np.median), stat(lambda s: np.percentile(s, 99)), stat(np.max),
-                   sum(r.deadline_misses for r in rows), len(seconds))
+                   sum(r.deadline_misses for r in rows), len(seconds), sum(r.failed_decisions for r in rows))
 
 
 __all__ = ["Flight", "Outcome", "Summary", "fly", "fly_many", "outcome", "summarise"]

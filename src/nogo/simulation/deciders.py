@@ -5,8 +5,8 @@ receding horizon), else from the rest of its last path, else from its own guesse
 
 from __future__ import annotations
 
-import time
 import dataclasses
+import time
 from dataclasses import replace
 from typing import Any
 
@@ -102,14 +102,17 @@ class Decider:
                 return {}
             return {"budget": max(budget - (time.perf_counter() - start), MIN_BUDGET), "max_seconds": budget}
 
+        tried = False  # one attempt whatever the time; more while the budget lasts
+
         def time_left() -> bool:
-            return budget is None or time.perf_counter() - start < budget
+            return not tried or budget is None or time.perf_counter() - start < budget
 
         if self.ps.last_solution is not None and known == self.ps_known:  # no zone appeared since
-            plan = self.ps.replan(snap, t - self.ps_time)
+            plan, tried = self.ps.replan(snap, t - self.ps_time), True
         if plan is None and self.last is not None and time_left():
             rest = remainder(self.last, position)
             if judge_paths(snap, [rest], stop_at_goal=False)[0].success:
+                tried = True
                 warm = make_planner("ps", **{**_ps_fields(self.ps.config), **clock_options(), "guess_as_is": True,
                                              "init": path_plan("ps", rest, np.zeros(len(rest)))})
                 plan = warm.plan(snap)

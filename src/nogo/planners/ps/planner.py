@@ -60,7 +60,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         # docs' PS page: from that route the paper case took 108 IPOPT iterations for 11)
         start_from = initial_guesses(scenario, self.config.guess, self.config, shorten=not self.config.guess_as_is)
         guesses, how, warm, corners = start_from.polylines, start_from.note, start_from.good, start_from.corners
-        self.last_guesses = list(guesses)
+        self.last_guesses = tuple(guesses)
         if not guesses:
             return failed_plan(self.method, scenario, "unreachable", time.perf_counter() - t0, init=how)
         best, extra, n_guesses = None, {}, len(guesses)
@@ -114,7 +114,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     last_solution = None
     """The solution of the last plan this planner returned (None where it failed; where the budget ran out, the
     converged one it was refining): :meth:`replan` starts there."""
-    last_guesses: list = []
+    last_guesses: tuple = ()
     """The last plan's initial guesses (routes or polylines), for a caller that needs a path while PS has none."""
     _until: float | None = None
     """When the running plan's budget is spent (``time.perf_counter``), None: no budget."""
@@ -195,7 +195,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     def _refined(self, scenario: Scenario, fractions, x, u, tf, warm: bool) -> dict:
         """Solve from (x, u, t_f) on the mesh ``fractions``, then verify and refine."""
         cfg = self.config
-        iterations, seconds, refinements, phases = 0, 0.0, 0, []
+        iterations, seconds, refinements, phases, unfinished = 0, 0.0, 0, [], None
         while True:
             polyline = None
             sol, steps = self._solve_mesh(scenario, fractions, x, u, tf, warm)
@@ -209,7 +209,11 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
                 bad = sorted(set(bad) | set(turn_excess(scenario, sol, cfg)[1]))
             if not bad:
                 bad, polyline = judged_cut(scenario, sol, cfg)
-            if not bad or refinements >= cfg.max_refinements or self._spent():
+            if not bad or refinements >= cfg.max_refinements:
+                break
+            if self._spent():  # the refined mesh, for a replan to go on from
+                f, x, u, tf = refine(sol, bad, cfg.n_nodes)
+                unfinished = replace(sol, fractions=f, x=x, u=u, tf=tf, multipliers=None, status="refined")
                 break
             refinements += 1
             fractions, x, u, tf = refine(sol, bad, cfg.n_nodes)
@@ -217,7 +221,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
         if not sol.converged:
             depth = math.nan
         return {"sol": sol, "iterations": iterations, "solve_seconds": seconds, "refinements": refinements,
-                "penetration": depth, "phases": phases, "polyline": polyline}
+                "penetration": depth, "phases": phases, "polyline": polyline, "unfinished": unfinished}
 
     def _solve_mesh(self, scenario: Scenario, fractions, x, u, tf, warm: bool):
         """One solve; from a good guess (``warm``) that fails, once more cold. A stop at the acceptable level
@@ -252,7 +256,7 @@ class PSPlanner(ConfiguredPlanner, config=PSConfig, method="ps"):
     def _to_plan(self, scenario: Scenario, best: dict) -> Plan:
         """The solve as a Plan (its time is set by the caller)."""
         sol, cfg = best["sol"], self.config
-        self.last_solution = sol if sol.converged else None
+        self.last_solution = best.get("unfinished") or (sol if sol.converged else None)
         details = {"status": sol.status, "iterations": best["iterations"], "solve_seconds": best["solve_seconds"],
                    "mesh": {"n_intervals": len(sol.fractions) - 1, "n_nodes": cfg.n_nodes,
                             "fractions": sol.fractions.tolist()},

@@ -108,9 +108,9 @@ def shift(sol: Solution, elapsed: float, n_nodes: int):
     """A solution ``elapsed`` seconds on, as the guess of the same problem from where the vehicle then is: the
     mesh's boundaries after that time, the first interval merged into the next where it would be shorter than
     a tenth of that one, each new interval's nodes from the old interval it lies in (as :func:`refine`);
-    (fractions, x, u, t_f), or None where less than a tenth of the time is left."""
+    (fractions, x, u, t_f), or None where less than a tenth of the time is left (0 s on: the solution itself)."""
     tf = sol.tf - elapsed
-    if not (0 < elapsed and tf > 0.1 * sol.tf):
+    if not (0 <= elapsed and tf > 0.1 * sol.tf):
         return None
     bounds = sol.tf * np.asarray(sol.fractions)
     later = bounds[bounds > elapsed + 1e-9 * sol.tf]
