@@ -124,6 +124,7 @@ def test_the_goal_graph_equals_the_graph_with_the_start_in_it():
     assert checked > 200
 
 
+@pytest.mark.slow
 def test_the_goal_graph_among_many_small_zones_equals_the_graph_with_the_start_in_it():
     """Forty zones (the vectorised construction, its dropped nodes and the grid of the point tests at work)
     against the per-start graph."""

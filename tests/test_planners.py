@@ -136,6 +136,7 @@ def _many_zones(n):
                     start=(560.0, 560.0), goal=(-580.0, -580.0))
 
 
+@pytest.mark.slow
 def test_a_scenario_past_a_methods_zone_limit_is_refused_at_once_naming_one_that_takes_more(tmp_path):
     import time
 

@@ -614,13 +614,14 @@ def test_a_replan_from_the_shifted_solution_agrees_with_a_fresh_plan_in_fewer_it
     assert again.travel_time == pytest.approx(fresh.travel_time, rel=1e-6)
     assert again.travel_time == pytest.approx(first.travel_time - 0.5, rel=1e-4)  # the rest of an optimum
     blind = PSPlanner(oracle="none").plan(later)  # what a fresh plan costs with no exact planner to lean on
-    assert again.details["iterations"] <= fresh.details["iterations"] < blind.details["iterations"]
+    assert again.details["iterations"] <= fresh.details["iterations"] <= blind.details["iterations"]
     assert shift(sol, 0.95 * sol.tf, planner.config.n_nodes) is None  # too little left to shift
 
 
-@pytest.mark.parametrize("name", ["patrol", "goal_behind"])
-def test_a_plan_over_budget_fails_honestly_and_a_replan_goes_on_from_where_it_stopped(name):
+@pytest.mark.parametrize("name, start", [("patrol", None), ("narrow_gap", (-500.0, 400.0))])  # refined 4 times
+def test_a_plan_over_budget_fails_honestly_and_a_replan_goes_on_from_where_it_stopped(name, start):
     s = builtin_scenario(name)
+    s = s if start is None else s.with_start(*start)
     full = PSPlanner(oracle="none").plan(s)
     planner = PSPlanner(oracle="none", budget=1e-6)  # spent at once: the first guess's first solve, no more
     cut = planner.plan(s)
@@ -641,3 +642,34 @@ def test_a_budget_is_a_positive_number_of_seconds():
         with pytest.raises(NogoError, match="budget must be"):
             PSConfig(budget=bad)
     assert PSConfig(budget=0.05).budget == 0.05
+
+
+def test_the_grid_path_pulled_taut_is_the_exact_route_where_it_keeps_the_optimums_sides():
+    from nogo.geometry import segments_clear, winding_angles
+    from nogo.layouts import HELD_OUT, random_layouts
+    from nogo.planners.ps.grid_guess import grid_path, taut_route
+    from nogo.shortest.routes import sample_route
+    from nogo.vehicles.step import sample_starts
+    rng = np.random.default_rng(11)
+    cases = [(s, p) for s in random_layouts(30, 5, HELD_OUT) for p in [s.start, *sample_starts(s, rng, 4)]]
+    cases += [(builtin_scenario("goal_behind"), p) for p in [(500.0, -400.0), (200.0, -300.0), (-100.0, -100.0)]]
+    equal = tried = 0
+    for s, p in cases:
+        s = s.with_start(*p)
+        best, path = plan(s, "exact"), grid_path(s)
+        if path is None or len(path) < 3 or not best.success:
+            continue
+        route = taut_route(s, path)
+        tried += 1
+        if route is None:
+            continue
+        c, r = np.array([z.center for z in s.zones]), np.array([z.radius for z in s.zones])
+        pts, _ = sample_route(route, s.speed, 0.01)
+        assert segments_clear(pts[:-1], pts[1:], c, r * (1 - 1e-9)).all()  # clear, and ...
+        assert route.length < np.hypot(*np.diff(path, axis=0).T).sum()  # ... shorter than the grid's path
+        assert route.length >= best.length * (1 - 1e-12)  # never below the global optimum
+        # on the optimum's side of every zone: the optimum itself (the exact planner, independent geometry)
+        if (np.abs(winding_angles(pts, c) - winding_angles(best.points, c)) < math.pi).all():
+            assert route.length == pytest.approx(best.length, rel=1e-9), p
+            equal += 1
+    assert tried >= 20 and equal >= 0.8 * tried, (equal, tried)

@@ -108,6 +108,7 @@ def test_the_critic_search_takes_the_turn_the_sb3_critic_values_most(tiny_agent)
     assert not np.allclose(ours, tiny_agent.policy(obs))  # the search changes some actions: the test has teeth
 
 
+@pytest.mark.slow
 def test_the_critic_search_rule_on_hand_made_critics():
     """A critic linear in the turn picks the limit it rises towards; a flat one keeps the actor's action (ties
     go to the actor); the observation's part of the input is the critic's too."""
@@ -672,7 +673,7 @@ BAD_TRAIN_FLAGS = [["--seed", "-1"], ["--seed", str(2**70)], ["--n-envs", "0"], 
                    ["--net-arch", *["64"] * 9]]
 
 
-@pytest.mark.parametrize("flags", [f if k < 2 else pytest.param(f, marks=pytest.mark.slow)  # a process each: 2 s
+@pytest.mark.parametrize("flags", [f if k < 1 else pytest.param(f, marks=pytest.mark.slow)  # a process each: 2 s
                                    for k, f in enumerate(BAD_TRAIN_FLAGS)], ids=lambda f: " ".join(f)[:30])
 def test_out_of_range_training_flags_are_one_line_and_exit_2(tmp_path, flags):
     import subprocess

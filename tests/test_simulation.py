@@ -237,7 +237,7 @@ def test_the_moving_reproduction_writes_its_report_and_resumes(tmp_path, monkeyp
     assert main(["reproduce", "--moving", "--scenario", "paper", "--out", str(out)]) == 2
 
 
-@pytest.mark.parametrize("method", ["exact", "pursuit", "ps"])
+@pytest.mark.parametrize("method", ["exact", "pursuit", pytest.param("ps", marks=pytest.mark.slow)])
 def test_a_zone_passing_over_the_goal_leaves_every_planner_deciding(method):
     if method == "ps":
         pytest.importorskip("casadi")

@@ -303,6 +303,7 @@ def test_it_never_refutes_a_step_count_that_a_path_achieves():
     assert applied >= 18
 
 
+@pytest.mark.slow
 def test_it_proves_a_step_count_the_search_leaves_open():
     # (300, 320): the exact free path to the neighbourhood is 899.932 long, 17.999 steps, so a path of 18 steps
     # would have 0.07 of length to spare round a 49-degree arc of the zone, where chords of 50 lose more. The

@@ -21,6 +21,7 @@ from nogo.shortest.routes import (
     chord_clear,
     compact,
     cut_route,
+    directed_tangent,
     first_arc_entry,
     sweep_angle,
 )
@@ -72,7 +73,7 @@ def _route(scenario: Scenario, heading: float, to: str, keep, box_words: bool = 
         circle = Zone(c1, rho)
         a0 = angle_of(start, c1)
         # CS to the goal
-        t = _tangent(c1, rho, o1, goal, 0.0, 0.0)
+        t = directed_tangent(c1, rho, o1, goal, 0.0, 0.0)
         if t is not None:
             p1, _, length = t
             sweep = sweep_angle(a0, angle_of(p1, c1), o1)
@@ -82,7 +83,7 @@ def _route(scenario: Scenario, heading: float, to: str, keep, box_words: bool = 
         # CS onto a zone, then the graph
         for i, z in enumerate(zones):
             for o2 in (1.0, -1.0):
-                t = _tangent(c1, rho, o1, z.center, z.radius, o2)
+                t = directed_tangent(c1, rho, o1, z.center, z.radius, o2)
                 if t is None:
                     continue
                 p1, p2, length = t
@@ -162,7 +163,7 @@ def _csc_to_goal(start, goal, heading: float, rho: float, o1: float, c1, a0: flo
         phi = TWO_PI * k / CSC_FINAL_CIRCLES
         c3 = (goal[0] + rho * math.cos(phi), goal[1] + rho * math.sin(phi))
         for o3 in (1.0, -1.0):
-            t = _tangent(c1, rho, o1, c3, rho, o3)
+            t = directed_tangent(c1, rho, o1, c3, rho, o3)
             if t is None:
                 continue
             p1, p2, length = t
@@ -232,21 +233,6 @@ def _graph_legs(graph, toward, state: int) -> list[Leg]:
             legs.append(Leg(zone, a, angle_of(a, z.center), turn, z.radius * abs(turn)))
         state = nxt
     return legs
-
-
-def _tangent(c1, r1: float, o1: float, c2, r2: float, o2: float):
-    """The directed tangent leaving circle (c1, r1) in direction o1 and arriving on (c2, r2) in direction o2:
-    (leave point, arrive point, length), or None."""
-    wx, wy = c2[0] - c1[0], c2[1] - c1[1]
-    d = math.hypot(wx, wy)
-    k = o2 * r2 - o1 * r1
-    if d == 0 or abs(k) > d:
-        return None
-    theta = math.atan2(wy, wx) - math.asin(k / d)
-    nx, ny = -math.sin(theta), math.cos(theta)
-    p1 = (c1[0] - o1 * r1 * nx, c1[1] - o1 * r1 * ny)
-    p2 = (c2[0] - o2 * r2 * nx, c2[1] - o2 * r2 * ny)
-    return p1, p2, math.sqrt(max(d * d - k * k, 0.0))
 
 
 def _circle_intersections(c1, r1: float, c2, r2: float):

@@ -39,6 +39,21 @@ def tangent_angle(p, c, r: float, side: float) -> float:
     return base + side * math.acos(r / math.dist(p, c))
 
 
+def directed_tangent(c1, r1: float, o1: float, c2, r2: float, o2: float):
+    """The directed tangent leaving circle (c1, r1) in direction o1 and arriving on (c2, r2) in direction o2:
+    (leave point, arrive point, length), or None."""
+    wx, wy = c2[0] - c1[0], c2[1] - c1[1]
+    d = math.hypot(wx, wy)
+    k = o2 * r2 - o1 * r1
+    if d == 0 or abs(k) > d:
+        return None
+    theta = math.atan2(wy, wx) - math.asin(k / d)
+    nx, ny = -math.sin(theta), math.cos(theta)
+    p1 = (c1[0] - o1 * r1 * nx, c1[1] - o1 * r1 * ny)
+    p2 = (c2[0] - o2 * r2 * nx, c2[1] - o2 * r2 * ny)
+    return p1, p2, math.sqrt(max(d * d - k * k, 0.0))
+
+
 def on_circle(z, angle: float) -> tuple[float, float]:
     return (z.center[0] + z.radius * math.cos(angle), z.center[1] + z.radius * math.sin(angle))
 

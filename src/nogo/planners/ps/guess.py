@@ -10,7 +10,7 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.geometry import first_disc_entry, shortcut_polyline
 from nogo.planners.path_options import PathOptions
-from nogo.planners.ps.grid_guess import grid_path
+from nogo.planners.ps.grid_guess import grid_path, taut_route
 from nogo.planners.ps.lgl import lgl_nodes
 from nogo.planners.ps.moving_guess import moving_guesses
 from nogo.planners.ps.transcription import per_interval
@@ -79,7 +79,8 @@ def initial_guesses(scenario: Scenario, init, target: PathOptions = PathOptions(
         return Guesses(moving_guesses(scenario), "grid round the zones where the vehicle meets them", False)
     if init == "grid":
         path = grid_path(scenario)
-        return Guesses([path] if path is not None else [], "grid (no exact planner)", True)
+        taut = None if path is None or target.drives.limits_turns else taut_route(scenario, path)
+        return Guesses([] if path is None else [path if taut is None else taut], "grid (no exact planner)", True)
     raise NogoError(f"init must be 'exact', 'grid', 'straight' or a Plan, got {init!r}")
 
 
