@@ -234,8 +234,13 @@ def run(b: Benchmark, quick: bool, timeout: float) -> dict:
 WORSE = 0.20
 """How much worse than the last saved run of the same size a number may get before the run names it."""
 HIGHER_IS_BETTER = ("success", "solved", "share", "proven", "reached", "pairs")
-"""Numbers whose name holds one of these are better higher (shares); a ratio of two planners' times
-(``_over_``) is a measurement, neither; every other is better lower (iterations, gaps, times, failures)."""
+"""Numbers whose name holds one of these are better higher (shares) unless it also holds one of
+:data:`LOWER_IS_BETTER`; a ratio of two planners' times (``_over_``) is a measurement, neither; every other is
+better lower (iterations, gaps, times, failures)."""
+LOWER_IS_BETTER = ("miss", "fail")
+"""Shares of something that went wrong (``miss_share``)."""
+ROUNDING = 1e-6
+"""A number that got worse by less than this is unchanged: a gap of a millionth, a microsecond."""
 
 
 def leaves(numbers, prefix: str = "") -> dict[str, float]:
@@ -260,8 +265,8 @@ def regressions(old: dict, new: dict, worse: float = WORSE) -> list[str]:
         a = after.get(name)
         if a is None or b != b or a != a or "_over_" in name:
             continue
-        higher = any(word in name for word in HIGHER_IS_BETTER)
-        if (higher and a < b * (1 - worse)) or (not higher and a > b * (1 + worse) and a - b > 1e-12):
+        higher = any(word in name for word in HIGHER_IS_BETTER) and not any(w in name for w in LOWER_IS_BETTER)
+        if (higher and a < b * (1 - worse)) or (not higher and a > b * (1 + worse) and a - b > ROUNDING):
             out.append(f"{name}: {b:.4g} -> {a:.4g}")
     return out
 

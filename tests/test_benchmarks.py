@@ -46,3 +46,10 @@ def test_a_number_that_got_worse_by_more_than_a_fifth_is_named():
     assert run.regressions(old, new) == ["paper.iterations: 11 -> 108", "grid.success: 1 -> 0.7"]
     assert run.regressions(new, old) == []
     assert run.regressions(old, {**new, "size": "full"}) == []
+
+
+def test_a_share_of_misses_is_better_lower_and_rounding_is_no_regression():
+    old = {"status": "ok", "size": "full", "numbers": {"ps": {"miss_share": 0.02, "gap": 1e-8, "reached": 0.9}}}
+    new = {"status": "ok", "size": "full", "numbers": {"ps": {"miss_share": 0.0004, "gap": 2e-8, "reached": 0.9}}}
+    assert run.regressions(old, new) == []
+    assert run.regressions(new, old) == ["ps.miss_share: 0.0004 -> 0.02"]
