@@ -2,6 +2,7 @@
 for modules that pull in a heavy optional dependency, and every module importable alone."""
 
 import ast
+import functools
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -39,6 +40,13 @@ def _targets(node, importer: str) -> list[str]:
 
 def imports(name: str) -> tuple[set[str], set[str]]:
     """(top-level imports, imports inside functions) of module ``name``, as module names."""
+    top, local = _parsed_imports(name)
+    return set(top), set(local)
+
+
+@functools.cache
+def _parsed_imports(name: str) -> tuple[frozenset[str], frozenset[str]]:
+    """:func:`imports`, each module parsed once a session."""
     tree = ast.parse(MODULES[name].read_text())
     top, local = set(), set()
 
@@ -50,7 +58,7 @@ def imports(name: str) -> tuple[set[str], set[str]]:
             visit(child, inside)
 
     visit(tree, False)
-    return top, local
+    return frozenset(top), frozenset(local)
 
 
 def graph(with_local: bool = True) -> dict[str, set[str]]:

@@ -551,6 +551,14 @@ def test_the_paper_case_converges_from_the_exact_guess_in_few_iterations(paper, 
     assert p.details["iterations"] <= most, p.details["phases"]
 
 
+def test_the_paper_case_without_the_oracle_converges_as_from_the_exact_guess(paper):
+    """The same guard with nothing from the exact planner: the grid path pulled taut is the exact route here."""
+    p = plan(paper, "ps", oracle="none")
+    assert p.success and p.details["init"] == "grid (no exact planner)" and p.details["refinements"] == 0
+    assert p.details["iterations"] <= 15, p.details["phases"]
+    assert p.length == pytest.approx(exact_length(paper), rel=1e-4)
+
+
 def _forbid_the_exact_planner(monkeypatch):
     """Every entry point of the exact planner (the oracle's routes and lengths, the goal's graph, the
     turn-limited route, the vehicles' routes and references) made to raise, wherever it was imported."""
