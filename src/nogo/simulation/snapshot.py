@@ -37,13 +37,14 @@ first and last nodes there, and keeps its nodes a little outside each radius).""
 
 
 def chord_margin(scenario: Scenario, radius: float) -> float:
-    """Twice how far a chord of one step (``speed dt``) strays inside a path that keeps ``radius`` from a
-    centre (at most L^2 / (8 radius) for a chord L of a curve no more curved than that circle): the vehicle's
-    chords start on the path only where its turn limit lets it aim there."""
+    """:data:`CHORD_SAFETY` times how far a chord of one step (``speed dt``) strays inside a path that keeps
+    ``radius`` from a centre (at most L^2 / (8 radius) for a chord L of a curve no more curved than that
+    circle): the vehicle's chords start on the path only where its turn limit lets it aim there."""
     return CHORD_SAFETY * scenario.step_length ** 2 / (8.0 * radius)
 
 
-CHORD_SAFETY = 2.0
+CHORD_SAFETY = 4.0
+"""Four sags: the vehicle also lags a path that turns faster than it can (the docs' closed-loop page)."""
 
 
 def goal_covered(snap: Scenario) -> bool:
