@@ -673,8 +673,8 @@ BAD_TRAIN_FLAGS = [["--seed", "-1"], ["--seed", str(2**70)], ["--n-envs", "0"], 
                    ["--net-arch", *["64"] * 9]]
 
 
-@pytest.mark.parametrize("flags", [f if k < 1 else pytest.param(f, marks=pytest.mark.slow)  # a process each: 2 s
-                                   for k, f in enumerate(BAD_TRAIN_FLAGS)], ids=lambda f: " ".join(f)[:30])
+@pytest.mark.slow  # a process each: 2 s (tests/test_cli_options.py refuses every flag's bad values in-process)
+@pytest.mark.parametrize("flags", BAD_TRAIN_FLAGS, ids=lambda f: " ".join(f)[:30])
 def test_out_of_range_training_flags_are_one_line_and_exit_2(tmp_path, flags):
     import subprocess
     import sys
