@@ -46,7 +46,7 @@ def imports(name: str) -> tuple[set[str], set[str]]:
 
 @functools.cache
 def _parsed_imports(name: str) -> tuple[frozenset[str], frozenset[str]]:
-    """:func:`imports`, each module parsed once a session."""
+    """:func:`imports`, each module parsed once per test run."""
     tree = ast.parse(MODULES[name].read_text())
     top, local = set(), set()
 
