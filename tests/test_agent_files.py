@@ -182,7 +182,8 @@ def test_two_trainings_into_one_file_the_second_is_refused(tmp_path):
     import sys
     import time
     out = tmp_path / "a.zip"
-    argv = [sys.executable, "-m", "nogo", "train", "--out", str(out), "--budget-steps", "100000", "--no-progress"]
+    argv = [sys.executable, "-m", "nogo", "train", "--out", str(out), "--budget-steps", "100000", "--no-progress",
+            "--eval-every", "100000"]  # no evaluation, so no early stop: the first trains until interrupted
     first = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lock = tmp_path / ".a.zip.lock"
     deadline = time.monotonic() + 60

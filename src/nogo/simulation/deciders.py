@@ -14,6 +14,7 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.planners.base import canonical, make_planner, method
+from nogo.planners.ps.config import PSConfig
 from nogo.result import judge_paths, path_plan
 from nogo.rl.agent import check_scenario
 from nogo.rl.observation import observe
@@ -138,8 +139,6 @@ MIN_BUDGET = 1e-6
 
 def _ps_fields(config) -> dict[str, Any]:
     """The PS options of a PS or an agent + PS config (not its guess)."""
-    from nogo.planners.ps.config import PSConfig
-
     return {f.name: getattr(config, f.name) for f in dataclasses.fields(PSConfig) if f.name != "init"}
 
 
