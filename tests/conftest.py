@@ -1,4 +1,5 @@
 import math
+import signal
 
 import numpy as np
 import pytest
@@ -62,3 +63,10 @@ def densely_clear(scenario, points, times, n=40) -> bool:
         if inside.any():
             return False
     return True
+
+
+def default_signals() -> None:
+    """A job started in the background inherits SIGINT ignored (so would Python): give the child the default,
+    as a terminal's foreground job has (a subprocess's ``preexec_fn``)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)

@@ -14,6 +14,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("safetensors")
 
+from conftest import default_signals
 from nogo.cli import main
 from nogo.errors import NogoError
 from nogo.rl.agent import META_NAME, buffer_path, convert_agent, load_agent, pickled_buffer_path
@@ -184,7 +185,8 @@ def test_two_trainings_into_one_file_the_second_is_refused(tmp_path):
     out = tmp_path / "a.zip"
     argv = [sys.executable, "-m", "nogo", "train", "--out", str(out), "--budget-steps", "100000", "--no-progress",
             "--eval-every", "100000"]  # no evaluation, so no early stop: the first trains until interrupted
-    first = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=default_signals)
     lock = tmp_path / ".a.zip.lock"
     deadline = time.monotonic() + 60
     while not (lock.is_file() and str(first.pid) in lock.read_text()) and time.monotonic() < deadline:

@@ -10,21 +10,15 @@ import time
 
 import pytest
 
+from conftest import default_signals
 from nogo.maps.runner import read_table
 
 pytestmark = pytest.mark.slow
 
 
-def _default_signals() -> None:
-    """A job started in the background inherits SIGINT ignored (so would Python): give the child the default,
-    as a terminal's foreground job has."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
 def start(*args):
     return subprocess.Popen([sys.executable, "-m", "nogo", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"}, preexec_fn=_default_signals)
+                            text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"}, preexec_fn=default_signals)
 
 
 def wait_for(predicate, seconds: float) -> None:
