@@ -36,10 +36,10 @@ def rows(folder) -> int:
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_ctrl_c_stops_a_ps_map_keeps_its_rows_and_it_resumes(tmp_path, workers):
     pytest.importorskip("casadi")
-    # PS from the straight guess: about 40 ms a start, so the 100 starts take seconds and the signal comes while
-    # the map runs (from the exact guess a fast machine mapped them all, in chunks, before it came)
-    args = ["map", "--method", "ps", "--init", "straight", "--spacing", "100", "--workers", workers, "--out",
-            str(tmp_path / "m")]
+    # PS from the straight guess on a fine mesh: about 0.3 s a start, so the 100 starts take seconds and the
+    # signal comes while the map runs (on the default mesh a loaded machine mapped them all, in chunks, before)
+    args = ["map", "--method", "ps", "--init", "straight", "--n-intervals", "24", "--n-nodes", "12", "--spacing",
+            "100", "--workers", workers, "--out", str(tmp_path / "m")]
     proc = start(*args)
     wait_for(lambda: rows(tmp_path / "m") >= 20, 60)
     t0 = time.monotonic()
