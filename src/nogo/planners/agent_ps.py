@@ -16,7 +16,7 @@ import numpy as np
 from nogo.errors import NogoError
 from nogo.planners.agent import AgentConfig, AgentPlanner
 from nogo.planners.base import ConfiguredPlanner, plan_start
-from nogo.planners.ps.config import PSConfig
+from nogo.planners.ps.config import PSConfig, ps_options
 from nogo.result import Plan, judge_plans
 from nogo.scenario import Scenario, with_start_unchecked
 from nogo.vehicles.step import initial_headings
@@ -72,15 +72,14 @@ class AgentPSPlanner(ConfiguredPlanner, config=AgentPSConfig, method="ddpg+ps"):
         per = (time.perf_counter() - t0) / max(len(starts), 1)
         rollouts = judge_plans(scenario, [dataclasses.replace(r, compute_seconds=per) for r in rollouts],
                                stop_at_goal=True)
-        fields = {f.name for f in dataclasses.fields(PSConfig)} - {"init"}
-        ps_options = {k: getattr(self.config, k) for k in fields}
+        options = ps_options(self.config)
         out = []
         for start, heading, guess in zip(starts, heads, rollouts, strict=False):
             # the free vehicle leaves the heading free unless the scenario fixes one; the turn-limited one
             # starts with the agent's heading
             fixed = heading if self.config.drives.pins_heading or scenario.start_heading is not None else None
             s = with_start_unchecked(scenario, start, fixed)
-            ps = PSPlanner(PSConfig(init=guess, **ps_options), method=self.method)
+            ps = PSPlanner(PSConfig(init=guess, **options), method=self.method)
             result = ps.plan(s)
             self.last_solution, self.last_guesses = ps.last_solution, ps.last_guesses
             details = dict(result.details, agent_success=guess.success, agent_reason=guess.reason,

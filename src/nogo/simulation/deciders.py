@@ -5,7 +5,6 @@ receding horizon), else from the rest of its last path, else from its own guesse
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import replace
 from typing import Any
@@ -14,7 +13,7 @@ import numpy as np
 
 from nogo.errors import NogoError
 from nogo.planners.base import canonical, make_planner, method
-from nogo.planners.ps.config import PSConfig
+from nogo.planners.ps.config import ps_options
 from nogo.result import judge_paths, path_plan
 from nogo.rl.agent import check_scenario
 from nogo.rl.observation import observe
@@ -48,7 +47,7 @@ class Decider:
         self.label = self.planner.method
         self.ps = None  # PS and an agent + PS replan as a receding horizon, by this PS planner
         if name.endswith("ps"):
-            self.ps = self.planner if name == "ps" else make_planner("ps", **_ps_fields(self.planner.config))
+            self.ps = self.planner if name == "ps" else make_planner("ps", **ps_options(self.planner.config))
         self.budget = None  # PS's budget after the first decision (``clocked``: the loop charges the period)
         if self.ps is not None and clocked and self.ps.config.budget is None:
             self.budget = PS_BUDGET * scenario.dt
@@ -93,7 +92,7 @@ class Decider:
         fresh plan over budget leaves its guess to follow, where that is clear, until PS has finished."""
         start, plan, known = time.perf_counter(), None, len(snap.zones)
         if t > 0 and self.budget is not None and self.ps.config.budget is None:  # against the clock from now on
-            clocked = make_planner("ps", **{**_ps_fields(self.ps.config), "budget": self.budget,
+            clocked = make_planner("ps", **{**ps_options(self.ps.config), "budget": self.budget,
                                              "max_seconds": self.budget})
             clocked.last_solution, self.ps = self.ps.last_solution, clocked
         budget = self.ps.config.budget
@@ -114,14 +113,14 @@ class Decider:
             rest = remainder(self.last, position)
             if judge_paths(snap, [rest], stop_at_goal=False)[0].success:
                 tried = True
-                warm = make_planner("ps", **{**_ps_fields(self.ps.config), **clock_options(), "guess_as_is": True,
+                warm = make_planner("ps", **{**ps_options(self.ps.config), **clock_options(), "guess_as_is": True,
                                              "init": path_plan("ps", rest, np.zeros(len(rest)))})
                 plan = warm.plan(snap)
                 self.ps.last_solution = warm.last_solution
         if (plan is None or not plan.success) and time_left():
             options = clock_options()
             if self.name == "ps":
-                fresh = make_planner("ps", **{**_ps_fields(self.ps.config), **options})
+                fresh = make_planner("ps", **{**ps_options(self.ps.config), **options})
             else:
                 fresh = self.planner.with_ps(**options)
             plan = fresh.plan(snap)
@@ -135,11 +134,6 @@ class Decider:
 
 MIN_BUDGET = 1e-6
 """The budget a planner is given when the decision's is spent (it solves its first guess, then stops)."""
-
-
-def _ps_fields(config) -> dict[str, Any]:
-    """The PS options of a PS or an agent + PS config (not its guess)."""
-    return {f.name: getattr(config, f.name) for f in dataclasses.fields(PSConfig) if f.name != "init"}
 
 
 def _clear_guess(snap: Scenario, guesses: list):

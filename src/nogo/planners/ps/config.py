@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
+from dataclasses import dataclass, fields
+from typing import Any, Literal
 
 from nogo.errors import NogoError
 from nogo.planners.path_options import PathOptions
@@ -123,3 +123,8 @@ class PSConfig(PathOptions):
         if self.guess_as_is and not isinstance(self.init, Plan):
             raise NogoError(f"guess_as_is applies to a Plan as the initial guess (an agent's rollout), not to "
                             f"init={self.init!r}")
+
+
+def ps_options(config) -> dict[str, Any]:
+    """The PS options of a PS config or of one that holds them (an agent + PS's), all but the guess."""
+    return {f.name: getattr(config, f.name) for f in fields(PSConfig) if f.name != "init"}

@@ -11,7 +11,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from nogo.geometry import segments_clear, shortcut_polyline
+from nogo.geometry import polyline_length, segments_clear, shortcut_polyline
 from nogo.scenario import Scenario
 from nogo.shortest.routes import Leg, Route, angle_of, directed_tangent, sample_route, sweep_angle
 
@@ -142,7 +142,7 @@ def taut_route(scenario: Scenario, polyline: np.ndarray) -> Route | None:
         arrive = nxt
     route = Route(tuple(legs), sum(leg.length for leg in legs), scenario.zones)
     points, _ = sample_route(route, scenario.speed, 0.05)
-    if route.length >= np.hypot(*np.diff(polyline, axis=0).T).sum() \
+    if route.length >= polyline_length(polyline) \
             or not segments_clear(points[:-1], points[1:], centers, radii * (1 - 1e-9)).all():
         return None
     return route
